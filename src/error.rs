@@ -1,0 +1,135 @@
+//! The one error type of the crate.
+//!
+//! Every failure a user can cause (bad data, bad parameters, bad files, jobs too
+//! large) is a variant here with a message that says what to do; the CLI prints
+//! it as one line on stderr and exits non-zero.
+
+use std::path::PathBuf;
+
+/// Everything that can go wrong in subdiv.
+#[derive(Debug, thiserror::Error)]
+pub enum Error {
+    /// A value in the input data is NaN or infinite.
+    #[error("input data contains a non-finite value ({value}) at {location}; remove or replace it")]
+    NonFinite {
+        /// Where the value sits (e.g. "point 3, component 1" or "line 5, column 2").
+        location: String,
+        /// The offending value, as text.
+        value: String,
+    },
+    /// The input has no points at all.
+    #[error("input is empty: {0}")]
+    Empty(String),
+    /// A text/binary file could not be parsed.
+    #[error("cannot parse {path}: {reason}")]
+    Parse {
+        /// The file.
+        path: PathBuf,
+        /// What is wrong, with the line number where it applies.
+        reason: String,
+    },
+    /// Rows of different lengths, or component counts that do not match.
+    #[error("ragged input in {path}: {reason}")]
+    Ragged {
+        /// The file.
+        path: PathBuf,
+        /// What is wrong, with the line number where it applies.
+        reason: String,
+    },
+    /// Too few input points for the scheme and boundary.
+    #[error("too few points: {axis} has {got}, but {boundary} refinement with this mask over {levels} level(s) needs at least {min}")]
+    TooFewPoints {
+        /// "the curve", "grid rows" or "grid columns".
+        axis: String,
+        /// How many there are.
+        got: usize,
+        /// The smallest count that works.
+        min: usize,
+        /// The boundary mode, as text.
+        boundary: String,
+        /// Levels requested.
+        levels: usize,
+    },
+    /// A scheme parameter is outside its domain.
+    #[error("invalid parameter {name} = {value}: {reason}")]
+    InvalidParameter {
+        /// Parameter name as on the command line (e.g. "beta0").
+        name: String,
+        /// The value given.
+        value: String,
+        /// What is allowed.
+        reason: String,
+    },
+    /// A mask breaks the sum rules, so the scheme cannot converge.
+    #[error("mask violates the sum rules: {detail} (every phase must sum to 1; pass --allow-nonconvergent to use it anyway)")]
+    SumRules {
+        /// Which phase, and what it sums to.
+        detail: String,
+    },
+    /// A mask is malformed (bad arity, empty, wrong shape).
+    #[error("invalid mask: {0}")]
+    InvalidMask(String),
+    /// The job would produce more output than the documented limit.
+    #[error("output too large: {levels} level(s) would produce {values} values, over the limit of {limit}; ask for fewer levels or a smaller input")]
+    TooLarge {
+        /// Levels asked for.
+        levels: usize,
+        /// Values (points × components) the last level would hold.
+        values: u128,
+        /// The limit ([`crate::MAX_OUTPUT_VALUES`] or a device limit).
+        limit: u128,
+    },
+    /// The input does not match what the operation expects (curve vs grid, D).
+    #[error("{0}")]
+    Shape(String),
+    /// The job exceeds a GPU device limit.
+    #[error("job exceeds the device limit {limit_name}: needs {requested} bytes, the device allows {limit} bytes; use --backend cpu or a smaller job")]
+    DeviceLimit {
+        /// The wgpu limit's name, e.g. `max_storage_buffer_binding_size`.
+        limit_name: String,
+        /// Bytes asked for.
+        requested: u64,
+        /// Bytes the device allows.
+        limit: u64,
+    },
+    /// No GPU adapter could be opened.
+    #[error("no GPU adapter found ({0}); install a Vulkan driver (e.g. `apt-get install -y mesa-vulkan-drivers` for lavapipe) or use --backend cpu")]
+    NoAdapter(String),
+    /// The GPU failed: validation error, out of memory, device lost.
+    #[error("GPU error: {0}")]
+    Gpu(String),
+    /// An I/O failure on a named file.
+    #[error("cannot {action} {path}: {source}")]
+    Io {
+        /// "read", "write", "create", …
+        action: String,
+        /// The file.
+        path: PathBuf,
+        /// The underlying error.
+        #[source]
+        source: std::io::Error,
+    },
+}
+
+/// Result with [`Error`].
+pub type Result<T> = std::result::Result<T, Error>;
+
+impl Error {
+    /// An [`Error::Io`] for `path`.
+    pub fn io(action: &str, path: impl Into<PathBuf>, source: std::io::Error) -> Self {
+        Error::Io {
+            action: action.to_string(),
+            path: path.into(),
+            source,
+        }
+    }
+
+    /// An [`Error::InvalidParameter`].
+    pub fn param(name: &str, value: impl ToString, reason: impl Into<String>) -> Self {
+        Error::InvalidParameter {
+            name: name.to_string(),
+            value: value.to_string(),
+            reason: reason.into(),
+        }
+    }
+}

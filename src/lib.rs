@@ -1,0 +1,47 @@
+//! # subdiv
+//!
+//! Refinement of curves and regular grids by subdivision, level by level: the
+//! binary family P(m, n, μ), its bivariate form, the ternary 4-point
+//! non-stationary interpolating scheme and custom masks, with an f64 CPU
+//! reference that defines the right answer.
+//!
+//! The module tree follows the architecture:
+//! [`mask`] (Laurent-polynomial algebra) → [`scheme`] (masks per level) →
+//! [`boundary`] and [`plan`] (index bookkeeping, sizes) → [`reference`]
+//! (the f64 oracle) → [`io`] (files) → the `subdiv` binary.
+//!
+//! ## Index convention
+//! A mask `a(z) = Σ_l a_l z^l` of arity `r` maps `f_j` to `g_i = Σ_j a_{i−r·j} f_j`
+//! with exactly the exponents the scheme's product defines (no re-centring).
+//! Fine index `i` sits at coarse parameter `(i − τ)/r`, `τ = a'(1)/r`. On grids
+//! the first index is the row (array axis 0) and goes with `z1`.
+//!
+//! ## Boundaries
+//! `periodic` wraps (N → rN); `trim` keeps only fully determined outputs
+//! (`i ∈ [hi − r + 1, rN + lo − 1]`, so `2N − L + 2` points for an L-tap binary
+//! mask with `lo = 0` and `3N − 8` for the ternary mask); `extrapolate` adds as
+//! few linear ghost points per end as the stencil needs
+//! (`f_{−k} = f_0 − k(f_1 − f_0)`, likewise at the other end) and keeps the
+//! outputs whose parameter `(i − τ)/r` lies in `[0, N − 1]`: for integer τ that
+//! is `r(N − 1) + 1` points from `f_0`'s position to `f_{N−1}`'s, so the extent
+//! is kept and linear data are reproduced exactly; for half-integer τ (e.g.
+//! `m = 0`) the ends move in by `1/(2r)` of a coarse spacing per level.
+//! `extrapolate` needs N ≥ 2. On grids every rule applies per axis.
+
+#![warn(missing_docs)]
+
+pub mod boundary;
+pub mod custom;
+pub mod data;
+pub mod error;
+pub mod mask;
+pub mod plan;
+pub mod reference;
+pub mod scheme;
+
+pub use boundary::Boundary;
+pub use data::{Curve, Data, Grid};
+pub use error::{Error, Result};
+pub use mask::{Mask1, Mask2};
+pub use plan::MAX_OUTPUT_VALUES;
+pub use scheme::Scheme;
