@@ -30,6 +30,7 @@
 
 #![warn(missing_docs)]
 
+pub mod analyze;
 pub mod boundary;
 pub mod custom;
 pub mod data;

@@ -1,0 +1,387 @@
+//! The `subdiv analyze` command: arguments and the driver that prints the report.
+//!
+//! - `--scheme binary --m M --n N --mu MU`: the mask q_{m,n,μ} (μ read exactly
+//!   as a decimal or `p/q`); with `--sweep-mu LO:HI:STEP` a μ sweep instead.
+//! - `--scheme ternary --beta0 B`: the stationary limit (γ = 1/27) at the top
+//!   level, the first `--levels` level masks, and β, γ, λ_n, ν_n per level.
+//! - `--scheme custom --mask FILE` (the JSON of [`crate::custom`]): the last
+//!   (repeating) mask at the top level and every level mask; 2D masks get
+//!   sum rules, separability and the analysis of each factor.
+//! - `--grid`: analyse the scheme's bivariate mask instead (binary, ternary).
+//! - `--input FILE`: data (one value per line, or `x,y` per line; `#` comments
+//!   and one header line are skipped) for the empirical shape check after
+//!   `--levels` refinements, plus for the ternary scheme the sufficient
+//!   conditions of paper 002.
+//! - `--max-l L`, `--time-budget SECS`: how far the L searches go (both:
+//!   whichever stops first; neither: a budget of 2 s per mask, 0.25 s per
+//!   sweep point).
+//! - `--json`: JSON with the keys documented in [`super::report`].
+
+use super::rational::Ratio;
+use super::shape::{self, DataShape};
+use super::symbol::{binary_mask_exact, ternary_mask_exact, ExactMask};
+use super::{analyze_mask, analyze_mask2, analyze_ternary, report, sweep, Limits, MaskAnalysis};
+use crate::data::Curve;
+use crate::error::{Error, Result};
+use crate::scheme::{self, CustomMasks, Scheme};
+use serde_json::{json, Map, Value};
+use std::path::{Path, PathBuf};
+use std::time::Duration;
+
+/// Which scheme to analyse.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum SchemeKind {
+    /// The binary family P(m, n, μ).
+    Binary,
+    /// The ternary 4-point non-stationary scheme.
+    Ternary,
+    /// Masks from a JSON file (`--mask`).
+    Custom,
+}
+
+/// Arguments of `subdiv analyze`.
+#[derive(Debug, Clone, clap::Args)]
+pub struct AnalyzeArgs {
+    /// Scheme to analyse (default: custom when --mask is given, else binary).
+    #[arg(long, value_enum)]
+    pub scheme: Option<SchemeKind>,
+    /// m of P(m, n, μ).
+    #[arg(long, default_value_t = 1)]
+    pub m: u32,
+    /// n of P(m, n, μ).
+    #[arg(long, default_value_t = 0)]
+    pub n: u32,
+    /// μ of P(m, n, μ): a decimal or p/q, read exactly.
+    #[arg(long, default_value = "1/10", allow_hyphen_values = true)]
+    pub mu: String,
+    /// β0 of the ternary scheme, in [−2, ∞) \ {−1}.
+    #[arg(long, default_value_t = 2.0, allow_hyphen_values = true)]
+    pub beta0: f64,
+    /// Custom mask JSON file.
+    #[arg(long, value_name = "FILE")]
+    pub mask: Option<PathBuf>,
+    /// Analyse masks that violate the sum rules instead of rejecting them.
+    #[arg(long)]
+    pub allow_nonconvergent: bool,
+    /// Sweep μ over LO:HI:STEP (binary only).
+    #[arg(long, value_name = "LO:HI:STEP", allow_hyphen_values = true)]
+    pub sweep_mu: Option<String>,
+    /// Data for the shape check: one value per line, or x,y per line.
+    #[arg(long, value_name = "FILE")]
+    pub input: Option<PathBuf>,
+    /// Levels: refinements for the shape check, and ternary levels listed.
+    #[arg(long, value_name = "K", default_value_t = 4)]
+    pub levels: usize,
+    /// Largest product length L for the smoothness and Hölder searches.
+    #[arg(long = "max-l", value_name = "L")]
+    pub max_l: Option<usize>,
+    /// Time budget in seconds per mask (per point in a sweep).
+    #[arg(long, value_name = "SECS")]
+    pub time_budget: Option<f64>,
+    /// Analyse the scheme's bivariate (grid) mask.
+    #[arg(long)]
+    pub grid: bool,
+    /// Print JSON instead of a table.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// Largest number of levels accepted by `--levels`.
+pub const MAX_LEVELS: usize = 32;
+
+fn limits(args: &AnalyzeArgs, default_secs: f64) -> Result<Limits> {
+    if let Some(l) = args.max_l {
+        if l == 0 {
+            return Err(Error::param("max-l", l, "L must be at least 1"));
+        }
+    }
+    let budget = match args.time_budget {
+        Some(t) if !(t.is_finite() && t > 0.0 && t <= 1e6) => {
+            return Err(Error::param("time-budget", t, "give a positive number of seconds"))
+        }
+        Some(t) => Some(Duration::from_secs_f64(t)),
+        None if args.max_l.is_none() => Some(Duration::from_secs_f64(default_secs)),
+        None => None,
+    };
+    Ok(Limits {
+        max_l: args.max_l,
+        time_budget: budget,
+    })
+}
+
+/// Reads μ exactly; a value that does not fit `i128` rationals is used as f64.
+fn parse_mu(s: &str) -> Result<(f64, Option<Ratio>)> {
+    if let Some(r) = Ratio::parse(s) {
+        return Ok((r.to_f64(), Some(r)));
+    }
+    let x: f64 = crate::custom::parse_rational(s)
+        .ok_or_else(|| Error::param("mu", s, "expected a decimal or p/q, e.g. 0.1 or 1/16"))?;
+    Ok((x, Ratio::from_f64_simple(x, super::symbol::MAX_RECOVERED_DEN)))
+}
+
+/// Reads `--input`: one value per line (1 component) or `x,y` (2 components);
+/// commas, semicolons or white space separate fields.
+pub fn read_values(path: &Path) -> Result<Curve> {
+    let text = std::fs::read_to_string(path).map_err(|e| Error::io("read", path, e))?;
+    let mut data = Vec::new();
+    let mut dim = 0usize;
+    let mut first = true;
+    for (ln, line) in text.lines().enumerate() {
+        let line = line.split('#').next().unwrap_or("").trim();
+        if line.is_empty() {
+            continue;
+        }
+        let fields: Vec<&str> = line
+            .split(|c: char| c == ',' || c == ';' || c.is_whitespace())
+            .filter(|f| !f.is_empty())
+            .collect();
+        let vals: std::result::Result<Vec<f64>, _> = fields.iter().map(|f| f.parse::<f64>()).collect();
+        let vals = match vals {
+            Ok(v) => v,
+            Err(_) if first => {
+                first = false;
+                continue; // a header line
+            }
+            Err(_) => {
+                return Err(Error::Parse {
+                    path: path.into(),
+                    reason: format!("line {}: \"{line}\" is not one or two numbers", ln + 1),
+                })
+            }
+        };
+        first = false;
+        if !(1..=2).contains(&vals.len()) {
+            return Err(Error::Parse {
+                path: path.into(),
+                reason: format!("line {}: expected one value or x,y, found {} fields", ln + 1, vals.len()),
+            });
+        }
+        if dim == 0 {
+            dim = vals.len();
+        } else if vals.len() != dim {
+            return Err(Error::Ragged {
+                path: path.into(),
+                reason: format!("line {} has {} fields, earlier lines {dim}", ln + 1, vals.len()),
+            });
+        }
+        if let Some((k, v)) = vals.iter().enumerate().find(|(_, v)| !v.is_finite()) {
+            return Err(Error::NonFinite {
+                location: format!("line {}, column {}", ln + 1, k + 1),
+                value: v.to_string(),
+            });
+        }
+        data.extend(vals);
+    }
+    if dim == 0 {
+        return Err(Error::Empty(format!("{} holds no values", path.display())));
+    }
+    Curve::new(dim, data)
+}
+
+/// A rendered report: the JSON object and the readable table.
+#[derive(Debug, Clone)]
+pub struct Rendered {
+    /// The JSON report (keys in [`super::report`]).
+    pub json: Value,
+    /// The readable table.
+    pub table: String,
+}
+
+fn done(obj: Map<String, Value>, table: String) -> Result<Rendered> {
+    Ok(Rendered {
+        json: Value::Object(obj),
+        table,
+    })
+}
+
+/// Runs `subdiv analyze` and prints the report (JSON with `--json`) on stdout.
+pub fn run(args: &AnalyzeArgs) -> Result<()> {
+    use std::io::Write;
+    let r = render(args)?;
+    let text = if args.json {
+        let mut t = serde_json::to_string_pretty(&r.json).map_err(|e| Error::Shape(format!("cannot render JSON: {e}")))?;
+        t.push('\n');
+        t
+    } else {
+        r.table
+    };
+    let mut out = std::io::stdout().lock();
+    match out.write_all(text.as_bytes()).and_then(|_| out.flush()) {
+        // A closed pipe (`| head`) is the reader's choice, not a failure.
+        Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => Ok(()),
+        Err(e) => Err(Error::io("write", "stdout", e)),
+        Ok(()) => Ok(()),
+    }
+}
+
+fn with_scheme(name: &str, mut m: Map<String, Value>) -> Map<String, Value> {
+    m.insert("scheme".into(), json!(name));
+    m
+}
+
+/// Computes the report of `subdiv analyze` without printing it.
+pub fn render(args: &AnalyzeArgs) -> Result<Rendered> {
+    let kind = match (args.scheme, &args.mask) {
+        (None, Some(_)) | (Some(SchemeKind::Custom), Some(_)) => SchemeKind::Custom,
+        (None, None) => SchemeKind::Binary,
+        (Some(SchemeKind::Custom), None) => {
+            return Err(Error::param("scheme", "custom", "--scheme custom needs --mask FILE"))
+        }
+        (Some(k), Some(_)) => {
+            return Err(Error::param("mask", format!("{k:?}").to_lowercase(), "--mask goes with --scheme custom"))
+        }
+        (Some(k), None) => k,
+    };
+    if args.levels > MAX_LEVELS {
+        return Err(Error::param("levels", args.levels, format!("at most {MAX_LEVELS}")));
+    }
+    if args.sweep_mu.is_some() && kind != SchemeKind::Binary {
+        return Err(Error::param("sweep-mu", args.sweep_mu.as_deref().unwrap_or(""), "μ sweeps are for --scheme binary"));
+    }
+    match kind {
+        SchemeKind::Binary => run_binary(args),
+        SchemeKind::Ternary => run_ternary(args),
+        SchemeKind::Custom => run_custom(args),
+    }
+}
+
+fn empirical_part(args: &AnalyzeArgs, scheme: &Scheme, obj: &mut Map<String, Value>, table: &mut String, ternary: Option<&shape::TernaryShape>) -> Result<()> {
+    let Some(path) = &args.input else { return Ok(()) };
+    let curve = read_values(path)?;
+    let f: Vec<f64> = curve.data.iter().skip(curve.dim - 1).step_by(curve.dim).copied().collect();
+    let d: DataShape = shape::data_shape(&f);
+    let g = ternary.map(|s| shape::guarantees(s, &d));
+    let e = shape::empirical(&curve, scheme, args.levels)?;
+    obj.insert("data".into(), report::data_json(&d));
+    if let Some(g) = &g {
+        obj.insert("guarantees".into(), report::guarantees_json(g));
+    }
+    obj.insert("empirical".into(), report::empirical_json(&e));
+    table.push_str(&report::shape_table(&d, g.as_deref(), &e));
+    Ok(())
+}
+
+fn run_binary(args: &AnalyzeArgs) -> Result<Rendered> {
+    let (m, n) = (args.m, args.n);
+    if let Some(range) = &args.sweep_mu {
+        let range = sweep::parse_range(range)?;
+        let lim = limits(args, 0.25)?;
+        let sw = sweep::sweep_mu(m, n, range, &lim, true)?;
+        let mut obj = Map::new();
+        obj.insert("scheme".into(), json!(format!("binary P({m},{n},μ) sweep")));
+        obj.insert("sweep".into(), report::sweep_json(&sw));
+        return done(obj, report::sweep_table(&sw));
+    }
+    let (mu, mu_exact) = parse_mu(&args.mu)?;
+    let sch = Scheme::binary(m, n, mu)?;
+    let name = format!("binary P({m},{n},{})", mu_exact.map_or(mu.to_string(), |r| r.to_string()));
+    let lim = limits(args, 2.0)?;
+    let (mut obj, mut table) = if args.grid {
+        let (u, v) = scheme::bivariate_factors(m, n, mu);
+        let ex = |a: u32, b: u32| -> Option<ExactMask> {
+            // α^a β^b γ_μ exactly: q_{a,b,μ}.
+            binary_mask_exact(a, b, mu_exact?)
+        };
+        let known = [(u, ex(m, 0)), (v, ex(0, n))];
+        let a = analyze_mask2(&scheme::bivariate_mask(m, n, mu), Some(known), &lim);
+        let title = format!("{name}, bivariate mask α(z1)^m γ_μ(z1) · β(z2)^n γ_μ(z2)");
+        (with_scheme(&title, report::mask2_json(&a)), report::mask2_table(&title, &a))
+    } else {
+        let exact = mu_exact.and_then(|r| binary_mask_exact(m, n, r));
+        let a = analyze_mask(&scheme::binary_mask(m, n, mu), exact.as_ref(), &lim);
+        (with_scheme(&name, report::mask_json(&a)), report::mask_table(&name, &a))
+    };
+    empirical_part(args, &sch, &mut obj, &mut table, None)?;
+    done(obj, table)
+}
+
+fn run_ternary(args: &AnalyzeArgs) -> Result<Rendered> {
+    let sch = Scheme::ternary(args.beta0)?;
+    let lim = limits(args, 2.0)?;
+    let sh = shape::ternary_shape(args.beta0, args.levels)?;
+    let name = sch.describe();
+    let (mut obj, mut table) = if args.grid {
+        let g = super::ternary_limit_gamma();
+        let u = scheme::ternary_mask(g.to_f64());
+        let e = ternary_mask_exact(g);
+        let a = analyze_mask2(&crate::mask::Mask2::outer(&u, &u), Some([(u.clone(), e.clone()), (u, e)]), &lim);
+        let title = format!("{name}: tensor-product mask of the stationary limit (γ = 1/27)");
+        let mut o = with_scheme(&name, report::mask2_json(&a));
+        o.insert("analysed_mask".into(), json!("tensor product of the stationary limit, γ = 1/27"));
+        let mut t = report::mask2_table(&title, &a);
+        t.push_str(&report::ternary_table(&sh));
+        o.insert("ternary".into(), report::ternary_json(&sh, None));
+        (o, t)
+    } else {
+        let ta = analyze_ternary(args.beta0, args.levels, &lim)?;
+        let mut o = with_scheme(&name, report::mask_json(&ta.limit));
+        o.insert("analysed_mask".into(), json!("stationary limit, γ = 1/27"));
+        o.insert("ternary".into(), report::ternary_json(&sh, Some(&ta)));
+        let mut t = report::mask_table(&format!("{name}: stationary limit (γ = 1/27), which every level approaches"), &ta.limit);
+        t.push_str(&report::ternary_table(&sh));
+        for (k, (b, g, a)) in ta.levels.iter().enumerate() {
+            t.push_str(&level_line(k, *b, *g, a));
+        }
+        (o, t)
+    };
+    empirical_part(args, &sch, &mut obj, &mut table, Some(&sh))?;
+    done(obj, table)
+}
+
+fn level_line(k: usize, b: f64, g: f64, a: &MaskAnalysis) -> String {
+    let ck = match (a.continuity.k, a.continuity.l) {
+        (Some(c), Some(l)) => format!("C^{c} (L = {l})"),
+        _ => "no C^0 proof".into(),
+    };
+    format!(
+        "  level mask {k} (β = {b:.6}, γ = {g:.7}) as a stationary scheme: generation {}, reproduction {}, {ck}, Hölder {} ≤ s ≤ {}\n",
+        a.facts.generation_degree,
+        a.facts.reproduction_degree,
+        a.holder.lower.map_or("-".into(), |x| format!("{x:.5}")),
+        a.holder.upper.map_or("-".into(), |x| format!("{x:.5}"))
+    )
+}
+
+fn run_custom(args: &AnalyzeArgs) -> Result<Rendered> {
+    let path = args.mask.as_ref().expect("checked by run");
+    let sch = crate::custom::load_custom(path, args.allow_nonconvergent)?;
+    let name = format!("{} from {}", sch.describe(), path.display());
+    let Scheme::Custom(masks) = &sch else {
+        unreachable!("load_custom returns Scheme::Custom")
+    };
+    let (mut obj, mut table) = match masks {
+        CustomMasks::Curve(v) => {
+            let lim = limits(args, 2.0)?.share(1.0 / v.len() as f64);
+            let all: Vec<MaskAnalysis> = v.iter().map(|m| analyze_mask(m, None, &lim)).collect();
+            let last = all.last().expect("at least one mask");
+            let mut o = with_scheme(&name, report::mask_json(last));
+            let mut t = report::mask_table(&format!("{name}: the last (repeating) mask"), last);
+            if all.len() > 1 {
+                o.insert("level_masks".into(), Value::Array(all.iter().map(|a| Value::Object(report::mask_json(a))).collect()));
+                for (k, a) in all.iter().enumerate().take(all.len() - 1) {
+                    t.push_str(&report::mask_table(&format!("level mask {k}"), a));
+                }
+            }
+            (o, t)
+        }
+        CustomMasks::Grid(v) => {
+            let lim = limits(args, 2.0)?.share(1.0 / v.len() as f64);
+            let all: Vec<_> = v.iter().map(|m| analyze_mask2(m, None, &lim)).collect();
+            let last = all.last().expect("at least one mask");
+            let mut o = with_scheme(&name, report::mask2_json(last));
+            let mut t = report::mask2_table(&format!("{name}: the last (repeating) mask"), last);
+            if all.len() > 1 {
+                o.insert("level_masks".into(), Value::Array(all.iter().map(|a| Value::Object(report::mask2_json(a))).collect()));
+                for (k, a) in all.iter().enumerate().take(all.len() - 1) {
+                    t.push_str(&report::mask2_table(&format!("level mask {k}"), a));
+                }
+            }
+            (o, t)
+        }
+    };
+    if args.input.is_some() && !sch.supports_curves() {
+        return Err(Error::Shape("--input holds curve data, but this custom mask is 2D".into()));
+    }
+    empirical_part(args, &sch, &mut obj, &mut table, None)?;
+    done(obj, table)
+}

@@ -1,0 +1,251 @@
+//! `subdiv analyze`: what a mask guarantees, computed rather than copied from
+//! papers.
+//!
+//! For a univariate mask of any arity r ≥ 2 (binary family, ternary level
+//! masks and their stationary limit, custom masks):
+//!
+//! - [`symbol`]: sum rules, the degree of polynomial generation (number of
+//!   factors `σ_r(z) = 1 + z + … + z^{r−1}` minus one) and of polynomial
+//!   reproduction, and the parameter shift τ — exactly, in rational
+//!   arithmetic, whenever the mask has a short rational form;
+//! - [`smoothness`]: C^k by the difference-scheme test, with the L that proved it;
+//! - [`holder`]: lower and upper bounds on the Hölder exponent, from norms of
+//!   L-fold products and from spectral radii of products of transition matrices.
+//!
+//! For 2D masks: sum rules, separability and, for separable masks, the
+//! analysis of each factor ([`analyze_mask2`]). For the ternary
+//! non-stationary scheme: the shape-preservation conditions of paper 002 and
+//! an empirical check of refined data ([`shape`]). For the binary family: μ
+//! sweeps ([`sweep`]). [`report`] renders everything as a table or as JSON
+//! with stable keys; [`cli`] is the `subdiv analyze` command.
+//!
+//! How far the searches go is set by [`Limits`]: a largest L, a time budget,
+//! or both (whichever stops first; L = 1 is always computed).
+
+pub mod cli;
+pub mod holder;
+pub mod linalg;
+pub mod norms;
+pub mod rational;
+pub mod report;
+pub mod shape;
+pub mod smoothness;
+pub mod sweep;
+pub mod symbol;
+
+use crate::mask::{Mask1, Mask2};
+use crate::scheme;
+use holder::HolderBounds;
+use rational::Ratio;
+use smoothness::Continuity;
+use std::time::{Duration, Instant};
+use symbol::{ExactMask, Factored, SymbolFacts};
+
+/// The largest L searched when neither a largest L nor a time budget is given.
+pub const DEFAULT_MAX_L: usize = 8;
+
+/// The largest L ever searched (the coefficient and word caps usually stop sooner).
+pub const HARD_MAX_L: usize = 64;
+
+/// How far the L searches go.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Limits {
+    /// The largest L (`None`: as far as the time budget allows).
+    pub max_l: Option<usize>,
+    /// Wall-clock budget for one mask's analysis (`None`: no limit).
+    pub time_budget: Option<Duration>,
+}
+
+impl Default for Limits {
+    fn default() -> Self {
+        Limits {
+            max_l: Some(DEFAULT_MAX_L),
+            time_budget: None,
+        }
+    }
+}
+
+impl Limits {
+    /// Only a largest L.
+    pub fn max_l(l: usize) -> Limits {
+        Limits {
+            max_l: Some(l),
+            time_budget: None,
+        }
+    }
+
+    /// The same limits with the time budget scaled by `frac` (for sub-analyses).
+    pub fn share(&self, frac: f64) -> Limits {
+        Limits {
+            max_l: self.max_l,
+            time_budget: self.time_budget.map(|t| t.mul_f64(frac)),
+        }
+    }
+
+    /// A clock starting now with `frac` of the budget.
+    pub fn clock(&self, frac: f64) -> Clock {
+        let max_l = match (self.max_l, self.time_budget) {
+            (Some(l), _) => l.min(HARD_MAX_L),
+            (None, Some(_)) => HARD_MAX_L,
+            (None, None) => DEFAULT_MAX_L,
+        };
+        Clock {
+            until: self.time_budget.map(|t| Instant::now() + t.mul_f64(frac)),
+            max_l,
+        }
+    }
+}
+
+/// A deadline and a largest L for one search.
+#[derive(Debug, Clone, Copy)]
+pub struct Clock {
+    until: Option<Instant>,
+    max_l: usize,
+}
+
+impl Clock {
+    /// Whether the search may compute length `l`, which is predicted to take
+    /// `predicted` (L = 1 is always allowed).
+    pub fn allows(&self, l: usize, predicted: Duration) -> bool {
+        if l > self.max_l.max(1) {
+            return false;
+        }
+        l == 1 || self.until.is_none_or(|u| Instant::now() + predicted <= u)
+    }
+
+    /// Whether the deadline has passed.
+    pub fn expired(&self) -> bool {
+        self.until.is_some_and(|u| Instant::now() > u)
+    }
+}
+
+/// Everything computed for one univariate mask.
+#[derive(Debug, Clone)]
+pub struct MaskAnalysis {
+    /// The mask as analysed (f64).
+    pub mask: Mask1,
+    /// Its exact rational form, when known.
+    pub exact_mask: Option<ExactMask>,
+    /// Sum rules, generation, reproduction, τ.
+    pub facts: SymbolFacts,
+    /// C^k by the difference-scheme test.
+    pub continuity: Continuity,
+    /// Hölder exponent bounds.
+    pub holder: HolderBounds,
+}
+
+/// Analyses one univariate mask. `exact` is its rational form if the caller
+/// knows it; otherwise the coefficients are read as short rationals where
+/// possible ([`ExactMask::recover`]).
+pub fn analyze_mask(mask: &Mask1, exact: Option<&ExactMask>, limits: &Limits) -> MaskAnalysis {
+    let recovered = match exact {
+        Some(_) => None,
+        None => ExactMask::recover(mask),
+    };
+    analyze_with(mask, exact.or(recovered.as_ref()), limits)
+}
+
+/// Analyses one univariate mask in f64 only, never reading its coefficients
+/// as rationals (for cross-checks of the exact path, and for masks whose
+/// doubles are meant literally).
+pub fn analyze_mask_f64(mask: &Mask1, limits: &Limits) -> MaskAnalysis {
+    analyze_with(mask, None, limits)
+}
+
+fn analyze_with(mask: &Mask1, exact: Option<&ExactMask>, limits: &Limits) -> MaskAnalysis {
+    let f = Factored::new(mask, exact);
+    let facts = symbol::symbol_facts(mask, exact, &f);
+    let continuity = smoothness::continuity(&f, facts.sum_rules, &limits.clock(0.4));
+    let holder = holder::holder_bounds(&f, facts.sum_rules, limits);
+    MaskAnalysis {
+        mask: mask.clone(),
+        exact_mask: exact.cloned(),
+        facts,
+        continuity,
+        holder,
+    }
+}
+
+/// What is computed for a bivariate mask.
+#[derive(Debug, Clone)]
+pub struct Mask2Analysis {
+    /// The mask.
+    pub mask: Mask2,
+    /// Sums of each phase pair, indexed `p1·r + p2`.
+    pub phase_sums: Vec<f64>,
+    /// Every phase pair sums to 1 (within [`crate::mask::SUM_RULE_TOL`]).
+    pub sum_rules: bool,
+    /// Whether the mask is an outer product `u(z1)·v(z2)` ([`Mask2::rank1_factors`]).
+    pub separable: bool,
+    /// For separable masks, the analyses of `u` (axis 0, `z1`) and `v` (axis 1, `z2`).
+    pub factors: Option<Box<[MaskAnalysis; 2]>>,
+}
+
+/// Analyses a bivariate mask. `known` gives its factors (with exact forms) when
+/// the caller built it as an outer product; otherwise rank 1 is detected.
+pub fn analyze_mask2(mask: &Mask2, known: Option<[(Mask1, Option<ExactMask>); 2]>, limits: &Limits) -> Mask2Analysis {
+    let phase_sums = mask.phase_sums();
+    let sum_rules = mask.check_sum_rules().is_ok();
+    let factors = known.or_else(|| mask.rank1_factors().map(|(u, v)| [(u, None), (v, None)]));
+    let separable = factors.is_some();
+    let factors = factors.map(|[(u, ue), (v, ve)]| {
+        let half = limits.share(0.5);
+        Box::new([
+            analyze_mask(&u, ue.as_ref(), &half),
+            analyze_mask(&v, ve.as_ref(), &half),
+        ])
+    });
+    Mask2Analysis {
+        mask: mask.clone(),
+        phase_sums,
+        sum_rules,
+        separable,
+        factors,
+    }
+}
+
+/// The exact γ of the ternary scheme's stationary limit, 1/27 (β = 2).
+pub fn ternary_limit_gamma() -> Ratio {
+    // γ(β) = −1/(3(1 − β²)(1 + β)) at β = 2, in exact arithmetic.
+    let b = Ratio::int(2);
+    let one = Ratio::ONE;
+    let den = Ratio::int(3)
+        .mul(one.sub(b.mul(b).expect("small")).expect("small"))
+        .and_then(|x| x.mul(one.add(b)?))
+        .expect("small");
+    Ratio::int(-1).div(den).expect("nonzero")
+}
+
+/// The ternary scheme from β0: the stationary limit (γ = 1/27, exact) and each
+/// of the first `levels` level masks (f64: γ_k is irrational in general).
+#[derive(Debug, Clone)]
+pub struct TernaryAnalysis {
+    /// β0.
+    pub beta0: f64,
+    /// The stationary limit mask, which the level masks approach.
+    pub limit: MaskAnalysis,
+    /// `(β_{k+1}, γ_{k+1}, analysis of the step-k mask)` for `k = 0..levels`.
+    pub levels: Vec<(f64, f64, MaskAnalysis)>,
+}
+
+/// Analyses the ternary scheme's limit and level masks; the time budget is
+/// split evenly between the `levels + 1` masks.
+pub fn analyze_ternary(beta0: f64, levels: usize, limits: &Limits) -> crate::Result<TernaryAnalysis> {
+    scheme::check_beta0(beta0)?;
+    let each = limits.share(1.0 / (levels + 1) as f64);
+    let g = ternary_limit_gamma();
+    let exact = symbol::ternary_mask_exact(g).expect("1/27 is small");
+    let limit = analyze_mask(&scheme::ternary_mask(g.to_f64()), Some(&exact), &each);
+    let lv = scheme::ternary_levels(beta0, levels)
+        .into_iter()
+        .map(|p| {
+            let m = scheme::ternary_mask(p.gamma);
+            (p.beta, p.gamma, analyze_mask(&m, None, &each))
+        })
+        .collect();
+    Ok(TernaryAnalysis {
+        beta0,
+        limit,
+        levels: lv,
+    })
+}

@@ -1,0 +1,558 @@
+//! Rendering: a readable table, or JSON with stable keys.
+//!
+//! ## JSON keys of one univariate mask (top level for `subdiv analyze`)
+//!
+//! | key | type | meaning |
+//! |---|---|---|
+//! | `scheme` | string | what was analysed |
+//! | `arity` | int | r |
+//! | `mask` | `{lo, coeffs, rational}` | exponent of `coeffs[0]`, the f64 coefficients, and the exact rationals as `"p/q"` strings (or `null`) |
+//! | `exact` | bool | the algebraic facts were computed in exact rational arithmetic |
+//! | `sum_rules` | bool | every phase sums to 1 |
+//! | `phase_sums` | [float] | the phase sums |
+//! | `sigma_factors` | int | N, the number of factors `1 + z + … + z^{r−1}` |
+//! | `generation_degree` | int | N − 1 (−1: nothing generated) |
+//! | `reproduction_degree` | int | largest d with Π_d reproduced (−1: none) |
+//! | `tau` | float | the parameter shift τ = a'(1)/a(1) |
+//! | `tau_exact` | string or null | τ as `"p/q"` |
+//! | `continuity` | object | `k` (largest k with C^k proved, or null), `L` (the power that proved it), `method`, `tests`: per k `{k, proved, L, norm, norm_L, exact, L_max, hopeless_rho}` |
+//! | `holder` | object | `lower`, `upper` (null: not computed or, for `upper`, +∞), `L` (largest product length searched), `lower_L` / `upper_L` (the lengths that gave the bounds), `lower_L_max` / `upper_L_max`, `lower_exact`, `upper_word`, `matrix_order`, `factors`, `lower_method`, `upper_method`, `history`: `[{L, lower, upper}]` |
+//!
+//! A bivariate mask has `sum_rules`, `phase_sums`, `separable`, and for
+//! separable masks `factors: [axis0, axis1]` (each as above) and, at the top
+//! level, the tensor-product summary: `generation_degree`,
+//! `reproduction_degree` (minimum of the factors), `tau: [τ1, τ2]`,
+//! `continuity: {k, L}` and `holder: {lower, upper, L}` (minima; L maxima).
+//!
+//! The ternary scheme reports its stationary limit at the top level (key
+//! `analysed_mask`) and adds `ternary` (per level `n, beta, gamma, lambda,
+//! nu, positivity_gamma_ok, convexity_gamma_ok, mask`; the limits
+//! `lambda_limit(_exact)`, `nu_limit(_exact)`; the β0 ranges), and with
+//! `--input`, `data` (`len, positive, P, monotone, Q, convex, R`),
+//! `guarantees` (per property) and `empirical` (per level). A sweep has
+//! `sweep: {m, n, range, points: [{mu, mu_exact, …mask keys}], intervals: [{k, proved,
+//! holder_above, holder_below}]}`.
+//!
+//! Non-finite floats are written as `null`.
+
+use super::holder::HolderBounds;
+use super::shape::{Check, DataShape, Guarantee, LevelCheck, TernaryShape};
+use super::smoothness::Continuity;
+use super::sweep::Sweep;
+use super::{Mask2Analysis, MaskAnalysis, TernaryAnalysis};
+use serde_json::{json, Map, Value};
+use std::fmt::Write;
+
+/// Method statement for the continuity test.
+pub const CONTINUITY_METHOD: &str =
+    "difference-scheme test: C^k when ‖S_{d_k}^L‖∞ < 1 for d_k = r^k a/σ^{k+1} (exact rationals, or f64 with a rigorous rounding bound)";
+/// Method statement for the Hölder lower bound.
+pub const LOWER_METHOD: &str = "−log_r ‖S_b^L‖∞^{1/L}, a = σ^N b: norm of the L-fold product (best over lengths ≤ L)";
+/// Method statement for the Hölder upper bound.
+pub const UPPER_METHOD: &str =
+    "−log_r max ρ(T_w)^{1/L}: spectral radii of all products of L transition matrices of b (best over lengths ≤ L)";
+
+fn fnum(x: f64) -> Value {
+    if x.is_finite() {
+        json!(x)
+    } else {
+        Value::Null
+    }
+}
+
+fn onum(x: Option<f64>) -> Value {
+    x.map_or(Value::Null, fnum)
+}
+
+fn continuity_json(c: &Continuity) -> Value {
+    json!({
+        "k": c.k,
+        "L": c.l,
+        "method": CONTINUITY_METHOD,
+        "tests": c.tests.iter().map(|t| json!({
+            "k": t.k,
+            "proved": t.proved,
+            "L": t.l,
+            "norm": fnum(t.norm),
+            "norm_L": t.norm_l,
+            "exact": t.exact,
+            "L_max": t.l_max,
+            "hopeless_rho": onum(t.hopeless),
+        })).collect::<Vec<_>>(),
+    })
+}
+
+fn holder_json(h: &HolderBounds) -> Value {
+    json!({
+        "lower": onum(h.lower),
+        "upper": onum(h.upper),
+        "L": h.lower_l_max.max(h.upper_l_max),
+        "lower_L": h.lower_l,
+        "lower_L_max": h.lower_l_max,
+        "lower_exact": h.lower_exact,
+        "upper_L": h.upper_l,
+        "upper_L_max": h.upper_l_max,
+        "upper_word": h.upper_word,
+        "matrix_order": h.matrix_order,
+        "factors": h.factors,
+        "lower_method": LOWER_METHOD,
+        "upper_method": UPPER_METHOD,
+        "history": h.history.iter().map(|s| json!({"L": s.l, "lower": onum(s.lower), "upper": onum(s.upper)})).collect::<Vec<_>>(),
+    })
+}
+
+/// The JSON object of one univariate mask (keys in the module docs).
+pub fn mask_json(a: &MaskAnalysis) -> Map<String, Value> {
+    let f = &a.facts;
+    let rational = a
+        .exact_mask
+        .as_ref()
+        .map(|e| e.coeffs.iter().map(|c| c.to_string()).collect::<Vec<_>>());
+    let v = json!({
+        "arity": f.arity,
+        "mask": {"lo": a.mask.lo, "coeffs": a.mask.coeffs.iter().map(|&c| fnum(c)).collect::<Vec<_>>(), "rational": rational},
+        "exact": f.exact,
+        "sum_rules": f.sum_rules,
+        "phase_sums": f.phase_sums.iter().map(|&c| fnum(c)).collect::<Vec<_>>(),
+        "sigma_factors": f.sigma_factors,
+        "generation_degree": f.generation_degree,
+        "reproduction_degree": f.reproduction_degree,
+        "tau": fnum(f.tau),
+        "tau_exact": f.tau_exact.map(|t| t.to_string()),
+        "continuity": continuity_json(&a.continuity),
+        "holder": holder_json(&a.holder),
+    });
+    match v {
+        Value::Object(m) => m,
+        _ => unreachable!("json! object"),
+    }
+}
+
+/// The JSON object of a bivariate mask.
+pub fn mask2_json(a: &Mask2Analysis) -> Map<String, Value> {
+    let mut m = Map::new();
+    m.insert("arity".into(), json!(a.mask.arity));
+    m.insert("mask".into(), json!({"lo": a.mask.lo, "rows": a.mask.rows, "cols": a.mask.cols, "coeffs": a.mask.coeffs.iter().map(|&c| fnum(c)).collect::<Vec<_>>()}));
+    m.insert("sum_rules".into(), json!(a.sum_rules));
+    m.insert("phase_sums".into(), json!(a.phase_sums.iter().map(|&c| fnum(c)).collect::<Vec<_>>()));
+    m.insert("separable".into(), json!(a.separable));
+    if let Some(fs) = &a.factors {
+        let [u, v] = &**fs;
+        m.insert("factors".into(), json!([mask_json(u), mask_json(v)]));
+        let s = tensor_summary(u, v);
+        m.insert("generation_degree".into(), json!(s.generation));
+        m.insert("reproduction_degree".into(), json!(s.reproduction));
+        m.insert("tau".into(), json!([fnum(u.facts.tau), fnum(v.facts.tau)]));
+        m.insert("continuity".into(), json!({"k": s.k, "L": s.k_l}));
+        m.insert("holder".into(), json!({"lower": onum(s.lower), "upper": onum(s.upper), "L": s.l}));
+    }
+    m
+}
+
+struct Tensor {
+    generation: i64,
+    reproduction: i64,
+    k: Option<usize>,
+    k_l: Option<usize>,
+    lower: Option<f64>,
+    upper: Option<f64>,
+    l: usize,
+}
+
+fn tensor_summary(u: &MaskAnalysis, v: &MaskAnalysis) -> Tensor {
+    let both = |x: Option<usize>, y: Option<usize>| x.zip(y);
+    let k = both(u.continuity.k, v.continuity.k).map(|(a, b)| a.min(b));
+    Tensor {
+        generation: u.facts.generation_degree.min(v.facts.generation_degree),
+        reproduction: u.facts.reproduction_degree.min(v.facts.reproduction_degree),
+        k,
+        k_l: k.and_then(|_| both(u.continuity.l, v.continuity.l).map(|(a, b)| a.max(b))),
+        lower: u.holder.lower.zip(v.holder.lower).map(|(a, b)| a.min(b)),
+        upper: u.holder.upper.zip(v.holder.upper).map(|(a, b)| a.min(b)),
+        l: [&u.holder, &v.holder]
+            .iter()
+            .map(|h| h.lower_l_max.max(h.upper_l_max))
+            .max()
+            .unwrap_or(0),
+    }
+}
+
+fn check_json(c: &Option<Check>) -> Value {
+    c.map_or(Value::Null, |c| {
+        json!({"held": c.held, "worst_index": c.worst_index, "worst_value": fnum(c.worst_value)})
+    })
+}
+
+/// The JSON object of a data sequence's shape.
+pub fn data_json(d: &DataShape) -> Value {
+    json!({"len": d.len, "positive": d.positive, "P": onum(d.p), "monotone": d.monotone, "Q": onum(d.q), "convex": d.convex, "R": onum(d.r)})
+}
+
+/// The JSON list of guarantees.
+pub fn guarantees_json(g: &[Guarantee]) -> Value {
+    Value::Array(
+        g.iter()
+            .map(|g| {
+                json!({"property": g.property, "applies": g.applies, "value": onum(g.value),
+                "in_paper_range": g.in_paper_range, "condition_levels": g.condition_levels,
+                "guaranteed_levels": g.guaranteed_levels, "limit_condition": g.limit_condition,
+                "limit_guaranteed": g.limit_guaranteed})
+            })
+            .collect(),
+    )
+}
+
+/// The JSON of an empirical check.
+pub fn empirical_json(levels: &[LevelCheck]) -> Value {
+    json!({
+        "boundary": "trim",
+        "levels": levels.iter().map(|l| json!({
+            "level": l.level, "points": l.points,
+            "positivity": check_json(&l.positivity), "monotonicity": check_json(&l.monotonicity),
+            "convexity": check_json(&l.convexity), "x_increasing": check_json(&l.x_increasing),
+            "P": onum(l.shape.p), "Q": onum(l.shape.q), "R": onum(l.shape.r),
+        })).collect::<Vec<_>>(),
+    })
+}
+
+/// The `ternary` JSON object: levels (merged with their mask analyses) and limits.
+pub fn ternary_json(s: &TernaryShape, t: Option<&TernaryAnalysis>) -> Value {
+    let levels: Vec<Value> = s
+        .levels
+        .iter()
+        .enumerate()
+        .map(|(i, lv)| {
+            let mask = t.and_then(|t| t.levels.get(i)).map(|(_, _, a)| Value::Object(mask_json(a)));
+            json!({"n": lv.n, "beta": fnum(lv.beta), "gamma": fnum(lv.gamma), "lambda": fnum(lv.lambda),
+                "nu": onum(lv.nu), "positivity_gamma_ok": lv.positivity_gamma_ok,
+                "convexity_gamma_ok": lv.convexity_gamma_ok, "mask": mask})
+        })
+        .collect();
+    json!({
+        "beta0": s.beta0,
+        "levels": levels,
+        "lambda_limit": s.lambda_limit.to_f64(),
+        "lambda_limit_exact": s.lambda_limit.to_string(),
+        "nu_limit": s.nu_limit.to_f64(),
+        "nu_limit_exact": s.nu_limit.to_string(),
+        "monotonicity_bound": super::shape::MONOTONICITY_BOUND,
+        "positivity_beta0_range": [s.positivity_range.0, s.positivity_range.1],
+        "convexity_beta0_range": [s.convexity_range.0, s.convexity_range.1],
+        "beta0_in_positivity_range": s.in_positivity_range(),
+        "beta0_in_convexity_range": s.in_convexity_range(),
+    })
+}
+
+/// The `sweep` JSON object.
+pub fn sweep_json(s: &Sweep) -> Value {
+    let iv = |v: &[(f64, f64)]| v.iter().map(|(a, b)| json!([a, b])).collect::<Vec<_>>();
+    json!({
+        "m": s.m, "n": s.n,
+        "range": [s.range.0.to_string(), s.range.1.to_string(), s.range.2.to_string()],
+        "points": s.points.iter().map(|p| {
+            let mut m = mask_json(&p.analysis);
+            m.insert("mu".into(), fnum(p.mu));
+            m.insert("mu_exact".into(), json!(p.mu_exact.map(|e| e.to_string())));
+            Value::Object(m)
+        }).collect::<Vec<_>>(),
+        "intervals": s.by_k.iter().map(|k| json!({"k": k.k, "proved": iv(&k.proved),
+            "holder_above": iv(&k.holder_above), "holder_below": iv(&k.holder_below)})).collect::<Vec<_>>(),
+    })
+}
+
+// ---------------------------------------------------------------- tables
+
+fn opt(x: Option<f64>, prec: usize) -> String {
+    match x {
+        Some(v) if v.is_finite() => format!("{:.prec$}", v + 0.0),
+        Some(v) if v > 0.0 => "+inf".into(),
+        Some(_) => "-inf".into(),
+        None => "-".into(),
+    }
+}
+
+/// A readable multi-line description of one univariate mask's analysis.
+pub fn mask_table(title: &str, a: &MaskAnalysis) -> String {
+    let f = &a.facts;
+    let r = f.arity;
+    let sigma = if r == 2 { "(1+z)".to_string() } else { format!("(1+z+…+z^{})", r - 1) };
+    let mut s = String::new();
+    let _ = writeln!(s, "{title}");
+    let mut shown: Vec<String> = match &a.exact_mask {
+        Some(e) => e.coeffs.iter().map(|c| c.to_string()).collect(),
+        None => a.mask.coeffs.iter().map(|c| format!("{c}")).collect(),
+    };
+    if shown.len() > 12 {
+        let more = shown.len() - 12;
+        shown.truncate(12);
+        shown.push(format!("… {more} more (all in --json)"));
+    }
+    let coeffs = shown.join(", ");
+    let _ = writeln!(
+        s,
+        "  mask          arity {r}, exponents {}..={}, {} ({})",
+        a.mask.lo,
+        a.mask.hi(),
+        if a.exact_mask.is_some() { "exact rationals" } else { "f64" },
+        coeffs
+    );
+    let sums = f.phase_sums.iter().map(|x| format!("{x}")).collect::<Vec<_>>().join(", ");
+    let _ = writeln!(s, "  sum rules     {} (phase sums {sums})", if f.sum_rules { "yes" } else { "NO" });
+    let _ = writeln!(
+        s,
+        "  generation    degree {} ({} factor{} {sigma}){}",
+        f.generation_degree,
+        f.sigma_factors,
+        if f.sigma_factors == 1 { "" } else { "s" },
+        if f.exact { ", exact" } else { ", f64 within 1e-9" }
+    );
+    let tau = f.tau_exact.map_or(format!("{}", f.tau), |t| t.to_string());
+    let _ = writeln!(s, "  reproduction  degree {}, τ = {tau}", f.reproduction_degree);
+    s.push_str(&continuity_table(&a.continuity));
+    s.push_str(&holder_table(&a.holder, r));
+    s
+}
+
+fn continuity_table(c: &Continuity) -> String {
+    let mut s = String::new();
+    let head = match (c.k, c.l) {
+        (Some(k), Some(l)) => format!("C^{k} proved (L = {l})"),
+        _ => "C^0 not proved".to_string(),
+    };
+    let _ = writeln!(s, "  continuity    {head}   [difference-scheme test]");
+    for t in &c.tests {
+        let how = if t.exact { "exact" } else { "f64 bound" };
+        if t.proved {
+            let _ = writeln!(
+                s,
+                "                C^{}: ‖S_d{}^L‖∞ = {:.6} < 1 at L = {} ({how})",
+                t.k,
+                t.k,
+                t.norm,
+                t.l.unwrap_or(0)
+            );
+        } else {
+            let why = t
+                .hopeless
+                .map_or(String::new(), |rho| format!("; a transition matrix has ρ = {rho:.6} ≥ 1, so no L can prove it"));
+            let _ = writeln!(
+                s,
+                "                C^{}: not proved, smallest norm {:.6} at L = {} ({how}), tried L ≤ {}{why}",
+                t.k, t.norm, t.norm_l, t.l_max
+            );
+        }
+    }
+    s
+}
+
+fn holder_table(h: &HolderBounds, r: usize) -> String {
+    let mut s = String::new();
+    let _ = writeln!(s, "  Hölder        {} ≤ s ≤ {}", opt(h.lower, 6), opt(h.upper, 6));
+    if let Some(l) = h.lower_l {
+        let _ = writeln!(
+            s,
+            "                lower: −log_{r} ‖S_b^L‖∞^(1/L) at L = {l} ({}; norms computed to L = {})",
+            if h.lower_exact { "exact norm" } else { "f64 norm bound" },
+            h.lower_l_max
+        );
+    }
+    if let Some(l) = h.upper_l {
+        let w = h.upper_word.iter().map(|e| e.to_string()).collect::<String>();
+        let _ = writeln!(
+            s,
+            "                upper: −log_{r} ρ(T_w)^(1/L) for w = {w} (L = {l}; all products searched to L = {}, matrices {}×{})",
+            h.upper_l_max, h.matrix_order, h.matrix_order
+        );
+    }
+    s
+}
+
+/// A readable description of a bivariate mask's analysis.
+pub fn mask2_table(title: &str, a: &Mask2Analysis) -> String {
+    let mut s = String::new();
+    let _ = writeln!(s, "{title}");
+    let _ = writeln!(
+        s,
+        "  mask          arity {}, {}×{} from exponents ({}, {})",
+        a.mask.arity, a.mask.rows, a.mask.cols, a.mask.lo[0], a.mask.lo[1]
+    );
+    let _ = writeln!(s, "  sum rules     {} (phase-pair sums within 1e-9 of 1)", if a.sum_rules { "yes" } else { "NO" });
+    let _ = writeln!(s, "  separable     {}", if a.separable { "yes (rank 1)" } else { "no" });
+    match &a.factors {
+        Some(fs) => {
+            let t = tensor_summary(&fs[0], &fs[1]);
+            let _ = writeln!(
+                s,
+                "  tensor        generation {}, reproduction {}, C^{} (L = {}), Hölder {} ≤ s ≤ {} (L ≤ {})",
+                t.generation,
+                t.reproduction,
+                t.k.map_or("-".into(), |k| k.to_string()),
+                t.k_l.map_or("-".into(), |l| l.to_string()),
+                opt(t.lower, 6),
+                opt(t.upper, 6),
+                t.l
+            );
+            s.push_str(&mask_table("factor along axis 0 (z1)", &fs[0]));
+            s.push_str(&mask_table("factor along axis 1 (z2)", &fs[1]));
+        }
+        None => {
+            let _ = writeln!(s, "  (smoothness of non-separable 2D masks is not analysed)");
+        }
+    }
+    s
+}
+
+/// The ternary parameter table.
+pub fn ternary_table(sh: &TernaryShape) -> String {
+    let mut s = String::new();
+    let _ = writeln!(s, "ternary 4-point non-stationary scheme, β0 = {}", sh.beta0);
+    let _ = writeln!(s, "  n  β_(n+1)     γ_(n+1)      λ_n          ν_n          γ∈(1/90,1/27]  γ∈[3/90,1/27]");
+    for lv in &sh.levels {
+        let _ = writeln!(
+            s,
+            "  {:<2} {:<11.6} {:<12.7} {:<12.6} {:<12} {:<14} {}",
+            lv.n,
+            lv.beta,
+            lv.gamma,
+            lv.lambda,
+            opt(lv.nu, 6),
+            lv.positivity_gamma_ok,
+            lv.convexity_gamma_ok
+        );
+    }
+    let _ = writeln!(
+        s,
+        "  limits: λ → {} = {:.6}, ν → {} = {:.6} (exact, at γ = 1/27); monotonicity bound 9/2 at every level",
+        sh.lambda_limit,
+        sh.lambda_limit.to_f64(),
+        sh.nu_limit,
+        sh.nu_limit.to_f64()
+    );
+    let _ = writeln!(
+        s,
+        "  β0 ranges of paper 002: positivity/monotonicity [2, {:.5}) — β0 {}; convexity [2, {:.5}] — β0 {}",
+        sh.positivity_range.1,
+        if sh.in_positivity_range() { "inside" } else { "OUTSIDE" },
+        sh.convexity_range.1,
+        if sh.in_convexity_range() { "inside" } else { "OUTSIDE" }
+    );
+    s
+}
+
+/// The data, guarantees and empirical tables.
+pub fn shape_table(d: &DataShape, g: Option<&[Guarantee]>, e: &[LevelCheck]) -> String {
+    let mut s = String::new();
+    let dir = |x: i8, pos: &str, neg: &str| match x {
+        1 => pos.to_string(),
+        -1 => neg.to_string(),
+        _ => "no".to_string(),
+    };
+    let _ = writeln!(
+        s,
+        "data: {} values; positive {} (P = {}); monotone {} (Q = {}); convex {} (R = {})",
+        d.len,
+        if d.positive { "yes" } else { "no" },
+        opt(d.p, 5),
+        dir(d.monotone, "increasing", "decreasing"),
+        opt(d.q, 5),
+        dir(d.convex, "convex", "concave"),
+        opt(d.r, 5)
+    );
+    if let Some(g) = g {
+        let _ = writeln!(s, "sufficient conditions of paper 002 (step n uses λ_n / ν_n; levels count refinements):");
+        for x in g {
+            if !x.applies {
+                let _ = writeln!(s, "  {:<13} data do not have it", x.property);
+                continue;
+            }
+            let _ = writeln!(
+                s,
+                "  {:<13} value {}: condition holds for levels 1..={}; guaranteed for {} level(s){}; limit condition {}, limit {}",
+                x.property,
+                opt(x.value, 5),
+                x.condition_levels,
+                x.guaranteed_levels,
+                if x.in_paper_range { "" } else { " (β0 outside the paper's range: not established)" },
+                x.limit_condition,
+                if x.limit_guaranteed { "guaranteed" } else { "not guaranteed" }
+            );
+        }
+    }
+    let _ = writeln!(s, "empirical check after refining (trim boundary, f64 reference):");
+    let _ = writeln!(s, "  level points  positivity            monotonicity          convexity             x increasing");
+    let c = |c: &Option<Check>| match c {
+        None => "-".to_string(),
+        Some(c) if c.held => "held".to_string(),
+        Some(c) => format!("FAILS at {} ({:.3e})", c.worst_index, c.worst_value),
+    };
+    for l in e {
+        let _ = writeln!(
+            s,
+            "  {:<5} {:<7} {:<21} {:<21} {:<21} {}",
+            l.level,
+            l.points,
+            c(&l.positivity),
+            c(&l.monotonicity),
+            c(&l.convexity),
+            c(&l.x_increasing)
+        );
+    }
+    s
+}
+
+/// The sweep table.
+pub fn sweep_table(sw: &Sweep) -> String {
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "μ sweep of binary P({}, {}, μ), μ = {}:{}:{} ({} points)",
+        sw.m,
+        sw.n,
+        sw.range.0,
+        sw.range.1,
+        sw.range.2,
+        sw.points.len()
+    );
+    let _ = writeln!(s, "  μ             gen rep  C^k (L)   Hölder lower (L)     upper (L)");
+    for p in &sw.points {
+        let a = &p.analysis;
+        let mu = p.mu_exact.map_or(format!("{}", p.mu), |e| e.to_string());
+        let ck = match (a.continuity.k, a.continuity.l) {
+            (Some(k), Some(l)) => format!("C^{k} ({l})"),
+            _ => "-".into(),
+        };
+        let _ = writeln!(
+            s,
+            "  {:<13} {:<3} {:<4} {:<9} {:<9} ({:<2})         {:<9} ({})",
+            mu,
+            a.facts.generation_degree,
+            a.facts.reproduction_degree,
+            ck,
+            opt(a.holder.lower, 5),
+            a.holder.lower_l.map_or("-".into(), |l| l.to_string()),
+            opt(a.holder.upper, 5),
+            a.holder.upper_l.map_or("-".into(), |l| l.to_string())
+        );
+    }
+    let iv = |v: &[(f64, f64)]| {
+        if v.is_empty() {
+            "none".to_string()
+        } else {
+            v.iter().map(|(a, b)| format!("[{a}, {b}]")).collect::<Vec<_>>().join(" ∪ ")
+        }
+    };
+    let _ = writeln!(s, "intervals of grid points:");
+    for k in &sw.by_k {
+        let _ = writeln!(
+            s,
+            "  C^{}: proved on {}; Hölder lower > {} on {}; Hölder upper < {} on {}",
+            k.k,
+            iv(&k.proved),
+            k.k,
+            iv(&k.holder_above),
+            k.k,
+            iv(&k.holder_below)
+        );
+    }
+    s
+}

@@ -1,0 +1,414 @@
+//! Shape preservation: the sufficient conditions of paper 002 for the ternary
+//! non-stationary scheme (SPEC §4), and an empirical check of refined data for
+//! any scheme.
+//!
+//! ## Indexing of the conditions
+//! The step from level n to n+1 uses `γ_{n+1}`, and `λ_n`, `ν_n` are formed
+//! from that same `γ_{n+1}` (paper 002's Tables 1–2 list `λ_n`, `ν_n` under
+//! "first level" for n = 0: `P^0 < λ_0` is the condition for the first
+//! iteration). The paper's induction keeps `P^k < λ` at every level, so data
+//! with `P^0 < min_{j≤n} λ_j` are guaranteed positive through level n+1 (the
+//! paper argues that `λ_j` decreases, so the minimum is `λ_n`; the code takes
+//! the minimum and does not rely on that). Likewise convexity with `ν`, and
+//! monotonicity with the constant 9/2 at every level.
+//!
+//! The lemmas assume `γ_{n+1} ∈ (1/90, 1/27]` (positivity, monotonicity) or
+//! `γ_{n+1} ∈ [3/90, 1/27]` (convexity); the paper turns these into ranges of
+//! β0, which [`beta0_range`] recomputes. A guarantee is reported only when
+//! the γ of every level involved lies in its range; for β0 outside the
+//! paper's range the conditions are still evaluated and reported, marked as
+//! not established.
+//!
+//! ## Empirical check
+//! [`empirical`] refines the data with [`crate::reference`] (trim boundary,
+//! so no ghost points enter) and checks, at each level, the properties the
+//! input has: `f_i > 0`, strict monotonicity of `D_i = f_{i+1} − f_i`, strict
+//! convexity of `d_i = f_{i−1} − 2f_i + f_{i+1}` (or their mirror images for
+//! decreasing / concave data), reporting the worst index of each level's
+//! array when one fails. For 2-component data (x, y) the properties are those
+//! of y, and x is checked to stay strictly increasing (the curve stays a graph).
+
+use super::rational::Ratio;
+use crate::data::Curve;
+use crate::error::Result;
+use crate::scheme::{self, Scheme};
+use crate::Boundary;
+
+/// The monotonicity bound 9/2 of paper 002, Lemma 4.2 (the same at every level).
+pub const MONOTONICITY_BOUND: f64 = 4.5;
+
+/// `λ(γ) = min{(−90γ + 43)/(90γ + 1), (90γ + 17)/(90γ − 1)}` (SPEC §4).
+pub fn lambda(g: f64) -> f64 {
+    let a = (-90.0 * g + 43.0) / (90.0 * g + 1.0);
+    let b = (90.0 * g + 17.0) / (90.0 * g - 1.0);
+    a.min(b)
+}
+
+/// `ν(γ) = (21 − 270γ + sqrt(15(31 − 852γ + 540γ²)))/(4(90γ − 1))`; `None`
+/// where the root is imaginary or the denominator vanishes.
+pub fn nu(g: f64) -> Option<f64> {
+    let disc = 15.0 * (31.0 - 852.0 * g + 540.0 * g * g);
+    let den = 4.0 * (90.0 * g - 1.0);
+    (disc >= 0.0 && den != 0.0).then(|| (21.0 - 270.0 * g + disc.sqrt()) / den)
+}
+
+/// `λ(γ)` exactly, for rational γ.
+pub fn lambda_exact(g: Ratio) -> Option<Ratio> {
+    let n90 = Ratio::int(90).mul(g)?;
+    let a = Ratio::int(43).sub(n90)?.div(n90.add(Ratio::ONE)?)?;
+    let b = n90.add(Ratio::int(17))?.div(n90.sub(Ratio::ONE)?)?;
+    Some(a.min(b))
+}
+
+/// `ν(γ)` exactly, when γ is rational and the square root is too.
+pub fn nu_exact(g: Ratio) -> Option<Ratio> {
+    let i = Ratio::int;
+    let disc = i(15).mul(i(31).sub(i(852).mul(g)?)?.add(i(540).mul(g)?.mul(g)?)?)?;
+    let num = i(21).sub(i(270).mul(g)?)?.add(disc.sqrt_exact()?)?;
+    num.div(i(4).mul(i(90).mul(g)?.sub(Ratio::ONE)?)?)
+}
+
+/// The β0 interval in which every `γ_k` stays in `[1/27, γ_max]` — i.e.
+/// `β0 ∈ [2, b]` with `γ_1(b) = γ_max`, found by bisection on the decreasing
+/// map β ↦ γ(β) for β > 2.
+pub fn beta0_range(gamma_max: f64) -> (f64, f64) {
+    let gamma = |b: f64| 1.0 / (3.0 * (b * b - 1.0) * (1.0 + b));
+    let (mut lo, mut hi) = (2.0f64, 1e3f64);
+    for _ in 0..200 {
+        let mid = 0.5 * (lo + hi);
+        if gamma(mid) > gamma_max {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    let b = 0.5 * (lo + hi);
+    (2.0, b * b - 2.0)
+}
+
+/// The γ range of the positivity and monotonicity lemmas: `(1/90, 1/27]`.
+pub fn gamma_ok_positivity(g: f64) -> bool {
+    g > 1.0 / 90.0 && g <= 1.0 / 27.0 + 1e-15
+}
+
+/// The γ range of the convexity lemma: `[3/90, 1/27]`.
+pub fn gamma_ok_convexity(g: f64) -> bool {
+    g >= 3.0 / 90.0 - 1e-15 && g <= 1.0 / 27.0 + 1e-15
+}
+
+/// The parameters of step n (level n → n+1).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ShapeLevel {
+    /// n.
+    pub n: usize,
+    /// β_{n+1}.
+    pub beta: f64,
+    /// γ_{n+1}.
+    pub gamma: f64,
+    /// λ_n.
+    pub lambda: f64,
+    /// ν_n (`None` where undefined).
+    pub nu: Option<f64>,
+    /// γ_{n+1} ∈ (1/90, 1/27].
+    pub positivity_gamma_ok: bool,
+    /// γ_{n+1} ∈ [3/90, 1/27].
+    pub convexity_gamma_ok: bool,
+}
+
+/// The shape parameters of the ternary scheme from β0.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TernaryShape {
+    /// β0.
+    pub beta0: f64,
+    /// Steps n = 0..levels.
+    pub levels: Vec<ShapeLevel>,
+    /// lim λ_n, exactly (λ at γ = 1/27).
+    pub lambda_limit: Ratio,
+    /// lim ν_n, exactly (ν at γ = 1/27).
+    pub nu_limit: Ratio,
+    /// The β0 range of the positivity/monotonicity results, `[2, b)`.
+    pub positivity_range: (f64, f64),
+    /// The β0 range of the convexity results, `[2, b]`.
+    pub convexity_range: (f64, f64),
+}
+
+impl TernaryShape {
+    /// β0 lies in the paper's range for positivity and monotonicity.
+    pub fn in_positivity_range(&self) -> bool {
+        self.beta0 >= self.positivity_range.0 && self.beta0 < self.positivity_range.1
+    }
+
+    /// β0 lies in the paper's range for convexity.
+    pub fn in_convexity_range(&self) -> bool {
+        self.beta0 >= self.convexity_range.0 && self.beta0 <= self.convexity_range.1
+    }
+}
+
+/// β, γ, λ, ν of the first `levels` steps from β0, and their limits.
+pub fn ternary_shape(beta0: f64, levels: usize) -> Result<TernaryShape> {
+    scheme::check_beta0(beta0)?;
+    let levels = scheme::ternary_levels(beta0, levels)
+        .into_iter()
+        .enumerate()
+        .map(|(n, p)| ShapeLevel {
+            n,
+            beta: p.beta,
+            gamma: p.gamma,
+            lambda: lambda(p.gamma),
+            nu: nu(p.gamma),
+            positivity_gamma_ok: gamma_ok_positivity(p.gamma),
+            convexity_gamma_ok: gamma_ok_convexity(p.gamma),
+        })
+        .collect();
+    let g = super::ternary_limit_gamma();
+    Ok(TernaryShape {
+        beta0,
+        levels,
+        lambda_limit: lambda_exact(g).expect("small rationals"),
+        nu_limit: nu_exact(g).expect("the root is rational at γ = 1/27"),
+        positivity_range: beta0_range(1.0 / 90.0),
+        convexity_range: beta0_range(3.0 / 90.0),
+    })
+}
+
+/// Direction of a strict property (`+1`, `−1`) or none (`0`).
+pub type Sign = i8;
+
+/// The shape of one data sequence (SPEC §4).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DataShape {
+    /// Number of values.
+    pub len: usize,
+    /// All values > 0.
+    pub positive: bool,
+    /// `P = max max(p_i, 1/p_i)`, `p_i = f_{i+1}/f_i` (positive data).
+    pub p: Option<f64>,
+    /// +1 strictly increasing, −1 strictly decreasing, 0 neither.
+    pub monotone: Sign,
+    /// `Q = max max(q_i, 1/q_i)`, `q_i = D_{i+1}/D_i` (monotone data; 1 with no ratio).
+    pub q: Option<f64>,
+    /// +1 strictly convex, −1 strictly concave, 0 neither.
+    pub convex: Sign,
+    /// `R = max max(r_i, 1/r_i)`, `r_i = d_{i+1}/d_i` (convex or concave data; 1 with no ratio).
+    pub r: Option<f64>,
+}
+
+fn ratio_max(v: &[f64]) -> f64 {
+    v.windows(2)
+        .map(|w| {
+            let q = w[1] / w[0];
+            q.max(1.0 / q)
+        })
+        .fold(1.0, f64::max)
+}
+
+fn strict_sign(v: &[f64]) -> Sign {
+    if v.is_empty() {
+        0
+    } else if v.iter().all(|&x| x > 0.0) {
+        1
+    } else if v.iter().all(|&x| x < 0.0) {
+        -1
+    } else {
+        0
+    }
+}
+
+fn diffs(f: &[f64]) -> Vec<f64> {
+    f.windows(2).map(|w| w[1] - w[0]).collect()
+}
+
+fn second_diffs(f: &[f64]) -> Vec<f64> {
+    f.windows(3).map(|w| w[0] - 2.0 * w[1] + w[2]).collect()
+}
+
+/// P, Q, R and the strict properties of `f`.
+pub fn data_shape(f: &[f64]) -> DataShape {
+    let positive = !f.is_empty() && f.iter().all(|&x| x > 0.0);
+    let d1 = diffs(f);
+    let d2 = second_diffs(f);
+    let monotone = strict_sign(&d1);
+    let convex = strict_sign(&d2);
+    DataShape {
+        len: f.len(),
+        positive,
+        p: positive.then(|| ratio_max(f)),
+        monotone,
+        q: (monotone != 0).then(|| ratio_max(&d1)),
+        convex,
+        r: (convex != 0).then(|| ratio_max(&d2)),
+    }
+}
+
+/// What the sufficient conditions say for one property.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Guarantee {
+    /// "positivity", "monotonicity" or "convexity".
+    pub property: &'static str,
+    /// Whether the input data have the property at all.
+    pub applies: bool,
+    /// P, Q or R of the data.
+    pub value: Option<f64>,
+    /// β0 lies in the paper's range for this property.
+    pub in_paper_range: bool,
+    /// Number of leading levels (1..=this) for which the condition holds
+    /// (value below the bound, γ in range), whatever β0.
+    pub condition_levels: usize,
+    /// Number of leading levels guaranteed: `condition_levels` when β0 is in
+    /// the paper's range, else 0.
+    pub guaranteed_levels: usize,
+    /// The value is below the limiting bound (61/7, 9/2 or 19/14).
+    pub limit_condition: bool,
+    /// Guaranteed in the limit (limit condition and β0 in range).
+    pub limit_guaranteed: bool,
+}
+
+/// The conditions of paper 002 for data shape `d` under the parameters `s`.
+pub fn guarantees(s: &TernaryShape, d: &DataShape) -> Vec<Guarantee> {
+    let lead = |ok: &dyn Fn(&ShapeLevel, f64) -> bool| -> usize {
+        let mut bound = f64::INFINITY;
+        let mut count = 0;
+        for lv in &s.levels {
+            bound = bound.min(lv.lambda);
+            if !ok(lv, bound) {
+                break;
+            }
+            count += 1;
+        }
+        count
+    };
+    let mut out = Vec::new();
+    let pos_range = s.in_positivity_range();
+    let p = d.p.filter(|_| d.positive);
+    let cl = p.map_or(0, |p| {
+        lead(&|lv: &ShapeLevel, min_lambda: f64| lv.positivity_gamma_ok && p < min_lambda)
+    });
+    let plim = p.is_some_and(|p| p < s.lambda_limit.to_f64());
+    out.push(Guarantee {
+        property: "positivity",
+        applies: d.positive,
+        value: p,
+        in_paper_range: pos_range,
+        condition_levels: cl,
+        guaranteed_levels: if pos_range { cl } else { 0 },
+        limit_condition: plim,
+        limit_guaranteed: plim && pos_range,
+    });
+    let q = d.q.filter(|_| d.monotone != 0);
+    let qok = q.is_some_and(|q| q < MONOTONICITY_BOUND);
+    let cl = if qok {
+        s.levels.iter().take_while(|lv| lv.positivity_gamma_ok).count()
+    } else {
+        0
+    };
+    out.push(Guarantee {
+        property: "monotonicity",
+        applies: d.monotone != 0,
+        value: q,
+        in_paper_range: pos_range,
+        condition_levels: cl,
+        guaranteed_levels: if pos_range { cl } else { 0 },
+        limit_condition: qok,
+        limit_guaranteed: qok && pos_range,
+    });
+    let conv_range = s.in_convexity_range();
+    let r = d.r.filter(|_| d.convex != 0);
+    let mut bound = f64::INFINITY;
+    let mut cl = 0;
+    if let Some(r) = r {
+        for lv in &s.levels {
+            bound = bound.min(lv.nu.unwrap_or(f64::NEG_INFINITY));
+            if !(lv.convexity_gamma_ok && r < bound) {
+                break;
+            }
+            cl += 1;
+        }
+    }
+    let rlim = r.is_some_and(|r| r < s.nu_limit.to_f64());
+    out.push(Guarantee {
+        property: "convexity",
+        applies: d.convex != 0,
+        value: r,
+        in_paper_range: conv_range,
+        condition_levels: cl,
+        guaranteed_levels: if conv_range { cl } else { 0 },
+        limit_condition: rlim,
+        limit_guaranteed: rlim && conv_range,
+    });
+    out
+}
+
+/// The outcome of one property at one level.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Check {
+    /// Whether the property held everywhere.
+    pub held: bool,
+    /// Index (into that level's array of values, differences or second
+    /// differences) of the worst value.
+    pub worst_index: usize,
+    /// The worst value (f, D or d, with its sign).
+    pub worst_value: f64,
+}
+
+/// `held` = every `sign·v_i > 0`; worst = smallest `sign·v_i`.
+fn check(v: &[f64], sign: f64) -> Option<Check> {
+    let (i, &w) = v
+        .iter()
+        .enumerate()
+        .min_by(|a, b| (sign * a.1).total_cmp(&(sign * b.1)))?;
+    Some(Check {
+        held: sign * w > 0.0,
+        worst_index: i,
+        worst_value: w,
+    })
+}
+
+/// The empirical shape of one level.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LevelCheck {
+    /// The level (0 = input).
+    pub level: usize,
+    /// Number of points.
+    pub points: usize,
+    /// Positivity, when the input is positive.
+    pub positivity: Option<Check>,
+    /// Monotonicity (in the input's direction), when the input is monotone.
+    pub monotonicity: Option<Check>,
+    /// Convexity (or concavity), when the input is strictly convex (concave).
+    pub convexity: Option<Check>,
+    /// x stays strictly increasing (2-component data only).
+    pub x_increasing: Option<Check>,
+    /// P, Q, R of this level's values (where defined).
+    pub shape: DataShape,
+}
+
+/// Refines `curve` (1 component: f; 2 components: x, y with properties of y)
+/// by `levels` levels of `scheme` with the trim boundary and checks, at each
+/// level, the strict properties the input has.
+pub fn empirical(curve: &Curve, scheme: &Scheme, levels: usize) -> Result<Vec<LevelCheck>> {
+    let dim = curve.dim;
+    let comp = |c: &Curve, k: usize| -> Vec<f64> { c.data.iter().skip(k).step_by(dim).copied().collect() };
+    let f0 = comp(curve, dim - 1);
+    let s0 = data_shape(&f0);
+    let refined = crate::reference::refine_curve_levels(curve, scheme, levels, Boundary::Trim)?;
+    let all = std::iter::once(curve).chain(refined.iter());
+    Ok(all
+        .enumerate()
+        .map(|(level, c)| {
+            let f = comp(c, dim - 1);
+            LevelCheck {
+                level,
+                points: f.len(),
+                positivity: s0.positive.then(|| check(&f, 1.0)).flatten(),
+                monotonicity: (s0.monotone != 0)
+                    .then(|| check(&diffs(&f), s0.monotone as f64))
+                    .flatten(),
+                convexity: (s0.convex != 0)
+                    .then(|| check(&second_diffs(&f), s0.convex as f64))
+                    .flatten(),
+                x_increasing: (dim == 2).then(|| check(&diffs(&comp(c, 0)), 1.0)).flatten(),
+                shape: data_shape(&f),
+            }
+        })
+        .collect())
+}

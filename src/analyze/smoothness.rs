@@ -1,0 +1,142 @@
+//! C^k smoothness by the difference-scheme test (Dyn 1992; Dyn & Levin 2002).
+//!
+//! With `a(z) = σ_r(z)^N b(z)`, the scheme of k-th divided differences has the
+//! symbol `a_k = r^k a/σ^k`, and its difference scheme the symbol
+//! `d_k = a_k/σ = r^k a/σ^{k+1}` (`k ≤ N − 1`). If `‖S_{d_k}^L‖_∞ < 1` for some
+//! L, the k-th divided differences converge and the scheme is C^k.
+//!
+//! Tests run for `k = 0, 1, …` and stop at the first k not proved: since
+//! `d_k = (σ/r)·d_{k+1}` and multiplying by `σ/r` never raises the norm of a
+//! power, a proof for k+1 at some L gives one for k at the same L, so nothing
+//! is lost. A test is abandoned early when a transition matrix of `d_k` has
+//! spectral radius ≥ 1: then no power can have norm < 1.
+
+use super::holder::transition_matrices;
+use super::norms::PowerNorms;
+use super::rational::Ratio;
+use super::symbol::Factored;
+use super::Clock;
+
+/// The outcome of the test for one k.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ContinuityTest {
+    /// The order k tested (C^k).
+    pub k: usize,
+    /// Whether some power had norm < 1.
+    pub proved: bool,
+    /// The L that proved it.
+    pub l: Option<usize>,
+    /// The norm (upper bound) at that L, or the smallest seen when not proved.
+    pub norm: f64,
+    /// The L of `norm`.
+    pub norm_l: usize,
+    /// Whether `norm` is exact (rational arithmetic) rather than an f64 bound.
+    pub exact: bool,
+    /// The largest L tried.
+    pub l_max: usize,
+    /// `Some(ρ)` when a transition matrix of `d_k` has spectral radius ρ ≥ 1,
+    /// so no L can prove the test.
+    pub hopeless: Option<f64>,
+}
+
+/// The largest k proved, with the L that proved it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Continuity {
+    /// The largest k with C^0 … C^k all proved (`None`: not even C^0).
+    pub k: Option<usize>,
+    /// The L that proved C^k.
+    pub l: Option<usize>,
+    /// Every test run, in order of k.
+    pub tests: Vec<ContinuityTest>,
+}
+
+/// `r^k · q` for a coefficient list (exact when given).
+fn scaled(q: &[f64], qe: Option<&Vec<Ratio>>, r: usize, k: usize) -> (Vec<f64>, Option<Vec<Ratio>>) {
+    let s = (r as f64).powi(k as i32);
+    let f = q.iter().map(|x| x * s).collect();
+    let e = qe.and_then(|v| {
+        let rk = Ratio::int((r as i128).checked_pow(k as u32)?);
+        v.iter().map(|x| x.mul(rk)).collect::<Option<Vec<_>>>()
+    });
+    (f, e)
+}
+
+/// Runs the difference-scheme tests on a factored symbol within `clock`.
+pub fn continuity(f: &Factored, sum_rules: bool, clock: &Clock) -> Continuity {
+    let r = f.arity;
+    let mut tests = Vec::new();
+    let mut best: Option<(usize, usize)> = None;
+    if !sum_rules {
+        return Continuity {
+            k: None,
+            l: None,
+            tests,
+        };
+    }
+    for k in 0..f.factors() {
+        let qe = f.exact.as_ref().map(|v| &v[k + 1]);
+        let (d, de) = scaled(&f.quotients[k + 1], qe, r, k);
+        let t = test_one(k, r, &d, de.as_deref(), clock);
+        let proved = t.proved;
+        if proved {
+            best = Some((k, t.l.expect("proved has L")));
+        }
+        tests.push(t);
+        if !proved {
+            break;
+        }
+    }
+    Continuity {
+        k: best.map(|b| b.0),
+        l: best.map(|b| b.1),
+        tests,
+    }
+}
+
+fn test_one(k: usize, r: usize, d: &[f64], de: Option<&[Ratio]>, clock: &Clock) -> ContinuityTest {
+    let hopeless = transition_matrices(d, r)
+        .iter()
+        .filter_map(|t| t.spectral_radius())
+        .fold(None, |m: Option<f64>, x| Some(m.map_or(x, |m| m.max(x))))
+        .filter(|&rho| rho >= 1.0 - 1e-9);
+    let mut pn = PowerNorms::new(r, d, de);
+    let mut out = ContinuityTest {
+        k,
+        proved: false,
+        l: None,
+        norm: f64::INFINITY,
+        norm_l: 0,
+        exact: false,
+        l_max: 0,
+        hopeless,
+    };
+    let mut last = std::time::Duration::ZERO;
+    loop {
+        let l = pn.l() + 1;
+        if !clock.allows(l, last * r as u32) {
+            break;
+        }
+        let t0 = std::time::Instant::now();
+        let Some(n) = pn.next_norm() else { break };
+        last = t0.elapsed();
+        out.l_max = l;
+        let v = if n.exact { n.value } else { n.upper };
+        if v < out.norm {
+            out.norm = v;
+            out.norm_l = l;
+            out.exact = n.exact;
+        }
+        if n.below_one() {
+            out.proved = true;
+            out.l = Some(l);
+            out.norm = v;
+            out.norm_l = l;
+            out.exact = n.exact;
+            break;
+        }
+        if hopeless.is_some() {
+            break;
+        }
+    }
+    out
+}

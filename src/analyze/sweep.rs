@@ -1,0 +1,178 @@
+//! μ sweeps of the binary family P(m, n, μ).
+//!
+//! The grid `μ_j = LO + j·STEP ≤ HI` is built in exact rational arithmetic
+//! (so `0:0.125:1/64` hits 1/16 exactly), each mask is analysed exactly where
+//! the rationals allow, and for every k the report lists the maximal runs of
+//! grid points where
+//!
+//! - C^k is proved by the difference-scheme test;
+//! - the Hölder lower bound exceeds k (which also implies C^k);
+//! - the Hölder upper bound is below k (so the scheme is not C^k, for stable
+//!   schemes).
+//!
+//! Intervals are closed ranges of grid points: nothing is claimed between or
+//! beyond them.
+
+use super::rational::Ratio;
+use super::symbol::binary_mask_exact;
+use super::{analyze_mask, Limits, MaskAnalysis};
+use crate::error::{Error, Result};
+use crate::scheme;
+
+/// Largest number of grid points in one sweep.
+pub const MAX_SWEEP_POINTS: usize = 100_000;
+
+/// One μ of a sweep.
+#[derive(Debug, Clone)]
+pub struct SweepPoint {
+    /// μ as an exact rational, when it fits in `i128`.
+    pub mu_exact: Option<Ratio>,
+    /// μ as a double.
+    pub mu: f64,
+    /// The analysis of q_{m,n,μ}.
+    pub analysis: MaskAnalysis,
+}
+
+/// The runs of grid points, for one k.
+#[derive(Debug, Clone, PartialEq)]
+pub struct KIntervals {
+    /// The smoothness order k.
+    pub k: usize,
+    /// Runs `[μ_a, μ_b]` where C^k is proved by the difference-scheme test.
+    pub proved: Vec<(f64, f64)>,
+    /// Runs where the Hölder lower bound is > k.
+    pub holder_above: Vec<(f64, f64)>,
+    /// Runs where the Hölder upper bound is < k.
+    pub holder_below: Vec<(f64, f64)>,
+}
+
+/// A whole sweep.
+#[derive(Debug, Clone)]
+pub struct Sweep {
+    /// m.
+    pub m: u32,
+    /// n.
+    pub n: u32,
+    /// `(LO, HI, STEP)` as given.
+    pub range: (Ratio, Ratio, Ratio),
+    /// Every grid point, in order.
+    pub points: Vec<SweepPoint>,
+    /// Intervals for k = 0 ..= the largest k that any bound reaches.
+    pub by_k: Vec<KIntervals>,
+}
+
+/// Parses `LO:HI:STEP` (each a decimal or `p/q`), with `STEP > 0` and `LO ≤ HI`.
+pub fn parse_range(s: &str) -> Result<(Ratio, Ratio, Ratio)> {
+    let bad = |why: &str| Error::param("sweep-mu", s, why.to_string());
+    let parts: Vec<&str> = s.split(':').collect();
+    if parts.len() != 3 {
+        return Err(bad("expected LO:HI:STEP, e.g. 0:0.1:0.005"));
+    }
+    let p = |x: &str| Ratio::parse(x).ok_or_else(|| bad(&format!("\"{x}\" is not a decimal or p/q")));
+    let (lo, hi, step) = (p(parts[0])?, p(parts[1])?, p(parts[2])?);
+    if step <= Ratio::ZERO {
+        return Err(bad("STEP must be positive"));
+    }
+    if lo > hi {
+        return Err(bad("LO must not exceed HI"));
+    }
+    Ok((lo, hi, step))
+}
+
+/// The grid points of a range.
+pub fn grid(lo: Ratio, hi: Ratio, step: Ratio) -> Result<Vec<(Option<Ratio>, f64)>> {
+    let count_f = ((hi.to_f64() - lo.to_f64()) / step.to_f64()).floor() + 1.0;
+    if !(count_f.is_finite() && count_f <= MAX_SWEEP_POINTS as f64) {
+        return Err(Error::param(
+            "sweep-mu",
+            format!("{lo}:{hi}:{step}"),
+            format!("the range has more than {MAX_SWEEP_POINTS} points; use a larger STEP"),
+        ));
+    }
+    let mut out = Vec::new();
+    for j in 0..(count_f as usize + 1) {
+        let e = Ratio::int(j as i128).mul(step).and_then(|x| x.add(lo));
+        let f = lo.to_f64() + j as f64 * step.to_f64();
+        match e {
+            Some(e) if e > hi => break,
+            Some(e) => out.push((Some(e), e.to_f64())),
+            None if f > hi.to_f64() * (1.0 + 1e-12) => break,
+            None => out.push((None, f)),
+        }
+    }
+    Ok(out)
+}
+
+/// Runs the sweep; `limits` apply to each grid point. A progress bar is drawn
+/// on stderr when `progress` is true and stderr is a terminal.
+pub fn sweep_mu(m: u32, n: u32, range: (Ratio, Ratio, Ratio), limits: &Limits, progress: bool) -> Result<Sweep> {
+    scheme::check_binary(m, n, 0.0)?;
+    let pts = grid(range.0, range.1, range.2)?;
+    let bar = if progress {
+        let b = indicatif::ProgressBar::new(pts.len() as u64);
+        if let Ok(style) = indicatif::ProgressStyle::with_template("analyze μ sweep {bar:40} {pos}/{len} [{elapsed} < {eta}]") {
+            b.set_style(style);
+        }
+        b
+    } else {
+        indicatif::ProgressBar::hidden()
+    };
+    let mut points = Vec::with_capacity(pts.len());
+    for (e, mu) in pts {
+        scheme::check_binary(m, n, mu)?;
+        let mask = scheme::binary_mask(m, n, mu);
+        let exact = e.and_then(|e| binary_mask_exact(m, n, e));
+        let analysis = analyze_mask(&mask, exact.as_ref(), limits);
+        points.push(SweepPoint {
+            mu_exact: e,
+            mu,
+            analysis,
+        });
+        bar.inc(1);
+    }
+    bar.finish_and_clear();
+    let by_k = intervals(&points);
+    Ok(Sweep {
+        m,
+        n,
+        range,
+        points,
+        by_k,
+    })
+}
+
+fn runs(points: &[SweepPoint], pred: impl Fn(&MaskAnalysis) -> bool) -> Vec<(f64, f64)> {
+    let mut out: Vec<(f64, f64)> = Vec::new();
+    let mut open: Option<(f64, f64)> = None;
+    for p in points {
+        if pred(&p.analysis) {
+            open = Some(open.map_or((p.mu, p.mu), |(a, _)| (a, p.mu)));
+        } else if let Some(r) = open.take() {
+            out.push(r);
+        }
+    }
+    out.extend(open);
+    out
+}
+
+fn intervals(points: &[SweepPoint]) -> Vec<KIntervals> {
+    let top = points
+        .iter()
+        .map(|p| {
+            let a = &p.analysis;
+            let c = a.continuity.k.map_or(0, |k| k + 1);
+            let h = a.holder.lower.map_or(0.0, |x| x.floor() + 1.0);
+            let u = a.holder.upper.filter(|x| x.is_finite()).map_or(0.0, |x| x.ceil());
+            c.max(h as usize).max(u as usize)
+        })
+        .max()
+        .unwrap_or(0);
+    (0..=top)
+        .map(|k| KIntervals {
+            k,
+            proved: runs(points, |a| a.continuity.k.is_some_and(|c| c >= k)),
+            holder_above: runs(points, |a| a.holder.lower.is_some_and(|s| s > k as f64)),
+            holder_below: runs(points, |a| a.holder.upper.is_some_and(|s| s < k as f64)),
+        })
+        .collect()
+}

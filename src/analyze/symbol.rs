@@ -1,0 +1,392 @@
+//! Algebraic facts read off a univariate symbol `a(z)` of arity `r`.
+//!
+//! - **Sum rules**: every phase sums to 1, i.e. `σ_r(z) = 1 + z + … + z^{r−1}`
+//!   divides `a(z)` and `a(1) = r`.
+//! - **Polynomial generation**: the degree is the number `N` of factors `σ_r`
+//!   in `a` minus one (`(1+z)` for binary, `(1+z+z²)` for ternary masks).
+//! - **Polynomial reproduction** (Conti & Hormann 2011): with the shift
+//!   `τ = a'(1)/a(1)` (`= a'(1)/r`), the scheme reproduces `Π_d` when it
+//!   generates `Π_d` and `D^j a(1) = r·τ(τ−1)…(τ−j+1)` for `j = 0..=d`; fine
+//!   index `i` then sits at coarse parameter `(i − τ)/r`.
+//!
+//! Everything is computed exactly in [`Ratio`] arithmetic when the mask has an
+//! exact rational form ([`ExactMask`]), else in f64 with the relative tolerance
+//! [`crate::mask::SUM_RULE_TOL`] (documented in each result's `exact` flag).
+
+use super::rational::Ratio;
+use crate::mask::{Mask1, SUM_RULE_TOL};
+
+/// A univariate mask with exact rational coefficients.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ExactMask {
+    /// The refinement factor r ≥ 2.
+    pub arity: usize,
+    /// Exponent of `coeffs[0]`.
+    pub lo: i64,
+    /// Coefficients `a_lo ..= a_hi`.
+    pub coeffs: Vec<Ratio>,
+}
+
+/// Largest denominator accepted when reading a double as a rational
+/// ([`Ratio::from_f64_simple`]).
+pub const MAX_RECOVERED_DEN: i128 = 1 << 20;
+
+impl ExactMask {
+    /// The f64 mask with the nearest doubles.
+    pub fn to_mask(&self) -> Mask1 {
+        Mask1 {
+            arity: self.arity,
+            lo: self.lo,
+            coeffs: self.coeffs.iter().map(|c| c.to_f64()).collect(),
+        }
+    }
+
+    /// Reads each coefficient of `m` as the simplest rational that rounds to it
+    /// (denominator ≤ [`MAX_RECOVERED_DEN`]). `None` when some coefficient has
+    /// no such form, or when the rational mask breaks sum rules that the f64
+    /// mask meets (the reading would then change the analysis).
+    pub fn recover(m: &Mask1) -> Option<ExactMask> {
+        let coeffs = m
+            .coeffs
+            .iter()
+            .map(|&c| Ratio::from_f64_simple(c, MAX_RECOVERED_DEN))
+            .collect::<Option<Vec<_>>>()?;
+        let e = ExactMask {
+            arity: m.arity,
+            lo: m.lo,
+            coeffs,
+        };
+        if m.check_sum_rules().is_ok() && e.phase_sums()?.iter().any(|s| *s != Ratio::ONE) {
+            return None;
+        }
+        Some(e)
+    }
+
+    /// The product of two exact masks (arity of `self`).
+    pub fn mul(&self, o: &ExactMask) -> Option<ExactMask> {
+        Some(ExactMask {
+            arity: self.arity,
+            lo: self.lo + o.lo,
+            coeffs: poly_mul_exact(&self.coeffs, &o.coeffs)?,
+        })
+    }
+
+    /// `self^k`.
+    pub fn pow(&self, k: u32) -> Option<ExactMask> {
+        let mut out = ExactMask {
+            arity: self.arity,
+            lo: 0,
+            coeffs: vec![Ratio::ONE],
+        };
+        for _ in 0..k {
+            out = out.mul(self)?;
+        }
+        Some(out)
+    }
+
+    /// Phase sums `Σ_t a_{p + r t}`.
+    pub fn phase_sums(&self) -> Option<Vec<Ratio>> {
+        let r = self.arity as i64;
+        let mut s = vec![Ratio::ZERO; self.arity];
+        for (k, c) in self.coeffs.iter().enumerate() {
+            let p = (self.lo + k as i64).rem_euclid(r) as usize;
+            s[p] = s[p].add(*c)?;
+        }
+        Some(s)
+    }
+}
+
+/// The exact binary mask q_{m,n,μ}(z) = α^m β^n γ_μ of SPEC §2.1.
+pub fn binary_mask_exact(m: u32, n: u32, mu: Ratio) -> Option<ExactMask> {
+    let q = |v: &[(i128, i128)]| -> Option<ExactMask> {
+        Some(ExactMask {
+            arity: 2,
+            lo: 0,
+            coeffs: v
+                .iter()
+                .map(|&(p, d)| Ratio::new(p, d))
+                .collect::<Option<Vec<_>>>()?,
+        })
+    };
+    let alpha = q(&[(1, 2), (1, 2)])?;
+    let beta = alpha.mul(&q(&[(-1, 8), (10, 8), (-1, 8)])?)?;
+    let eight_mu = Ratio::int(8).mul(mu)?;
+    let mid = Ratio::int(2).sub(Ratio::int(16).mul(mu)?)?;
+    let tail = ExactMask {
+        arity: 2,
+        lo: 0,
+        coeffs: vec![eight_mu, mid, eight_mu],
+    };
+    let gamma = alpha.pow(3)?.mul(&tail)?;
+    alpha.pow(m)?.mul(&beta.pow(n)?)?.mul(&gamma)
+}
+
+/// The exact ternary mask of SPEC §2.3 for a rational γ.
+pub fn ternary_mask_exact(gamma: Ratio) -> Option<ExactMask> {
+    let w = |c: i128, s: i128| -> Option<Ratio> {
+        Ratio::int(c)
+            .mul(gamma)?
+            .add(Ratio::int(s))?
+            .div(Ratio::int(60))
+    };
+    let (a0, a1, a2, a3) = (w(-90, -1)?, w(90, 43)?, w(90, 17)?, w(-90, 1)?);
+    let z = Ratio::ZERO;
+    Some(ExactMask {
+        arity: 3,
+        lo: -5,
+        coeffs: vec![a3, a0, z, a2, a1, Ratio::ONE, a1, a2, z, a0, a3],
+    })
+}
+
+pub(crate) fn poly_mul_exact(a: &[Ratio], b: &[Ratio]) -> Option<Vec<Ratio>> {
+    let mut c = vec![Ratio::ZERO; a.len() + b.len() - 1];
+    for (i, x) in a.iter().enumerate() {
+        if x.is_zero() {
+            continue;
+        }
+        for (j, y) in b.iter().enumerate() {
+            c[i + j] = c[i + j].add(x.mul(*y)?)?;
+        }
+    }
+    Some(c)
+}
+
+/// `p/σ_r` by `p(z)(1 − z) = (1 − z^r) q(z)`; `None` if σ_r does not divide `p`.
+fn divide_sigma_exact(p: &[Ratio], r: usize) -> Option<Option<Vec<Ratio>>> {
+    if p.len() < r {
+        return Some(None);
+    }
+    let n = p.len() - 1;
+    let deg_q = n + 1 - r;
+    let w = |k: usize| -> Option<Ratio> {
+        let ck = if k <= n { p[k] } else { Ratio::ZERO };
+        let ck1 = if k >= 1 { p[k - 1] } else { Ratio::ZERO };
+        ck.sub(ck1)
+    };
+    let mut q = vec![Ratio::ZERO; n + 2];
+    for k in 0..=n + 1 {
+        let prev = if k >= r { q[k - r] } else { Ratio::ZERO };
+        q[k] = w(k)?.add(prev)?;
+    }
+    if q[deg_q + 1..].iter().any(|x| !x.is_zero()) {
+        return Some(None);
+    }
+    q.truncate(deg_q + 1);
+    Some(Some(q))
+}
+
+/// `p/σ_r` in f64; `None` when the remainder exceeds `SUM_RULE_TOL·Σ|p|`.
+fn divide_sigma_f64(p: &[f64], r: usize) -> Option<Vec<f64>> {
+    if p.len() < r {
+        return None;
+    }
+    let n = p.len() - 1;
+    let deg_q = n + 1 - r;
+    let scale: f64 = p.iter().map(|x| x.abs()).sum::<f64>().max(f64::MIN_POSITIVE);
+    let mut q = vec![0.0; n + 2];
+    for k in 0..=n + 1 {
+        let ck = if k <= n { p[k] } else { 0.0 };
+        let ck1 = if k >= 1 { p[k - 1] } else { 0.0 };
+        let prev = if k >= r { q[k - r] } else { 0.0 };
+        q[k] = ck - ck1 + prev;
+    }
+    if q[deg_q + 1..].iter().any(|x| x.abs() > SUM_RULE_TOL * scale) {
+        return None;
+    }
+    q.truncate(deg_q + 1);
+    Some(q)
+}
+
+/// A symbol with its factors σ_r divided out: `quotients[j] = a/σ_r^j`,
+/// `j = 0..=N`, each with `lo` of `a` (the division keeps the lowest exponent).
+#[derive(Debug, Clone)]
+pub struct Factored {
+    /// The refinement factor r.
+    pub arity: usize,
+    /// Lowest exponent of `a` (and of every quotient).
+    pub lo: i64,
+    /// `a/σ^j` in f64 for `j = 0..=N`.
+    pub quotients: Vec<Vec<f64>>,
+    /// The same exactly, when the mask is rational and nothing overflowed.
+    pub exact: Option<Vec<Vec<Ratio>>>,
+}
+
+impl Factored {
+    /// Divides out every factor σ_r of `mask` (exactly when `exact` is given).
+    pub fn new(mask: &Mask1, exact: Option<&ExactMask>) -> Factored {
+        let r = mask.arity;
+        if let Some(e) = exact {
+            let mut qs = vec![e.coeffs.clone()];
+            let mut ok = true;
+            loop {
+                match divide_sigma_exact(qs.last().expect("nonempty"), r) {
+                    Some(Some(q)) => qs.push(q),
+                    Some(None) => break,
+                    None => {
+                        ok = false;
+                        break;
+                    }
+                }
+            }
+            if ok {
+                return Factored {
+                    arity: r,
+                    lo: e.lo,
+                    quotients: qs
+                        .iter()
+                        .map(|q| q.iter().map(|c| c.to_f64()).collect())
+                        .collect(),
+                    exact: Some(qs),
+                };
+            }
+        }
+        let mut qs = vec![mask.coeffs.clone()];
+        while let Some(q) = divide_sigma_f64(qs.last().expect("nonempty"), r) {
+            if q.iter().all(|&x| x == 0.0) {
+                break;
+            }
+            qs.push(q);
+        }
+        Factored {
+            arity: r,
+            lo: mask.lo,
+            quotients: qs,
+            exact: None,
+        }
+    }
+
+    /// The number N of factors σ_r.
+    pub fn factors(&self) -> usize {
+        self.quotients.len() - 1
+    }
+}
+
+/// The algebraic facts of one univariate mask.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SymbolFacts {
+    /// The refinement factor r.
+    pub arity: usize,
+    /// True when every fact below was computed in exact rational arithmetic.
+    pub exact: bool,
+    /// `Σ_t a_{p + r t}` for each phase p.
+    pub phase_sums: Vec<f64>,
+    /// Every phase sums to 1 (exactly, or within `SUM_RULE_TOL` when inexact).
+    pub sum_rules: bool,
+    /// N, the number of factors σ_r(z) = 1 + z + … + z^{r−1} of the symbol.
+    pub sigma_factors: usize,
+    /// N − 1: the largest degree of polynomials the scheme generates (−1: none).
+    pub generation_degree: i64,
+    /// The largest degree of polynomials the scheme reproduces (−1: none).
+    pub reproduction_degree: i64,
+    /// The parameter shift τ = a'(1)/a(1).
+    pub tau: f64,
+    /// τ as an exact rational, when exact.
+    pub tau_exact: Option<Ratio>,
+}
+
+/// Computes [`SymbolFacts`] of `mask`, given its factorisation.
+pub fn symbol_facts(mask: &Mask1, exact: Option<&ExactMask>, f: &Factored) -> SymbolFacts {
+    let r = mask.arity;
+    let exact_sums = exact.and_then(|e| e.phase_sums());
+    let (phase_sums, sum_rules) = match &exact_sums {
+        Some(s) => (s.iter().map(|x| x.to_f64()).collect(), s.iter().all(|x| *x == Ratio::ONE)),
+        None => (mask.phase_sums(), mask.check_sum_rules().is_ok()),
+    };
+    let n = f.factors();
+    // Sum rules are "σ divides a and a(1) = r"; a mask can have factors σ and
+    // still be scaled wrongly, and then it generates nothing.
+    let generation_degree = if sum_rules { n as i64 - 1 } else { -1 };
+    let tau = mask.centre();
+    let exact_rep = exact.filter(|_| exact_sums.is_some()).and_then(|e| {
+        let t = exact_tau(e)?;
+        let d = exact_reproduction(e, t, generation_degree)?;
+        Some((t, d))
+    });
+    let (tau_exact, reproduction_degree) = match exact_rep {
+        Some((t, d)) => (Some(t), d),
+        None => (None, f64_reproduction(mask, tau, generation_degree)),
+    };
+    SymbolFacts {
+        arity: r,
+        exact: exact_sums.is_some() && f.exact.is_some() && tau_exact.is_some(),
+        phase_sums,
+        sum_rules,
+        sigma_factors: n,
+        generation_degree,
+        reproduction_degree,
+        tau: tau_exact.map_or(tau, |t| t.to_f64()),
+        tau_exact,
+    }
+}
+
+fn exact_tau(e: &ExactMask) -> Option<Ratio> {
+    let mut s0 = Ratio::ZERO;
+    let mut s1 = Ratio::ZERO;
+    for (k, c) in e.coeffs.iter().enumerate() {
+        s0 = s0.add(*c)?;
+        s1 = s1.add(c.mul(Ratio::int((e.lo + k as i128 as i64) as i128))?)?;
+    }
+    s1.div(s0)
+}
+
+/// Largest `d ≤ gen` with `D^j a(1) = r (τ)_j` for `j ≤ d`, exponents shifted
+/// by ⌊τ⌋ to keep the falling factorials small (the conditions are shift-invariant).
+fn exact_reproduction(e: &ExactMask, tau: Ratio, gen: i64) -> Option<i64> {
+    if gen < 0 {
+        return Some(-1);
+    }
+    let shift = (tau.num().div_euclid(tau.den())) as i64;
+    let t = tau.sub(Ratio::int(shift as i128))?;
+    let r = Ratio::int(e.arity as i128);
+    let mut d = -1;
+    for j in 0..=gen as u32 {
+        let mut lhs = Ratio::ZERO;
+        for (k, c) in e.coeffs.iter().enumerate() {
+            let l = e.lo + k as i64 - shift;
+            lhs = lhs.add(c.mul(falling_exact(Ratio::int(l as i128), j)?)?)?;
+        }
+        let rhs = r.mul(falling_exact(t, j)?)?;
+        if lhs != rhs {
+            break;
+        }
+        d = j as i64;
+    }
+    Some(d)
+}
+
+fn falling_exact(x: Ratio, j: u32) -> Option<Ratio> {
+    let mut p = Ratio::ONE;
+    for h in 0..j {
+        p = p.mul(x.sub(Ratio::int(h as i128))?)?;
+    }
+    Some(p)
+}
+
+fn falling(x: f64, j: u32) -> f64 {
+    (0..j).fold(1.0, |p, h| p * (x - h as f64))
+}
+
+fn f64_reproduction(mask: &Mask1, tau: f64, gen: i64) -> i64 {
+    if gen < 0 {
+        return -1;
+    }
+    let shift = tau.floor();
+    let t = tau - shift;
+    let r = mask.arity as f64;
+    let mut d = -1;
+    for j in 0..=gen as u32 {
+        let (mut lhs, mut scale) = (0.0, 0.0);
+        for (k, &c) in mask.coeffs.iter().enumerate() {
+            let l = (mask.lo + k as i64) as f64 - shift;
+            let v = c * falling(l, j);
+            lhs += v;
+            scale += v.abs();
+        }
+        let rhs = r * falling(t, j);
+        if (lhs - rhs).abs() > SUM_RULE_TOL * (scale + rhs.abs()).max(1.0) {
+            break;
+        }
+        d = j as i64;
+    }
+    d
+}
