@@ -97,7 +97,11 @@ fn limits(args: &AnalyzeArgs, default_secs: f64) -> Result<Limits> {
     }
     let budget = match args.time_budget {
         Some(t) if !(t.is_finite() && t > 0.0 && t <= 1e6) => {
-            return Err(Error::param("time-budget", t, "give a positive number of seconds"))
+            return Err(Error::param(
+                "time-budget",
+                t,
+                "give a positive number of seconds",
+            ))
         }
         Some(t) => Some(Duration::from_secs_f64(t)),
         None if args.max_l.is_none() => Some(Duration::from_secs_f64(default_secs)),
@@ -116,7 +120,10 @@ fn parse_mu(s: &str) -> Result<(f64, Option<Ratio>)> {
     }
     let x: f64 = crate::custom::parse_rational(s)
         .ok_or_else(|| Error::param("mu", s, "expected a decimal or p/q, e.g. 0.1 or 1/16"))?;
-    Ok((x, Ratio::from_f64_simple(x, super::symbol::MAX_RECOVERED_DEN)))
+    Ok((
+        x,
+        Ratio::from_f64_simple(x, super::symbol::MAX_RECOVERED_DEN),
+    ))
 }
 
 /// Reads `--input`: one value per line (1 component) or `x,y` (2 components);
@@ -135,7 +142,8 @@ pub fn read_values(path: &Path) -> Result<Curve> {
             .split(|c: char| c == ',' || c == ';' || c.is_whitespace())
             .filter(|f| !f.is_empty())
             .collect();
-        let vals: std::result::Result<Vec<f64>, _> = fields.iter().map(|f| f.parse::<f64>()).collect();
+        let vals: std::result::Result<Vec<f64>, _> =
+            fields.iter().map(|f| f.parse::<f64>()).collect();
         let vals = match vals {
             Ok(v) => v,
             Err(_) if first => {
@@ -153,7 +161,11 @@ pub fn read_values(path: &Path) -> Result<Curve> {
         if !(1..=2).contains(&vals.len()) {
             return Err(Error::Parse {
                 path: path.into(),
-                reason: format!("line {}: expected one value or x,y, found {} fields", ln + 1, vals.len()),
+                reason: format!(
+                    "line {}: expected one value or x,y, found {} fields",
+                    ln + 1,
+                    vals.len()
+                ),
             });
         }
         if dim == 0 {
@@ -161,7 +173,11 @@ pub fn read_values(path: &Path) -> Result<Curve> {
         } else if vals.len() != dim {
             return Err(Error::Ragged {
                 path: path.into(),
-                reason: format!("line {} has {} fields, earlier lines {dim}", ln + 1, vals.len()),
+                reason: format!(
+                    "line {} has {} fields, earlier lines {dim}",
+                    ln + 1,
+                    vals.len()
+                ),
             });
         }
         if let Some((k, v)) = vals.iter().enumerate().find(|(_, v)| !v.is_finite()) {
@@ -199,7 +215,8 @@ pub fn run(args: &AnalyzeArgs) -> Result<()> {
     use std::io::Write;
     let r = render(args)?;
     let text = if args.json {
-        let mut t = serde_json::to_string_pretty(&r.json).map_err(|e| Error::Shape(format!("cannot render JSON: {e}")))?;
+        let mut t = serde_json::to_string_pretty(&r.json)
+            .map_err(|e| Error::Shape(format!("cannot render JSON: {e}")))?;
         t.push('\n');
         t
     } else {
@@ -225,18 +242,34 @@ pub fn render(args: &AnalyzeArgs) -> Result<Rendered> {
         (None, Some(_)) | (Some(SchemeKind::Custom), Some(_)) => SchemeKind::Custom,
         (None, None) => SchemeKind::Binary,
         (Some(SchemeKind::Custom), None) => {
-            return Err(Error::param("scheme", "custom", "--scheme custom needs --mask FILE"))
+            return Err(Error::param(
+                "scheme",
+                "custom",
+                "--scheme custom needs --mask FILE",
+            ))
         }
         (Some(k), Some(_)) => {
-            return Err(Error::param("mask", format!("{k:?}").to_lowercase(), "--mask goes with --scheme custom"))
+            return Err(Error::param(
+                "mask",
+                format!("{k:?}").to_lowercase(),
+                "--mask goes with --scheme custom",
+            ))
         }
         (Some(k), None) => k,
     };
     if args.levels > MAX_LEVELS {
-        return Err(Error::param("levels", args.levels, format!("at most {MAX_LEVELS}")));
+        return Err(Error::param(
+            "levels",
+            args.levels,
+            format!("at most {MAX_LEVELS}"),
+        ));
     }
     if args.sweep_mu.is_some() && kind != SchemeKind::Binary {
-        return Err(Error::param("sweep-mu", args.sweep_mu.as_deref().unwrap_or(""), "μ sweeps are for --scheme binary"));
+        return Err(Error::param(
+            "sweep-mu",
+            args.sweep_mu.as_deref().unwrap_or(""),
+            "μ sweeps are for --scheme binary",
+        ));
     }
     match kind {
         SchemeKind::Binary => run_binary(args),
@@ -245,10 +278,24 @@ pub fn render(args: &AnalyzeArgs) -> Result<Rendered> {
     }
 }
 
-fn empirical_part(args: &AnalyzeArgs, scheme: &Scheme, obj: &mut Map<String, Value>, table: &mut String, ternary: Option<&shape::TernaryShape>) -> Result<()> {
-    let Some(path) = &args.input else { return Ok(()) };
+fn empirical_part(
+    args: &AnalyzeArgs,
+    scheme: &Scheme,
+    obj: &mut Map<String, Value>,
+    table: &mut String,
+    ternary: Option<&shape::TernaryShape>,
+) -> Result<()> {
+    let Some(path) = &args.input else {
+        return Ok(());
+    };
     let curve = read_values(path)?;
-    let f: Vec<f64> = curve.data.iter().skip(curve.dim - 1).step_by(curve.dim).copied().collect();
+    let f: Vec<f64> = curve
+        .data
+        .iter()
+        .skip(curve.dim - 1)
+        .step_by(curve.dim)
+        .copied()
+        .collect();
     let d: DataShape = shape::data_shape(&f);
     let g = ternary.map(|s| shape::guarantees(s, &d));
     let e = shape::empirical(&curve, scheme, args.levels)?;
@@ -274,7 +321,10 @@ fn run_binary(args: &AnalyzeArgs) -> Result<Rendered> {
     }
     let (mu, mu_exact) = parse_mu(&args.mu)?;
     let sch = Scheme::binary(m, n, mu)?;
-    let name = format!("binary P({m},{n},{})", mu_exact.map_or(mu.to_string(), |r| r.to_string()));
+    let name = format!(
+        "binary P({m},{n},{})",
+        mu_exact.map_or(mu.to_string(), |r| r.to_string())
+    );
     let lim = limits(args, 2.0)?;
     let (mut obj, mut table) = if args.grid {
         let (u, v) = scheme::bivariate_factors(m, n, mu);
@@ -285,11 +335,17 @@ fn run_binary(args: &AnalyzeArgs) -> Result<Rendered> {
         let known = [(u, ex(m, 0)), (v, ex(0, n))];
         let a = analyze_mask2(&scheme::bivariate_mask(m, n, mu), Some(known), &lim);
         let title = format!("{name}, bivariate mask α(z1)^m γ_μ(z1) · β(z2)^n γ_μ(z2)");
-        (with_scheme(&title, report::mask2_json(&a)), report::mask2_table(&title, &a))
+        (
+            with_scheme(&title, report::mask2_json(&a)),
+            report::mask2_table(&title, &a),
+        )
     } else {
         let exact = mu_exact.and_then(|r| binary_mask_exact(m, n, r));
         let a = analyze_mask(&scheme::binary_mask(m, n, mu), exact.as_ref(), &lim);
-        (with_scheme(&name, report::mask_json(&a)), report::mask_table(&name, &a))
+        (
+            with_scheme(&name, report::mask_json(&a)),
+            report::mask_table(&name, &a),
+        )
     };
     empirical_part(args, &sch, &mut obj, &mut table, None)?;
     done(obj, table)
@@ -304,10 +360,17 @@ fn run_ternary(args: &AnalyzeArgs) -> Result<Rendered> {
         let g = super::ternary_limit_gamma();
         let u = scheme::ternary_mask(g.to_f64());
         let e = ternary_mask_exact(g);
-        let a = analyze_mask2(&crate::mask::Mask2::outer(&u, &u), Some([(u.clone(), e.clone()), (u, e)]), &lim);
+        let a = analyze_mask2(
+            &crate::mask::Mask2::outer(&u, &u),
+            Some([(u.clone(), e.clone()), (u, e)]),
+            &lim,
+        );
         let title = format!("{name}: tensor-product mask of the stationary limit (γ = 1/27)");
         let mut o = with_scheme(&name, report::mask2_json(&a));
-        o.insert("analysed_mask".into(), json!("tensor product of the stationary limit, γ = 1/27"));
+        o.insert(
+            "analysed_mask".into(),
+            json!("tensor product of the stationary limit, γ = 1/27"),
+        );
         let mut t = report::mask2_table(&title, &a);
         t.push_str(&report::ternary_table(&sh));
         o.insert("ternary".into(), report::ternary_json(&sh, None));
@@ -317,7 +380,10 @@ fn run_ternary(args: &AnalyzeArgs) -> Result<Rendered> {
         let mut o = with_scheme(&name, report::mask_json(&ta.limit));
         o.insert("analysed_mask".into(), json!("stationary limit, γ = 1/27"));
         o.insert("ternary".into(), report::ternary_json(&sh, Some(&ta)));
-        let mut t = report::mask_table(&format!("{name}: stationary limit (γ = 1/27), which every level approaches"), &ta.limit);
+        let mut t = report::mask_table(
+            &format!("{name}: stationary limit (γ = 1/27), which every level approaches"),
+            &ta.limit,
+        );
         t.push_str(&report::ternary_table(&sh));
         for (k, (b, g, a)) in ta.levels.iter().enumerate() {
             t.push_str(&level_line(k, *b, *g, a));
@@ -357,7 +423,14 @@ fn run_custom(args: &AnalyzeArgs) -> Result<Rendered> {
             let mut o = with_scheme(&name, report::mask_json(last));
             let mut t = report::mask_table(&format!("{name}: the last (repeating) mask"), last);
             if all.len() > 1 {
-                o.insert("level_masks".into(), Value::Array(all.iter().map(|a| Value::Object(report::mask_json(a))).collect()));
+                o.insert(
+                    "level_masks".into(),
+                    Value::Array(
+                        all.iter()
+                            .map(|a| Value::Object(report::mask_json(a)))
+                            .collect(),
+                    ),
+                );
                 for (k, a) in all.iter().enumerate().take(all.len() - 1) {
                     t.push_str(&report::mask_table(&format!("level mask {k}"), a));
                 }
@@ -371,7 +444,14 @@ fn run_custom(args: &AnalyzeArgs) -> Result<Rendered> {
             let mut o = with_scheme(&name, report::mask2_json(last));
             let mut t = report::mask2_table(&format!("{name}: the last (repeating) mask"), last);
             if all.len() > 1 {
-                o.insert("level_masks".into(), Value::Array(all.iter().map(|a| Value::Object(report::mask2_json(a))).collect()));
+                o.insert(
+                    "level_masks".into(),
+                    Value::Array(
+                        all.iter()
+                            .map(|a| Value::Object(report::mask2_json(a)))
+                            .collect(),
+                    ),
+                );
                 for (k, a) in all.iter().enumerate().take(all.len() - 1) {
                     t.push_str(&report::mask2_table(&format!("level mask {k}"), a));
                 }
@@ -380,7 +460,9 @@ fn run_custom(args: &AnalyzeArgs) -> Result<Rendered> {
         }
     };
     if args.input.is_some() && !sch.supports_curves() {
-        return Err(Error::Shape("--input holds curve data, but this custom mask is 2D".into()));
+        return Err(Error::Shape(
+            "--input holds curve data, but this custom mask is 2D".into(),
+        ));
     }
     empirical_part(args, &sch, &mut obj, &mut table, None)?;
     done(obj, table)

@@ -7,6 +7,10 @@
 //! matrix within a few ulps of the input (a defective eigenvalue of
 //! multiplicity m moves by up to about `ε^{1/m}`).
 
+// The EISPACK algorithms are written over index ranges of a 1-based array;
+// iterator rewrites would obscure the correspondence with the references.
+#![allow(clippy::needless_range_loop)]
+
 /// A square row-major matrix.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Mat {
@@ -19,7 +23,10 @@ pub struct Mat {
 impl Mat {
     /// The n×n zero matrix.
     pub fn zeros(n: usize) -> Mat {
-        Mat { n, a: vec![0.0; n * n] }
+        Mat {
+            n,
+            a: vec![0.0; n * n],
+        }
     }
 
     /// Entry (i, j).
@@ -350,7 +357,11 @@ mod tests {
     }
 
     fn sorted_moduli(m: &Mat) -> Vec<f64> {
-        let mut v: Vec<f64> = eigenvalues(m).unwrap().iter().map(|(a, b)| a.hypot(*b)).collect();
+        let mut v: Vec<f64> = eigenvalues(m)
+            .unwrap()
+            .iter()
+            .map(|(a, b)| a.hypot(*b))
+            .collect();
         v.sort_by(f64::total_cmp);
         v
     }
@@ -358,7 +369,13 @@ mod tests {
     #[test]
     fn companion_matrix_roots() {
         // x^4 − 10x^3 + 35x^2 − 50x + 24 = (x−1)(x−2)(x−3)(x−4)
-        let m = mat(4, &[10.0, -35.0, 50.0, -24.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0]);
+        let m = mat(
+            4,
+            &[
+                10.0, -35.0, 50.0, -24.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0,
+                0.0,
+            ],
+        );
         let v = sorted_moduli(&m);
         for (a, b) in v.iter().zip([1.0, 2.0, 3.0, 4.0]) {
             assert!((a - b).abs() < 1e-10, "{v:?}");
@@ -368,7 +385,10 @@ mod tests {
     #[test]
     fn rotation_has_complex_pair() {
         let (c, s) = (0.6f64, 0.8f64);
-        let m = mat(3, &[2.0 * c, -2.0 * s, 0.0, 2.0 * s, 2.0 * c, 0.0, 0.0, 0.0, 0.5]);
+        let m = mat(
+            3,
+            &[2.0 * c, -2.0 * s, 0.0, 2.0 * s, 2.0 * c, 0.0, 0.0, 0.0, 0.5],
+        );
         let ev = eigenvalues(&m).unwrap();
         assert!((m.spectral_radius().unwrap() - 2.0).abs() < 1e-12, "{ev:?}");
         assert!(ev.iter().any(|(_, im)| (im.abs() - 1.6).abs() < 1e-12));
@@ -389,11 +409,16 @@ mod tests {
         // ρ ≤ ‖A^k‖^{1/k} for every k, and ‖A^k‖^{1/k} → ρ.
         let mut seed = 12345u64;
         let mut next = || {
-            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
             ((seed >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
         };
         for n in 1..9 {
-            let m = Mat { n, a: (0..n * n).map(|_| next()).collect() };
+            let m = Mat {
+                n,
+                a: (0..n * n).map(|_| next()).collect(),
+            };
             let rho = m.spectral_radius().unwrap();
             let mut p = m.clone();
             for _ in 0..7 {

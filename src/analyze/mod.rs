@@ -183,7 +183,11 @@ pub struct Mask2Analysis {
 
 /// Analyses a bivariate mask. `known` gives its factors (with exact forms) when
 /// the caller built it as an outer product; otherwise rank 1 is detected.
-pub fn analyze_mask2(mask: &Mask2, known: Option<[(Mask1, Option<ExactMask>); 2]>, limits: &Limits) -> Mask2Analysis {
+pub fn analyze_mask2(
+    mask: &Mask2,
+    known: Option<[(Mask1, Option<ExactMask>); 2]>,
+    limits: &Limits,
+) -> Mask2Analysis {
     let phase_sums = mask.phase_sums();
     let sum_rules = mask.check_sum_rules().is_ok();
     let factors = known.or_else(|| mask.rank1_factors().map(|(u, v)| [(u, None), (v, None)]));
@@ -210,10 +214,13 @@ pub fn ternary_limit_gamma() -> Ratio {
     let b = Ratio::int(2);
     let one = Ratio::ONE;
     let den = Ratio::int(3)
-        .mul(one.sub(b.mul(b).expect("small")).expect("small"))
-        .and_then(|x| x.mul(one.add(b)?))
+        .checked_mul(
+            one.checked_sub(b.checked_mul(b).expect("small"))
+                .expect("small"),
+        )
+        .and_then(|x| x.checked_mul(one.checked_add(b)?))
         .expect("small");
-    Ratio::int(-1).div(den).expect("nonzero")
+    Ratio::int(-1).checked_div(den).expect("nonzero")
 }
 
 /// The ternary scheme from β0: the stationary limit (γ = 1/27, exact) and each
@@ -230,7 +237,11 @@ pub struct TernaryAnalysis {
 
 /// Analyses the ternary scheme's limit and level masks; the time budget is
 /// split evenly between the `levels + 1` masks.
-pub fn analyze_ternary(beta0: f64, levels: usize, limits: &Limits) -> crate::Result<TernaryAnalysis> {
+pub fn analyze_ternary(
+    beta0: f64,
+    levels: usize,
+    limits: &Limits,
+) -> crate::Result<TernaryAnalysis> {
     scheme::check_beta0(beta0)?;
     let each = limits.share(1.0 / (levels + 1) as f64);
     let g = ternary_limit_gamma();

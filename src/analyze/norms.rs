@@ -109,7 +109,10 @@ impl PowerNorms {
             d_exact,
             cur: vec![1.0],
             cur_abs: vec![1.0],
-            cur_exact: Some(IPoly { num: vec![1], den: 1 }),
+            cur_exact: Some(IPoly {
+                num: vec![1],
+                den: 1,
+            }),
             l: 0,
             stride: 1,
         }
@@ -179,7 +182,8 @@ impl PowerNorms {
         let upper = (best * (1.0 + gk) + theta * (1.0 + theta) * best_abs) * (1.0 + 4.0 * U);
         if let Some(e) = &self.cur_exact {
             if let Some((num_max, den)) = exact_norm(e, rl) {
-                let v = Ratio::new(num_max, den).map_or(num_max as f64 / den as f64, |q| q.to_f64());
+                let v =
+                    Ratio::new(num_max, den).map_or(num_max as f64 / den as f64, |q| q.to_f64());
                 return PowerNorm {
                     l: self.l,
                     value: v,
@@ -249,10 +253,10 @@ mod tests {
             assert_eq!(n.value, 0.5f64.powi(l as i32));
         }
         let mut pf = PowerNorms::new(2, &[0.5, 0.5], None);
-        for l in 1..=10 {
+        for l in 1..=10i32 {
             let n = pf.next_norm().unwrap();
             assert!(!n.exact);
-            assert!(n.upper >= 0.5f64.powi(l as i32) && n.upper < 0.5f64.powi(l as i32) * (1.0 + 1e-12));
+            assert!(n.upper >= 0.5f64.powi(l) && n.upper < 0.5f64.powi(l) * (1.0 + 1e-12));
         }
     }
 }

@@ -67,20 +67,23 @@ impl Ratio {
     }
 
     /// `self + o`.
-    pub fn add(self, o: Ratio) -> Option<Ratio> {
+    pub fn checked_add(self, o: Ratio) -> Option<Ratio> {
         let g = gcd(self.den, o.den);
         let (bd, dd) = (self.den / g, o.den / g);
-        let n = self.num.checked_mul(dd)?.checked_add(o.num.checked_mul(bd)?)?;
+        let n = self
+            .num
+            .checked_mul(dd)?
+            .checked_add(o.num.checked_mul(bd)?)?;
         Ratio::new(n, self.den.checked_mul(dd)?)
     }
 
     /// `self − o`.
-    pub fn sub(self, o: Ratio) -> Option<Ratio> {
-        self.add(o.neg()?)
+    pub fn checked_sub(self, o: Ratio) -> Option<Ratio> {
+        self.checked_add(o.checked_neg()?)
     }
 
     /// `self · o`.
-    pub fn mul(self, o: Ratio) -> Option<Ratio> {
+    pub fn checked_mul(self, o: Ratio) -> Option<Ratio> {
         let g1 = gcd(self.num, o.den).max(1);
         let g2 = gcd(o.num, self.den).max(1);
         let n = (self.num / g1).checked_mul(o.num / g2)?;
@@ -89,15 +92,15 @@ impl Ratio {
     }
 
     /// `self / o`; `None` when `o` is 0.
-    pub fn div(self, o: Ratio) -> Option<Ratio> {
+    pub fn checked_div(self, o: Ratio) -> Option<Ratio> {
         if o.num == 0 {
             return None;
         }
-        self.mul(Ratio::new(o.den, o.num)?)
+        self.checked_mul(Ratio::new(o.den, o.num)?)
     }
 
     /// `−self`.
-    pub fn neg(self) -> Option<Ratio> {
+    pub fn checked_neg(self) -> Option<Ratio> {
         Some(Ratio {
             num: self.num.checked_neg()?,
             den: self.den,
@@ -105,7 +108,7 @@ impl Ratio {
     }
 
     /// `|self|`.
-    pub fn abs(self) -> Option<Ratio> {
+    pub fn checked_abs(self) -> Option<Ratio> {
         Some(Ratio {
             num: self.num.checked_abs()?,
             den: self.den,
@@ -134,7 +137,7 @@ impl Ratio {
         if let Some((p, q)) = s.split_once('/') {
             let p = Ratio::parse(p)?;
             let q = Ratio::parse(q)?;
-            return p.div(q);
+            return p.checked_div(q);
         }
         let (mant, exp) = match s.find(['e', 'E']) {
             Some(k) => (&s[..k], s[k + 1..].parse::<i32>().ok()?),
@@ -164,7 +167,7 @@ impl Ratio {
             Ratio::new(num, p10)?
         };
         if neg {
-            r = r.neg()?;
+            r = r.checked_neg()?;
         }
         Some(r)
     }
@@ -231,10 +234,7 @@ impl Ord for Ratio {
     fn cmp(&self, o: &Self) -> Ordering {
         // Cross-multiplication in i128 could overflow; compare by the sign of the difference
         // when possible, else fall back to f64 (only reached for huge parts).
-        match (
-            self.num.checked_mul(o.den),
-            o.num.checked_mul(self.den),
-        ) {
+        match (self.num.checked_mul(o.den), o.num.checked_mul(self.den)) {
             (Some(a), Some(b)) => a.cmp(&b),
             _ => self.to_f64().total_cmp(&o.to_f64()),
         }
@@ -260,11 +260,14 @@ mod tests {
         let a = Ratio::parse("0.1").unwrap();
         assert_eq!(a, Ratio::new(1, 10).unwrap());
         assert_eq!(Ratio::parse("-1/16").unwrap(), Ratio::new(-1, 16).unwrap());
-        assert_eq!(Ratio::parse("1.5e-3").unwrap(), Ratio::new(3, 2000).unwrap());
+        assert_eq!(
+            Ratio::parse("1.5e-3").unwrap(),
+            Ratio::new(3, 2000).unwrap()
+        );
         assert_eq!(Ratio::parse("2e2").unwrap(), Ratio::int(200));
         assert!(Ratio::parse("abc").is_none());
         assert!(Ratio::parse("1/0").is_none());
-        let s = a.add(Ratio::new(1, 15).unwrap()).unwrap();
+        let s = a.checked_add(Ratio::new(1, 15).unwrap()).unwrap();
         assert_eq!(s, Ratio::new(1, 6).unwrap());
         assert_eq!(Ratio::new(25, 9).unwrap().sqrt_exact(), Ratio::new(5, 3));
         assert_eq!(Ratio::new(2, 1).unwrap().sqrt_exact(), None);
@@ -273,7 +276,10 @@ mod tests {
     #[test]
     fn recovers_simple_rationals_from_doubles() {
         assert_eq!(Ratio::from_f64_simple(0.1, 1 << 20), Ratio::new(1, 10));
-        assert_eq!(Ratio::from_f64_simple(-13.0 / 180.0, 1 << 20), Ratio::new(-13, 180));
+        assert_eq!(
+            Ratio::from_f64_simple(-13.0 / 180.0, 1 << 20),
+            Ratio::new(-13, 180)
+        );
         assert_eq!(Ratio::from_f64_simple(3.0, 1 << 20), Some(Ratio::int(3)));
         assert_eq!(Ratio::from_f64_simple(std::f64::consts::PI, 1 << 20), None);
     }

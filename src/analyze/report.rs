@@ -47,7 +47,8 @@ use std::fmt::Write;
 pub const CONTINUITY_METHOD: &str =
     "difference-scheme test: C^k when ‖S_{d_k}^L‖∞ < 1 for d_k = r^k a/σ^{k+1} (exact rationals, or f64 with a rigorous rounding bound)";
 /// Method statement for the Hölder lower bound.
-pub const LOWER_METHOD: &str = "−log_r ‖S_b^L‖∞^{1/L}, a = σ^N b: norm of the L-fold product (best over lengths ≤ L)";
+pub const LOWER_METHOD: &str =
+    "−log_r ‖S_b^L‖∞^{1/L}, a = σ^N b: norm of the L-fold product (best over lengths ≤ L)";
 /// Method statement for the Hölder upper bound.
 pub const UPPER_METHOD: &str =
     "−log_r max ρ(T_w)^{1/L}: spectral radii of all products of L transition matrices of b (best over lengths ≤ L)";
@@ -134,7 +135,10 @@ pub fn mask2_json(a: &Mask2Analysis) -> Map<String, Value> {
     m.insert("arity".into(), json!(a.mask.arity));
     m.insert("mask".into(), json!({"lo": a.mask.lo, "rows": a.mask.rows, "cols": a.mask.cols, "coeffs": a.mask.coeffs.iter().map(|&c| fnum(c)).collect::<Vec<_>>()}));
     m.insert("sum_rules".into(), json!(a.sum_rules));
-    m.insert("phase_sums".into(), json!(a.phase_sums.iter().map(|&c| fnum(c)).collect::<Vec<_>>()));
+    m.insert(
+        "phase_sums".into(),
+        json!(a.phase_sums.iter().map(|&c| fnum(c)).collect::<Vec<_>>()),
+    );
     m.insert("separable".into(), json!(a.separable));
     if let Some(fs) = &a.factors {
         let [u, v] = &**fs;
@@ -144,7 +148,10 @@ pub fn mask2_json(a: &Mask2Analysis) -> Map<String, Value> {
         m.insert("reproduction_degree".into(), json!(s.reproduction));
         m.insert("tau".into(), json!([fnum(u.facts.tau), fnum(v.facts.tau)]));
         m.insert("continuity".into(), json!({"k": s.k, "L": s.k_l}));
-        m.insert("holder".into(), json!({"lower": onum(s.lower), "upper": onum(s.upper), "L": s.l}));
+        m.insert(
+            "holder".into(),
+            json!({"lower": onum(s.lower), "upper": onum(s.upper), "L": s.l}),
+        );
     }
     m
 }
@@ -275,7 +282,11 @@ fn opt(x: Option<f64>, prec: usize) -> String {
 pub fn mask_table(title: &str, a: &MaskAnalysis) -> String {
     let f = &a.facts;
     let r = f.arity;
-    let sigma = if r == 2 { "(1+z)".to_string() } else { format!("(1+z+…+z^{})", r - 1) };
+    let sigma = if r == 2 {
+        "(1+z)".to_string()
+    } else {
+        format!("(1+z+…+z^{})", r - 1)
+    };
     let mut s = String::new();
     let _ = writeln!(s, "{title}");
     let mut shown: Vec<String> = match &a.exact_mask {
@@ -293,21 +304,42 @@ pub fn mask_table(title: &str, a: &MaskAnalysis) -> String {
         "  mask          arity {r}, exponents {}..={}, {} ({})",
         a.mask.lo,
         a.mask.hi(),
-        if a.exact_mask.is_some() { "exact rationals" } else { "f64" },
+        if a.exact_mask.is_some() {
+            "exact rationals"
+        } else {
+            "f64"
+        },
         coeffs
     );
-    let sums = f.phase_sums.iter().map(|x| format!("{x}")).collect::<Vec<_>>().join(", ");
-    let _ = writeln!(s, "  sum rules     {} (phase sums {sums})", if f.sum_rules { "yes" } else { "NO" });
+    let sums = f
+        .phase_sums
+        .iter()
+        .map(|x| format!("{x}"))
+        .collect::<Vec<_>>()
+        .join(", ");
+    let _ = writeln!(
+        s,
+        "  sum rules     {} (phase sums {sums})",
+        if f.sum_rules { "yes" } else { "NO" }
+    );
     let _ = writeln!(
         s,
         "  generation    degree {} ({} factor{} {sigma}){}",
         f.generation_degree,
         f.sigma_factors,
         if f.sigma_factors == 1 { "" } else { "s" },
-        if f.exact { ", exact" } else { ", f64 within 1e-9" }
+        if f.exact {
+            ", exact"
+        } else {
+            ", f64 within 1e-9"
+        }
     );
     let tau = f.tau_exact.map_or(format!("{}", f.tau), |t| t.to_string());
-    let _ = writeln!(s, "  reproduction  degree {}, τ = {tau}", f.reproduction_degree);
+    let _ = writeln!(
+        s,
+        "  reproduction  degree {}, τ = {tau}",
+        f.reproduction_degree
+    );
     s.push_str(&continuity_table(&a.continuity));
     s.push_str(&holder_table(&a.holder, r));
     s
@@ -332,9 +364,9 @@ fn continuity_table(c: &Continuity) -> String {
                 t.l.unwrap_or(0)
             );
         } else {
-            let why = t
-                .hopeless
-                .map_or(String::new(), |rho| format!("; a transition matrix has ρ = {rho:.6} ≥ 1, so no L can prove it"));
+            let why = t.hopeless.map_or(String::new(), |rho| {
+                format!("; a transition matrix has ρ = {rho:.6} ≥ 1, so no L can prove it")
+            });
             let _ = writeln!(
                 s,
                 "                C^{}: not proved, smallest norm {:.6} at L = {} ({how}), tried L ≤ {}{why}",
@@ -347,7 +379,12 @@ fn continuity_table(c: &Continuity) -> String {
 
 fn holder_table(h: &HolderBounds, r: usize) -> String {
     let mut s = String::new();
-    let _ = writeln!(s, "  Hölder        {} ≤ s ≤ {}", opt(h.lower, 6), opt(h.upper, 6));
+    let _ = writeln!(
+        s,
+        "  Hölder        {} ≤ s ≤ {}",
+        opt(h.lower, 6),
+        opt(h.upper, 6)
+    );
     if let Some(l) = h.lower_l {
         let _ = writeln!(
             s,
@@ -357,7 +394,11 @@ fn holder_table(h: &HolderBounds, r: usize) -> String {
         );
     }
     if let Some(l) = h.upper_l {
-        let w = h.upper_word.iter().map(|e| e.to_string()).collect::<String>();
+        let w = h
+            .upper_word
+            .iter()
+            .map(|e| e.to_string())
+            .collect::<String>();
         let _ = writeln!(
             s,
             "                upper: −log_{r} ρ(T_w)^(1/L) for w = {w} (L = {l}; all products searched to L = {}, matrices {}×{})",
@@ -376,8 +417,16 @@ pub fn mask2_table(title: &str, a: &Mask2Analysis) -> String {
         "  mask          arity {}, {}×{} from exponents ({}, {})",
         a.mask.arity, a.mask.rows, a.mask.cols, a.mask.lo[0], a.mask.lo[1]
     );
-    let _ = writeln!(s, "  sum rules     {} (phase-pair sums within 1e-9 of 1)", if a.sum_rules { "yes" } else { "NO" });
-    let _ = writeln!(s, "  separable     {}", if a.separable { "yes (rank 1)" } else { "no" });
+    let _ = writeln!(
+        s,
+        "  sum rules     {} (phase-pair sums within 1e-9 of 1)",
+        if a.sum_rules { "yes" } else { "NO" }
+    );
+    let _ = writeln!(
+        s,
+        "  separable     {}",
+        if a.separable { "yes (rank 1)" } else { "no" }
+    );
     match &a.factors {
         Some(fs) => {
             let t = tensor_summary(&fs[0], &fs[1]);
@@ -396,7 +445,10 @@ pub fn mask2_table(title: &str, a: &Mask2Analysis) -> String {
             s.push_str(&mask_table("factor along axis 1 (z2)", &fs[1]));
         }
         None => {
-            let _ = writeln!(s, "  (smoothness of non-separable 2D masks is not analysed)");
+            let _ = writeln!(
+                s,
+                "  (smoothness of non-separable 2D masks is not analysed)"
+            );
         }
     }
     s
@@ -405,8 +457,15 @@ pub fn mask2_table(title: &str, a: &Mask2Analysis) -> String {
 /// The ternary parameter table.
 pub fn ternary_table(sh: &TernaryShape) -> String {
     let mut s = String::new();
-    let _ = writeln!(s, "ternary 4-point non-stationary scheme, β0 = {}", sh.beta0);
-    let _ = writeln!(s, "  n  β_(n+1)     γ_(n+1)      λ_n          ν_n          γ∈(1/90,1/27]  γ∈[3/90,1/27]");
+    let _ = writeln!(
+        s,
+        "ternary 4-point non-stationary scheme, β0 = {}",
+        sh.beta0
+    );
+    let _ = writeln!(
+        s,
+        "  n  β_(n+1)     γ_(n+1)      λ_n          ν_n          γ∈(1/90,1/27]  γ∈[3/90,1/27]"
+    );
     for lv in &sh.levels {
         let _ = writeln!(
             s,
@@ -459,7 +518,10 @@ pub fn shape_table(d: &DataShape, g: Option<&[Guarantee]>, e: &[LevelCheck]) -> 
         opt(d.r, 5)
     );
     if let Some(g) = g {
-        let _ = writeln!(s, "sufficient conditions of paper 002 (step n uses λ_n / ν_n; levels count refinements):");
+        let _ = writeln!(
+            s,
+            "sufficient conditions of paper 002 (step n uses λ_n / ν_n; levels count refinements):"
+        );
         for x in g {
             if !x.applies {
                 let _ = writeln!(s, "  {:<13} data do not have it", x.property);
@@ -478,7 +540,10 @@ pub fn shape_table(d: &DataShape, g: Option<&[Guarantee]>, e: &[LevelCheck]) -> 
             );
         }
     }
-    let _ = writeln!(s, "empirical check after refining (trim boundary, f64 reference):");
+    let _ = writeln!(
+        s,
+        "empirical check after refining (trim boundary, f64 reference):"
+    );
     let _ = writeln!(s, "  level points  positivity            monotonicity          convexity             x increasing");
     let c = |c: &Option<Check>| match c {
         None => "-".to_string(),
@@ -513,7 +578,10 @@ pub fn sweep_table(sw: &Sweep) -> String {
         sw.range.2,
         sw.points.len()
     );
-    let _ = writeln!(s, "  μ             gen rep  C^k (L)   Hölder lower (L)     upper (L)");
+    let _ = writeln!(
+        s,
+        "  μ             gen rep  C^k (L)   Hölder lower (L)     upper (L)"
+    );
     for p in &sw.points {
         let a = &p.analysis;
         let mu = p.mu_exact.map_or(format!("{}", p.mu), |e| e.to_string());
@@ -538,7 +606,10 @@ pub fn sweep_table(sw: &Sweep) -> String {
         if v.is_empty() {
             "none".to_string()
         } else {
-            v.iter().map(|(a, b)| format!("[{a}, {b}]")).collect::<Vec<_>>().join(" ∪ ")
+            v.iter()
+                .map(|(a, b)| format!("[{a}, {b}]"))
+                .collect::<Vec<_>>()
+                .join(" ∪ ")
         }
     };
     let _ = writeln!(s, "intervals of grid points:");

@@ -54,18 +54,28 @@ pub fn nu(g: f64) -> Option<f64> {
 
 /// `λ(γ)` exactly, for rational γ.
 pub fn lambda_exact(g: Ratio) -> Option<Ratio> {
-    let n90 = Ratio::int(90).mul(g)?;
-    let a = Ratio::int(43).sub(n90)?.div(n90.add(Ratio::ONE)?)?;
-    let b = n90.add(Ratio::int(17))?.div(n90.sub(Ratio::ONE)?)?;
+    let n90 = Ratio::int(90).checked_mul(g)?;
+    let a = Ratio::int(43)
+        .checked_sub(n90)?
+        .checked_div(n90.checked_add(Ratio::ONE)?)?;
+    let b = n90
+        .checked_add(Ratio::int(17))?
+        .checked_div(n90.checked_sub(Ratio::ONE)?)?;
     Some(a.min(b))
 }
 
 /// `ν(γ)` exactly, when γ is rational and the square root is too.
 pub fn nu_exact(g: Ratio) -> Option<Ratio> {
     let i = Ratio::int;
-    let disc = i(15).mul(i(31).sub(i(852).mul(g)?)?.add(i(540).mul(g)?.mul(g)?)?)?;
-    let num = i(21).sub(i(270).mul(g)?)?.add(disc.sqrt_exact()?)?;
-    num.div(i(4).mul(i(90).mul(g)?.sub(Ratio::ONE)?)?)
+    let disc = i(15).checked_mul(
+        i(31)
+            .checked_sub(i(852).checked_mul(g)?)?
+            .checked_add(i(540).checked_mul(g)?.checked_mul(g)?)?,
+    )?;
+    let num = i(21)
+        .checked_sub(i(270).checked_mul(g)?)?
+        .checked_add(disc.sqrt_exact()?)?;
+    num.checked_div(i(4).checked_mul(i(90).checked_mul(g)?.checked_sub(Ratio::ONE)?)?)
 }
 
 /// The β0 interval in which every `γ_k` stays in `[1/27, γ_max]` — i.e.
@@ -93,7 +103,7 @@ pub fn gamma_ok_positivity(g: f64) -> bool {
 
 /// The γ range of the convexity lemma: `[3/90, 1/27]`.
 pub fn gamma_ok_convexity(g: f64) -> bool {
-    g >= 3.0 / 90.0 - 1e-15 && g <= 1.0 / 27.0 + 1e-15
+    (3.0 / 90.0 - 1e-15..=1.0 / 27.0 + 1e-15).contains(&g)
 }
 
 /// The parameters of step n (level n → n+1).
@@ -297,7 +307,10 @@ pub fn guarantees(s: &TernaryShape, d: &DataShape) -> Vec<Guarantee> {
     let q = d.q.filter(|_| d.monotone != 0);
     let qok = q.is_some_and(|q| q < MONOTONICITY_BOUND);
     let cl = if qok {
-        s.levels.iter().take_while(|lv| lv.positivity_gamma_ok).count()
+        s.levels
+            .iter()
+            .take_while(|lv| lv.positivity_gamma_ok)
+            .count()
     } else {
         0
     };
@@ -387,7 +400,8 @@ pub struct LevelCheck {
 /// level, the strict properties the input has.
 pub fn empirical(curve: &Curve, scheme: &Scheme, levels: usize) -> Result<Vec<LevelCheck>> {
     let dim = curve.dim;
-    let comp = |c: &Curve, k: usize| -> Vec<f64> { c.data.iter().skip(k).step_by(dim).copied().collect() };
+    let comp =
+        |c: &Curve, k: usize| -> Vec<f64> { c.data.iter().skip(k).step_by(dim).copied().collect() };
     let f0 = comp(curve, dim - 1);
     let s0 = data_shape(&f0);
     let refined = crate::reference::refine_curve_levels(curve, scheme, levels, Boundary::Trim)?;
@@ -406,7 +420,9 @@ pub fn empirical(curve: &Curve, scheme: &Scheme, levels: usize) -> Result<Vec<Le
                 convexity: (s0.convex != 0)
                     .then(|| check(&second_diffs(&f), s0.convex as f64))
                     .flatten(),
-                x_increasing: (dim == 2).then(|| check(&diffs(&comp(c, 0)), 1.0)).flatten(),
+                x_increasing: (dim == 2)
+                    .then(|| check(&diffs(&comp(c, 0)), 1.0))
+                    .flatten(),
                 shape: data_shape(&f),
             }
         })

@@ -51,12 +51,19 @@ pub struct Continuity {
 }
 
 /// `r^k · q` for a coefficient list (exact when given).
-fn scaled(q: &[f64], qe: Option<&Vec<Ratio>>, r: usize, k: usize) -> (Vec<f64>, Option<Vec<Ratio>>) {
+fn scaled(
+    q: &[f64],
+    qe: Option<&Vec<Ratio>>,
+    r: usize,
+    k: usize,
+) -> (Vec<f64>, Option<Vec<Ratio>>) {
     let s = (r as f64).powi(k as i32);
     let f = q.iter().map(|x| x * s).collect();
     let e = qe.and_then(|v| {
         let rk = Ratio::int((r as i128).checked_pow(k as u32)?);
-        v.iter().map(|x| x.mul(rk)).collect::<Option<Vec<_>>>()
+        v.iter()
+            .map(|x| x.checked_mul(rk))
+            .collect::<Option<Vec<_>>>()
     });
     (f, e)
 }

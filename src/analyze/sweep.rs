@@ -68,7 +68,8 @@ pub fn parse_range(s: &str) -> Result<(Ratio, Ratio, Ratio)> {
     if parts.len() != 3 {
         return Err(bad("expected LO:HI:STEP, e.g. 0:0.1:0.005"));
     }
-    let p = |x: &str| Ratio::parse(x).ok_or_else(|| bad(&format!("\"{x}\" is not a decimal or p/q")));
+    let p =
+        |x: &str| Ratio::parse(x).ok_or_else(|| bad(&format!("\"{x}\" is not a decimal or p/q")));
     let (lo, hi, step) = (p(parts[0])?, p(parts[1])?, p(parts[2])?);
     if step <= Ratio::ZERO {
         return Err(bad("STEP must be positive"));
@@ -91,7 +92,9 @@ pub fn grid(lo: Ratio, hi: Ratio, step: Ratio) -> Result<Vec<(Option<Ratio>, f64
     }
     let mut out = Vec::new();
     for j in 0..(count_f as usize + 1) {
-        let e = Ratio::int(j as i128).mul(step).and_then(|x| x.add(lo));
+        let e = Ratio::int(j as i128)
+            .checked_mul(step)
+            .and_then(|x| x.checked_add(lo));
         let f = lo.to_f64() + j as f64 * step.to_f64();
         match e {
             Some(e) if e > hi => break,
@@ -105,12 +108,20 @@ pub fn grid(lo: Ratio, hi: Ratio, step: Ratio) -> Result<Vec<(Option<Ratio>, f64
 
 /// Runs the sweep; `limits` apply to each grid point. A progress bar is drawn
 /// on stderr when `progress` is true and stderr is a terminal.
-pub fn sweep_mu(m: u32, n: u32, range: (Ratio, Ratio, Ratio), limits: &Limits, progress: bool) -> Result<Sweep> {
+pub fn sweep_mu(
+    m: u32,
+    n: u32,
+    range: (Ratio, Ratio, Ratio),
+    limits: &Limits,
+    progress: bool,
+) -> Result<Sweep> {
     scheme::check_binary(m, n, 0.0)?;
     let pts = grid(range.0, range.1, range.2)?;
     let bar = if progress {
         let b = indicatif::ProgressBar::new(pts.len() as u64);
-        if let Ok(style) = indicatif::ProgressStyle::with_template("analyze μ sweep {bar:40} {pos}/{len} [{elapsed} < {eta}]") {
+        if let Ok(style) = indicatif::ProgressStyle::with_template(
+            "analyze μ sweep {bar:40} {pos}/{len} [{elapsed} < {eta}]",
+        ) {
             b.set_style(style);
         }
         b
@@ -162,7 +173,11 @@ fn intervals(points: &[SweepPoint]) -> Vec<KIntervals> {
             let a = &p.analysis;
             let c = a.continuity.k.map_or(0, |k| k + 1);
             let h = a.holder.lower.map_or(0.0, |x| x.floor() + 1.0);
-            let u = a.holder.upper.filter(|x| x.is_finite()).map_or(0.0, |x| x.ceil());
+            let u = a
+                .holder
+                .upper
+                .filter(|x| x.is_finite())
+                .map_or(0.0, |x| x.ceil());
             c.max(h as usize).max(u as usize)
         })
         .max()

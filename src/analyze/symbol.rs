@@ -90,7 +90,7 @@ impl ExactMask {
         let mut s = vec![Ratio::ZERO; self.arity];
         for (k, c) in self.coeffs.iter().enumerate() {
             let p = (self.lo + k as i64).rem_euclid(r) as usize;
-            s[p] = s[p].add(*c)?;
+            s[p] = s[p].checked_add(*c)?;
         }
         Some(s)
     }
@@ -110,8 +110,8 @@ pub fn binary_mask_exact(m: u32, n: u32, mu: Ratio) -> Option<ExactMask> {
     };
     let alpha = q(&[(1, 2), (1, 2)])?;
     let beta = alpha.mul(&q(&[(-1, 8), (10, 8), (-1, 8)])?)?;
-    let eight_mu = Ratio::int(8).mul(mu)?;
-    let mid = Ratio::int(2).sub(Ratio::int(16).mul(mu)?)?;
+    let eight_mu = Ratio::int(8).checked_mul(mu)?;
+    let mid = Ratio::int(2).checked_sub(Ratio::int(16).checked_mul(mu)?)?;
     let tail = ExactMask {
         arity: 2,
         lo: 0,
@@ -125,9 +125,9 @@ pub fn binary_mask_exact(m: u32, n: u32, mu: Ratio) -> Option<ExactMask> {
 pub fn ternary_mask_exact(gamma: Ratio) -> Option<ExactMask> {
     let w = |c: i128, s: i128| -> Option<Ratio> {
         Ratio::int(c)
-            .mul(gamma)?
-            .add(Ratio::int(s))?
-            .div(Ratio::int(60))
+            .checked_mul(gamma)?
+            .checked_add(Ratio::int(s))?
+            .checked_div(Ratio::int(60))
     };
     let (a0, a1, a2, a3) = (w(-90, -1)?, w(90, 43)?, w(90, 17)?, w(-90, 1)?);
     let z = Ratio::ZERO;
@@ -145,7 +145,7 @@ pub(crate) fn poly_mul_exact(a: &[Ratio], b: &[Ratio]) -> Option<Vec<Ratio>> {
             continue;
         }
         for (j, y) in b.iter().enumerate() {
-            c[i + j] = c[i + j].add(x.mul(*y)?)?;
+            c[i + j] = c[i + j].checked_add(x.checked_mul(*y)?)?;
         }
     }
     Some(c)
@@ -161,12 +161,12 @@ fn divide_sigma_exact(p: &[Ratio], r: usize) -> Option<Option<Vec<Ratio>>> {
     let w = |k: usize| -> Option<Ratio> {
         let ck = if k <= n { p[k] } else { Ratio::ZERO };
         let ck1 = if k >= 1 { p[k - 1] } else { Ratio::ZERO };
-        ck.sub(ck1)
+        ck.checked_sub(ck1)
     };
     let mut q = vec![Ratio::ZERO; n + 2];
     for k in 0..=n + 1 {
         let prev = if k >= r { q[k - r] } else { Ratio::ZERO };
-        q[k] = w(k)?.add(prev)?;
+        q[k] = w(k)?.checked_add(prev)?;
     }
     if q[deg_q + 1..].iter().any(|x| !x.is_zero()) {
         return Some(None);
@@ -182,7 +182,11 @@ fn divide_sigma_f64(p: &[f64], r: usize) -> Option<Vec<f64>> {
     }
     let n = p.len() - 1;
     let deg_q = n + 1 - r;
-    let scale: f64 = p.iter().map(|x| x.abs()).sum::<f64>().max(f64::MIN_POSITIVE);
+    let scale: f64 = p
+        .iter()
+        .map(|x| x.abs())
+        .sum::<f64>()
+        .max(f64::MIN_POSITIVE);
     let mut q = vec![0.0; n + 2];
     for k in 0..=n + 1 {
         let ck = if k <= n { p[k] } else { 0.0 };
@@ -190,7 +194,10 @@ fn divide_sigma_f64(p: &[f64], r: usize) -> Option<Vec<f64>> {
         let prev = if k >= r { q[k - r] } else { 0.0 };
         q[k] = ck - ck1 + prev;
     }
-    if q[deg_q + 1..].iter().any(|x| x.abs() > SUM_RULE_TOL * scale) {
+    if q[deg_q + 1..]
+        .iter()
+        .any(|x| x.abs() > SUM_RULE_TOL * scale)
+    {
         return None;
     }
     q.truncate(deg_q + 1);
@@ -289,7 +296,10 @@ pub fn symbol_facts(mask: &Mask1, exact: Option<&ExactMask>, f: &Factored) -> Sy
     let r = mask.arity;
     let exact_sums = exact.and_then(|e| e.phase_sums());
     let (phase_sums, sum_rules) = match &exact_sums {
-        Some(s) => (s.iter().map(|x| x.to_f64()).collect(), s.iter().all(|x| *x == Ratio::ONE)),
+        Some(s) => (
+            s.iter().map(|x| x.to_f64()).collect(),
+            s.iter().all(|x| *x == Ratio::ONE),
+        ),
         None => (mask.phase_sums(), mask.check_sum_rules().is_ok()),
     };
     let n = f.factors();
@@ -323,10 +333,10 @@ fn exact_tau(e: &ExactMask) -> Option<Ratio> {
     let mut s0 = Ratio::ZERO;
     let mut s1 = Ratio::ZERO;
     for (k, c) in e.coeffs.iter().enumerate() {
-        s0 = s0.add(*c)?;
-        s1 = s1.add(c.mul(Ratio::int((e.lo + k as i128 as i64) as i128))?)?;
+        s0 = s0.checked_add(*c)?;
+        s1 = s1.checked_add(c.checked_mul(Ratio::int((e.lo + k as i128 as i64) as i128))?)?;
     }
-    s1.div(s0)
+    s1.checked_div(s0)
 }
 
 /// Largest `d ≤ gen` with `D^j a(1) = r (τ)_j` for `j ≤ d`, exponents shifted
@@ -336,16 +346,16 @@ fn exact_reproduction(e: &ExactMask, tau: Ratio, gen: i64) -> Option<i64> {
         return Some(-1);
     }
     let shift = (tau.num().div_euclid(tau.den())) as i64;
-    let t = tau.sub(Ratio::int(shift as i128))?;
+    let t = tau.checked_sub(Ratio::int(shift as i128))?;
     let r = Ratio::int(e.arity as i128);
     let mut d = -1;
     for j in 0..=gen as u32 {
         let mut lhs = Ratio::ZERO;
         for (k, c) in e.coeffs.iter().enumerate() {
             let l = e.lo + k as i64 - shift;
-            lhs = lhs.add(c.mul(falling_exact(Ratio::int(l as i128), j)?)?)?;
+            lhs = lhs.checked_add(c.checked_mul(falling_exact(Ratio::int(l as i128), j)?)?)?;
         }
-        let rhs = r.mul(falling_exact(t, j)?)?;
+        let rhs = r.checked_mul(falling_exact(t, j)?)?;
         if lhs != rhs {
             break;
         }
@@ -357,7 +367,7 @@ fn exact_reproduction(e: &ExactMask, tau: Ratio, gen: i64) -> Option<i64> {
 fn falling_exact(x: Ratio, j: u32) -> Option<Ratio> {
     let mut p = Ratio::ONE;
     for h in 0..j {
-        p = p.mul(x.sub(Ratio::int(h as i128))?)?;
+        p = p.checked_mul(x.checked_sub(Ratio::int(h as i128))?)?;
     }
     Some(p)
 }
