@@ -23,18 +23,35 @@ fn binary_family_symbol_facts() {
     let mut cases = families();
     for _ in 0..20 {
         use rand::Rng;
-        cases.push((rng.gen_range(0..8), rng.gen_range(0..5), rng.gen_range(-2.0..2.0)));
+        cases.push((
+            rng.gen_range(0..8),
+            rng.gen_range(0..5),
+            rng.gen_range(-2.0..2.0),
+        ));
     }
     for (m, n, mu) in cases {
         let q = scheme::binary_mask(m, n, mu);
-        assert_eq!(q.len(), (m + 3 * n + 6) as usize, "length of q_{{{m},{n},{mu}}}");
+        assert_eq!(
+            q.len(),
+            (m + 3 * n + 6) as usize,
+            "length of q_{{{m},{n},{mu}}}"
+        );
         assert_eq!(q.lo, 0);
         assert_eq!(q.arity, 2);
         let scale = q.max_abs().max(1.0);
-        assert!((q.eval(1.0) - 2.0).abs() < 1e-12 * scale, "q(1) for ({m},{n},{mu})");
-        assert!(q.eval(-1.0).abs() < 1e-12 * scale, "q(-1) for ({m},{n},{mu})");
+        assert!(
+            (q.eval(1.0) - 2.0).abs() < 1e-12 * scale,
+            "q(1) for ({m},{n},{mu})"
+        );
+        assert!(
+            q.eval(-1.0).abs() < 1e-12 * scale,
+            "q(-1) for ({m},{n},{mu})"
+        );
         for (p, s) in q.phase_sums().iter().enumerate() {
-            assert!((s - 1.0).abs() < 1e-12 * scale, "phase {p} sum {s} ({m},{n},{mu})");
+            assert!(
+                (s - 1.0).abs() < 1e-12 * scale,
+                "phase {p} sum {s} ({m},{n},{mu})"
+            );
         }
         q.check_sum_rules().unwrap();
     }
@@ -64,11 +81,31 @@ fn quartic_bspline_at_mu_one_sixteenth() {
 fn eq12(mu: f64) -> Vec<Vec<f64>> {
     let m2 = mu * mu;
     let r0 = [0.5 * m2, 0.5 * m2 + mu / 8.0, -m2 + 3.0 * mu / 8.0];
-    let r1 = [m2 + mu / 8.0, m2 + 3.0 * mu / 8.0 + 1.0 / 32.0, -2.0 * m2 + mu / 2.0 + 3.0 / 32.0];
-    let r2 = [-0.5 * m2 + mu / 2.0, -0.5 * m2 + 3.0 * mu / 8.0 + 1.0 / 8.0, m2 - 11.0 * mu / 8.0 + 3.0 / 8.0];
-    let r3 = [-2.0 * m2 + 3.0 * mu / 4.0, -2.0 * m2 + mu / 4.0 + 3.0 / 16.0, 4.0 * m2 - 3.0 * mu + 9.0 / 16.0];
+    let r1 = [
+        m2 + mu / 8.0,
+        m2 + 3.0 * mu / 8.0 + 1.0 / 32.0,
+        -2.0 * m2 + mu / 2.0 + 3.0 / 32.0,
+    ];
+    let r2 = [
+        -0.5 * m2 + mu / 2.0,
+        -0.5 * m2 + 3.0 * mu / 8.0 + 1.0 / 8.0,
+        m2 - 11.0 * mu / 8.0 + 3.0 / 8.0,
+    ];
+    let r3 = [
+        -2.0 * m2 + 3.0 * mu / 4.0,
+        -2.0 * m2 + mu / 4.0 + 3.0 / 16.0,
+        4.0 * m2 - 3.0 * mu + 9.0 / 16.0,
+    ];
     let mirror = |h: [f64; 3]| vec![h[0], h[1], h[2], h[2], h[1], h[0]];
-    vec![mirror(r0), mirror(r1), mirror(r2), mirror(r3), mirror(r2), mirror(r1), mirror(r0)]
+    vec![
+        mirror(r0),
+        mirror(r1),
+        mirror(r2),
+        mirror(r3),
+        mirror(r2),
+        mirror(r1),
+        mirror(r0),
+    ]
 }
 
 #[test]
@@ -81,7 +118,10 @@ fn bivariate_mask_matches_eq12() {
         for (k1, row) in want.iter().enumerate() {
             for (k2, w) in row.iter().enumerate() {
                 let got = q.coeff(k1 as i64, k2 as i64);
-                assert!((got - w).abs() < 1e-14, "mu={mu} entry ({k1},{k2}): {got} vs {w}");
+                assert!(
+                    (got - w).abs() < 1e-14,
+                    "mu={mu} entry ({k1},{k2}): {got} vs {w}"
+                );
             }
         }
         let total: f64 = q.coeffs.iter().sum();
@@ -102,8 +142,16 @@ fn bivariate_family_is_rank_one_with_sum_rule_factors() {
         u.check_sum_rules().unwrap();
         v.check_sum_rules().unwrap();
         let back = Mask2::outer(&u, &v);
-        let err = back.coeffs.iter().zip(&q.coeffs).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
-        assert!(err < 1e-13, "outer(u, v) rebuilds the mask ({m},{n},{mu}): {err}");
+        let err = back
+            .coeffs
+            .iter()
+            .zip(&q.coeffs)
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0, f64::max);
+        assert!(
+            err < 1e-13,
+            "outer(u, v) rebuilds the mask ({m},{n},{mu}): {err}"
+        );
     }
 }
 
@@ -117,7 +165,8 @@ fn a_non_separable_mask_is_not_rank_one() {
     let mut mix = Mask2::new(2, [0, 0], 9, 9, vec![0.0; 81]).unwrap();
     for k1 in 0..9 {
         for k2 in 0..9 {
-            mix.coeffs[k1 * 9 + k2] = 0.5 * (a.coeff(k1 as i64, k2 as i64) + b.coeff(k1 as i64, k2 as i64));
+            mix.coeffs[k1 * 9 + k2] =
+                0.5 * (a.coeff(k1 as i64, k2 as i64) + b.coeff(k1 as i64, k2 as i64));
         }
     }
     mix.check_sum_rules().unwrap();
@@ -142,7 +191,9 @@ fn product_power_and_phase_extraction() {
             assert!(l >= m.lo && l <= m.hi());
         }
         // Every coefficient of this phase is covered.
-        let count = (m.lo..=m.hi()).filter(|l| l.rem_euclid(3) == p as i64).count();
+        let count = (m.lo..=m.hi())
+            .filter(|l| l.rem_euclid(3) == p as i64)
+            .count();
         assert_eq!(ph.taps.len(), count);
     }
 }
@@ -190,7 +241,10 @@ fn composition_equals_two_steps_2d() {
     let mut rng = common::rng("composition_equals_two_steps_2d");
     use subdiv::boundary::{axis_steps, Boundary};
     use subdiv::reference::step_grid;
-    for s in [Scheme::binary(1, 0, 0.1).unwrap(), Scheme::ternary(0.5).unwrap()] {
+    for s in [
+        Scheme::binary(1, 0, 0.1).unwrap(),
+        Scheme::ternary(0.5).unwrap(),
+    ] {
         let masks = s.grid_masks(2).unwrap();
         let (rows, cols) = (5, 7);
         let f = common::random_vec(&mut rng, rows * cols);
@@ -203,7 +257,13 @@ fn composition_equals_two_steps_2d() {
         };
         let r = s.arity();
         let g1 = step_grid(&f, cols, 1, &masks[0], &st(&masks[0], rows, cols));
-        let g2 = step_grid(&g1, cols * r, 1, &masks[1], &st(&masks[1], rows * r, cols * r));
+        let g2 = step_grid(
+            &g1,
+            cols * r,
+            1,
+            &masks[1],
+            &st(&masks[1], rows * r, cols * r),
+        );
         let fused = masks[0].then(&masks[1]);
         let one = step_grid(&f, cols, 1, &fused, &st(&fused, rows, cols));
         assert!(common::rel_err(&one, &g2) < 1e-14, "{}", s.describe());
@@ -234,8 +294,18 @@ fn ternary_parameters_match_paper_002_tables() {
     for (beta0, table) in [(6.0, t1), (2.26, t2)] {
         let p = scheme::ternary_levels(beta0, 4);
         for (k, (b, g)) in table.iter().enumerate() {
-            assert!(within_printed(p[k].beta, b), "β{} at β0={beta0}: {}", k + 1, p[k].beta);
-            assert!(within_printed(p[k].gamma, g), "γ{} at β0={beta0}: {}", k + 1, p[k].gamma);
+            assert!(
+                within_printed(p[k].beta, b),
+                "β{} at β0={beta0}: {}",
+                k + 1,
+                p[k].beta
+            );
+            assert!(
+                within_printed(p[k].gamma, g),
+                "γ{} at β0={beta0}: {}",
+                k + 1,
+                p[k].gamma
+            );
         }
     }
 }
@@ -279,13 +349,31 @@ fn ternary_mask_layout_matches_spec() {
 #[test]
 fn invalid_parameters_are_typed_errors() {
     use subdiv::Error;
-    assert!(matches!(Scheme::ternary(-1.0), Err(Error::InvalidParameter { .. })));
-    assert!(matches!(Scheme::ternary(-2.5), Err(Error::InvalidParameter { .. })));
+    assert!(matches!(
+        Scheme::ternary(-1.0),
+        Err(Error::InvalidParameter { .. })
+    ));
+    assert!(matches!(
+        Scheme::ternary(-2.5),
+        Err(Error::InvalidParameter { .. })
+    ));
     assert!(Scheme::ternary(-2.0).is_ok());
-    assert!(matches!(Scheme::binary(1, 0, f64::NAN), Err(Error::InvalidParameter { .. })));
-    assert!(matches!(Scheme::binary(1, 0, f64::INFINITY), Err(Error::InvalidParameter { .. })));
-    assert!(matches!(Scheme::binary(scheme::MAX_M + 1, 0, 0.1), Err(Error::InvalidParameter { .. })));
-    assert!(matches!(Scheme::binary(0, scheme::MAX_N + 1, 0.1), Err(Error::InvalidParameter { .. })));
+    assert!(matches!(
+        Scheme::binary(1, 0, f64::NAN),
+        Err(Error::InvalidParameter { .. })
+    ));
+    assert!(matches!(
+        Scheme::binary(1, 0, f64::INFINITY),
+        Err(Error::InvalidParameter { .. })
+    ));
+    assert!(matches!(
+        Scheme::binary(scheme::MAX_M + 1, 0, 0.1),
+        Err(Error::InvalidParameter { .. })
+    ));
+    assert!(matches!(
+        Scheme::binary(0, scheme::MAX_N + 1, 0.1),
+        Err(Error::InvalidParameter { .. })
+    ));
     assert!(Scheme::binary(scheme::MAX_M, scheme::MAX_N, 0.1).is_ok());
 }
 
@@ -294,17 +382,39 @@ fn custom_masks_parse_and_check_sum_rules() {
     use std::path::Path;
     use subdiv::custom::parse_custom;
     let p = Path::new("t.json");
-    let s = parse_custom(r#"{"arity":2,"mask":{"lo":-1,"coeffs":["1/4","3/4","3/4","1/4"]}}"#, p, false).unwrap();
+    let s = parse_custom(
+        r#"{"arity":2,"mask":{"lo":-1,"coeffs":["1/4","3/4","3/4","1/4"]}}"#,
+        p,
+        false,
+    )
+    .unwrap();
     assert_eq!(s.arity(), 2);
-    assert_eq!(s.curve_mask(5).unwrap().coeffs, vec![0.25, 0.75, 0.75, 0.25]);
+    assert_eq!(
+        s.curve_mask(5).unwrap().coeffs,
+        vec![0.25, 0.75, 0.75, 0.25]
+    );
     let bad = r#"{"arity":2,"mask":{"lo":0,"coeffs":[0.5,0.75,0.75,0.25]}}"#;
-    assert!(matches!(parse_custom(bad, p, false), Err(subdiv::Error::SumRules { .. })));
+    assert!(matches!(
+        parse_custom(bad, p, false),
+        Err(subdiv::Error::SumRules { .. })
+    ));
     assert!(parse_custom(bad, p, true).is_ok());
     let two = r#"{"arity":2,"masks":[{"lo":[0,0],"coeffs":[[0.25,0.5,0.25],[0.5,1,0.5],[0.25,0.5,0.25]]},{"lo":[0,0],"coeffs":[[0.25,0.5,0.25],[0.5,1,0.5],[0.25,0.5,0.25]]}]}"#;
     let s = parse_custom(two, p, false).unwrap();
     assert!(!s.supports_curves());
     assert_eq!(s.grid_mask(7).unwrap().rows, 3);
-    for text in ["{", r#"{"arity":1,"mask":{"lo":0,"coeffs":[1]}}"#, r#"{"arity":2}"#, r#"{"arity":2,"mask":{"lo":0,"coeffs":["x"]}}"#] {
-        assert!(matches!(parse_custom(text, p, false), Err(subdiv::Error::Parse { .. })), "{text}");
+    for text in [
+        "{",
+        r#"{"arity":1,"mask":{"lo":0,"coeffs":[1]}}"#,
+        r#"{"arity":2}"#,
+        r#"{"arity":2,"mask":{"lo":0,"coeffs":["x"]}}"#,
+    ] {
+        assert!(
+            matches!(
+                parse_custom(text, p, false),
+                Err(subdiv::Error::Parse { .. })
+            ),
+            "{text}"
+        );
     }
 }

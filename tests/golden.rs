@@ -24,7 +24,11 @@ fn binary_params(g: &Value) -> (u32, u32, f64) {
         Value::String(t) => parse_rational(t).unwrap(),
         v => v.as_f64().unwrap(),
     };
-    (s["m"].as_u64().unwrap() as u32, s["n"].as_u64().unwrap() as u32, mu)
+    (
+        s["m"].as_u64().unwrap() as u32,
+        s["n"].as_u64().unwrap() as u32,
+        mu,
+    )
 }
 
 /// Our scheme for a golden file, and (for binary files) the scheme built from
@@ -35,7 +39,11 @@ fn schemes(g: &Value) -> (Scheme, Option<Scheme>) {
             let (m, n, mu) = binary_params(g);
             let stored = Mask1::new(2, 0, nums(&g["mask"])).unwrap();
             let ours = scheme::binary_mask(m, n, mu);
-            assert!(rel_err(&ours.coeffs, &stored.coeffs) < 1e-15, "mask of {}", g["id"]);
+            assert!(
+                rel_err(&ours.coeffs, &stored.coeffs) < 1e-15,
+                "mask of {}",
+                g["id"]
+            );
             (
                 Scheme::binary(m, n, mu).unwrap(),
                 Some(Scheme::Custom(CustomMasks::Curve(vec![stored]))),
@@ -46,7 +54,11 @@ fn schemes(g: &Value) -> (Scheme, Option<Scheme>) {
             let (r, c, stored) = nums2(&g["mask"]);
             let ours = scheme::bivariate_mask(m, n, mu);
             assert_eq!((ours.rows, ours.cols), (r, c));
-            assert!(rel_err(&ours.coeffs, &stored) < 1e-15, "mask of {}", g["id"]);
+            assert!(
+                rel_err(&ours.coeffs, &stored) < 1e-15,
+                "mask of {}",
+                g["id"]
+            );
             let stored = subdiv::Mask2::new(2, [0, 0], r, c, stored).unwrap();
             (
                 Scheme::binary(m, n, mu).unwrap(),
@@ -93,13 +105,26 @@ fn golden_curves() {
             let want = nums(&f64s[k]);
             assert_eq!(got[k].data.len(), want.len(), "{name} level {}", k + 1);
             // A few ulps of the independent f64 result, ~1e-13 of the exact one.
-            assert!(rel_err(&got[k].data, &want) < 1e-14, "{name} level {} vs output_f64", k + 1);
-            assert!(rel_err(&got[k].data, &nums(&exact[k])) < 1e-13, "{name} level {} vs exact", k + 1);
+            assert!(
+                rel_err(&got[k].data, &want) < 1e-14,
+                "{name} level {} vs output_f64",
+                k + 1
+            );
+            assert!(
+                rel_err(&got[k].data, &nums(&exact[k])) < 1e-13,
+                "{name} level {} vs exact",
+                k + 1
+            );
         }
         if let Some(stored) = stored {
             let bit = refine_curve_levels(&input, &stored, levels, boundary(&g)).unwrap();
             for k in 0..levels {
-                assert_eq!(bit[k].data, nums(&f64s[k]), "{name}: stored mask, level {} bit for bit", k + 1);
+                assert_eq!(
+                    bit[k].data,
+                    nums(&f64s[k]),
+                    "{name}: stored mask, level {} bit for bit",
+                    k + 1
+                );
             }
         }
     }
@@ -126,7 +151,11 @@ fn golden_grids() {
         let (_, _, exact) = nums2(exact_key(&g));
         assert!(rel_err(&last.data, &exact) < 1e-13, "{name} vs exact");
         let bit = refine_grid_levels(&input, &stored.unwrap(), levels, boundary(&g)).unwrap();
-        assert_eq!(bit.last().unwrap().data, want, "{name}: stored mask bit for bit");
+        assert_eq!(
+            bit.last().unwrap().data,
+            want,
+            "{name}: stored mask bit for bit"
+        );
     }
     assert!(seen >= 2);
 }
@@ -135,6 +164,8 @@ fn golden_grids() {
 fn table5_open_gives_three_by_four() {
     // Golden README §3: Table 5 (4×4) with the 7×6 mask, trimmed, gives 3×4 points.
     let g = Grid::new(4, 4, 1, vec![1.0; 16]).unwrap();
-    let out = subdiv::reference::refine_grid(&g, &Scheme::binary(1, 0, 0.1).unwrap(), 1, Boundary::Trim).unwrap();
+    let out =
+        subdiv::reference::refine_grid(&g, &Scheme::binary(1, 0, 0.1).unwrap(), 1, Boundary::Trim)
+            .unwrap();
     assert_eq!((out.rows, out.cols), (3, 4));
 }

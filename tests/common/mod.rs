@@ -84,5 +84,5 @@ pub fn nums(v: &serde_json::Value) -> Vec<f64> {
 pub fn nums2(v: &serde_json::Value) -> (usize, usize, Vec<f64>) {
     let rows = v.as_array().expect("array");
     let cols = rows[0].as_array().expect("row").len();
-    (rows.len(), cols, rows.iter().flat_map(|r| nums(r)).collect())
+    (rows.len(), cols, rows.iter().flat_map(nums).collect())
 }
