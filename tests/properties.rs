@@ -1,4 +1,5 @@
 //! Properties of the f64 reference on fresh random data.
+#![allow(clippy::needless_range_loop)] // index loops read like the formulas they check
 
 mod common;
 
