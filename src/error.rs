@@ -79,6 +79,9 @@ pub enum Error {
         /// The limit ([`crate::MAX_OUTPUT_VALUES`] or a device limit).
         limit: u128,
     },
+    /// Flags that do not fit together (e.g. `--beta0` with `--scheme binary`).
+    #[error("invalid command line: {0}")]
+    Usage(String),
     /// The input does not match what the operation expects (curve vs grid, D).
     #[error("{0}")]
     Shape(String),

@@ -34,6 +34,7 @@ pub mod boundary;
 pub mod custom;
 pub mod data;
 pub mod error;
+pub mod io;
 pub mod mask;
 pub mod plan;
 pub mod reference;

@@ -1,0 +1,120 @@
+//! `subdiv demo`: the README's main job. Refines paper 000's Table 3 (a
+//! monotone curve) and Table 5 (a monotone surface) with the binary and
+//! ternary schemes and writes the results, one line per file.
+//!
+//! Each data set has its own job function returning the refinements to run;
+//! later work (GPU comparison, pictures) adds functions beside them.
+
+use super::refine::run_refine;
+use clap::Args;
+use std::path::{Path, PathBuf};
+use subdiv::{io, Boundary, Data, Result, Scheme};
+
+const TABLE3: &str = include_str!("../../assets/table3.csv");
+const TABLE5: &str = include_str!("../../assets/table5.csv");
+
+#[derive(Debug, Args)]
+pub struct DemoArgs {
+    /// Directory the results go to (created if missing)
+    #[arg(long, value_name = "DIR", default_value = "out")]
+    out: PathBuf,
+}
+
+/// One refinement of one data set, written to `out/<file>`.
+struct Job {
+    file: &'static str,
+    scheme: Scheme,
+    boundary: Boundary,
+    levels: usize,
+}
+
+fn table3() -> Result<Data> {
+    io::csv::parse(TABLE3, Path::new("assets/table3.csv"), false)
+}
+
+fn table5() -> Result<Data> {
+    io::csv::parse(TABLE5, Path::new("assets/table5.csv"), true)
+}
+
+/// Table 3 as a planar curve (x, y). The data are open, so no periodic runs:
+/// `trim` is the exact contract, `extrapolate` keeps the ends (0.1 … 66).
+fn table3_jobs() -> Result<Vec<Job>> {
+    let p10 = Scheme::binary(1, 0, 0.1)?;
+    let t6 = Scheme::ternary(6.0)?;
+    Ok(vec![
+        Job {
+            file: "table3_binary_trim.csv",
+            scheme: p10.clone(),
+            boundary: Boundary::Trim,
+            levels: 3,
+        },
+        Job {
+            file: "table3_binary_extrapolate.csv",
+            scheme: p10,
+            boundary: Boundary::Extrapolate,
+            levels: 4,
+        },
+        Job {
+            file: "table3_ternary_trim.csv",
+            scheme: t6.clone(),
+            boundary: Boundary::Trim,
+            levels: 3,
+        },
+        Job {
+            file: "table3_ternary_extrapolate.csv",
+            scheme: t6,
+            boundary: Boundary::Extrapolate,
+            levels: 3,
+        },
+    ])
+}
+
+/// Table 5 as a 4×4 height field. `extrapolate`, because trimming a 4×4 grid
+/// by the 7×9 mask of P(1,1,0.15) leaves almost nothing.
+fn table5_jobs() -> Result<Vec<Job>> {
+    Ok(vec![
+        Job {
+            file: "table5_binary_p10.csv",
+            scheme: Scheme::binary(1, 0, 0.1)?,
+            boundary: Boundary::Extrapolate,
+            levels: 3,
+        },
+        Job {
+            file: "table5_binary_p11.csv",
+            scheme: Scheme::binary(1, 1, 0.15)?,
+            boundary: Boundary::Extrapolate,
+            levels: 3,
+        },
+        Job {
+            file: "table5_ternary.csv",
+            scheme: Scheme::ternary(6.0)?,
+            boundary: Boundary::Extrapolate,
+            levels: 3,
+        },
+    ])
+}
+
+/// Runs `jobs` on `input`, writing each result atomically; prints one line per file.
+fn run_jobs(input: &Data, label: &str, jobs: Vec<Job>, out: &Path) -> Result<()> {
+    for job in jobs {
+        let result = run_refine(input, &job.scheme, job.levels, job.boundary, false)?
+            .pop()
+            .unwrap_or_else(|| input.clone());
+        let path = out.join(job.file);
+        io::write(&path, &result)?;
+        println!(
+            "wrote {}: {label}, {}",
+            path.display(),
+            super::summary(&result, &job.scheme, job.boundary, job.levels)
+        );
+    }
+    Ok(())
+}
+
+pub fn run(a: DemoArgs) -> Result<()> {
+    std::fs::create_dir_all(&a.out)
+        .map_err(|e| subdiv::Error::io("create directory", &a.out, e))?;
+    run_jobs(&table3()?, "Table 3", table3_jobs()?, &a.out)?;
+    run_jobs(&table5()?, "Table 5", table5_jobs()?, &a.out)?;
+    Ok(())
+}

@@ -1,0 +1,118 @@
+//! Argument parsing, dispatch and error reporting for the `subdiv` binary.
+//!
+//! Every failure ends the same way: exactly one line `error: …` on stderr and
+//! exit status 2; no output file is left behind (see [`subdiv::io::Staged`]).
+
+mod demo;
+mod refine;
+
+use clap::{Parser, Subcommand};
+use std::io::Write;
+use std::process::ExitCode;
+
+/// Exit status for every error: bad flags, bad input, failed writes.
+const EXIT_ERROR: u8 = 2;
+
+#[derive(Debug, Parser)]
+#[command(
+    name = "subdiv",
+    version,
+    about = "Refine curves and grids by subdivision: binary P(m,n,μ), ternary 4-point, custom masks",
+    long_about = "Refine curves and grids by subdivision: the binary family P(m,n,μ) and its \
+bivariate form, the ternary 4-point non-stationary interpolating scheme, or custom masks. \
+Reads and writes .csv and .npy. On any error prints one line `error: …` on stderr, exits \
+with status 2 and leaves no output file behind."
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Debug, Subcommand)]
+enum Command {
+    /// Refine one curve or grid from a file.
+    Refine(refine::RefineArgs),
+    /// Refine the bundled data of paper 000 (Tables 3 and 5) and write the results.
+    Demo(demo::DemoArgs),
+}
+
+/// Prints `error: <message>` as one line.
+fn report(msg: &str) {
+    let one_line = msg.split_whitespace().collect::<Vec<_>>().join(" ");
+    let _ = writeln!(std::io::stderr(), "error: {one_line}");
+}
+
+/// Clap's errors span several lines (what is wrong, its details, a usage
+/// line, a tip); keep the first paragraph, which says what is wrong.
+fn clap_message(e: &clap::Error) -> String {
+    let text = e.render().to_string();
+    let para: Vec<&str> = text
+        .trim_start()
+        .lines()
+        .map(str::trim)
+        .take_while(|l| !l.is_empty())
+        .collect();
+    let msg = para.join(" ");
+    let msg = msg.strip_prefix("error:").unwrap_or(&msg).trim();
+    if msg.is_empty() {
+        "invalid command line".to_string()
+    } else {
+        msg.to_string()
+    }
+}
+
+pub fn main() -> ExitCode {
+    // A panic is a bug, but it must still read as one line; temporary files
+    // are removed as the stack unwinds.
+    std::panic::set_hook(Box::new(|info| {
+        report(&format!("internal error (please report this bug): {info}"));
+    }));
+    let cli = match Cli::try_parse() {
+        Ok(c) => c,
+        Err(e) if !e.use_stderr() => {
+            // --help and --version
+            let _ = e.print();
+            return ExitCode::SUCCESS;
+        }
+        Err(e) => {
+            report(&clap_message(&e));
+            return ExitCode::from(EXIT_ERROR);
+        }
+    };
+    let result = match cli.command {
+        Command::Refine(a) => refine::run(a),
+        Command::Demo(a) => demo::run(a),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            report(&e.to_string());
+            ExitCode::from(EXIT_ERROR)
+        }
+    }
+}
+
+/// "53 points × 2" or "49×49 grid" (with "× D" for vector grids).
+fn shape_text(d: &subdiv::Data) -> String {
+    match d {
+        subdiv::Data::Curve(c) if c.len() == 1 => format!("1 point × {}", c.dim),
+        subdiv::Data::Curve(c) => format!("{} points × {}", c.len(), c.dim),
+        subdiv::Data::Grid(g) if g.dim == 1 => format!("{}×{} grid", g.rows, g.cols),
+        subdiv::Data::Grid(g) => format!("{}×{} grid × {}", g.rows, g.cols, g.dim),
+    }
+}
+
+/// What a written file holds: shape, scheme, boundary and level count.
+fn summary(
+    d: &subdiv::Data,
+    scheme: &subdiv::Scheme,
+    boundary: subdiv::Boundary,
+    levels: usize,
+) -> String {
+    format!(
+        "{}, {}, {boundary}, {levels} level{}",
+        shape_text(d),
+        scheme.describe(),
+        if levels == 1 { "" } else { "s" }
+    )
+}

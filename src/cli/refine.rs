@@ -1,0 +1,280 @@
+//! `subdiv refine`: one curve or grid from a file, refined and written.
+
+use clap::{Args, ValueEnum};
+use std::io::{Read, Write};
+use std::path::{Path, PathBuf};
+use subdiv::io::{self, Format, Staged};
+use subdiv::{reference, Boundary, Data, Error, Result, Scheme};
+
+/// Default P(m, n, μ) parameters: q_{1,0,1/10}, the scheme paper 000 uses on its examples.
+const DEFAULT_M: u32 = 1;
+const DEFAULT_N: u32 = 0;
+const DEFAULT_MU: f64 = 0.1;
+/// Default β0 of the ternary scheme, the value of paper 002's Table 1.
+const DEFAULT_BETA0: f64 = 6.0;
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+enum SchemeKind {
+    /// P(m, n, μ) (arity 2): q = α^m β^n γ_μ; bivariate form on grids.
+    Binary,
+    /// The ternary 4-point non-stationary interpolating scheme from β0 (arity 3).
+    Ternary,
+    /// Masks from a JSON file (--mask).
+    Custom,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+enum BoundaryArg {
+    /// Closed curve / torus: N points become r·N.
+    Periodic,
+    /// Open: keep only the fully determined outputs ("open" in the golden files).
+    #[value(alias = "open")]
+    Trim,
+    /// Open, extent kept: linear ghost points at the ends, then trim to the input's extent.
+    Extrapolate,
+}
+
+impl From<BoundaryArg> for Boundary {
+    fn from(b: BoundaryArg) -> Self {
+        match b {
+            BoundaryArg::Periodic => Boundary::Periodic,
+            BoundaryArg::Trim => Boundary::Trim,
+            BoundaryArg::Extrapolate => Boundary::Extrapolate,
+        }
+    }
+}
+
+/// A real number written as a decimal (`0.1`, `1e-3`, `nan`) or a rational `p/q`.
+/// Non-finite values are let through so that the scheme's own check names them.
+fn parse_real(s: &str) -> std::result::Result<f64, String> {
+    subdiv::custom::parse_rational(s)
+        .ok_or_else(|| format!("\"{s}\" is neither a number nor a rational p/q"))
+}
+
+#[derive(Debug, Args)]
+#[command(after_help = "\
+Files: .csv (a curve: one point per line, D = 1..4 comma-separated components; \
+with --grid: one grid row per line; an optional first line of column names is skipped) \
+or .npy (a curve: (points, D) or (points,); a grid: (rows, cols) or (rows, cols, D)).
+
+Examples:
+  subdiv refine --input pts.csv --output fine.csv --boundary trim --levels 3
+  subdiv refine --scheme ternary --beta0 2.26 --boundary extrapolate --input pts.npy --output fine.npy
+  subdiv refine --grid --scheme binary --m 1 --n 1 --mu 0.15 --input z.csv --output z4.csv --levels 2 --all-levels levels/")]
+pub struct RefineArgs {
+    /// Scheme family
+    #[arg(long, value_enum, default_value_t = SchemeKind::Binary)]
+    scheme: SchemeKind,
+    /// binary: power m of α(z) = (1+z)/2, 0..=32 [default: 1]
+    #[arg(long = "m", value_name = "M")]
+    m: Option<u32>,
+    /// binary: power n of β(z), 0..=16 [default: 0]
+    #[arg(long = "n", value_name = "N")]
+    n: Option<u32>,
+    /// binary: tension μ, a finite decimal or rational p/q [default: 1/10]
+    #[arg(long, value_name = "MU", value_parser = parse_real, allow_hyphen_values = true)]
+    mu: Option<f64>,
+    /// ternary: initial tension β0 ∈ [−2, ∞) \ {−1} [default: 6]
+    #[arg(long, value_name = "B", value_parser = parse_real, allow_hyphen_values = true)]
+    beta0: Option<f64>,
+    /// custom: the mask file (JSON: {"arity": 2, "masks": [{"lo": 0, "coeffs": [...]}]}; see README)
+    #[arg(long, value_name = "FILE.json")]
+    mask: Option<PathBuf>,
+    /// custom: accept masks that break the sum rules (the scheme cannot converge)
+    #[arg(long)]
+    allow_nonconvergent: bool,
+    /// Number of refinement levels (0 copies the input)
+    #[arg(
+        long,
+        value_name = "K",
+        default_value_t = 1,
+        allow_hyphen_values = true
+    )]
+    levels: usize,
+    /// How the ends / edges are treated
+    #[arg(long, value_enum, default_value_t = BoundaryArg::Periodic)]
+    boundary: BoundaryArg,
+    /// The input is a grid (rows × columns); without it, a curve
+    #[arg(long)]
+    grid: bool,
+    /// Input file, .csv or .npy ("-" reads CSV from stdin)
+    #[arg(long, value_name = "FILE")]
+    input: PathBuf,
+    /// Output file for the last level, .csv or .npy ("-" or omitted: CSV on stdout,
+    /// unless --all-levels is given)
+    #[arg(long, value_name = "FILE")]
+    output: Option<PathBuf>,
+    /// Also write every level 1..=K as DIR/level_<k>.<ext>, in the output's format
+    /// (CSV when the output is stdout or omitted)
+    #[arg(long, value_name = "DIR")]
+    all_levels: Option<PathBuf>,
+}
+
+fn only_for(flag: &str, given: bool, scheme: &str) -> Result<()> {
+    if given {
+        return Err(Error::Usage(format!(
+            "--{flag} applies only to --scheme {scheme}"
+        )));
+    }
+    Ok(())
+}
+
+fn build_scheme(a: &RefineArgs) -> Result<Scheme> {
+    let binary_flags = a.m.is_some() || a.n.is_some() || a.mu.is_some();
+    match a.scheme {
+        SchemeKind::Binary => {
+            only_for("beta0", a.beta0.is_some(), "ternary")?;
+            only_for("mask", a.mask.is_some(), "custom")?;
+            only_for("allow-nonconvergent", a.allow_nonconvergent, "custom")?;
+            Scheme::binary(
+                a.m.unwrap_or(DEFAULT_M),
+                a.n.unwrap_or(DEFAULT_N),
+                a.mu.unwrap_or(DEFAULT_MU),
+            )
+        }
+        SchemeKind::Ternary => {
+            only_for("m, --n and --mu", binary_flags, "binary")?;
+            only_for("mask", a.mask.is_some(), "custom")?;
+            only_for("allow-nonconvergent", a.allow_nonconvergent, "custom")?;
+            Scheme::ternary(a.beta0.unwrap_or(DEFAULT_BETA0))
+        }
+        SchemeKind::Custom => {
+            only_for("m, --n and --mu", binary_flags, "binary")?;
+            only_for("beta0", a.beta0.is_some(), "ternary")?;
+            let path = a
+                .mask
+                .as_deref()
+                .ok_or_else(|| Error::Usage("--scheme custom needs --mask FILE.json".into()))?;
+            subdiv::custom::load_custom(path, a.allow_nonconvergent)
+        }
+    }
+}
+
+/// The one place the command line refines. Returns levels `1..=levels` when
+/// `every_level`, else only the last level (the input itself for 0 levels).
+pub fn run_refine(
+    data: &Data,
+    scheme: &Scheme,
+    levels: usize,
+    boundary: Boundary,
+    every_level: bool,
+) -> Result<Vec<Data>> {
+    Ok(match (data, every_level) {
+        (Data::Curve(c), true) => reference::refine_curve_levels(c, scheme, levels, boundary)?
+            .into_iter()
+            .map(Data::Curve)
+            .collect(),
+        (Data::Curve(c), false) => vec![Data::Curve(reference::refine_curve(
+            c, scheme, levels, boundary,
+        )?)],
+        (Data::Grid(g), true) => reference::refine_grid_levels(g, scheme, levels, boundary)?
+            .into_iter()
+            .map(Data::Grid)
+            .collect(),
+        (Data::Grid(g), false) => vec![Data::Grid(reference::refine_grid(
+            g, scheme, levels, boundary,
+        )?)],
+    })
+}
+
+fn is_dash(p: &Path) -> bool {
+    p.as_os_str() == "-"
+}
+
+fn read_input(path: &Path, grid: bool) -> Result<Data> {
+    if !is_dash(path) {
+        return io::read(path, grid);
+    }
+    let origin = Path::new("<stdin>");
+    let mut text = String::new();
+    std::io::stdin()
+        .read_to_string(&mut text)
+        .map_err(|e| Error::io("read", origin, e))?;
+    io::csv::parse(&text, origin, grid)
+}
+
+/// Creates `dir` (and its parents) if needed; returns the directories created,
+/// deepest first, so that a failed run can remove them again.
+fn create_dirs(dir: &Path) -> Result<Vec<PathBuf>> {
+    let mut missing = Vec::new();
+    let mut d = Some(dir);
+    while let Some(p) = d.filter(|p| !p.as_os_str().is_empty() && !p.exists()) {
+        missing.push(p.to_path_buf());
+        d = p.parent();
+    }
+    std::fs::create_dir_all(dir).map_err(|e| Error::io("create directory", dir, e))?;
+    Ok(missing)
+}
+
+pub fn run(a: RefineArgs) -> Result<()> {
+    let scheme = build_scheme(&a)?;
+    let boundary = Boundary::from(a.boundary);
+    let out_file = a.output.as_deref().filter(|p| !is_dash(p));
+    let to_stdout =
+        a.output.as_deref().is_some_and(is_dash) || (a.output.is_none() && a.all_levels.is_none());
+    // Decide every format before any work, so a bad name fails fast.
+    let out_format = out_file.map(Format::from_path).transpose()?;
+    let level_format = out_format.unwrap_or(Format::Csv);
+
+    let data = read_input(&a.input, a.grid)?;
+    for f in out_format
+        .iter()
+        .chain(a.all_levels.as_ref().map(|_| &level_format))
+    {
+        f.check_writable(&data)?;
+    }
+    if to_stdout {
+        Format::Csv.check_writable(&data)?;
+    }
+
+    let every = a.all_levels.is_some();
+    let mut levels = run_refine(&data, &scheme, a.levels, boundary, every)?;
+    let last = levels.last().cloned().unwrap_or_else(|| data.clone());
+    if !every {
+        levels.clear();
+    }
+
+    let mut staged = Staged::new();
+    let mut created = Vec::new();
+    // (file, data, level it holds)
+    let mut names: Vec<(PathBuf, &Data, usize)> = Vec::new();
+    if let Some(dir) = &a.all_levels {
+        created = create_dirs(dir)?;
+        for (k, d) in levels.iter().enumerate() {
+            let name = format!("level_{}.{}", k + 1, level_format.extension());
+            names.push((dir.join(name), d, k + 1));
+        }
+    }
+    if let Some(p) = out_file {
+        names.push((p.to_path_buf(), &last, a.levels));
+    }
+    let staged_ok = names
+        .iter()
+        .try_for_each(|(p, d, _)| io::stage(&mut staged, p, d));
+    let written = match staged_ok.and_then(|()| staged.commit()) {
+        Ok(w) => w,
+        Err(e) => {
+            for d in &created {
+                let _ = std::fs::remove_dir(d);
+            }
+            return Err(e);
+        }
+    };
+
+    if to_stdout {
+        let mut w = std::io::BufWriter::new(std::io::stdout().lock());
+        io::csv::write(&mut w, &last)
+            .and_then(|()| w.flush())
+            .map_err(|e| Error::io("write", "<stdout>", e))?;
+    }
+    let mut err = std::io::stderr().lock();
+    for (p, (_, d, k)) in written.iter().zip(&names) {
+        let _ = writeln!(
+            err,
+            "wrote {}: {}",
+            p.display(),
+            super::summary(d, &scheme, boundary, *k)
+        );
+    }
+    Ok(())
+}
