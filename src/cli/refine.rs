@@ -66,10 +66,10 @@ pub struct RefineArgs {
     #[arg(long, value_enum, default_value_t = SchemeKind::Binary)]
     scheme: SchemeKind,
     /// binary: power m of α(z) = (1+z)/2, 0..=32 [default: 1]
-    #[arg(long = "m", value_name = "M")]
+    #[arg(long = "m", value_name = "M", allow_hyphen_values = true)]
     m: Option<u32>,
     /// binary: power n of β(z), 0..=16 [default: 0]
-    #[arg(long = "n", value_name = "N")]
+    #[arg(long = "n", value_name = "N", allow_hyphen_values = true)]
     n: Option<u32>,
     /// binary: tension μ, a finite decimal or rational p/q [default: 1/10]
     #[arg(long, value_name = "MU", value_parser = parse_real, allow_hyphen_values = true)]
