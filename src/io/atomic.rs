@@ -69,9 +69,11 @@ impl Staged {
         self.files.is_empty()
     }
 
-    /// Renames every staged file into place. If one rename fails, the files
-    /// already renamed by this call are removed again and the rest discarded,
-    /// so the call has either written every file or none.
+    /// Renames every staged file into place. If one rename fails (rare: the
+    /// data are already on disk beside their targets), the files already
+    /// renamed by this call are removed again and the rest discarded, so no
+    /// partial set remains; a target that existed before such a failure is
+    /// then gone rather than restored.
     pub fn commit(self) -> Result<Vec<PathBuf>> {
         let mut done: Vec<PathBuf> = Vec::with_capacity(self.files.len());
         for (tmp, path) in self.files {
