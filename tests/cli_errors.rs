@@ -639,3 +639,40 @@ fn a_failed_run_keeps_the_old_output_and_makes_no_directory() {
         &["too few"],
     );
 }
+
+/// Found while writing these tests: `extrapolate` with a non-convergent mask
+/// whose coefficients sum to 0 (its centre τ = a'(1)/a(1) is undefined) panics
+/// in `boundary.rs` (subtract overflow), and an all-zero mask reports a minimum
+/// of usize::MAX points. Un-ignore once the planner refuses such masks with a
+/// typed error.
+#[test]
+#[ignore = "planner panics on extrapolate with a zero-sum mask (boundary.rs)"]
+fn extrapolate_with_a_zero_sum_mask_is_an_error() {
+    let d = tempdir();
+    let input = put(d.path(), "in.csv", &curve_csv(8));
+    for (k, c) in ["[1, -1]", "[1, -1, 1, -1]", "[0, 0]"].iter().enumerate() {
+        let m = put(
+            d.path(),
+            &format!("z{k}.json"),
+            &format!(r#"{{"arity": 2, "mask": {{"lo": 0, "coeffs": {c}}}}}"#),
+        );
+        let line = fails(
+            d.path(),
+            &args(&[
+                "--scheme",
+                "custom",
+                "--mask",
+                &m,
+                "--allow-nonconvergent",
+                "--boundary",
+                "extrapolate",
+                "--input",
+                &input,
+                OUT[0],
+                OUT[1],
+            ]),
+            &["extrapolate"],
+        );
+        assert!(!line.contains("18446744073709551615"), "{line}");
+    }
+}
