@@ -164,3 +164,36 @@ pub fn get_csv(path: &Path) -> Vec<Vec<f64>> {
         .map(|l| l.split(',').map(|c| c.parse::<f64>().unwrap()).collect())
         .collect()
 }
+
+/// `n` points of a gently curved planar curve, as CSV.
+pub fn curve_csv(n: usize) -> String {
+    let rows: Vec<Vec<f64>> = (0..n)
+        .map(|i| {
+            let t = i as f64;
+            vec![t, (0.3 * t).sin() + 0.01 * t * t]
+        })
+        .collect();
+    csv_rows(&rows)
+}
+
+/// A `rows × cols` scalar grid as CSV.
+pub fn grid_csv(rows: usize, cols: usize) -> String {
+    let r: Vec<Vec<f64>> = (0..rows)
+        .map(|i| {
+            (0..cols)
+                .map(|j| (i * cols + j) as f64 * 0.5 + 1.0)
+                .collect()
+        })
+        .collect();
+    csv_rows(&r)
+}
+
+/// `--output out.csv`.
+pub const OUT: [&str; 2] = ["--output", "out.csv"];
+
+/// `refine` followed by `extra`.
+pub fn args<'a>(extra: &[&'a str]) -> Vec<&'a str> {
+    let mut v = vec!["refine"];
+    v.extend_from_slice(extra);
+    v
+}
