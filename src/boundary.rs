@@ -152,6 +152,19 @@ pub fn axis_steps(
     masks: &[AxisMask],
     axis: &str,
 ) -> Result<Vec<AxisStep>> {
+    if boundary == Boundary::Extrapolate {
+        if let Some(m) = masks
+            .iter()
+            .find(|m| !(m.centre.is_finite() && m.centre >= m.lo as f64 && m.centre <= m.hi as f64))
+        {
+            return Err(Error::InvalidMask(format!(
+                "extrapolate places outputs by the mask's centre τ = a'(1)/a(1), which is {} for a mask \
+                 with exponents {}..={} (its coefficients sum to 0 or it is centred outside its support); \
+                 use --boundary trim or periodic",
+                m.centre, m.lo, m.hi
+            )));
+        }
+    }
     let run = |n0: usize| -> Option<Vec<AxisStep>> {
         let mut steps = Vec::with_capacity(masks.len());
         let mut cur = n0;
@@ -168,9 +181,12 @@ pub fn axis_steps(
         }
     }
     // Output length grows with input length, so the first n that works is the minimum.
-    let min = (1..=1 << 20)
-        .find(|&k| run(k).is_some())
-        .unwrap_or(usize::MAX);
+    let Some(min) = (1..=1 << 20).find(|&k| run(k).is_some()) else {
+        return Err(Error::InvalidMask(format!(
+            "no input of up to 2^20 points survives {} {boundary} level(s) of this mask",
+            masks.len()
+        )));
+    };
     Err(Error::TooFewPoints {
         axis: axis.to_string(),
         got: n,

@@ -7,7 +7,7 @@
 //!
 //! The module tree follows the architecture:
 //! [`mask`] (Laurent-polynomial algebra) → [`scheme`] (masks per level) →
-//! [`boundary`] and [`plan`] (index bookkeeping, sizes) → [`reference`]
+//! [`boundary`] and [`plan`] (index bookkeeping, sizes) → [`mod@reference`]
 //! (the f64 oracle) → [`io`] (files) → the `subdiv` binary.
 //!
 //! ## Index convention

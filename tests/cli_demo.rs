@@ -1,6 +1,8 @@
 //! `subdiv demo` runs without a GPU, writes what it says it writes, and its
 //! results agree with independent facts: the golden file of Table 3 (G01),
 //! the ternary scheme's interpolation of the data, and the ends `extrapolate` keeps.
+// Table 5 starts with 0.6931 (ln 2 to four places, as printed): data, not a constant.
+#![allow(clippy::approx_constant)]
 
 mod cli_support;
 use cli_support::*;

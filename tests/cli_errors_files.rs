@@ -196,13 +196,9 @@ fn a_failed_run_keeps_the_old_output_and_makes_no_directory() {
     );
 }
 
-/// Found while writing these tests: `extrapolate` with a non-convergent mask
-/// whose coefficients sum to 0 (its centre τ = a'(1)/a(1) is undefined) panics
-/// in `boundary.rs` (subtract overflow), and an all-zero mask reports a minimum
-/// of usize::MAX points. Un-ignore once the planner refuses such masks with a
-/// typed error.
+/// `extrapolate` with a non-convergent mask whose coefficients sum to 0 (its
+/// centre τ = a'(1)/a(1) is undefined) is a typed error, not a panic.
 #[test]
-#[ignore = "planner panics on extrapolate with a zero-sum mask (boundary.rs)"]
 fn extrapolate_with_a_zero_sum_mask_is_an_error() {
     let d = tempdir();
     let input = put(d.path(), "in.csv", &curve_csv(8));
