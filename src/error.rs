@@ -10,7 +10,9 @@ use std::path::PathBuf;
 #[derive(Debug, thiserror::Error)]
 pub enum Error {
     /// A value in the input data is NaN or infinite.
-    #[error("input data contains a non-finite value ({value}) at {location}; remove or replace it")]
+    #[error(
+        "input data contains a non-finite value ({value}) at {location}; remove or replace it"
+    )]
     NonFinite {
         /// Where the value sits (e.g. "point 3, component 1" or "line 5, column 2").
         location: String,
@@ -79,6 +81,9 @@ pub enum Error {
         /// The limit ([`crate::MAX_OUTPUT_VALUES`] or a device limit).
         limit: u128,
     },
+    /// Flags that do not fit together (e.g. `--beta0` with `--scheme binary`).
+    #[error("invalid command line: {0}")]
+    Usage(String),
     /// The input does not match what the operation expects (curve vs grid, D).
     #[error("{0}")]
     Shape(String),

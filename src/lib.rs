@@ -7,7 +7,7 @@
 //!
 //! The module tree follows the architecture:
 //! [`mask`] (Laurent-polynomial algebra) → [`scheme`] (masks per level) →
-//! [`boundary`] and [`plan`] (index bookkeeping, sizes) → [`reference`]
+//! [`boundary`] and [`plan`] (index bookkeeping, sizes) → [`mod@reference`]
 //! (the f64 oracle) → [`io`] (files) → the `subdiv` binary.
 //!
 //! ## Index convention
@@ -35,6 +35,7 @@ pub mod boundary;
 pub mod custom;
 pub mod data;
 pub mod error;
+pub mod io;
 pub mod mask;
 pub mod plan;
 pub mod reference;
