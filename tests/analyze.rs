@@ -573,6 +573,35 @@ fn empirical_check_reports_what_the_reference_produces() {
 }
 
 #[test]
+fn weakly_monotone_data_are_checked_weakly() {
+    // Paper 000 Table 3 (SPEC §5): y has flat steps, so only D ≥ 0 can be asked for.
+    let x = [
+        0.1, 4.0, 6.5, 10.0, 15.0, 25.0, 40.0, 50.0, 62.0, 65.0, 66.0,
+    ];
+    let y = [1.0, 1.0, 2.0, 3.5, 5.5, 5.5, 10.0, 10.0, 12.5, 18.0, 20.0];
+    let d = shape::data_shape(&y);
+    assert_eq!((d.monotone, d.weakly_monotone, d.q), (0, 1, None));
+    let xy: Vec<f64> = x.iter().zip(&y).flat_map(|(a, b)| [*a, *b]).collect();
+    let c = Curve::new(2, xy).unwrap();
+    for mu in [0.1, 0.6] {
+        let sch = Scheme::binary(1, 0, mu).unwrap();
+        let e = shape::empirical(&c, &sch, 3).unwrap();
+        let levels = subdiv::reference::refine_curve_levels(&c, &sch, 3, Boundary::Trim).unwrap();
+        for (lv, data) in e[1..].iter().zip(&levels) {
+            let m = lv.monotonicity.unwrap();
+            let ys: Vec<f64> = data.data.iter().skip(1).step_by(2).copied().collect();
+            let dmin = ys
+                .windows(2)
+                .map(|w| w[1] - w[0])
+                .fold(f64::INFINITY, f64::min);
+            assert!(!m.strict);
+            assert_eq!(m.held, dmin >= 0.0, "μ = {mu}, level {}", lv.level);
+            assert_eq!(m.worst_value, dmin);
+        }
+    }
+}
+
+#[test]
 fn positivity_fails_where_a_spike_overshoots() {
     // A big jump next to small values: the negative outer weights push an
     // inserted point below zero (P = 1000, far above every λ_n).

@@ -379,11 +379,15 @@ fn run_ternary(args: &AnalyzeArgs) -> Result<Rendered> {
         let ta = analyze_ternary(args.beta0, args.levels, &lim)?;
         let mut o = with_scheme(&name, report::mask_json(&ta.limit));
         o.insert("analysed_mask".into(), json!("stationary limit, γ = 1/27"));
+        o.insert("notes".into(), json!(TERNARY_NOTES));
         o.insert("ternary".into(), report::ternary_json(&sh, Some(&ta)));
         let mut t = report::mask_table(
             &format!("{name}: stationary limit (γ = 1/27), which every level approaches"),
             &ta.limit,
         );
+        for n in TERNARY_NOTES {
+            t.push_str(&format!("  note: {n}\n"));
+        }
         t.push_str(&report::ternary_table(&sh));
         for (k, (b, g, a)) in ta.levels.iter().enumerate() {
             t.push_str(&level_line(k, *b, *g, a));
@@ -393,6 +397,12 @@ fn run_ternary(args: &AnalyzeArgs) -> Result<Rendered> {
     empirical_part(args, &sch, &mut obj, &mut table, Some(&sh))?;
     done(obj, table)
 }
+
+/// What the ternary report's numbers refer to.
+pub const TERNARY_NOTES: [&str; 2] = [
+    "the top-level analysis is of the stationary limit γ = 1/27 (Hassan et al.'s scheme, μ = 1/10); the non-stationary scheme inherits its smoothness by asymptotic equivalence (Beccari, Casciola, Romani 2007), which is not re-proved here",
+    "each level mask is also analysed as if it were a stationary scheme (ternary.levels[].mask); those numbers bound no property of the non-stationary scheme",
+];
 
 fn level_line(k: usize, b: f64, g: f64, a: &MaskAnalysis) -> String {
     let ck = match (a.continuity.k, a.continuity.l) {

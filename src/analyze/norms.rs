@@ -17,7 +17,7 @@
 use super::rational::{gcd, Ratio};
 
 /// Largest number of coefficients a power's symbol may have (memory cap).
-pub const MAX_POWER_COEFFS: usize = 1 << 23;
+pub const MAX_POWER_COEFFS: usize = 1 << 21;
 
 /// Largest number of coefficients for which exact products are attempted.
 const MAX_EXACT_COEFFS: usize = 1 << 18;

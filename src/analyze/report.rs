@@ -9,7 +9,7 @@
 //! | `mask` | `{lo, coeffs, rational}` | exponent of `coeffs[0]`, the f64 coefficients, and the exact rationals as `"p/q"` strings (or `null`) |
 //! | `exact` | bool | the algebraic facts were computed in exact rational arithmetic |
 //! | `sum_rules` | bool | every phase sums to 1 |
-//! | `phase_sums` | [float] | the phase sums |
+//! | `phase_sums` | array of floats | the phase sums |
 //! | `sigma_factors` | int | N, the number of factors `1 + z + … + z^{r−1}` |
 //! | `generation_degree` | int | N − 1 (−1: nothing generated) |
 //! | `reproduction_degree` | int | largest d with Π_d reproduced (−1: none) |
@@ -28,7 +28,7 @@
 //! `analysed_mask`) and adds `ternary` (per level `n, beta, gamma, lambda,
 //! nu, positivity_gamma_ok, convexity_gamma_ok, mask`; the limits
 //! `lambda_limit(_exact)`, `nu_limit(_exact)`; the β0 ranges), and with
-//! `--input`, `data` (`len, positive, P, monotone, Q, convex, R`),
+//! `--input`, `data` (`len, positive, P, monotone, Q, convex, R, weakly_monotone, weakly_convex`),
 //! `guarantees` (per property) and `empirical` (per level). A sweep has
 //! `sweep: {m, n, range, points: [{mu, mu_exact, …mask keys}], intervals: [{k, proved,
 //! holder_above, holder_below}]}`.
@@ -186,13 +186,14 @@ fn tensor_summary(u: &MaskAnalysis, v: &MaskAnalysis) -> Tensor {
 
 fn check_json(c: &Option<Check>) -> Value {
     c.map_or(Value::Null, |c| {
-        json!({"held": c.held, "worst_index": c.worst_index, "worst_value": fnum(c.worst_value)})
+        json!({"held": c.held, "strict": c.strict, "worst_index": c.worst_index, "worst_value": fnum(c.worst_value)})
     })
 }
 
 /// The JSON object of a data sequence's shape.
 pub fn data_json(d: &DataShape) -> Value {
-    json!({"len": d.len, "positive": d.positive, "P": onum(d.p), "monotone": d.monotone, "Q": onum(d.q), "convex": d.convex, "R": onum(d.r)})
+    json!({"len": d.len, "positive": d.positive, "P": onum(d.p), "monotone": d.monotone, "Q": onum(d.q), "convex": d.convex, "R": onum(d.r),
+        "weakly_monotone": d.weakly_monotone, "weakly_convex": d.weakly_convex})
 }
 
 /// The JSON list of guarantees.
@@ -501,9 +502,11 @@ pub fn ternary_table(sh: &TernaryShape) -> String {
 /// The data, guarantees and empirical tables.
 pub fn shape_table(d: &DataShape, g: Option<&[Guarantee]>, e: &[LevelCheck]) -> String {
     let mut s = String::new();
-    let dir = |x: i8, pos: &str, neg: &str| match x {
-        1 => pos.to_string(),
-        -1 => neg.to_string(),
+    let dir = |x: i8, w: i8, pos: &str, neg: &str| match (x, w) {
+        (1, _) => format!("strictly {pos}"),
+        (-1, _) => format!("strictly {neg}"),
+        (_, 1) => format!("weakly {pos}"),
+        (_, -1) => format!("weakly {neg}"),
         _ => "no".to_string(),
     };
     let _ = writeln!(
@@ -512,9 +515,9 @@ pub fn shape_table(d: &DataShape, g: Option<&[Guarantee]>, e: &[LevelCheck]) -> 
         d.len,
         if d.positive { "yes" } else { "no" },
         opt(d.p, 5),
-        dir(d.monotone, "increasing", "decreasing"),
+        dir(d.monotone, d.weakly_monotone, "increasing", "decreasing"),
         opt(d.q, 5),
-        dir(d.convex, "convex", "concave"),
+        dir(d.convex, d.weakly_convex, "convex", "concave"),
         opt(d.r, 5)
     );
     if let Some(g) = g {
@@ -547,7 +550,7 @@ pub fn shape_table(d: &DataShape, g: Option<&[Guarantee]>, e: &[LevelCheck]) -> 
     let _ = writeln!(s, "  level points  positivity            monotonicity          convexity             x increasing");
     let c = |c: &Option<Check>| match c {
         None => "-".to_string(),
-        Some(c) if c.held => "held".to_string(),
+        Some(c) if c.held => if c.strict { "held" } else { "held (≥ 0)" }.to_string(),
         Some(c) => format!("FAILS at {} ({:.3e})", c.worst_index, c.worst_value),
     };
     for l in e {

@@ -22,10 +22,11 @@
 //! ## Empirical check
 //! [`empirical`] refines the data with [`crate::reference`] (trim boundary,
 //! so no ghost points enter) and checks, at each level, the properties the
-//! input has: `f_i > 0`, strict monotonicity of `D_i = f_{i+1} − f_i`, strict
-//! convexity of `d_i = f_{i−1} − 2f_i + f_{i+1}` (or their mirror images for
-//! decreasing / concave data), reporting the worst index of each level's
-//! array when one fails. For 2-component data (x, y) the properties are those
+//! input has: `f_i > 0`, monotonicity (`D_i = f_{i+1} − f_i` of one sign),
+//! convexity (`d_i = f_{i−1} − 2f_i + f_{i+1}` of one sign), strict when the
+//! input is strictly monotone / convex and weak (`≥ 0`) when it is only
+//! weakly so (as paper 000's monotone data are), reporting the worst index of
+//! each level's array when one fails. For 2-component data (x, y) the properties are those
 //! of y, and x is checked to stay strictly increasing (the curve stays a graph).
 
 use super::rational::Ratio;
@@ -199,6 +200,10 @@ pub struct DataShape {
     pub q: Option<f64>,
     /// +1 strictly convex, −1 strictly concave, 0 neither.
     pub convex: Sign,
+    /// +1 non-decreasing, −1 non-increasing (not constant), 0 neither.
+    pub weakly_monotone: Sign,
+    /// +1 convex, −1 concave (not linear), 0 neither.
+    pub weakly_convex: Sign,
     /// `R = max max(r_i, 1/r_i)`, `r_i = d_{i+1}/d_i` (convex or concave data; 1 with no ratio).
     pub r: Option<f64>,
 }
@@ -218,6 +223,18 @@ fn strict_sign(v: &[f64]) -> Sign {
     } else if v.iter().all(|&x| x > 0.0) {
         1
     } else if v.iter().all(|&x| x < 0.0) {
+        -1
+    } else {
+        0
+    }
+}
+
+fn weak_sign(v: &[f64]) -> Sign {
+    if v.iter().all(|&x| x == 0.0) {
+        0
+    } else if v.iter().all(|&x| x >= 0.0) {
+        1
+    } else if v.iter().all(|&x| x <= 0.0) {
         -1
     } else {
         0
@@ -247,6 +264,8 @@ pub fn data_shape(f: &[f64]) -> DataShape {
         q: (monotone != 0).then(|| ratio_max(&d1)),
         convex,
         r: (convex != 0).then(|| ratio_max(&d2)),
+        weakly_monotone: weak_sign(&d1),
+        weakly_convex: weak_sign(&d2),
     }
 }
 
@@ -361,19 +380,36 @@ pub struct Check {
     pub worst_index: usize,
     /// The worst value (f, D or d, with its sign).
     pub worst_value: f64,
+    /// Whether the strict property was checked (`> 0`) or the weak one (`≥ 0`).
+    pub strict: bool,
 }
 
-/// `held` = every `sign·v_i > 0`; worst = smallest `sign·v_i`.
-fn check(v: &[f64], sign: f64) -> Option<Check> {
+/// `held` = every `sign·v_i > 0` (strict) or `≥ 0`; worst = smallest `sign·v_i`.
+fn check(v: &[f64], sign: f64, strict: bool) -> Option<Check> {
     let (i, &w) = v
         .iter()
         .enumerate()
         .min_by(|a, b| (sign * a.1).total_cmp(&(sign * b.1)))?;
     Some(Check {
-        held: sign * w > 0.0,
+        held: if strict {
+            sign * w > 0.0
+        } else {
+            sign * w >= 0.0
+        },
         worst_index: i,
         worst_value: w,
+        strict,
     })
+}
+
+/// The direction and strictness to check: strict if the input has the strict
+/// property, else weak if it has the weak one.
+fn direction(strict: Sign, weak: Sign) -> Option<(f64, bool)> {
+    match (strict, weak) {
+        (0, 0) => None,
+        (0, w) => Some((w as f64, false)),
+        (s, _) => Some((s as f64, true)),
+    }
 }
 
 /// The empirical shape of one level.
@@ -385,9 +421,9 @@ pub struct LevelCheck {
     pub points: usize,
     /// Positivity, when the input is positive.
     pub positivity: Option<Check>,
-    /// Monotonicity (in the input's direction), when the input is monotone.
+    /// Monotonicity in the input's direction, strict or weak as the input is.
     pub monotonicity: Option<Check>,
-    /// Convexity (or concavity), when the input is strictly convex (concave).
+    /// Convexity (or concavity), strict or weak as the input is.
     pub convexity: Option<Check>,
     /// x stays strictly increasing (2-component data only).
     pub x_increasing: Option<Check>,
@@ -413,15 +449,13 @@ pub fn empirical(curve: &Curve, scheme: &Scheme, levels: usize) -> Result<Vec<Le
             LevelCheck {
                 level,
                 points: f.len(),
-                positivity: s0.positive.then(|| check(&f, 1.0)).flatten(),
-                monotonicity: (s0.monotone != 0)
-                    .then(|| check(&diffs(&f), s0.monotone as f64))
-                    .flatten(),
-                convexity: (s0.convex != 0)
-                    .then(|| check(&second_diffs(&f), s0.convex as f64))
-                    .flatten(),
+                positivity: s0.positive.then(|| check(&f, 1.0, true)).flatten(),
+                monotonicity: direction(s0.monotone, s0.weakly_monotone)
+                    .and_then(|(s, strict)| check(&diffs(&f), s, strict)),
+                convexity: direction(s0.convex, s0.weakly_convex)
+                    .and_then(|(s, strict)| check(&second_diffs(&f), s, strict)),
                 x_increasing: (dim == 2)
-                    .then(|| check(&diffs(&comp(c, 0)), 1.0))
+                    .then(|| check(&diffs(&comp(c, 0)), 1.0, true))
                     .flatten(),
                 shape: data_shape(&f),
             }
