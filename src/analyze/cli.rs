@@ -54,8 +54,8 @@ pub struct AnalyzeArgs {
     /// μ of P(m, n, μ): a decimal or p/q, read exactly.
     #[arg(long, default_value = "1/10", allow_hyphen_values = true)]
     pub mu: String,
-    /// β0 of the ternary scheme, in [−2, ∞) \ {−1}.
-    #[arg(long, default_value_t = 2.0, allow_hyphen_values = true)]
+    /// β0 of the ternary scheme, in [−2, ∞) \ {−1}: a decimal or p/q.
+    #[arg(long, default_value = "6", value_parser = parse_real, allow_hyphen_values = true)]
     pub beta0: f64,
     /// Custom mask JSON file.
     #[arg(long, value_name = "FILE")]
@@ -84,6 +84,11 @@ pub struct AnalyzeArgs {
     /// Print JSON instead of a table.
     #[arg(long)]
     pub json: bool,
+}
+
+fn parse_real(s: &str) -> std::result::Result<f64, String> {
+    crate::custom::parse_rational(s)
+        .ok_or_else(|| format!("\"{s}\" is neither a number nor a rational p/q"))
 }
 
 /// Largest number of levels accepted by `--levels`.
@@ -126,9 +131,31 @@ fn parse_mu(s: &str) -> Result<(f64, Option<Ratio>)> {
     ))
 }
 
-/// Reads `--input`: one value per line (1 component) or `x,y` (2 components);
-/// commas, semicolons or white space separate fields.
+/// Reads `--input`: a `.csv` or `.npy` curve as `subdiv refine` reads it
+/// ([`crate::io::read`]), or any other text file with one value or `x,y` per
+/// line (commas, semicolons or white space between fields, `#` comments, one
+/// header line). The shape check takes 1 or 2 components.
 pub fn read_values(path: &Path) -> Result<Curve> {
+    let curve = match crate::io::Format::from_path(path) {
+        Ok(_) => match crate::io::read(path, false)? {
+            crate::data::Data::Curve(c) => c,
+            crate::data::Data::Grid(_) => {
+                return Err(Error::Shape("the shape check needs a curve".into()))
+            }
+        },
+        Err(_) => read_text_values(path)?,
+    };
+    if curve.dim > 2 {
+        return Err(Error::Shape(format!(
+            "{} has {} components per point; the shape check takes one value (f) or two (x, y) per line",
+            path.display(),
+            curve.dim
+        )));
+    }
+    Ok(curve)
+}
+
+fn read_text_values(path: &Path) -> Result<Curve> {
     let text = std::fs::read_to_string(path).map_err(|e| Error::io("read", path, e))?;
     let mut data = Vec::new();
     let mut dim = 0usize;
