@@ -20,7 +20,9 @@
 use super::rational::Ratio;
 use super::shape::{self, DataShape};
 use super::symbol::{binary_mask_exact, ternary_mask_exact, ExactMask};
-use super::{analyze_mask, analyze_mask2, analyze_ternary, report, sweep, Limits, MaskAnalysis};
+use super::{
+    analyze_mask, analyze_mask2, analyze_ternary, report, sweep, table, Limits, MaskAnalysis,
+};
 use crate::data::Curve;
 use crate::error::{Error, Result};
 use crate::scheme::{self, CustomMasks, Scheme};
@@ -331,7 +333,7 @@ fn empirical_part(
         obj.insert("guarantees".into(), report::guarantees_json(g));
     }
     obj.insert("empirical".into(), report::empirical_json(&e));
-    table.push_str(&report::shape_table(&d, g.as_deref(), &e));
+    table.push_str(&table::shape_table(&d, g.as_deref(), &e));
     Ok(())
 }
 
@@ -344,7 +346,7 @@ fn run_binary(args: &AnalyzeArgs) -> Result<Rendered> {
         let mut obj = Map::new();
         obj.insert("scheme".into(), json!(format!("binary P({m},{n},μ) sweep")));
         obj.insert("sweep".into(), report::sweep_json(&sw));
-        return done(obj, report::sweep_table(&sw));
+        return done(obj, table::sweep_table(&sw));
     }
     let (mu, mu_exact) = parse_mu(&args.mu)?;
     let sch = Scheme::binary(m, n, mu)?;
@@ -364,14 +366,14 @@ fn run_binary(args: &AnalyzeArgs) -> Result<Rendered> {
         let title = format!("{name}, bivariate mask α(z1)^m γ_μ(z1) · β(z2)^n γ_μ(z2)");
         (
             with_scheme(&title, report::mask2_json(&a)),
-            report::mask2_table(&title, &a),
+            table::mask2_table(&title, &a),
         )
     } else {
         let exact = mu_exact.and_then(|r| binary_mask_exact(m, n, r));
         let a = analyze_mask(&scheme::binary_mask(m, n, mu), exact.as_ref(), &lim);
         (
             with_scheme(&name, report::mask_json(&a)),
-            report::mask_table(&name, &a),
+            table::mask_table(&name, &a),
         )
     };
     empirical_part(args, &sch, &mut obj, &mut table, None)?;
@@ -398,8 +400,8 @@ fn run_ternary(args: &AnalyzeArgs) -> Result<Rendered> {
             "analysed_mask".into(),
             json!("tensor product of the stationary limit, γ = 1/27"),
         );
-        let mut t = report::mask2_table(&title, &a);
-        t.push_str(&report::ternary_table(&sh));
+        let mut t = table::mask2_table(&title, &a);
+        t.push_str(&table::ternary_table(&sh));
         o.insert("ternary".into(), report::ternary_json(&sh, None));
         (o, t)
     } else {
@@ -408,14 +410,14 @@ fn run_ternary(args: &AnalyzeArgs) -> Result<Rendered> {
         o.insert("analysed_mask".into(), json!("stationary limit, γ = 1/27"));
         o.insert("notes".into(), json!(TERNARY_NOTES));
         o.insert("ternary".into(), report::ternary_json(&sh, Some(&ta)));
-        let mut t = report::mask_table(
+        let mut t = table::mask_table(
             &format!("{name}: stationary limit (γ = 1/27), which every level approaches"),
             &ta.limit,
         );
         for n in TERNARY_NOTES {
             t.push_str(&format!("  note: {n}\n"));
         }
-        t.push_str(&report::ternary_table(&sh));
+        t.push_str(&table::ternary_table(&sh));
         for (k, (b, g, a)) in ta.levels.iter().enumerate() {
             t.push_str(&level_line(k, *b, *g, a));
         }
@@ -458,7 +460,7 @@ fn run_custom(args: &AnalyzeArgs) -> Result<Rendered> {
             let all: Vec<MaskAnalysis> = v.iter().map(|m| analyze_mask(m, None, &lim)).collect();
             let last = all.last().expect("at least one mask");
             let mut o = with_scheme(&name, report::mask_json(last));
-            let mut t = report::mask_table(&format!("{name}: the last (repeating) mask"), last);
+            let mut t = table::mask_table(&format!("{name}: the last (repeating) mask"), last);
             if all.len() > 1 {
                 o.insert(
                     "level_masks".into(),
@@ -469,7 +471,7 @@ fn run_custom(args: &AnalyzeArgs) -> Result<Rendered> {
                     ),
                 );
                 for (k, a) in all.iter().enumerate().take(all.len() - 1) {
-                    t.push_str(&report::mask_table(&format!("level mask {k}"), a));
+                    t.push_str(&table::mask_table(&format!("level mask {k}"), a));
                 }
             }
             (o, t)
@@ -479,7 +481,7 @@ fn run_custom(args: &AnalyzeArgs) -> Result<Rendered> {
             let all: Vec<_> = v.iter().map(|m| analyze_mask2(m, None, &lim)).collect();
             let last = all.last().expect("at least one mask");
             let mut o = with_scheme(&name, report::mask2_json(last));
-            let mut t = report::mask2_table(&format!("{name}: the last (repeating) mask"), last);
+            let mut t = table::mask2_table(&format!("{name}: the last (repeating) mask"), last);
             if all.len() > 1 {
                 o.insert(
                     "level_masks".into(),
@@ -490,7 +492,7 @@ fn run_custom(args: &AnalyzeArgs) -> Result<Rendered> {
                     ),
                 );
                 for (k, a) in all.iter().enumerate().take(all.len() - 1) {
-                    t.push_str(&report::mask2_table(&format!("level mask {k}"), a));
+                    t.push_str(&table::mask2_table(&format!("level mask {k}"), a));
                 }
             }
             (o, t)

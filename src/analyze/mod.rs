@@ -32,6 +32,7 @@ pub mod shape;
 pub mod smoothness;
 pub mod sweep;
 pub mod symbol;
+pub mod table;
 
 use crate::mask::{Mask1, Mask2};
 use crate::scheme;
