@@ -186,7 +186,7 @@ fn json_has_the_documented_top_level_keys() {
     assert_eq!(r.json["continuity"]["k"], 1);
     assert!(r.json["holder"]["L"].as_u64().unwrap() >= 1);
     assert!(matches!(
-        render(&["--time-budget", "-1"]),
+        render(&["--time-budget", "0"]),
         Err(subdiv::Error::InvalidParameter { .. })
     ));
     let r = render(&[
