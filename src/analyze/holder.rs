@@ -30,10 +30,23 @@ use std::time::{Duration, Instant};
 /// Largest `r^L` for which all products of length L are searched.
 pub const MAX_WORDS: usize = 1 << 18;
 
+/// Largest order of transition matrices whose spectra are computed; longer
+/// symbols get no upper bound (and no early stop in the C^k test).
+pub const MAX_MATRIX_ORDER: usize = 128;
+
+/// The transition matrices' order for `len` coefficients at arity `r`.
+pub fn matrix_order(len: usize, r: usize) -> usize {
+    if len < 2 {
+        1
+    } else {
+        (len - 2) / (r - 1) + 1
+    }
+}
+
 /// The transition matrices `T_0 … T_{r−1}` of the coefficients `b` (lowest exponent first).
 pub fn transition_matrices(b: &[f64], r: usize) -> Vec<Mat> {
     let l = b.len();
-    let m = if l < 2 { 1 } else { (l - 2) / (r - 1) + 1 };
+    let m = matrix_order(l, r);
     (0..r)
         .map(|e| {
             let mut t = Mat::zeros(m);
@@ -95,7 +108,12 @@ pub fn holder_bounds(f: &Factored, sum_rules: bool, limits: &Limits) -> HolderBo
     let r = f.arity;
     let n = f.factors();
     let b = &f.quotients[n];
-    let mats = transition_matrices(b, r);
+    let order = matrix_order(b.len(), r);
+    let mats = if order <= MAX_MATRIX_ORDER {
+        transition_matrices(b, r)
+    } else {
+        vec![]
+    };
     let mut out = HolderBounds {
         factors: n,
         lower: None,
@@ -106,7 +124,7 @@ pub fn holder_bounds(f: &Factored, sum_rules: bool, limits: &Limits) -> HolderBo
         upper_l: None,
         upper_word: vec![],
         upper_l_max: 0,
-        matrix_order: mats[0].n,
+        matrix_order: order,
         history: vec![],
     };
     if !sum_rules || n == 0 {
@@ -141,7 +159,8 @@ pub fn holder_bounds(f: &Factored, sum_rules: bool, limits: &Limits) -> HolderBo
     let upper_clock = limits.clock(0.3);
     let mut last = Duration::ZERO;
     let mut l = 1;
-    while r.checked_pow(l as u32).is_some_and(|w| w <= MAX_WORDS)
+    while !mats.is_empty()
+        && r.checked_pow(l as u32).is_some_and(|w| w <= MAX_WORDS)
         && upper_clock.allows(l, last * r as u32)
     {
         let t0 = Instant::now();

@@ -11,7 +11,7 @@
 //! is lost. A test is abandoned early when a transition matrix of `d_k` has
 //! spectral radius ≥ 1: then no power can have norm < 1.
 
-use super::holder::transition_matrices;
+use super::holder::{matrix_order, transition_matrices, MAX_MATRIX_ORDER};
 use super::norms::PowerNorms;
 use super::rational::Ratio;
 use super::symbol::Factored;
@@ -101,11 +101,16 @@ pub fn continuity(f: &Factored, sum_rules: bool, clock: &Clock) -> Continuity {
 }
 
 fn test_one(k: usize, r: usize, d: &[f64], de: Option<&[Ratio]>, clock: &Clock) -> ContinuityTest {
-    let hopeless = transition_matrices(d, r)
-        .iter()
-        .filter_map(|t| t.spectral_radius())
-        .fold(None, |m: Option<f64>, x| Some(m.map_or(x, |m| m.max(x))))
-        .filter(|&rho| rho >= 1.0 - 1e-9);
+    let small = matrix_order(d.len(), r) <= MAX_MATRIX_ORDER;
+    let hopeless = (if small {
+        transition_matrices(d, r)
+    } else {
+        vec![]
+    })
+    .iter()
+    .filter_map(|t| t.spectral_radius())
+    .fold(None, |m: Option<f64>, x| Some(m.map_or(x, |m| m.max(x))))
+    .filter(|&rho| rho >= 1.0 - 1e-9);
     let mut pn = PowerNorms::new(r, d, de);
     let mut out = ContinuityTest {
         k,

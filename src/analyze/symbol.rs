@@ -12,6 +12,10 @@
 //! Everything is computed exactly in [`Ratio`] arithmetic when the mask has an
 //! exact rational form ([`ExactMask`]), else in f64 with the relative tolerance
 //! [`crate::mask::SUM_RULE_TOL`] (documented in each result's `exact` flag).
+//! On the f64 path a factor σ_r is accepted when the division leaves a
+//! remainder within that tolerance, so the facts (and the smoothness results
+//! built on the quotients) are those of the mask with exactly those factors,
+//! within `1e-9` of the one given.
 
 use super::rational::Ratio;
 use crate::mask::{Mask1, SUM_RULE_TOL};

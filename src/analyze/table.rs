@@ -135,6 +135,14 @@ fn holder_table(h: &HolderBounds, r: usize) -> String {
             h.lower_l_max
         );
     }
+    if h.matrix_order > super::holder::MAX_MATRIX_ORDER {
+        let _ = writeln!(
+            s,
+            "                upper: not computed (transition matrices {0}×{0} exceed {1}×{1})",
+            h.matrix_order,
+            super::holder::MAX_MATRIX_ORDER
+        );
+    }
     if let Some(l) = h.upper_l {
         let w = h
             .upper_word
