@@ -34,6 +34,8 @@ enum Command {
     Refine(refine::RefineArgs),
     /// Refine the bundled data of paper 000 (Tables 3 and 5) and write the results.
     Demo(demo::DemoArgs),
+    /// Analyse a scheme: sum rules, generation/reproduction, C^k, Hölder bounds, shape conditions.
+    Analyze(subdiv::analyze::cli::AnalyzeArgs),
 }
 
 /// Prints `error: <message>` as one line.
@@ -82,6 +84,7 @@ pub fn main() -> ExitCode {
     let result = match cli.command {
         Command::Refine(a) => refine::run(a),
         Command::Demo(a) => demo::run(a),
+        Command::Analyze(a) => subdiv::analyze::cli::run(&a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
