@@ -30,10 +30,12 @@
 
 #![warn(missing_docs)]
 
+pub mod backend;
 pub mod boundary;
 pub mod custom;
 pub mod data;
 pub mod error;
+pub mod gpu;
 pub mod mask;
 pub mod plan;
 pub mod reference;

@@ -1,0 +1,174 @@
+//! The compute kernels: WGSL sources, their bind-group layouts and pipelines.
+//!
+//! Shader modules, bind-group layouts and pipeline layouts are built once when
+//! the [`super::GpuContext`] opens. Pipelines are specialised per arity (the
+//! WGSL `override ARITY`), built the first time an arity is used and cached for
+//! the life of the context.
+
+use super::params::{Stencil1Params, Stencil2Params};
+use std::collections::HashMap;
+use std::num::NonZeroU64;
+use std::sync::Mutex;
+
+/// WGSL source of the 1D stencil kernel (`shaders/stencil1d.wgsl`).
+pub const STENCIL1D_WGSL: &str = include_str!("../../shaders/stencil1d.wgsl");
+/// WGSL source of the general 2D mask kernel (`shaders/stencil2d.wgsl`).
+pub const STENCIL2D_WGSL: &str = include_str!("../../shaders/stencil2d.wgsl");
+
+/// Which kernel a pass runs.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Kernel {
+    /// Curves: `shaders/stencil1d.wgsl`.
+    Stencil1,
+    /// Grids, any 2D mask: `shaders/stencil2d.wgsl`.
+    Stencil2,
+}
+
+impl Kernel {
+    /// The file under `shaders/` that holds the kernel.
+    pub fn file(self) -> &'static str {
+        match self {
+            Kernel::Stencil1 => "stencil1d.wgsl",
+            Kernel::Stencil2 => "stencil2d.wgsl",
+        }
+    }
+
+    /// The WGSL source.
+    pub fn source(self) -> &'static str {
+        match self {
+            Kernel::Stencil1 => STENCIL1D_WGSL,
+            Kernel::Stencil2 => STENCIL2D_WGSL,
+        }
+    }
+
+    /// Size in bytes of the kernel's uniform parameter block.
+    pub fn params_size(self) -> u64 {
+        match self {
+            Kernel::Stencil1 => std::mem::size_of::<Stencil1Params>() as u64,
+            Kernel::Stencil2 => std::mem::size_of::<Stencil2Params>() as u64,
+        }
+    }
+
+    fn index(self) -> usize {
+        match self {
+            Kernel::Stencil1 => 0,
+            Kernel::Stencil2 => 1,
+        }
+    }
+}
+
+/// One kernel's module and layouts.
+struct KernelObjects {
+    module: wgpu::ShaderModule,
+    bind_group_layout: wgpu::BindGroupLayout,
+    pipeline_layout: wgpu::PipelineLayout,
+}
+
+/// Modules, layouts and the per-arity pipeline cache of both kernels.
+pub(crate) struct Kernels {
+    kernels: [KernelObjects; 2],
+    pipelines: Mutex<HashMap<(Kernel, u32), wgpu::ComputePipeline>>,
+}
+
+fn storage(binding: u32, read_only: bool) -> wgpu::BindGroupLayoutEntry {
+    wgpu::BindGroupLayoutEntry {
+        binding,
+        visibility: wgpu::ShaderStages::COMPUTE,
+        ty: wgpu::BindingType::Buffer {
+            ty: wgpu::BufferBindingType::Storage { read_only },
+            has_dynamic_offset: false,
+            min_binding_size: NonZeroU64::new(4),
+        },
+        count: None,
+    }
+}
+
+fn build(device: &wgpu::Device, kernel: Kernel) -> KernelObjects {
+    let name = kernel.file();
+    let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+        label: Some(name),
+        source: wgpu::ShaderSource::Wgsl(kernel.source().into()),
+    });
+    let bind_group_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+        label: Some(&format!("{name} bind group layout")),
+        entries: &[
+            // Per-pass parameters: one uniform buffer, a dynamic offset per pass.
+            wgpu::BindGroupLayoutEntry {
+                binding: 0,
+                visibility: wgpu::ShaderStages::COMPUTE,
+                ty: wgpu::BindingType::Buffer {
+                    ty: wgpu::BufferBindingType::Uniform,
+                    has_dynamic_offset: true,
+                    min_binding_size: NonZeroU64::new(kernel.params_size()),
+                },
+                count: None,
+            },
+            storage(1, true),
+            storage(2, false),
+            storage(3, true),
+        ],
+    });
+    let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+        label: Some(&format!("{name} pipeline layout")),
+        bind_group_layouts: &[Some(&bind_group_layout)],
+        immediate_size: 0,
+    });
+    KernelObjects {
+        module,
+        bind_group_layout,
+        pipeline_layout,
+    }
+}
+
+impl Kernels {
+    /// Builds both kernels' modules and layouts (errors surface in the caller's error scope).
+    pub(crate) fn new(device: &wgpu::Device) -> Self {
+        Kernels {
+            kernels: [
+                build(device, Kernel::Stencil1),
+                build(device, Kernel::Stencil2),
+            ],
+            pipelines: Mutex::new(HashMap::new()),
+        }
+    }
+
+    /// The bind-group layout of `kernel`.
+    pub(crate) fn bind_group_layout(&self, kernel: Kernel) -> &wgpu::BindGroupLayout {
+        &self.kernels[kernel.index()].bind_group_layout
+    }
+
+    /// The pipeline of `kernel` specialised for `arity`, built on first use.
+    pub(crate) fn pipeline(
+        &self,
+        device: &wgpu::Device,
+        kernel: Kernel,
+        arity: u32,
+    ) -> wgpu::ComputePipeline {
+        let mut cache = self.pipelines.lock().unwrap_or_else(|p| p.into_inner());
+        cache
+            .entry((kernel, arity))
+            .or_insert_with(|| {
+                let k = &self.kernels[kernel.index()];
+                device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+                    label: Some(&format!("{} arity {arity}", kernel.file())),
+                    layout: Some(&k.pipeline_layout),
+                    module: &k.module,
+                    entry_point: Some("main"),
+                    compilation_options: wgpu::PipelineCompilationOptions {
+                        constants: &[("ARITY", f64::from(arity))],
+                        zero_initialize_workgroup_memory: false,
+                    },
+                    cache: None,
+                })
+            })
+            .clone()
+    }
+
+    /// Forgets every cached pipeline (after a failed run, in case one was invalid).
+    pub(crate) fn clear(&self) {
+        self.pipelines
+            .lock()
+            .unwrap_or_else(|p| p.into_inner())
+            .clear();
+    }
+}

@@ -1,0 +1,154 @@
+//! The GPU backend: WGSL compute kernels run through wgpu.
+//!
+//! - [`GpuContext`] opens a headless adapter and device (honouring
+//!   `WGPU_BACKEND`, `WGPU_ADAPTER_NAME`, `WGPU_POWER_PREF`), builds the
+//!   kernels once and caches one pipeline per arity.
+//! - [`Schedule`] is the plan of K levels as data — passes, tap tables, buffer
+//!   sizes, dispatch sizes — built from a [`crate::plan::CurvePlan`] or
+//!   [`crate::plan::GridPlan`] and checked against the device's limits before
+//!   any buffer is created ([`crate::Error::DeviceLimit`]).
+//! - [`GpuContext::run`] records all passes into one submission; levels ping-pong
+//!   between two buffers and stay on the GPU. [`RunOptions::download`] picks
+//!   the levels copied back; the last level is always returned as a
+//!   [`GpuBuffer`] for drawing.
+//! - Failures inside wgpu (validation, out of memory, device loss) are caught
+//!   with error scopes and a device-lost callback and returned as
+//!   [`crate::Error::Gpu`]; nothing here panics on a GPU error.
+//!
+//! The kernels (`shaders/stencil1d.wgsl`, `shaders/stencil2d.wgsl`) compute in
+//! f32 and apply the same index bookkeeping ([`crate::boundary::AxisStep`]) as
+//! [`crate::reference`]; they agree with it to f32 rounding (see the tests'
+//! tolerance). Every method has an `_async` core; the plain one blocks on it
+//! with `pollster`.
+
+mod buffer;
+mod context;
+mod exec;
+mod kernels;
+mod params;
+mod refine;
+mod schedule;
+
+pub use buffer::GpuBuffer;
+pub use context::GpuContext;
+pub use exec::{Download, GpuRun, RunOptions};
+pub use kernels::{Kernel, STENCIL1D_WGSL, STENCIL2D_WGSL};
+pub use params::{Stencil1Params, Stencil2Params};
+pub use refine::{CurveRun, GridRun};
+pub use schedule::{
+    taps_1d, taps_2d, DeviceCaps, Dispatch, Pass, PassParams, Schedule, Shape, Slot,
+};
+
+use crate::plan::MAX_OUTPUT_VALUES;
+use std::fmt;
+
+/// Invocations per workgroup of both kernels (twin of `WG` in the WGSL).
+pub const WORKGROUP_SIZE: u32 = 64;
+
+/// Phase accumulators per invocation (twin of `MAX_PHASES` in the WGSL): 1D
+/// arities up to this, and 2D arities up to its square root, read each input
+/// once per cell.
+pub const MAX_PHASES: u32 = 16;
+
+/// What [`GpuContext::info`] reports: the adapter and the limits that bound a job.
+#[derive(Debug, Clone, PartialEq)]
+pub struct GpuInfo {
+    /// Adapter name.
+    pub name: String,
+    /// Backend (Vulkan, Metal, Dx12, Gl).
+    pub backend: String,
+    /// Device type (discrete, integrated, CPU, …).
+    pub device_type: String,
+    /// Driver name and version.
+    pub driver: String,
+    /// `max_storage_buffer_binding_size`, bytes.
+    pub max_storage_binding: u64,
+    /// `max_buffer_size`, bytes.
+    pub max_buffer: u64,
+    /// `max_compute_workgroups_per_dimension`.
+    pub max_workgroups_per_dim: u32,
+    /// The most f32 values one level may hold untiled (device limits and
+    /// [`MAX_OUTPUT_VALUES`] together).
+    pub max_level_values: u64,
+}
+
+impl GpuInfo {
+    /// The longest curve (output level, points) of `dim` components that fits untiled.
+    pub fn max_curve_points(&self, dim: usize) -> u64 {
+        self.max_level_values / dim.max(1) as u64
+    }
+
+    /// The side of the largest square grid (output level) of `dim` components that fits untiled.
+    pub fn max_grid_side(&self, dim: usize) -> u64 {
+        let n = self.max_curve_points(dim);
+        let mut s = (n as f64).sqrt() as u64;
+        while s * s > n {
+            s -= 1;
+        }
+        while (s + 1) * (s + 1) <= n {
+            s += 1;
+        }
+        s
+    }
+}
+
+fn bytes(b: u64) -> String {
+    if b >= 1 << 30 {
+        format!("{b} bytes ({:.1} GiB)", b as f64 / (1u64 << 30) as f64)
+    } else {
+        format!("{b} bytes ({:.1} MiB)", b as f64 / (1u64 << 20) as f64)
+    }
+}
+
+impl fmt::Display for GpuInfo {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        writeln!(f, "adapter: {}", self.name)?;
+        writeln!(f, "backend: {} ({})", self.backend, self.device_type)?;
+        writeln!(f, "driver: {}", self.driver)?;
+        writeln!(
+            f,
+            "max storage buffer binding: {}",
+            bytes(self.max_storage_binding)
+        )?;
+        writeln!(f, "max buffer size: {}", bytes(self.max_buffer))?;
+        writeln!(
+            f,
+            "max workgroups per dimension: {}",
+            self.max_workgroups_per_dim
+        )?;
+        write!(f, "largest untiled output (f32):")?;
+        for d in 1..=4 {
+            let s = self.max_grid_side(d);
+            write!(
+                f,
+                "\n  D={d}: curve of {} points, grid of {s}×{s}",
+                self.max_curve_points(d)
+            )?;
+        }
+        Ok(())
+    }
+}
+
+impl GpuContext {
+    /// The adapter and the limits that bound a job.
+    pub fn info(&self) -> GpuInfo {
+        let i = self.adapter_info();
+        let caps = self.caps();
+        let driver = match (i.driver.is_empty(), i.driver_info.is_empty()) {
+            (false, false) => format!("{} {}", i.driver, i.driver_info),
+            (false, true) => i.driver.clone(),
+            (true, false) => i.driver_info.clone(),
+            (true, true) => "unknown".into(),
+        };
+        GpuInfo {
+            name: i.name.clone(),
+            backend: format!("{:?}", i.backend),
+            device_type: format!("{:?}", i.device_type),
+            driver,
+            max_storage_binding: caps.max_storage_binding,
+            max_buffer: caps.max_buffer,
+            max_workgroups_per_dim: caps.max_workgroups_per_dim,
+            max_level_values: caps.max_values().min(MAX_OUTPUT_VALUES as u64),
+        }
+    }
+}
