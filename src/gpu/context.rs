@@ -120,12 +120,31 @@ impl Scopes {
                         wgpu::Error::Validation { .. } => "wgpu validation error",
                         wgpu::Error::Internal { .. } => "internal GPU error",
                     };
-                    return Err(Error::Gpu(format!("{what}: {kind}: {e}")));
+                    return Err(Error::Gpu(format!("{what}: {kind}: {}", describe(&e))));
                 }
             }
             Ok(())
         }
     }
+}
+
+/// A wgpu error with its chain of causes, on one line.
+fn describe(e: &wgpu::Error) -> String {
+    let mut parts = vec![e.to_string()];
+    let mut src = std::error::Error::source(e);
+    while let Some(s) = src {
+        let t = s.to_string();
+        if !parts.iter().any(|p| p.contains(t.as_str())) {
+            parts.push(t);
+        }
+        src = s.source();
+    }
+    parts
+        .join(": ")
+        .replace('\n', " ")
+        .split_whitespace()
+        .collect::<Vec<_>>()
+        .join(" ")
 }
 
 /// The outcome of a mapping (once wgpu calls back) and who to wake for it.
@@ -157,9 +176,26 @@ impl Future for MapFuture {
 
 impl GpuContext {
     /// Opens the adapter chosen by the environment (see the type's docs) and a device on it.
+    ///
+    /// Without `WGPU_BACKEND`, the native APIs (Vulkan, Metal, DX12) are tried
+    /// first and OpenGL only when they offer no adapter: probing GL on a
+    /// headless machine is slow and prints display-server warnings.
     pub async fn new_async() -> Result<GpuContext> {
-        let instance =
-            wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle_from_env());
+        if std::env::var("WGPU_BACKEND").is_ok_and(|b| !b.trim().is_empty()) {
+            return Self::open(None).await;
+        }
+        match Self::open(Some(wgpu::Backends::PRIMARY)).await {
+            Err(Error::NoAdapter(_)) => Self::open(Some(wgpu::Backends::all())).await,
+            r => r,
+        }
+    }
+
+    async fn open(backends: Option<wgpu::Backends>) -> Result<GpuContext> {
+        let mut desc = wgpu::InstanceDescriptor::new_without_display_handle_from_env();
+        if let Some(b) = backends {
+            desc.backends = b;
+        }
+        let instance = wgpu::Instance::new(desc);
         let adapter = pick_adapter(&instance).await?;
         let info = adapter.get_info();
         let down = adapter.get_downlevel_capabilities();
@@ -191,12 +227,16 @@ impl GpuContext {
         let lost = Arc::new(Mutex::new(None));
         let l = lost.clone();
         device.set_device_lost_callback(move |reason, msg| {
-            *lock(&l) = Some(format!("{reason:?}: {msg}"));
+            *lock(&l) = Some(if msg.is_empty() {
+                format!("{reason:?}")
+            } else {
+                format!("{reason:?}: {msg}")
+            });
         });
         let uncaptured = Arc::new(Mutex::new(Vec::new()));
         let u = uncaptured.clone();
         device.on_uncaptured_error(Arc::new(move |e: wgpu::Error| {
-            lock(&u).push(e.to_string());
+            lock(&u).push(describe(&e));
         }));
         let scopes = Scopes::push(&device);
         let kernels = Kernels::new(&device);
@@ -227,7 +267,12 @@ impl GpuContext {
     pub fn shared() -> Result<GpuContext> {
         static SHARED: OnceLock<std::result::Result<GpuContext, String>> = OnceLock::new();
         SHARED
-            .get_or_init(|| Self::new().map_err(|e| e.to_string()))
+            .get_or_init(|| {
+                Self::new().map_err(|e| match e {
+                    Error::NoAdapter(why) => why,
+                    e => e.to_string(),
+                })
+            })
             .clone()
             .map_err(Error::NoAdapter)
     }
@@ -268,6 +313,8 @@ impl GpuContext {
 
     /// [`Error::Gpu`] if the device was lost or raised errors outside any scope.
     pub(crate) fn health(&self) -> Result<()> {
+        // Device-lost callbacks run inside poll; a non-blocking one flushes them.
+        let _ = self.inner.device.poll(wgpu::PollType::Poll);
         if let Some(why) = lock(&self.inner.lost).clone() {
             return Err(Error::Gpu(format!(
                 "the GPU device was lost ({why}); open a new context or use --backend cpu"
@@ -314,5 +361,59 @@ impl GpuContext {
         };
         buffer.unmap();
         Ok(data)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn ctx_or_skip() -> Option<GpuContext> {
+        match GpuContext::shared() {
+            Ok(c) => Some(c),
+            Err(e) if std::env::var("CI").is_ok_and(|v| v == "true") => {
+                panic!("CI=true but no GPU adapter opened: {e}")
+            }
+            Err(e) => {
+                eprintln!("\n######## SKIP: no GPU adapter ({e}); GPU unit test NOT run.\n");
+                None
+            }
+        }
+    }
+
+    /// MAP_READ | STORAGE is invalid without a feature: a validation error.
+    fn bad_buffer(device: &wgpu::Device) -> wgpu::Buffer {
+        device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("deliberately invalid buffer"),
+            size: 16,
+            usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::STORAGE,
+            mapped_at_creation: false,
+        })
+    }
+
+    #[test]
+    fn scoped_validation_errors_become_typed_errors() {
+        let Some(ctx) = ctx_or_skip() else { return };
+        let scopes = Scopes::push(ctx.device());
+        let _b = bad_buffer(ctx.device());
+        match pollster::block_on(scopes.pop("making a bad buffer")) {
+            Err(Error::Gpu(m)) => assert!(m.contains("validation"), "{m}"),
+            other => panic!("expected Error::Gpu, got {other:?}"),
+        }
+        ctx.health()
+            .expect("a scoped error leaves the context healthy");
+    }
+
+    #[test]
+    fn unscoped_errors_are_reported_not_panicked() {
+        let Some(ctx) = ctx_or_skip() else { return };
+        // A private context: the error must not leak into other tests' runs.
+        let ctx = GpuContext::new().unwrap_or(ctx);
+        let _b = bad_buffer(ctx.device());
+        match ctx.health() {
+            Err(Error::Gpu(m)) => assert!(m.contains("uncaptured"), "{m}"),
+            other => panic!("expected Error::Gpu, got {other:?}"),
+        }
+        ctx.health().expect("reported once");
     }
 }

@@ -4,7 +4,6 @@ use super::buffer::GpuBuffer;
 use super::context::{GpuContext, Scopes};
 use super::schedule::{Schedule, Slot};
 use crate::error::{Error, Result};
-use wgpu::util::DeviceExt;
 
 /// Which levels come back to the host after a run.
 #[derive(Debug, Clone, PartialEq, Eq, Default)]
@@ -86,6 +85,20 @@ fn slot_index(s: Slot) -> usize {
 }
 
 impl GpuContext {
+    /// A buffer holding `bytes`. Not `create_buffer_init`: that maps at
+    /// creation and panics when the device is lost; a queued write on a lost
+    /// device is an error the caller's scope catches.
+    fn upload(&self, label: &str, bytes: &[u8], usage: wgpu::BufferUsages) -> wgpu::Buffer {
+        let b = self.device().create_buffer(&wgpu::BufferDescriptor {
+            label: Some(label),
+            size: bytes.len() as u64,
+            usage: usage | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        self.queue().write_buffer(&b, 0, bytes);
+        b
+    }
+
     /// Runs every pass of `schedule` on `input` (level 0, f32, interleaved) in
     /// one submission; intermediate levels never leave the GPU.
     pub async fn run_async(
@@ -111,13 +124,11 @@ impl GpuContext {
             | wgpu::BufferUsages::COPY_SRC
             | wgpu::BufferUsages::COPY_DST;
         let mut slots: [Option<wgpu::Buffer>; 3] = [None, None, None];
-        slots[0] = Some(
-            device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-                label: Some("subdiv level 0 (input)"),
-                contents: bytemuck::cast_slice(input),
-                usage: storage,
-            }),
-        );
+        slots[0] = Some(self.upload(
+            "subdiv level 0 (input)",
+            bytemuck::cast_slice(input),
+            storage,
+        ));
         for (i, &values) in schedule.slot_values.iter().enumerate() {
             if values == 0 {
                 continue;
@@ -163,26 +174,26 @@ impl GpuContext {
         }
         if !schedule.passes.is_empty() {
             let kernel = schedule.kernel;
-            let taps = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-                label: Some("subdiv taps (all levels)"),
-                contents: bytemuck::cast_slice(if schedule.taps.is_empty() {
+            let taps = self.upload(
+                "subdiv taps (all levels)",
+                bytemuck::cast_slice(if schedule.taps.is_empty() {
                     &[0.0f32]
                 } else {
                     &schedule.taps
                 }),
-                usage: wgpu::BufferUsages::STORAGE,
-            });
+                wgpu::BufferUsages::STORAGE,
+            );
             let stride = schedule.params_stride as usize;
             let mut block = vec![0u8; stride * schedule.passes.len()];
             for (i, p) in schedule.passes.iter().enumerate() {
                 let b = p.params.bytes();
                 block[i * stride..i * stride + b.len()].copy_from_slice(b);
             }
-            let params = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-                label: Some("subdiv pass parameters"),
-                contents: &block,
-                usage: wgpu::BufferUsages::UNIFORM,
-            });
+            let params = self.upload(
+                "subdiv pass parameters",
+                &block,
+                wgpu::BufferUsages::UNIFORM,
+            );
             let layout = self.kernels().bind_group_layout(kernel);
             let mut groups: Vec<((Slot, Slot), wgpu::BindGroup)> = Vec::new();
             for p in &schedule.passes {
@@ -247,6 +258,8 @@ impl GpuContext {
         if let Err(e) = scopes.pop("running the refinement").await {
             // A failed pipeline must not stay cached.
             self.kernels().clear();
+            // A lost device explains every error after it; say that instead.
+            self.health()?;
             return Err(e);
         }
         let mut levels = Vec::with_capacity(readbacks.len());
