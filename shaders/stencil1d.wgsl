@@ -60,11 +60,21 @@ fn fetch(j: i32) -> vec4<f32> {
     return v;
 }
 
+// j mod n in 0..n. Only non-negative operands meet `%`: signed remainder
+// of a negative number came out differently on the GL backend.
+fn modulo(j: i32, n: i32) -> i32 {
+    var k = j;
+    if (k < 0) {
+        k += n * ((n - 1 - k) / n);
+    }
+    return i32(u32(k) % u32(n));
+}
+
 // Point j of the extended input.
 fn load(j_ext: i32) -> vec4<f32> {
     let n = i32(P.n_in);
     if (P.wrap != 0u) {
-        return fetch(((j_ext % n) + n) % n);
+        return fetch(modulo(j_ext, n));
     }
     let j = j_ext - P.ghost_lo;
     if (j < 0) {

@@ -49,6 +49,16 @@ const WG: u32 = 64u;
 //   = a_{p1 + r·(t_min_r + k1), p2 + r·(t_min_c + k2)} (0 outside the mask).
 @group(0) @binding(3) var<storage, read> taps: array<f32>;
 
+// j mod n in 0..n. Only non-negative operands meet `%`: signed remainder
+// of a negative number came out differently on the GL backend.
+fn modulo(j: i32, n: i32) -> i32 {
+    var k = j;
+    if (k < 0) {
+        k += n * ((n - 1 - k) / n);
+    }
+    return i32(u32(k) % u32(n));
+}
+
 // Where an extended index lands on one axis: the value is
 // F(a) − k·(F(b) − F(a)); k = 0 inside the input or when wrapping.
 struct Axis {
@@ -59,7 +69,7 @@ struct Axis {
 
 fn resolve(j_ext: i32, n: i32, ghost_lo: i32, wrap: u32) -> Axis {
     if (wrap != 0u) {
-        let j = ((j_ext % n) + n) % n;
+        let j = modulo(j_ext, n);
         return Axis(j, j, 0.0);
     }
     let j = j_ext - ghost_lo;

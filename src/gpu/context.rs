@@ -417,3 +417,28 @@ mod tests {
         ctx.health().expect("reported once");
     }
 }
+
+#[cfg(test)]
+mod send_tests {
+    use super::*;
+    use crate::gpu::{RunOptions, Schedule};
+
+    fn send_sync<T: Send + Sync>() {}
+    fn send<T: Send>(_: &T) {}
+
+    /// The async API can run on multi-threaded executors (compiles or fails; never runs).
+    #[allow(dead_code)]
+    fn futures_are_send(
+        ctx: &GpuContext,
+        s: &Schedule,
+        o: &RunOptions,
+        c: &crate::Curve,
+        scheme: &crate::Scheme,
+    ) {
+        send_sync::<GpuContext>();
+        send_sync::<crate::gpu::GpuBuffer>();
+        send(&ctx.run_async(s, &[], o));
+        send(&GpuContext::new_async());
+        send(&ctx.refine_curve_async(c, scheme, 1, crate::Boundary::Periodic, o));
+    }
+}
