@@ -22,7 +22,7 @@
 // Twin: `Stencil1Params` in src/gpu/params.rs (48 bytes).
 struct Params {
     n_in: u32,       // input points, before ghost extension
-    dim: u32,        // components per point, 1..=4
+    _pad0: u32,
     n_out: u32,      // output points
     n_cells: u32,    // coarse cells, one per invocation
     first: i32,      // extended fine index of output 0
@@ -36,6 +36,9 @@ struct Params {
 }
 
 override ARITY: u32 = 2u;
+// Components per point, 1..=4: also specialised, so the component loops
+// unroll and points stay in registers.
+override DIM: u32 = 1u;
 // Accumulators per invocation; arities above this run in groups of phases
 // (each group re-reads the window). Custom files allow arity ≤ 16.
 const MAX_PHASES: u32 = 16u;
@@ -52,9 +55,9 @@ const WG: u32 = 64u;
 // outside, and they must not read out of bounds.
 fn fetch(j: i32) -> vec4<f32> {
     let jj = u32(clamp(j, 0, i32(P.n_in) - 1));
-    let b = jj * P.dim;
+    let b = jj * DIM;
     var v = vec4<f32>(0.0);
-    for (var c = 0u; c < P.dim; c++) {
+    for (var c = 0u; c < DIM; c++) {
         v[c] = src[b + c];
     }
     return v;
@@ -63,6 +66,9 @@ fn fetch(j: i32) -> vec4<f32> {
 // j mod n in 0..n. Only non-negative operands meet `%`: signed remainder
 // of a negative number came out differently on the GL backend.
 fn modulo(j: i32, n: i32) -> i32 {
+    if (j >= 0 && j < n) {
+        return j;
+    }
     var k = j;
     if (k < 0) {
         k += n * ((n - 1 - k) / n);
@@ -89,8 +95,8 @@ fn load(j_ext: i32) -> vec4<f32> {
 }
 
 fn store(o: u32, v: vec4<f32>) {
-    let b = o * P.dim;
-    for (var c = 0u; c < P.dim; c++) {
+    let b = o * DIM;
+    for (var c = 0u; c < DIM; c++) {
         dst[b + c] = v[c];
     }
 }

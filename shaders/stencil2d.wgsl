@@ -17,7 +17,7 @@
 struct Params {
     rows_in: u32,
     cols_in: u32,
-    dim: u32,        // components per point, 1..=4
+    _pad0: u32,
     n_cells: u32,    // cell_rows × cell_cols, one per invocation
     rows_out: u32,
     cols_out: u32,
@@ -38,6 +38,9 @@ struct Params {
 }
 
 override ARITY: u32 = 2u;
+// Components per point, 1..=4: also specialised, so the component loops
+// unroll and points stay in registers.
+override DIM: u32 = 1u;
 const MAX_PHASES: u32 = 16u;
 // Twin: `WORKGROUP_SIZE` in src/gpu/mod.rs.
 const WG: u32 = 64u;
@@ -85,9 +88,9 @@ fn resolve(j_ext: i32, n: i32, ghost_lo: i32, wrap: u32) -> Axis {
 }
 
 fn fetch(row: i32, col: i32) -> vec4<f32> {
-    let b = (u32(row) * P.cols_in + u32(col)) * P.dim;
+    let b = (u32(row) * P.cols_in + u32(col)) * DIM;
     var v = vec4<f32>(0.0);
-    for (var c = 0u; c < P.dim; c++) {
+    for (var c = 0u; c < DIM; c++) {
         v[c] = src[b + c];
     }
     return v;
@@ -112,8 +115,8 @@ fn load(j1: i32, j2: i32) -> vec4<f32> {
 }
 
 fn store(o: u32, v: vec4<f32>) {
-    let b = o * P.dim;
-    for (var c = 0u; c < P.dim; c++) {
+    let b = o * DIM;
+    for (var c = 0u; c < DIM; c++) {
         dst[b + c] = v[c];
     }
 }

@@ -192,3 +192,13 @@ fn bad_download_levels_and_mismatched_plans_are_refused() {
         Err(Error::TooFewPoints { min: 3, .. })
     ));
 }
+
+#[test]
+fn more_than_four_components_are_refused_before_the_gpu() {
+    let s = Scheme::binary(0, 0, 0.0).unwrap();
+    let plan = plan_curve(4, 5, &s, 1, Boundary::Periodic).unwrap();
+    assert!(matches!(
+        Schedule::for_curve(&plan, 4, &small_caps()),
+        Err(Error::Shape(_))
+    ));
+}

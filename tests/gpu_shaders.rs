@@ -113,7 +113,8 @@ fn params_match_their_rust_twins() {
 }
 
 /// The pipelines replace the override by a constant; validate those forms too
-/// (2, 3, a 1D arity past a power of two, and a 2D arity needing phase groups).
+/// (arities 2, 3, 5, 16 and 17 — phase groups in 2D, and in 1D past 16 — with
+/// every component count).
 #[test]
 fn specialised_arities_validate() {
     for k in [Kernel::Stencil1, Kernel::Stencil2] {

@@ -212,6 +212,18 @@ impl GpuContext {
                 info.name, wanted.max_storage_buffers_per_shader_stage
             )));
         }
+        if wanted.max_compute_invocations_per_workgroup < super::WORKGROUP_SIZE
+            || wanted.max_compute_workgroup_size_x < super::WORKGROUP_SIZE
+        {
+            return Err(Error::NoAdapter(format!(
+                "adapter {} runs at most {} invocations per workgroup; the kernels need {}",
+                info.name,
+                wanted
+                    .max_compute_invocations_per_workgroup
+                    .min(wanted.max_compute_workgroup_size_x),
+                super::WORKGROUP_SIZE
+            )));
+        }
         let (device, queue) = adapter
             .request_device(&wgpu::DeviceDescriptor {
                 label: Some("subdiv device"),

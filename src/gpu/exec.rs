@@ -231,7 +231,9 @@ impl GpuContext {
                 groups.push(((p.src, p.dst), bg));
             }
             for (i, p) in schedule.passes.iter().enumerate() {
-                let pipeline = self.kernels().pipeline(device, kernel, p.arity);
+                let pipeline =
+                    self.kernels()
+                        .pipeline(device, kernel, p.arity, schedule.dim as u32);
                 let bg = &groups
                     .iter()
                     .find(|(k, _)| *k == (p.src, p.dst))

@@ -1,9 +1,9 @@
 //! The compute kernels: WGSL sources, their bind-group layouts and pipelines.
 //!
 //! Shader modules, bind-group layouts and pipeline layouts are built once when
-//! the [`super::GpuContext`] opens. Pipelines are specialised per arity (the
-//! WGSL `override ARITY`), built the first time an arity is used and cached for
-//! the life of the context.
+//! the [`super::GpuContext`] opens. Pipelines are specialised per arity and
+//! component count (the WGSL overrides `ARITY` and `DIM`), built the first
+//! time a pair is used and cached for the life of the context.
 
 use super::params::{Stencil1Params, Stencil2Params};
 use std::collections::HashMap;
@@ -67,7 +67,7 @@ struct KernelObjects {
 /// Modules, layouts and the per-arity pipeline cache of both kernels.
 pub(crate) struct Kernels {
     kernels: [KernelObjects; 2],
-    pipelines: Mutex<HashMap<(Kernel, u32), wgpu::ComputePipeline>>,
+    pipelines: Mutex<HashMap<(Kernel, u32, u32), wgpu::ComputePipeline>>,
 }
 
 fn storage(binding: u32, read_only: bool) -> wgpu::BindGroupLayoutEntry {
@@ -137,25 +137,27 @@ impl Kernels {
         &self.kernels[kernel.index()].bind_group_layout
     }
 
-    /// The pipeline of `kernel` specialised for `arity`, built on first use.
+    /// The pipeline of `kernel` specialised for `arity` and `dim` components,
+    /// built on first use.
     pub(crate) fn pipeline(
         &self,
         device: &wgpu::Device,
         kernel: Kernel,
         arity: u32,
+        dim: u32,
     ) -> wgpu::ComputePipeline {
         let mut cache = self.pipelines.lock().unwrap_or_else(|p| p.into_inner());
         cache
-            .entry((kernel, arity))
+            .entry((kernel, arity, dim))
             .or_insert_with(|| {
                 let k = &self.kernels[kernel.index()];
                 device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-                    label: Some(&format!("{} arity {arity}", kernel.file())),
+                    label: Some(&format!("{} arity {arity} D={dim}", kernel.file())),
                     layout: Some(&k.pipeline_layout),
                     module: &k.module,
                     entry_point: Some("main"),
                     compilation_options: wgpu::PipelineCompilationOptions {
-                        constants: &[("ARITY", f64::from(arity))],
+                        constants: &[("ARITY", f64::from(arity)), ("DIM", f64::from(dim))],
                         zero_initialize_workgroup_memory: false,
                     },
                     cache: None,

@@ -12,8 +12,8 @@ use bytemuck::{Pod, Zeroable};
 pub struct Stencil1Params {
     /// Input points, before ghost extension.
     pub n_in: u32,
-    /// Components per point, 1..=4.
-    pub dim: u32,
+    /// Padding (the kernels take the component count as the `DIM` override).
+    pub _pad0: u32,
     /// Output points.
     pub n_out: u32,
     /// Coarse cells, one per invocation.
@@ -47,8 +47,8 @@ pub struct Stencil2Params {
     pub rows_in: u32,
     /// Input columns, before ghost extension.
     pub cols_in: u32,
-    /// Components per point, 1..=4.
-    pub dim: u32,
+    /// Padding (the kernels take the component count as the `DIM` override).
+    pub _pad0: u32,
     /// Coarse cells (`cell rows × cell_cols`), one per invocation.
     pub n_cells: u32,
     /// Output rows.

@@ -13,6 +13,7 @@ use super::kernels::Kernel;
 use super::params::{Stencil1Params, Stencil2Params};
 use super::WORKGROUP_SIZE;
 use crate::boundary::AxisStep;
+use crate::data::MAX_DIM;
 use crate::error::{Error, Result};
 use crate::mask::{Mask1, Mask2};
 use crate::plan::{CurvePlan, GridPlan};
@@ -272,6 +273,11 @@ impl Schedule {
         taps: Vec<f32>,
         caps: &DeviceCaps,
     ) -> Result<Schedule> {
+        if !(1..=MAX_DIM).contains(&dim) {
+            return Err(Error::Shape(format!(
+                "points must have 1 to {MAX_DIM} components, got {dim}"
+            )));
+        }
         let mut slot_values = [0u64; 2];
         for (k, s) in shapes.iter().enumerate().skip(1) {
             let i = if Slot::of_level(k) == Slot::A { 0 } else { 1 };
@@ -312,7 +318,7 @@ impl Schedule {
             let (q0, cells) = cells_of(step, r);
             let params = Stencil1Params {
                 n_in: small_u(step.n_in as u64, "input points")?,
-                dim: dim as u32,
+                _pad0: 0,
                 n_out: small_u(step.n_out as u64, "output points")?,
                 n_cells: small_u(cells, "cells")?,
                 first: small(step.first, "first output index")?,
@@ -359,7 +365,7 @@ impl Schedule {
             let params = Stencil2Params {
                 rows_in: small_u(sr.n_in as u64, "input rows")?,
                 cols_in: small_u(sc.n_in as u64, "input columns")?,
-                dim: dim as u32,
+                _pad0: 0,
                 n_cells: small_u(cells, "cells")?,
                 rows_out: small_u(sr.n_out as u64, "output rows")?,
                 cols_out: small_u(sc.n_out as u64, "output columns")?,
