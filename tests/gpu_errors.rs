@@ -202,3 +202,26 @@ fn more_than_four_components_are_refused_before_the_gpu() {
         Err(Error::Shape(_))
     ));
 }
+
+/// A schedule planned for a bigger device is refused by this one before any buffer exists.
+#[test]
+fn a_schedule_for_bigger_caps_is_checked_against_this_device() {
+    let Some(ctx) = gpu_or_skip() else { return };
+    let mut caps = ctx.caps();
+    caps.max_storage_binding = u64::MAX;
+    caps.max_buffer = u64::MAX;
+    let limit = ctx.caps().max_storage_binding.min(ctx.caps().max_buffer);
+    let n = (limit / 4 / 2 + 1) as usize;
+    if n as u128 * 2 > MAX_OUTPUT_VALUES {
+        eprintln!("SKIP: this device's limits are beyond the crate's output limit");
+        return;
+    }
+    let s = Scheme::binary(0, 0, 0.0).unwrap();
+    let plan = plan_curve(n, 1, &s, 1, Boundary::Periodic).unwrap();
+    let sched = Schedule::for_curve(&plan, n, &caps).expect("fits the pretend caps");
+    let input = vec![0.0f32; n];
+    assert!(matches!(
+        ctx.run(&sched, &input, &RunOptions::default()),
+        Err(Error::DeviceLimit { .. })
+    ));
+}

@@ -116,6 +116,8 @@ impl GpuContext {
             )));
         }
         let wanted = wanted_levels(&opts.download, k_last)?;
+        // A schedule planned for other caps must still fit this device.
+        schedule.check(&self.caps())?;
         self.health()?;
         let device = self.device();
         let scopes = Scopes::push(device);

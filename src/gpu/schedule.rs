@@ -283,19 +283,9 @@ impl Schedule {
             let i = if Slot::of_level(k) == Slot::A { 0 } else { 1 };
             slot_values[i] = slot_values[i].max((s.points() * dim) as u64);
         }
-        check_storage((shapes[0].points() * dim) as u64, caps)?;
-        for v in slot_values {
-            check_storage(v, caps)?;
-        }
-        check_storage(taps.len().max(1) as u64, caps)?;
         let align = u64::from(caps.uniform_align.max(1));
         let params_stride = kernel.params_size().div_ceil(align) * align;
-        check(
-            "max_buffer_size",
-            params_stride * passes.len() as u64,
-            caps.max_buffer,
-        )?;
-        Ok(Schedule {
+        let schedule = Schedule {
             kernel,
             dim,
             shapes,
@@ -303,7 +293,42 @@ impl Schedule {
             taps,
             slot_values,
             params_stride,
-        })
+        };
+        schedule.check(caps)?;
+        Ok(schedule)
+    }
+
+    /// Checks every buffer and dispatch against `caps`:
+    /// [`Error::DeviceLimit`] names the first limit a buffer exceeds.
+    pub fn check(&self, caps: &DeviceCaps) -> Result<()> {
+        check_storage(self.values(0), caps)?;
+        for v in self.slot_values {
+            check_storage(v, caps)?;
+        }
+        check_storage(self.taps.len().max(1) as u64, caps)?;
+        check(
+            "max_buffer_size",
+            self.params_stride * self.passes.len() as u64,
+            caps.max_buffer,
+        )?;
+        if self.params_stride % u64::from(caps.uniform_align.max(1)) != 0 {
+            return Err(Error::Gpu(format!(
+                "parameter stride {} is not a multiple of the device's uniform offset alignment {}",
+                self.params_stride, caps.uniform_align
+            )));
+        }
+        let max = caps.max_workgroups_per_dim;
+        if let Some(p) = self
+            .passes
+            .iter()
+            .find(|p| p.dispatch.x > max || p.dispatch.y > max)
+        {
+            return Err(Error::Gpu(format!(
+                "level {} dispatches {}×{} workgroups, over max_compute_workgroups_per_dimension = {max}",
+                p.level, p.dispatch.x, p.dispatch.y
+            )));
+        }
+        Ok(())
     }
 
     /// The schedule of `plan` on a curve of `n_in` points.
