@@ -1,9 +1,9 @@
 //! The GPU API around the kernels: choosing levels to download, keeping the
 //! result on the GPU, zero levels, and the backend facade.
 
-mod common;
+mod gpu_common;
 
-use common::*;
+use gpu_common::*;
 use subdiv::backend::{self, Backend, BackendUsed};
 use subdiv::gpu::{Download, RunOptions, Shape};
 use subdiv::plan::plan_curve;

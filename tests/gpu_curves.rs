@@ -3,9 +3,9 @@
 //! minimum, minimum + 1 and an odd size, split dispatches, and one job of more
 //! than 65535 workgroups. Output buffers are NaN-poisoned before every run.
 
-mod common;
+mod gpu_common;
 
-use common::*;
+use gpu_common::*;
 use rand::rngs::StdRng;
 use subdiv::gpu::{GpuContext, RunOptions, Schedule};
 use subdiv::plan::plan_curve;

@@ -2,9 +2,9 @@
 //! device's limits ([`Error::DeviceLimit`], found before any buffer exists),
 //! device loss, values outside f32, bad download requests.
 
-mod common;
+mod gpu_common;
 
-use common::*;
+use gpu_common::*;
 use subdiv::gpu::{DeviceCaps, Download, GpuContext, RunOptions, Schedule};
 use subdiv::plan::{plan_curve, plan_grid, MAX_OUTPUT_VALUES};
 use subdiv::{Boundary, Curve, Error, Grid, Scheme};

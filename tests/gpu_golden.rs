@@ -4,9 +4,9 @@
 //! The folder is `$SUBDIV_GOLDEN_DIR`, else `../shared/golden` beside the
 //! crate (CI clones the repository with `shared/` next to it).
 
-mod common;
+mod gpu_common;
 
-use common::*;
+use gpu_common::*;
 use serde_json::Value;
 use std::path::PathBuf;
 use subdiv::custom::parse_rational;

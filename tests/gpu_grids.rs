@@ -4,9 +4,9 @@
 //! groups), all three boundaries, D = 1..=4, 4 levels, sizes at the minimum,
 //! minimum + 1 and odd non-square sizes. Outputs are NaN-poisoned before every run.
 
-mod common;
+mod gpu_common;
 
-use common::*;
+use gpu_common::*;
 use rand::rngs::StdRng;
 use subdiv::gpu::{GpuContext, RunOptions, Schedule};
 use subdiv::plan::plan_grid;
