@@ -31,10 +31,12 @@
 #![warn(missing_docs)]
 
 pub mod analyze;
+pub mod backend;
 pub mod boundary;
 pub mod custom;
 pub mod data;
 pub mod error;
+pub mod gpu;
 pub mod io;
 pub mod mask;
 pub mod plan;
