@@ -8,6 +8,7 @@
 use super::refine::run_refine;
 use clap::Args;
 use std::path::{Path, PathBuf};
+use subdiv::backend::Backend;
 use subdiv::{io, Boundary, Data, Result, Scheme};
 
 const TABLE3: &str = include_str!("../../assets/table3.csv");
@@ -18,6 +19,14 @@ pub struct DemoArgs {
     /// Directory the results go to (created if missing)
     #[arg(long, value_name = "DIR", default_value = "out")]
     out: PathBuf,
+    /// Where to refine: gpu, cpu (f64 reference) or auto (the GPU when there is one)
+    #[arg(
+        long,
+        value_name = "BACKEND",
+        default_value = "auto",
+        env = "SUBDIV_BACKEND"
+    )]
+    backend: Backend,
 }
 
 /// One refinement of one data set, written to `out/<file>`.
@@ -95,15 +104,15 @@ fn table5_jobs() -> Result<Vec<Job>> {
 }
 
 /// Runs `jobs` on `input`, writing each result atomically; prints one line per file.
-fn run_jobs(input: &Data, label: &str, jobs: Vec<Job>, out: &Path) -> Result<()> {
+fn run_jobs(input: &Data, label: &str, jobs: Vec<Job>, out: &Path, with: Backend) -> Result<()> {
     for job in jobs {
-        let result = run_refine(input, &job.scheme, job.levels, job.boundary, false)?
-            .pop()
-            .unwrap_or_else(|| input.clone());
+        let (mut levels, used) =
+            run_refine(input, &job.scheme, job.levels, job.boundary, false, with)?;
+        let result = levels.pop().unwrap_or_else(|| input.clone());
         let path = out.join(job.file);
         io::write(&path, &result)?;
         println!(
-            "wrote {}: {label}, {}",
+            "wrote {}: {label}, {}, on {used}",
             path.display(),
             super::summary(&result, &job.scheme, job.boundary, job.levels)
         );
@@ -114,7 +123,7 @@ fn run_jobs(input: &Data, label: &str, jobs: Vec<Job>, out: &Path) -> Result<()>
 pub fn run(a: DemoArgs) -> Result<()> {
     std::fs::create_dir_all(&a.out)
         .map_err(|e| subdiv::Error::io("create directory", &a.out, e))?;
-    run_jobs(&table3()?, "Table 3", table3_jobs()?, &a.out)?;
-    run_jobs(&table5()?, "Table 5", table5_jobs()?, &a.out)?;
+    run_jobs(&table3()?, "Table 3", table3_jobs()?, &a.out, a.backend)?;
+    run_jobs(&table5()?, "Table 5", table5_jobs()?, &a.out, a.backend)?;
     Ok(())
 }

@@ -34,6 +34,8 @@ enum Command {
     Refine(refine::RefineArgs),
     /// Refine the bundled data of paper 000 (Tables 3 and 5) and write the results.
     Demo(demo::DemoArgs),
+    /// Print the GPU adapter, the limits that bound a job and the largest untiled sizes.
+    Info,
     /// Analyse a scheme: sum rules, generation/reproduction, C^k, Hölder bounds, shape conditions.
     Analyze(subdiv::analyze::cli::AnalyzeArgs),
 }
@@ -84,6 +86,7 @@ pub fn main() -> ExitCode {
     let result = match cli.command {
         Command::Refine(a) => refine::run(a),
         Command::Demo(a) => demo::run(a),
+        Command::Info => subdiv::backend::gpu_info().map(|s| println!("{s}")),
         Command::Analyze(a) => subdiv::analyze::cli::run(&a),
     };
     match result {

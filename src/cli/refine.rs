@@ -3,8 +3,9 @@
 use clap::{Args, ValueEnum};
 use std::io::{Read, Write};
 use std::path::{Path, PathBuf};
+use subdiv::backend::{self, Backend, BackendUsed};
 use subdiv::io::{self, Format, Staged};
-use subdiv::{reference, Boundary, Data, Error, Result, Scheme};
+use subdiv::{Boundary, Data, Error, Result, Scheme};
 
 /// Default P(m, n, μ) parameters: q_{1,0,1/10}, the scheme paper 000 uses on its examples.
 const DEFAULT_M: u32 = 1;
@@ -108,6 +109,15 @@ pub struct RefineArgs {
     /// (CSV when the output is stdout or omitted)
     #[arg(long, value_name = "DIR")]
     all_levels: Option<PathBuf>,
+    /// Where to refine: the GPU (f32, wgpu), the CPU (the f64 reference), or
+    /// auto (the GPU when an adapter opens, otherwise the CPU with a notice)
+    #[arg(
+        long,
+        value_name = "BACKEND",
+        default_value = "auto",
+        env = "SUBDIV_BACKEND"
+    )]
+    pub backend: Backend,
 }
 
 fn only_for(flag: &str, given: bool, scheme: &str) -> Result<()> {
@@ -158,22 +168,25 @@ pub fn run_refine(
     levels: usize,
     boundary: Boundary,
     every_level: bool,
-) -> Result<Vec<Data>> {
+    with: Backend,
+) -> Result<(Vec<Data>, BackendUsed)> {
     Ok(match (data, every_level) {
-        (Data::Curve(c), true) => reference::refine_curve_levels(c, scheme, levels, boundary)?
-            .into_iter()
-            .map(Data::Curve)
-            .collect(),
-        (Data::Curve(c), false) => vec![Data::Curve(reference::refine_curve(
-            c, scheme, levels, boundary,
-        )?)],
-        (Data::Grid(g), true) => reference::refine_grid_levels(g, scheme, levels, boundary)?
-            .into_iter()
-            .map(Data::Grid)
-            .collect(),
-        (Data::Grid(g), false) => vec![Data::Grid(reference::refine_grid(
-            g, scheme, levels, boundary,
-        )?)],
+        (Data::Curve(c), true) => {
+            let (v, used) = backend::refine_curve_levels(c, scheme, levels, boundary, with)?;
+            (v.into_iter().map(Data::Curve).collect(), used)
+        }
+        (Data::Curve(c), false) => {
+            let (v, used) = backend::refine_curve(c, scheme, levels, boundary, with)?;
+            (vec![Data::Curve(v)], used)
+        }
+        (Data::Grid(g), true) => {
+            let (v, used) = backend::refine_grid_levels(g, scheme, levels, boundary, with)?;
+            (v.into_iter().map(Data::Grid).collect(), used)
+        }
+        (Data::Grid(g), false) => {
+            let (v, used) = backend::refine_grid(g, scheme, levels, boundary, with)?;
+            (vec![Data::Grid(v)], used)
+        }
     })
 }
 
@@ -228,7 +241,7 @@ pub fn run(a: RefineArgs) -> Result<()> {
     }
 
     let every = a.all_levels.is_some();
-    let mut levels = run_refine(&data, &scheme, a.levels, boundary, every)?;
+    let (mut levels, used) = run_refine(&data, &scheme, a.levels, boundary, every, a.backend)?;
     let last = levels.last().cloned().unwrap_or_else(|| data.clone());
     if !every {
         levels.clear();
@@ -271,7 +284,7 @@ pub fn run(a: RefineArgs) -> Result<()> {
     for (p, (_, d, k)) in written.iter().zip(&names) {
         let _ = writeln!(
             err,
-            "wrote {}: {}",
+            "wrote {}: {}, on {used}",
             p.display(),
             super::summary(d, &scheme, boundary, *k)
         );

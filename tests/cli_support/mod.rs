@@ -13,9 +13,15 @@ pub struct Run {
     pub stderr: String,
 }
 
-/// Runs `subdiv args…` with `dir` as the working directory.
+/// Runs `subdiv args…` with `dir` as the working directory. These tests check
+/// exact f64 results, so they run on the CPU reference (`SUBDIV_BACKEND=cpu`)
+/// unless `args` name a `--backend`.
 pub fn run(dir: &Path, args: &[&str]) -> Run {
-    let out = Command::new(env!("CARGO_BIN_EXE_subdiv"))
+    let mut cmd = Command::new(env!("CARGO_BIN_EXE_subdiv"));
+    if !args.contains(&"--backend") {
+        cmd.env("SUBDIV_BACKEND", "cpu");
+    }
+    let out = cmd
         .args(args)
         .current_dir(dir)
         .output()

@@ -1,0 +1,97 @@
+//! `--backend gpu` through the binary: the GPU result agrees with the f64
+//! reference within the f32 tolerance, the summary says which backend ran,
+//! and `subdiv info` reports the adapter. With `CI=true` a missing adapter
+//! fails these tests; elsewhere they skip loudly.
+
+mod cli_support;
+use cli_support::*;
+
+fn gpu_present() -> bool {
+    if subdiv::backend::gpu_available() {
+        return true;
+    }
+    if std::env::var("CI").is_ok_and(|v| v == "true") {
+        panic!("CI=true but no GPU adapter opened: install mesa-vulkan-drivers (lavapipe)");
+    }
+    eprintln!("\n*** SKIPPING GPU CLI TESTS: no GPU adapter (install mesa-vulkan-drivers) ***\n");
+    false
+}
+
+#[test]
+fn refine_on_gpu_matches_cpu_reference() {
+    if !gpu_present() {
+        return;
+    }
+    let d = tempdir();
+    let input = put(d.path(), "in.csv", &curve_csv(37));
+    for (backend, out) in [("gpu", "g.csv"), ("cpu", "c.csv")] {
+        let r = ok(
+            d.path(),
+            &args(&[
+                "--scheme",
+                "ternary",
+                "--beta0",
+                "2.26",
+                "--levels",
+                "4",
+                "--boundary",
+                "extrapolate",
+                "--input",
+                &input,
+                "--output",
+                out,
+                "--backend",
+                backend,
+            ]),
+        );
+        assert!(r.stderr.contains(&format!("on {backend}")), "{}", r.stderr);
+    }
+    let g = get_csv(&d.path().join("g.csv"));
+    let c = get_csv(&d.path().join("c.csv"));
+    assert_eq!(g.len(), c.len());
+    let scale = c.iter().flatten().fold(0.0f64, |m, x| m.max(x.abs()));
+    let err = g
+        .iter()
+        .flatten()
+        .zip(c.iter().flatten())
+        .map(|(a, b)| (a - b).abs())
+        .fold(0.0, f64::max);
+    // f32 over 4 levels of a 4-tap ternary stencil: ~1e-6 per level, with margin.
+    assert!(err / scale < 1e-5, "relative error {}", err / scale);
+}
+
+#[test]
+fn info_reports_adapter_and_limits() {
+    if !gpu_present() {
+        return;
+    }
+    let d = tempdir();
+    let r = ok(d.path(), &["info"]);
+    for needle in [
+        "adapter:",
+        "max storage buffer binding",
+        "max buffer size",
+        "max workgroups",
+        "grid of",
+    ] {
+        assert!(
+            r.stdout.contains(needle),
+            "{needle} missing from:\n{}",
+            r.stdout
+        );
+    }
+}
+
+#[test]
+fn demo_says_which_backend_ran() {
+    if !gpu_present() {
+        return;
+    }
+    let d = tempdir();
+    let r = ok(d.path(), &["demo", "--out", "o", "--backend", "gpu"]);
+    assert!(
+        r.stdout.lines().all(|l| l.contains("on gpu")),
+        "{}",
+        r.stdout
+    );
+}
