@@ -97,6 +97,22 @@ pub enum Error {
     /// No GPU adapter could be opened.
     #[error("no GPU adapter found ({0}); install a Vulkan driver (e.g. `apt-get install -y mesa-vulkan-drivers` for lavapipe) or use --backend cpu")]
     NoAdapter(String),
+    /// Rendering found no GPU adapter (it has no CPU fallback).
+    #[error("rendering needs a GPU adapter through a Vulkan (or GL) driver and none was found ({0}); install one, e.g. lavapipe, Mesa's software Vulkan driver: `apt-get install -y mesa-vulkan-drivers`")]
+    NoRenderAdapter(String),
+    /// The requested image is larger than the device's textures can be.
+    #[error("image size {width}×{height} exceeds the device limit max_texture_dimension_2d = {limit}; ask for a smaller --size")]
+    TextureTooLarge {
+        /// Requested width in pixels.
+        width: u32,
+        /// Requested height in pixels.
+        height: u32,
+        /// The device's `max_texture_dimension_2d`.
+        limit: u32,
+    },
+    /// Drawing a plot or annotation failed.
+    #[error("cannot draw the picture: {0}")]
+    Plot(String),
     /// The GPU failed: validation error, out of memory, device lost.
     #[error("GPU error: {0}")]
     Gpu(String),

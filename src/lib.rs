@@ -37,6 +37,7 @@ pub mod error;
 pub mod mask;
 pub mod plan;
 pub mod reference;
+pub mod render;
 pub mod scheme;
 
 pub use boundary::Boundary;

@@ -1,0 +1,186 @@
+//! `subdiv render` as library calls: given the input, the refinement it went
+//! through and the refined result, write the picture (and the mesh) that
+//! [`RenderArgs`] asks for. The binary refines (any backend) and calls these.
+
+use super::annotate::Decorations;
+use super::cli::RenderArgs;
+use super::mesh::{write_curves_obj, write_mesh, Mesh};
+use super::placement::refined_curve_axis;
+use super::plot::{curve_xy, plot_png, PlotSpec, Series};
+use super::readback::read_buffer;
+use super::surface::{SurfaceOptions, SurfaceRenderer, SurfaceSource};
+use crate::data::{Curve, Grid};
+use crate::error::{Error, Result};
+use crate::plan::{plan_curve, plan_grid};
+use crate::reference::refine_curve;
+use crate::{Boundary, Scheme};
+use std::path::PathBuf;
+
+/// How the data was refined.
+#[derive(Debug, Clone, Copy)]
+pub struct Refinement<'a> {
+    /// The scheme.
+    pub scheme: &'a Scheme,
+    /// Levels applied.
+    pub levels: usize,
+    /// Boundary mode.
+    pub boundary: Boundary,
+}
+
+impl Refinement<'_> {
+    /// "scheme, K levels, boundary B".
+    pub fn describe(&self) -> String {
+        format!(
+            "{}, {} level{}, boundary {}",
+            self.scheme.describe(),
+            self.levels,
+            if self.levels == 1 { "" } else { "s" },
+            self.boundary
+        )
+    }
+}
+
+/// Renders the refined surface of `input` as `args` says and returns the
+/// files written (the PNG, then the mesh if `--mesh`). `refined` is the
+/// refinement's result on the CPU or in a GPU buffer; a mesh from a GPU buffer
+/// is read back (the buffer then needs COPY_SRC).
+pub fn render_surface(
+    args: &RenderArgs,
+    r: &SurfaceRenderer<'_>,
+    input: &Grid,
+    how: Refinement<'_>,
+    refined: SurfaceSource<'_>,
+) -> Result<Vec<PathBuf>> {
+    args.check_outputs()?;
+    r.check_size(args.size())?;
+    let plan = plan_grid(
+        input.rows,
+        input.cols,
+        input.dim,
+        how.scheme,
+        how.levels,
+        how.boundary,
+    )?;
+    let spacing_in = args.spacing();
+    let spacing = spacing_in.refined(&plan);
+    let (rows, cols) = match refined {
+        SurfaceSource::Cpu(g) => (g.rows, g.cols),
+        SurfaceSource::Gpu(b) => (b.rows, b.cols),
+    };
+    let mut caption = vec![format!(
+        "{}: {}×{} → {rows}×{cols} points",
+        how.describe(),
+        input.rows,
+        input.cols
+    )];
+    caption.extend(args.title.clone());
+    let z = if input.dim == 1 { "f" } else { "z" };
+    let opts = SurfaceOptions {
+        size: args.size(),
+        angles: args.angles(),
+        spacing,
+        colormap: args.colormap,
+        control_net: args.control_net.then(|| (input.clone(), spacing_in)),
+        frame_box: !args.no_axes,
+        decorations: Decorations {
+            caption,
+            axes: (!args.no_axes).then(|| ["x".into(), "y".into(), z.into()]),
+            colorbar: true,
+        },
+        ..Default::default()
+    };
+    let out = r.render(refined, &opts)?;
+    super::output::save_png(&args.output, &out.image)?;
+    let mut written = vec![args.output.clone()];
+    if let Some(path) = &args.mesh {
+        let grid = match refined {
+            SurfaceSource::Cpu(g) => g.clone(),
+            SurfaceSource::Gpu(b) => read_grid(r, b)?,
+        };
+        write_mesh(path, &Mesh::from_grid(&grid, &spacing)?)?;
+        written.push(path.clone());
+    }
+    Ok(written)
+}
+
+fn read_grid(r: &SurfaceRenderer<'_>, b: super::GridBuffer<'_>) -> Result<Grid> {
+    let n = b.rows * b.cols * b.dim;
+    let (device, queue) = r.device_queue();
+    let bytes = read_buffer(device, queue, b.buffer, n as u64 * 4)?;
+    let f: &[f32] = bytemuck::try_cast_slice(&bytes).map_err(|e| Error::Gpu(e.to_string()))?;
+    Grid::new(b.rows, b.cols, b.dim, f.iter().map(|&v| v as f64).collect())
+}
+
+/// Plots the control polygon of `input` and its refinement `refined`, plus
+/// the overlays `args` asks for (refined here with the f64 reference), and
+/// returns the files written (the PNG, then the OBJ if `--mesh`).
+pub fn render_curve(
+    args: &RenderArgs,
+    input: &Curve,
+    how: Refinement<'_>,
+    refined: &Curve,
+) -> Result<Vec<PathBuf>> {
+    args.check_outputs()?;
+    if input.dim > 2 {
+        return Err(Error::Shape(format!(
+            "curve plots show scalar sequences or 2D curves; this curve has {} components (export it with --mesh FILE.obj, or use --grid for a surface)",
+            input.dim
+        )));
+    }
+    let axis = args.curve_axis();
+    let mut runs = vec![(how.scheme.clone(), refined.clone())];
+    for s in args.overlay_schemes(how.scheme)? {
+        let c = refine_curve(input, &s, how.levels, how.boundary)?;
+        runs.push((s, c));
+    }
+    let mut series = vec![Series::control_polygon(
+        format!("control polygon ({} points)", input.len()),
+        curve_xy(input, axis)?,
+    )];
+    let mut objs = vec![("control_polygon".to_string(), input.clone(), axis)];
+    for (s, c) in &runs {
+        let plan = plan_curve(input.len(), input.dim, s, how.levels, how.boundary)?;
+        let ax = refined_curve_axis(axis, &plan);
+        series.push(Series::refined(
+            format!("{}: {} points", s.describe(), c.len()),
+            curve_xy(c, ax)?,
+        ));
+        objs.push((s.describe(), c.clone(), ax));
+    }
+    let mut caption = vec![format!(
+        "{}{}: {} → {} points",
+        if runs.len() > 1 {
+            "overlay of schemes; "
+        } else {
+            ""
+        },
+        how.describe(),
+        input.len(),
+        refined.len()
+    )];
+    caption.extend(args.title.clone());
+    let (xl, yl) = if input.dim == 1 {
+        ("parameter", "f")
+    } else {
+        ("x", "y")
+    };
+    plot_png(
+        &args.output,
+        &PlotSpec {
+            caption,
+            x_label: xl.into(),
+            y_label: yl.into(),
+            size: args.size(),
+            series,
+            ..Default::default()
+        },
+    )?;
+    let mut written = vec![args.output.clone()];
+    if let Some(path) = &args.mesh {
+        let refs: Vec<(String, &Curve, _)> =
+            objs.iter().map(|(n, c, a)| (n.clone(), c, *a)).collect();
+        write_curves_obj(path, &refs, how.boundary == Boundary::Periodic)?;
+        written.push(path.clone());
+    }
+    Ok(written)
+}

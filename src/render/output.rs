@@ -1,0 +1,91 @@
+//! Output files: checked for writability before any work, written atomically.
+//!
+//! Every picture and mesh is written to a temporary file in the target's own
+//! directory and renamed over the target only when complete, so an error
+//! midway never leaves a partial or empty file behind.
+
+use crate::error::{Error, Result};
+use std::io::{BufWriter, Write};
+use std::path::{Path, PathBuf};
+
+/// The directory a file `path` lands in (`.` for a bare file name).
+fn parent_dir(path: &Path) -> PathBuf {
+    match path.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
+        _ => PathBuf::from("."),
+    }
+}
+
+/// Fails with [`Error::Io`] unless `path` could be written now: its directory
+/// exists, a file can be created in it, and `path` is not itself a directory.
+/// Call it before rendering so a bad `--output` fails before any work is done.
+pub fn check_writable(path: &Path) -> Result<()> {
+    let dir = parent_dir(path);
+    if !dir.is_dir() {
+        return Err(Error::io(
+            "write",
+            path,
+            std::io::Error::new(
+                std::io::ErrorKind::NotFound,
+                format!("directory {} does not exist", dir.display()),
+            ),
+        ));
+    }
+    if path.is_dir() {
+        return Err(Error::io(
+            "write",
+            path,
+            std::io::Error::new(std::io::ErrorKind::IsADirectory, "it is a directory"),
+        ));
+    }
+    tempfile::NamedTempFile::new_in(&dir)
+        .map(drop)
+        .map_err(|e| Error::io("write", path, e))
+}
+
+/// Writes `path` atomically: `fill` writes into a buffered temporary file in
+/// the same directory, which is flushed, synced and renamed over `path` only
+/// if `fill` succeeds.
+pub fn write_atomic(path: &Path, fill: impl FnOnce(&mut dyn Write) -> Result<()>) -> Result<()> {
+    let dir = parent_dir(path);
+    let tmp = tempfile::NamedTempFile::new_in(&dir).map_err(|e| Error::io("write", path, e))?;
+    let mut w = BufWriter::new(tmp);
+    fill(&mut w)?;
+    let tmp = w
+        .into_inner()
+        .map_err(|e| Error::io("write", path, e.into_error()))?;
+    tmp.as_file()
+        .sync_all()
+        .map_err(|e| Error::io("write", path, e))?;
+    tmp.persist(path)
+        .map_err(|e| Error::io("write", path, e.error))?;
+    Ok(())
+}
+
+/// Saves an RGBA image as PNG, atomically.
+pub fn save_png(path: &Path, img: &image::RgbaImage) -> Result<()> {
+    write_atomic(path, |w| {
+        let mut bytes = Vec::new();
+        image::DynamicImage::ImageRgba8(img.clone())
+            .write_to(
+                &mut std::io::Cursor::new(&mut bytes),
+                image::ImageFormat::Png,
+            )
+            .map_err(|e| Error::Plot(format!("PNG encoding failed: {e}")))?;
+        w.write_all(&bytes).map_err(|e| Error::io("write", path, e))
+    })
+}
+
+/// Saves an RGB image as PNG, atomically.
+pub fn save_png_rgb(path: &Path, img: &image::RgbImage) -> Result<()> {
+    write_atomic(path, |w| {
+        let mut bytes = Vec::new();
+        image::DynamicImage::ImageRgb8(img.clone())
+            .write_to(
+                &mut std::io::Cursor::new(&mut bytes),
+                image::ImageFormat::Png,
+            )
+            .map_err(|e| Error::Plot(format!("PNG encoding failed: {e}")))?;
+        w.write_all(&bytes).map_err(|e| Error::io("write", path, e))
+    })
+}

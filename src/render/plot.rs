@@ -1,0 +1,307 @@
+//! 2D plots of curves: control polygons and refined curves with axes, ticks
+//! and a legend, drawn with plotters' bitmap backend and the bundled font.
+//!
+//! A 2D curve (`dim` 2) is drawn as (x, y); a scalar sequence (`dim` 1) as y
+//! over a uniform parameter [`Axis`] — the index by default, or a given x
+//! origin and spacing — with refined values placed by
+//! [`super::placement::refined_curve_axis`] so that they line up with the
+//! control values they came from. Curves with other x positions per point are
+//! refined as 2D curves (x, y), which is what the papers do.
+
+use super::annotate::{font_px, plot_err, register_font};
+use super::colormap::{BACKGROUND, SERIES};
+use super::output::{check_writable, save_png_rgb};
+use super::placement::Axis;
+use crate::data::Curve;
+use crate::error::{Error, Result};
+use plotters::prelude::*;
+use std::path::Path;
+
+/// How a series is stroked.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Stroke {
+    /// A solid line of the given width in pixels.
+    Solid(u32),
+    /// A thin dashed line (control polygons).
+    Dashed,
+    /// No line (markers only).
+    None,
+}
+
+/// One curve in a plot.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Series {
+    /// Legend entry (empty: not in the legend).
+    pub label: String,
+    /// The points, in order.
+    pub points: Vec<(f64, f64)>,
+    /// Line style.
+    pub stroke: Stroke,
+    /// Radius in pixels of a filled circle at each point (0: none).
+    pub marker: u32,
+    /// Colour; `None` takes the next from the palette.
+    pub color: Option<[u8; 3]>,
+}
+
+/// (x, y) of each point: a 2D curve as it is, a scalar sequence over `x`.
+pub fn curve_xy(curve: &Curve, x: Axis) -> Result<Vec<(f64, f64)>> {
+    match curve.dim {
+        1 => Ok(curve
+            .data
+            .iter()
+            .enumerate()
+            .map(|(i, &y)| (x.at(i), y))
+            .collect()),
+        2 => Ok(curve.data.chunks(2).map(|p| (p[0], p[1])).collect()),
+        d => Err(Error::Shape(format!(
+            "plots draw scalar sequences (1 component) or 2D curves (2 components), got {d}; export 3D curves with --mesh FILE.obj"
+        ))),
+    }
+}
+
+impl Series {
+    /// A control polygon: thin dashed grey-black line with markers.
+    pub fn control_polygon(label: impl Into<String>, points: Vec<(f64, f64)>) -> Series {
+        Series {
+            label: label.into(),
+            points,
+            stroke: Stroke::Dashed,
+            marker: 3,
+            color: Some([60, 60, 60]),
+        }
+    }
+
+    /// A refined curve: a solid line, colour from the palette.
+    pub fn refined(label: impl Into<String>, points: Vec<(f64, f64)>) -> Series {
+        Series {
+            label: label.into(),
+            points,
+            stroke: Stroke::Solid(2),
+            marker: 0,
+            color: None,
+        }
+    }
+}
+
+/// A whole picture of one or more curves.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PlotSpec {
+    /// Caption lines above the plot (scheme, parameters, boundary, levels).
+    pub caption: Vec<String>,
+    /// x axis name.
+    pub x_label: String,
+    /// y axis name.
+    pub y_label: String,
+    /// Image size in pixels.
+    pub size: (u32, u32),
+    /// The curves, drawn in order (later on top).
+    pub series: Vec<Series>,
+    /// Points ringed in red (e.g. where a shape property fails).
+    pub highlight: Vec<(f64, f64)>,
+    /// Legend entry for the ringed points.
+    pub highlight_label: String,
+}
+
+impl Default for PlotSpec {
+    fn default() -> Self {
+        PlotSpec {
+            caption: Vec::new(),
+            x_label: "x".into(),
+            y_label: "y".into(),
+            size: (900, 600),
+            series: Vec::new(),
+            highlight: Vec::new(),
+            highlight_label: String::new(),
+        }
+    }
+}
+
+/// The largest plot side accepted, in pixels.
+pub const MAX_PLOT_SIDE: u32 = 16384;
+
+fn range(pts: impl Iterator<Item = f64>) -> (f64, f64) {
+    let (lo, hi) = pts.fold((f64::MAX, f64::MIN), |(a, b), v| (a.min(v), b.max(v)));
+    if lo > hi {
+        return (0.0, 1.0);
+    }
+    let pad = if hi > lo {
+        (hi - lo) * 0.05
+    } else {
+        lo.abs().max(1.0) * 0.05
+    };
+    (lo - pad, hi + pad)
+}
+
+/// The corner of the plot with the fewest points under where a legend
+/// would go (a third of the width, a quarter of the height).
+fn legend_corner(spec: &PlotSpec, xr: (f64, f64), yr: (f64, f64)) -> SeriesLabelPosition {
+    let (w, h) = (xr.1 - xr.0, yr.1 - yr.0);
+    let count = |left: bool, upper: bool| {
+        spec.series
+            .iter()
+            .flat_map(|s| s.points.iter())
+            .filter(|p| {
+                let fx = (p.0 - xr.0) / w;
+                let fy = (p.1 - yr.0) / h;
+                (if left { fx < 0.36 } else { fx > 0.64 })
+                    && (if upper { fy > 0.72 } else { fy < 0.28 })
+            })
+            .count()
+    };
+    [
+        (SeriesLabelPosition::UpperLeft, true, true),
+        (SeriesLabelPosition::UpperRight, false, true),
+        (SeriesLabelPosition::LowerRight, false, false),
+        (SeriesLabelPosition::LowerLeft, true, false),
+    ]
+    .into_iter()
+    .min_by_key(|(_, l, u)| count(*l, *u))
+    .map_or(SeriesLabelPosition::UpperLeft, |c| c.0)
+}
+
+/// Draws `spec` into an RGB image.
+pub fn plot_image(spec: &PlotSpec) -> Result<image::RgbImage> {
+    let (w, h) = spec.size;
+    if w < 64 || h < 64 || w > MAX_PLOT_SIDE || h > MAX_PLOT_SIDE {
+        return Err(Error::param(
+            "size",
+            format!("{w}x{h}"),
+            format!("plots must be 64 to {MAX_PLOT_SIDE} pixels on each side"),
+        ));
+    }
+    let all = || spec.series.iter().flat_map(|s| s.points.iter());
+    if let Some(p) = all().find(|p| !(p.0.is_finite() && p.1.is_finite())) {
+        return Err(Error::NonFinite {
+            location: "a plotted point".into(),
+            value: format!("({}, {})", p.0, p.1),
+        });
+    }
+    register_font();
+    let mut buf = vec![255u8; w as usize * h as usize * 3];
+    {
+        let root = BitMapBackend::with_buffer(&mut buf, (w, h)).into_drawing_area();
+        let [r, g, b] = BACKGROUND;
+        root.fill(&RGBColor(r, g, b)).map_err(plot_err)?;
+        let f = font_px(h);
+        let head = (spec.caption.len() as f64 * 1.3 * f + 0.6 * f) as u32;
+        let (top, body) = root.split_vertically(head);
+        let style = ("sans-serif", f).into_font().color(&BLACK);
+        for (i, line) in spec.caption.iter().enumerate() {
+            top.draw_text(
+                line,
+                &style,
+                ((0.6 * f) as i32, (0.4 * f + i as f64 * 1.3 * f) as i32),
+            )
+            .map_err(plot_err)?;
+        }
+        let xr = range(all().map(|p| p.0));
+        let yr = range(all().map(|p| p.1));
+        let mut chart = ChartBuilder::on(&body)
+            .margin((0.8 * f) as u32)
+            .x_label_area_size((2.6 * f) as u32)
+            .y_label_area_size((4.2 * f) as u32)
+            .build_cartesian_2d(xr.0..xr.1, yr.0..yr.1)
+            .map_err(plot_err)?;
+        let label_font = ("sans-serif", f * 0.85).into_font();
+        chart
+            .configure_mesh()
+            .light_line_style(RGBColor(235, 235, 235))
+            .bold_line_style(RGBColor(215, 215, 215))
+            .x_desc(spec.x_label.as_str())
+            .y_desc(spec.y_label.as_str())
+            .label_style(label_font.clone())
+            .axis_desc_style(("sans-serif", f).into_font())
+            .x_labels(8)
+            .y_labels(8)
+            .draw()
+            .map_err(plot_err)?;
+        let mut palette = SERIES.iter().cycle();
+        let mut any_label = false;
+        for s in &spec.series {
+            let [r, g, b] = s.color.unwrap_or_else(|| *palette.next().expect("cycle"));
+            let c = RGBColor(r, g, b);
+            let pts = s.points.clone();
+            let lw = match s.stroke {
+                Stroke::Solid(w) => w.max(1),
+                _ => 1,
+            };
+            let labelled = !s.label.is_empty();
+            any_label |= labelled;
+            match s.stroke {
+                Stroke::Solid(_) => {
+                    let a = chart
+                        .draw_series(LineSeries::new(pts.clone(), c.stroke_width(lw)))
+                        .map_err(plot_err)?;
+                    if labelled {
+                        a.label(s.label.as_str()).legend(move |(x, y)| {
+                            PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(lw))
+                        });
+                    }
+                }
+                Stroke::Dashed => {
+                    let a = chart
+                        .draw_series(DashedLineSeries::new(pts.clone(), 6, 4, c.stroke_width(1)))
+                        .map_err(plot_err)?;
+                    if labelled {
+                        a.label(s.label.as_str()).legend(move |(x, y)| {
+                            plotters::element::DashedPathElement::new(
+                                vec![(x, y), (x + 20, y)],
+                                5,
+                                3,
+                                c.stroke_width(1),
+                            )
+                        });
+                    }
+                }
+                Stroke::None => {}
+            }
+            let m = s.marker;
+            if m > 0 {
+                let a = chart
+                    .draw_series(pts.iter().map(|&p| Circle::new(p, m, c.filled())))
+                    .map_err(plot_err)?;
+                if labelled && s.stroke == Stroke::None {
+                    a.label(s.label.as_str())
+                        .legend(move |(x, y)| Circle::new((x + 10, y), m, c.filled()));
+                }
+            }
+        }
+        if !spec.highlight.is_empty() {
+            let red = RGBColor(214, 39, 40);
+            let rad = (0.55 * f) as u32;
+            let a = chart
+                .draw_series(
+                    spec.highlight
+                        .iter()
+                        .map(|&p| Circle::new(p, rad, red.stroke_width(2))),
+                )
+                .map_err(plot_err)?;
+            if !spec.highlight_label.is_empty() {
+                any_label = true;
+                a.label(spec.highlight_label.as_str())
+                    .legend(move |(x, y)| Circle::new((x + 10, y), rad, red.stroke_width(2)));
+            }
+        }
+        if any_label {
+            chart
+                .configure_series_labels()
+                .position(legend_corner(spec, xr, yr))
+                .background_style(WHITE.mix(0.85))
+                .border_style(RGBColor(180, 180, 180))
+                .label_font(label_font)
+                .draw()
+                .map_err(plot_err)?;
+        }
+        root.present().map_err(plot_err)?;
+    }
+    image::RgbImage::from_raw(w, h, buf)
+        .ok_or_else(|| Error::Plot("plot buffer has the wrong size".into()))
+}
+
+/// Draws `spec` and saves it as PNG at `path` (checked for writability first,
+/// written atomically).
+pub fn plot_png(path: &Path, spec: &PlotSpec) -> Result<()> {
+    check_writable(path)?;
+    let img = plot_image(spec)?;
+    save_png_rgb(path, &img)
+}
