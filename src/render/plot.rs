@@ -159,8 +159,49 @@ fn legend_corner(spec: &PlotSpec, xr: (f64, f64), yr: (f64, f64)) -> SeriesLabel
     .map_or(SeriesLabelPosition::UpperLeft, |c| c.0)
 }
 
+/// Where data coordinates land in a plot image.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PlotMap {
+    /// Data (x, y) of the plot area's lower-left corner.
+    pub data_lo: (f64, f64),
+    /// Data (x, y) of its upper-right corner.
+    pub data_hi: (f64, f64),
+    /// Pixel (x, y) of the lower-left corner (y down).
+    pub px_lo: (f64, f64),
+    /// Pixel (x, y) of the upper-right corner.
+    pub px_hi: (f64, f64),
+}
+
+impl PlotMap {
+    /// The pixel (x right, y down) of data point `p`.
+    pub fn to_pixel(&self, p: (f64, f64)) -> (f64, f64) {
+        let f = |v: f64, lo: f64, hi: f64, a: f64, b: f64| a + (v - lo) / (hi - lo) * (b - a);
+        (
+            f(
+                p.0,
+                self.data_lo.0,
+                self.data_hi.0,
+                self.px_lo.0,
+                self.px_hi.0,
+            ),
+            f(
+                p.1,
+                self.data_lo.1,
+                self.data_hi.1,
+                self.px_lo.1,
+                self.px_hi.1,
+            ),
+        )
+    }
+}
+
 /// Draws `spec` into an RGB image.
 pub fn plot_image(spec: &PlotSpec) -> Result<image::RgbImage> {
+    plot_image_mapped(spec).map(|(img, _)| img)
+}
+
+/// Draws `spec` into an RGB image and says where data points landed.
+pub fn plot_image_mapped(spec: &PlotSpec) -> Result<(image::RgbImage, PlotMap)> {
     let (w, h) = spec.size;
     if w < 64 || h < 64 || w > MAX_PLOT_SIDE || h > MAX_PLOT_SIDE {
         return Err(Error::param(
@@ -178,6 +219,7 @@ pub fn plot_image(spec: &PlotSpec) -> Result<image::RgbImage> {
     }
     register_font();
     let mut buf = vec![255u8; w as usize * h as usize * 3];
+    let map;
     {
         let root = BitMapBackend::with_buffer(&mut buf, (w, h)).into_drawing_area();
         let [r, g, b] = BACKGROUND;
@@ -202,6 +244,16 @@ pub fn plot_image(spec: &PlotSpec) -> Result<image::RgbImage> {
             .y_label_area_size((4.2 * f) as u32)
             .build_cartesian_2d(xr.0..xr.1, yr.0..yr.1)
             .map_err(plot_err)?;
+        let px = |p: (f64, f64)| {
+            let (x, y) = chart.backend_coord(&p);
+            (x as f64, y as f64)
+        };
+        map = PlotMap {
+            data_lo: (xr.0, yr.0),
+            data_hi: (xr.1, yr.1),
+            px_lo: px((xr.0, yr.0)),
+            px_hi: px((xr.1, yr.1)),
+        };
         let label_font = ("sans-serif", f * 0.85).into_font();
         chart
             .configure_mesh()
@@ -294,8 +346,9 @@ pub fn plot_image(spec: &PlotSpec) -> Result<image::RgbImage> {
         }
         root.present().map_err(plot_err)?;
     }
-    image::RgbImage::from_raw(w, h, buf)
-        .ok_or_else(|| Error::Plot("plot buffer has the wrong size".into()))
+    let img = image::RgbImage::from_raw(w, h, buf)
+        .ok_or_else(|| Error::Plot("plot buffer has the wrong size".into()))?;
+    Ok((img, map))
 }
 
 /// Draws `spec` and saves it as PNG at `path` (checked for writability first,

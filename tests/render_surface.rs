@@ -1,0 +1,319 @@
+//! The surface renderer on a real adapter (lavapipe in CI): golden images,
+//! structural checks that a blank or wrongly lit picture cannot pass, and the
+//! GPU-buffer path against the CPU path.
+//!
+//! Golden images (tests/golden_images/*.png, 128×96) are compared per pixel:
+//! the mean absolute channel difference must stay ≤ 2.0 (of 255) and at most
+//! 1% of pixels may differ by more than 32 in any channel (room for another
+//! rasteriser's edge and MSAA rounding, not for a moved or re-lit surface).
+//! Regenerate them only with `SUBDIV_BLESS=1 cargo test --test render_surface`.
+
+mod common;
+mod render_util;
+
+use glam::Vec3;
+use rand::Rng;
+use render_util::{coverage, gpu, is_background};
+use std::path::PathBuf;
+use subdiv::render::colormap::SURFACE_COLOR;
+use subdiv::render::surface::lambert;
+use subdiv::render::*;
+use subdiv::{reference, Boundary, Grid, Scheme};
+use wgpu::util::DeviceExt;
+
+const GOLDEN_MEAN: f64 = 2.0;
+const GOLDEN_BAD_PIXEL: u8 = 32;
+const GOLDEN_BAD_FRACTION: f64 = 0.01;
+
+fn golden_path(name: &str) -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/golden_images")
+        .join(name)
+}
+
+fn check_golden(name: &str, img: &image::RgbaImage) {
+    let path = golden_path(name);
+    if std::env::var("SUBDIV_BLESS").as_deref() == Ok("1") {
+        img.save(&path).expect("write golden image");
+        eprintln!("blessed {}", path.display());
+        return;
+    }
+    let want = image::open(&path)
+        .unwrap_or_else(|e| panic!("{}: {e}; generate it with SUBDIV_BLESS=1", path.display()))
+        .to_rgba8();
+    assert_eq!(want.dimensions(), img.dimensions(), "{name}: size differs");
+    let (mut sum, mut bad) = (0u64, 0usize);
+    for (a, b) in want.pixels().zip(img.pixels()) {
+        let d = (0..3).map(|c| a[c].abs_diff(b[c])).max().unwrap();
+        sum += (0..3).map(|c| a[c].abs_diff(b[c]) as u64).sum::<u64>();
+        if d > GOLDEN_BAD_PIXEL {
+            bad += 1;
+        }
+    }
+    let n = (img.width() * img.height()) as usize;
+    let mean = sum as f64 / (3 * n) as f64;
+    let frac = bad as f64 / n as f64;
+    if mean > GOLDEN_MEAN || frac > GOLDEN_BAD_FRACTION {
+        let out = std::env::temp_dir().join(format!("subdiv-actual-{name}"));
+        let _ = img.save(&out);
+        panic!(
+            "{name}: mean diff {mean:.3} (limit {GOLDEN_MEAN}), {:.2}% pixels off by > {GOLDEN_BAD_PIXEL} (limit {:.0}%); actual image saved to {}",
+            frac * 100.0,
+            GOLDEN_BAD_FRACTION * 100.0,
+            out.display()
+        );
+    }
+}
+
+/// A smooth 7×9 height field.
+fn bumps() -> Grid {
+    let (rows, cols) = (7, 9);
+    let mut d = Vec::new();
+    for r in 0..rows {
+        for c in 0..cols {
+            let (x, y) = (r as f64 / 6.0, c as f64 / 8.0);
+            d.push((3.0 * x).sin() * (4.0 * y).cos() + 0.5 * x);
+        }
+    }
+    Grid::new(rows, cols, 1, d).unwrap()
+}
+
+/// A 5×5 saddle patch of 3D points, z = x·y.
+fn saddle() -> Grid {
+    let mut d = Vec::new();
+    for r in 0..5 {
+        for c in 0..5 {
+            let (x, y) = (r as f64 / 2.0 - 1.0, c as f64 / 2.0 - 1.0);
+            d.extend([x, y, x * y]);
+        }
+    }
+    Grid::new(5, 5, 3, d).unwrap()
+}
+
+/// A roof: two planes z = 1 − |x| meeting at a ridge along y, 9×5 points.
+fn roof() -> Grid {
+    let mut d = Vec::new();
+    for r in 0..9 {
+        for c in 0..5 {
+            let x = r as f64 / 4.0 - 1.0;
+            d.extend([x, c as f64 / 2.0 - 1.0, 1.0 - x.abs()]);
+        }
+    }
+    Grid::new(9, 5, 3, d).unwrap()
+}
+
+fn small(opts: SurfaceOptions) -> SurfaceOptions {
+    SurfaceOptions {
+        size: (128, 96),
+        ..opts
+    }
+}
+
+#[test]
+fn golden_height_field() {
+    let Some(h) = gpu("golden_height_field") else {
+        return;
+    };
+    let r = SurfaceRenderer::new(&h.device, &h.queue).unwrap();
+    let s = Scheme::binary(1, 0, 0.1).unwrap();
+    let fine = reference::refine_grid(&bumps(), &s, 2, Boundary::Extrapolate).unwrap();
+    let out = r
+        .render(SurfaceSource::Cpu(&fine), &small(SurfaceOptions::default()))
+        .unwrap();
+    check_golden("height_field.png", &out.image);
+}
+
+#[test]
+fn golden_points_viridis_net() {
+    let Some(h) = gpu("golden_points_viridis_net") else {
+        return;
+    };
+    let r = SurfaceRenderer::new(&h.device, &h.queue).unwrap();
+    let net = saddle();
+    let s = Scheme::ternary(2.26).unwrap();
+    let fine = reference::refine_grid(&net, &s, 2, Boundary::Extrapolate).unwrap();
+    let opts = small(SurfaceOptions {
+        angles: ViewAngles {
+            azimuth: 30.0,
+            elevation: 25.0,
+            ..Default::default()
+        },
+        colormap: Colormap::Viridis,
+        control_net: Some((net, Spacing::default())),
+        frame_box: false,
+        ..Default::default()
+    });
+    let out = r.render(SurfaceSource::Cpu(&fine), &opts).unwrap();
+    check_golden("points_viridis_net.png", &out.image);
+}
+
+#[test]
+fn coverage_is_partial_and_corners_are_background() {
+    let Some(h) = gpu("coverage") else { return };
+    let r = SurfaceRenderer::new(&h.device, &h.queue).unwrap();
+    let opts = SurfaceOptions {
+        size: (200, 150),
+        frame_box: false,
+        ..Default::default()
+    };
+    let out = r.render(SurfaceSource::Cpu(&roof()), &opts).unwrap();
+    let c = coverage(&out.image);
+    assert!(
+        (0.15..0.85).contains(&c),
+        "surface covers {c:.3} of the image"
+    );
+    for (x, y) in [(0, 0), (199, 0), (0, 149), (199, 149)] {
+        assert!(
+            is_background(out.image.get_pixel(x, y)),
+            "corner ({x},{y}) is not background"
+        );
+    }
+    // The framed box fills the image: its projection reaches near opposite edges.
+    let cols: Vec<u32> = (0..200)
+        .filter(|&x| (0..150).any(|y| !is_background(out.image.get_pixel(x, y))))
+        .collect();
+    let span = cols.last().unwrap() - cols.first().unwrap();
+    assert!(
+        span > 150,
+        "surface spans only {span} of 200 columns: badly framed"
+    );
+}
+
+/// The two halves of a roof face the key light differently: each must show
+/// the shade the Lambert model predicts for its own normal, and the half that
+/// faces the upper-left key light must be the lighter one.
+#[test]
+fn roof_halves_are_lit_as_their_normals_say() {
+    let Some(h) = gpu("roof_lighting") else {
+        return;
+    };
+    let r = SurfaceRenderer::new(&h.device, &h.queue).unwrap();
+    let opts = SurfaceOptions {
+        size: (240, 180),
+        angles: ViewAngles {
+            azimuth: -90.0,
+            elevation: 30.0,
+            ..Default::default()
+        },
+        aspect: Some(Aspect::Equal),
+        frame_box: false,
+        ..Default::default()
+    };
+    let out = r.render(SurfaceSource::Cpu(&roof()), &opts).unwrap();
+    let cam = out.camera;
+    let mut shades = Vec::new();
+    for (x, normal) in [
+        (-0.5f32, Vec3::new(-1.0, 0.0, 1.0)),
+        (0.5, Vec3::new(1.0, 0.0, 1.0)),
+    ] {
+        let (px, _) = cam
+            .project(Vec3::new(x, 0.0, 1.0 - x.abs()))
+            .expect("in front");
+        let p = out
+            .image
+            .get_pixel(px.x.round() as u32, px.y.round() as u32);
+        let nv = cam.view.transform_vector3(normal.normalize()).normalize();
+        let s = lambert(nv);
+        for c in 0..3 {
+            let want = (SURFACE_COLOR[c] * s).min(1.0) * 255.0;
+            assert!(
+                (p[c] as f32 - want).abs() <= 4.0,
+                "half at x = {x}: channel {c} is {}, Lambert predicts {want:.1}",
+                p[c]
+            );
+        }
+        shades.push(p[0] as i32 + p[1] as i32 + p[2] as i32);
+    }
+    assert!(
+        shades[0] > shades[1] + 30,
+        "the half facing the key light (left) must be lighter: {shades:?}"
+    );
+}
+
+/// Drawing from an existing GPU buffer gives the same picture as CPU data,
+/// and the GPU-computed bounding box is that of the f32 data.
+#[test]
+fn gpu_buffer_source_matches_cpu_source() {
+    let Some(h) = gpu("gpu_buffer_source") else {
+        return;
+    };
+    let r = SurfaceRenderer::new(&h.device, &h.queue).unwrap();
+    let mut rng = common::rng("gpu_buffer_source");
+    let (rows, cols) = (rng.gen_range(3..40), rng.gen_range(3..40));
+    let data = common::random_vec(&mut rng, rows * cols);
+    let g = Grid::new(rows, cols, 1, data.clone()).unwrap();
+    let f: Vec<f32> = data.iter().map(|&v| v as f32).collect();
+    let buf = h
+        .device
+        .create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("test grid"),
+            contents: bytemuck::cast_slice(&f),
+            usage: wgpu::BufferUsages::STORAGE,
+        });
+    let opts = SurfaceOptions {
+        size: (160, 120),
+        colormap: Colormap::Viridis,
+        ..Default::default()
+    };
+    let a = r.render(SurfaceSource::Cpu(&g), &opts).unwrap();
+    let b = r
+        .render(
+            SurfaceSource::Gpu(GridBuffer {
+                buffer: &buf,
+                rows,
+                cols,
+                dim: 1,
+            }),
+            &opts,
+        )
+        .unwrap();
+    assert!(
+        a.image == b.image,
+        "{rows}×{cols}: GPU-buffer render differs from CPU render"
+    );
+    let (lo, hi) = f
+        .iter()
+        .fold((f32::MAX, f32::MIN), |(a, b), &v| (a.min(v), b.max(v)));
+    assert_eq!((b.bounds.min.z, b.bounds.max.z), (lo, hi), "height range");
+    assert_eq!(
+        (b.bounds.min.x, b.bounds.max.x),
+        (0.0, (rows - 1) as f32),
+        "x range"
+    );
+    assert_eq!(
+        (b.bounds.min.y, b.bounds.max.y),
+        (0.0, (cols - 1) as f32),
+        "y range"
+    );
+}
+
+/// Captions, ticks and the colour bar put dark text pixels where they belong.
+#[test]
+fn decorations_draw_text() {
+    let Some(h) = gpu("decorations") else { return };
+    let r = SurfaceRenderer::new(&h.device, &h.queue).unwrap();
+    let plain = SurfaceOptions {
+        size: (400, 300),
+        colormap: Colormap::Viridis,
+        ..Default::default()
+    };
+    let deco = SurfaceOptions {
+        decorations: Decorations {
+            caption: vec!["caption line".into()],
+            axes: Some(["x".into(), "y".into(), "z".into()]),
+            colorbar: true,
+        },
+        ..plain.clone()
+    };
+    let g = bumps();
+    let a = r.render(SurfaceSource::Cpu(&g), &plain).unwrap().image;
+    let b = r.render(SurfaceSource::Cpu(&g), &deco).unwrap().image;
+    let dark = |img: &image::RgbaImage, x0: u32, x1: u32, y0: u32, y1: u32| {
+        (y0..y1)
+            .flat_map(|y| (x0..x1).map(move |x| (x, y)))
+            .filter(|&(x, y)| img.get_pixel(x, y)[0] < 80 && img.get_pixel(x, y)[1] < 80)
+            .count()
+    };
+    assert_eq!(dark(&a, 0, 200, 0, 12), 0, "plain render has no caption");
+    assert!(dark(&b, 0, 200, 0, 14) > 20, "caption text missing");
+}
