@@ -197,14 +197,16 @@ fn figures_are_written() {
             "{}",
             f.path.display()
         );
-        for word in ["boundary"] {
-            assert!(
-                f.caption.contains(word),
-                "caption of {} lacks {word}: {}",
-                f.path.display(),
-                f.caption
-            );
-        }
+        let c = &f.caption;
+        let scheme = c.contains("P(1,") || c.contains("ternary");
+        assert!(
+            scheme
+                && c.contains("boundary")
+                && c.contains("level")
+                && (c.contains("μ =") || c.contains("β0 =")),
+            "caption of {} must state scheme, parameters, boundary and levels: {c}",
+            f.path.display()
+        );
     }
     assert!(
         figs.iter()

@@ -277,3 +277,21 @@ fn plot_errors_and_files() {
     let c3 = Curve::new(3, vec![0.0; 6]).unwrap();
     assert!(matches!(curve_xy(&c3, Axis::INDEX), Err(Error::Shape(_))));
 }
+
+#[test]
+fn polylines_are_clipped_at_the_zoom_border() {
+    use subdiv::render::plot::clip_polyline;
+    let r = clip_polyline(&[(-1.0, 0.5), (2.0, 0.5)], (0.0, 1.0), (0.0, 1.0));
+    assert_eq!(r, vec![vec![(0.0, 0.5), (1.0, 0.5)]]);
+    // Out, in, out, in again: two runs, cut where the path crosses the border.
+    let r = clip_polyline(
+        &[(-1.0, 0.5), (0.5, 0.5), (0.5, 2.0), (0.5, 1.5), (0.25, 0.5)],
+        (0.0, 1.0),
+        (0.0, 1.0),
+    );
+    assert_eq!(r.len(), 2, "{r:?}");
+    assert_eq!(r[0], vec![(0.0, 0.5), (0.5, 0.5), (0.5, 1.0)]);
+    assert_eq!(r[1].first().copied(), Some((0.375, 1.0)));
+    assert_eq!(r[1].last().copied(), Some((0.25, 0.5)));
+    assert!(clip_polyline(&[(2.0, 2.0), (3.0, 3.0)], (0.0, 1.0), (0.0, 1.0)).is_empty());
+}

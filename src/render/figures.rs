@@ -43,6 +43,7 @@ pub fn table3() -> Curve {
 /// Paper 000, Table 5 (SPEC §5): f on x ∈ {1, 100, 200, 300} (rows) ×
 /// y ∈ {1, 100, 200, 300} (columns), as a 4×4 grid of (x, y, f) points so the
 /// uneven x/y spacing is kept and refined with the heights.
+#[allow(clippy::approx_constant)] // 0.6931 is the paper's datum (ln 2 to 4 places), not a constant.
 pub fn table5() -> Grid {
     let f = [
         [0.6931, 9.2104, 10.5967, 11.4076],
@@ -111,12 +112,23 @@ pub fn fig1(out_dir: &Path, mu: f64, levels: usize) -> Result<Figure> {
         series,
         ..Default::default()
     };
-    write(
-        out_dir,
-        "fig1_table3_P1n.png",
-        &rgba(plot_image(&spec)?),
-        &caption,
-    )
+    // The schemes differ by little at full scale: the right panel zooms on
+    // the steep end, where the polygon turns hardest.
+    let zoom = PlotSpec {
+        caption: vec![
+            "zoom on the steep end, x ∈ [56, 67]".into(),
+            "same curves".into(),
+        ],
+        x_range: Some((56.0, 67.0)),
+        y_range: Some((10.5, 20.5)),
+        ..spec.clone()
+    };
+    let img = compose_panels(
+        &[rgba(plot_image(&spec)?), rgba(plot_image(&zoom)?)],
+        2,
+        &[],
+    )?;
+    write(out_dir, "fig1_table3_P1n.png", &img, &caption)
 }
 
 /// Panel size of the surface figures.

@@ -100,6 +100,10 @@ pub struct PlotSpec {
     pub highlight: Vec<(f64, f64)>,
     /// Legend entry for the ringed points.
     pub highlight_label: String,
+    /// Shown x range (a zoom); `None`: all points with a margin.
+    pub x_range: Option<(f64, f64)>,
+    /// Shown y range; `None`: all points with a margin.
+    pub y_range: Option<(f64, f64)>,
 }
 
 impl Default for PlotSpec {
@@ -112,6 +116,8 @@ impl Default for PlotSpec {
             series: Vec::new(),
             highlight: Vec::new(),
             highlight_label: String::new(),
+            x_range: None,
+            y_range: None,
         }
     }
 }
@@ -130,6 +136,66 @@ fn range(pts: impl Iterator<Item = f64>) -> (f64, f64) {
         lo.abs().max(1.0) * 0.05
     };
     (lo - pad, hi + pad)
+}
+
+fn inside(p: (f64, f64), xr: (f64, f64), yr: (f64, f64)) -> bool {
+    (xr.0..=xr.1).contains(&p.0) && (yr.0..=yr.1).contains(&p.1)
+}
+
+/// The parts of a polyline inside the rectangle `xr × yr`, each segment cut
+/// at the border (Liang–Barsky), so zoomed plots show no clamped lines.
+pub fn clip_polyline(pts: &[(f64, f64)], xr: (f64, f64), yr: (f64, f64)) -> Vec<Vec<(f64, f64)>> {
+    let mut runs: Vec<Vec<(f64, f64)>> = Vec::new();
+    let mut cur: Vec<(f64, f64)> = Vec::new();
+    for w in pts.windows(2) {
+        let (a, b) = (w[0], w[1]);
+        let (dx, dy) = (b.0 - a.0, b.1 - a.1);
+        let (mut t0, mut t1) = (0.0f64, 1.0f64);
+        let mut visible = true;
+        for (p, q) in [
+            (-dx, a.0 - xr.0),
+            (dx, xr.1 - a.0),
+            (-dy, a.1 - yr.0),
+            (dy, yr.1 - a.1),
+        ] {
+            if p == 0.0 {
+                if q < 0.0 {
+                    visible = false;
+                }
+            } else {
+                let t = q / p;
+                if p < 0.0 {
+                    t0 = t0.max(t);
+                } else {
+                    t1 = t1.min(t);
+                }
+            }
+        }
+        if !visible || t0 > t1 {
+            if !cur.is_empty() {
+                runs.push(std::mem::take(&mut cur));
+            }
+            continue;
+        }
+        let at = |t: f64| (a.0 + t * dx, a.1 + t * dy);
+        if cur.is_empty() || t0 > 0.0 {
+            if !cur.is_empty() {
+                runs.push(std::mem::take(&mut cur));
+            }
+            cur.push(at(t0));
+        }
+        cur.push(at(t1));
+        if t1 < 1.0 {
+            runs.push(std::mem::take(&mut cur));
+        }
+    }
+    if pts.len() == 1 && inside(pts[0], xr, yr) {
+        cur.push(pts[0]);
+    }
+    if !cur.is_empty() {
+        runs.push(cur);
+    }
+    runs
 }
 
 /// The corner of the plot with the fewest points under where a legend
@@ -236,8 +302,21 @@ pub fn plot_image_mapped(spec: &PlotSpec) -> Result<(image::RgbImage, PlotMap)> 
             )
             .map_err(plot_err)?;
         }
-        let xr = range(all().map(|p| p.0));
-        let yr = range(all().map(|p| p.1));
+        let xr = spec.x_range.unwrap_or_else(|| range(all().map(|p| p.0)));
+        let yr = spec.y_range.unwrap_or_else(|| range(all().map(|p| p.1)));
+        if !(xr.0 < xr.1
+            && yr.0 < yr.1
+            && xr.0.is_finite()
+            && xr.1.is_finite()
+            && yr.0.is_finite()
+            && yr.1.is_finite())
+        {
+            return Err(Error::param(
+                "range",
+                format!("{xr:?} × {yr:?}"),
+                "plot ranges must be finite with lo < hi",
+            ));
+        }
         let mut chart = ChartBuilder::on(&body)
             .margin((0.8 * f) as u32)
             .x_label_area_size((2.6 * f) as u32)
@@ -272,7 +351,16 @@ pub fn plot_image_mapped(spec: &PlotSpec) -> Result<(image::RgbImage, PlotMap)> 
         for s in &spec.series {
             let [r, g, b] = s.color.unwrap_or_else(|| *palette.next().expect("cycle"));
             let c = RGBColor(r, g, b);
-            let pts = s.points.clone();
+            let mut runs = clip_polyline(&s.points, xr, yr);
+            if runs.is_empty() {
+                runs.push(Vec::new()); // keeps the legend entry of a series outside a zoom
+            }
+            let pts: Vec<(f64, f64)> = s
+                .points
+                .iter()
+                .copied()
+                .filter(|p| inside(*p, xr, yr))
+                .collect();
             let lw = match s.stroke {
                 Stroke::Solid(w) => w.max(1),
                 _ => 1,
@@ -281,28 +369,32 @@ pub fn plot_image_mapped(spec: &PlotSpec) -> Result<(image::RgbImage, PlotMap)> 
             any_label |= labelled;
             match s.stroke {
                 Stroke::Solid(_) => {
-                    let a = chart
-                        .draw_series(LineSeries::new(pts.clone(), c.stroke_width(lw)))
-                        .map_err(plot_err)?;
-                    if labelled {
-                        a.label(s.label.as_str()).legend(move |(x, y)| {
-                            PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(lw))
-                        });
+                    for (k, run) in runs.into_iter().enumerate() {
+                        let a = chart
+                            .draw_series(LineSeries::new(run, c.stroke_width(lw)))
+                            .map_err(plot_err)?;
+                        if labelled && k == 0 {
+                            a.label(s.label.as_str()).legend(move |(x, y)| {
+                                PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(lw))
+                            });
+                        }
                     }
                 }
                 Stroke::Dashed => {
-                    let a = chart
-                        .draw_series(DashedLineSeries::new(pts.clone(), 6, 4, c.stroke_width(1)))
-                        .map_err(plot_err)?;
-                    if labelled {
-                        a.label(s.label.as_str()).legend(move |(x, y)| {
-                            plotters::element::DashedPathElement::new(
-                                vec![(x, y), (x + 20, y)],
-                                5,
-                                3,
-                                c.stroke_width(1),
-                            )
-                        });
+                    for (k, run) in runs.into_iter().enumerate() {
+                        let a = chart
+                            .draw_series(DashedLineSeries::new(run, 6, 4, c.stroke_width(1)))
+                            .map_err(plot_err)?;
+                        if labelled && k == 0 {
+                            a.label(s.label.as_str()).legend(move |(x, y)| {
+                                plotters::element::DashedPathElement::new(
+                                    vec![(x, y), (x + 20, y)],
+                                    5,
+                                    3,
+                                    c.stroke_width(1),
+                                )
+                            });
+                        }
                     }
                 }
                 Stroke::None => {}

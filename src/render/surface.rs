@@ -213,7 +213,7 @@ impl<'a> SurfaceRenderer<'a> {
 
     fn check_binding(&self, bytes: u64) -> Result<()> {
         let l = self.device.limits();
-        let limit = (l.max_storage_buffer_binding_size as u64).min(l.max_buffer_size);
+        let limit = l.max_storage_buffer_binding_size.min(l.max_buffer_size);
         if bytes > limit {
             return Err(Error::DeviceLimit {
                 limit_name: "max_storage_buffer_binding_size".into(),
