@@ -4,14 +4,41 @@
 
 use super::camera::{Bounds, Camera};
 use super::colormap::viridis;
+use super::text::{draw_text, HAlign, VAlign, FONT};
 use crate::error::{Error, Result};
 use glam::{Vec2, Vec3};
 use plotters::prelude::*;
-use plotters::style::text_anchor::{HPos, Pos, VPos};
 use std::sync::Once;
 
-/// DejaVu Sans, bundled (its licence is in assets/fonts/LICENSE-DejaVu.txt).
-pub const FONT: &[u8] = include_bytes!("../../assets/fonts/DejaVuSans.ttf");
+/// A text to draw once the lines are done.
+struct Label {
+    text: String,
+    at: (f32, f32),
+    px: f32,
+    align: (HAlign, VAlign),
+}
+
+/// Draws `labels` in black over an RGB buffer of `w × h`.
+fn draw_labels(rgb: Vec<u8>, w: u32, h: u32, labels: &[Label]) -> Result<image::RgbImage> {
+    let mut img = image::RgbImage::from_raw(w, h, rgb)
+        .ok_or_else(|| Error::Plot("annotation buffer has the wrong size".into()))?;
+    for l in labels {
+        draw_text(&mut img, &l.text, l.at, l.px, [0, 0, 0], l.align);
+    }
+    Ok(img)
+}
+
+/// Caption lines at the top left, size `f`.
+fn caption_labels(caption: &[String], f: f64, out: &mut Vec<Label>) {
+    for (i, line) in caption.iter().enumerate() {
+        out.push(Label {
+            text: line.clone(),
+            at: ((0.6 * f) as f32, (0.4 * f + i as f64 * 1.3 * f) as f32),
+            px: f as f32,
+            align: (HAlign::Left, VAlign::Top),
+        });
+    }
+}
 
 /// Registers [`FONT`] as plotters' "sans-serif" (once per process).
 pub fn register_font() {
@@ -126,27 +153,23 @@ pub fn decorate(
     if deco.caption.is_empty() && deco.axes.is_none() && colorbar.is_none() {
         return Ok(());
     }
-    register_font();
     let (w, h) = img.dimensions();
     let mut rgb: Vec<u8> = img.pixels().flat_map(|p| [p[0], p[1], p[2]]).collect();
+    let f = font_px(h);
+    let mut labels = Vec::new();
+    caption_labels(&deco.caption, f, &mut labels);
     {
         let area = BitMapBackend::with_buffer(&mut rgb, (w, h)).into_drawing_area();
-        let f = font_px(h);
-        let style = ("sans-serif", f).into_font().color(&BLACK);
-        for (i, line) in deco.caption.iter().enumerate() {
-            let y = (0.4 * f + i as f64 * 1.3 * f) as i32;
-            area.draw_text(line, &style, ((0.6 * f) as i32, y))
-                .map_err(plot_err)?;
-        }
         if let Some(names) = &deco.axes {
-            draw_axes(&area, cam, bounds, names, f)?;
+            draw_axes(&area, cam, bounds, names, f, &mut labels)?;
         }
         if let Some((lo, hi)) = colorbar {
-            draw_colorbar(&area, w, h, lo, hi, f)?;
+            draw_colorbar(&area, w, h, lo, hi, f, &mut labels)?;
         }
         area.present().map_err(plot_err)?;
     }
-    for (p, c) in img.pixels_mut().zip(rgb.chunks(3)) {
+    let done = draw_labels(rgb, w, h, &labels)?;
+    for (p, c) in img.pixels_mut().zip(done.pixels()) {
         *p = image::Rgba([c[0], c[1], c[2], 255]);
     }
     Ok(())
@@ -160,13 +183,19 @@ fn px(v: Vec2) -> (i32, i32) {
 
 /// Ticks along one bottom edge per horizontal axis (the edge lowest on screen)
 /// and the left-most vertical edge, labels pushed away from the box.
-fn draw_axes(area: &Area<'_>, cam: &Camera, b: &Bounds, names: &[String; 3], f: f64) -> Result<()> {
+fn draw_axes(
+    area: &Area<'_>,
+    cam: &Camera,
+    b: &Bounds,
+    names: &[String; 3],
+    f: f64,
+    labels: &mut Vec<Label>,
+) -> Result<()> {
     let proj = |p: Vec3| cam.project(p).map(|(q, _)| q);
     let Some(centre) = proj((b.min + b.max) * 0.5) else {
         return Ok(());
     };
     let (lo, hi) = (b.min, b.max);
-    let style = ("sans-serif", f * 0.85).into_font().color(&BLACK);
     for axis in 0..3 {
         if hi[axis] - lo[axis] <= 0.0 {
             continue;
@@ -212,37 +241,49 @@ fn draw_axes(area: &Area<'_>, cam: &Camera, b: &Bounds, names: &[String; 3], f: 
             area.draw(&PathElement::new(vec![px(q), px(tip)], BLACK))
                 .map_err(plot_err)?;
             let at = q + out * (1.3 * f as f32);
-            let anchor = Pos::new(
+            let align = (
                 if out.x > 0.35 {
-                    HPos::Left
+                    HAlign::Left
                 } else if out.x < -0.35 {
-                    HPos::Right
+                    HAlign::Right
                 } else {
-                    HPos::Center
+                    HAlign::Center
                 },
                 if out.y > 0.35 {
-                    VPos::Top
+                    VAlign::Top
                 } else if out.y < -0.35 {
-                    VPos::Bottom
+                    VAlign::Bottom
                 } else {
-                    VPos::Center
+                    VAlign::Center
                 },
             );
-            area.draw_text(&tick_label(*t), &style.pos(anchor), px(at))
-                .map_err(plot_err)?;
+            labels.push(Label {
+                text: tick_label(*t),
+                at: (at.x, at.y),
+                px: (f * 0.85) as f32,
+                align,
+            });
         }
         let at = mid + out * (2.9 * f as f32);
-        let name_style = ("sans-serif", f)
-            .into_font()
-            .color(&BLACK)
-            .pos(Pos::new(HPos::Center, VPos::Center));
-        area.draw_text(&names[axis], &name_style, px(at))
-            .map_err(plot_err)?;
+        labels.push(Label {
+            text: names[axis].clone(),
+            at: (at.x, at.y),
+            px: f as f32,
+            align: (HAlign::Center, VAlign::Center),
+        });
     }
     Ok(())
 }
 
-fn draw_colorbar(area: &Area<'_>, w: u32, h: u32, lo: f64, hi: f64, f: f64) -> Result<()> {
+fn draw_colorbar(
+    area: &Area<'_>,
+    w: u32,
+    h: u32,
+    lo: f64,
+    hi: f64,
+    f: f64,
+    labels: &mut Vec<Label>,
+) -> Result<()> {
     let (bw, x1) = ((0.9 * f) as i32, w as i32 - (3.8 * f) as i32);
     let x0 = x1 - bw;
     let (y0, y1) = ((h as f64 * 0.25) as i32, (h as f64 * 0.75) as i32);
@@ -257,10 +298,6 @@ fn draw_colorbar(area: &Area<'_>, w: u32, h: u32, lo: f64, hi: f64, f: f64) -> R
     }
     area.draw(&Rectangle::new([(x0, y0), (x1, y1 + 1)], BLACK))
         .map_err(plot_err)?;
-    let style = ("sans-serif", f * 0.85)
-        .into_font()
-        .color(&BLACK)
-        .pos(Pos::new(HPos::Left, VPos::Center));
     let ticks = if hi > lo {
         nice_ticks(lo, hi, 4)
     } else {
@@ -274,8 +311,12 @@ fn draw_colorbar(area: &Area<'_>, w: u32, h: u32, lo: f64, hi: f64, f: f64) -> R
             BLACK,
         ))
         .map_err(plot_err)?;
-        area.draw_text(&tick_label(t), &style, (x1 + (0.45 * f) as i32, y))
-            .map_err(plot_err)?;
+        labels.push(Label {
+            text: tick_label(t),
+            at: ((x1 as f64 + 0.45 * f) as f32, y as f32),
+            px: (f * 0.85) as f32,
+            align: (HAlign::Left, VAlign::Center),
+        });
     }
     Ok(())
 }
@@ -312,19 +353,11 @@ pub fn compose_panels(
         image::imageops::overlay(&mut out, p, x, y);
     }
     if !caption.is_empty() {
-        register_font();
-        let mut rgb: Vec<u8> = out.pixels().flat_map(|p| [p[0], p[1], p[2]]).collect();
-        {
-            let area = BitMapBackend::with_buffer(&mut rgb, (w, h)).into_drawing_area();
-            let style = ("sans-serif", f).into_font().color(&BLACK);
-            for (i, line) in caption.iter().enumerate() {
-                let y = (0.5 * f + i as f64 * 1.3 * f) as i32;
-                area.draw_text(line, &style, ((0.6 * f) as i32, y))
-                    .map_err(plot_err)?;
-            }
-            area.present().map_err(plot_err)?;
-        }
-        for (p, c) in out.pixels_mut().zip(rgb.chunks(3)) {
+        let rgb: Vec<u8> = out.pixels().flat_map(|p| [p[0], p[1], p[2]]).collect();
+        let mut labels = Vec::new();
+        caption_labels(caption, f, &mut labels);
+        let done = draw_labels(rgb, w, h, &labels)?;
+        for (p, c) in out.pixels_mut().zip(done.pixels()) {
             *p = image::Rgba([c[0], c[1], c[2], 255]);
         }
     }

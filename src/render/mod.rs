@@ -32,6 +32,7 @@ pub mod plot;
 pub mod readback;
 pub mod shape;
 pub mod surface;
+pub mod text;
 
 pub use annotate::Decorations;
 pub use camera::{Aspect, Bounds, Camera, ViewAngles};

@@ -12,6 +12,7 @@ use super::annotate::{font_px, plot_err, register_font};
 use super::colormap::{BACKGROUND, SERIES};
 use super::output::{check_writable, save_png_rgb};
 use super::placement::Axis;
+use super::text::{draw_text, HAlign, VAlign};
 use crate::data::Curve;
 use crate::error::{Error, Result};
 use plotters::prelude::*;
@@ -292,16 +293,7 @@ pub fn plot_image_mapped(spec: &PlotSpec) -> Result<(image::RgbImage, PlotMap)> 
         root.fill(&RGBColor(r, g, b)).map_err(plot_err)?;
         let f = font_px(h);
         let head = (spec.caption.len() as f64 * 1.3 * f + 0.6 * f) as u32;
-        let (top, body) = root.split_vertically(head);
-        let style = ("sans-serif", f).into_font().color(&BLACK);
-        for (i, line) in spec.caption.iter().enumerate() {
-            top.draw_text(
-                line,
-                &style,
-                ((0.6 * f) as i32, (0.4 * f + i as f64 * 1.3 * f) as i32),
-            )
-            .map_err(plot_err)?;
-        }
+        let (_, body) = root.split_vertically(head);
         let xr = spec.x_range.unwrap_or_else(|| range(all().map(|p| p.0)));
         let yr = spec.y_range.unwrap_or_else(|| range(all().map(|p| p.1)));
         if !(xr.0 < xr.1
@@ -438,8 +430,20 @@ pub fn plot_image_mapped(spec: &PlotSpec) -> Result<(image::RgbImage, PlotMap)> 
         }
         root.present().map_err(plot_err)?;
     }
-    let img = image::RgbImage::from_raw(w, h, buf)
+    let mut img = image::RgbImage::from_raw(w, h, buf)
         .ok_or_else(|| Error::Plot("plot buffer has the wrong size".into()))?;
+    let f = font_px(h) as f32;
+    for (i, line) in spec.caption.iter().enumerate() {
+        let y = 0.4 * f + i as f32 * 1.3 * f;
+        draw_text(
+            &mut img,
+            line,
+            (0.6 * f, y),
+            f,
+            [0, 0, 0],
+            (HAlign::Left, VAlign::Top),
+        );
+    }
     Ok((img, map))
 }
 
