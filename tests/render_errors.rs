@@ -173,3 +173,37 @@ fn no_adapter_message_says_how_to_install_lavapipe() {
         assert!(msg.contains(want), "message lacks {want:?}: {msg}");
     }
 }
+
+#[test]
+fn non_finite_gpu_data_is_an_error() {
+    use wgpu::util::DeviceExt;
+    let Some(h) = gpu("non_finite_gpu_data") else {
+        return;
+    };
+    let r = SurfaceRenderer::new(&h.device, &h.queue).unwrap();
+    for bad in [f32::NAN, f32::INFINITY, f32::NEG_INFINITY] {
+        let mut f = vec![0.5f32; 3 * 4];
+        f[7] = bad;
+        let buf = h
+            .device
+            .create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: None,
+                contents: bytemuck::cast_slice(&f),
+                usage: wgpu::BufferUsages::STORAGE,
+            });
+        let src = SurfaceSource::Gpu(GridBuffer {
+            buffer: &buf,
+            rows: 3,
+            cols: 4,
+            dim: 1,
+        });
+        let opts = SurfaceOptions {
+            size: (32, 32),
+            ..Default::default()
+        };
+        match r.render(src, &opts) {
+            Err(Error::NonFinite { location, .. }) => assert!(location.contains('1'), "{location}"),
+            other => panic!("{bad}: expected NonFinite, got {other:?}"),
+        }
+    }
+}

@@ -317,3 +317,46 @@ fn decorations_draw_text() {
     assert_eq!(dark(&a, 0, 200, 0, 12), 0, "plain render has no caption");
     assert!(dark(&b, 0, 200, 0, 14) > 20, "caption text missing");
 }
+
+/// A roof seen straight along its ridge is mirror-symmetric in outline; at an
+/// odd width (rows padded from 404 to 512 bytes in the read-back) a padding
+/// mistake would shear the picture and break the symmetry row by row.
+#[test]
+fn odd_width_read_back_keeps_rows_aligned() {
+    let Some(h) = gpu("odd_width_read_back") else {
+        return;
+    };
+    let r = SurfaceRenderer::new(&h.device, &h.queue).unwrap();
+    let opts = SurfaceOptions {
+        size: (101, 77),
+        angles: ViewAngles {
+            azimuth: -90.0,
+            elevation: 20.0,
+            ..Default::default()
+        },
+        aspect: Some(Aspect::Equal),
+        frame_box: false,
+        margins: Some([4.0; 4]),
+        ..Default::default()
+    };
+    let img = r.render(SurfaceSource::Cpu(&roof()), &opts).unwrap().image;
+    let mut rows_checked = 0;
+    for y in 0..77 {
+        let xs: Vec<u32> = (0..101)
+            .filter(|&x| !is_background(img.get_pixel(x, y)))
+            .collect();
+        let (Some(&a), Some(&b)) = (xs.first(), xs.last()) else {
+            continue;
+        };
+        rows_checked += 1;
+        let (left, right) = (a as i32, 100 - b as i32);
+        assert!(
+            (left - right).abs() <= 2,
+            "row {y}: surface spans {a}..={b}, not symmetric"
+        );
+    }
+    assert!(
+        rows_checked > 30,
+        "only {rows_checked} rows show the surface"
+    );
+}

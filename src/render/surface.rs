@@ -380,6 +380,12 @@ impl<'a> SurfaceRenderer<'a> {
             min: Vec3::new(v[0], v[1], v[2]),
             max: Vec3::new(v[4], v[5], v[6]),
         };
+        if v[7] > 0.0 {
+            return Err(Error::NonFinite {
+                location: format!("the grid to render ({} of its points)", v[7]),
+                value: "NaN or infinity".into(),
+            });
+        }
         if !(b.min.is_finite() && b.max.is_finite()) || b.min.cmpgt(b.max).any() {
             return Err(Error::NonFinite {
                 location: "the grid to render (its bounding box is not finite)".into(),
