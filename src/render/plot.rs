@@ -123,6 +123,11 @@ impl Default for PlotSpec {
     }
 }
 
+/// Supersampling factor of plots.
+const SS: u32 = 2;
+/// Length of a legend's line sample at SS×.
+const LEGEND: i32 = 20 * SS as i32;
+
 /// The largest plot side accepted, in pixels.
 pub const MAX_PLOT_SIDE: u32 = 16384;
 
@@ -285,13 +290,15 @@ pub fn plot_image_mapped(spec: &PlotSpec) -> Result<(image::RgbImage, PlotMap)> 
         });
     }
     register_font();
-    let mut buf = vec![255u8; w as usize * h as usize * 3];
+    // plotters draws aliased lines: draw at SS× and filter down.
+    let (sw, sh) = (w * SS, h * SS);
+    let mut buf = vec![255u8; sw as usize * sh as usize * 3];
     let map;
     {
-        let root = BitMapBackend::with_buffer(&mut buf, (w, h)).into_drawing_area();
+        let root = BitMapBackend::with_buffer(&mut buf, (sw, sh)).into_drawing_area();
         let [r, g, b] = BACKGROUND;
         root.fill(&RGBColor(r, g, b)).map_err(plot_err)?;
-        let f = font_px(h);
+        let f = font_px(h) * SS as f64;
         let head = (spec.caption.len() as f64 * 1.3 * f + 0.6 * f) as u32;
         let (_, body) = root.split_vertically(head);
         let xr = spec.x_range.unwrap_or_else(|| range(all().map(|p| p.0)));
@@ -317,7 +324,8 @@ pub fn plot_image_mapped(spec: &PlotSpec) -> Result<(image::RgbImage, PlotMap)> 
             .map_err(plot_err)?;
         let px = |p: (f64, f64)| {
             let (x, y) = chart.backend_coord(&p);
-            (x as f64, y as f64)
+            let k = SS as f64;
+            ((x as f64 + 0.5) / k - 0.5, (y as f64 + 0.5) / k - 0.5)
         };
         map = PlotMap {
             data_lo: (xr.0, yr.0),
@@ -329,7 +337,9 @@ pub fn plot_image_mapped(spec: &PlotSpec) -> Result<(image::RgbImage, PlotMap)> 
         chart
             .configure_mesh()
             .light_line_style(RGBColor(235, 235, 235))
-            .bold_line_style(RGBColor(215, 215, 215))
+            .bold_line_style(RGBColor(215, 215, 215).stroke_width(SS))
+            .axis_style(BLACK.stroke_width(SS))
+            .set_all_tick_mark_size(4 * SS)
             .x_desc(spec.x_label.as_str())
             .y_desc(spec.y_label.as_str())
             .label_style(label_font.clone())
@@ -354,8 +364,8 @@ pub fn plot_image_mapped(spec: &PlotSpec) -> Result<(image::RgbImage, PlotMap)> 
                 .filter(|p| inside(*p, xr, yr))
                 .collect();
             let lw = match s.stroke {
-                Stroke::Solid(w) => w.max(1),
-                _ => 1,
+                Stroke::Solid(w) => w.max(1) * SS,
+                _ => SS,
             };
             let labelled = !s.label.is_empty();
             any_label |= labelled;
@@ -367,7 +377,7 @@ pub fn plot_image_mapped(spec: &PlotSpec) -> Result<(image::RgbImage, PlotMap)> 
                             .map_err(plot_err)?;
                         if labelled && k == 0 {
                             a.label(s.label.as_str()).legend(move |(x, y)| {
-                                PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(lw))
+                                PathElement::new(vec![(x, y), (x + LEGEND, y)], c.stroke_width(lw))
                             });
                         }
                     }
@@ -375,15 +385,20 @@ pub fn plot_image_mapped(spec: &PlotSpec) -> Result<(image::RgbImage, PlotMap)> 
                 Stroke::Dashed => {
                     for (k, run) in runs.into_iter().enumerate() {
                         let a = chart
-                            .draw_series(DashedLineSeries::new(run, 6, 4, c.stroke_width(1)))
+                            .draw_series(DashedLineSeries::new(
+                                run,
+                                6 * SS,
+                                4 * SS,
+                                c.stroke_width(lw),
+                            ))
                             .map_err(plot_err)?;
                         if labelled && k == 0 {
                             a.label(s.label.as_str()).legend(move |(x, y)| {
                                 plotters::element::DashedPathElement::new(
-                                    vec![(x, y), (x + 20, y)],
-                                    5,
-                                    3,
-                                    c.stroke_width(1),
+                                    vec![(x, y), (x + LEGEND, y)],
+                                    5 * SS,
+                                    3 * SS,
+                                    c.stroke_width(lw),
                                 )
                             });
                         }
@@ -391,14 +406,14 @@ pub fn plot_image_mapped(spec: &PlotSpec) -> Result<(image::RgbImage, PlotMap)> 
                 }
                 Stroke::None => {}
             }
-            let m = s.marker;
+            let m = s.marker * SS;
             if m > 0 {
                 let a = chart
                     .draw_series(pts.iter().map(|&p| Circle::new(p, m, c.filled())))
                     .map_err(plot_err)?;
                 if labelled && s.stroke == Stroke::None {
                     a.label(s.label.as_str())
-                        .legend(move |(x, y)| Circle::new((x + 10, y), m, c.filled()));
+                        .legend(move |(x, y)| Circle::new((x + LEGEND / 2, y), m, c.filled()));
                 }
             }
         }
@@ -409,19 +424,23 @@ pub fn plot_image_mapped(spec: &PlotSpec) -> Result<(image::RgbImage, PlotMap)> 
                 .draw_series(
                     spec.highlight
                         .iter()
-                        .map(|&p| Circle::new(p, rad, red.stroke_width(2))),
+                        .map(|&p| Circle::new(p, rad, red.stroke_width(2 * SS))),
                 )
                 .map_err(plot_err)?;
             if !spec.highlight_label.is_empty() {
                 any_label = true;
                 a.label(spec.highlight_label.as_str())
-                    .legend(move |(x, y)| Circle::new((x + 10, y), rad, red.stroke_width(2)));
+                    .legend(move |(x, y)| {
+                        Circle::new((x + LEGEND / 2, y), rad, red.stroke_width(2 * SS))
+                    });
             }
         }
         if any_label {
             chart
                 .configure_series_labels()
                 .position(legend_corner(spec, xr, yr))
+                .legend_area_size(LEGEND + 8 * SS as i32)
+                .margin(8 * SS)
                 .background_style(WHITE.mix(0.85))
                 .border_style(RGBColor(180, 180, 180))
                 .label_font(label_font)
@@ -430,8 +449,9 @@ pub fn plot_image_mapped(spec: &PlotSpec) -> Result<(image::RgbImage, PlotMap)> 
         }
         root.present().map_err(plot_err)?;
     }
-    let mut img = image::RgbImage::from_raw(w, h, buf)
+    let big = image::RgbImage::from_raw(sw, sh, buf)
         .ok_or_else(|| Error::Plot("plot buffer has the wrong size".into()))?;
+    let mut img = image::imageops::resize(&big, w, h, image::imageops::FilterType::Triangle);
     let f = font_px(h) as f32;
     for (i, line) in spec.caption.iter().enumerate() {
         let y = 0.4 * f + i as f32 * 1.3 * f;
