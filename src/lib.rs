@@ -41,6 +41,7 @@ pub mod io;
 pub mod mask;
 pub mod plan;
 pub mod reference;
+pub mod render;
 pub mod scheme;
 
 pub use boundary::Boundary;
