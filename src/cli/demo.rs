@@ -125,5 +125,30 @@ pub fn run(a: DemoArgs) -> Result<()> {
         .map_err(|e| subdiv::Error::io("create directory", &a.out, e))?;
     run_jobs(&table3()?, "Table 3", table3_jobs()?, &a.out, a.backend)?;
     run_jobs(&table5()?, "Table 5", table5_jobs()?, &a.out, a.backend)?;
+    figures(&a.out, a.backend)
+}
+
+/// The papers' figures: curve plots always; surfaces when a GPU renders them.
+fn figures(out: &Path, with: Backend) -> Result<()> {
+    use subdiv::gpu::GpuContext;
+    use subdiv::render::{figures::render_figures, surface::SurfaceRenderer};
+    let ctx = match with {
+        Backend::Cpu => None,
+        _ => match GpuContext::shared() {
+            Ok(c) => Some(c),
+            Err(e) if with == Backend::Auto => {
+                println!("note: surface figures (Fig. 6-8) need a GPU adapter ({e}); writing the curve figures only");
+                None
+            }
+            Err(e) => return Err(e),
+        },
+    };
+    let renderer = ctx
+        .as_ref()
+        .map(|c| SurfaceRenderer::new(c.device(), c.queue()))
+        .transpose()?;
+    for f in render_figures(out, renderer.as_ref())? {
+        println!("wrote {}: {}", f.path.display(), f.caption);
+    }
     Ok(())
 }

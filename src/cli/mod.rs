@@ -5,6 +5,7 @@
 
 mod demo;
 mod refine;
+mod render;
 
 use clap::{Parser, Subcommand};
 use std::io::Write;
@@ -34,6 +35,8 @@ enum Command {
     Refine(refine::RefineArgs),
     /// Refine the bundled data of paper 000 (Tables 3 and 5) and write the results.
     Demo(demo::DemoArgs),
+    /// Refine, then draw the result to PNG (surfaces offscreen on the GPU, curves as plots).
+    Render(render::RenderCmd),
     /// Print the GPU adapter, the limits that bound a job and the largest untiled sizes.
     Info,
     /// Analyse a scheme: sum rules, generation/reproduction, C^k, Hölder bounds, shape conditions.
@@ -86,6 +89,7 @@ pub fn main() -> ExitCode {
     let result = match cli.command {
         Command::Refine(a) => refine::run(a),
         Command::Demo(a) => demo::run(a),
+        Command::Render(a) => render::run(a),
         Command::Info => subdiv::backend::gpu_info().map(|s| println!("{s}")),
         Command::Analyze(a) => subdiv::analyze::cli::run(&a),
     };

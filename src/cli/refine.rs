@@ -15,7 +15,7 @@ const DEFAULT_MU: f64 = 0.1;
 const DEFAULT_BETA0: f64 = 6.0;
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
-enum SchemeKind {
+pub enum SchemeKind {
     /// P(m, n, μ) (arity 2): q = α^m β^n γ_μ; bivariate form on grids.
     Binary,
     /// The ternary 4-point non-stationary interpolating scheme from β0 (arity 3).
@@ -25,7 +25,7 @@ enum SchemeKind {
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
-enum BoundaryArg {
+pub enum BoundaryArg {
     /// Closed curve / torus: N points become r·N.
     Periodic,
     /// Open: keep only the fully determined outputs ("open" in the golden files).
@@ -52,8 +52,7 @@ fn parse_real(s: &str) -> std::result::Result<f64, String> {
         .ok_or_else(|| format!("\"{s}\" is neither a number nor a rational p/q"))
 }
 
-#[derive(Debug, Args)]
-#[command(after_help = "\
+const REFINE_HELP: &str = "\
 Files: .csv (a curve: one point per line, D = 1..4 comma-separated components; \
 with --grid: one grid row per line; an optional first line of column names is skipped) \
 or .npy (a curve: (points, D) or (points,); a grid: (rows, cols) or (rows, cols, D)).
@@ -61,29 +60,33 @@ or .npy (a curve: (points, D) or (points,); a grid: (rows, cols) or (rows, cols,
 Examples:
   subdiv refine --input pts.csv --output fine.csv --boundary trim --levels 3
   subdiv refine --scheme ternary --beta0 2.26 --boundary extrapolate --input pts.npy --output fine.npy
-  subdiv refine --grid --scheme binary --m 1 --n 1 --mu 0.15 --input z.csv --output z4.csv --levels 2 --all-levels levels/")]
-pub struct RefineArgs {
+  subdiv refine --grid --scheme binary --m 1 --n 1 --mu 0.15 --input z.csv --output z4.csv --levels 2 --all-levels levels/";
+
+/// The flags that say what to refine and how: scheme, levels, boundary, input, backend
+/// (shared by `refine` and `render`).
+#[derive(Debug, Args)]
+pub struct JobArgs {
     /// Scheme family
     #[arg(long, value_enum, default_value_t = SchemeKind::Binary)]
-    scheme: SchemeKind,
+    pub scheme: SchemeKind,
     /// binary: power m of α(z) = (1+z)/2, 0..=32 [default: 1]
     #[arg(long = "m", value_name = "M", allow_hyphen_values = true)]
-    m: Option<u32>,
+    pub m: Option<u32>,
     /// binary: power n of β(z), 0..=16 [default: 0]
     #[arg(long = "n", value_name = "N", allow_hyphen_values = true)]
-    n: Option<u32>,
+    pub n: Option<u32>,
     /// binary: tension μ, a finite decimal or rational p/q [default: 1/10]
     #[arg(long, value_name = "MU", value_parser = parse_real, allow_hyphen_values = true)]
-    mu: Option<f64>,
+    pub mu: Option<f64>,
     /// ternary: initial tension β0 ∈ [−2, ∞) \ {−1} [default: 6]
     #[arg(long, value_name = "B", value_parser = parse_real, allow_hyphen_values = true)]
     beta0: Option<f64>,
     /// custom: the mask file (JSON: {"arity": 2, "masks": [{"lo": 0, "coeffs": [...]}]}; see README)
     #[arg(long, value_name = "FILE.json")]
-    mask: Option<PathBuf>,
+    pub mask: Option<PathBuf>,
     /// custom: accept masks that break the sum rules (the scheme cannot converge)
     #[arg(long)]
-    allow_nonconvergent: bool,
+    pub allow_nonconvergent: bool,
     /// Number of refinement levels (0 copies the input)
     #[arg(
         long,
@@ -91,24 +94,16 @@ pub struct RefineArgs {
         default_value_t = 1,
         allow_hyphen_values = true
     )]
-    levels: usize,
+    pub levels: usize,
     /// How the ends / edges are treated
     #[arg(long, value_enum, default_value_t = BoundaryArg::Periodic)]
-    boundary: BoundaryArg,
+    pub boundary: BoundaryArg,
     /// The input is a grid (rows × columns); without it, a curve
     #[arg(long)]
-    grid: bool,
+    pub grid: bool,
     /// Input file, .csv or .npy ("-" reads CSV from stdin)
     #[arg(long, value_name = "FILE")]
-    input: PathBuf,
-    /// Output file for the last level, .csv or .npy ("-" or omitted: CSV on stdout,
-    /// unless --all-levels is given)
-    #[arg(long, value_name = "FILE")]
-    output: Option<PathBuf>,
-    /// Also write every level 1..=K as DIR/level_<k>.<ext>, in the output's format
-    /// (CSV when the output is stdout or omitted)
-    #[arg(long, value_name = "DIR")]
-    all_levels: Option<PathBuf>,
+    pub input: PathBuf,
     /// Where to refine: the GPU (f32, wgpu), the CPU (the f64 reference), or
     /// auto (the GPU when an adapter opens, otherwise the CPU with a notice)
     #[arg(
@@ -120,6 +115,22 @@ pub struct RefineArgs {
     pub backend: Backend,
 }
 
+/// `subdiv refine`: the job flags plus where the results go.
+#[derive(Debug, Args)]
+#[command(after_help = REFINE_HELP)]
+pub struct RefineArgs {
+    #[command(flatten)]
+    pub job: JobArgs,
+    /// Output file for the last level, .csv or .npy ("-" or omitted: CSV on stdout,
+    /// unless --all-levels is given)
+    #[arg(long, value_name = "FILE")]
+    output: Option<PathBuf>,
+    /// Also write every level 1..=K as DIR/level_<k>.<ext>, in the output's format
+    /// (CSV when the output is stdout or omitted)
+    #[arg(long, value_name = "DIR")]
+    all_levels: Option<PathBuf>,
+}
+
 fn only_for(flag: &str, given: bool, scheme: &str) -> Result<()> {
     if given {
         return Err(Error::Usage(format!(
@@ -129,7 +140,7 @@ fn only_for(flag: &str, given: bool, scheme: &str) -> Result<()> {
     Ok(())
 }
 
-fn build_scheme(a: &RefineArgs) -> Result<Scheme> {
+pub fn build_scheme(a: &JobArgs) -> Result<Scheme> {
     let binary_flags = a.m.is_some() || a.n.is_some() || a.mu.is_some();
     match a.scheme {
         SchemeKind::Binary => {
@@ -194,7 +205,7 @@ fn is_dash(p: &Path) -> bool {
     p.as_os_str() == "-"
 }
 
-fn read_input(path: &Path, grid: bool) -> Result<Data> {
+pub fn read_input(path: &Path, grid: bool) -> Result<Data> {
     if !is_dash(path) {
         return io::read(path, grid);
     }
@@ -220,8 +231,8 @@ fn create_dirs(dir: &Path) -> Result<Vec<PathBuf>> {
 }
 
 pub fn run(a: RefineArgs) -> Result<()> {
-    let scheme = build_scheme(&a)?;
-    let boundary = Boundary::from(a.boundary);
+    let scheme = build_scheme(&a.job)?;
+    let boundary = Boundary::from(a.job.boundary);
     let out_file = a.output.as_deref().filter(|p| !is_dash(p));
     let to_stdout =
         a.output.as_deref().is_some_and(is_dash) || (a.output.is_none() && a.all_levels.is_none());
@@ -229,7 +240,7 @@ pub fn run(a: RefineArgs) -> Result<()> {
     let out_format = out_file.map(Format::from_path).transpose()?;
     let level_format = out_format.unwrap_or(Format::Csv);
 
-    let data = read_input(&a.input, a.grid)?;
+    let data = read_input(&a.job.input, a.job.grid)?;
     for f in out_format
         .iter()
         .chain(a.all_levels.as_ref().map(|_| &level_format))
@@ -241,7 +252,8 @@ pub fn run(a: RefineArgs) -> Result<()> {
     }
 
     let every = a.all_levels.is_some();
-    let (mut levels, used) = run_refine(&data, &scheme, a.levels, boundary, every, a.backend)?;
+    let (mut levels, used) =
+        run_refine(&data, &scheme, a.job.levels, boundary, every, a.job.backend)?;
     let last = levels.last().cloned().unwrap_or_else(|| data.clone());
     if !every {
         levels.clear();
@@ -259,7 +271,7 @@ pub fn run(a: RefineArgs) -> Result<()> {
         }
     }
     if let Some(p) = out_file {
-        names.push((p.to_path_buf(), &last, a.levels));
+        names.push((p.to_path_buf(), &last, a.job.levels));
     }
     let staged_ok = names
         .iter()

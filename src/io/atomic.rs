@@ -46,9 +46,15 @@ impl Staged {
             );
             return Err(Error::io("write", path, why));
         }
-        let tmp = tempfile::Builder::new()
-            .prefix(".subdiv-")
-            .suffix(".tmp")
+        let mut b = tempfile::Builder::new();
+        b.prefix(".subdiv-").suffix(".tmp");
+        // tempfile creates 0600 files; outputs should get the usual mode (0666 less umask).
+        #[cfg(unix)]
+        {
+            use std::os::unix::fs::PermissionsExt;
+            b.permissions(fs::Permissions::from_mode(0o666));
+        }
+        let tmp = b
             .tempfile_in(dir)
             .map_err(|e| Error::io("create a file in", dir, e))?;
         let mut w = BufWriter::new(tmp.as_file());

@@ -5,7 +5,7 @@
 //! midway never leaves a partial or empty file behind.
 
 use crate::error::{Error, Result};
-use std::io::{BufWriter, Write};
+use std::io::Write;
 use std::path::{Path, PathBuf};
 
 /// The directory a file `path` lands in (`.` for a bare file name).
@@ -43,23 +43,10 @@ pub fn check_writable(path: &Path) -> Result<()> {
         .map_err(|e| Error::io("write", path, e))
 }
 
-/// Writes `path` atomically: `fill` writes into a buffered temporary file in
-/// the same directory, which is flushed, synced and renamed over `path` only
-/// if `fill` succeeds.
+/// Writes `path` atomically (see [`crate::io::write_atomic`]): nothing is left
+/// behind if `fill` fails.
 pub fn write_atomic(path: &Path, fill: impl FnOnce(&mut dyn Write) -> Result<()>) -> Result<()> {
-    let dir = parent_dir(path);
-    let tmp = tempfile::NamedTempFile::new_in(&dir).map_err(|e| Error::io("write", path, e))?;
-    let mut w = BufWriter::new(tmp);
-    fill(&mut w)?;
-    let tmp = w
-        .into_inner()
-        .map_err(|e| Error::io("write", path, e.into_error()))?;
-    tmp.as_file()
-        .sync_all()
-        .map_err(|e| Error::io("write", path, e))?;
-    tmp.persist(path)
-        .map_err(|e| Error::io("write", path, e.error))?;
-    Ok(())
+    crate::io::write_atomic(path, fill)
 }
 
 /// Saves an RGBA image as PNG, atomically.
