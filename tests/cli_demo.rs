@@ -37,9 +37,26 @@ fn column(rows: &[Vec<f64>], c: usize) -> Vec<f64> {
 fn demo_writes_what_it_prints() {
     let d = tempdir();
     let r = ok(d.path(), &["demo", "--out", "res/x"]);
-    let lines: Vec<&str> = r.stdout.lines().collect();
+    let lines: Vec<&str> = r.stdout.lines().filter(|l| l.contains(".csv:")).collect();
     assert_eq!(lines.len(), 7, "{}", r.stdout);
     let mut files: Vec<String> = Vec::new();
+    // The figures: PNG files that decode, one per line; the surfaces need a GPU.
+    let pngs: Vec<&str> = r.stdout.lines().filter(|l| l.contains(".png:")).collect();
+    let want = if subdiv::backend::gpu_available() {
+        9
+    } else {
+        6
+    };
+    assert_eq!(pngs.len(), want, "{}", r.stdout);
+    for l in &pngs {
+        let path = l
+            .strip_prefix("wrote ")
+            .and_then(|s| s.split(':').next())
+            .unwrap();
+        let img = image::open(d.path().join(path)).unwrap_or_else(|e| panic!("{path}: {e}"));
+        assert!(img.width() >= 400 && img.height() >= 300, "{path}");
+        files.push(path.to_string());
+    }
     for l in &lines {
         let path = l
             .strip_prefix("wrote ")

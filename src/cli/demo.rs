@@ -132,16 +132,14 @@ pub fn run(a: DemoArgs) -> Result<()> {
 fn figures(out: &Path, with: Backend) -> Result<()> {
     use subdiv::gpu::GpuContext;
     use subdiv::render::{figures::render_figures, surface::SurfaceRenderer};
-    let ctx = match with {
-        Backend::Cpu => None,
-        _ => match GpuContext::shared() {
-            Ok(c) => Some(c),
-            Err(e) if with == Backend::Auto => {
-                println!("note: surface figures (Fig. 6-8) need a GPU adapter ({e}); writing the curve figures only");
-                None
-            }
-            Err(e) => return Err(e),
-        },
+    // Figures refine on the f64 reference; the GPU only draws the surfaces.
+    let ctx = match GpuContext::shared() {
+        Ok(c) => Some(c),
+        Err(e) if with != Backend::Gpu => {
+            println!("note: surface figures (Fig. 6-8) need a GPU adapter ({e}); writing the curve figures only");
+            None
+        }
+        Err(e) => return Err(e),
     };
     let renderer = ctx
         .as_ref()
