@@ -168,7 +168,9 @@ pub fn axis_steps(
         }
     }
     // Output length grows with input length, so the first n that works is the minimum.
-    let min = (1..=1 << 20).find(|&k| run(k).is_some()).unwrap_or(usize::MAX);
+    let min = (1..=1 << 20)
+        .find(|&k| run(k).is_some())
+        .unwrap_or(usize::MAX);
     Err(Error::TooFewPoints {
         axis: axis.to_string(),
         got: n,

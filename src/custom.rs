@@ -26,10 +26,13 @@ use std::path::Path;
 fn number(v: &Value, what: &str) -> std::result::Result<f64, String> {
     let x = match v {
         Value::Number(n) => n.as_f64().ok_or_else(|| format!("{what}: not a number"))?,
-        Value::String(s) => parse_rational(s).ok_or_else(|| {
-            format!("{what}: \"{s}\" is neither a number nor a rational p/q")
-        })?,
-        _ => return Err(format!("{what}: expected a number or a string like \"1/16\"")),
+        Value::String(s) => parse_rational(s)
+            .ok_or_else(|| format!("{what}: \"{s}\" is neither a number nor a rational p/q"))?,
+        _ => {
+            return Err(format!(
+                "{what}: expected a number or a string like \"1/16\""
+            ))
+        }
     };
     if !x.is_finite() {
         return Err(format!("{what}: {x} is not finite"));
@@ -51,7 +54,8 @@ pub fn parse_rational(s: &str) -> Option<f64> {
 }
 
 fn int(v: &Value, what: &str) -> std::result::Result<i64, String> {
-    v.as_i64().ok_or_else(|| format!("{what}: expected an integer"))
+    v.as_i64()
+        .ok_or_else(|| format!("{what}: expected an integer"))
 }
 
 enum Parsed {

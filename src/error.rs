@@ -10,7 +10,9 @@ use std::path::PathBuf;
 #[derive(Debug, thiserror::Error)]
 pub enum Error {
     /// A value in the input data is NaN or infinite.
-    #[error("input data contains a non-finite value ({value}) at {location}; remove or replace it")]
+    #[error(
+        "input data contains a non-finite value ({value}) at {location}; remove or replace it"
+    )]
     NonFinite {
         /// Where the value sits (e.g. "point 3, component 1" or "line 5, column 2").
         location: String,

@@ -31,9 +31,11 @@
 #![warn(missing_docs)]
 
 pub mod boundary;
+pub mod cpu;
 pub mod custom;
 pub mod data;
 pub mod error;
+pub mod fuse;
 pub mod mask;
 pub mod plan;
 pub mod reference;

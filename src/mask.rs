@@ -45,7 +45,9 @@ fn check_arity(arity: usize) -> Result<()> {
 
 fn check_coeffs(c: &[f64]) -> Result<()> {
     if c.is_empty() {
-        return Err(Error::InvalidMask("a mask needs at least one coefficient".into()));
+        return Err(Error::InvalidMask(
+            "a mask needs at least one coefficient".into(),
+        ));
     }
     if let Some(k) = c.iter().position(|v| !v.is_finite()) {
         return Err(Error::InvalidMask(format!(
@@ -255,7 +257,13 @@ pub struct Phase2 {
 
 impl Mask2 {
     /// A mask from its arity, first exponents and row-major coefficients.
-    pub fn new(arity: usize, lo: [i64; 2], rows: usize, cols: usize, coeffs: Vec<f64>) -> Result<Self> {
+    pub fn new(
+        arity: usize,
+        lo: [i64; 2],
+        rows: usize,
+        cols: usize,
+        coeffs: Vec<f64>,
+    ) -> Result<Self> {
         check_arity(arity)?;
         check_coeffs(&coeffs)?;
         if coeffs.len() != rows * cols {
@@ -278,7 +286,9 @@ impl Mask2 {
     pub fn from_rows(arity: usize, lo: [i64; 2], rows: &[Vec<f64>]) -> Result<Self> {
         let cols = rows.first().map_or(0, |r| r.len());
         if rows.iter().any(|r| r.len() != cols) {
-            return Err(Error::InvalidMask("2D mask rows have different lengths".into()));
+            return Err(Error::InvalidMask(
+                "2D mask rows have different lengths".into(),
+            ));
         }
         Self::new(arity, lo, rows.len(), cols, rows.concat())
     }
@@ -501,8 +511,12 @@ impl Mask2 {
             .0;
         let (pi, pj) = (piv / self.cols, piv % self.cols);
         let pv = self.coeffs[piv];
-        let u: Vec<f64> = (0..self.rows).map(|i| self.coeffs[i * self.cols + pj]).collect();
-        let v: Vec<f64> = (0..self.cols).map(|j| self.coeffs[pi * self.cols + j] / pv).collect();
+        let u: Vec<f64> = (0..self.rows)
+            .map(|i| self.coeffs[i * self.cols + pj])
+            .collect();
+        let v: Vec<f64> = (0..self.cols)
+            .map(|j| self.coeffs[pi * self.cols + j] / pv)
+            .collect();
         for i in 0..self.rows {
             for j in 0..self.cols {
                 if (self.coeffs[i * self.cols + j] - u[i] * v[j]).abs() > SUM_RULE_TOL * max {

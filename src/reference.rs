@@ -24,7 +24,10 @@ fn source(i: i64, l: i64, r: i64, n: usize, wrap: bool) -> Option<usize> {
     if wrap {
         Some(j.rem_euclid(n as i64) as usize)
     } else {
-        debug_assert!(j >= 0 && (j as usize) < n, "plan let a stencil leave the input");
+        debug_assert!(
+            j >= 0 && (j as usize) < n,
+            "plan let a stencil leave the input"
+        );
         Some(j as usize)
     }
 }
@@ -74,7 +77,13 @@ fn extend_grid(f: &[f64], cols: usize, dim: usize, s: &[AxisStep; 2]) -> Vec<f64
 }
 
 /// One 2D step of a row-major grid `f` with `cols` columns by a general 2D mask.
-pub fn step_grid(f: &[f64], cols: usize, dim: usize, mask: &Mask2, steps: &[AxisStep; 2]) -> Vec<f64> {
+pub fn step_grid(
+    f: &[f64],
+    cols: usize,
+    dim: usize,
+    mask: &Mask2,
+    steps: &[AxisStep; 2],
+) -> Vec<f64> {
     let ext = extend_grid(f, cols, dim, steps);
     let [sr, sc] = steps;
     let (nr, nc) = (sr.n_ext(), sc.n_ext());
@@ -126,7 +135,12 @@ pub fn refine_curve_levels(
 }
 
 /// Refines a curve by `levels` levels; returns the last (the input when `levels = 0`).
-pub fn refine_curve(curve: &Curve, scheme: &Scheme, levels: usize, boundary: Boundary) -> Result<Curve> {
+pub fn refine_curve(
+    curve: &Curve,
+    scheme: &Scheme,
+    levels: usize,
+    boundary: Boundary,
+) -> Result<Curve> {
     let plan = plan_curve(curve.len(), curve.dim, scheme, levels, boundary)?;
     let mut cur = curve.data.clone();
     for (mask, step) in plan.masks.iter().zip(&plan.steps) {
@@ -138,7 +152,13 @@ pub fn refine_curve(curve: &Curve, scheme: &Scheme, levels: usize, boundary: Bou
     })
 }
 
-fn grid_steps(grid: &Grid, scheme: &Scheme, levels: usize, boundary: Boundary, mut each: impl FnMut(&Grid)) -> Result<Grid> {
+fn grid_steps(
+    grid: &Grid,
+    scheme: &Scheme,
+    levels: usize,
+    boundary: Boundary,
+    mut each: impl FnMut(&Grid),
+) -> Result<Grid> {
     let plan = plan_grid(grid.rows, grid.cols, grid.dim, scheme, levels, boundary)?;
     let mut cur = grid.clone();
     for (mask, steps) in plan.masks.iter().zip(&plan.steps) {
@@ -155,13 +175,23 @@ fn grid_steps(grid: &Grid, scheme: &Scheme, levels: usize, boundary: Boundary, m
 
 /// Refines a grid by `levels` levels with the scheme's full 2D masks; returns
 /// every level `1..=levels`.
-pub fn refine_grid_levels(grid: &Grid, scheme: &Scheme, levels: usize, boundary: Boundary) -> Result<Vec<Grid>> {
+pub fn refine_grid_levels(
+    grid: &Grid,
+    scheme: &Scheme,
+    levels: usize,
+    boundary: Boundary,
+) -> Result<Vec<Grid>> {
     let mut out = Vec::with_capacity(levels);
     grid_steps(grid, scheme, levels, boundary, |g| out.push(g.clone()))?;
     Ok(out)
 }
 
 /// Refines a grid by `levels` levels; returns the last.
-pub fn refine_grid(grid: &Grid, scheme: &Scheme, levels: usize, boundary: Boundary) -> Result<Grid> {
+pub fn refine_grid(
+    grid: &Grid,
+    scheme: &Scheme,
+    levels: usize,
+    boundary: Boundary,
+) -> Result<Grid> {
     grid_steps(grid, scheme, levels, boundary, |_| {})
 }

@@ -1,0 +1,240 @@
+//! Grid passes: separable (a pass along every input row, then an
+//! axis-0 pass that combines whole rows) and general 2D.
+//!
+//! The separable order keeps the big pass simple: the column pass produces
+//! `rows_in × cols_out` (1/R of the output), and every output row is then a
+//! weighted sum of `taps` whole intermediate rows, a streaming loop over
+//! contiguous memory that the compiler vectorises and that writes the output
+//! exactly once.
+
+use super::float::Float;
+use super::line::{fill, LineTable, Pad, Src};
+use super::simd::{self, GeneralRow};
+use crate::boundary::AxisStep;
+use crate::fuse::{table2, Window};
+use crate::mask::{Mask1, Mask2};
+use rayon::prelude::*;
+
+/// Output values per block of the row pass (a multiple of every vector width).
+const BLOCK: usize = 32;
+
+/// `out[x] = Σ_m w[m]·rows[m][x]` (all rows at least `out.len()` long).
+#[inline(always)]
+pub(crate) fn rows_body<T: Float>(out: &mut [T], rows: &[&[T]], w: &[T]) {
+    let full = out.len() / BLOCK * BLOCK;
+    let (head, tail) = out.split_at_mut(full);
+    for (bi, ob) in head.chunks_exact_mut(BLOCK).enumerate() {
+        let x0 = bi * BLOCK;
+        let mut acc = [T::ZERO; BLOCK];
+        for (row, &wm) in rows.iter().zip(w) {
+            let s: &[T; BLOCK] = row[x0..x0 + BLOCK].try_into().expect("block");
+            for b in 0..BLOCK {
+                acc[b] = acc[b] + wm * s[b];
+            }
+        }
+        ob.copy_from_slice(&acc);
+    }
+    for (k, o) in tail.iter_mut().enumerate() {
+        let x = full + k;
+        let mut a = T::ZERO;
+        for (row, &wm) in rows.iter().zip(w) {
+            a = a + wm * row[x];
+        }
+        *o = a;
+    }
+}
+
+/// One output row of a general 2D pass (see [`GeneralRow`]).
+#[inline(always)]
+pub(crate) fn general_body<T: Float, const D: usize>(a: &GeneralRow<'_, T>, out: &mut [T]) {
+    let n = out.len() / D;
+    let (r, t1, t2) = (a.r, a.t1, a.t2);
+    let mut o = 0;
+    let mut i = a.i0;
+    while o < n {
+        let q = i.div_euclid(r as i64);
+        let p0 = (i - q * r as i64) as usize;
+        let cnt = (r - p0).min(n - o);
+        let s = (q - a.base2) as usize * D;
+        let ob = &mut out[o * D..(o + cnt) * D];
+        let wt = &a.w[p0 * t1 * t2..(p0 + cnt) * t1 * t2];
+        for (oc, wp) in ob.chunks_exact_mut(D).zip(wt.chunks_exact(t1 * t2)) {
+            let mut acc = [T::ZERO; D];
+            for (m1, wrow) in wp.chunks_exact(t2).enumerate() {
+                let x = &a.pad[m1 * a.stride + s..m1 * a.stride + s + t2 * D];
+                for (&wm, xm) in wrow.iter().zip(x.chunks_exact(D)) {
+                    for c in 0..D {
+                        acc[c] = acc[c] + wm * xm[c];
+                    }
+                }
+            }
+            oc.copy_from_slice(&acc);
+        }
+        o += cnt;
+        i += cnt as i64;
+    }
+}
+
+/// A prepared separable pass.
+#[derive(Debug, Clone)]
+pub(crate) struct SepPass<T> {
+    /// Along axis 0 (combines intermediate rows).
+    pub rows: LineTable<T>,
+    /// Along axis 1 (within each input row).
+    pub cols: LineTable<T>,
+    /// Per axis-0 phase, the non-zero taps `(m, w)`.
+    nz: Vec<Vec<(usize, T)>>,
+}
+
+impl<T: Float> SepPass<T> {
+    pub fn new(u: &Mask1, v: &Mask1, steps: &[AxisStep; 2]) -> Self {
+        let rows = LineTable::new(u, &steps[0]);
+        let cols = LineTable::new(v, &steps[1]);
+        let taps = rows.win.taps;
+        let nz = rows
+            .w
+            .chunks_exact(taps)
+            .map(|ph| {
+                ph.iter()
+                    .enumerate()
+                    .filter(|(_, &w)| w != T::ZERO)
+                    .map(|(m, &w)| (m, w))
+                    .collect()
+            })
+            .collect();
+        SepPass { rows, cols, nz }
+    }
+
+    /// Runs the pass on a `rows_in × cols_in` grid of `dim` components.
+    pub fn run(&self, src: &[T], dim: usize, mid: &mut Vec<T>, out: &mut Vec<T>) {
+        let (sr, sc) = (self.rows.step(), self.cols.step());
+        let w_in = sc.n_in * dim;
+        let w_mid = sc.n_out * dim;
+        mid.resize(sr.n_in * w_mid, T::ZERO);
+        mid.par_chunks_mut(w_mid)
+            .zip(src.par_chunks(w_in))
+            .with_min_len(4)
+            .for_each_init(Vec::new, |pad, (m, s)| {
+                self.cols.pad.pad(s, dim, pad);
+                self.cols.run(pad, dim, 0, m);
+            });
+        let mid: &[T] = mid;
+
+        // Ghost rows of the intermediate, then one row reference per padded index.
+        let srcs: Vec<Src> = self.rows.pad.sources().collect();
+        let extra: Vec<Vec<T>> = srcs
+            .iter()
+            .filter(|s| !matches!(s, Src::Real(_)))
+            .map(|&s| {
+                let mut g = vec![T::ZERO; w_mid];
+                fill(s, mid, w_mid, &mut g);
+                g
+            })
+            .collect();
+        let mut extra_it = extra.iter();
+        let refs: Vec<&[T]> = srcs
+            .iter()
+            .map(|s| match s {
+                Src::Real(j) => &mid[j * w_mid..(j + 1) * w_mid],
+                _ => extra_it
+                    .next()
+                    .expect("one extra row per non-real source")
+                    .as_slice(),
+            })
+            .collect();
+
+        let r = self.rows.win.arity as i64;
+        let base = self.rows.win.t_hi + self.rows.pad.j_min;
+        out.resize(sr.n_out * w_mid, T::ZERO);
+        out.par_chunks_mut(w_mid).enumerate().for_each_init(
+            || (Vec::new(), Vec::new()),
+            |(rs, ws), (k1, o)| {
+                let i = sr.first + k1 as i64;
+                let q = i.div_euclid(r);
+                let p = (i - q * r) as usize;
+                let start = (q - base) as usize;
+                rs.clear();
+                ws.clear();
+                for &(m, w) in &self.nz[p] {
+                    rs.push(refs[start + m]);
+                    ws.push(w);
+                }
+                simd::rows(o, rs, ws);
+            },
+        );
+    }
+}
+
+/// A prepared general 2D pass.
+#[derive(Debug, Clone)]
+pub(crate) struct GenPass<T> {
+    wins: [Window; 2],
+    pads: [Pad; 2],
+    table: Vec<T>,
+}
+
+impl<T: Float> GenPass<T> {
+    pub fn new(mask: &Mask2, steps: &[AxisStep; 2]) -> Self {
+        let hi = mask.hi();
+        let wins = [
+            Window::new(mask.arity, mask.lo[0], hi[0]),
+            Window::new(mask.arity, mask.lo[1], hi[1]),
+        ];
+        GenPass {
+            wins,
+            pads: [Pad::new(&wins[0], &steps[0]), Pad::new(&wins[1], &steps[1])],
+            table: table2(mask, &wins[0], &wins[1])
+                .into_iter()
+                .map(T::from_f64)
+                .collect(),
+        }
+    }
+
+    /// Runs the pass on a grid of `dim` components; `padbuf` is scratch.
+    pub fn run(&self, src: &[T], dim: usize, padbuf: &mut Vec<T>, out: &mut Vec<T>) {
+        let [p1, p2] = &self.pads;
+        let [w1, w2] = &self.wins;
+        let (s1, s2) = (&p1.step, &p2.step);
+        let stride = p2.j_len * dim;
+        // Pad along the columns (each input row), then along the rows.
+        let mut colpad = vec![T::ZERO; s1.n_in * stride];
+        colpad
+            .par_chunks_mut(stride)
+            .zip(src.par_chunks(s2.n_in * dim))
+            .for_each_init(Vec::new, |tmp, (o, s)| {
+                p2.pad(s, dim, tmp);
+                o.copy_from_slice(tmp);
+            });
+        p1.pad(&colpad, stride, padbuf);
+        let pad: &[T] = padbuf;
+
+        let r = w1.arity;
+        let phase_len = r * w1.taps * w2.taps;
+        let base1 = w1.t_hi + p1.j_min;
+        let base2 = w2.t_hi + p2.j_min;
+        let w_out = s2.n_out * dim;
+        out.resize(s1.n_out * w_out, T::ZERO);
+        out.par_chunks_mut(w_out).enumerate().for_each(|(k1, o)| {
+            let i = s1.first + k1 as i64;
+            let q = i.div_euclid(r as i64);
+            let p = (i - q * r as i64) as usize;
+            let start = (q - base1) as usize * stride;
+            let a = GeneralRow {
+                pad: &pad[start..],
+                stride,
+                w: &self.table[p * phase_len..(p + 1) * phase_len],
+                r,
+                t1: w1.taps,
+                t2: w2.taps,
+                base2,
+                i0: s2.first,
+            };
+            match dim {
+                1 => simd::general::<T, 1>(&a, o),
+                2 => simd::general::<T, 2>(&a, o),
+                3 => simd::general::<T, 3>(&a, o),
+                _ => simd::general::<T, 4>(&a, o),
+            }
+        });
+    }
+}

@@ -1,0 +1,186 @@
+//! The 1D polyphase kernel: one pass along one axis of a line of points.
+//!
+//! The input is first copied into a padded line whose entries already hold the
+//! wrapped, ghost or zero values the window can touch ([`Src`]), so the inner
+//! loops never test an index: output `R·q + p` is the dot product of phase
+//! `p`'s row of the tap table with the `taps` padded points from `q − t_hi` on
+//! (the [`Window`] convention), and all `R` phases of one `q` share the window.
+
+use super::float::Float;
+use super::simd;
+use crate::boundary::AxisStep;
+use crate::fuse::Window;
+use crate::mask::Mask1;
+
+/// Where a point of the extended input comes from.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) enum Src {
+    /// Outside the extended input: only zero taps read it.
+    Zero,
+    /// Input point `j`.
+    Real(usize),
+    /// A linear ghost `f_near + k·(f_near − f_far)`.
+    Ghost { near: usize, far: usize, k: f64 },
+}
+
+/// The source of extended index `j` under `step` (wrap, ghosts, or out of range).
+pub(crate) fn source(step: &AxisStep, j: i64) -> Src {
+    let n = step.n_in as i64;
+    if step.wrap {
+        return Src::Real(j.rem_euclid(n) as usize);
+    }
+    if j < 0 || j >= step.n_ext() as i64 {
+        return Src::Zero;
+    }
+    let x = j - step.ghost_lo as i64;
+    if x < 0 {
+        Src::Ghost {
+            near: 0,
+            far: 1,
+            k: -x as f64,
+        }
+    } else if x >= n {
+        Src::Ghost {
+            near: step.n_in - 1,
+            far: step.n_in - 2,
+            k: (x - (n - 1)) as f64,
+        }
+    } else {
+        Src::Real(x as usize)
+    }
+}
+
+/// Writes the value of `src` (a point of `w` values, taken from `line`, whose
+/// point `j` starts at `j·w`) into `out`.
+pub(crate) fn fill<T: Float>(src: Src, line: &[T], w: usize, out: &mut [T]) {
+    match src {
+        Src::Zero => out.fill(T::ZERO),
+        Src::Real(j) => out.copy_from_slice(&line[j * w..(j + 1) * w]),
+        Src::Ghost { near, far, k } => {
+            let k = T::from_f64(k);
+            let a = &line[near * w..(near + 1) * w];
+            let b = &line[far * w..(far + 1) * w];
+            for ((o, &x), &y) in out.iter_mut().zip(a).zip(b) {
+                *o = x + k * (x - y);
+            }
+        }
+    }
+}
+
+/// The padding of one axis: which extended indices a pass reads, and where each comes from.
+#[derive(Debug, Clone)]
+pub(crate) struct Pad {
+    /// The step.
+    pub step: AxisStep,
+    /// First extended index the outputs read.
+    pub j_min: i64,
+    /// Padded points (`j_min ..= j_max`).
+    pub j_len: usize,
+}
+
+impl Pad {
+    /// The padding `win` needs under `step`.
+    pub fn new(win: &Window, step: &AxisStep) -> Self {
+        let r = win.arity as i64;
+        let q_min = step.first.div_euclid(r);
+        let q_max = (step.first + step.n_out as i64 - 1).div_euclid(r);
+        let j_min = q_min - win.t_hi;
+        let j_max = q_max - win.t_hi + win.taps as i64 - 1;
+        Pad {
+            step: *step,
+            j_min,
+            j_len: (j_max - j_min + 1) as usize,
+        }
+    }
+
+    /// The sources of the padded points, in order.
+    pub fn sources(&self) -> impl Iterator<Item = Src> + '_ {
+        (0..self.j_len as i64).map(move |x| source(&self.step, self.j_min + x))
+    }
+
+    /// Pads one line of `n_in` points of `w` values each into `pad`.
+    pub fn pad<T: Float>(&self, line: &[T], w: usize, pad: &mut Vec<T>) {
+        pad.resize(self.j_len * w, T::ZERO);
+        for (s, o) in self.sources().zip(pad.chunks_exact_mut(w)) {
+            fill(s, line, w, o);
+        }
+    }
+}
+
+/// A prepared 1D pass: tap table and padding for one mask and step.
+#[derive(Debug, Clone)]
+pub(crate) struct LineTable<T> {
+    /// The window (arity, `t_hi`, taps).
+    pub win: Window,
+    /// `arity × taps` taps, row per phase.
+    pub w: Vec<T>,
+    /// The padding.
+    pub pad: Pad,
+}
+
+impl<T: Float> LineTable<T> {
+    /// The table of `mask` under `step`.
+    pub fn new(mask: &Mask1, step: &AxisStep) -> Self {
+        let win = Window::of(mask);
+        LineTable {
+            win,
+            w: win.table(mask).into_iter().map(T::from_f64).collect(),
+            pad: Pad::new(&win, step),
+        }
+    }
+
+    /// The step.
+    pub fn step(&self) -> &AxisStep {
+        &self.pad.step
+    }
+
+    /// Outputs `k0 .. k0 + out.len()/dim` of the pass, from a padded line.
+    pub fn run(&self, pad: &[T], dim: usize, k0: usize, out: &mut [T]) {
+        let i0 = self.pad.step.first + k0 as i64;
+        let base = self.win.t_hi + self.pad.j_min;
+        let (r, taps) = (self.win.arity, self.win.taps);
+        match dim {
+            1 => simd::line::<T, 1>(pad, &self.w, r, taps, base, i0, out),
+            2 => simd::line::<T, 2>(pad, &self.w, r, taps, base, i0, out),
+            3 => simd::line::<T, 3>(pad, &self.w, r, taps, base, i0, out),
+            _ => simd::line::<T, 4>(pad, &self.w, r, taps, base, i0, out),
+        }
+    }
+}
+
+/// The body of [`LineTable::run`] for `D` components (inlined into each
+/// instruction-set variant by [`simd`]).
+#[inline(always)]
+pub(crate) fn line_body<T: Float, const D: usize>(
+    pad: &[T],
+    w: &[T],
+    r: usize,
+    taps: usize,
+    base: i64,
+    i0: i64,
+    out: &mut [T],
+) {
+    let n = out.len() / D;
+    let mut o = 0;
+    let mut i = i0;
+    while o < n {
+        let q = i.div_euclid(r as i64);
+        let p0 = (i - q * r as i64) as usize;
+        let cnt = (r - p0).min(n - o);
+        let s = (q - base) as usize * D;
+        let x = &pad[s..s + taps * D];
+        let ob = &mut out[o * D..(o + cnt) * D];
+        let wt = &w[p0 * taps..(p0 + cnt) * taps];
+        for (oc, wp) in ob.chunks_exact_mut(D).zip(wt.chunks_exact(taps)) {
+            let mut acc = [T::ZERO; D];
+            for (&wm, xm) in wp.iter().zip(x.chunks_exact(D)) {
+                for c in 0..D {
+                    acc[c] = acc[c] + wm * xm[c];
+                }
+            }
+            oc.copy_from_slice(&acc);
+        }
+        o += cnt;
+        i += cnt as i64;
+    }
+}

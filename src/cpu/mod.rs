@@ -1,0 +1,427 @@
+//! The fast CPU backend: the same plan as every backend, in f32 or f64, on
+//! all cores.
+//!
+//! A refinement is planned ([`crate::plan`]), split into passes
+//! ([`crate::fuse`]: fused groups of levels where the boundary allows, a
+//! separable row/column pass for rank-1 masks, a general 2D kernel
+//! otherwise), and each pass is prepared once as tap tables in the working
+//! precision ([`CurveProgram`], [`GridProgram`]). Running a program does no
+//! allocation once its buffers have grown, so it can be timed on warm memory.
+//!
+//! Precision: taps are composed in f64 and rounded once to the working type;
+//! the f32 path's error against the f64 reference is a few ulps of the output's
+//! largest magnitude per pass (tests/fast_cpu.rs bounds it by `2e-6` times
+//! the number of levels, relative to `max |ref|`).
+
+mod float;
+mod grid;
+mod line;
+mod simd;
+
+pub use float::Float;
+
+use crate::boundary::Boundary;
+use crate::data::{Curve, Grid, MAX_DIM};
+use crate::error::{Error, Result};
+use crate::fuse::{fused_curve_passes, fused_grid_passes, scheme_factors, Stencil2};
+use crate::plan::{plan_curve, plan_grid, CurvePlan, GridPlan};
+use crate::scheme::Scheme;
+use grid::{GenPass, SepPass};
+use line::LineTable;
+use rayon::prelude::*;
+
+/// Switches of the CPU backend.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct CpuOptions {
+    /// Fuse groups of levels into one pass where the boundary allows (`--no-fuse` clears it).
+    pub fuse: bool,
+    /// Use the row/column pass for rank-1 grid masks (`--no-separable` clears it).
+    pub separable: bool,
+    /// Worker threads; `None` uses rayon's global pool (one per core).
+    pub threads: Option<usize>,
+    /// Most levels one fused pass may cover.
+    pub max_group: usize,
+}
+
+impl Default for CpuOptions {
+    fn default() -> Self {
+        CpuOptions {
+            fuse: true,
+            separable: true,
+            threads: None,
+            max_group: 16,
+        }
+    }
+}
+
+impl CpuOptions {
+    fn group(&self) -> usize {
+        if self.fuse {
+            self.max_group.max(1)
+        } else {
+            1
+        }
+    }
+}
+
+/// A refined curve in the working precision.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CurveOf<T> {
+    /// Components per point.
+    pub dim: usize,
+    /// Interleaved values.
+    pub data: Vec<T>,
+}
+
+/// A refined grid in the working precision.
+#[derive(Debug, Clone, PartialEq)]
+pub struct GridOf<T> {
+    /// Rows (axis 0).
+    pub rows: usize,
+    /// Columns (axis 1).
+    pub cols: usize,
+    /// Components per point.
+    pub dim: usize,
+    /// Row-major interleaved values.
+    pub data: Vec<T>,
+}
+
+/// Reusable buffers of a program run (grown on first use, kept after).
+#[derive(Debug, Clone, Default)]
+pub struct Scratch<T> {
+    a: Vec<T>,
+    mid: Vec<T>,
+}
+
+fn check_dim(dim: usize) -> Result<()> {
+    if dim == 0 || dim > MAX_DIM {
+        return Err(Error::Shape(format!(
+            "points must have 1 to {MAX_DIM} components, got {dim}"
+        )));
+    }
+    Ok(())
+}
+
+/// Runs `passes` passes ping-ponging so that the last one writes `out`.
+fn ping_pong<T: Float>(
+    n: usize,
+    input: &[T],
+    out: &mut Vec<T>,
+    scratch: &mut Scratch<T>,
+    mut pass: impl FnMut(usize, &[T], &mut Vec<T>, &mut Vec<T>),
+) {
+    if n == 0 {
+        out.clear();
+        out.extend_from_slice(input);
+        return;
+    }
+    let Scratch { a, mid } = scratch;
+    let mut bufs = [std::mem::take(out), std::mem::take(a)];
+    // Pass k writes bufs[(n − 1 − k) % 2], so the last pass writes bufs[0] = out.
+    for k in 0..n {
+        let dst = (n - 1 - k) % 2;
+        let [x, y] = &mut bufs;
+        let (src, dstbuf): (&[T], &mut Vec<T>) = match (k, dst) {
+            (0, 0) => (input, x),
+            (0, _) => (input, y),
+            (_, 0) => (y.as_slice(), x),
+            (_, _) => (x.as_slice(), y),
+        };
+        pass(k, src, dstbuf, mid);
+    }
+    let [x, y] = bufs;
+    *out = x;
+    *a = y;
+}
+
+/// A curve plan prepared for the CPU in precision `T`.
+#[derive(Debug, Clone)]
+pub struct CurveProgram<T> {
+    dim: usize,
+    n_in: usize,
+    passes: Vec<LineTable<T>>,
+}
+
+impl<T: Float> CurveProgram<T> {
+    /// Prepares `plan` (passes chosen by `opts`).
+    pub fn new(plan: &CurvePlan, opts: &CpuOptions) -> Result<Self> {
+        check_dim(plan.dim)?;
+        let n_in = plan.steps.first().map_or(0, |s| s.n_in);
+        let passes = fused_curve_passes(plan, opts.group())
+            .iter()
+            .map(|p| LineTable::new(&p.mask, &p.step))
+            .collect();
+        Ok(CurveProgram {
+            dim: plan.dim,
+            n_in,
+            passes,
+        })
+    }
+
+    /// Number of passes (levels after fusion).
+    pub fn passes(&self) -> usize {
+        self.passes.len()
+    }
+
+    /// Output points for an input of `n_in` points.
+    pub fn output_len(&self, n_in: usize) -> usize {
+        self.passes.last().map_or(n_in, |p| p.step().n_out)
+    }
+
+    /// Refines `input` (interleaved, the plan's length) into `out`.
+    pub fn run(&self, input: &[T], out: &mut Vec<T>, scratch: &mut Scratch<T>) -> Result<()> {
+        let d = self.dim;
+        if !self.passes.is_empty() && input.len() != self.n_in * d {
+            return Err(Error::Shape(format!(
+                "the plan is for {} points of {d} components, got {} values",
+                self.n_in,
+                input.len()
+            )));
+        }
+        ping_pong(
+            self.passes.len(),
+            input,
+            out,
+            scratch,
+            |k, src, dst, pad| {
+                let p = &self.passes[k];
+                p.pad.pad(src, d, pad);
+                let pad: &[T] = pad;
+                dst.resize(p.step().n_out * d, T::ZERO);
+                // Chunks of whole points, large enough to amortise the task.
+                let chunk = (16 * 1024 / d).max(p.win.arity);
+                dst.par_chunks_mut(chunk * d)
+                    .enumerate()
+                    .for_each(|(c, o)| p.run(pad, d, c * chunk, o));
+            },
+        );
+        Ok(())
+    }
+}
+
+#[derive(Debug, Clone)]
+enum GridPass<T> {
+    Sep(SepPass<T>),
+    Gen(GenPass<T>),
+}
+
+/// A grid plan prepared for the CPU in precision `T`.
+#[derive(Debug, Clone)]
+pub struct GridProgram<T> {
+    dim: usize,
+    shape_in: (usize, usize),
+    shape_out: (usize, usize),
+    passes: Vec<GridPass<T>>,
+}
+
+impl<T: Float> GridProgram<T> {
+    /// Prepares `plan`; `scheme` supplies the separable factors (used when
+    /// `opts.separable`, checked against the plan's masks).
+    pub fn new(plan: &GridPlan, scheme: &Scheme, opts: &CpuOptions) -> Result<Self> {
+        check_dim(plan.dim)?;
+        let k = plan.masks.len();
+        let factors = if opts.separable {
+            scheme_factors(scheme, k)
+        } else {
+            vec![None; k]
+        };
+        let passes = fused_grid_passes(plan, &factors, opts.group())
+            .into_iter()
+            .map(|p| match &p.stencil {
+                Stencil2::Separable { rows, cols } => {
+                    GridPass::Sep(SepPass::new(rows, cols, &p.steps))
+                }
+                Stencil2::General(m) => GridPass::Gen(GenPass::new(m, &p.steps)),
+            })
+            .collect();
+        let shape_in = plan
+            .steps
+            .first()
+            .map_or((0, 0), |s| (s[0].n_in, s[1].n_in));
+        let shape_out = plan
+            .steps
+            .last()
+            .map_or(shape_in, |s| (s[0].n_out, s[1].n_out));
+        Ok(GridProgram {
+            dim: plan.dim,
+            shape_in,
+            shape_out,
+            passes,
+        })
+    }
+
+    /// Number of passes (levels after fusion).
+    pub fn passes(&self) -> usize {
+        self.passes.len()
+    }
+
+    /// How many passes run separably.
+    pub fn separable_passes(&self) -> usize {
+        self.passes
+            .iter()
+            .filter(|p| matches!(p, GridPass::Sep(_)))
+            .count()
+    }
+
+    /// `(rows, cols)` of the output (of the input when there are no levels).
+    pub fn output_shape(&self) -> (usize, usize) {
+        self.shape_out
+    }
+
+    /// Refines `input` (row-major interleaved, the plan's shape) into `out`.
+    pub fn run(&self, input: &[T], out: &mut Vec<T>, scratch: &mut Scratch<T>) -> Result<()> {
+        let d = self.dim;
+        let (r, c) = self.shape_in;
+        if !self.passes.is_empty() && input.len() != r * c * d {
+            return Err(Error::Shape(format!(
+                "the plan is for a {r}×{c} grid of {d} components, got {} values",
+                input.len()
+            )));
+        }
+        ping_pong(
+            self.passes.len(),
+            input,
+            out,
+            scratch,
+            |k, src, dst, mid| match &self.passes[k] {
+                GridPass::Sep(p) => p.run(src, d, mid, dst),
+                GridPass::Gen(p) => p.run(src, d, mid, dst),
+            },
+        );
+        Ok(())
+    }
+}
+
+/// A CPU engine: options plus the thread pool they ask for.
+#[derive(Debug)]
+pub struct Cpu {
+    opts: CpuOptions,
+    pool: Option<rayon::ThreadPool>,
+}
+
+impl Cpu {
+    /// An engine with `opts` (builds a pool when `opts.threads` is set).
+    pub fn new(opts: CpuOptions) -> Result<Self> {
+        let pool = match opts.threads {
+            None => None,
+            Some(0) => return Err(Error::param("threads", 0, "use at least one thread")),
+            Some(n) => Some(
+                rayon::ThreadPoolBuilder::new()
+                    .num_threads(n)
+                    .build()
+                    .map_err(|e| {
+                        Error::param("threads", n, format!("cannot start the thread pool: {e}"))
+                    })?,
+            ),
+        };
+        Ok(Cpu { opts, pool })
+    }
+
+    /// The options.
+    pub fn options(&self) -> &CpuOptions {
+        &self.opts
+    }
+
+    /// Runs `f` on this engine's threads.
+    pub fn install<R: Send>(&self, f: impl FnOnce() -> R + Send) -> R {
+        match &self.pool {
+            Some(p) => p.install(f),
+            None => f(),
+        }
+    }
+
+    /// Refines a curve by `levels` levels in precision `T`.
+    pub fn refine_curve<T: Float>(
+        &self,
+        curve: &Curve,
+        scheme: &Scheme,
+        levels: usize,
+        boundary: Boundary,
+    ) -> Result<CurveOf<T>> {
+        let plan = plan_curve(curve.len(), curve.dim, scheme, levels, boundary)?;
+        let prog = CurveProgram::<T>::new(&plan, &self.opts)?;
+        let input: Vec<T> = curve.data.iter().map(|&x| T::from_f64(x)).collect();
+        let mut out = Vec::new();
+        self.install(|| prog.run(&input, &mut out, &mut Scratch::default()))?;
+        Ok(CurveOf {
+            dim: curve.dim,
+            data: out,
+        })
+    }
+
+    /// Refines a grid by `levels` levels in precision `T`.
+    pub fn refine_grid<T: Float>(
+        &self,
+        grid: &Grid,
+        scheme: &Scheme,
+        levels: usize,
+        boundary: Boundary,
+    ) -> Result<GridOf<T>> {
+        let plan = plan_grid(grid.rows, grid.cols, grid.dim, scheme, levels, boundary)?;
+        let prog = GridProgram::<T>::new(&plan, scheme, &self.opts)?;
+        let input: Vec<T> = grid.data.iter().map(|&x| T::from_f64(x)).collect();
+        let mut out = Vec::new();
+        self.install(|| prog.run(&input, &mut out, &mut Scratch::default()))?;
+        let (rows, cols) = prog.output_shape();
+        Ok(GridOf {
+            rows,
+            cols,
+            dim: grid.dim,
+            data: out,
+        })
+    }
+}
+
+/// Refines a curve in f64 on the fast CPU backend.
+pub fn refine_curve_f64(
+    curve: &Curve,
+    scheme: &Scheme,
+    levels: usize,
+    boundary: Boundary,
+    opts: &CpuOptions,
+) -> Result<Curve> {
+    let o = Cpu::new(opts.clone())?.refine_curve::<f64>(curve, scheme, levels, boundary)?;
+    Ok(Curve {
+        dim: o.dim,
+        data: o.data,
+    })
+}
+
+/// Refines a curve in f32 on the fast CPU backend.
+pub fn refine_curve_f32(
+    curve: &Curve,
+    scheme: &Scheme,
+    levels: usize,
+    boundary: Boundary,
+    opts: &CpuOptions,
+) -> Result<CurveOf<f32>> {
+    Cpu::new(opts.clone())?.refine_curve::<f32>(curve, scheme, levels, boundary)
+}
+
+/// Refines a grid in f64 on the fast CPU backend.
+pub fn refine_grid_f64(
+    grid: &Grid,
+    scheme: &Scheme,
+    levels: usize,
+    boundary: Boundary,
+    opts: &CpuOptions,
+) -> Result<Grid> {
+    let o = Cpu::new(opts.clone())?.refine_grid::<f64>(grid, scheme, levels, boundary)?;
+    Ok(Grid {
+        rows: o.rows,
+        cols: o.cols,
+        dim: o.dim,
+        data: o.data,
+    })
+}
+
+/// Refines a grid in f32 on the fast CPU backend.
+pub fn refine_grid_f32(
+    grid: &Grid,
+    scheme: &Scheme,
+    levels: usize,
+    boundary: Boundary,
+    opts: &CpuOptions,
+) -> Result<GridOf<f32>> {
+    Cpu::new(opts.clone())?.refine_grid::<f32>(grid, scheme, levels, boundary)
+}

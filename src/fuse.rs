@@ -1,0 +1,436 @@
+//! Fused levels as plan data: groups of consecutive levels run as one pass.
+//!
+//! Two steps `G(z) = b(z)F(z^r)` and `H(z) = a(z)G(z^r)` are one step
+//! `H(z) = a(z)b(z^r)F(z^{r²})` of arity `r²` ([`Mask1::compose`]); k levels
+//! (non-stationary included) compose to one mask of arity `r^k`, so the
+//! intermediate levels never touch memory. A [`Pass1`] / [`Pass2`] is such a
+//! group: the composite stencil plus the [`AxisStep`] of the whole group, in
+//! the same index conventions as one level, so every backend runs a pass
+//! exactly as it runs a level.
+//!
+//! ## Which boundaries fuse
+//! - **periodic** composes exactly: wrapping modulo N at every level is
+//!   wrapping modulo N once (circular convolutions compose).
+//! - **trim** composes exactly too. With `C = b(z)a(z^r)` (arity `r²`,
+//!   exponents `lo_b + r·lo_a ..= hi_b + r·hi_a`), the composite trim keeps
+//!   `i ∈ [hi_C − r² + 1, r²N + lo_C − 1]`, and level-by-level trim keeps
+//!   level-1 indices `[hi_a − r + 1, rN + lo_a − 1]`, then those level-2
+//!   indices whose every level-1 source lies in that range: solving the two
+//!   inequalities gives the same interval, and on it every source is fully
+//!   determined, so the values agree too (tests/fuse.rs checks it on every
+//!   scheme). Groups of trim levels therefore fuse like periodic ones.
+//! - **extrapolate** does not fuse: each level adds linear ghosts
+//!   extrapolated from *that level's* end points, which are refined values,
+//!   not a linear function of the coarse ghosts. The outputs near the ends
+//!   differ from any single composite stencil on non-linear data
+//!   (tests/fuse.rs shows the difference), so extrapolate plans keep one pass
+//!   per level.
+//!
+//! ## Cost model (how the group size is picked)
+//! The unit is one multiply-add on one component. A pass that computes
+//! `P` output points from `Q` input points with a `T`-tap window costs
+//! `P·T` taps plus [`MEM_WEIGHT`]` · (P + Q)` for moving its input and output
+//! through memory (all times the components D). A separable pass costs its
+//! row pass plus its column pass and the memory of the intermediate. Grouping
+//! is a shortest path over the level boundaries (dynamic programming), so the
+//! plan is the cheapest split into groups of at most `max_group` levels
+//! whose tables stay small ([`MAX_FUSED_ARITY`], [`MAX_WINDOW_TAPS`],
+//! [`MAX_TABLE`]).
+//!
+//! What the model implies: in 1D a composite of arity `R = r^k` has about
+//! `(L − 1)(R − 1)/(r − 1) + 1` coefficients, i.e. fewer than
+//! `(L − 1)/(r − 1) + 1` taps per output, while level by level costs about
+//! `L/(r − 1)` per output plus the intermediate memory, so 1D and separable
+//! plans fuse as far as the table limits allow. A general (non-separable) 2D
+//! composite costs `~((L − 1)/(r − 1))²` taps per output against
+//! `(L/r)² · r²/(r² − 1)` level by level, so general 2D masks fuse only when
+//! the memory saved outweighs the extra taps (for a 7×7 binary mask they do
+//! not).
+
+use crate::boundary::{AxisStep, Boundary};
+use crate::mask::{Mask1, Mask2, SUM_RULE_TOL};
+use crate::plan::{CurvePlan, GridPlan};
+use crate::scheme::Scheme;
+use std::ops::Range;
+
+/// Cost of moving one value through memory, in multiply-adds (see the module docs).
+pub const MEM_WEIGHT: f64 = 8.0;
+/// Largest composite arity (phases per axis) a fused pass may have.
+pub const MAX_FUSED_ARITY: usize = 4096;
+/// Largest window (taps per phase) along one axis, and of a general 2D pass
+/// (rows × cols of the window).
+pub const MAX_WINDOW_TAPS: usize = 256;
+/// Largest tap table (phases × window) a pass may need, per axis for
+/// separable passes, all phase pairs for general 2D ones.
+pub const MAX_TABLE: usize = 1 << 16;
+
+/// Whether levels under `boundary` may be fused (periodic and trim; see the module docs).
+pub fn fusable(boundary: Boundary) -> bool {
+    !matches!(boundary, Boundary::Extrapolate)
+}
+
+/// The window of a mask along one axis, shared by all phases: output
+/// `R·q + p` reads inputs `q − t_hi ..= q − t_hi + taps − 1`, and the tap for
+/// input `q − t_hi + m` is the coefficient of exponent `p + R·(t_hi − m)`
+/// (zero where the phase has no such exponent).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Window {
+    /// Arity R.
+    pub arity: usize,
+    /// The largest `t` of any phase, `floor(hi/R)`.
+    pub t_hi: i64,
+    /// Window length: `t_hi − ceil((lo − R + 1)/R) + 1`.
+    pub taps: usize,
+}
+
+impl Window {
+    /// The window of a mask with exponents `lo..=hi` and arity `arity`.
+    pub fn new(arity: usize, lo: i64, hi: i64) -> Window {
+        let r = arity as i64;
+        let t_hi = hi.div_euclid(r);
+        let t_lo = -(-(lo - (r - 1))).div_euclid(r);
+        Window {
+            arity,
+            t_hi,
+            taps: (t_hi - t_lo + 1).max(1) as usize,
+        }
+    }
+
+    /// The window of a 1D mask.
+    pub fn of(mask: &Mask1) -> Window {
+        Window::new(mask.arity, mask.lo, mask.hi())
+    }
+
+    /// The tap table, `arity × taps`, row `p` for phase `p` (see the type docs).
+    pub fn table(&self, mask: &Mask1) -> Vec<f64> {
+        let r = self.arity as i64;
+        let mut t = Vec::with_capacity(self.arity * self.taps);
+        for p in 0..r {
+            for m in 0..self.taps as i64 {
+                t.push(mask.coeff(p + r * (self.t_hi - m)));
+            }
+        }
+        t
+    }
+}
+
+/// The tap table of a 2D mask: for each phase pair `(p1, p2)` (row-major,
+/// `p1·R + p2`) the `w1.taps × w2.taps` window taps, row-major, with
+/// the conventions of [`Window`] along each axis.
+pub fn table2(mask: &Mask2, w1: &Window, w2: &Window) -> Vec<f64> {
+    let r = mask.arity as i64;
+    let mut t = Vec::with_capacity(mask.arity * mask.arity * w1.taps * w2.taps);
+    for p1 in 0..r {
+        for p2 in 0..r {
+            for m1 in 0..w1.taps as i64 {
+                for m2 in 0..w2.taps as i64 {
+                    t.push(mask.coeff(p1 + r * (w1.t_hi - m1), p2 + r * (w2.t_hi - m2)));
+                }
+            }
+        }
+    }
+    t
+}
+
+/// The step of a fused group along one axis: from the first level's input
+/// to the last level's output, for a composite with exponents `lo..=hi` of
+/// arity `arity`. Only for [`fusable`] boundaries (no ghosts).
+pub fn fused_step(first: &AxisStep, last: &AxisStep, arity: usize, lo: i64, hi: i64) -> AxisStep {
+    debug_assert!(
+        first.ghost_lo + first.ghost_hi == 0,
+        "extrapolate steps do not fuse"
+    );
+    let r = arity as i64;
+    let n = first.n_in as i64;
+    let (start, n_out) = if first.wrap {
+        (0, arity * first.n_in)
+    } else {
+        let f = hi - r + 1;
+        (f, (r * n + lo - 1 - f + 1).max(0) as usize)
+    };
+    debug_assert_eq!(
+        n_out, last.n_out,
+        "fused trim must keep the level-by-level outputs"
+    );
+    AxisStep {
+        n_in: first.n_in,
+        ghost_lo: 0,
+        ghost_hi: 0,
+        first: start,
+        n_out,
+        wrap: first.wrap,
+    }
+}
+
+/// One pass over a curve: levels `levels` fused into `mask` (arity `r^k`).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Pass1 {
+    /// The plan levels this pass covers.
+    pub levels: Range<usize>,
+    /// The composite mask.
+    pub mask: Mask1,
+    /// The index bookkeeping of the whole group.
+    pub step: AxisStep,
+}
+
+/// The stencil of one grid pass.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Stencil2 {
+    /// `u(z1)·v(z2)`: a pass along the columns (axis 1, `v`) of every input
+    /// row, then one along the rows (axis 0, `u`).
+    Separable {
+        /// The factor along axis 0 (`z1`).
+        rows: Mask1,
+        /// The factor along axis 1 (`z2`).
+        cols: Mask1,
+    },
+    /// A general 2D mask.
+    General(Mask2),
+}
+
+impl Stencil2 {
+    /// The arity of the pass.
+    pub fn arity(&self) -> usize {
+        match self {
+            Stencil2::Separable { rows, .. } => rows.arity,
+            Stencil2::General(m) => m.arity,
+        }
+    }
+
+    /// Exponent ranges `[(lo1, hi1), (lo2, hi2)]`.
+    pub fn extents(&self) -> [(i64, i64); 2] {
+        match self {
+            Stencil2::Separable { rows, cols } => [(rows.lo, rows.hi()), (cols.lo, cols.hi())],
+            Stencil2::General(m) => {
+                let hi = m.hi();
+                [(m.lo[0], hi[0]), (m.lo[1], hi[1])]
+            }
+        }
+    }
+
+    /// The windows along each axis.
+    pub fn windows(&self) -> [Window; 2] {
+        let r = self.arity();
+        let [(a, b), (c, d)] = self.extents();
+        [Window::new(r, a, b), Window::new(r, c, d)]
+    }
+}
+
+/// One pass over a grid: levels `levels` fused into `stencil`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Pass2 {
+    /// The plan levels this pass covers.
+    pub levels: Range<usize>,
+    /// The composite stencil.
+    pub stencil: Stencil2,
+    /// The index bookkeeping of the whole group, `[rows, cols]`.
+    pub steps: [AxisStep; 2],
+}
+
+/// Estimated cost of a curve pass, in multiply-adds per component (module docs).
+pub fn curve_pass_cost(pass: &Pass1) -> f64 {
+    let w = Window::of(&pass.mask);
+    let (p, q) = (pass.step.n_out as f64, pass.step.n_ext() as f64);
+    p * w.taps as f64 + MEM_WEIGHT * (p + q)
+}
+
+/// Estimated cost of a grid pass, in multiply-adds per component (module docs).
+pub fn grid_pass_cost(pass: &Pass2) -> f64 {
+    let [sr, sc] = &pass.steps;
+    let [w1, w2] = pass.stencil.windows();
+    let out = sr.n_out as f64 * sc.n_out as f64;
+    let input = sr.n_ext() as f64 * sc.n_ext() as f64;
+    match pass.stencil {
+        Stencil2::Separable { .. } => {
+            let mid = sr.n_in as f64 * sc.n_out as f64;
+            mid * w2.taps as f64 + out * w1.taps as f64 + MEM_WEIGHT * (input + 2.0 * mid + out)
+        }
+        Stencil2::General(_) => out * (w1.taps * w2.taps) as f64 + MEM_WEIGHT * (input + out),
+    }
+}
+
+fn window_ok(w: &Window) -> bool {
+    w.arity <= MAX_FUSED_ARITY && w.taps <= MAX_WINDOW_TAPS && w.arity * w.taps <= MAX_TABLE
+}
+
+/// Cheapest split of `levels` levels into groups of at most `max_group`
+/// (shortest path over level boundaries). `candidate(i, j)` is the pass for
+/// levels `i..j` and its cost, or `None` if that group is not allowed; groups
+/// of one level are always allowed.
+fn best_split<P: Clone>(
+    levels: usize,
+    max_group: usize,
+    mut candidate: impl FnMut(usize, usize) -> Option<(P, f64)>,
+) -> Vec<P> {
+    let mut best: Vec<Option<(f64, usize, P)>> = vec![None; levels + 1];
+    let mut cost_at = vec![f64::INFINITY; levels + 1];
+    cost_at[0] = 0.0;
+    for i in 0..levels {
+        for j in i + 1..=(i + max_group.max(1)).min(levels) {
+            let Some((pass, c)) = candidate(i, j) else {
+                if j == i + 1 {
+                    unreachable!("single levels are always a valid pass");
+                }
+                break;
+            };
+            if cost_at[i] + c < cost_at[j] {
+                cost_at[j] = cost_at[i] + c;
+                best[j] = Some((cost_at[j], i, pass));
+            }
+        }
+    }
+    let mut out = Vec::new();
+    let mut j = levels;
+    while j > 0 {
+        let (_, i, p) = best[j].take().expect("every level boundary is reachable");
+        out.push(p);
+        j = i;
+    }
+    out.reverse();
+    out
+}
+
+/// The passes of a curve plan: groups of at most `max_group` levels fused
+/// where the boundary allows ([`fusable`]) and the cost model says so;
+/// `max_group = 1` gives one pass per level.
+pub fn fused_curve_passes(plan: &CurvePlan, max_group: usize) -> Vec<Pass1> {
+    let k = plan.masks.len();
+    let max_group = if fusable(plan.boundary) {
+        max_group.max(1)
+    } else {
+        1
+    };
+    best_split(k, max_group, |i, j| {
+        if j == i + 1 {
+            let pass = Pass1 {
+                levels: i..j,
+                mask: plan.masks[i].clone(),
+                step: plan.steps[i],
+            };
+            let c = curve_pass_cost(&pass);
+            return Some((pass, c));
+        }
+        let mask = plan.masks[i + 1..j]
+            .iter()
+            .fold(plan.masks[i].clone(), |acc, m| acc.then(m));
+        if !window_ok(&Window::of(&mask)) {
+            return None;
+        }
+        let step = fused_step(
+            &plan.steps[i],
+            &plan.steps[j - 1],
+            mask.arity,
+            mask.lo,
+            mask.hi(),
+        );
+        let pass = Pass1 {
+            levels: i..j,
+            mask,
+            step,
+        };
+        let c = curve_pass_cost(&pass);
+        Some((pass, c))
+    })
+}
+
+/// One pass per level (no fusion).
+pub fn level_curve_passes(plan: &CurvePlan) -> Vec<Pass1> {
+    fused_curve_passes(plan, 1)
+}
+
+/// The separable factors of each level's mask by rank-1 detection
+/// ([`Mask2::rank1_factors`]).
+pub fn rank1_levels(plan: &GridPlan) -> Vec<Option<(Mask1, Mask1)>> {
+    plan.masks.iter().map(Mask2::rank1_factors).collect()
+}
+
+/// The separable factors the scheme itself knows ([`Scheme::grid_factors`]),
+/// exact for the bivariate and tensor-product schemes.
+pub fn scheme_factors(scheme: &Scheme, levels: usize) -> Vec<Option<(Mask1, Mask1)>> {
+    (0..levels).map(|k| scheme.grid_factors(k)).collect()
+}
+
+/// Whether `u ⊗ v` reproduces `mask` (same box, entries within tolerance).
+fn factors_match(mask: &Mask2, u: &Mask1, v: &Mask1) -> bool {
+    if u.arity != mask.arity || v.arity != mask.arity {
+        return false;
+    }
+    let o = Mask2::outer(u, v);
+    o.lo == mask.lo
+        && o.rows == mask.rows
+        && o.cols == mask.cols
+        && o.coeffs
+            .iter()
+            .zip(&mask.coeffs)
+            .all(|(a, b)| (a - b).abs() <= SUM_RULE_TOL * mask.max_abs().max(1.0))
+}
+
+/// The passes of a grid plan. `factors[k]`, when `Some`, are the separable
+/// factors of level `k` (checked against the level's mask; factors that do
+/// not reproduce it are ignored); groups whose levels all have factors run
+/// separably, the others as general 2D passes. Pass all `None` to force the
+/// general kernel. Groups of at most `max_group` levels are fused as for
+/// curves.
+pub fn fused_grid_passes(
+    plan: &GridPlan,
+    factors: &[Option<(Mask1, Mask1)>],
+    max_group: usize,
+) -> Vec<Pass2> {
+    let k = plan.masks.len();
+    let max_group = if fusable(plan.boundary) {
+        max_group.max(1)
+    } else {
+        1
+    };
+    let fac: Vec<Option<&(Mask1, Mask1)>> = (0..k)
+        .map(|l| {
+            factors
+                .get(l)
+                .and_then(Option::as_ref)
+                .filter(|(u, v)| factors_match(&plan.masks[l], u, v))
+        })
+        .collect();
+    best_split(k, max_group, |i, j| {
+        let stencil = if let Some(fs) = fac[i..j].iter().copied().collect::<Option<Vec<_>>>() {
+            let (u, v) = fs[1..]
+                .iter()
+                .fold(fs[0].clone(), |(a, b), (u, v)| (a.then(u), b.then(v)));
+            Stencil2::Separable { rows: u, cols: v }
+        } else {
+            Stencil2::General(
+                plan.masks[i + 1..j]
+                    .iter()
+                    .fold(plan.masks[i].clone(), |acc, m| acc.then(m)),
+            )
+        };
+        let [w1, w2] = stencil.windows();
+        let steps = if j == i + 1 {
+            plan.steps[i]
+        } else {
+            let ok = match stencil {
+                Stencil2::Separable { .. } => window_ok(&w1) && window_ok(&w2),
+                Stencil2::General(_) => {
+                    w1.arity <= MAX_FUSED_ARITY
+                        && w1.taps * w2.taps <= MAX_WINDOW_TAPS
+                        && w1.arity * w1.arity * w1.taps * w2.taps <= MAX_TABLE
+                }
+            };
+            if !ok {
+                return None;
+            }
+            let [(lo1, hi1), (lo2, hi2)] = stencil.extents();
+            let r = stencil.arity();
+            [
+                fused_step(&plan.steps[i][0], &plan.steps[j - 1][0], r, lo1, hi1),
+                fused_step(&plan.steps[i][1], &plan.steps[j - 1][1], r, lo2, hi2),
+            ]
+        };
+        let pass = Pass2 {
+            levels: i..j,
+            stencil,
+            steps,
+        };
+        let c = grid_pass_cost(&pass);
+        Some((pass, c))
+    })
+}
