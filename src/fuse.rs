@@ -262,7 +262,7 @@ fn best_split<P: Clone>(
     max_group: usize,
     mut candidate: impl FnMut(usize, usize) -> Option<(P, f64)>,
 ) -> Vec<P> {
-    let mut best: Vec<Option<(f64, usize, P)>> = vec![None; levels + 1];
+    let mut best: Vec<Option<(usize, P)>> = vec![None; levels + 1];
     let mut cost_at = vec![f64::INFINITY; levels + 1];
     cost_at[0] = 0.0;
     for i in 0..levels {
@@ -275,14 +275,14 @@ fn best_split<P: Clone>(
             };
             if cost_at[i] + c < cost_at[j] {
                 cost_at[j] = cost_at[i] + c;
-                best[j] = Some((cost_at[j], i, pass));
+                best[j] = Some((i, pass));
             }
         }
     }
     let mut out = Vec::new();
     let mut j = levels;
     while j > 0 {
-        let (_, i, p) = best[j].take().expect("every level boundary is reachable");
+        let (i, p) = best[j].take().expect("every level boundary is reachable");
         out.push(p);
         j = i;
     }
@@ -290,46 +290,54 @@ fn best_split<P: Clone>(
     out
 }
 
+/// The pass for levels `levels` of a curve plan as one composite stencil, or
+/// `None` when they may not be fused (extrapolate, an empty range, or a
+/// composite over the table limits). A single level is always its own pass.
+pub fn curve_group(plan: &CurvePlan, levels: Range<usize>) -> Option<Pass1> {
+    let (i, j) = (levels.start, levels.end);
+    if i >= j || j > plan.masks.len() {
+        return None;
+    }
+    if j == i + 1 {
+        return Some(Pass1 {
+            levels,
+            mask: plan.masks[i].clone(),
+            step: plan.steps[i],
+        });
+    }
+    if !fusable(plan.boundary) {
+        return None;
+    }
+    let mask = plan.masks[i + 1..j]
+        .iter()
+        .fold(plan.masks[i].clone(), |acc, m| acc.then(m));
+    if !window_ok(&Window::of(&mask)) {
+        return None;
+    }
+    let step = fused_step(
+        &plan.steps[i],
+        &plan.steps[j - 1],
+        mask.arity,
+        mask.lo,
+        mask.hi(),
+    );
+    Some(Pass1 { levels, mask, step })
+}
+
 /// The passes of a curve plan: groups of at most `max_group` levels fused
 /// where the boundary allows ([`fusable`]) and the cost model says so;
 /// `max_group = 1` gives one pass per level.
 pub fn fused_curve_passes(plan: &CurvePlan, max_group: usize) -> Vec<Pass1> {
-    let k = plan.masks.len();
     let max_group = if fusable(plan.boundary) {
         max_group.max(1)
     } else {
         1
     };
-    best_split(k, max_group, |i, j| {
-        if j == i + 1 {
-            let pass = Pass1 {
-                levels: i..j,
-                mask: plan.masks[i].clone(),
-                step: plan.steps[i],
-            };
-            let c = curve_pass_cost(&pass);
-            return Some((pass, c));
-        }
-        let mask = plan.masks[i + 1..j]
-            .iter()
-            .fold(plan.masks[i].clone(), |acc, m| acc.then(m));
-        if !window_ok(&Window::of(&mask)) {
-            return None;
-        }
-        let step = fused_step(
-            &plan.steps[i],
-            &plan.steps[j - 1],
-            mask.arity,
-            mask.lo,
-            mask.hi(),
-        );
-        let pass = Pass1 {
-            levels: i..j,
-            mask,
-            step,
-        };
-        let c = curve_pass_cost(&pass);
-        Some((pass, c))
+    best_split(plan.masks.len(), max_group, |i, j| {
+        curve_group(plan, i..j).map(|p| {
+            let c = curve_pass_cost(&p);
+            (p, c)
+        })
     })
 }
 
@@ -365,6 +373,71 @@ fn factors_match(mask: &Mask2, u: &Mask1, v: &Mask1) -> bool {
             .all(|(a, b)| (a - b).abs() <= SUM_RULE_TOL * mask.max_abs().max(1.0))
 }
 
+/// The pass for levels `levels` of a grid plan as one composite stencil
+/// (separable when every level has factors in `factors`, which must
+/// reproduce the level masks; general otherwise), or `None` when they may
+/// not be fused (see [`curve_group`]).
+pub fn grid_group(
+    plan: &GridPlan,
+    factors: &[Option<(Mask1, Mask1)>],
+    levels: Range<usize>,
+) -> Option<Pass2> {
+    let (i, j) = (levels.start, levels.end);
+    if i >= j || j > plan.masks.len() || (j > i + 1 && !fusable(plan.boundary)) {
+        return None;
+    }
+    let fac: Option<Vec<&(Mask1, Mask1)>> = (i..j)
+        .map(|l| {
+            factors
+                .get(l)
+                .and_then(Option::as_ref)
+                .filter(|(u, v)| factors_match(&plan.masks[l], u, v))
+        })
+        .collect();
+    let stencil = if let Some(fs) = fac {
+        let (u, v) = fs[1..]
+            .iter()
+            .fold(fs[0].clone(), |(a, b), (u, v)| (a.then(u), b.then(v)));
+        Stencil2::Separable { rows: u, cols: v }
+    } else {
+        Stencil2::General(
+            plan.masks[i + 1..j]
+                .iter()
+                .fold(plan.masks[i].clone(), |acc, m| acc.then(m)),
+        )
+    };
+    if j == i + 1 {
+        return Some(Pass2 {
+            levels,
+            stencil,
+            steps: plan.steps[i],
+        });
+    }
+    let [w1, w2] = stencil.windows();
+    let ok = match stencil {
+        Stencil2::Separable { .. } => window_ok(&w1) && window_ok(&w2),
+        Stencil2::General(_) => {
+            w1.arity <= MAX_FUSED_ARITY
+                && w1.taps * w2.taps <= MAX_WINDOW_TAPS
+                && w1.arity * w1.arity * w1.taps * w2.taps <= MAX_TABLE
+        }
+    };
+    if !ok {
+        return None;
+    }
+    let [(lo1, hi1), (lo2, hi2)] = stencil.extents();
+    let r = stencil.arity();
+    let steps = [
+        fused_step(&plan.steps[i][0], &plan.steps[j - 1][0], r, lo1, hi1),
+        fused_step(&plan.steps[i][1], &plan.steps[j - 1][1], r, lo2, hi2),
+    ];
+    Some(Pass2 {
+        levels,
+        stencil,
+        steps,
+    })
+}
+
 /// The passes of a grid plan. `factors[k]`, when `Some`, are the separable
 /// factors of level `k` (checked against the level's mask; factors that do
 /// not reproduce it are ignored); groups whose levels all have factors run
@@ -376,61 +449,15 @@ pub fn fused_grid_passes(
     factors: &[Option<(Mask1, Mask1)>],
     max_group: usize,
 ) -> Vec<Pass2> {
-    let k = plan.masks.len();
     let max_group = if fusable(plan.boundary) {
         max_group.max(1)
     } else {
         1
     };
-    let fac: Vec<Option<&(Mask1, Mask1)>> = (0..k)
-        .map(|l| {
-            factors
-                .get(l)
-                .and_then(Option::as_ref)
-                .filter(|(u, v)| factors_match(&plan.masks[l], u, v))
+    best_split(plan.masks.len(), max_group, |i, j| {
+        grid_group(plan, factors, i..j).map(|p| {
+            let c = grid_pass_cost(&p);
+            (p, c)
         })
-        .collect();
-    best_split(k, max_group, |i, j| {
-        let stencil = if let Some(fs) = fac[i..j].iter().copied().collect::<Option<Vec<_>>>() {
-            let (u, v) = fs[1..]
-                .iter()
-                .fold(fs[0].clone(), |(a, b), (u, v)| (a.then(u), b.then(v)));
-            Stencil2::Separable { rows: u, cols: v }
-        } else {
-            Stencil2::General(
-                plan.masks[i + 1..j]
-                    .iter()
-                    .fold(plan.masks[i].clone(), |acc, m| acc.then(m)),
-            )
-        };
-        let [w1, w2] = stencil.windows();
-        let steps = if j == i + 1 {
-            plan.steps[i]
-        } else {
-            let ok = match stencil {
-                Stencil2::Separable { .. } => window_ok(&w1) && window_ok(&w2),
-                Stencil2::General(_) => {
-                    w1.arity <= MAX_FUSED_ARITY
-                        && w1.taps * w2.taps <= MAX_WINDOW_TAPS
-                        && w1.arity * w1.arity * w1.taps * w2.taps <= MAX_TABLE
-                }
-            };
-            if !ok {
-                return None;
-            }
-            let [(lo1, hi1), (lo2, hi2)] = stencil.extents();
-            let r = stencil.arity();
-            [
-                fused_step(&plan.steps[i][0], &plan.steps[j - 1][0], r, lo1, hi1),
-                fused_step(&plan.steps[i][1], &plan.steps[j - 1][1], r, lo2, hi2),
-            ]
-        };
-        let pass = Pass2 {
-            levels: i..j,
-            stencil,
-            steps,
-        };
-        let c = grid_pass_cost(&pass);
-        Some((pass, c))
     })
 }

@@ -23,7 +23,7 @@ pub use float::Float;
 use crate::boundary::Boundary;
 use crate::data::{Curve, Grid, MAX_DIM};
 use crate::error::{Error, Result};
-use crate::fuse::{fused_curve_passes, fused_grid_passes, scheme_factors, Stencil2};
+use crate::fuse::{fused_curve_passes, fused_grid_passes, scheme_factors, Pass1, Pass2, Stencil2};
 use crate::plan::{plan_curve, plan_grid, CurvePlan, GridPlan};
 use crate::scheme::Scheme;
 use grid::{GenPass, SepPass};
@@ -145,16 +145,29 @@ pub struct CurveProgram<T> {
 impl<T: Float> CurveProgram<T> {
     /// Prepares `plan` (passes chosen by `opts`).
     pub fn new(plan: &CurvePlan, opts: &CpuOptions) -> Result<Self> {
-        check_dim(plan.dim)?;
-        let n_in = plan.steps.first().map_or(0, |s| s.n_in);
-        let passes = fused_curve_passes(plan, opts.group())
-            .iter()
-            .map(|p| LineTable::new(&p.mask, &p.step))
-            .collect();
+        Self::from_passes(plan.dim, &fused_curve_passes(plan, opts.group()))
+    }
+
+    /// Prepares explicit passes (e.g. from [`crate::fuse::curve_group`]) of
+    /// `dim`-component points; each pass must take the previous one's output.
+    pub fn from_passes(dim: usize, passes: &[Pass1]) -> Result<Self> {
+        check_dim(dim)?;
+        if let Some(w) = passes
+            .windows(2)
+            .find(|w| w[0].step.n_out != w[1].step.n_in)
+        {
+            return Err(Error::Shape(format!(
+                "pass for levels {:?} makes {} points but the next pass expects {}",
+                w[0].levels, w[0].step.n_out, w[1].step.n_in
+            )));
+        }
         Ok(CurveProgram {
-            dim: plan.dim,
-            n_in,
-            passes,
+            dim,
+            n_in: passes.first().map_or(0, |p| p.step.n_in),
+            passes: passes
+                .iter()
+                .map(|p| LineTable::new(&p.mask, &p.step))
+                .collect(),
         })
     }
 
@@ -218,35 +231,57 @@ impl<T: Float> GridProgram<T> {
     /// Prepares `plan`; `scheme` supplies the separable factors (used when
     /// `opts.separable`, checked against the plan's masks).
     pub fn new(plan: &GridPlan, scheme: &Scheme, opts: &CpuOptions) -> Result<Self> {
-        check_dim(plan.dim)?;
         let k = plan.masks.len();
         let factors = if opts.separable {
             scheme_factors(scheme, k)
         } else {
             vec![None; k]
         };
-        let passes = fused_grid_passes(plan, &factors, opts.group())
-            .into_iter()
-            .map(|p| match &p.stencil {
-                Stencil2::Separable { rows, cols } => {
-                    GridPass::Sep(SepPass::new(rows, cols, &p.steps))
+        let passes = fused_grid_passes(plan, &factors, opts.group());
+        let mut prog = Self::from_passes(plan.dim, &passes)?;
+        if passes.is_empty() {
+            let s = plan
+                .steps
+                .first()
+                .map_or((0, 0), |s| (s[0].n_in, s[1].n_in));
+            (prog.shape_in, prog.shape_out) = (s, s);
+        }
+        Ok(prog)
+    }
+
+    /// Prepares explicit passes (e.g. from [`crate::fuse::grid_group`]) of
+    /// `dim`-component points; each pass must take the previous one's output.
+    pub fn from_passes(dim: usize, passes: &[Pass2]) -> Result<Self> {
+        check_dim(dim)?;
+        for w in passes.windows(2) {
+            for a in 0..2 {
+                if w[0].steps[a].n_out != w[1].steps[a].n_in {
+                    return Err(Error::Shape(format!(
+                        "pass for levels {:?} makes {} points along axis {a} but the next pass expects {}",
+                        w[0].levels, w[0].steps[a].n_out, w[1].steps[a].n_in
+                    )));
                 }
-                Stencil2::General(m) => GridPass::Gen(GenPass::new(m, &p.steps)),
-            })
-            .collect();
-        let shape_in = plan
-            .steps
+            }
+        }
+        let shape_in = passes
             .first()
-            .map_or((0, 0), |s| (s[0].n_in, s[1].n_in));
-        let shape_out = plan
-            .steps
+            .map_or((0, 0), |p| (p.steps[0].n_in, p.steps[1].n_in));
+        let shape_out = passes
             .last()
-            .map_or(shape_in, |s| (s[0].n_out, s[1].n_out));
+            .map_or(shape_in, |p| (p.steps[0].n_out, p.steps[1].n_out));
         Ok(GridProgram {
-            dim: plan.dim,
+            dim,
             shape_in,
             shape_out,
-            passes,
+            passes: passes
+                .iter()
+                .map(|p| match &p.stencil {
+                    Stencil2::Separable { rows, cols } => {
+                        GridPass::Sep(SepPass::new(rows, cols, &p.steps))
+                    }
+                    Stencil2::General(m) => GridPass::Gen(GenPass::new(m, &p.steps)),
+                })
+                .collect(),
         })
     }
 
