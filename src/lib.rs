@@ -30,6 +30,7 @@
 
 #![warn(missing_docs)]
 
+pub mod bench;
 pub mod boundary;
 pub mod cpu;
 pub mod custom;

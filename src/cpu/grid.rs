@@ -9,71 +9,16 @@
 
 use super::float::Float;
 use super::line::{fill, LineTable, Pad, Src};
-use super::simd::{self, GeneralRow};
+use super::poly::Poly;
+use super::simd;
 use crate::boundary::AxisStep;
 use crate::fuse::{table2, Window};
 use crate::mask::{Mask1, Mask2};
 use rayon::prelude::*;
 
-/// Output values per block of the row pass (a multiple of every vector width).
-const BLOCK: usize = 32;
-
-/// `out[x] = Σ_m w[m]·rows[m][x]` (all rows at least `out.len()` long).
-#[inline(always)]
-pub(crate) fn rows_body<T: Float>(out: &mut [T], rows: &[&[T]], w: &[T]) {
-    let full = out.len() / BLOCK * BLOCK;
-    let (head, tail) = out.split_at_mut(full);
-    for (bi, ob) in head.chunks_exact_mut(BLOCK).enumerate() {
-        let x0 = bi * BLOCK;
-        let mut acc = [T::ZERO; BLOCK];
-        for (row, &wm) in rows.iter().zip(w) {
-            let s: &[T; BLOCK] = row[x0..x0 + BLOCK].try_into().expect("block");
-            for b in 0..BLOCK {
-                acc[b] = acc[b] + wm * s[b];
-            }
-        }
-        ob.copy_from_slice(&acc);
-    }
-    for (k, o) in tail.iter_mut().enumerate() {
-        let x = full + k;
-        let mut a = T::ZERO;
-        for (row, &wm) in rows.iter().zip(w) {
-            a = a + wm * row[x];
-        }
-        *o = a;
-    }
-}
-
-/// One output row of a general 2D pass (see [`GeneralRow`]).
-#[inline(always)]
-pub(crate) fn general_body<T: Float, const D: usize>(a: &GeneralRow<'_, T>, out: &mut [T]) {
-    let n = out.len() / D;
-    let (r, t1, t2) = (a.r, a.t1, a.t2);
-    let mut o = 0;
-    let mut i = a.i0;
-    while o < n {
-        let q = i.div_euclid(r as i64);
-        let p0 = (i - q * r as i64) as usize;
-        let cnt = (r - p0).min(n - o);
-        let s = (q - a.base2) as usize * D;
-        let ob = &mut out[o * D..(o + cnt) * D];
-        let wt = &a.w[p0 * t1 * t2..(p0 + cnt) * t1 * t2];
-        for (oc, wp) in ob.chunks_exact_mut(D).zip(wt.chunks_exact(t1 * t2)) {
-            let mut acc = [T::ZERO; D];
-            for (m1, wrow) in wp.chunks_exact(t2).enumerate() {
-                let x = &a.pad[m1 * a.stride + s..m1 * a.stride + s + t2 * D];
-                for (&wm, xm) in wrow.iter().zip(x.chunks_exact(D)) {
-                    for c in 0..D {
-                        acc[c] = acc[c] + wm * xm[c];
-                    }
-                }
-            }
-            oc.copy_from_slice(&acc);
-        }
-        o += cnt;
-        i += cnt as i64;
-    }
-}
+/// Outputs larger than this many bytes are written with non-temporal
+/// stores (they would not stay in the last-level cache anyway).
+const STREAM_BYTES: usize = 8 << 20;
 
 /// A prepared separable pass.
 #[derive(Debug, Clone)]
@@ -121,7 +66,7 @@ impl<T: Float> SepPass<T> {
         let mid: &[T] = mid;
 
         // Ghost rows of the intermediate, then one row reference per padded index.
-        let srcs: Vec<Src> = self.rows.pad.sources().collect();
+        let srcs = &self.rows.pad.srcs;
         let extra: Vec<Vec<T>> = srcs
             .iter()
             .filter(|s| !matches!(s, Src::Real(_)))
@@ -146,6 +91,7 @@ impl<T: Float> SepPass<T> {
         let r = self.rows.win.arity as i64;
         let base = self.rows.win.t_hi + self.rows.pad.j_min;
         out.resize(sr.n_out * w_mid, T::ZERO);
+        let stream = std::mem::size_of_val(out.as_slice()) > STREAM_BYTES;
         out.par_chunks_mut(w_mid).enumerate().for_each_init(
             || (Vec::new(), Vec::new()),
             |(rs, ws), (k1, o)| {
@@ -159,7 +105,7 @@ impl<T: Float> SepPass<T> {
                     rs.push(refs[start + m]);
                     ws.push(w);
                 }
-                simd::rows(o, rs, ws);
+                simd::rows(o, rs, ws, stream);
             },
         );
     }
@@ -214,27 +160,32 @@ impl<T: Float> GenPass<T> {
         let base2 = w2.t_hi + p2.j_min;
         let w_out = s2.n_out * dim;
         out.resize(s1.n_out * w_out, T::ZERO);
-        out.par_chunks_mut(w_out).enumerate().for_each(|(k1, o)| {
-            let i = s1.first + k1 as i64;
-            let q = i.div_euclid(r as i64);
-            let p = (i - q * r as i64) as usize;
-            let start = (q - base1) as usize * stride;
-            let a = GeneralRow {
-                pad: &pad[start..],
-                stride,
-                w: &self.table[p * phase_len..(p + 1) * phase_len],
-                r,
-                t1: w1.taps,
-                t2: w2.taps,
-                base2,
-                i0: s2.first,
-            };
-            match dim {
-                1 => simd::general::<T, 1>(&a, o),
-                2 => simd::general::<T, 2>(&a, o),
-                3 => simd::general::<T, 3>(&a, o),
-                _ => simd::general::<T, 4>(&a, o),
-            }
-        });
+        out.par_chunks_mut(w_out).enumerate().for_each_init(
+            Vec::new,
+            |rows: &mut Vec<&[T]>, (k1, o)| {
+                let i = s1.first + k1 as i64;
+                let q = i.div_euclid(r as i64);
+                let p = (i - q * r as i64) as usize;
+                let start = (q - base1) as usize;
+                rows.clear();
+                rows.extend(
+                    (0..w1.taps).map(|m| &pad[(start + m) * stride..(start + m + 1) * stride]),
+                );
+                let a = Poly {
+                    rows,
+                    w: &self.table[p * phase_len..(p + 1) * phase_len],
+                    r,
+                    t2: w2.taps,
+                    base: base2,
+                    i0: s2.first,
+                };
+                match dim {
+                    1 => simd::poly::<T, 1>(&a, o),
+                    2 => simd::poly::<T, 2>(&a, o),
+                    3 => simd::poly::<T, 3>(&a, o),
+                    _ => simd::poly::<T, 4>(&a, o),
+                }
+            },
+        );
     }
 }

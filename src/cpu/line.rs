@@ -7,6 +7,7 @@
 //! (the [`Window`] convention), and all `R` phases of one `q` share the window.
 
 use super::float::Float;
+use super::poly::Poly;
 use super::simd;
 use crate::boundary::AxisStep;
 use crate::fuse::Window;
@@ -76,6 +77,8 @@ pub(crate) struct Pad {
     pub j_min: i64,
     /// Padded points (`j_min ..= j_max`).
     pub j_len: usize,
+    /// The source of each padded point.
+    pub srcs: Vec<Src>,
 }
 
 impl Pad {
@@ -86,22 +89,19 @@ impl Pad {
         let q_max = (step.first + step.n_out as i64 - 1).div_euclid(r);
         let j_min = q_min - win.t_hi;
         let j_max = q_max - win.t_hi + win.taps as i64 - 1;
+        let srcs = (j_min..=j_max).map(|j| source(step, j)).collect();
         Pad {
             step: *step,
             j_min,
             j_len: (j_max - j_min + 1) as usize,
+            srcs,
         }
-    }
-
-    /// The sources of the padded points, in order.
-    pub fn sources(&self) -> impl Iterator<Item = Src> + '_ {
-        (0..self.j_len as i64).map(move |x| source(&self.step, self.j_min + x))
     }
 
     /// Pads one line of `n_in` points of `w` values each into `pad`.
     pub fn pad<T: Float>(&self, line: &[T], w: usize, pad: &mut Vec<T>) {
         pad.resize(self.j_len * w, T::ZERO);
-        for (s, o) in self.sources().zip(pad.chunks_exact_mut(w)) {
+        for (&s, o) in self.srcs.iter().zip(pad.chunks_exact_mut(w)) {
             fill(s, line, w, o);
         }
     }
@@ -138,49 +138,20 @@ impl<T: Float> LineTable<T> {
     pub fn run(&self, pad: &[T], dim: usize, k0: usize, out: &mut [T]) {
         let i0 = self.pad.step.first + k0 as i64;
         let base = self.win.t_hi + self.pad.j_min;
-        let (r, taps) = (self.win.arity, self.win.taps);
+        let rows = [pad];
+        let a = Poly {
+            rows: &rows,
+            w: &self.w,
+            r: self.win.arity,
+            t2: self.win.taps,
+            base,
+            i0,
+        };
         match dim {
-            1 => simd::line::<T, 1>(pad, &self.w, r, taps, base, i0, out),
-            2 => simd::line::<T, 2>(pad, &self.w, r, taps, base, i0, out),
-            3 => simd::line::<T, 3>(pad, &self.w, r, taps, base, i0, out),
-            _ => simd::line::<T, 4>(pad, &self.w, r, taps, base, i0, out),
+            1 => simd::poly::<T, 1>(&a, out),
+            2 => simd::poly::<T, 2>(&a, out),
+            3 => simd::poly::<T, 3>(&a, out),
+            _ => simd::poly::<T, 4>(&a, out),
         }
-    }
-}
-
-/// The body of [`LineTable::run`] for `D` components (inlined into each
-/// instruction-set variant by [`simd`]).
-#[inline(always)]
-pub(crate) fn line_body<T: Float, const D: usize>(
-    pad: &[T],
-    w: &[T],
-    r: usize,
-    taps: usize,
-    base: i64,
-    i0: i64,
-    out: &mut [T],
-) {
-    let n = out.len() / D;
-    let mut o = 0;
-    let mut i = i0;
-    while o < n {
-        let q = i.div_euclid(r as i64);
-        let p0 = (i - q * r as i64) as usize;
-        let cnt = (r - p0).min(n - o);
-        let s = (q - base) as usize * D;
-        let x = &pad[s..s + taps * D];
-        let ob = &mut out[o * D..(o + cnt) * D];
-        let wt = &w[p0 * taps..(p0 + cnt) * taps];
-        for (oc, wp) in ob.chunks_exact_mut(D).zip(wt.chunks_exact(taps)) {
-            let mut acc = [T::ZERO; D];
-            for (&wm, xm) in wp.iter().zip(x.chunks_exact(D)) {
-                for c in 0..D {
-                    acc[c] = acc[c] + wm * xm[c];
-                }
-            }
-            oc.copy_from_slice(&acc);
-        }
-        o += cnt;
-        i += cnt as i64;
     }
 }

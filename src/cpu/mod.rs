@@ -16,6 +16,7 @@
 mod float;
 mod grid;
 mod line;
+mod poly;
 mod simd;
 
 pub use float::Float;

@@ -1,13 +1,15 @@
 //! Instruction-set dispatch of the hot loops.
 //!
-//! The kernel bodies are plain Rust written so the compiler vectorises them;
-//! each is compiled twice, for the baseline target and with AVX2 enabled (the
-//! default x86-64 target only has SSE2), and the AVX2 copy is used when the
-//! CPU has it. No fused multiply-add is used, so both copies round alike.
+//! The loop bodies ([`super::poly`]) are plain Rust written so the compiler
+//! vectorises them; each is compiled twice, for the baseline target and with
+//! AVX2 enabled (the default x86-64 target only has SSE2), and the AVX2 copy
+//! is used when the CPU has it. No fused multiply-add is used, so both copies
+//! round alike. Outputs larger than the caches are written with
+//! non-temporal stores ([`rows`] with `stream`): a plain store first reads
+//! the line it overwrites, which halves the write bandwidth.
 
 use super::float::Float;
-use super::grid::{general_body, rows_body};
-use super::line::line_body;
+use super::poly::{poly_body, rows_body, Plain, Poly};
 
 #[cfg(target_arch = "x86_64")]
 fn has_avx2() -> bool {
@@ -18,84 +20,74 @@ fn has_avx2() -> bool {
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
-fn line_avx2<T: Float, const D: usize>(
-    pad: &[T],
-    w: &[T],
-    r: usize,
-    taps: usize,
-    base: i64,
-    i0: i64,
-    out: &mut [T],
-) {
-    line_body::<T, D>(pad, w, r, taps, base, i0, out)
+fn poly_avx2<T: Float, const D: usize>(a: &Poly<'_, T>, out: &mut [T]) {
+    poly_body::<T, D>(a, out)
 }
 
-/// [`line_body`], on the best instruction set available.
-pub(crate) fn line<T: Float, const D: usize>(
-    pad: &[T],
-    w: &[T],
-    r: usize,
-    taps: usize,
-    base: i64,
-    i0: i64,
-    out: &mut [T],
-) {
+/// [`poly_body`], on the best instruction set available.
+pub(crate) fn poly<T: Float, const D: usize>(a: &Poly<'_, T>, out: &mut [T]) {
     #[cfg(target_arch = "x86_64")]
     if has_avx2() {
         // SAFETY: the CPU supports AVX2 (checked at run time).
-        return unsafe { line_avx2::<T, D>(pad, w, r, taps, base, i0, out) };
+        return unsafe { poly_avx2::<T, D>(a, out) };
     }
-    line_body::<T, D>(pad, w, r, taps, base, i0, out)
+    poly_body::<T, D>(a, out)
+}
+
+#[cfg(target_arch = "x86_64")]
+mod stream {
+    use super::super::poly::{rows_body, BlockStore, BLOCK};
+    use super::Float;
+    use std::arch::x86_64::{__m256i, _mm256_loadu_si256, _mm256_stream_si256, _mm_sfence};
+
+    /// Non-temporal 32-byte stores. Only used inside [`rows_stream_avx2`].
+    pub(super) struct Stream;
+
+    impl<T: Float> BlockStore<T> for Stream {
+        const ALIGN: usize = 32;
+        #[inline(always)]
+        fn store(dst: &mut [T], src: &[T; BLOCK]) {
+            let n = std::mem::size_of_val(src) / 32;
+            assert!(dst.len() == BLOCK && dst.as_ptr() as usize % 32 == 0);
+            let d = dst.as_mut_ptr() as *mut __m256i;
+            let s = src.as_ptr() as *const __m256i;
+            for k in 0..n {
+                // SAFETY: `dst` and `src` hold BLOCK values (a multiple of 32
+                // bytes), `dst` is 32-byte aligned (asserted), and this is only
+                // inlined into `rows_stream_avx2`, which runs on AVX2 CPUs.
+                unsafe { _mm256_stream_si256(d.add(k), _mm256_loadu_si256(s.add(k))) };
+            }
+        }
+    }
+
+    #[target_feature(enable = "avx2")]
+    pub(super) fn rows_stream_avx2<T: Float>(out: &mut [T], rows: &[&[T]], w: &[T]) {
+        rows_body::<T, Stream>(out, rows, w);
+        // Non-temporal stores are weakly ordered: fence before other threads read.
+        _mm_sfence();
+    }
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
 fn rows_avx2<T: Float>(out: &mut [T], rows: &[&[T]], w: &[T]) {
-    rows_body(out, rows, w)
+    rows_body::<T, Plain>(out, rows, w)
 }
 
-/// [`rows_body`], on the best instruction set available.
-pub(crate) fn rows<T: Float>(out: &mut [T], rows: &[&[T]], w: &[T]) {
+/// [`rows_body`], on the best instruction set available; `stream` asks for
+/// non-temporal stores (used when the CPU has AVX2).
+pub(crate) fn rows<T: Float>(out: &mut [T], rows: &[&[T]], w: &[T], stream: bool) {
     #[cfg(target_arch = "x86_64")]
     if has_avx2() {
         // SAFETY: the CPU supports AVX2 (checked at run time).
-        return unsafe { rows_avx2(out, rows, w) };
+        return unsafe {
+            if stream {
+                stream::rows_stream_avx2(out, rows, w)
+            } else {
+                rows_avx2(out, rows, w)
+            }
+        };
     }
-    rows_body(out, rows, w)
-}
-
-/// The arguments of one output row of a general 2D pass.
-pub(crate) struct GeneralRow<'a, T> {
-    /// Padded input from the row the window starts on.
-    pub pad: &'a [T],
-    /// Values per padded row.
-    pub stride: usize,
-    /// Taps of this row's phase: `[p2][m1][m2]`.
-    pub w: &'a [T],
-    /// Arity.
-    pub r: usize,
-    /// Window rows.
-    pub t1: usize,
-    /// Window columns.
-    pub t2: usize,
-    /// `t_hi + j_min` along the columns.
-    pub base2: i64,
-    /// Fine column index of the first output.
-    pub i0: i64,
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-fn general_avx2<T: Float, const D: usize>(a: &GeneralRow<'_, T>, out: &mut [T]) {
-    general_body::<T, D>(a, out)
-}
-
-/// [`general_body`], on the best instruction set available.
-pub(crate) fn general<T: Float, const D: usize>(a: &GeneralRow<'_, T>, out: &mut [T]) {
-    #[cfg(target_arch = "x86_64")]
-    if has_avx2() {
-        // SAFETY: the CPU supports AVX2 (checked at run time).
-        return unsafe { general_avx2::<T, D>(a, out) };
-    }
-    general_body::<T, D>(a, out)
+    let _ = stream;
+    rows_body::<T, Plain>(out, rows, w)
 }

@@ -1,0 +1,194 @@
+//! `subdiv bench`: the command-line face of the benchmark runner.
+
+use super::{
+    all_workloads, run_workload, workload, BenchBackend, BenchResult, CpuBench, RunnerOptions,
+};
+use crate::cpu::CpuOptions;
+use crate::error::{Error, Result};
+use std::path::PathBuf;
+
+/// Which backends to time.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum BackendChoice {
+    /// The fast CPU backend in f32.
+    Cpu,
+    /// The fast CPU backend in f64.
+    CpuF64,
+    /// The GPU backend (f32).
+    Gpu,
+    /// CPU (f32) and GPU.
+    All,
+}
+
+/// Arguments of `subdiv bench`.
+#[derive(Debug, Clone, clap::Args)]
+pub struct BenchArgs {
+    /// Workloads to run (W1 … W7, comma-separated or repeated); all when absent.
+    #[arg(long, value_delimiter = ',')]
+    pub workload: Vec<String>,
+    /// Backends to time.
+    #[arg(long, value_enum, default_value = "all")]
+    pub backend: BackendChoice,
+    /// The smoke-test variants (a quarter of the input points).
+    #[arg(long)]
+    pub quick: bool,
+    /// Also write the results as a JSON list to FILE.
+    #[arg(long, value_name = "FILE")]
+    pub json: Option<PathBuf>,
+    /// Timed runs per workload and backend (the median is reported).
+    #[arg(long, default_value_t = 5)]
+    pub runs: usize,
+    /// Output points checked against the f64 reference per run.
+    #[arg(long, default_value_t = 512)]
+    pub samples: usize,
+    /// CPU worker threads (default: one per core).
+    #[arg(long)]
+    pub threads: Option<usize>,
+    /// Run every level as its own pass (no fused groups).
+    #[arg(long)]
+    pub no_fuse: bool,
+    /// Use the general 2D kernel even for rank-1 masks.
+    #[arg(long)]
+    pub no_separable: bool,
+}
+
+impl BenchArgs {
+    /// The CPU options these arguments ask for.
+    pub fn cpu_options(&self) -> CpuOptions {
+        CpuOptions {
+            fuse: !self.no_fuse,
+            separable: !self.no_separable,
+            threads: self.threads,
+            ..CpuOptions::default()
+        }
+    }
+}
+
+/// Runs `subdiv bench` with the CPU backends only (see [`run_with`]).
+pub fn run(args: &BenchArgs) -> Result<()> {
+    run_with(args, Vec::new())
+}
+
+/// Runs `subdiv bench`; `gpu` holds the GPU backends the binary can offer
+/// (empty when it has none), used for `--backend gpu|all`. Prints a table,
+/// writes `--json`, and fails when any output check failed or any backend
+/// could not run a workload.
+pub fn run_with(args: &BenchArgs, gpu: Vec<Box<dyn BenchBackend>>) -> Result<()> {
+    let opts = args.cpu_options();
+    let mut backends: Vec<Box<dyn BenchBackend>> = Vec::new();
+    match args.backend {
+        BackendChoice::Cpu | BackendChoice::All => {
+            backends.push(Box::new(CpuBench::<f32>::new(opts)?))
+        }
+        BackendChoice::CpuF64 => backends.push(Box::new(CpuBench::<f64>::new(opts)?)),
+        BackendChoice::Gpu => {}
+    }
+    if matches!(args.backend, BackendChoice::Gpu | BackendChoice::All) {
+        if gpu.is_empty() {
+            if args.backend == BackendChoice::Gpu {
+                return Err(Error::param(
+                    "backend",
+                    "gpu",
+                    "this build has no GPU bench backend; use --backend cpu",
+                ));
+            }
+            eprintln!("note: no GPU bench backend in this build; timing the CPU only");
+        }
+        backends.extend(gpu);
+    }
+    let workloads = if args.workload.is_empty() {
+        all_workloads(args.quick)?
+    } else {
+        args.workload
+            .iter()
+            .map(|id| workload(id.trim(), args.quick))
+            .collect::<Result<Vec<_>>>()?
+    };
+    let ropts = RunnerOptions {
+        runs: args.runs.max(1),
+        samples: args.samples.max(2),
+    };
+    println!("{}", header());
+    let mut all = Vec::new();
+    for w in &workloads {
+        eprintln!("{}", w.describe());
+        for r in run_workload(w, &mut backends, &ropts)? {
+            println!("{}", row(&r));
+            all.push(r);
+        }
+    }
+    if let Some(path) = &args.json {
+        let text = serde_json::to_string_pretty(&all).expect("results serialise");
+        std::fs::write(path, text + "\n").map_err(|e| Error::io("write", path, e))?;
+    }
+    let bad: Vec<String> = all
+        .iter()
+        .filter(|r| !r.checked)
+        .map(|r| {
+            format!(
+                "{} on {}: {}",
+                r.workload,
+                r.backend,
+                r.error.clone().unwrap_or_else(|| format!(
+                    "sampled error {:.2e} over tolerance {:.1e}",
+                    r.max_rel_err.unwrap_or(f64::NAN),
+                    r.tolerance
+                ))
+            )
+        })
+        .collect();
+    if !bad.is_empty() {
+        return Err(Error::Shape(format!(
+            "benchmark failed: {}",
+            bad.join("; ")
+        )));
+    }
+    Ok(())
+}
+
+fn header() -> String {
+    format!(
+        "{:<4} {:<8} {:>13} {:>10} {:>10} {:>9} {:>9} {:>9} {:>7} {:>7} {:>8} {:>6}",
+        "id",
+        "backend",
+        "out points",
+        "median ms",
+        "kernel ms",
+        "up/dn ms",
+        "Mpts/s",
+        "GB/s",
+        "memset",
+        "memcpy",
+        "err",
+        "check"
+    )
+}
+
+fn ms(x: f64) -> String {
+    format!("{:.2}", x * 1e3)
+}
+
+fn row(r: &BenchResult) -> String {
+    if let Some(e) = &r.error {
+        return format!("{:<4} {:<8} error: {e}", r.workload, r.backend);
+    }
+    let updown = match (r.upload_s, r.download_s) {
+        (None, None) => "-".to_string(),
+        (u, d) => format!("{}/{}", u.map_or("-".into(), ms), d.map_or("-".into(), ms)),
+    };
+    format!(
+        "{:<4} {:<8} {:>13} {:>10} {:>10} {:>9} {:>9.1} {:>9.2} {:>6.0}% {:>6.0}% {:>8.1e} {:>6}",
+        r.workload,
+        r.backend,
+        r.output_points,
+        ms(r.median_s),
+        ms(r.kernel_s),
+        updown,
+        r.points_per_s / 1e6,
+        r.bytes_per_s / 1e9,
+        r.ratio_memset * 100.0,
+        r.ratio_memcpy * 100.0,
+        r.max_rel_err.unwrap_or(f64::NAN),
+        if r.checked { "ok" } else { "FAIL" }
+    )
+}

@@ -1,0 +1,272 @@
+//! Benchmarks: the workloads W1–W7 of `BENCH.md` as data, a pluggable
+//! backend trait, and a runner that times each workload against the same
+//! run's memset and memcpy of the output's size and checks every output
+//! against the f64 reference at sampled points ([`pointwise`]).
+//!
+//! `subdiv bench` ([`cli`]) and the criterion benches (`benches/`) both use
+//! these definitions, so their numbers describe the same work.
+
+pub mod cli;
+mod cpu_backend;
+pub mod pointwise;
+mod runner;
+
+pub use cpu_backend::CpuBench;
+pub use runner::{memcpy_bandwidth, memset_bandwidth, run_workload, BenchResult, RunnerOptions};
+
+use crate::boundary::Boundary;
+use crate::custom::parse_custom;
+use crate::data::{Curve, Data, Grid};
+use crate::error::Result;
+use crate::scheme::Scheme;
+use std::path::Path;
+
+/// The W6 mask file's text (`assets/w6_mask.json`), built in so benchmarks
+/// run from any directory.
+pub const W6_MASK_JSON: &str = include_str!("../../assets/w6_mask.json");
+
+/// The W6 scheme: the non-separable 7×7 arity-2 mask of `assets/w6_mask.json`.
+pub fn w6_scheme() -> Result<Scheme> {
+    parse_custom(W6_MASK_JSON, Path::new("assets/w6_mask.json"), false)
+}
+
+/// The input of a workload.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Shape {
+    /// A curve of `n` points.
+    Curve {
+        /// Points.
+        n: usize,
+    },
+    /// A `rows × cols` grid.
+    Grid {
+        /// Rows.
+        rows: usize,
+        /// Columns.
+        cols: usize,
+    },
+}
+
+/// One benchmark workload (a row of BENCH.md's table).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Workload {
+    /// `W1` … `W7`.
+    pub id: &'static str,
+    /// What it stands for.
+    pub what: &'static str,
+    /// Whether this is the `--quick` variant.
+    pub quick: bool,
+    /// The scheme.
+    pub scheme: Scheme,
+    /// Input shape.
+    pub shape: Shape,
+    /// Components per point.
+    pub dim: usize,
+    /// Levels.
+    pub levels: usize,
+    /// Boundary.
+    pub boundary: Boundary,
+}
+
+/// The workload ids, in BENCH.md order.
+pub const IDS: [&str; 7] = ["W1", "W2", "W3", "W4", "W5", "W6", "W7"];
+
+/// Workload `id` (case-insensitive); `quick` gives the smoke-test variant
+/// (a quarter of the input points, so about a quarter of the output).
+pub fn workload(id: &str, quick: bool) -> Result<Workload> {
+    let q = |full: usize, small: usize| if quick { small } else { full };
+    let bin = Scheme::binary(1, 0, 1.0 / 16.0)?;
+    let w = match id.to_ascii_uppercase().as_str() {
+        "W1" => (
+            "curve, 3D points",
+            bin,
+            Shape::Curve { n: q(1024, 256) },
+            3,
+            10,
+            Boundary::Periodic,
+        ),
+        "W2" => {
+            let n = q(512, 256);
+            (
+                "height field",
+                bin,
+                Shape::Grid { rows: n, cols: n },
+                1,
+                3,
+                Boundary::Periodic,
+            )
+        }
+        "W3" => (
+            "curve, 2D points",
+            Scheme::ternary(6.0)?,
+            Shape::Curve { n: q(1024, 256) },
+            2,
+            6,
+            Boundary::Periodic,
+        ),
+        "W4" => {
+            let n = q(2048, 1024);
+            (
+                "large height field",
+                bin,
+                Shape::Grid { rows: n, cols: n },
+                1,
+                3,
+                Boundary::Periodic,
+            )
+        }
+        "W5" => {
+            let n = q(256, 128);
+            (
+                "surface net, 3D points",
+                Scheme::ternary(2.26)?,
+                Shape::Grid { rows: n, cols: n },
+                3,
+                3,
+                Boundary::Periodic,
+            )
+        }
+        "W6" => {
+            let n = q(512, 256);
+            (
+                "general 2D mask",
+                w6_scheme()?,
+                Shape::Grid { rows: n, cols: n },
+                1,
+                3,
+                Boundary::Periodic,
+            )
+        }
+        "W7" => (
+            "curve, higher order",
+            Scheme::binary(1, 3, 0.04)?,
+            Shape::Curve { n: q(4096, 1024) },
+            2,
+            8,
+            Boundary::Trim,
+        ),
+        _ => {
+            return Err(crate::Error::param(
+                "workload",
+                id,
+                format!("use one of {}", IDS.join(", ")),
+            ))
+        }
+    };
+    let id = IDS
+        .iter()
+        .copied()
+        .find(|x| x.eq_ignore_ascii_case(id))
+        .unwrap_or("W?");
+    Ok(Workload {
+        id,
+        what: w.0,
+        quick,
+        scheme: w.1,
+        shape: w.2,
+        dim: w.3,
+        levels: w.4,
+        boundary: w.5,
+    })
+}
+
+/// All seven workloads.
+pub fn all_workloads(quick: bool) -> Result<Vec<Workload>> {
+    IDS.iter().map(|id| workload(id, quick)).collect()
+}
+
+/// A small deterministic hash of an index, in `[−1, 1)`: noise that needs no RNG crate.
+fn noise(i: u64) -> f64 {
+    let mut x = i.wrapping_mul(0x9E37_79B9_7F4A_7C15) ^ 0xD1B5_4A32_D192_ED03;
+    x ^= x >> 31;
+    x = x.wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    x ^= x >> 27;
+    (x >> 11) as f64 / (1u64 << 52) as f64 - 1.0
+}
+
+impl Workload {
+    /// The input data: a noisy closed curve, or a noisy smooth height field
+    /// / surface, the same on every run.
+    pub fn input(&self) -> Result<Data> {
+        let d = self.dim;
+        match self.shape {
+            Shape::Curve { n } => {
+                let mut v = Vec::with_capacity(n * d);
+                for i in 0..n {
+                    let t = i as f64 / n as f64 * std::f64::consts::TAU;
+                    for c in 0..d {
+                        let base =
+                            ((c + 2) as f64 * t + c as f64).sin() * (1.0 + 0.3 * (3.0 * t).cos());
+                        v.push(base + 0.05 * noise((i * d + c) as u64));
+                    }
+                }
+                Ok(Data::Curve(Curve::new(d, v)?))
+            }
+            Shape::Grid { rows, cols } => {
+                let mut v = Vec::with_capacity(rows * cols * d);
+                for i in 0..rows {
+                    let y = i as f64 / rows as f64 * std::f64::consts::TAU;
+                    for j in 0..cols {
+                        let x = j as f64 / cols as f64 * std::f64::consts::TAU;
+                        for c in 0..d {
+                            let base =
+                                (x + c as f64).cos() * (2.0 * y).sin() + 0.5 * (3.0 * x - y).sin();
+                            v.push(base + 0.05 * noise(((i * cols + j) * d + c) as u64));
+                        }
+                    }
+                }
+                Ok(Data::Grid(Grid::new(rows, cols, d, v)?))
+            }
+        }
+    }
+
+    /// A one-line description.
+    pub fn describe(&self) -> String {
+        let shape = match self.shape {
+            Shape::Curve { n } => format!("{n} points"),
+            Shape::Grid { rows, cols } => format!("{rows}×{cols}"),
+        };
+        format!(
+            "{}{}: {} — {}, {shape}, D={}, {} levels, {}",
+            self.id,
+            if self.quick { " (quick)" } else { "" },
+            self.what,
+            self.scheme.describe(),
+            self.dim,
+            self.levels,
+            self.boundary
+        )
+    }
+}
+
+/// Times of one run of a backend, in seconds.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct RunTiming {
+    /// Wall time of the whole refinement (upload + kernels + download).
+    pub total_s: f64,
+    /// Host → device copies, where the backend has them.
+    pub upload_s: Option<f64>,
+    /// The refinement passes.
+    pub kernel_s: f64,
+    /// Device → host copies, where the backend has them.
+    pub download_s: Option<f64>,
+}
+
+/// A backend the benchmark runner can time (the CPU here; the GPU plugs in the same way).
+pub trait BenchBackend {
+    /// Its name in tables and JSON (`cpu`, `gpu`, …).
+    fn name(&self) -> String;
+    /// Bytes per output value (4 for f32).
+    fn value_bytes(&self) -> usize;
+    /// Relative tolerance (to the largest sampled magnitude) of the output
+    /// check after `levels` levels.
+    fn tolerance(&self, levels: usize) -> f64;
+    /// Plans and prepares a workload (not timed); `input` is its data.
+    fn prepare(&mut self, w: &Workload, input: &Data) -> Result<()>;
+    /// Runs the prepared workload once.
+    fn run(&mut self) -> Result<RunTiming>;
+    /// Values of the last run's output at flat value indices, widened to f64.
+    fn sample(&self, idx: &[usize]) -> Result<Vec<f64>>;
+    /// Frees what `prepare` and `run` allocated.
+    fn release(&mut self) {}
+}

@@ -1,0 +1,159 @@
+//! The two inner loops every pass reduces to, written for auto-vectorisation.
+//!
+//! - [`poly_body`]: a polyphase filter. Output `R·q + p` of a line is
+//!   `Σ_{m1, m2} w[p][m1][m2] · rows[m1][(q − base + m2)·D + c]`. With the
+//!   points' D components interleaved, phase `p` over a block of `q` is one
+//!   FIR over *contiguous* values (`u = q·D + c`, taps `m2·D` apart), so each
+//!   phase is a vector loop for any D; the block is then scattered into the
+//!   output, `D` values per `(q, p)`. 1D passes are the case of one row;
+//!   general 2D passes feed the window's rows of the padded input.
+//! - [`rows_body`]: `out[x] = Σ_m w[m]·rows[m][x]`, the axis-0 half of a
+//!   separable pass, with a pluggable store so large outputs can bypass the
+//!   cache ([`BlockStore`]).
+
+use super::float::Float;
+
+/// Values per block of [`poly_body`] and [`rows_body`] (a multiple of every
+/// vector width; 256 bytes of f32 accumulators).
+pub(crate) const BLOCK: usize = 64;
+
+/// The arguments of [`poly_body`].
+pub(crate) struct Poly<'a, T> {
+    /// Padded input rows (one for a 1D pass).
+    pub rows: &'a [&'a [T]],
+    /// Taps, `[p][m1][m2]`, `r × rows.len() × t2`.
+    pub w: &'a [T],
+    /// Arity.
+    pub r: usize,
+    /// Taps per row.
+    pub t2: usize,
+    /// `t_hi + j_min`: point `q − base` of a row starts `q`'s window.
+    pub base: i64,
+    /// Fine index of the first output.
+    pub i0: i64,
+}
+
+/// Outputs with fine indices `i0 .. i0 + out.len()/D`, one at a time (the
+/// partial phase blocks at either end).
+#[inline(always)]
+fn poly_scalar<T: Float, const D: usize>(a: &Poly<'_, T>, i0: i64, out: &mut [T]) {
+    let (r, t2, t1) = (a.r as i64, a.t2, a.rows.len());
+    for (k, oc) in out.chunks_exact_mut(D).enumerate() {
+        let i = i0 + k as i64;
+        let q = i.div_euclid(r);
+        let p = (i - q * r) as usize;
+        let s = (q - a.base) as usize * D;
+        let mut acc = [T::ZERO; D];
+        let wp = &a.w[p * t1 * t2..(p + 1) * t1 * t2];
+        for (row, wr) in a.rows.iter().zip(wp.chunks_exact(t2)) {
+            for (&wm, xm) in wr.iter().zip(row[s..s + t2 * D].chunks_exact(D)) {
+                for c in 0..D {
+                    acc[c] = acc[c] + wm * xm[c];
+                }
+            }
+        }
+        oc.copy_from_slice(&acc);
+    }
+}
+
+/// The polyphase filter (see the module docs).
+#[inline(always)]
+pub(crate) fn poly_body<T: Float, const D: usize>(a: &Poly<'_, T>, out: &mut [T]) {
+    let n = out.len() / D;
+    let (r, t2, t1) = (a.r, a.t2, a.rows.len());
+    let ri = r as i64;
+    let head = ((ri - a.i0.rem_euclid(ri)) % ri) as usize;
+    let head = head.min(n);
+    let (h, rest) = out.split_at_mut(head * D);
+    poly_scalar::<T, D>(a, a.i0, h);
+    let i1 = a.i0 + head as i64;
+    let nq = (n - head) / r;
+    let (body, tail) = rest.split_at_mut(nq * r * D);
+    let q0 = i1.div_euclid(ri);
+    let qb = (BLOCK / D).max(1);
+    for (bi, ob) in body.chunks_mut(qb * r * D).enumerate() {
+        let cnt = ob.len() / (r * D);
+        let len = cnt * D;
+        let xoff = (q0 + (bi * qb) as i64 - a.base) as usize * D;
+        for p in 0..r {
+            let mut acc = [T::ZERO; BLOCK];
+            let acc = &mut acc[..len];
+            let wp = &a.w[p * t1 * t2..(p + 1) * t1 * t2];
+            for (row, wr) in a.rows.iter().zip(wp.chunks_exact(t2)) {
+                for (m, &wm) in wr.iter().enumerate() {
+                    if wm == T::ZERO {
+                        continue;
+                    }
+                    let x = &row[xoff + m * D..xoff + m * D + len];
+                    for (y, &xv) in acc.iter_mut().zip(x) {
+                        *y = *y + wm * xv;
+                    }
+                }
+            }
+            for (qq, src) in acc.chunks_exact(D).enumerate() {
+                let o = (qq * r + p) * D;
+                ob[o..o + D].copy_from_slice(src);
+            }
+        }
+    }
+    poly_scalar::<T, D>(a, i1 + (nq * r) as i64, tail);
+}
+
+/// How [`rows_body`] writes a finished block.
+pub(crate) trait BlockStore<T> {
+    /// Byte alignment the store needs (1 for none).
+    const ALIGN: usize;
+    /// Writes `src` to `dst` (`dst` aligned to `ALIGN`, same length).
+    fn store(dst: &mut [T], src: &[T; BLOCK]);
+}
+
+/// Ordinary stores.
+pub(crate) struct Plain;
+
+impl<T: Float> BlockStore<T> for Plain {
+    const ALIGN: usize = 1;
+    #[inline(always)]
+    fn store(dst: &mut [T], src: &[T; BLOCK]) {
+        dst.copy_from_slice(src);
+    }
+}
+
+/// `out[x] = Σ_m w[m]·rows[m][x]` (every row at least `out.len()` long).
+#[inline(always)]
+pub(crate) fn rows_body<T: Float, S: BlockStore<T>>(out: &mut [T], rows: &[&[T]], w: &[T]) {
+    let sz = std::mem::size_of::<T>();
+    let addr = out.as_ptr() as usize;
+    let head = if S::ALIGN <= 1 || addr % sz != 0 {
+        0
+    } else {
+        ((S::ALIGN - addr % S::ALIGN) % S::ALIGN) / sz
+    };
+    let head = head.min(out.len());
+    let full = (out.len() - head) / BLOCK * BLOCK;
+    let one = |x: usize| {
+        let mut a = T::ZERO;
+        for (row, &wm) in rows.iter().zip(w) {
+            a = a + wm * row[x];
+        }
+        a
+    };
+    let (h, rest) = out.split_at_mut(head);
+    for (x, o) in h.iter_mut().enumerate() {
+        *o = one(x);
+    }
+    let (body, tail) = rest.split_at_mut(full);
+    for (bi, ob) in body.chunks_exact_mut(BLOCK).enumerate() {
+        let x0 = head + bi * BLOCK;
+        let mut acc = [T::ZERO; BLOCK];
+        for (row, &wm) in rows.iter().zip(w) {
+            let s: &[T; BLOCK] = row[x0..x0 + BLOCK].try_into().expect("block");
+            for b in 0..BLOCK {
+                acc[b] = acc[b] + wm * s[b];
+            }
+        }
+        S::store(ob, &acc);
+    }
+    for (k, o) in tail.iter_mut().enumerate() {
+        *o = one(head + full + k);
+    }
+}
