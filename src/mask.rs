@@ -469,9 +469,8 @@ impl Mask2 {
         let r = self.arity as f64;
         let mut u = vec![0.0; self.rows];
         let mut v = vec![0.0; self.cols];
-        for k1 in 0..self.rows {
-            for k2 in 0..self.cols {
-                let c = self.coeffs[k1 * self.cols + k2];
+        for (k1, row) in self.coeffs.chunks(self.cols).enumerate() {
+            for (k2, &c) in row.iter().enumerate() {
                 u[k1] += c / r;
                 v[k2] += c / r;
             }
@@ -517,9 +516,9 @@ impl Mask2 {
         let v: Vec<f64> = (0..self.cols)
             .map(|j| self.coeffs[pi * self.cols + j] / pv)
             .collect();
-        for i in 0..self.rows {
-            for j in 0..self.cols {
-                if (self.coeffs[i * self.cols + j] - u[i] * v[j]).abs() > SUM_RULE_TOL * max {
+        for (row, ui) in self.coeffs.chunks(self.cols).zip(&u) {
+            for (a, vj) in row.iter().zip(&v) {
+                if (a - ui * vj).abs() > SUM_RULE_TOL * max {
                     return None;
                 }
             }

@@ -2,10 +2,10 @@
 //! the workloads are BENCH.md's, the W6 mask is what it claims, and the
 //! runner reports, checks (and can fail) as documented.
 
-mod common;
+mod fast_support;
 
 use clap::Parser;
-use common::*;
+use fast_support::*;
 use rand::Rng;
 use subdiv::bench::cli::{run, BenchArgs};
 use subdiv::bench::pointwise::{curve_points, grid_points};

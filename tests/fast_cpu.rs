@@ -6,9 +6,9 @@
 //! f64 `1e-12` (only the summation order differs), f32 `2e-6` per level
 //! (taps rounded once, one rounding per tap and pass).
 
-mod common;
+mod fast_support;
 
-use common::*;
+use fast_support::*;
 use rand::Rng;
 use subdiv::cpu::{self, CpuOptions};
 use subdiv::reference;

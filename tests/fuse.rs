@@ -4,9 +4,9 @@
 //! not fused and must not be; the cost model fuses what it should; and the
 //! CPU backend agrees fused vs level by level and separable vs general.
 
-mod common;
+mod fast_support;
 
-use common::*;
+use fast_support::*;
 use rand::Rng;
 use subdiv::boundary::{axis_steps, AxisMask};
 use subdiv::cpu::{self, CpuOptions, GridProgram, Scratch};
