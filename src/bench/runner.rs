@@ -149,13 +149,16 @@ pub fn memcpy_bandwidth(bytes: usize, runs: usize) -> f64 {
     bytes as f64 / one.min(all)
 }
 
+/// The output points checked, as `(row, col)` (row 0 for curves), and the output shape.
+struct Samples {
+    pts: Vec<(usize, usize)>,
+    rows: usize,
+    cols: usize,
+}
+
 /// Output points sampled for the check: the first and last, then a
-/// deterministic scatter. Returns (points as `(row, col)`, output points).
-fn sample_points(
-    w: &Workload,
-    input: &Data,
-    count: usize,
-) -> Result<(Vec<(usize, usize)>, usize, usize)> {
+/// deterministic scatter.
+fn sample_points(w: &Workload, input: &Data, count: usize) -> Result<Samples> {
     let (rows, cols) = match (w.shape, input) {
         (Shape::Curve { .. }, Data::Curve(c)) => {
             let p = plan_curve(c.len(), c.dim, &w.scheme, w.levels, w.boundary)?;
@@ -175,11 +178,11 @@ fn sample_points(
     );
     pts.sort_unstable();
     pts.dedup();
-    Ok((
-        pts.iter().map(|&p| (p / cols, p % cols)).collect(),
+    Ok(Samples {
+        pts: pts.iter().map(|&p| (p / cols, p % cols)).collect(),
         rows,
         cols,
-    ))
+    })
 }
 
 /// Reference values at the sampled points.
@@ -231,7 +234,7 @@ pub fn run_workload(
     opts: &RunnerOptions,
 ) -> Result<Vec<BenchResult>> {
     let input = w.input()?;
-    let (pts, rows, cols) = sample_points(w, &input, opts.samples)?;
+    let Samples { pts, rows, cols } = sample_points(w, &input, opts.samples)?;
     let want = reference_at(w, &input, &pts)?;
     let d = w.dim;
     let flat: Vec<usize> = pts
