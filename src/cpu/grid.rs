@@ -20,6 +20,10 @@ use rayon::prelude::*;
 /// stores (they would not stay in the last-level cache anyway).
 const STREAM_BYTES: usize = 8 << 20;
 
+/// Values per tile of the axis-0 pass: `taps` input tiles of this many f32
+/// values fit in a 32 KiB L1 cache.
+const TILE: usize = 512;
+
 /// A prepared separable pass.
 #[derive(Debug, Clone)]
 pub(crate) struct SepPass<T> {
@@ -27,27 +31,13 @@ pub(crate) struct SepPass<T> {
     pub rows: LineTable<T>,
     /// Along axis 1 (within each input row).
     pub cols: LineTable<T>,
-    /// Per axis-0 phase, the non-zero taps `(m, w)`.
-    nz: Vec<Vec<(usize, T)>>,
 }
 
 impl<T: Float> SepPass<T> {
     pub fn new(u: &Mask1, v: &Mask1, steps: &[AxisStep; 2]) -> Self {
         let rows = LineTable::new(u, &steps[0]);
         let cols = LineTable::new(v, &steps[1]);
-        let taps = rows.win.taps;
-        let nz = rows
-            .w
-            .chunks_exact(taps)
-            .map(|ph| {
-                ph.iter()
-                    .enumerate()
-                    .filter(|(_, &w)| w != T::ZERO)
-                    .map(|(m, &w)| (m, w))
-                    .collect()
-            })
-            .collect();
-        SepPass { rows, cols, nz }
+        SepPass { rows, cols }
     }
 
     /// Runs the pass on a `rows_in × cols_in` grid of `dim` components.
@@ -90,24 +80,72 @@ impl<T: Float> SepPass<T> {
 
         let r = self.rows.win.arity as i64;
         let base = self.rows.win.t_hi + self.rows.pad.j_min;
+        let taps = self.rows.win.taps;
         out.resize(sr.n_out * w_mid, T::ZERO);
         let stream = std::mem::size_of_val(out.as_slice()) > STREAM_BYTES;
-        out.par_chunks_mut(w_mid).enumerate().for_each_init(
-            || (Vec::new(), Vec::new()),
-            |(rs, ws), (k1, o)| {
-                let i = sr.first + k1 as i64;
-                let q = i.div_euclid(r);
-                let p = (i - q * r) as usize;
-                let start = (q - base) as usize;
-                rs.clear();
-                ws.clear();
-                for &(m, w) in &self.nz[p] {
-                    rs.push(refs[start + m]);
-                    ws.push(w);
+        // Tasks: the output rows of one q (they read the same input rows).
+        let mut groups: Vec<usize> = Vec::new();
+        let mut k = 0;
+        while k < sr.n_out {
+            let i = sr.first + k as i64;
+            let np = ((r - i.rem_euclid(r)) as usize).min(sr.n_out - k);
+            groups.push(np);
+            k += np;
+        }
+        let mut tasks: Vec<(&mut [T], usize)> = Vec::with_capacity(groups.len());
+        let (mut rest, mut k): (&mut [T], usize) = (out, 0);
+        for np in groups {
+            let (c, tail) = std::mem::take(&mut rest).split_at_mut(np * w_mid);
+            tasks.push((c, k));
+            rest = tail;
+            k += np;
+        }
+        tasks.into_par_iter().for_each(|(c, k1)| {
+            let i = sr.first + k1 as i64;
+            let q = i.div_euclid(r);
+            let p0 = (i - q * r) as usize;
+            let start = (q - base) as usize;
+            let src = &refs[start..start + taps];
+            let mut ins: Vec<&[T]> = Vec::with_capacity(taps);
+            // Tiles small enough that the input rows' tiles stay in L1 while
+            // every phase of this q reads them, cut at 32-byte boundaries of
+            // the first output row.
+            let sz = std::mem::size_of::<T>();
+            let a = c.as_ptr() as usize;
+            let lead = if a % sz == 0 {
+                (32 - a % 32) % 32 / sz
+            } else {
+                0
+            };
+            let cuts = std::iter::once(0)
+                .chain(
+                    (lead.min(w_mid)..w_mid)
+                        .step_by(TILE)
+                        .skip(usize::from(lead == 0)),
+                )
+                .chain(std::iter::once(w_mid));
+            let cuts: Vec<usize> = cuts.collect();
+            for win in cuts.windows(2) {
+                let (x0, x1) = (win[0], win[1]);
+                if x0 == x1 {
+                    continue;
                 }
-                simd::rows(o, rs, ws, stream);
-            },
-        );
+                ins.clear();
+                ins.extend(src.iter().map(|row| &row[x0..x1]));
+                for (dp, o) in c.chunks_mut(w_mid).enumerate() {
+                    let p = p0 + dp;
+                    simd::rows(
+                        &mut o[x0..x1],
+                        &ins,
+                        &self.rows.w[p * taps..(p + 1) * taps],
+                        stream,
+                    );
+                }
+            }
+            if stream {
+                simd::stream_fence();
+            }
+        });
     }
 }
 

@@ -79,6 +79,10 @@ pub(crate) struct Pad {
     pub j_len: usize,
     /// The source of each padded point.
     pub srcs: Vec<Src>,
+    /// `srcs` as runs: `(first padded point, first source point, count)` of
+    /// consecutive real points (copied as one slice), or count 0 for a
+    /// single non-real source.
+    runs: Vec<(usize, usize, usize)>,
 }
 
 impl Pad {
@@ -89,20 +93,35 @@ impl Pad {
         let q_max = (step.first + step.n_out as i64 - 1).div_euclid(r);
         let j_min = q_min - win.t_hi;
         let j_max = q_max - win.t_hi + win.taps as i64 - 1;
-        let srcs = (j_min..=j_max).map(|j| source(step, j)).collect();
+        let srcs: Vec<Src> = (j_min..=j_max).map(|j| source(step, j)).collect();
+        let mut runs: Vec<(usize, usize, usize)> = Vec::new();
+        for (x, s) in srcs.iter().enumerate() {
+            match (*s, runs.last_mut()) {
+                (Src::Real(j), Some((x0, j0, n))) if *n > 0 && *x0 + *n == x && *j0 + *n == j => {
+                    *n += 1
+                }
+                (Src::Real(j), _) => runs.push((x, j, 1)),
+                _ => runs.push((x, 0, 0)),
+            }
+        }
         Pad {
             step: *step,
             j_min,
             j_len: (j_max - j_min + 1) as usize,
             srcs,
+            runs,
         }
     }
 
     /// Pads one line of `n_in` points of `w` values each into `pad`.
     pub fn pad<T: Float>(&self, line: &[T], w: usize, pad: &mut Vec<T>) {
         pad.resize(self.j_len * w, T::ZERO);
-        for (&s, o) in self.srcs.iter().zip(pad.chunks_exact_mut(w)) {
-            fill(s, line, w, o);
+        for &(x, j, n) in &self.runs {
+            if n > 0 {
+                pad[x * w..(x + n) * w].copy_from_slice(&line[j * w..(j + n) * w]);
+            } else {
+                fill(self.srcs[x], line, w, &mut pad[x * w..(x + 1) * w]);
+            }
         }
     }
 }

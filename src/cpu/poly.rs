@@ -103,8 +103,9 @@ pub(crate) fn poly_body<T: Float, const D: usize>(a: &Poly<'_, T>, out: &mut [T]
 pub(crate) trait BlockStore<T> {
     /// Byte alignment the store needs (1 for none).
     const ALIGN: usize;
-    /// Writes `src` to `dst` (`dst` aligned to `ALIGN`, same length).
-    fn store(dst: &mut [T], src: &[T; BLOCK]);
+    /// Writes `src` to `dst` (same length, a multiple of 32 bytes; `dst`
+    /// aligned to `ALIGN`).
+    fn store(dst: &mut [T], src: &[T]);
 }
 
 /// Ordinary stores.
@@ -113,7 +114,7 @@ pub(crate) struct Plain;
 impl<T: Float> BlockStore<T> for Plain {
     const ALIGN: usize = 1;
     #[inline(always)]
-    fn store(dst: &mut [T], src: &[T; BLOCK]) {
+    fn store(dst: &mut [T], src: &[T]) {
         dst.copy_from_slice(src);
     }
 }
@@ -141,7 +142,7 @@ pub(crate) fn rows_body<T: Float, S: BlockStore<T>>(out: &mut [T], rows: &[&[T]]
     for (x, o) in h.iter_mut().enumerate() {
         *o = one(x);
     }
-    let (body, tail) = rest.split_at_mut(full);
+    let (body, rest) = rest.split_at_mut(full);
     for (bi, ob) in body.chunks_exact_mut(BLOCK).enumerate() {
         let x0 = head + bi * BLOCK;
         let mut acc = [T::ZERO; BLOCK];
@@ -153,7 +154,21 @@ pub(crate) fn rows_body<T: Float, S: BlockStore<T>>(out: &mut [T], rows: &[&[T]]
         }
         S::store(ob, &acc);
     }
+    // Then vectors of 8 (32 bytes of f32), then single values.
+    let small = rest.len() / 8 * 8;
+    let (body, tail) = rest.split_at_mut(small);
+    for (bi, ob) in body.chunks_exact_mut(8).enumerate() {
+        let x0 = head + full + bi * 8;
+        let mut acc = [T::ZERO; 8];
+        for (row, &wm) in rows.iter().zip(w) {
+            let s: &[T; 8] = row[x0..x0 + 8].try_into().expect("block");
+            for b in 0..8 {
+                acc[b] = acc[b] + wm * s[b];
+            }
+        }
+        S::store(ob, &acc);
+    }
     for (k, o) in tail.iter_mut().enumerate() {
-        *o = one(head + full + k);
+        *o = one(head + full + small + k);
     }
 }

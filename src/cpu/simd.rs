@@ -36,7 +36,7 @@ pub(crate) fn poly<T: Float, const D: usize>(a: &Poly<'_, T>, out: &mut [T]) {
 
 #[cfg(target_arch = "x86_64")]
 mod stream {
-    use super::super::poly::{rows_body, BlockStore, BLOCK};
+    use super::super::poly::{rows_body, BlockStore};
     use super::Float;
     use std::arch::x86_64::{__m256i, _mm256_loadu_si256, _mm256_stream_si256, _mm_sfence};
 
@@ -46,15 +46,16 @@ mod stream {
     impl<T: Float> BlockStore<T> for Stream {
         const ALIGN: usize = 32;
         #[inline(always)]
-        fn store(dst: &mut [T], src: &[T; BLOCK]) {
+        fn store(dst: &mut [T], src: &[T]) {
             let n = std::mem::size_of_val(src) / 32;
-            assert!(dst.len() == BLOCK && dst.as_ptr() as usize % 32 == 0);
+            assert!(dst.len() == src.len() && dst.as_ptr() as usize % 32 == 0);
+            assert!(std::mem::size_of_val(src) % 32 == 0);
             let d = dst.as_mut_ptr() as *mut __m256i;
             let s = src.as_ptr() as *const __m256i;
             for k in 0..n {
-                // SAFETY: `dst` and `src` hold BLOCK values (a multiple of 32
-                // bytes), `dst` is 32-byte aligned (asserted), and this is only
-                // inlined into `rows_stream_avx2`, which runs on AVX2 CPUs.
+                // SAFETY: `dst` and `src` hold the same multiple of 32 bytes and
+                // `dst` is 32-byte aligned (asserted); this is only inlined into
+                // `rows_stream_avx2`, which runs on AVX2 CPUs.
                 unsafe { _mm256_stream_si256(d.add(k), _mm256_loadu_si256(s.add(k))) };
             }
         }
@@ -63,8 +64,12 @@ mod stream {
     #[target_feature(enable = "avx2")]
     pub(super) fn rows_stream_avx2<T: Float>(out: &mut [T], rows: &[&[T]], w: &[T]) {
         rows_body::<T, Stream>(out, rows, w);
-        // Non-temporal stores are weakly ordered: fence before other threads read.
-        _mm_sfence();
+    }
+
+    /// Orders this thread's non-temporal stores before its later stores.
+    pub(super) fn fence() {
+        // SAFETY: SSE is part of the x86-64 baseline.
+        unsafe { _mm_sfence() };
     }
 }
 
@@ -74,8 +79,16 @@ fn rows_avx2<T: Float>(out: &mut [T], rows: &[&[T]], w: &[T]) {
     rows_body::<T, Plain>(out, rows, w)
 }
 
+/// Non-temporal stores are weakly ordered: a task that streamed calls this
+/// before it ends, so the results are visible to whoever joins it.
+pub(crate) fn stream_fence() {
+    #[cfg(target_arch = "x86_64")]
+    stream::fence();
+}
+
 /// [`rows_body`], on the best instruction set available; `stream` asks for
-/// non-temporal stores (used when the CPU has AVX2).
+/// non-temporal stores (used when the CPU has AVX2; call [`stream_fence`]
+/// after the last one of a task).
 pub(crate) fn rows<T: Float>(out: &mut [T], rows: &[&[T]], w: &[T], stream: bool) {
     #[cfg(target_arch = "x86_64")]
     if has_avx2() {
