@@ -56,9 +56,44 @@ fn poly_scalar<T: Float, const D: usize>(a: &Poly<'_, T>, i0: i64, out: &mut [T]
     }
 }
 
+/// The polyphase filter for many phases (`R·D` beyond two blocks): blocks
+/// of `q` would scatter each phase over a wide span, so this walks the
+/// outputs in order instead, all phases of one `q` sharing its window.
+#[inline(always)]
+fn poly_wide<T: Float, const D: usize>(a: &Poly<'_, T>, out: &mut [T]) {
+    let n = out.len() / D;
+    let (r, t2, t1) = (a.r, a.t2, a.rows.len());
+    let ri = r as i64;
+    let (mut o, mut i) = (0, a.i0);
+    while o < n {
+        let q = i.div_euclid(ri);
+        let p0 = (i - q * ri) as usize;
+        let cnt = (r - p0).min(n - o);
+        let s = (q - a.base) as usize * D;
+        let ob = &mut out[o * D..(o + cnt) * D];
+        let wt = &a.w[p0 * t1 * t2..(p0 + cnt) * t1 * t2];
+        for (oc, wp) in ob.chunks_exact_mut(D).zip(wt.chunks_exact(t1 * t2)) {
+            let mut acc = [T::ZERO; D];
+            for (row, wr) in a.rows.iter().zip(wp.chunks_exact(t2)) {
+                for (&wm, xm) in wr.iter().zip(row[s..s + t2 * D].chunks_exact(D)) {
+                    for c in 0..D {
+                        acc[c] = acc[c] + wm * xm[c];
+                    }
+                }
+            }
+            oc.copy_from_slice(&acc);
+        }
+        o += cnt;
+        i += cnt as i64;
+    }
+}
+
 /// The polyphase filter (see the module docs).
 #[inline(always)]
 pub(crate) fn poly_body<T: Float, const D: usize>(a: &Poly<'_, T>, out: &mut [T]) {
+    if a.r * D > 2 * BLOCK {
+        return poly_wide::<T, D>(a, out);
+    }
     let n = out.len() / D;
     let (r, t2, t1) = (a.r, a.t2, a.rows.len());
     let ri = r as i64;
