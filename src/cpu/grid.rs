@@ -5,7 +5,15 @@
 //! `rows_in × cols_out` (1/R of the output), and every output row is then a
 //! weighted sum of `taps` whole intermediate rows, a streaming loop over
 //! contiguous memory that the compiler vectorises and that writes the output
-//! exactly once.
+//! exactly once. One task computes the `R` output rows of one `q` (they read
+//! the same intermediate rows) tile by tile, so the `taps` input tiles are
+//! loaded from L2 once and then served from L1 to every phase; outputs larger
+//! than [`STREAM_BYTES`] are written with non-temporal stores.
+//!
+//! Measured on the 2-core development machine (W2, 512² → 4096², f32): the
+//! axis-0 pass is about two thirds of the time and runs near the store
+//! bandwidth; the column pass (a polyphase filter whose outputs are
+//! scattered phase by phase) and the padding copies are the rest.
 
 use super::float::Float;
 use super::line::{fill, LineTable, Pad, Src};

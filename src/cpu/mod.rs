@@ -11,7 +11,13 @@
 //! Precision: taps are composed in f64 and rounded once to the working type;
 //! the f32 path's error against the f64 reference is a few ulps of the output's
 //! largest magnitude per pass (tests/fast_cpu.rs bounds it by `2e-6` times
-//! the number of levels, relative to `max |ref|`).
+//! the number of levels, relative to `max |ref|`; the f64 path by `1e-12`,
+//! only the summation order differing from the reference).
+//!
+//! Speed: the hot loops are compiled for the baseline target
+//! and for AVX2, picked at run time; work is split over rayon's pool (or the
+//! pool of [`CpuOptions::threads`]). Limits on the development machine are
+//! in the `grid` module's docs and the crate README.
 
 mod float;
 mod grid;

@@ -6,7 +6,10 @@
 //!   FIR over *contiguous* values (`u = q·D + c`, taps `m2·D` apart), so each
 //!   phase is a vector loop for any D; the block is then scattered into the
 //!   output, `D` values per `(q, p)`. 1D passes are the case of one row;
-//!   general 2D passes feed the window's rows of the padded input.
+//!   general 2D passes feed the window's rows of the padded input. With many
+//!   phases (long fused curves, `R·D > 2·BLOCK`) that scatter would spread
+//!   over a wide span, so the outputs are computed in order instead, all
+//!   phases of one `q` sharing its window.
 //! - [`rows_body`]: `out[x] = Σ_m w[m]·rows[m][x]`, the axis-0 half of a
 //!   separable pass, with a pluggable store so large outputs can bypass the
 //!   cache ([`BlockStore`]).
