@@ -133,6 +133,8 @@ pub(crate) struct LineTable<T> {
     pub win: Window,
     /// `arity × taps` taps, row per phase.
     pub w: Vec<T>,
+    /// The same taps transposed (`taps × arity`), for [`simd::poly_d1`].
+    wt: Vec<T>,
     /// The padding.
     pub pad: Pad,
 }
@@ -141,9 +143,13 @@ impl<T: Float> LineTable<T> {
     /// The table of `mask` under `step`.
     pub fn new(mask: &Mask1, step: &AxisStep) -> Self {
         let win = Window::of(mask);
+        let w: Vec<T> = win.table(mask).into_iter().map(T::from_f64).collect();
+        let (r, t) = (win.arity, win.taps);
+        let wt = (0..t * r).map(|k| w[(k % r) * t + k / r]).collect();
         LineTable {
             win,
-            w: win.table(mask).into_iter().map(T::from_f64).collect(),
+            w,
+            wt,
             pad: Pad::new(&win, step),
         }
     }
@@ -166,10 +172,15 @@ impl<T: Float> LineTable<T> {
             base,
             i0,
         };
-        match dim {
-            1 => simd::poly::<T, 1>(&a, out),
-            2 => simd::poly::<T, 2>(&a, out),
-            3 => simd::poly::<T, 3>(&a, out),
+        match (dim, self.win.arity) {
+            // Scalars with a common phase count: one vector per q (see `poly_d1_body`).
+            (1, 4) => simd::poly_d1::<T, 4>(&a, &self.wt, out),
+            (1, 8) => simd::poly_d1::<T, 8>(&a, &self.wt, out),
+            (1, 16) => simd::poly_d1::<T, 16>(&a, &self.wt, out),
+            (1, 27) => simd::poly_d1::<T, 27>(&a, &self.wt, out),
+            (1, _) => simd::poly::<T, 1>(&a, out),
+            (2, _) => simd::poly::<T, 2>(&a, out),
+            (3, _) => simd::poly::<T, 3>(&a, out),
             _ => simd::poly::<T, 4>(&a, out),
         }
     }

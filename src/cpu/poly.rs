@@ -91,6 +91,41 @@ fn poly_wide<T: Float, const D: usize>(a: &Poly<'_, T>, out: &mut [T]) {
     }
 }
 
+/// The polyphase filter for scalars (D = 1) with exactly `R` phases,
+/// vectorised across the phases: the `R` outputs of one `q` are contiguous,
+/// `Σ_m x[q − base + m] · wt[m]` with `wt` the transposed table
+/// (`taps × R`), one broadcast multiply-add of an `R`-vector per tap.
+#[inline(always)]
+pub(crate) fn poly_d1_body<T: Float, const R: usize>(a: &Poly<'_, T>, wt: &[T], out: &mut [T]) {
+    let n = out.len();
+    let t2 = a.t2;
+    let ri = R as i64;
+    let head = (((ri - a.i0.rem_euclid(ri)) % ri) as usize).min(n);
+    let (h, rest) = out.split_at_mut(head);
+    poly_scalar::<T, 1>(a, a.i0, h);
+    let i1 = a.i0 + head as i64;
+    let nq = (n - head) / R;
+    let (body, tail) = rest.split_at_mut(nq * R);
+    let q0 = i1.div_euclid(ri);
+    let x = a.rows[0];
+    let s0 = (q0 - a.base) as usize;
+    let wt: Vec<&[T; R]> = wt
+        .chunks_exact(R)
+        .map(|c| c.try_into().expect("row"))
+        .collect();
+    for (k, ob) in body.chunks_exact_mut(R).enumerate() {
+        let xs = &x[s0 + k..s0 + k + t2];
+        let mut acc = [T::ZERO; R];
+        for (&xm, w) in xs.iter().zip(&wt) {
+            for p in 0..R {
+                acc[p] = acc[p] + w[p] * xm;
+            }
+        }
+        ob.copy_from_slice(&acc);
+    }
+    poly_scalar::<T, 1>(a, i1 + (nq * R) as i64, tail);
+}
+
 /// The polyphase filter (see the module docs).
 #[inline(always)]
 pub(crate) fn poly_body<T: Float, const D: usize>(a: &Poly<'_, T>, out: &mut [T]) {

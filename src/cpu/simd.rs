@@ -9,7 +9,7 @@
 //! the line it overwrites, which halves the write bandwidth.
 
 use super::float::Float;
-use super::poly::{poly_body, rows_body, Plain, Poly};
+use super::poly::{poly_body, poly_d1_body, rows_body, Plain, Poly};
 
 #[cfg(target_arch = "x86_64")]
 fn has_avx2() -> bool {
@@ -32,6 +32,22 @@ pub(crate) fn poly<T: Float, const D: usize>(a: &Poly<'_, T>, out: &mut [T]) {
         return unsafe { poly_avx2::<T, D>(a, out) };
     }
     poly_body::<T, D>(a, out)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn poly_d1_avx2<T: Float, const R: usize>(a: &Poly<'_, T>, wt: &[T], out: &mut [T]) {
+    poly_d1_body::<T, R>(a, wt, out)
+}
+
+/// [`poly_d1_body`] for `R` phases, on the best instruction set available.
+pub(crate) fn poly_d1<T: Float, const R: usize>(a: &Poly<'_, T>, wt: &[T], out: &mut [T]) {
+    #[cfg(target_arch = "x86_64")]
+    if has_avx2() {
+        // SAFETY: the CPU supports AVX2 (checked at run time).
+        return unsafe { poly_d1_avx2::<T, R>(a, wt, out) };
+    }
+    poly_d1_body::<T, R>(a, wt, out)
 }
 
 #[cfg(target_arch = "x86_64")]
