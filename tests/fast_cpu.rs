@@ -61,7 +61,7 @@ fn curves_match_reference() {
     let mut rng = rng("curves_match_reference");
     for (name, s) in curve_schemes() {
         for b in BOUNDARIES {
-            for levels in [1, 2, 4] {
+            for levels in [1, 2, 3, 4] {
                 let min = min_curve(&s, levels, b);
                 for (k, n) in [min, min + 1, min + 7 + rng.gen_range(0..20)]
                     .into_iter()
