@@ -32,10 +32,13 @@
 
 pub mod analyze;
 pub mod backend;
+pub mod bench;
 pub mod boundary;
+pub mod cpu;
 pub mod custom;
 pub mod data;
 pub mod error;
+pub mod fuse;
 pub mod gpu;
 pub mod io;
 pub mod mask;

@@ -1,0 +1,237 @@
+//! Grid passes: separable (a pass along every input row, then an
+//! axis-0 pass that combines whole rows) and general 2D.
+//!
+//! The separable order keeps the big pass simple: the column pass produces
+//! `rows_in × cols_out` (1/R of the output), and every output row is then a
+//! weighted sum of `taps` whole intermediate rows, a streaming loop over
+//! contiguous memory that the compiler vectorises and that writes the output
+//! exactly once. One task computes the `R` output rows of one `q` (they read
+//! the same intermediate rows) tile by tile, so the `taps` input tiles are
+//! loaded from L2 once and then served from L1 to every phase; outputs larger
+//! than [`STREAM_BYTES`] are written with non-temporal stores.
+//!
+//! Measured on the 2-core development machine (W2, 512² → 4096², f32): the
+//! axis-0 pass is about two thirds of the time and runs near the store
+//! bandwidth; the column pass (a polyphase filter whose outputs are
+//! scattered phase by phase) and the padding copies are the rest.
+
+use super::float::Float;
+use super::line::{fill, LineTable, Pad, Src};
+use super::poly::Poly;
+use super::simd;
+use crate::boundary::AxisStep;
+use crate::fuse::{table2, Window};
+use crate::mask::{Mask1, Mask2};
+use rayon::prelude::*;
+
+/// Outputs larger than this many bytes are written with non-temporal
+/// stores (they would not stay in the last-level cache anyway).
+const STREAM_BYTES: usize = 8 << 20;
+
+/// Values per tile of the axis-0 pass: `taps` input tiles of this many f32
+/// values fit in a 32 KiB L1 cache.
+const TILE: usize = 512;
+
+/// A prepared separable pass.
+#[derive(Debug, Clone)]
+pub(crate) struct SepPass<T> {
+    /// Along axis 0 (combines intermediate rows).
+    pub rows: LineTable<T>,
+    /// Along axis 1 (within each input row).
+    pub cols: LineTable<T>,
+}
+
+impl<T: Float> SepPass<T> {
+    pub fn new(u: &Mask1, v: &Mask1, steps: &[AxisStep; 2]) -> Self {
+        let rows = LineTable::new(u, &steps[0]);
+        let cols = LineTable::new(v, &steps[1]);
+        SepPass { rows, cols }
+    }
+
+    /// Runs the pass on a `rows_in × cols_in` grid of `dim` components.
+    pub fn run(&self, src: &[T], dim: usize, mid: &mut Vec<T>, out: &mut Vec<T>) {
+        let (sr, sc) = (self.rows.step(), self.cols.step());
+        let w_in = sc.n_in * dim;
+        let w_mid = sc.n_out * dim;
+        mid.resize(sr.n_in * w_mid, T::ZERO);
+        mid.par_chunks_mut(w_mid)
+            .zip(src.par_chunks(w_in))
+            .with_min_len(4)
+            .for_each_init(Vec::new, |pad, (m, s)| {
+                self.cols.pad.pad(s, dim, pad);
+                self.cols.run(pad, dim, 0, m);
+            });
+        let mid: &[T] = mid;
+
+        // Ghost rows of the intermediate, then one row reference per padded index.
+        let srcs = &self.rows.pad.srcs;
+        let extra: Vec<Vec<T>> = srcs
+            .iter()
+            .filter(|s| !matches!(s, Src::Real(_)))
+            .map(|&s| {
+                let mut g = vec![T::ZERO; w_mid];
+                fill(s, mid, w_mid, &mut g);
+                g
+            })
+            .collect();
+        let mut extra_it = extra.iter();
+        let refs: Vec<&[T]> = srcs
+            .iter()
+            .map(|s| match s {
+                Src::Real(j) => &mid[j * w_mid..(j + 1) * w_mid],
+                _ => extra_it
+                    .next()
+                    .expect("one extra row per non-real source")
+                    .as_slice(),
+            })
+            .collect();
+
+        let r = self.rows.win.arity as i64;
+        let base = self.rows.win.t_hi + self.rows.pad.j_min;
+        let taps = self.rows.win.taps;
+        out.resize(sr.n_out * w_mid, T::ZERO);
+        let stream = std::mem::size_of_val(out.as_slice()) > STREAM_BYTES;
+        // Tasks: the output rows of one q (they read the same input rows).
+        let mut groups: Vec<usize> = Vec::new();
+        let mut k = 0;
+        while k < sr.n_out {
+            let i = sr.first + k as i64;
+            let np = ((r - i.rem_euclid(r)) as usize).min(sr.n_out - k);
+            groups.push(np);
+            k += np;
+        }
+        let mut tasks: Vec<(&mut [T], usize)> = Vec::with_capacity(groups.len());
+        let (mut rest, mut k): (&mut [T], usize) = (out, 0);
+        for np in groups {
+            let (c, tail) = std::mem::take(&mut rest).split_at_mut(np * w_mid);
+            tasks.push((c, k));
+            rest = tail;
+            k += np;
+        }
+        tasks.into_par_iter().for_each(|(c, k1)| {
+            let i = sr.first + k1 as i64;
+            let q = i.div_euclid(r);
+            let p0 = (i - q * r) as usize;
+            let start = (q - base) as usize;
+            let src = &refs[start..start + taps];
+            let mut ins: Vec<&[T]> = Vec::with_capacity(taps);
+            // Tiles small enough that the input rows' tiles stay in L1 while
+            // every phase of this q reads them, cut at 32-byte boundaries of
+            // the first output row.
+            let sz = std::mem::size_of::<T>();
+            let a = c.as_ptr() as usize;
+            let lead = if a % sz == 0 {
+                (32 - a % 32) % 32 / sz
+            } else {
+                0
+            };
+            let cuts = std::iter::once(0)
+                .chain(
+                    (lead.min(w_mid)..w_mid)
+                        .step_by(TILE)
+                        .skip(usize::from(lead == 0)),
+                )
+                .chain(std::iter::once(w_mid));
+            let cuts: Vec<usize> = cuts.collect();
+            for win in cuts.windows(2) {
+                let (x0, x1) = (win[0], win[1]);
+                if x0 == x1 {
+                    continue;
+                }
+                ins.clear();
+                ins.extend(src.iter().map(|row| &row[x0..x1]));
+                for (dp, o) in c.chunks_mut(w_mid).enumerate() {
+                    let p = p0 + dp;
+                    simd::rows(
+                        &mut o[x0..x1],
+                        &ins,
+                        &self.rows.w[p * taps..(p + 1) * taps],
+                        stream,
+                    );
+                }
+            }
+            if stream {
+                simd::stream_fence();
+            }
+        });
+    }
+}
+
+/// A prepared general 2D pass.
+#[derive(Debug, Clone)]
+pub(crate) struct GenPass<T> {
+    wins: [Window; 2],
+    pads: [Pad; 2],
+    table: Vec<T>,
+}
+
+impl<T: Float> GenPass<T> {
+    pub fn new(mask: &Mask2, steps: &[AxisStep; 2]) -> Self {
+        let hi = mask.hi();
+        let wins = [
+            Window::new(mask.arity, mask.lo[0], hi[0]),
+            Window::new(mask.arity, mask.lo[1], hi[1]),
+        ];
+        GenPass {
+            wins,
+            pads: [Pad::new(&wins[0], &steps[0]), Pad::new(&wins[1], &steps[1])],
+            table: table2(mask, &wins[0], &wins[1])
+                .into_iter()
+                .map(T::from_f64)
+                .collect(),
+        }
+    }
+
+    /// Runs the pass on a grid of `dim` components; `padbuf` is scratch.
+    pub fn run(&self, src: &[T], dim: usize, padbuf: &mut Vec<T>, out: &mut Vec<T>) {
+        let [p1, p2] = &self.pads;
+        let [w1, w2] = &self.wins;
+        let (s1, s2) = (&p1.step, &p2.step);
+        let stride = p2.j_len * dim;
+        // Pad along the columns (each input row), then along the rows.
+        let mut colpad = vec![T::ZERO; s1.n_in * stride];
+        colpad
+            .par_chunks_mut(stride)
+            .zip(src.par_chunks(s2.n_in * dim))
+            .for_each_init(Vec::new, |tmp, (o, s)| {
+                p2.pad(s, dim, tmp);
+                o.copy_from_slice(tmp);
+            });
+        p1.pad(&colpad, stride, padbuf);
+        let pad: &[T] = padbuf;
+
+        let r = w1.arity;
+        let phase_len = r * w1.taps * w2.taps;
+        let base1 = w1.t_hi + p1.j_min;
+        let base2 = w2.t_hi + p2.j_min;
+        let w_out = s2.n_out * dim;
+        out.resize(s1.n_out * w_out, T::ZERO);
+        out.par_chunks_mut(w_out).enumerate().for_each_init(
+            Vec::new,
+            |rows: &mut Vec<&[T]>, (k1, o)| {
+                let i = s1.first + k1 as i64;
+                let q = i.div_euclid(r as i64);
+                let p = (i - q * r as i64) as usize;
+                let start = (q - base1) as usize;
+                rows.clear();
+                rows.extend(
+                    (0..w1.taps).map(|m| &pad[(start + m) * stride..(start + m + 1) * stride]),
+                );
+                let a = Poly {
+                    rows,
+                    w: &self.table[p * phase_len..(p + 1) * phase_len],
+                    r,
+                    t2: w2.taps,
+                    base: base2,
+                    i0: s2.first,
+                };
+                match dim {
+                    1 => simd::poly::<T, 1>(&a, o),
+                    2 => simd::poly::<T, 2>(&a, o),
+                    3 => simd::poly::<T, 3>(&a, o),
+                    _ => simd::poly::<T, 4>(&a, o),
+                }
+            },
+        );
+    }
+}
