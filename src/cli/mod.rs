@@ -37,6 +37,8 @@ enum Command {
     Demo(demo::DemoArgs),
     /// Refine, then draw the result to PNG (surfaces offscreen on the GPU, curves as plots).
     Render(render::RenderCmd),
+    /// Benchmark the workloads of BENCH.md against same-run memset/memcpy bandwidth.
+    Bench(subdiv::bench::cli::BenchArgs),
     /// Print the GPU adapter, the limits that bound a job and the largest untiled sizes.
     Info,
     /// Analyse a scheme: sum rules, generation/reproduction, C^k, Hölder bounds, shape conditions.
@@ -90,6 +92,7 @@ pub fn main() -> ExitCode {
         Command::Refine(a) => refine::run(a),
         Command::Demo(a) => demo::run(a),
         Command::Render(a) => render::run(a),
+        Command::Bench(a) => subdiv::bench::cli::run(&a),
         Command::Info => subdiv::backend::gpu_info().map(|s| println!("{s}")),
         Command::Analyze(a) => subdiv::analyze::cli::run(&a),
     };
