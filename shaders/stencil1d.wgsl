@@ -19,12 +19,18 @@
 // points inline (f_{−k} = f_0 − k(f_1 − f_0), f_{n−1+k} = f_{n−1} − k(f_{n−2} − f_{n−1}))
 // so no extended copy of an intermediate level is ever made.
 
-// Twin: `Stencil1Params` in src/gpu/params.rs (48 bytes).
+// Twin: `Stencil1Params` in src/gpu/params.rs (64 bytes).
+//
+// The kernel refines `n_batch` independent lines at once. Point j of line b
+// starts at value `b·in_batch + j·in_point` of `src` (components contiguous);
+// output o of line b at `b·out_batch + o·out_point` of `dst`. A curve is one
+// line with point stride DIM; the separable grid passes are the rows
+// (stride DIM) or the columns (stride cols·DIM) of a row-major grid.
 struct Params {
-    n_in: u32,       // input points, before ghost extension
-    _pad0: u32,
-    n_out: u32,      // output points
-    n_cells: u32,    // coarse cells, one per invocation
+    n_in: u32,       // input points per line, before ghost extension
+    n_batch: u32,    // lines
+    n_out: u32,      // output points per line
+    n_cells: u32,    // coarse cells per line, one per invocation
     first: i32,      // extended fine index of output 0
     q0: i32,         // coarse index of the first cell (floor(first / r))
     ghost_lo: i32,   // ghost points before input 0 (extrapolate)
@@ -32,7 +38,11 @@ struct Params {
     t_min: i32,      // smallest tap offset t of any phase
     n_t: u32,        // taps per phase: t = t_min ..< t_min + n_t
     tap_offset: u32, // this level's first tap in `taps`
-    _pad: u32,
+    lines_fast: u32, // 1: neighbouring invocations take neighbouring lines
+    in_point: u32,   // value strides, see above
+    in_batch: u32,
+    out_point: u32,
+    out_batch: u32,
 }
 
 override ARITY: u32 = 2u;
@@ -40,7 +50,7 @@ override ARITY: u32 = 2u;
 // unroll and points stay in registers.
 override DIM: u32 = 1u;
 // Accumulators per invocation; arities above this run in groups of phases
-// (each group re-reads the window). Custom files allow arity ≤ 16.
+// (each group re-reads the window): fused groups of levels have arity r^k.
 const MAX_PHASES: u32 = 16u;
 // Twin: `WORKGROUP_SIZE` in src/gpu/mod.rs.
 const WG: u32 = 64u;
@@ -51,11 +61,15 @@ const WG: u32 = 64u;
 // Per level, phase-major: taps[tap_offset + p·n_t + k] = a_{p + r·(t_min + k)} (0 outside the mask).
 @group(0) @binding(3) var<storage, read> taps: array<f32>;
 
+// The first value of this invocation's line in `src` and in `dst`.
+var<private> line_in: u32;
+var<private> line_out: u32;
+
 // Input point j, clamped into 0..n_in: only cells' discarded phases reach
 // outside, and they must not read out of bounds.
 fn fetch(j: i32) -> vec4<f32> {
     let jj = u32(clamp(j, 0, i32(P.n_in) - 1));
-    let b = jj * DIM;
+    let b = line_in + jj * P.in_point;
     var v = vec4<f32>(0.0);
     for (var c = 0u; c < DIM; c++) {
         v[c] = src[b + c];
@@ -95,7 +109,7 @@ fn load(j_ext: i32) -> vec4<f32> {
 }
 
 fn store(o: u32, v: vec4<f32>) {
-    let b = o * DIM;
+    let b = line_out + o * P.out_point;
     for (var c = 0u; c < DIM; c++) {
         dst[b + c] = v[c];
     }
@@ -108,10 +122,18 @@ fn main(
     @builtin(local_invocation_index) lid: u32,
 ) {
     // Dispatches over the per-dimension limit are split into rows of workgroups.
-    let cell = (wid.y * nwg.x + wid.x) * WG + lid;
-    if (cell >= P.n_cells) {
+    let id = (wid.y * nwg.x + wid.x) * WG + lid;
+    if (id >= P.n_cells * P.n_batch) {
         return;
     }
+    var line = id / P.n_cells;
+    var cell = id % P.n_cells;
+    if (P.lines_fast != 0u) {
+        line = id % P.n_batch;
+        cell = id / P.n_batch;
+    }
+    line_in = line * P.in_batch;
+    line_out = line * P.out_batch;
     let q = P.q0 + i32(cell);
     for (var g = 0u; g < ARITY; g += MAX_PHASES) {
         let np = min(ARITY - g, MAX_PHASES);

@@ -158,6 +158,8 @@ fn split_dispatches_match_reference() {
     let mut rng = rng("split_dispatches_2d");
     let opts = RunOptions {
         max_workgroups_per_dim: Some(8),
+        // The general 2D kernel's dispatches (the separable passes have more cells).
+        separable: false,
         ..poisoned_all()
     };
     let scheme = Scheme::binary(1, 1, 0.05).unwrap();

@@ -2,6 +2,7 @@
 
 use super::buffer::GpuBuffer;
 use super::context::{GpuContext, Scopes};
+use super::kernels::Kernel;
 use super::schedule::{Schedule, Slot};
 use crate::error::{Error, Result};
 
@@ -20,7 +21,7 @@ pub enum Download {
 }
 
 /// Options of one GPU run.
-#[derive(Debug, Clone, PartialEq, Eq, Default)]
+#[derive(Debug, Clone, PartialEq, Eq)]
 pub struct RunOptions {
     /// Which levels to download.
     pub download: Download,
@@ -30,6 +31,42 @@ pub struct RunOptions {
     /// Plan with at most this many workgroups per dispatch dimension (capped
     /// by the device's limit), to exercise split dispatches on small jobs.
     pub max_workgroups_per_dim: Option<u32>,
+    /// Fuse groups of levels into one pass ([`crate::fuse`]) when only the
+    /// input and the last level are downloaded; `false`: one pass per level.
+    pub fuse: bool,
+    /// Run rank-1 grid masks as a column pass and a row pass
+    /// ([`crate::mask::Mask2::rank1_factors`]); `false`: the general 2D kernel.
+    pub separable: bool,
+}
+
+impl Default for RunOptions {
+    fn default() -> Self {
+        RunOptions {
+            download: Download::Last,
+            poison: false,
+            max_workgroups_per_dim: None,
+            fuse: true,
+            separable: true,
+        }
+    }
+}
+
+/// A [`Schedule`] with its GPU buffers and bind groups made: the pieces of
+/// [`GpuContext::run`] apart, so the upload, the kernels and the download can
+/// be run (and timed) separately ([`GpuContext::stage`]).
+#[derive(Debug)]
+pub struct StagedRun {
+    schedule: Schedule,
+    slots: [Option<wgpu::Buffer>; 4],
+    groups: Vec<((Kernel, Slot, Slot), wgpu::BindGroup)>,
+    readback: Option<wgpu::Buffer>,
+}
+
+impl StagedRun {
+    /// The schedule it runs.
+    pub fn schedule(&self) -> &Schedule {
+        &self.schedule
+    }
 }
 
 /// What a run returns: the downloaded levels (f32, interleaved) and the last
@@ -81,6 +118,7 @@ fn slot_index(s: Slot) -> usize {
         Slot::Input => 0,
         Slot::A => 1,
         Slot::B => 2,
+        Slot::Mid => 3,
     }
 }
 
@@ -97,6 +135,237 @@ impl GpuContext {
         });
         self.queue().write_buffer(&b, 0, bytes);
         b
+    }
+
+    /// Makes the buffers of `schedule` (input, ping-pong, intermediate,
+    /// taps, parameters) and its bind groups; `poison` fills the outputs
+    /// with NaN (see [`RunOptions::poison`]).
+    pub fn stage(&self, schedule: &Schedule, poison: bool) -> Result<StagedRun> {
+        // A schedule planned for other caps must still fit this device.
+        schedule.check(&self.caps())?;
+        self.health()?;
+        let device = self.device();
+        let scopes = Scopes::push(device);
+        let storage = wgpu::BufferUsages::STORAGE
+            | wgpu::BufferUsages::VERTEX
+            | wgpu::BufferUsages::COPY_SRC
+            | wgpu::BufferUsages::COPY_DST;
+        let mut slots: [Option<wgpu::Buffer>; 4] = [None, None, None, None];
+        slots[0] = Some(device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("subdiv level 0 (input)"),
+            size: schedule.values(0).max(1) * 4,
+            usage: storage,
+            mapped_at_creation: false,
+        }));
+        const LABELS: [&str; 3] = [
+            "subdiv ping",
+            "subdiv pong",
+            "subdiv separable intermediate",
+        ];
+        for (i, &values) in schedule.slot_values.iter().enumerate() {
+            if values == 0 {
+                continue;
+            }
+            let b = device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some(LABELS[i]),
+                size: values * 4,
+                usage: storage,
+                mapped_at_creation: false,
+            });
+            if poison {
+                let nan = vec![f32::NAN; values as usize];
+                self.queue().write_buffer(&b, 0, bytemuck::cast_slice(&nan));
+            }
+            slots[i + 1] = Some(b);
+        }
+        let mut groups = Vec::new();
+        if !schedule.passes.is_empty() {
+            let taps = self.upload(
+                "subdiv taps (all passes)",
+                bytemuck::cast_slice(if schedule.taps.is_empty() {
+                    &[0.0f32]
+                } else {
+                    &schedule.taps
+                }),
+                wgpu::BufferUsages::STORAGE,
+            );
+            let stride = schedule.params_stride as usize;
+            let mut block = vec![0u8; stride * schedule.passes.len()];
+            for (i, p) in schedule.passes.iter().enumerate() {
+                let b = p.params.bytes();
+                block[i * stride..i * stride + b.len()].copy_from_slice(b);
+            }
+            let params = self.upload(
+                "subdiv pass parameters",
+                &block,
+                wgpu::BufferUsages::UNIFORM,
+            );
+            for p in &schedule.passes {
+                let key = (p.kernel, p.src, p.dst);
+                if groups.iter().any(|(k, _)| *k == key) {
+                    continue;
+                }
+                let src = slots[slot_index(p.src)].as_ref().expect("source slot");
+                let dst = slots[slot_index(p.dst)].as_ref().expect("destination slot");
+                let bg = device.create_bind_group(&wgpu::BindGroupDescriptor {
+                    label: Some(&format!("subdiv {:?} -> {:?}", p.src, p.dst)),
+                    layout: self.kernels().bind_group_layout(p.kernel),
+                    entries: &[
+                        wgpu::BindGroupEntry {
+                            binding: 0,
+                            resource: wgpu::BindingResource::Buffer(wgpu::BufferBinding {
+                                buffer: &params,
+                                offset: 0,
+                                size: wgpu::BufferSize::new(p.kernel.params_size()),
+                            }),
+                        },
+                        wgpu::BindGroupEntry {
+                            binding: 1,
+                            resource: src.as_entire_binding(),
+                        },
+                        wgpu::BindGroupEntry {
+                            binding: 2,
+                            resource: dst.as_entire_binding(),
+                        },
+                        wgpu::BindGroupEntry {
+                            binding: 3,
+                            resource: taps.as_entire_binding(),
+                        },
+                    ],
+                });
+                groups.push((key, bg));
+            }
+        }
+        pollster::block_on(scopes.pop("preparing the refinement buffers"))?;
+        Ok(StagedRun {
+            schedule: schedule.clone(),
+            slots,
+            groups,
+            readback: None,
+        })
+    }
+
+    /// Records the passes of `st`, copying each level in `wanted` into a
+    /// new readback buffer right after the pass that writes it.
+    fn encode(
+        &self,
+        st: &StagedRun,
+        enc: &mut wgpu::CommandEncoder,
+        wanted: &[usize],
+    ) -> Vec<(usize, wgpu::Buffer)> {
+        let device = self.device();
+        let schedule = &st.schedule;
+        let mut readbacks = Vec::with_capacity(wanted.len());
+        let mut copy = |enc: &mut wgpu::CommandEncoder, level: usize, slot: Slot| {
+            let rb = device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some(&format!("subdiv level {level} readback")),
+                size: schedule.values(level).max(1) * 4,
+                usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+                mapped_at_creation: false,
+            });
+            let src = st.slots[slot_index(slot)].as_ref().expect("slot");
+            enc.copy_buffer_to_buffer(src, 0, &rb, 0, schedule.values(level) * 4);
+            readbacks.push((level, rb));
+        };
+        if wanted.first() == Some(&0) {
+            copy(enc, 0, Slot::Input);
+        }
+        let stride = schedule.params_stride as usize;
+        for (i, p) in schedule.passes.iter().enumerate() {
+            let pipeline = self
+                .kernels()
+                .pipeline(device, p.kernel, p.arity, schedule.dim as u32);
+            let bg = &st
+                .groups
+                .iter()
+                .find(|(k, _)| *k == (p.kernel, p.src, p.dst))
+                .expect("bind group")
+                .1;
+            {
+                let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
+                    label: Some(&format!("subdiv level {}", p.level)),
+                    timestamp_writes: None,
+                });
+                pass.set_pipeline(&pipeline);
+                pass.set_bind_group(0, bg, &[(i * stride) as u32]);
+                pass.dispatch_workgroups(p.dispatch.x, p.dispatch.y, 1);
+            }
+            if p.dst != Slot::Mid && wanted.binary_search(&p.level).is_ok() {
+                copy(enc, p.level, p.dst);
+            }
+        }
+        readbacks
+    }
+
+    fn after_submit(&self, scopes: Scopes, what: &str) -> Result<()> {
+        if let Err(e) = pollster::block_on(scopes.pop(what)) {
+            // A failed pipeline must not stay cached.
+            self.kernels().clear();
+            // A lost device explains every error after it; say that instead.
+            self.health()?;
+            return Err(e);
+        }
+        Ok(())
+    }
+
+    /// Copies `input` (level 0, f32, interleaved) to the GPU and waits.
+    pub fn upload_input(&self, st: &StagedRun, input: &[f32]) -> Result<()> {
+        if input.len() as u64 != st.schedule.values(0) {
+            return Err(Error::Shape(format!(
+                "the schedule expects {} input values, got {}",
+                st.schedule.values(0),
+                input.len()
+            )));
+        }
+        let scopes = Scopes::push(self.device());
+        let b = st.slots[0].as_ref().expect("input slot");
+        self.queue().write_buffer(b, 0, bytemuck::cast_slice(input));
+        self.queue().submit([]);
+        self.after_submit(scopes, "uploading the input")?;
+        self.wait()
+    }
+
+    /// Runs every pass of `st` in one submission and waits for it to finish.
+    pub fn run_passes(&self, st: &StagedRun) -> Result<()> {
+        let scopes = Scopes::push(self.device());
+        let mut enc = self
+            .device()
+            .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                label: Some("subdiv refinement"),
+            });
+        self.encode(st, &mut enc, &[]);
+        self.queue().submit([enc.finish()]);
+        self.after_submit(scopes, "running the refinement")?;
+        self.wait()
+    }
+
+    /// Copies the last level of `st` back to the host (f32, interleaved).
+    pub fn download_last(&self, st: &mut StagedRun) -> Result<Vec<f32>> {
+        let k = st.schedule.levels();
+        let values = st.schedule.values(k);
+        let device = self.device();
+        let scopes = Scopes::push(device);
+        let rb = st
+            .readback
+            .get_or_insert_with(|| {
+                device.create_buffer(&wgpu::BufferDescriptor {
+                    label: Some("subdiv last level readback"),
+                    size: values.max(1) * 4,
+                    usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+                    mapped_at_creation: false,
+                })
+            })
+            .clone();
+        let mut enc = device.create_command_encoder(&wgpu::CommandEncoderDescriptor {
+            label: Some("subdiv download"),
+        });
+        let src = st.slots[slot_index(st.schedule.last_slot())]
+            .as_ref()
+            .expect("last slot");
+        enc.copy_buffer_to_buffer(src, 0, &rb, 0, values * 4);
+        self.queue().submit([enc.finish()]);
+        self.after_submit(scopes, "downloading the last level")?;
+        pollster::block_on(self.read_f32(&rb, values))
     }
 
     /// Runs every pass of `schedule` on `input` (level 0, f32, interleaved) in
@@ -116,153 +385,32 @@ impl GpuContext {
             )));
         }
         let wanted = wanted_levels(&opts.download, k_last)?;
-        // A schedule planned for other caps must still fit this device.
-        schedule.check(&self.caps())?;
-        self.health()?;
+        let written = schedule.written_levels();
+        if let Some(&l) = wanted
+            .iter()
+            .find(|&&l| l != 0 && !written.contains(&l))
+        {
+            return Err(Error::param(
+                "download level",
+                l,
+                "the schedule fuses it into a group of levels; plan with fuse: false",
+            ));
+        }
+        let mut st = self.stage(schedule, opts.poison)?;
         let device = self.device();
         let scopes = Scopes::push(device);
-        let storage = wgpu::BufferUsages::STORAGE
-            | wgpu::BufferUsages::VERTEX
-            | wgpu::BufferUsages::COPY_SRC
-            | wgpu::BufferUsages::COPY_DST;
-        let mut slots: [Option<wgpu::Buffer>; 3] = [None, None, None];
-        slots[0] = Some(self.upload(
-            "subdiv level 0 (input)",
+        self.queue().write_buffer(
+            st.slots[0].as_ref().expect("input slot"),
+            0,
             bytemuck::cast_slice(input),
-            storage,
-        ));
-        for (i, &values) in schedule.slot_values.iter().enumerate() {
-            if values == 0 {
-                continue;
-            }
-            let b = device.create_buffer(&wgpu::BufferDescriptor {
-                label: Some(if i == 0 {
-                    "subdiv ping (odd levels)"
-                } else {
-                    "subdiv pong (even levels)"
-                }),
-                size: values * 4,
-                usage: storage,
-                mapped_at_creation: false,
-            });
-            if opts.poison {
-                let nan = vec![f32::NAN; values as usize];
-                self.queue().write_buffer(&b, 0, bytemuck::cast_slice(&nan));
-            }
-            slots[i + 1] = Some(b);
-        }
-        let mut readbacks = Vec::with_capacity(wanted.len());
+        );
         let mut enc = device.create_command_encoder(&wgpu::CommandEncoderDescriptor {
             label: Some("subdiv refinement"),
         });
-        let readback = |level: usize| {
-            device.create_buffer(&wgpu::BufferDescriptor {
-                label: Some(&format!("subdiv level {level} readback")),
-                size: schedule.values(level) * 4,
-                usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
-                mapped_at_creation: false,
-            })
-        };
-        if wanted.first() == Some(&0) {
-            let rb = readback(0);
-            enc.copy_buffer_to_buffer(
-                slots[0].as_ref().expect("input"),
-                0,
-                &rb,
-                0,
-                schedule.values(0) * 4,
-            );
-            readbacks.push((0, rb));
-        }
-        if !schedule.passes.is_empty() {
-            let kernel = schedule.kernel;
-            let taps = self.upload(
-                "subdiv taps (all levels)",
-                bytemuck::cast_slice(if schedule.taps.is_empty() {
-                    &[0.0f32]
-                } else {
-                    &schedule.taps
-                }),
-                wgpu::BufferUsages::STORAGE,
-            );
-            let stride = schedule.params_stride as usize;
-            let mut block = vec![0u8; stride * schedule.passes.len()];
-            for (i, p) in schedule.passes.iter().enumerate() {
-                let b = p.params.bytes();
-                block[i * stride..i * stride + b.len()].copy_from_slice(b);
-            }
-            let params = self.upload(
-                "subdiv pass parameters",
-                &block,
-                wgpu::BufferUsages::UNIFORM,
-            );
-            let layout = self.kernels().bind_group_layout(kernel);
-            let mut groups: Vec<((Slot, Slot), wgpu::BindGroup)> = Vec::new();
-            for p in &schedule.passes {
-                if groups.iter().any(|(k, _)| *k == (p.src, p.dst)) {
-                    continue;
-                }
-                let src = slots[slot_index(p.src)].as_ref().expect("source slot");
-                let dst = slots[slot_index(p.dst)].as_ref().expect("destination slot");
-                let bg = device.create_bind_group(&wgpu::BindGroupDescriptor {
-                    label: Some(&format!("subdiv {:?} -> {:?}", p.src, p.dst)),
-                    layout,
-                    entries: &[
-                        wgpu::BindGroupEntry {
-                            binding: 0,
-                            resource: wgpu::BindingResource::Buffer(wgpu::BufferBinding {
-                                buffer: &params,
-                                offset: 0,
-                                size: wgpu::BufferSize::new(kernel.params_size()),
-                            }),
-                        },
-                        wgpu::BindGroupEntry {
-                            binding: 1,
-                            resource: src.as_entire_binding(),
-                        },
-                        wgpu::BindGroupEntry {
-                            binding: 2,
-                            resource: dst.as_entire_binding(),
-                        },
-                        wgpu::BindGroupEntry {
-                            binding: 3,
-                            resource: taps.as_entire_binding(),
-                        },
-                    ],
-                });
-                groups.push(((p.src, p.dst), bg));
-            }
-            for (i, p) in schedule.passes.iter().enumerate() {
-                let pipeline =
-                    self.kernels()
-                        .pipeline(device, kernel, p.arity, schedule.dim as u32);
-                let bg = &groups
-                    .iter()
-                    .find(|(k, _)| *k == (p.src, p.dst))
-                    .expect("bind group")
-                    .1;
-                {
-                    let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
-                        label: Some(&format!("subdiv level {}", p.level)),
-                        timestamp_writes: None,
-                    });
-                    pass.set_pipeline(&pipeline);
-                    pass.set_bind_group(0, bg, &[(i * stride) as u32]);
-                    pass.dispatch_workgroups(p.dispatch.x, p.dispatch.y, 1);
-                }
-                if wanted.binary_search(&p.level).is_ok() {
-                    let rb = readback(p.level);
-                    let dst = slots[slot_index(p.dst)].as_ref().expect("destination slot");
-                    enc.copy_buffer_to_buffer(dst, 0, &rb, 0, schedule.values(p.level) * 4);
-                    readbacks.push((p.level, rb));
-                }
-            }
-        }
+        let readbacks = self.encode(&st, &mut enc, &wanted);
         self.queue().submit([enc.finish()]);
         if let Err(e) = scopes.pop("running the refinement").await {
-            // A failed pipeline must not stay cached.
             self.kernels().clear();
-            // A lost device explains every error after it; say that instead.
             self.health()?;
             return Err(e);
         }
@@ -273,7 +421,7 @@ impl GpuContext {
             levels.push((level, v));
         }
         self.health()?;
-        let last = slots[slot_index(Slot::of_level(k_last))]
+        let last = st.slots[slot_index(schedule.last_slot())]
             .take()
             .expect("last level slot");
         Ok(GpuRun {

@@ -31,10 +31,10 @@ mod schedule;
 
 pub use buffer::GpuBuffer;
 pub use context::GpuContext;
-pub use exec::{Download, GpuRun, RunOptions};
+pub use exec::{Download, GpuRun, RunOptions, StagedRun};
 pub use kernels::{Kernel, STENCIL1D_WGSL, STENCIL2D_WGSL};
 pub use params::{Stencil1Params, Stencil2Params};
-pub use refine::{CurveRun, GridRun};
+pub use refine::{curve_schedule, grid_schedule, CurveRun, GridRun};
 pub use schedule::{
     taps_1d, taps_2d, DeviceCaps, Dispatch, Pass, PassParams, Schedule, Shape, Slot,
 };

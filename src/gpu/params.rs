@@ -7,16 +7,22 @@
 use bytemuck::{Pod, Zeroable};
 
 /// Parameters of one pass of `shaders/stencil1d.wgsl`; twin of its `struct Params`.
+///
+/// The pass refines `n_batch` lines: point `j` of line `b` starts at value
+/// `b·in_batch + j·in_point` of the input, output `o` at
+/// `b·out_batch + o·out_point` of the output (components contiguous). A
+/// curve is one line with point stride D; separable grid passes run on the
+/// rows or the columns of a grid.
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Pod, Zeroable)]
 pub struct Stencil1Params {
-    /// Input points, before ghost extension.
+    /// Input points per line, before ghost extension.
     pub n_in: u32,
-    /// Padding (the kernels take the component count as the `DIM` override).
-    pub _pad0: u32,
-    /// Output points.
+    /// Lines refined by the pass.
+    pub n_batch: u32,
+    /// Output points per line.
     pub n_out: u32,
-    /// Coarse cells, one per invocation.
+    /// Coarse cells per line, one per invocation.
     pub n_cells: u32,
     /// Extended fine index of output 0.
     pub first: i32,
@@ -32,11 +38,20 @@ pub struct Stencil1Params {
     pub n_t: u32,
     /// This level's first tap in the taps buffer (in f32 elements).
     pub tap_offset: u32,
-    /// Padding to WGSL's 16-byte struct size.
-    pub _pad: u32,
+    /// 1 when neighbouring invocations take neighbouring lines (strided
+    /// lines, so that neighbours touch neighbouring memory).
+    pub lines_fast: u32,
+    /// Values between consecutive input points of a line.
+    pub in_point: u32,
+    /// Values between the first input points of consecutive lines.
+    pub in_batch: u32,
+    /// Values between consecutive output points of a line.
+    pub out_point: u32,
+    /// Values between the first output points of consecutive lines.
+    pub out_batch: u32,
 }
 
-const _: () = assert!(std::mem::size_of::<Stencil1Params>() == 48);
+const _: () = assert!(std::mem::size_of::<Stencil1Params>() == 64);
 
 /// Parameters of one pass of `shaders/stencil2d.wgsl`; twin of its `struct Params`.
 /// Suffix `_r` is axis 0 (rows, `z1`), `_c` axis 1 (columns, `z2`).

@@ -2,11 +2,12 @@
 
 use super::buffer::{widen, GpuBuffer};
 use super::context::GpuContext;
-use super::exec::RunOptions;
+use super::exec::{Download, RunOptions};
 use super::schedule::{DeviceCaps, Schedule};
 use crate::boundary::Boundary;
 use crate::data::{Curve, Grid};
 use crate::error::{Error, Result};
+use crate::fuse;
 use crate::plan::{plan_curve, plan_grid, CurvePlan, GridPlan};
 use crate::scheme::Scheme;
 
@@ -45,8 +46,59 @@ fn narrow(data: &[f64], dim: usize, place: impl Fn(usize) -> String) -> Result<V
     Ok(out)
 }
 
+/// Whether `d` asks for no level but the input and the last (`k`), so that
+/// inner levels may be fused away.
+fn ends_only(d: &Download, k: usize) -> bool {
+    match d {
+        Download::Last | Download::Nothing => true,
+        Download::All => k <= 1,
+        Download::Levels(v) => v.iter().all(|&l| l == 0 || l == k),
+    }
+}
+
+/// The level groups a run uses: fused as far as [`fuse::fused_curve_passes`]
+/// finds worth it when [`RunOptions::fuse`] is set and only the last level is
+/// wanted; one per level otherwise.
+fn group_size(levels: usize, opts: &RunOptions) -> usize {
+    if opts.fuse && ends_only(&opts.download, levels) {
+        levels.max(1)
+    } else {
+        1
+    }
+}
+
+/// The GPU schedule of a curve plan under `opts` (fused or level by level).
+pub fn curve_schedule(
+    plan: &CurvePlan,
+    n_in: usize,
+    caps: &DeviceCaps,
+    opts: &RunOptions,
+) -> Result<Schedule> {
+    let groups = fuse::fused_curve_passes(plan, group_size(plan.masks.len(), opts));
+    Schedule::for_curve_passes(plan, &groups, n_in, caps)
+}
+
+/// The GPU schedule of a grid plan under `opts`: fused or level by level,
+/// rank-1 masks separable unless [`RunOptions::separable`] is off.
+pub fn grid_schedule(
+    plan: &GridPlan,
+    rows: usize,
+    cols: usize,
+    caps: &DeviceCaps,
+    opts: &RunOptions,
+) -> Result<Schedule> {
+    let factors = if opts.separable {
+        fuse::rank1_levels(plan)
+    } else {
+        vec![None; plan.masks.len()]
+    };
+    let groups = fuse::fused_grid_passes(plan, &factors, group_size(plan.masks.len(), opts));
+    Schedule::for_grid_passes(plan, &groups, rows, cols, caps)
+}
+
 impl GpuContext {
-    fn caps_for(&self, opts: &RunOptions) -> DeviceCaps {
+    /// The device caps a run with `opts` is planned against.
+    pub fn caps_for(&self, opts: &RunOptions) -> DeviceCaps {
         let mut caps = self.caps();
         if let Some(m) = opts.max_workgroups_per_dim {
             caps.max_workgroups_per_dim = caps.max_workgroups_per_dim.min(m.max(1));
@@ -74,7 +126,7 @@ impl GpuContext {
                 curve.len()
             )));
         }
-        let schedule = Schedule::for_curve(plan, curve.len(), &self.caps_for(opts))?;
+        let schedule = curve_schedule(plan, curve.len(), &self.caps_for(opts), opts)?;
         let input = narrow(&curve.data, curve.dim, |p| format!("point {p}"))?;
         let run = self.run_async(&schedule, &input, opts).await?;
         Ok(CurveRun {
@@ -153,7 +205,7 @@ impl GpuContext {
                 plan.steps[0][0].n_in, plan.steps[0][1].n_in, grid.rows, grid.cols
             )));
         }
-        let schedule = Schedule::for_grid(plan, grid.rows, grid.cols, &self.caps_for(opts))?;
+        let schedule = grid_schedule(plan, grid.rows, grid.cols, &self.caps_for(opts), opts)?;
         let cols = grid.cols;
         let input = narrow(&grid.data, grid.dim, |p| {
             format!("row {}, column {}", p / cols, p % cols)

@@ -16,6 +16,7 @@ use crate::boundary::AxisStep;
 use crate::data::MAX_DIM;
 use crate::error::{Error, Result};
 use crate::mask::{Mask1, Mask2};
+use crate::fuse::{self, Pass1, Pass2, Stencil2};
 use crate::plan::{CurvePlan, GridPlan};
 
 /// The device limits a plan must respect.
@@ -57,15 +58,28 @@ pub enum Slot {
     A,
     /// Ping-pong buffer of the even levels.
     B,
+    /// The intermediate of a separable pass (after its column pass).
+    Mid,
 }
 
 impl Slot {
-    /// The slot level `level` is written to (level 0 is the input).
+    /// The slot level `level` is written to (level 0 is the input) when
+    /// every level is its own pass.
     pub fn of_level(level: usize) -> Slot {
         match level {
             0 => Slot::Input,
             k if k % 2 == 1 => Slot::A,
             _ => Slot::B,
+        }
+    }
+
+    /// The slot pass group `g` (0-based) writes: groups ping-pong between
+    /// [`Slot::A`] and [`Slot::B`].
+    pub fn of_group(g: usize) -> Slot {
+        if g % 2 == 0 {
+            Slot::A
+        } else {
+            Slot::B
         }
     }
 }
@@ -126,11 +140,17 @@ impl PassParams {
     }
 }
 
-/// One refinement step: one dispatch.
+/// One dispatch: one level, a fused group of levels, or one half (column
+/// or row pass) of a separable group.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Pass {
-    /// The level this pass produces (1-based).
+    /// The kernel it runs.
+    pub kernel: Kernel,
+    /// The level this pass produces (1-based): the last level of its group.
+    /// The column half of a separable group writes [`Slot::Mid`], not a level.
     pub level: usize,
+    /// The plan levels the pass covers (more than one when fused).
+    pub levels: std::ops::Range<usize>,
     /// The mask's arity (selects the specialised pipeline).
     pub arity: u32,
     /// The uniform parameters.
@@ -143,6 +163,8 @@ pub struct Pass {
     pub src: Slot,
     /// Slot written.
     pub dst: Slot,
+    /// Values (f32) the pass writes.
+    pub out_values: u64,
 }
 
 /// The extent of one level.
@@ -167,18 +189,18 @@ impl Shape {
 /// The GPU schedule of K levels.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Schedule {
-    /// The kernel every pass runs.
-    pub kernel: Kernel,
     /// Components per point.
     pub dim: usize,
-    /// The extent of every level, `0..=K` (level 0 is the input).
+    /// The extent of every level, `0..=K` (level 0 is the input), whether
+    /// or not a pass writes it (fused groups skip their inner levels).
     pub shapes: Vec<Shape>,
-    /// One per level.
+    /// The dispatches, in order.
     pub passes: Vec<Pass>,
-    /// Every level's tap table, concatenated (f32).
+    /// Every pass's tap table, concatenated (f32).
     pub taps: Vec<f32>,
-    /// Values (f32) that slots [`Slot::A`] and [`Slot::B`] must hold (0: unused).
-    pub slot_values: [u64; 2],
+    /// Values (f32) that slots [`Slot::A`], [`Slot::B`] and [`Slot::Mid`]
+    /// must hold (0: unused).
+    pub slot_values: [u64; 3],
     /// Byte stride of the per-pass parameter blocks in the uniform buffer.
     pub params_stride: u64,
 }
@@ -264,9 +286,125 @@ fn check_storage(values: u64, caps: &DeviceCaps) -> Result<()> {
     check("max_buffer_size", bytes, caps.max_buffer)
 }
 
+/// How a 1D pass lays out its lines (see [`Stencil1Params`]).
+#[derive(Debug, Clone, Copy)]
+struct Lines {
+    n_batch: u64,
+    lines_fast: bool,
+    in_point: u64,
+    in_batch: u64,
+    out_point: u64,
+    out_batch: u64,
+}
+
+/// One [`Kernel::Stencil1`] dispatch of `mask` along `step` over `lines`.
+fn line_pass(
+    mask: &Mask1,
+    step: &AxisStep,
+    lines: Lines,
+    levels: std::ops::Range<usize>,
+    (src, dst): (Slot, Slot),
+    taps: &mut Vec<f32>,
+    caps: &DeviceCaps,
+) -> Result<Pass> {
+    let r = mask.arity as i64;
+    let (t_min, n_t, table) = taps_1d(mask);
+    let (q0, cells) = cells_of(step, r);
+    let total = cells * lines.n_batch;
+    let params = Stencil1Params {
+        n_in: small_u(step.n_in as u64, "input points")?,
+        n_batch: small_u(lines.n_batch, "lines")?,
+        n_out: small_u(step.n_out as u64, "output points")?,
+        n_cells: small_u(cells, "cells")?,
+        first: small(step.first, "first output index")?,
+        q0: small(q0, "first cell")?,
+        ghost_lo: small(step.ghost_lo as i64, "ghost points")?,
+        wrap: u32::from(step.wrap),
+        t_min: small(t_min, "tap offset")?,
+        n_t: small_u(n_t as u64, "taps per phase")?,
+        tap_offset: small_u(taps.len() as u64, "tap offset")?,
+        lines_fast: u32::from(lines.lines_fast),
+        in_point: small_u(lines.in_point, "input point stride")?,
+        in_batch: small_u(lines.in_batch, "input line stride")?,
+        out_point: small_u(lines.out_point, "output point stride")?,
+        out_batch: small_u(lines.out_batch, "output line stride")?,
+    };
+    small_u(total, "cells of all lines")?;
+    taps.extend(table);
+    let out_values = if lines.n_batch == 1 {
+        step.n_out as u64 * lines.out_point
+    } else {
+        // Strided lines fill a dense block: lines × points × components.
+        step.n_out as u64 * lines.n_batch * lines.out_point.min(lines.out_batch)
+    };
+    Ok(Pass {
+        kernel: Kernel::Stencil1,
+        level: levels.end,
+        levels,
+        arity: mask.arity as u32,
+        params: PassParams::Curve(params),
+        cells: total,
+        dispatch: Dispatch::for_cells(total, caps.max_workgroups_per_dim)?,
+        src,
+        dst,
+        out_values,
+    })
+}
+
+/// One [`Kernel::Stencil2`] dispatch of `mask` along `[rows, cols]` steps.
+fn grid_pass(
+    mask: &Mask2,
+    dim: u64,
+    [sr, sc]: [&AxisStep; 2],
+    levels: std::ops::Range<usize>,
+    (src, dst): (Slot, Slot),
+    taps: &mut Vec<f32>,
+    caps: &DeviceCaps,
+) -> Result<Pass> {
+    let r = mask.arity as i64;
+    let ([tr, tc], [nr, nc], table) = taps_2d(mask);
+    let (q0r, cr) = cells_of(sr, r);
+    let (q0c, cc) = cells_of(sc, r);
+    let cells = cr * cc;
+    let params = Stencil2Params {
+        rows_in: small_u(sr.n_in as u64, "input rows")?,
+        cols_in: small_u(sc.n_in as u64, "input columns")?,
+        _pad0: 0,
+        n_cells: small_u(cells, "cells")?,
+        rows_out: small_u(sr.n_out as u64, "output rows")?,
+        cols_out: small_u(sc.n_out as u64, "output columns")?,
+        cell_cols: small_u(cc, "cell columns")?,
+        tap_offset: small_u(taps.len() as u64, "tap offset")?,
+        first_r: small(sr.first, "first output row")?,
+        first_c: small(sc.first, "first output column")?,
+        q0_r: small(q0r, "first cell row")?,
+        q0_c: small(q0c, "first cell column")?,
+        ghost_lo_r: small(sr.ghost_lo as i64, "ghost rows")?,
+        ghost_lo_c: small(sc.ghost_lo as i64, "ghost columns")?,
+        wrap_r: u32::from(sr.wrap),
+        wrap_c: u32::from(sc.wrap),
+        t_min_r: small(tr, "row tap offset")?,
+        t_min_c: small(tc, "column tap offset")?,
+        n_t_r: small_u(nr as u64, "row taps")?,
+        n_t_c: small_u(nc as u64, "column taps")?,
+    };
+    taps.extend(table);
+    Ok(Pass {
+        kernel: Kernel::Stencil2,
+        level: levels.end,
+        levels,
+        arity: mask.arity as u32,
+        params: PassParams::Grid(params),
+        cells,
+        dispatch: Dispatch::for_cells(cells, caps.max_workgroups_per_dim)?,
+        src,
+        dst,
+        out_values: (sr.n_out * sc.n_out) as u64 * dim,
+    })
+}
+
 impl Schedule {
     fn finish(
-        kernel: Kernel,
         dim: usize,
         shapes: Vec<Shape>,
         passes: Vec<Pass>,
@@ -278,15 +416,22 @@ impl Schedule {
                 "points must have 1 to {MAX_DIM} components, got {dim}"
             )));
         }
-        let mut slot_values = [0u64; 2];
-        for (k, s) in shapes.iter().enumerate().skip(1) {
-            let i = if Slot::of_level(k) == Slot::A { 0 } else { 1 };
-            slot_values[i] = slot_values[i].max((s.points() * dim) as u64);
+        let mut slot_values = [0u64; 3];
+        for p in &passes {
+            let i = match p.dst {
+                Slot::A => 0,
+                Slot::B => 1,
+                Slot::Mid => 2,
+                Slot::Input => continue,
+            };
+            slot_values[i] = slot_values[i].max(p.out_values);
         }
         let align = u64::from(caps.uniform_align.max(1));
-        let params_stride = kernel.params_size().div_ceil(align) * align;
+        let size = Kernel::Stencil1
+            .params_size()
+            .max(Kernel::Stencil2.params_size());
+        let params_stride = size.div_ceil(align) * align;
         let schedule = Schedule {
-            kernel,
             dim,
             shapes,
             passes,
@@ -331,102 +476,156 @@ impl Schedule {
         Ok(())
     }
 
-    /// The schedule of `plan` on a curve of `n_in` points.
+    /// The schedule of `plan` on a curve of `n_in` points, one pass per level.
     pub fn for_curve(plan: &CurvePlan, n_in: usize, caps: &DeviceCaps) -> Result<Schedule> {
-        let dim = plan.dim;
-        let mut shapes = vec![Shape::Curve(n_in)];
-        let mut passes = Vec::with_capacity(plan.steps.len());
-        let mut taps = Vec::new();
-        for (k, (mask, step)) in plan.masks.iter().zip(&plan.steps).enumerate() {
-            let r = mask.arity as i64;
-            let (t_min, n_t, table) = taps_1d(mask);
-            let (q0, cells) = cells_of(step, r);
-            let params = Stencil1Params {
-                n_in: small_u(step.n_in as u64, "input points")?,
-                _pad0: 0,
-                n_out: small_u(step.n_out as u64, "output points")?,
-                n_cells: small_u(cells, "cells")?,
-                first: small(step.first, "first output index")?,
-                q0: small(q0, "first cell")?,
-                ghost_lo: small(step.ghost_lo as i64, "ghost points")?,
-                wrap: u32::from(step.wrap),
-                t_min: small(t_min, "tap offset")?,
-                n_t: small_u(n_t as u64, "taps per phase")?,
-                tap_offset: small_u(taps.len() as u64, "tap offset")?,
-                _pad: 0,
-            };
-            taps.extend(table);
-            passes.push(Pass {
-                level: k + 1,
-                arity: mask.arity as u32,
-                params: PassParams::Curve(params),
-                cells,
-                dispatch: Dispatch::for_cells(cells, caps.max_workgroups_per_dim)?,
-                src: Slot::of_level(k),
-                dst: Slot::of_level(k + 1),
-            });
-            shapes.push(Shape::Curve(step.n_out));
-        }
-        Self::finish(Kernel::Stencil1, dim, shapes, passes, taps, caps)
+        Self::for_curve_passes(plan, &fuse::level_curve_passes(plan), n_in, caps)
     }
 
-    /// The schedule of `plan` on a `rows × cols` grid.
+    /// The schedule of `plan` on a curve of `n_in` points running `groups`
+    /// (from [`fuse::fused_curve_passes`]; each a level or a fused group).
+    pub fn for_curve_passes(
+        plan: &CurvePlan,
+        groups: &[Pass1],
+        n_in: usize,
+        caps: &DeviceCaps,
+    ) -> Result<Schedule> {
+        let dim = plan.dim;
+        let mut shapes = vec![Shape::Curve(n_in)];
+        shapes.extend(plan.steps.iter().map(|s| Shape::Curve(s.n_out)));
+        let mut passes = Vec::with_capacity(groups.len());
+        let mut taps = Vec::new();
+        let mut src = Slot::Input;
+        for (g, group) in groups.iter().enumerate() {
+            let dst = Slot::of_group(g);
+            let d = dim as u64;
+            let lines = Lines {
+                n_batch: 1,
+                lines_fast: false,
+                in_point: d,
+                in_batch: 0,
+                out_point: d,
+                out_batch: 0,
+            };
+            passes.push(line_pass(
+                &group.mask,
+                &group.step,
+                lines,
+                group.levels.clone(),
+                (src, dst),
+                &mut taps,
+                caps,
+            )?);
+            src = dst;
+        }
+        Self::finish(dim, shapes, passes, taps, caps)
+    }
+
+    /// The schedule of `plan` on a `rows × cols` grid, one general 2D pass per level.
     pub fn for_grid(
         plan: &GridPlan,
         rows: usize,
         cols: usize,
         caps: &DeviceCaps,
     ) -> Result<Schedule> {
+        let none = vec![None; plan.masks.len()];
+        Self::for_grid_passes(plan, &fuse::fused_grid_passes(plan, &none, 1), rows, cols, caps)
+    }
+
+    /// The schedule of `plan` on a `rows × cols` grid running `groups` (from
+    /// [`fuse::fused_grid_passes`]): general groups as one 2D pass, separable
+    /// ones as a column pass into [`Slot::Mid`] and a row pass out of it.
+    pub fn for_grid_passes(
+        plan: &GridPlan,
+        groups: &[Pass2],
+        rows: usize,
+        cols: usize,
+        caps: &DeviceCaps,
+    ) -> Result<Schedule> {
         let dim = plan.dim;
+        let d = dim as u64;
         let mut shapes = vec![Shape::Grid(rows, cols)];
-        let mut passes = Vec::with_capacity(plan.steps.len());
+        shapes.extend(plan.steps.iter().map(|[r, c]| Shape::Grid(r.n_out, c.n_out)));
+        let mut passes = Vec::with_capacity(2 * groups.len());
         let mut taps = Vec::new();
-        for (k, (mask, [sr, sc])) in plan.masks.iter().zip(&plan.steps).enumerate() {
-            let r = mask.arity as i64;
-            let ([tr, tc], [nr, nc], table) = taps_2d(mask);
-            let (q0r, cr) = cells_of(sr, r);
-            let (q0c, cc) = cells_of(sc, r);
-            let cells = cr * cc;
-            let params = Stencil2Params {
-                rows_in: small_u(sr.n_in as u64, "input rows")?,
-                cols_in: small_u(sc.n_in as u64, "input columns")?,
-                _pad0: 0,
-                n_cells: small_u(cells, "cells")?,
-                rows_out: small_u(sr.n_out as u64, "output rows")?,
-                cols_out: small_u(sc.n_out as u64, "output columns")?,
-                cell_cols: small_u(cc, "cell columns")?,
-                tap_offset: small_u(taps.len() as u64, "tap offset")?,
-                first_r: small(sr.first, "first output row")?,
-                first_c: small(sc.first, "first output column")?,
-                q0_r: small(q0r, "first cell row")?,
-                q0_c: small(q0c, "first cell column")?,
-                ghost_lo_r: small(sr.ghost_lo as i64, "ghost rows")?,
-                ghost_lo_c: small(sc.ghost_lo as i64, "ghost columns")?,
-                wrap_r: u32::from(sr.wrap),
-                wrap_c: u32::from(sc.wrap),
-                t_min_r: small(tr, "row tap offset")?,
-                t_min_c: small(tc, "column tap offset")?,
-                n_t_r: small_u(nr as u64, "row taps")?,
-                n_t_c: small_u(nc as u64, "column taps")?,
-            };
-            taps.extend(table);
-            passes.push(Pass {
-                level: k + 1,
-                arity: mask.arity as u32,
-                params: PassParams::Grid(params),
-                cells,
-                dispatch: Dispatch::for_cells(cells, caps.max_workgroups_per_dim)?,
-                src: Slot::of_level(k),
-                dst: Slot::of_level(k + 1),
-            });
-            shapes.push(Shape::Grid(sr.n_out, sc.n_out));
+        let mut src = Slot::Input;
+        for (g, group) in groups.iter().enumerate() {
+            let dst = Slot::of_group(g);
+            let [sr, sc] = &group.steps;
+            match &group.stencil {
+                Stencil2::General(mask) => passes.push(grid_pass(
+                    mask,
+                    d,
+                    [sr, sc],
+                    group.levels.clone(),
+                    (src, dst),
+                    &mut taps,
+                    caps,
+                )?),
+                Stencil2::Separable { rows: u, cols: v } => {
+                    let (n_in, mid_cols) = (sr.n_in as u64, sc.n_out as u64);
+                    // Along axis 1: every input row is a line of contiguous points.
+                    let along_cols = Lines {
+                        n_batch: n_in,
+                        lines_fast: false,
+                        in_point: d,
+                        in_batch: sc.n_in as u64 * d,
+                        out_point: d,
+                        out_batch: mid_cols * d,
+                    };
+                    passes.push(line_pass(
+                        v,
+                        sc,
+                        along_cols,
+                        group.levels.clone(),
+                        (src, Slot::Mid),
+                        &mut taps,
+                        caps,
+                    )?);
+                    // Along axis 0: every column of the intermediate is a line
+                    // of points one row apart; neighbouring invocations take
+                    // neighbouring columns so their accesses are contiguous.
+                    let along_rows = Lines {
+                        n_batch: mid_cols,
+                        lines_fast: true,
+                        in_point: mid_cols * d,
+                        in_batch: d,
+                        out_point: mid_cols * d,
+                        out_batch: d,
+                    };
+                    passes.push(line_pass(
+                        u,
+                        sr,
+                        along_rows,
+                        group.levels.clone(),
+                        (Slot::Mid, dst),
+                        &mut taps,
+                        caps,
+                    )?);
+                }
+            }
+            src = dst;
         }
-        Self::finish(Kernel::Stencil2, dim, shapes, passes, taps, caps)
+        Self::finish(dim, shapes, passes, taps, caps)
     }
 
     /// Number of levels.
     pub fn levels(&self) -> usize {
-        self.passes.len()
+        self.shapes.len() - 1
+    }
+
+    /// The levels a pass writes to a ping-pong slot (what can be downloaded
+    /// besides the input), in order.
+    pub fn written_levels(&self) -> Vec<usize> {
+        self.passes
+            .iter()
+            .filter(|p| p.dst != Slot::Mid)
+            .map(|p| p.level)
+            .collect()
+    }
+
+    /// The slot holding the last level ([`Slot::Input`] when there are no passes).
+    pub fn last_slot(&self) -> Slot {
+        self.passes.last().map_or(Slot::Input, |p| p.dst)
     }
 
     /// Values (points × components) of level `k`.

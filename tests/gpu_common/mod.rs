@@ -55,7 +55,7 @@ pub fn poisoned_all() -> RunOptions {
     RunOptions {
         download: subdiv::gpu::Download::All,
         poison: true,
-        max_workgroups_per_dim: None,
+        ..RunOptions::default()
     }
 }
 
