@@ -8,10 +8,12 @@
 
 pub mod cli;
 mod cpu_backend;
+mod gpu_backend;
 pub mod pointwise;
 mod runner;
 
 pub use cpu_backend::CpuBench;
+pub use gpu_backend::{gpu_backends, GpuBench};
 pub use runner::{memcpy_bandwidth, memset_bandwidth, run_workload, BenchResult, RunnerOptions};
 
 use crate::boundary::Boundary;

@@ -92,7 +92,7 @@ pub fn main() -> ExitCode {
         Command::Refine(a) => refine::run(a),
         Command::Demo(a) => demo::run(a),
         Command::Render(a) => render::run(a),
-        Command::Bench(a) => subdiv::bench::cli::run(&a),
+        Command::Bench(a) => subdiv::bench::cli::run_with(&a, subdiv::bench::gpu_backends(&a)),
         Command::Info => subdiv::backend::gpu_info().map(|s| println!("{s}")),
         Command::Analyze(a) => subdiv::analyze::cli::run(&a),
     };

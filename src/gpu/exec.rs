@@ -386,10 +386,7 @@ impl GpuContext {
         }
         let wanted = wanted_levels(&opts.download, k_last)?;
         let written = schedule.written_levels();
-        if let Some(&l) = wanted
-            .iter()
-            .find(|&&l| l != 0 && !written.contains(&l))
-        {
+        if let Some(&l) = wanted.iter().find(|&&l| l != 0 && !written.contains(&l)) {
             return Err(Error::param(
                 "download level",
                 l,

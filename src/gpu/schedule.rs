@@ -15,8 +15,8 @@ use super::WORKGROUP_SIZE;
 use crate::boundary::AxisStep;
 use crate::data::MAX_DIM;
 use crate::error::{Error, Result};
-use crate::mask::{Mask1, Mask2};
 use crate::fuse::{self, Pass1, Pass2, Stencil2};
+use crate::mask::{Mask1, Mask2};
 use crate::plan::{CurvePlan, GridPlan};
 
 /// The device limits a plan must respect.
@@ -528,7 +528,13 @@ impl Schedule {
         caps: &DeviceCaps,
     ) -> Result<Schedule> {
         let none = vec![None; plan.masks.len()];
-        Self::for_grid_passes(plan, &fuse::fused_grid_passes(plan, &none, 1), rows, cols, caps)
+        Self::for_grid_passes(
+            plan,
+            &fuse::fused_grid_passes(plan, &none, 1),
+            rows,
+            cols,
+            caps,
+        )
     }
 
     /// The schedule of `plan` on a `rows × cols` grid running `groups` (from
@@ -544,7 +550,11 @@ impl Schedule {
         let dim = plan.dim;
         let d = dim as u64;
         let mut shapes = vec![Shape::Grid(rows, cols)];
-        shapes.extend(plan.steps.iter().map(|[r, c]| Shape::Grid(r.n_out, c.n_out)));
+        shapes.extend(
+            plan.steps
+                .iter()
+                .map(|[r, c]| Shape::Grid(r.n_out, c.n_out)),
+        );
         let mut passes = Vec::with_capacity(2 * groups.len());
         let mut taps = Vec::new();
         let mut src = Slot::Input;
