@@ -37,6 +37,12 @@ pub struct RunOptions {
     /// Run rank-1 grid masks as a column pass and a row pass
     /// ([`crate::mask::Mask2::rank1_factors`]); `false`: the general 2D kernel.
     pub separable: bool,
+    /// At most this many f32 values per GPU buffer: larger jobs are tiled
+    /// ([`GpuContext::run_grid_tiled`]). `None`: the device's limits.
+    pub max_tile_values: Option<u64>,
+    /// At most this many bytes of GPU buffers at once (all of a tile's
+    /// buffers together); larger jobs are tiled. `None`: no budget.
+    pub memory_budget: Option<u64>,
 }
 
 impl Default for RunOptions {
@@ -47,6 +53,8 @@ impl Default for RunOptions {
             max_workgroups_per_dim: None,
             fuse: true,
             separable: true,
+            max_tile_values: None,
+            memory_budget: None,
         }
     }
 }

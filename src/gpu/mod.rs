@@ -28,6 +28,7 @@ mod kernels;
 mod params;
 mod refine;
 mod schedule;
+mod tile;
 
 pub use buffer::GpuBuffer;
 pub use context::GpuContext;

@@ -30,7 +30,11 @@ pub struct GridRun {
 }
 
 /// f64 → f32, refusing values f32 cannot hold (they would become infinite).
-fn narrow(data: &[f64], dim: usize, place: impl Fn(usize) -> String) -> Result<Vec<f32>> {
+pub(crate) fn narrow(
+    data: &[f64],
+    dim: usize,
+    place: impl Fn(usize) -> String,
+) -> Result<Vec<f32>> {
     let mut out = Vec::with_capacity(data.len());
     for (k, &v) in data.iter().enumerate() {
         let x = v as f32;

@@ -490,8 +490,18 @@ impl Schedule {
         caps: &DeviceCaps,
     ) -> Result<Schedule> {
         let dim = plan.dim;
+        // Levels a group skips are never written; they take its output's shape.
         let mut shapes = vec![Shape::Curve(n_in)];
-        shapes.extend(plan.steps.iter().map(|s| Shape::Curve(s.n_out)));
+        for g in groups {
+            shapes.extend(g.levels.clone().map(|_| Shape::Curve(g.step.n_out)));
+        }
+        if shapes.len() != plan.masks.len() + 1 {
+            return Err(Error::Shape(format!(
+                "the passes cover {} levels, the plan has {}",
+                shapes.len() - 1,
+                plan.masks.len()
+            )));
+        }
         let mut passes = Vec::with_capacity(groups.len());
         let mut taps = Vec::new();
         let mut src = Slot::Input;
@@ -550,11 +560,17 @@ impl Schedule {
         let dim = plan.dim;
         let d = dim as u64;
         let mut shapes = vec![Shape::Grid(rows, cols)];
-        shapes.extend(
-            plan.steps
-                .iter()
-                .map(|[r, c]| Shape::Grid(r.n_out, c.n_out)),
-        );
+        for g in groups {
+            let [r, c] = &g.steps;
+            shapes.extend(g.levels.clone().map(|_| Shape::Grid(r.n_out, c.n_out)));
+        }
+        if shapes.len() != plan.masks.len() + 1 {
+            return Err(Error::Shape(format!(
+                "the passes cover {} levels, the plan has {}",
+                shapes.len() - 1,
+                plan.masks.len()
+            )));
+        }
         let mut passes = Vec::with_capacity(2 * groups.len());
         let mut taps = Vec::new();
         let mut src = Slot::Input;

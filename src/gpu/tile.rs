@@ -1,0 +1,396 @@
+//! Tiling: jobs whose buffers exceed the device's storage limits (or
+//! [`RunOptions::max_tile_values`] / [`RunOptions::memory_budget`]) run tile
+//! by tile.
+//!
+//! A tile is a box of output points. Walking the passes backwards, each
+//! pass's output window needs the input window its stencil reaches
+//! (`floor((o + first − hi)/r) − ghost_lo ..= floor((o + first − lo)/r) −
+//! ghost_lo` along each axis): that is the tile's halo, level by level, for
+//! fused groups as for single levels. Each pass of a tile is then an
+//! ordinary pass over its window ([`sub_step`]): periodic windows are read
+//! modulo N from the input once and never wrap again; trim and extrapolate
+//! windows are clamped to the level, and a window touching an end keeps that
+//! end's ghosts (extrapolation reads the end points and their neighbours,
+//! which the window then holds). So every tile computes exactly the values
+//! the untiled run computes, seams included. Tiles are assembled on the host.
+
+use super::buffer::widen;
+use super::context::GpuContext;
+use super::exec::RunOptions;
+use super::refine::{curve_schedule, grid_schedule, narrow};
+use super::schedule::{DeviceCaps, Schedule};
+use crate::boundary::{AxisStep, Boundary};
+use crate::data::{Curve, Grid};
+use crate::error::{Error, Result};
+use crate::fuse::{self, Pass1, Pass2};
+use crate::plan::{plan_curve, plan_grid};
+use crate::scheme::Scheme;
+
+/// One pass along one axis: arity, exponent range and index bookkeeping.
+#[derive(Debug, Clone, Copy)]
+struct AxisPass {
+    r: i64,
+    lo: i64,
+    hi: i64,
+    step: AxisStep,
+}
+
+/// Inclusive index window `[a, b]`.
+type Win = (i64, i64);
+
+/// The input window pass `p` needs for outputs `w`.
+fn need(p: &AxisPass, (oa, ob): Win) -> Win {
+    let s = &p.step;
+    let g = s.ghost_lo as i64;
+    let ja = (oa + s.first - p.hi).div_euclid(p.r) - g;
+    let jb = (ob + s.first - p.lo).div_euclid(p.r) - g;
+    if s.wrap {
+        return (ja, jb);
+    }
+    let n = s.n_in as i64;
+    let (mut ja, mut jb) = (ja.max(0), jb.min(n - 1));
+    // Extrapolated ghosts read the end point and its neighbour.
+    if ja == 0 {
+        jb = jb.max(1.min(n - 1));
+    }
+    if jb == n - 1 {
+        ja = ja.min((n - 2).max(0));
+    }
+    (ja, jb)
+}
+
+/// The step of pass `p` computing outputs `out` from the stored input window `inp`.
+fn sub_step(p: &AxisPass, inp: Win, out: Win) -> AxisStep {
+    let s = &p.step;
+    let n = s.n_in as i64;
+    let (gl, gh) = if s.wrap {
+        (0, 0)
+    } else {
+        (
+            if inp.0 == 0 { s.ghost_lo } else { 0 },
+            if inp.1 == n - 1 { s.ghost_hi } else { 0 },
+        )
+    };
+    AxisStep {
+        n_in: (inp.1 - inp.0 + 1) as usize,
+        ghost_lo: gl,
+        ghost_hi: gh,
+        first: out.0 + s.first + p.r * (gl as i64 - s.ghost_lo as i64 - inp.0),
+        n_out: (out.1 - out.0 + 1) as usize,
+        wrap: false,
+    }
+}
+
+/// Windows of every pass boundary for output tile `tile`: `[0]` is the
+/// input window, the last the tile itself.
+fn windows(axis: &[AxisPass], tile: Win) -> Vec<Win> {
+    let mut w = vec![tile];
+    for p in axis.iter().rev() {
+        let next = need(p, *w.last().expect("window"));
+        w.push(next);
+    }
+    w.reverse();
+    w
+}
+
+fn curve_axis(groups: &[Pass1]) -> Vec<AxisPass> {
+    groups
+        .iter()
+        .map(|g| AxisPass {
+            r: g.mask.arity as i64,
+            lo: g.mask.lo,
+            hi: g.mask.hi(),
+            step: g.step,
+        })
+        .collect()
+}
+
+fn grid_axes(groups: &[Pass2]) -> [Vec<AxisPass>; 2] {
+    let axis = |a: usize| {
+        groups
+            .iter()
+            .map(|g| {
+                let e = g.stencil.extents()[a];
+                AxisPass {
+                    r: g.stencil.arity() as i64,
+                    lo: e.0,
+                    hi: e.1,
+                    step: g.steps[a],
+                }
+            })
+            .collect::<Vec<_>>()
+    };
+    [axis(0), axis(1)]
+}
+
+/// The most bytes one data buffer (input, level, intermediate) of a tile may
+/// hold: the device's storage limits, capped by [`RunOptions::max_tile_values`].
+fn buffer_limit(caps: &DeviceCaps, opts: &RunOptions) -> u64 {
+    let dev = caps.max_storage_binding.min(caps.max_buffer);
+    opts.max_tile_values
+        .map_or(dev, |v| dev.min(v.saturating_mul(4)))
+}
+
+/// Bytes of the largest data buffer of `s`, and of all of them together.
+fn data_bytes(s: &Schedule) -> (u64, u64) {
+    let max = s.slot_values.iter().copied().fold(s.values(0), u64::max);
+    let total = s.values(0) + s.slot_values.iter().sum::<u64>();
+    (max * 4, total * 4)
+}
+
+/// `caps` without size limits: schedules are built with these and then
+/// tested with [`fits`], so a tile too large is a reason to split, not an error.
+fn unlimited(caps: &DeviceCaps) -> DeviceCaps {
+    DeviceCaps {
+        max_storage_binding: u64::MAX / 8,
+        max_buffer: u64::MAX / 8,
+        ..*caps
+    }
+}
+
+/// Whether `s` fits the device, the per-buffer limit and the memory budget.
+fn fits(s: &Schedule, caps: &DeviceCaps, opts: &RunOptions) -> bool {
+    let (max, total) = data_bytes(s);
+    s.check(caps).is_ok()
+        && max <= buffer_limit(caps, opts)
+        && opts.memory_budget.is_none_or(|b| total <= b)
+}
+
+fn too_large(what: &str, s: &Schedule, caps: &DeviceCaps, opts: &RunOptions) -> Error {
+    let (max, total) = data_bytes(s);
+    let (limit_name, requested, limit) = match opts.memory_budget {
+        Some(b) if total > b => ("memory budget", total, b),
+        _ => ("largest GPU buffer allowed", max, buffer_limit(caps, opts)),
+    };
+    Error::Gpu(format!(
+        "{what}: even a one-point tile needs {requested} bytes, over the {limit_name} of {limit} bytes; \
+         raise the limit or use --backend cpu"
+    ))
+}
+
+/// Splits `0..n` into `parts` near-equal windows.
+fn split(n: i64, parts: i64) -> Vec<Win> {
+    (0..parts)
+        .map(|k| (k * n / parts, (k + 1) * n / parts - 1))
+        .filter(|w| w.1 >= w.0)
+        .collect()
+}
+
+impl GpuContext {
+    /// Refines `curve` by `levels` levels of `scheme` and returns the last
+    /// level, fused and separable as `opts` say, tile by tile when the job's
+    /// buffers exceed the device's limits, [`RunOptions::max_tile_values`] or
+    /// [`RunOptions::memory_budget`] (`opts.download` is ignored).
+    pub fn refine_curve_last(
+        &self,
+        curve: &Curve,
+        scheme: &Scheme,
+        levels: usize,
+        boundary: Boundary,
+        opts: &RunOptions,
+    ) -> Result<Curve> {
+        let plan = plan_curve(curve.len(), curve.dim, scheme, levels, boundary)?;
+        let o = RunOptions {
+            download: super::Download::Last,
+            ..opts.clone()
+        };
+        let caps = self.caps_for(&o);
+        let input = narrow(&curve.data, curve.dim, |p| format!("point {p}"))?;
+        let whole = curve_schedule(&plan, curve.len(), &unlimited(&caps), &o)?;
+        let data = if fits(&whole, &caps, &o) {
+            let run = self.run(&whole, &input, &o)?;
+            run.levels.into_iter().next_back().expect("last level").1
+        } else {
+            let groups = fuse::fused_curve_passes(&plan, if o.fuse { levels.max(1) } else { 1 });
+            self.run_curve_tiled(&plan, &groups, &input, &o)?
+        };
+        Ok(Curve {
+            dim: curve.dim,
+            data: widen(&data),
+        })
+    }
+
+    /// Refines `grid` by `levels` levels of `scheme` and returns the last
+    /// level; tiled like [`GpuContext::refine_curve_last`].
+    pub fn refine_grid_last(
+        &self,
+        grid: &Grid,
+        scheme: &Scheme,
+        levels: usize,
+        boundary: Boundary,
+        opts: &RunOptions,
+    ) -> Result<Grid> {
+        let plan = plan_grid(grid.rows, grid.cols, grid.dim, scheme, levels, boundary)?;
+        let o = RunOptions {
+            download: super::Download::Last,
+            ..opts.clone()
+        };
+        let caps = self.caps_for(&o);
+        let cols = grid.cols;
+        let input = narrow(&grid.data, grid.dim, |p| {
+            format!("row {}, column {}", p / cols, p % cols)
+        })?;
+        let whole = grid_schedule(&plan, grid.rows, grid.cols, &unlimited(&caps), &o)?;
+        let data = if fits(&whole, &caps, &o) {
+            let run = self.run(&whole, &input, &o)?;
+            run.levels.into_iter().next_back().expect("last level").1
+        } else {
+            let factors = if o.separable {
+                fuse::rank1_levels(&plan)
+            } else {
+                vec![None; levels]
+            };
+            let groups =
+                fuse::fused_grid_passes(&plan, &factors, if o.fuse { levels.max(1) } else { 1 });
+            self.run_grid_tiled(&plan, &groups, &input, (grid.rows, grid.cols), &o)?
+        };
+        let (rows, cols) = plan.output_shape(grid.rows, grid.cols);
+        Ok(Grid {
+            rows,
+            cols,
+            dim: grid.dim,
+            data: widen(&data),
+        })
+    }
+
+    /// Refines a curve (`input`: f32, interleaved) through `groups`,
+    /// tile by tile when one pass would not fit; returns the last level.
+    pub fn run_curve_tiled(
+        &self,
+        plan: &crate::plan::CurvePlan,
+        groups: &[Pass1],
+        input: &[f32],
+        opts: &RunOptions,
+    ) -> Result<Vec<f32>> {
+        let dim = plan.dim;
+        let n = (input.len() / dim.max(1)) as i64;
+        let axis = curve_axis(groups);
+        let n_out = axis.last().map_or(n, |p| p.step.n_out as i64);
+        let caps = self.caps_for(opts);
+        let schedule_of = |tile: Win| -> Result<(Vec<Win>, Schedule)> {
+            let w = windows(&axis, tile);
+            let sub: Vec<Pass1> = groups
+                .iter()
+                .zip(&axis)
+                .enumerate()
+                .map(|(k, (g, p))| Pass1 {
+                    levels: g.levels.clone(),
+                    mask: g.mask.clone(),
+                    step: sub_step(p, w[k], w[k + 1]),
+                })
+                .collect();
+            let len = (w[0].1 - w[0].0 + 1) as usize;
+            let s = Schedule::for_curve_passes(plan, &sub, len, &unlimited(&caps))?;
+            Ok((w, s))
+        };
+        let mut parts = 1i64;
+        loop {
+            let tiles = split(n_out, parts);
+            // The widest tile has the largest windows.
+            let widest = *tiles.iter().max_by_key(|w| w.1 - w.0).expect("a tile");
+            let (_, s) = schedule_of(widest)?;
+            if fits(&s, &caps, opts) {
+                break;
+            }
+            if parts >= n_out {
+                return Err(too_large("curve", &s, &caps, opts));
+            }
+            parts = (parts * 2).min(n_out);
+        }
+        let mut out = vec![0f32; n_out as usize * dim];
+        let run_opts = RunOptions {
+            download: super::Download::Last,
+            ..opts.clone()
+        };
+        for tile in split(n_out, parts) {
+            let (w, s) = schedule_of(tile)?;
+            let tile_in: Vec<f32> = (w[0].0..=w[0].1)
+                .flat_map(|j| {
+                    let j = j.rem_euclid(n) as usize;
+                    input[j * dim..(j + 1) * dim].iter().copied()
+                })
+                .collect();
+            let run = self.run(&s, &tile_in, &run_opts)?;
+            let v = &run.levels.last().expect("last level").1;
+            out[tile.0 as usize * dim..(tile.1 as usize + 1) * dim].copy_from_slice(v);
+        }
+        Ok(out)
+    }
+
+    /// Refines a `rows × cols` grid (`input`: f32, row-major, interleaved)
+    /// through `groups`, tile by tile when one pass would not fit; returns
+    /// the last level.
+    pub fn run_grid_tiled(
+        &self,
+        plan: &crate::plan::GridPlan,
+        groups: &[Pass2],
+        input: &[f32],
+        (rows, cols): (usize, usize),
+        opts: &RunOptions,
+    ) -> Result<Vec<f32>> {
+        let dim = plan.dim;
+        let axes = grid_axes(groups);
+        let n_in = [rows as i64, cols as i64];
+        let n_out = [0, 1].map(|a| axes[a].last().map_or(n_in[a], |p| p.step.n_out as i64));
+        let caps = self.caps_for(opts);
+        let schedule_of = |tile: [Win; 2]| -> Result<([Vec<Win>; 2], Schedule)> {
+            let w = [windows(&axes[0], tile[0]), windows(&axes[1], tile[1])];
+            let sub: Vec<Pass2> = groups
+                .iter()
+                .enumerate()
+                .map(|(k, g)| Pass2 {
+                    levels: g.levels.clone(),
+                    stencil: g.stencil.clone(),
+                    steps: [0, 1].map(|a| sub_step(&axes[a][k], w[a][k], w[a][k + 1])),
+                })
+                .collect();
+            let size = |a: usize| (w[a][0].1 - w[a][0].0 + 1) as usize;
+            let s = Schedule::for_grid_passes(plan, &sub, size(0), size(1), &unlimited(&caps))?;
+            Ok((w, s))
+        };
+        let mut parts = [1i64, 1];
+        loop {
+            let tiles = [split(n_out[0], parts[0]), split(n_out[1], parts[1])];
+            let widest = [0, 1].map(|a| *tiles[a].iter().max_by_key(|w| w.1 - w.0).expect("tile"));
+            let (_, s) = schedule_of(widest)?;
+            if fits(&s, &caps, opts) {
+                break;
+            }
+            // Halve the tiles along the axis where they are larger.
+            let ext = [0, 1].map(|a| widest[a].1 - widest[a].0);
+            let a = if ext[0] >= ext[1] { 0 } else { 1 };
+            if parts[a] >= n_out[a] {
+                return Err(too_large("grid", &s, &caps, opts));
+            }
+            parts[a] = (parts[a] * 2).min(n_out[a]);
+        }
+        let (out_rows, out_cols) = (n_out[0] as usize, n_out[1] as usize);
+        let mut out = vec![0f32; out_rows * out_cols * dim];
+        let run_opts = RunOptions {
+            download: super::Download::Last,
+            ..opts.clone()
+        };
+        for tr in split(n_out[0], parts[0]) {
+            for tc in split(n_out[1], parts[1]) {
+                let (w, s) = schedule_of([tr, tc])?;
+                let mut tile_in = Vec::new();
+                for i in w[0][0].0..=w[0][0].1 {
+                    let i = i.rem_euclid(n_in[0]) as usize;
+                    for j in w[1][0].0..=w[1][0].1 {
+                        let j = j.rem_euclid(n_in[1]) as usize;
+                        let b = (i * cols + j) * dim;
+                        tile_in.extend_from_slice(&input[b..b + dim]);
+                    }
+                }
+                let run = self.run(&s, &tile_in, &run_opts)?;
+                let v = &run.levels.last().expect("last level").1;
+                let tw = (tc.1 - tc.0 + 1) as usize * dim;
+                for (k, i) in (tr.0..=tr.1).enumerate() {
+                    let b = (i as usize * out_cols + tc.0 as usize) * dim;
+                    out[b..b + tw].copy_from_slice(&v[k * tw..(k + 1) * tw]);
+                }
+            }
+        }
+        Ok(out)
+    }
+}

@@ -1,0 +1,174 @@
+//! Tiling on the GPU: forced small tiles (`max_tile_values`, `memory_budget`)
+//! on small inputs equal the untiled run and the f64 reference, seams
+//! included, for every boundary, fused or not, separable or not; a job whose
+//! one-point tile cannot fit is a clear error naming both sizes.
+
+mod gpu_common;
+
+use gpu_common::*;
+use rand::Rng;
+use subdiv::data::{Curve, Grid};
+use subdiv::gpu::RunOptions;
+use subdiv::plan::{plan_curve, plan_grid};
+use subdiv::reference;
+use subdiv::{Boundary, Scheme};
+
+const BOUNDS: [Boundary; 3] = [Boundary::Periodic, Boundary::Trim, Boundary::Extrapolate];
+
+fn opts(fuse: bool, separable: bool, max_tile_values: Option<u64>) -> RunOptions {
+    RunOptions {
+        poison: true,
+        fuse,
+        separable,
+        max_tile_values,
+        ..RunOptions::default()
+    }
+}
+
+#[test]
+fn tiled_curves_equal_untiled_and_reference() {
+    let Some(ctx) = gpu_or_skip() else { return };
+    let mut rng = rng("gpu_tiled_curves");
+    let schemes = [
+        Scheme::binary(1, 1, 0.05).unwrap(),
+        Scheme::ternary(6.0).unwrap(),
+    ];
+    for s in &schemes {
+        for b in BOUNDS {
+            for fuse in [true, false] {
+                let levels = 3;
+                let n = min_curve(s, levels, b) + rng.gen_range(3..20);
+                let dim = rng.gen_range(1..=3);
+                let c = Curve::new(dim, random_values(&mut rng, n * dim)).unwrap();
+                let plan = plan_curve(n, dim, s, levels, b).unwrap();
+                let out = (plan.output_len(n) * dim) as u64;
+                let limit = (out / 5).max(dim as u64 * 8);
+                assert!(out > limit, "the output must not fit one tile");
+                let what = format!(
+                    "{}, {b}, fuse {fuse}, n={n}, D={dim}, tile ≤ {limit} values",
+                    s.describe()
+                );
+                let want = reference::refine_curve(&c, s, levels, b).unwrap();
+                let whole = ctx
+                    .refine_curve_last(&c, s, levels, b, &opts(fuse, true, None))
+                    .unwrap();
+                let tiled = ctx
+                    .refine_curve_last(&c, s, levels, b, &opts(fuse, true, Some(limit)))
+                    .unwrap_or_else(|e| panic!("{what}: {e}"));
+                let tol = 8.0 * curve_tolerance(&plan);
+                assert_close(
+                    &format!("tiled vs reference: {what}"),
+                    &tiled.data,
+                    &want.data,
+                    tol,
+                );
+                assert_close(
+                    &format!("tiled vs untiled: {what}"),
+                    &tiled.data,
+                    &whole.data,
+                    tol,
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn tiled_grids_equal_untiled_and_reference() {
+    let Some(ctx) = gpu_or_skip() else { return };
+    let mut rng = rng("gpu_tiled_grids");
+    let schemes = [
+        Scheme::binary(1, 0, 1.0 / 16.0).unwrap(),
+        Scheme::ternary(2.26).unwrap(),
+    ];
+    for s in &schemes {
+        for b in BOUNDS {
+            for (fuse, sep) in [(true, true), (false, true), (true, false)] {
+                let levels = 2;
+                let (r0, c0) = min_grid(s, levels, b);
+                let (rows, cols) = (r0 + rng.gen_range(2..7), c0 + rng.gen_range(2..7));
+                let dim = rng.gen_range(1..=3);
+                let g =
+                    Grid::new(rows, cols, dim, random_values(&mut rng, rows * cols * dim)).unwrap();
+                let plan = plan_grid(rows, cols, dim, s, levels, b).unwrap();
+                let (or, oc) = plan.output_shape(rows, cols);
+                let out = (or * oc * dim) as u64;
+                let limit = out / 7;
+                let what = format!(
+                    "{}, {b}, fuse {fuse}, separable {sep}, {rows}×{cols}, D={dim}, tile ≤ {limit} values",
+                    s.describe()
+                );
+                let want = reference::refine_grid(&g, s, levels, b).unwrap();
+                let whole = ctx
+                    .refine_grid_last(&g, s, levels, b, &opts(fuse, sep, None))
+                    .unwrap();
+                let tiled = ctx
+                    .refine_grid_last(&g, s, levels, b, &opts(fuse, sep, Some(limit)))
+                    .unwrap_or_else(|e| panic!("{what}: {e}"));
+                assert_eq!((tiled.rows, tiled.cols), (or, oc), "{what}");
+                let tol = 8.0 * grid_tolerance(&plan);
+                assert_close(
+                    &format!("tiled vs reference: {what}"),
+                    &tiled.data,
+                    &want.data,
+                    tol,
+                );
+                assert_close(
+                    &format!("tiled vs untiled: {what}"),
+                    &tiled.data,
+                    &whole.data,
+                    tol,
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn a_memory_budget_tiles_too() {
+    let Some(ctx) = gpu_or_skip() else { return };
+    let mut rng = rng("gpu_budget_tiles");
+    let s = Scheme::binary(1, 0, 1.0 / 16.0).unwrap();
+    let g = Grid::new(20, 17, 1, random_values(&mut rng, 20 * 17)).unwrap();
+    let b = Boundary::Periodic;
+    let want = reference::refine_grid(&g, &s, 3, b).unwrap();
+    // The whole job needs ~(340 + 21760 + 2·10880)·4 bytes; allow a sixth.
+    let o = RunOptions {
+        memory_budget: Some(30_000),
+        ..RunOptions::default()
+    };
+    let got = ctx.refine_grid_last(&g, &s, 3, b, &o).unwrap();
+    let plan = plan_grid(20, 17, 1, &s, 3, b).unwrap();
+    assert_close(
+        "budget-tiled vs reference",
+        &got.data,
+        &want.data,
+        8.0 * grid_tolerance(&plan),
+    );
+}
+
+#[test]
+fn a_tile_that_cannot_fit_names_both_sizes() {
+    let Some(ctx) = gpu_or_skip() else { return };
+    let s = Scheme::binary(1, 0, 1.0 / 16.0).unwrap();
+    let g = Grid::new(12, 12, 2, vec![0.5; 12 * 12 * 2]).unwrap();
+    let e = ctx
+        .refine_grid_last(&g, &s, 3, Boundary::Periodic, &opts(true, true, Some(4)))
+        .expect_err("a 16-byte buffer limit cannot hold a tile's halo");
+    let msg = e.to_string();
+    assert!(msg.contains("16 bytes"), "the limit is missing: {msg}");
+    assert!(msg.contains("needs"), "the requirement is missing: {msg}");
+    let c = Curve::new(1, vec![1.0; 40]).unwrap();
+    let o = RunOptions {
+        memory_budget: Some(8),
+        ..RunOptions::default()
+    };
+    let msg = ctx
+        .refine_curve_last(&c, &s, 2, Boundary::Trim, &o)
+        .expect_err("8 bytes hold no tile")
+        .to_string();
+    assert!(
+        msg.contains("memory budget") && msg.contains("8 bytes"),
+        "{msg}"
+    );
+}
