@@ -153,16 +153,23 @@ pub fn refine_curve(
     boundary: Boundary,
     backend: Backend,
 ) -> Result<(Curve, BackendUsed)> {
+    refine_curve_with(curve, scheme, levels, boundary, backend, &last_only())
+}
+
+/// [`refine_curve`] with the GPU's options (fusion, separable passes, tile
+/// limits, memory budget); jobs over the GPU's limits run tile by tile
+/// ([`GpuContext::refine_curve_last`]). `gpu.download` is ignored.
+pub fn refine_curve_with(
+    curve: &Curve,
+    scheme: &Scheme,
+    levels: usize,
+    boundary: Boundary,
+    backend: Backend,
+    gpu: &RunOptions,
+) -> Result<(Curve, BackendUsed)> {
     dispatch(
         backend,
-        |ctx| {
-            let mut run = ctx.refine_curve(curve, scheme, levels, boundary, &last_only())?;
-            Ok(run
-                .levels
-                .pop()
-                .map(|(_, c)| c)
-                .expect("last level downloaded"))
-        },
+        |ctx| ctx.refine_curve_last(curve, scheme, levels, boundary, gpu),
         || reference::refine_curve(curve, scheme, levels, boundary),
     )
 }
@@ -193,16 +200,22 @@ pub fn refine_grid(
     boundary: Boundary,
     backend: Backend,
 ) -> Result<(Grid, BackendUsed)> {
+    refine_grid_with(grid, scheme, levels, boundary, backend, &last_only())
+}
+
+/// [`refine_grid`] with the GPU's options; tiled past the GPU's limits
+/// ([`GpuContext::refine_grid_last`]). `gpu.download` is ignored.
+pub fn refine_grid_with(
+    grid: &Grid,
+    scheme: &Scheme,
+    levels: usize,
+    boundary: Boundary,
+    backend: Backend,
+    gpu: &RunOptions,
+) -> Result<(Grid, BackendUsed)> {
     dispatch(
         backend,
-        |ctx| {
-            let mut run = ctx.refine_grid(grid, scheme, levels, boundary, &last_only())?;
-            Ok(run
-                .levels
-                .pop()
-                .map(|(_, g)| g)
-                .expect("last level downloaded"))
-        },
+        |ctx| ctx.refine_grid_last(grid, scheme, levels, boundary, gpu),
         || reference::refine_grid(grid, scheme, levels, boundary),
     )
 }

@@ -5,6 +5,12 @@
 //! idle: the upload of the input, the kernels (one submission of every pass,
 //! then a blocking poll; nothing is downloaded) and the download of the last
 //! level. The total is their sum.
+//!
+//! A workload whose buffers exceed the device's limits (W4 on lavapipe) runs
+//! tile by tile ([`GpuContext::refine_grid_last`]); each tile uploads,
+//! computes and downloads in turn, so such a run reports only its total
+//! (as the kernel time too, host f64↔f32 conversions included) and no
+//! separate upload or download.
 
 use super::cli::{BackendChoice, BenchArgs};
 use super::{BenchBackend, RunTiming, Workload};
@@ -20,6 +26,7 @@ pub struct GpuBench {
     ctx: GpuContext,
     opts: RunOptions,
     staged: Option<StagedRun>,
+    tiled: Option<(Workload, Data)>,
     input: Vec<f32>,
     out: Vec<f32>,
 }
@@ -31,6 +38,7 @@ impl GpuBench {
             ctx,
             opts,
             staged: None,
+            tiled: None,
             input: Vec::new(),
             out: Vec::new(),
         }
@@ -88,6 +96,12 @@ impl BenchBackend for GpuBench {
 
     fn prepare(&mut self, w: &Workload, input: &Data) -> Result<()> {
         let caps = self.ctx.caps_for(&self.opts);
+        let caps = crate::gpu::DeviceCaps {
+            // Planned without size limits: too large a job is tiled, not refused.
+            max_storage_binding: u64::MAX / 8,
+            max_buffer: u64::MAX / 8,
+            ..caps
+        };
         let schedule = match input {
             Data::Curve(c) => {
                 let plan = plan_curve(c.len(), c.dim, &w.scheme, w.levels, w.boundary)?;
@@ -100,11 +114,41 @@ impl BenchBackend for GpuBench {
                 grid_schedule(&plan, g.rows, g.cols, &caps, &self.opts)?
             }
         };
-        self.staged = Some(self.ctx.stage(&schedule, false)?);
+        self.tiled = None;
+        self.staged = None;
+        match self.ctx.stage(&schedule, false) {
+            Ok(st) => self.staged = Some(st),
+            Err(Error::DeviceLimit { .. }) => self.tiled = Some((w.clone(), input.clone())),
+            Err(e) => return Err(e),
+        }
         Ok(())
     }
 
     fn run(&mut self) -> Result<RunTiming> {
+        if let Some((w, input)) = &self.tiled {
+            let (ctx, o) = (&self.ctx, &self.opts);
+            let out = &mut self.out;
+            let t = timed(|| {
+                let data = match input {
+                    Data::Curve(c) => {
+                        ctx.refine_curve_last(c, &w.scheme, w.levels, w.boundary, o)?
+                            .data
+                    }
+                    Data::Grid(g) => {
+                        ctx.refine_grid_last(g, &w.scheme, w.levels, w.boundary, o)?
+                            .data
+                    }
+                };
+                *out = data.iter().map(|&x| x as f32).collect();
+                Ok(())
+            })?;
+            return Ok(RunTiming {
+                total_s: t,
+                upload_s: None,
+                kernel_s: t,
+                download_s: None,
+            });
+        }
         let st = self
             .staged
             .as_mut()
@@ -140,6 +184,7 @@ impl BenchBackend for GpuBench {
 
     fn release(&mut self) {
         self.staged = None;
+        self.tiled = None;
         self.input = Vec::new();
         self.out = Vec::new();
     }

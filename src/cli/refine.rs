@@ -4,6 +4,7 @@ use clap::{Args, ValueEnum};
 use std::io::{Read, Write};
 use std::path::{Path, PathBuf};
 use subdiv::backend::{self, Backend, BackendUsed};
+use subdiv::gpu::RunOptions;
 use subdiv::io::{self, Format, Staged};
 use subdiv::{Boundary, Data, Error, Result, Scheme};
 
@@ -113,6 +114,27 @@ pub struct JobArgs {
         env = "SUBDIV_BACKEND"
     )]
     pub backend: Backend,
+    /// GPU: run every level as its own pass (no fused groups)
+    #[arg(long)]
+    pub no_fuse: bool,
+    /// GPU: use the general 2D kernel even for rank-1 (separable) masks
+    #[arg(long)]
+    pub no_separable: bool,
+    /// GPU: at most this many bytes of buffers at once; larger jobs run tile by tile
+    #[arg(long, value_name = "BYTES")]
+    pub memory_budget: Option<u64>,
+}
+
+impl JobArgs {
+    /// The GPU options these flags ask for.
+    pub fn gpu_options(&self) -> RunOptions {
+        RunOptions {
+            fuse: !self.no_fuse,
+            separable: !self.no_separable,
+            memory_budget: self.memory_budget,
+            ..RunOptions::default()
+        }
+    }
 }
 
 /// `subdiv refine`: the job flags plus where the results go.
@@ -181,13 +203,27 @@ pub fn run_refine(
     every_level: bool,
     with: Backend,
 ) -> Result<(Vec<Data>, BackendUsed)> {
+    let gpu = RunOptions::default();
+    run_refine_with(data, scheme, levels, boundary, every_level, with, &gpu)
+}
+
+/// [`run_refine`] with the GPU's options (used for the last level only).
+pub fn run_refine_with(
+    data: &Data,
+    scheme: &Scheme,
+    levels: usize,
+    boundary: Boundary,
+    every_level: bool,
+    with: Backend,
+    gpu: &RunOptions,
+) -> Result<(Vec<Data>, BackendUsed)> {
     Ok(match (data, every_level) {
         (Data::Curve(c), true) => {
             let (v, used) = backend::refine_curve_levels(c, scheme, levels, boundary, with)?;
             (v.into_iter().map(Data::Curve).collect(), used)
         }
         (Data::Curve(c), false) => {
-            let (v, used) = backend::refine_curve(c, scheme, levels, boundary, with)?;
+            let (v, used) = backend::refine_curve_with(c, scheme, levels, boundary, with, gpu)?;
             (vec![Data::Curve(v)], used)
         }
         (Data::Grid(g), true) => {
@@ -195,7 +231,7 @@ pub fn run_refine(
             (v.into_iter().map(Data::Grid).collect(), used)
         }
         (Data::Grid(g), false) => {
-            let (v, used) = backend::refine_grid(g, scheme, levels, boundary, with)?;
+            let (v, used) = backend::refine_grid_with(g, scheme, levels, boundary, with, gpu)?;
             (vec![Data::Grid(v)], used)
         }
     })
@@ -252,8 +288,16 @@ pub fn run(a: RefineArgs) -> Result<()> {
     }
 
     let every = a.all_levels.is_some();
-    let (mut levels, used) =
-        run_refine(&data, &scheme, a.job.levels, boundary, every, a.job.backend)?;
+    let gpu = a.job.gpu_options();
+    let (mut levels, used) = run_refine_with(
+        &data,
+        &scheme,
+        a.job.levels,
+        boundary,
+        every,
+        a.job.backend,
+        &gpu,
+    )?;
     let last = levels.last().cloned().unwrap_or_else(|| data.clone());
     if !every {
         levels.clear();
