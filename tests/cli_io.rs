@@ -377,3 +377,18 @@ fn stdout_and_stdin() {
         .collect();
     assert_eq!(a, b);
 }
+
+/// Outputs get the mode any new file gets here (0666 less the umask), not the
+/// 0600 of a temporary file.
+#[cfg(unix)]
+#[test]
+fn outputs_have_the_usual_file_mode() {
+    use std::os::unix::fs::PermissionsExt;
+    let d = tempdir();
+    let input = put(d.path(), "in.csv", &curve_csv(8));
+    ok(d.path(), &args(&["--input", &input, "--output", "o.csv"]));
+    let plain = d.path().join("plain");
+    std::fs::File::create(&plain).unwrap();
+    let mode = |p: &std::path::Path| std::fs::metadata(p).unwrap().permissions().mode() & 0o777;
+    assert_eq!(mode(&d.path().join("o.csv")), mode(&plain));
+}
