@@ -94,6 +94,9 @@ fn zero_levels_copy_the_input() {
     let s = Scheme::binary(1, 0, 0.0).unwrap();
     let got = cpu::refine_curve_f64(&c, &s, 0, Boundary::Trim, &CpuOptions::default()).unwrap();
     assert_eq!(got, c);
+    let g = rand_grid(&mut rng, 3, 4, 2);
+    let got = cpu::refine_grid_f64(&g, &s, 0, Boundary::Periodic, &CpuOptions::default()).unwrap();
+    assert_eq!(got, g);
 }
 
 fn check_grid(

@@ -245,15 +245,7 @@ impl<T: Float> GridProgram<T> {
             vec![None; k]
         };
         let passes = fused_grid_passes(plan, &factors, opts.group());
-        let mut prog = Self::from_passes(plan.dim, &passes)?;
-        if passes.is_empty() {
-            let s = plan
-                .steps
-                .first()
-                .map_or((0, 0), |s| (s[0].n_in, s[1].n_in));
-            (prog.shape_in, prog.shape_out) = (s, s);
-        }
-        Ok(prog)
+        Self::from_passes(plan.dim, &passes)
     }
 
     /// Prepares explicit passes (e.g. from [`crate::fuse::grid_group`]) of
@@ -305,7 +297,8 @@ impl<T: Float> GridProgram<T> {
             .count()
     }
 
-    /// `(rows, cols)` of the output (of the input when there are no levels).
+    /// `(rows, cols)` of the output (`(0, 0)` for a program without passes,
+    /// which copies its input).
     pub fn output_shape(&self) -> (usize, usize) {
         self.shape_out
     }
@@ -404,7 +397,11 @@ impl Cpu {
         let input: Vec<T> = grid.data.iter().map(|&x| T::from_f64(x)).collect();
         let mut out = Vec::new();
         self.install(|| prog.run(&input, &mut out, &mut Scratch::default()))?;
-        let (rows, cols) = prog.output_shape();
+        let (rows, cols) = if prog.passes() == 0 {
+            (grid.rows, grid.cols)
+        } else {
+            prog.output_shape()
+        };
         Ok(GridOf {
             rows,
             cols,
