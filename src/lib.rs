@@ -30,6 +30,8 @@
 
 #![warn(missing_docs)]
 
+pub mod analyze;
+pub mod backend;
 pub mod bench;
 pub mod boundary;
 pub mod cpu;
@@ -37,10 +39,12 @@ pub mod custom;
 pub mod data;
 pub mod error;
 pub mod fuse;
+pub mod gpu;
 pub mod io;
 pub mod mask;
 pub mod plan;
 pub mod reference;
+pub mod render;
 pub mod scheme;
 
 pub use boundary::Boundary;

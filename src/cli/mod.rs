@@ -5,6 +5,7 @@
 
 mod demo;
 mod refine;
+mod render;
 
 use clap::{Parser, Subcommand};
 use std::io::Write;
@@ -34,6 +35,14 @@ enum Command {
     Refine(refine::RefineArgs),
     /// Refine the bundled data of paper 000 (Tables 3 and 5) and write the results.
     Demo(demo::DemoArgs),
+    /// Refine, then draw the result to PNG (surfaces offscreen on the GPU, curves as plots).
+    Render(render::RenderCmd),
+    /// Benchmark the workloads of BENCH.md against same-run memset/memcpy bandwidth.
+    Bench(subdiv::bench::cli::BenchArgs),
+    /// Print the GPU adapter, the limits that bound a job and the largest untiled sizes.
+    Info,
+    /// Analyse a scheme: sum rules, generation/reproduction, C^k, Hölder bounds, shape conditions.
+    Analyze(subdiv::analyze::cli::AnalyzeArgs),
 }
 
 /// Prints `error: <message>` as one line.
@@ -82,6 +91,10 @@ pub fn main() -> ExitCode {
     let result = match cli.command {
         Command::Refine(a) => refine::run(a),
         Command::Demo(a) => demo::run(a),
+        Command::Render(a) => render::run(a),
+        Command::Bench(a) => subdiv::bench::cli::run(&a),
+        Command::Info => subdiv::backend::gpu_info().map(|s| println!("{s}")),
+        Command::Analyze(a) => subdiv::analyze::cli::run(&a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
