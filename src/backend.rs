@@ -1,4 +1,6 @@
-//! One facade over both backends: the f64 CPU reference and the GPU kernels.
+//! One facade over the backends: the GPU kernels, the fast CPU backend
+//! ([`crate::cpu`], f64, multi-threaded, fused and separable) and the f64 CPU
+//! reference ([`crate::reference`], the oracle).
 //!
 //! [`Backend::Auto`] (the default) runs on the GPU when an adapter opens and
 //! falls back to the CPU otherwise, saying so in one line on stderr. It also
@@ -8,6 +10,7 @@
 //! the CPU would refuse the job too. [`Backend::Gpu`] never falls back.
 
 use crate::boundary::Boundary;
+use crate::cpu::{self, CpuOptions};
 use crate::data::{Curve, Data, Grid};
 use crate::error::{Error, Result};
 use crate::gpu::{Download, GpuContext, RunOptions};
@@ -19,8 +22,10 @@ use std::sync::atomic::{AtomicBool, Ordering};
 /// Which backend to refine on.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
 pub enum Backend {
-    /// The f64 CPU reference.
+    /// The fast CPU backend in f64 ([`crate::cpu`]); every-level runs use the reference.
     Cpu,
+    /// The plain f64 CPU reference ([`crate::reference`]): slow, the oracle.
+    Reference,
     /// The GPU; fails if there is none.
     Gpu,
     /// The GPU when it can do the job, else the CPU (with a notice on stderr).
@@ -33,6 +38,7 @@ impl Backend {
     pub fn name(self) -> &'static str {
         match self {
             Backend::Cpu => "cpu",
+            Backend::Reference => "reference",
             Backend::Gpu => "gpu",
             Backend::Auto => "auto",
         }
@@ -50,9 +56,14 @@ impl std::str::FromStr for Backend {
     fn from_str(s: &str) -> Result<Self> {
         match s.to_ascii_lowercase().as_str() {
             "cpu" => Ok(Backend::Cpu),
+            "reference" | "ref" => Ok(Backend::Reference),
             "gpu" => Ok(Backend::Gpu),
             "auto" => Ok(Backend::Auto),
-            _ => Err(Error::param("backend", s, "use cpu, gpu or auto")),
+            _ => Err(Error::param(
+                "backend",
+                s,
+                "use cpu, gpu, auto or reference",
+            )),
         }
     }
 }
@@ -60,8 +71,10 @@ impl std::str::FromStr for Backend {
 /// The backend that actually ran a job.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub enum BackendUsed {
-    /// The f64 CPU reference.
+    /// The fast CPU backend (f64).
     Cpu,
+    /// The f64 CPU reference.
+    Reference,
     /// The GPU.
     Gpu {
         /// The adapter's name.
@@ -72,7 +85,8 @@ pub enum BackendUsed {
 impl fmt::Display for BackendUsed {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
-            BackendUsed::Cpu => f.write_str("cpu (f64 reference)"),
+            BackendUsed::Cpu => f.write_str("cpu (fast f64)"),
+            BackendUsed::Reference => f.write_str("cpu (f64 reference)"),
             BackendUsed::Gpu { adapter } => write!(f, "gpu ({adapter})"),
         }
     }
@@ -86,7 +100,7 @@ fn notice(msg: &str) {
 fn context(backend: Backend) -> Result<Option<GpuContext>> {
     static NOTICE: AtomicBool = AtomicBool::new(false);
     match backend {
-        Backend::Cpu => Ok(None),
+        Backend::Cpu | Backend::Reference => Ok(None),
         Backend::Gpu => GpuContext::shared().map(Some),
         Backend::Auto => match GpuContext::shared() {
             Ok(c) => Ok(Some(c)),
@@ -96,9 +110,7 @@ fn context(backend: Backend) -> Result<Option<GpuContext>> {
                         Error::NoAdapter(s) => s,
                         e => e.to_string(),
                     };
-                    notice(&format!(
-                        "no usable GPU ({why}); running on the CPU reference"
-                    ));
+                    notice(&format!("no usable GPU ({why}); running on the CPU"));
                 }
                 Ok(None)
             }
@@ -107,14 +119,18 @@ fn context(backend: Backend) -> Result<Option<GpuContext>> {
 }
 
 /// Runs `gpu` on the chosen backend's context, or `cpu` when there is none
-/// (or, under `Auto`, when the GPU cannot do the job).
+/// (or, under `Auto`, when the GPU cannot do the job). `cpu(true)` must run
+/// the f64 reference, `cpu(false)` may run the fast CPU backend.
 fn dispatch<T>(
     backend: Backend,
     gpu: impl FnOnce(&GpuContext) -> Result<T>,
-    cpu: impl FnOnce() -> Result<T>,
+    cpu: impl FnOnce(bool) -> Result<(T, BackendUsed)>,
 ) -> Result<(T, BackendUsed)> {
+    if backend == Backend::Reference {
+        return cpu(true);
+    }
     let Some(ctx) = context(backend)? else {
-        return Ok((cpu()?, BackendUsed::Cpu));
+        return cpu(false);
     };
     match gpu(&ctx) {
         Ok(v) => Ok((
@@ -124,11 +140,16 @@ fn dispatch<T>(
             },
         )),
         Err(e @ (Error::DeviceLimit { .. } | Error::Gpu(_))) if backend == Backend::Auto => {
-            notice(&format!("{e}; running on the CPU reference instead"));
-            Ok((cpu()?, BackendUsed::Cpu))
+            notice(&format!("{e}; running on the CPU instead"));
+            cpu(false)
         }
         Err(e) => Err(e),
     }
+}
+
+/// The fast CPU backend's defaults: fused, separable, all cores.
+fn fast() -> CpuOptions {
+    CpuOptions::default()
 }
 
 fn last_only() -> RunOptions {
@@ -163,7 +184,19 @@ pub fn refine_curve(
                 .map(|(_, c)| c)
                 .expect("last level downloaded"))
         },
-        || reference::refine_curve(curve, scheme, levels, boundary),
+        |oracle| {
+            if oracle {
+                Ok((
+                    reference::refine_curve(curve, scheme, levels, boundary)?,
+                    BackendUsed::Reference,
+                ))
+            } else {
+                Ok((
+                    cpu::refine_curve_f64(curve, scheme, levels, boundary, &fast())?,
+                    BackendUsed::Cpu,
+                ))
+            }
+        },
     )
 }
 
@@ -181,7 +214,13 @@ pub fn refine_curve_levels(
             let run = ctx.refine_curve(curve, scheme, levels, boundary, &all_levels())?;
             Ok(run.levels.into_iter().map(|(_, c)| c).collect())
         },
-        || reference::refine_curve_levels(curve, scheme, levels, boundary),
+        // Every level on the CPU: the reference (the fast backend fuses levels away).
+        |_| {
+            Ok((
+                reference::refine_curve_levels(curve, scheme, levels, boundary)?,
+                BackendUsed::Reference,
+            ))
+        },
     )
 }
 
@@ -203,7 +242,19 @@ pub fn refine_grid(
                 .map(|(_, g)| g)
                 .expect("last level downloaded"))
         },
-        || reference::refine_grid(grid, scheme, levels, boundary),
+        |oracle| {
+            if oracle {
+                Ok((
+                    reference::refine_grid(grid, scheme, levels, boundary)?,
+                    BackendUsed::Reference,
+                ))
+            } else {
+                Ok((
+                    cpu::refine_grid_f64(grid, scheme, levels, boundary, &fast())?,
+                    BackendUsed::Cpu,
+                ))
+            }
+        },
     )
 }
 
@@ -221,7 +272,12 @@ pub fn refine_grid_levels(
             let run = ctx.refine_grid(grid, scheme, levels, boundary, &all_levels())?;
             Ok(run.levels.into_iter().map(|(_, g)| g).collect())
         },
-        || reference::refine_grid_levels(grid, scheme, levels, boundary),
+        |_| {
+            Ok((
+                reference::refine_grid_levels(grid, scheme, levels, boundary)?,
+                BackendUsed::Reference,
+            ))
+        },
     )
 }
 

@@ -19,7 +19,7 @@ pub struct DemoArgs {
     /// Directory the results go to (created if missing)
     #[arg(long, value_name = "DIR", default_value = "out")]
     out: PathBuf,
-    /// Where to refine: gpu, cpu (f64 reference) or auto (the GPU when there is one)
+    /// Where to refine: gpu, cpu (fast f64), reference (f64 oracle) or auto (the GPU when there is one)
     #[arg(
         long,
         value_name = "BACKEND",

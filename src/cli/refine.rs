@@ -104,8 +104,9 @@ pub struct JobArgs {
     /// Input file, .csv or .npy ("-" reads CSV from stdin)
     #[arg(long, value_name = "FILE")]
     pub input: PathBuf,
-    /// Where to refine: the GPU (f32, wgpu), the CPU (the f64 reference), or
-    /// auto (the GPU when an adapter opens, otherwise the CPU with a notice)
+    /// Where to refine: gpu (f32, wgpu), cpu (fast multi-threaded f64), reference
+    /// (the plain f64 oracle), or auto (the GPU when an adapter opens, otherwise
+    /// the CPU with a notice). --all-levels on the CPU uses the reference.
     #[arg(
         long,
         value_name = "BACKEND",

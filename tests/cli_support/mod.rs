@@ -14,12 +14,12 @@ pub struct Run {
 }
 
 /// Runs `subdiv args…` with `dir` as the working directory. These tests check
-/// exact f64 results, so they run on the CPU reference (`SUBDIV_BACKEND=cpu`)
+/// exact f64 results, so they run on the f64 reference (`SUBDIV_BACKEND=reference`)
 /// unless `args` name a `--backend`.
 pub fn run(dir: &Path, args: &[&str]) -> Run {
     let mut cmd = Command::new(env!("CARGO_BIN_EXE_subdiv"));
     if !args.contains(&"--backend") {
-        cmd.env("SUBDIV_BACKEND", "cpu");
+        cmd.env("SUBDIV_BACKEND", "reference");
     }
     let out = cmd
         .args(args)

@@ -1,0 +1,72 @@
+//! `--backend cpu` (the fast f64 backend) agrees with `--backend reference`
+//! (the f64 oracle) through the binary, for curves and grids, every boundary.
+
+mod cli_support;
+use cli_support::*;
+
+fn max_rel(a: &[Vec<f64>], b: &[Vec<f64>]) -> f64 {
+    assert_eq!(a.len(), b.len());
+    let scale = b
+        .iter()
+        .flatten()
+        .fold(0.0f64, |m, x| m.max(x.abs()))
+        .max(1e-300);
+    a.iter()
+        .flatten()
+        .zip(b.iter().flatten())
+        .map(|(x, y)| (x - y).abs())
+        .fold(0.0, f64::max)
+        / scale
+}
+
+#[test]
+fn fast_cpu_matches_reference() {
+    let d = tempdir();
+    let curve = put(d.path(), "c.csv", &curve_csv(23));
+    let grid = put(d.path(), "g.csv", &grid_csv(9, 11));
+    let cases: &[&[&str]] = &[
+        &["--m", "1", "--n", "1", "--mu", "0.15", "--levels", "4"],
+        &["--scheme", "ternary", "--beta0", "2.26", "--levels", "3"],
+        &[
+            "--grid", "--m", "1", "--n", "0", "--mu", "1/16", "--levels", "3",
+        ],
+        &[
+            "--grid", "--scheme", "ternary", "--beta0", "6", "--levels", "2",
+        ],
+    ];
+    for case in cases {
+        for boundary in ["periodic", "trim", "extrapolate"] {
+            let input = if case.contains(&"--grid") {
+                &grid
+            } else {
+                &curve
+            };
+            let mut outs = Vec::new();
+            for backend in ["cpu", "reference"] {
+                let out = format!("{backend}.csv");
+                let mut a = vec![
+                    "refine",
+                    "--boundary",
+                    boundary,
+                    "--input",
+                    input,
+                    "--output",
+                    &out,
+                    "--backend",
+                    backend,
+                ];
+                a.extend_from_slice(case);
+                let r = ok(d.path(), &a);
+                let want = if backend == "cpu" {
+                    "on cpu (fast f64)"
+                } else {
+                    "on cpu (f64 reference)"
+                };
+                assert!(r.stderr.contains(want), "{}", r.stderr);
+                outs.push(get_csv(&d.path().join(&out)));
+            }
+            let e = max_rel(&outs[0], &outs[1]);
+            assert!(e < 1e-13, "{case:?} {boundary}: relative difference {e}");
+        }
+    }
+}
