@@ -81,6 +81,16 @@ pub enum Error {
         /// The limit ([`crate::MAX_OUTPUT_VALUES`] or a device limit).
         limit: u128,
     },
+    /// A memory budget too small for even the smallest tile of the job.
+    #[error("memory budget of {budget} bytes is too small: this job needs at least {needed} bytes ({what}); raise --memory-budget to {needed} or more, or refine fewer levels")]
+    MemoryBudget {
+        /// The budget given, in bytes.
+        budget: u64,
+        /// The least the job can run in, in bytes.
+        needed: u64,
+        /// What the minimum holds.
+        what: String,
+    },
     /// Flags that do not fit together (e.g. `--beta0` with `--scheme binary`).
     #[error("invalid command line: {0}")]
     Usage(String),

@@ -46,6 +46,7 @@ pub mod plan;
 pub mod reference;
 pub mod render;
 pub mod scheme;
+pub mod stream;
 
 pub use boundary::Boundary;
 pub use data::{Curve, Data, Grid};

@@ -25,6 +25,29 @@ fn dir_of(path: &Path) -> &Path {
     }
 }
 
+/// A temporary file in `path`'s directory (so renaming it onto `path` is
+/// atomic), created with mode 0666 less umask; deleted when dropped.
+pub(crate) fn temp_beside(path: &Path) -> Result<NamedTempFile> {
+    let dir = dir_of(path);
+    if !dir.is_dir() {
+        let why = std::io::Error::new(
+            std::io::ErrorKind::NotFound,
+            format!("directory {} does not exist", dir.display()),
+        );
+        return Err(Error::io("write", path, why));
+    }
+    let mut b = tempfile::Builder::new();
+    b.prefix(".subdiv-").suffix(".tmp");
+    // tempfile creates 0600 files; outputs should get the usual mode (0666 less umask).
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::PermissionsExt;
+        b.permissions(fs::Permissions::from_mode(0o666));
+    }
+    b.tempfile_in(dir)
+        .map_err(|e| Error::io("create a file in", dir, e))
+}
+
 impl Staged {
     /// An empty set.
     pub fn new() -> Self {
@@ -38,25 +61,7 @@ impl Staged {
         path: &Path,
         write: impl FnOnce(&mut dyn Write) -> Result<()>,
     ) -> Result<()> {
-        let dir = dir_of(path);
-        if !dir.is_dir() {
-            let why = std::io::Error::new(
-                std::io::ErrorKind::NotFound,
-                format!("directory {} does not exist", dir.display()),
-            );
-            return Err(Error::io("write", path, why));
-        }
-        let mut b = tempfile::Builder::new();
-        b.prefix(".subdiv-").suffix(".tmp");
-        // tempfile creates 0600 files; outputs should get the usual mode (0666 less umask).
-        #[cfg(unix)]
-        {
-            use std::os::unix::fs::PermissionsExt;
-            b.permissions(fs::Permissions::from_mode(0o666));
-        }
-        let tmp = b
-            .tempfile_in(dir)
-            .map_err(|e| Error::io("create a file in", dir, e))?;
+        let tmp = temp_beside(path)?;
         let mut w = BufWriter::new(tmp.as_file());
         write(&mut w)?;
         w.flush().map_err(|e| Error::io("write", path, e))?;

@@ -19,6 +19,7 @@
 mod atomic;
 pub mod csv;
 pub mod npy;
+pub mod npy_stream;
 
 pub use atomic::{write_atomic, Staged};
 

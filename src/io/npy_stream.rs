@@ -1,0 +1,147 @@
+//! A `.npy` writer that takes an array band by band, for outputs larger than
+//! memory.
+//!
+//! The header for the final shape is written first, into a temporary file in
+//! the target's directory (mode 0666 less umask, as [`super::write_atomic`]);
+//! bands of whole rows are appended in order; [`NpyStream::finish`] checks
+//! that exactly the announced number of values arrived and renames the file
+//! into place. On any error, or if the writer is dropped before `finish`,
+//! the temporary file is deleted and the target is left as it was.
+
+use super::atomic::temp_beside;
+use crate::cpu::Float;
+use crate::error::{Error, Result};
+use std::io::{BufWriter, Write};
+use std::path::{Path, PathBuf};
+use tempfile::NamedTempFile;
+
+/// An element type the streaming writer stores: `f32` (`<f4`) or `f64` (`<f8`).
+pub trait NpyFloat: Float + bytemuck::Pod {
+    /// The NumPy `descr` of the little-endian type.
+    const DESCR: &'static str;
+}
+
+impl NpyFloat for f32 {
+    const DESCR: &'static str = "<f4";
+}
+
+impl NpyFloat for f64 {
+    const DESCR: &'static str = "<f8";
+}
+
+/// The `.npy` (version 1.0) header of a C-order array of `shape` and `descr`,
+/// padded so the data start at a multiple of 64 bytes.
+pub fn npy_header(descr: &str, shape: &[usize]) -> Vec<u8> {
+    let dims: Vec<String> = shape.iter().map(|d| d.to_string()).collect();
+    let tuple = match dims.len() {
+        1 => format!("({},)", dims[0]),
+        _ => format!("({})", dims.join(", ")),
+    };
+    let mut dict = format!("{{'descr': '{descr}', 'fortran_order': False, 'shape': {tuple}, }}");
+    // magic (6) + version (2) + length (2) + dict + '\n' is a multiple of 64.
+    let total = (10 + dict.len() + 1).div_ceil(64) * 64;
+    while 10 + dict.len() + 1 < total {
+        dict.push(' ');
+    }
+    dict.push('\n');
+    let mut h = Vec::with_capacity(total);
+    h.extend_from_slice(b"\x93NUMPY\x01\x00");
+    h.extend_from_slice(&(dict.len() as u16).to_le_bytes());
+    h.extend_from_slice(dict.as_bytes());
+    h
+}
+
+/// A `.npy` file being written band by band (see the module docs).
+#[derive(Debug)]
+pub struct NpyStream<T: NpyFloat> {
+    w: BufWriter<NamedTempFile>,
+    path: PathBuf,
+    expected: u64,
+    written: u64,
+    _t: std::marker::PhantomData<T>,
+}
+
+impl<T: NpyFloat> NpyStream<T> {
+    /// Starts `path` for an array of `shape` (e.g. `[rows, cols]` or
+    /// `[rows, cols, D]`): the header goes to a temporary file beside it.
+    pub fn create(path: &Path, shape: &[usize]) -> Result<Self> {
+        if shape.is_empty() {
+            return Err(Error::Shape(
+                "a streamed .npy array needs at least one axis".into(),
+            ));
+        }
+        let expected = shape
+            .iter()
+            .try_fold(1u64, |a, &d| a.checked_mul(d as u64))
+            .ok_or_else(|| Error::Shape(format!("array shape {shape:?} overflows")))?;
+        let tmp = temp_beside(path)?;
+        let mut w = BufWriter::with_capacity(1 << 20, tmp);
+        w.write_all(&npy_header(T::DESCR, shape))
+            .map_err(|e| Error::io("write", path, e))?;
+        Ok(NpyStream {
+            w,
+            path: path.to_path_buf(),
+            expected,
+            written: 0,
+            _t: std::marker::PhantomData,
+        })
+    }
+
+    /// Values announced by the shape.
+    pub fn expected(&self) -> u64 {
+        self.expected
+    }
+
+    /// Values appended so far.
+    pub fn written(&self) -> u64 {
+        self.written
+    }
+
+    /// Appends the next values in C order; more than the shape holds is an error.
+    pub fn push(&mut self, values: &[T]) -> Result<()> {
+        let n = values.len() as u64;
+        if self.written + n > self.expected {
+            return Err(Error::Shape(format!(
+                "streamed .npy {}: {} values would exceed the {} its shape holds",
+                self.path.display(),
+                self.written + n,
+                self.expected
+            )));
+        }
+        let res = if cfg!(target_endian = "little") {
+            self.w.write_all(bytemuck::cast_slice(values))
+        } else {
+            values.iter().try_for_each(|v| {
+                let mut b: Vec<u8> = bytemuck::bytes_of(v).to_vec();
+                b.reverse();
+                self.w.write_all(&b)
+            })
+        };
+        res.map_err(|e| Error::io("write", &self.path, e))?;
+        self.written += n;
+        Ok(())
+    }
+
+    /// Checks the count, flushes, and renames the file into place.
+    pub fn finish(self) -> Result<PathBuf> {
+        if self.written != self.expected {
+            return Err(Error::Shape(format!(
+                "streamed .npy {}: got {} values, its shape holds {}",
+                self.path.display(),
+                self.written,
+                self.expected
+            )));
+        }
+        let path = self.path;
+        let tmp = self
+            .w
+            .into_inner()
+            .map_err(|e| Error::io("write", &path, e.into_error()))?;
+        tmp.as_file()
+            .sync_all()
+            .map_err(|e| Error::io("write", &path, e))?;
+        tmp.persist(&path)
+            .map_err(|e| Error::io("write", &path, e.error))?;
+        Ok(path)
+    }
+}

@@ -1,0 +1,448 @@
+//! Grid refinement under a memory budget, streamed band by band.
+//!
+//! A job is split into a *prefix* (the first levels, run in memory on the fast
+//! CPU backend) and a *last pass* (the remaining levels, fused into one
+//! stencil where the boundary allows, see [`crate::fuse::grid_group`]) that
+//! is computed in bands of output rows and handed to a sink as each band is
+//! done, so the full output never sits in memory.
+//!
+//! For an output row band `[a, b)` of the last pass, whose row step is `s`,
+//! the extended input rows it reads form a window `j_lo ..= j_hi`. The
+//! window is built from the prefix's output (periodic: rows taken modulo N;
+//! extrapolate: linear ghost rows `f_near + k (f_near − f_far)`, as the
+//! untiled kernels make them; trim: plain rows) and refined with the same
+//! CPU kernels under a row step for the window alone (`ghost 0`, no wrap,
+//! `first = s.first + a − R·j_lo`, `n_out = b − a`) and the pass's own column
+//! step, so each band equals the corresponding rows of the untiled result.
+//!
+//! ## Memory model
+//! The budget covers the working precision's buffers: during the prefix its
+//! input copy, the two largest consecutive level buffers and the kernels'
+//! scratch; during the bands the prefix's output plus one band's window,
+//! scratch and output. The caller's f64 input grid and the sink's own
+//! buffers (1 MiB for [`NpyStream`]) are outside it. The last pass fuses
+//! as few levels as fit: one level when its input fits, more (periodic and
+//! trim) when only a smaller prefix does. If no split fits,
+//! [`Error::MemoryBudget`] names the budget and the least that would do.
+
+use crate::boundary::{AxisStep, Boundary};
+use crate::cpu::{Cpu, CpuOptions, Float, GridProgram, Scratch};
+use crate::data::Grid;
+use crate::error::{Error, Result};
+use crate::fuse::{fused_grid_passes, grid_group, scheme_factors, Pass2, Stencil2};
+use crate::io::npy_stream::{NpyFloat, NpyStream};
+use crate::plan::{plan_grid, GridPlan};
+use crate::scheme::Scheme;
+use std::path::Path;
+
+/// Jobs with at least this many bands show a progress bar (on a terminal).
+const PROGRESS_MIN_BANDS: usize = 8;
+
+/// The element type of a streamed output.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Precision {
+    /// 32-bit floats (`<f4`): half the size.
+    #[default]
+    F32,
+    /// 64-bit floats (`<f8`).
+    F64,
+}
+
+/// A grid refinement planned for a memory budget (see the module docs).
+#[derive(Debug, Clone)]
+pub struct TiledJob {
+    dim: usize,
+    shape_in: (usize, usize),
+    shape_out: (usize, usize),
+    prefix: Vec<Pass2>,
+    last: Option<Pass2>,
+    band_rows: usize,
+    peak_bytes: u64,
+    opts: CpuOptions,
+}
+
+fn group_of(opts: &CpuOptions) -> usize {
+    if opts.fuse {
+        opts.max_group.max(1)
+    } else {
+        1
+    }
+}
+
+fn vals(a: usize, b: usize, d: usize) -> u64 {
+    a as u64 * b as u64 * d as u64
+}
+
+/// Peak values held while running `prefix` on a `rows × cols` input.
+fn prefix_peak(prefix: &[Pass2], rows: usize, cols: usize, d: usize) -> u64 {
+    let input = vals(rows, cols, d);
+    let mut worst = 0;
+    let mut prev_out = 0;
+    for p in prefix {
+        let [s0, s1] = &p.steps;
+        let out = vals(s0.n_out, s1.n_out, d);
+        let [w0, w1] = p.stencil.windows();
+        let mid = match p.stencil {
+            Stencil2::Separable { .. } => vals(s0.n_in, s1.n_out, d),
+            Stencil2::General(_) => 2 * vals(s0.n_ext() + w0.taps, s1.n_ext() + w1.taps, d),
+        };
+        worst = worst.max(prev_out + out + mid);
+        prev_out = out;
+    }
+    input + worst
+}
+
+/// Values one band of `h` output rows of `last` holds (window, scratch, output).
+fn band_values(last: &Pass2, h: usize, d: usize) -> u64 {
+    let s1 = &last.steps[1];
+    let [w0, w1] = last.stencil.windows();
+    let wr = h.div_ceil(w0.arity) + w0.taps + 1;
+    let window = vals(wr, s1.n_in, d);
+    let scratch = match last.stencil {
+        Stencil2::Separable { .. } => vals(wr, s1.n_out, d),
+        Stencil2::General(_) => 2 * vals(wr + w0.taps, s1.n_ext() + w1.taps, d),
+    };
+    window + scratch + vals(h, s1.n_out, d)
+}
+
+impl TiledJob {
+    /// Plans `levels` levels of `grid` in elements of `elem_bytes` bytes
+    /// (4 for f32, 8 for f64) so that no more than `budget_bytes` are held.
+    pub fn new(
+        grid: &Grid,
+        scheme: &Scheme,
+        levels: usize,
+        boundary: Boundary,
+        budget_bytes: u64,
+        elem_bytes: usize,
+        opts: &CpuOptions,
+    ) -> Result<Self> {
+        let (rows, cols, d) = (grid.rows, grid.cols, grid.dim);
+        let plan = plan_grid(rows, cols, d, scheme, levels, boundary)?;
+        let sz = elem_bytes as u64;
+        let mut job = TiledJob {
+            dim: d,
+            shape_in: (rows, cols),
+            shape_out: plan.output_shape(rows, cols),
+            prefix: Vec::new(),
+            last: None,
+            band_rows: 0,
+            peak_bytes: 0,
+            opts: opts.clone(),
+        };
+        if levels == 0 {
+            let row = vals(1, cols, d) * sz;
+            let need = vals(rows, cols, d) * sz + row;
+            if need > budget_bytes {
+                return Err(Error::MemoryBudget {
+                    budget: budget_bytes,
+                    needed: need,
+                    what: "the input plus one output row".into(),
+                });
+            }
+            job.band_rows = (((budget_bytes - need) / row) as usize + 1).min(rows.max(1));
+            job.peak_bytes = vals(rows, cols, d) * sz + row * job.band_rows as u64;
+            return Ok(job);
+        }
+        let factors = if opts.separable {
+            scheme_factors(scheme, levels)
+        } else {
+            vec![None; levels]
+        };
+        let most = group_of(opts);
+        let mut least: Option<(u64, String)> = None;
+        for i in (levels.saturating_sub(most)..levels).rev() {
+            let Some(last) = grid_group(&plan, &factors, i..levels) else {
+                continue;
+            };
+            let sub = GridPlan {
+                dim: d,
+                boundary,
+                masks: plan.masks[..i].to_vec(),
+                steps: plan.steps[..i].to_vec(),
+            };
+            let prefix = fused_grid_passes(&sub, &factors[..i], most);
+            let peak = prefix_peak(&prefix, rows, cols, d) * sz;
+            let prev = vals(last.steps[0].n_in, last.steps[1].n_in, d) * sz;
+            let one = prev + band_values(&last, 1, d) * sz;
+            let need = peak.max(one);
+            if need <= budget_bytes {
+                // Largest band that fits: band_values grows with h.
+                let n_out = last.steps[0].n_out;
+                let (mut lo, mut hi) = (1usize, n_out.max(1));
+                while lo < hi {
+                    let mid = lo + (hi - lo).div_ceil(2);
+                    if prev + band_values(&last, mid, d) * sz <= budget_bytes {
+                        lo = mid;
+                    } else {
+                        hi = mid - 1;
+                    }
+                }
+                job.band_rows = lo;
+                job.peak_bytes = peak.max(prev + band_values(&last, lo, d) * sz);
+                job.prefix = prefix;
+                job.last = Some(last);
+                return Ok(job);
+            }
+            let what = if peak >= one {
+                format!("levels 1..={i} in memory")
+            } else {
+                format!(
+                    "level {i}'s {}×{} grid plus one output row of the last {} level(s)",
+                    last.steps[0].n_in,
+                    last.steps[1].n_in,
+                    levels - i
+                )
+            };
+            if least.as_ref().is_none_or(|(n, _)| need < *n) {
+                least = Some((need, what));
+            }
+        }
+        let (needed, what) = least.expect("the last level alone is always a candidate");
+        Err(Error::MemoryBudget {
+            budget: budget_bytes,
+            needed,
+            what,
+        })
+    }
+
+    /// `(rows, cols)` of the output.
+    pub fn output_shape(&self) -> (usize, usize) {
+        self.shape_out
+    }
+
+    /// Output rows per band (the last band may be shorter).
+    pub fn band_rows(&self) -> usize {
+        self.band_rows
+    }
+
+    /// Number of bands.
+    pub fn bands(&self) -> usize {
+        self.shape_out.0.div_ceil(self.band_rows.max(1))
+    }
+
+    /// Levels run in memory before the banded pass (0 when every level is in it).
+    pub fn prefix_levels(&self) -> usize {
+        self.last.as_ref().map_or(0, |p| p.levels.start)
+    }
+
+    /// The modelled peak of the job's buffers, in bytes (at most the budget).
+    pub fn peak_bytes(&self) -> u64 {
+        self.peak_bytes
+    }
+
+    /// Runs the job on `grid` (the grid it was planned for) in precision
+    /// `T` (whose size must be the `elem_bytes` it was planned for), calling
+    /// `sink(first_row, values)` with each band of whole output rows
+    /// (row-major, interleaved), in order.
+    pub fn run<T: Float>(
+        &self,
+        grid: &Grid,
+        sink: &mut dyn FnMut(usize, &[T]) -> Result<()>,
+    ) -> Result<()> {
+        let d = self.dim;
+        if (grid.rows, grid.cols, grid.dim) != (self.shape_in.0, self.shape_in.1, d) {
+            return Err(Error::Shape(format!(
+                "the job is planned for a {}×{} grid of {d} components, got {}×{} of {}",
+                self.shape_in.0, self.shape_in.1, grid.rows, grid.cols, grid.dim
+            )));
+        }
+        let cpu = Cpu::new(self.opts.clone())?;
+        let bar = progress(self.bands());
+        let Some(last) = &self.last else {
+            // No levels: the output is the input, sent in bands.
+            let w = grid.cols * d;
+            let mut band: Vec<T> = Vec::with_capacity(self.band_rows * w);
+            for (k, chunk) in grid
+                .data
+                .chunks(self.band_rows.max(1) * w.max(1))
+                .enumerate()
+            {
+                band.clear();
+                band.extend(chunk.iter().map(|&x| T::from_f64(x)));
+                sink(k * self.band_rows, &band)?;
+                bar.inc(1);
+            }
+            bar.finish_and_clear();
+            return Ok(());
+        };
+        let prev = self.run_prefix::<T>(grid, &cpu)?;
+        let [s0, s1] = last.steps;
+        let r = last.stencil.arity() as i64;
+        let [w0, _] = last.stencil.windows();
+        let w_row = s1.n_in * d;
+        let mut window: Vec<T> = Vec::new();
+        let mut out: Vec<T> = Vec::new();
+        let mut scratch = Scratch::default();
+        let mut a = 0;
+        while a < s0.n_out {
+            let b = (a + self.band_rows).min(s0.n_out);
+            let i0 = s0.first + a as i64;
+            let i1 = s0.first + b as i64 - 1;
+            let mut j_lo = i0.div_euclid(r) - w0.t_hi;
+            let mut j_hi = i1.div_euclid(r) - w0.t_hi + w0.taps as i64 - 1;
+            if !s0.wrap {
+                // Rows outside the extended input meet only zero taps.
+                j_lo = j_lo.max(0);
+                j_hi = j_hi.min(s0.n_ext() as i64 - 1);
+            }
+            window.clear();
+            for j in j_lo..=j_hi {
+                push_row(&s0, &prev, w_row, j, &mut window);
+            }
+            let wstep = AxisStep {
+                n_in: (j_hi - j_lo + 1) as usize,
+                ghost_lo: 0,
+                ghost_hi: 0,
+                first: i0 - r * j_lo,
+                n_out: b - a,
+                wrap: false,
+            };
+            let pass = Pass2 {
+                levels: last.levels.clone(),
+                stencil: last.stencil.clone(),
+                steps: [wstep, s1],
+            };
+            let prog = GridProgram::<T>::from_passes(d, &[pass])?;
+            cpu.install(|| prog.run(&window, &mut out, &mut scratch))?;
+            sink(a, &out)?;
+            bar.inc(1);
+            a = b;
+        }
+        bar.finish_and_clear();
+        Ok(())
+    }
+
+    /// The prefix's output (the last pass's input) in precision `T`.
+    fn run_prefix<T: Float>(&self, grid: &Grid, cpu: &Cpu) -> Result<Vec<T>> {
+        let input: Vec<T> = grid.data.iter().map(|&x| T::from_f64(x)).collect();
+        if self.prefix.is_empty() {
+            return Ok(input);
+        }
+        let prog = GridProgram::<T>::from_passes(self.dim, &self.prefix)?;
+        let mut out = Vec::new();
+        cpu.install(|| prog.run(&input, &mut out, &mut Scratch::default()))?;
+        Ok(out)
+    }
+}
+
+/// Appends extended row `j` of `step` (wrapped, a linear ghost, or real) of
+/// `src` (rows of `w` values).
+fn push_row<T: Float>(step: &AxisStep, src: &[T], w: usize, j: i64, out: &mut Vec<T>) {
+    let n = step.n_in as i64;
+    let row = |k: i64| &src[k as usize * w..(k as usize + 1) * w];
+    let x = if step.wrap {
+        j.rem_euclid(n)
+    } else {
+        j - step.ghost_lo as i64
+    };
+    let (near, far, k) = if x < 0 {
+        (0, 1, -x)
+    } else if x >= n {
+        (n - 1, n - 2, x - (n - 1))
+    } else {
+        out.extend_from_slice(row(x));
+        return;
+    };
+    let k = T::from_f64(k as f64);
+    out.extend(
+        row(near)
+            .iter()
+            .zip(row(far))
+            .map(|(&a, &b)| a + k * (a - b)),
+    );
+}
+
+fn progress(bands: usize) -> indicatif::ProgressBar {
+    if bands < PROGRESS_MIN_BANDS {
+        return indicatif::ProgressBar::hidden();
+    }
+    let bar = indicatif::ProgressBar::with_draw_target(
+        Some(bands as u64),
+        indicatif::ProgressDrawTarget::stderr(),
+    );
+    if let Ok(style) =
+        indicatif::ProgressStyle::with_template("{msg} [{bar:40}] {pos}/{len} bands, {eta} left")
+    {
+        bar.set_style(style.progress_chars("=> "));
+    }
+    bar.set_message("refining");
+    bar
+}
+
+/// Refines `grid` under `budget_bytes` (see the module docs), calling
+/// `sink(first_row, values)` with each band of output rows in order;
+/// returns the output's `(rows, cols)`.
+#[allow(clippy::too_many_arguments)]
+pub fn refine_grid_tiled<T: Float>(
+    grid: &Grid,
+    scheme: &Scheme,
+    levels: usize,
+    boundary: Boundary,
+    budget_bytes: u64,
+    opts: &CpuOptions,
+    sink: &mut dyn FnMut(usize, &[T]) -> Result<()>,
+) -> Result<(usize, usize)> {
+    let job = TiledJob::new(
+        grid,
+        scheme,
+        levels,
+        boundary,
+        budget_bytes,
+        std::mem::size_of::<T>(),
+        opts,
+    )?;
+    job.run(grid, sink)?;
+    Ok(job.output_shape())
+}
+
+/// Refines `grid` under `budget_bytes` and streams the result to the `.npy`
+/// file `path` (shape `(rows, cols)` for D = 1, else `(rows, cols, D)`) in
+/// `precision`, atomically: on any error nothing is left at `path`. The
+/// budget is checked before the file is started. Returns `(rows, cols)`.
+#[allow(clippy::too_many_arguments)]
+pub fn refine_grid_to_npy(
+    grid: &Grid,
+    scheme: &Scheme,
+    levels: usize,
+    boundary: Boundary,
+    budget_bytes: u64,
+    opts: &CpuOptions,
+    path: &Path,
+    precision: Precision,
+) -> Result<(usize, usize)> {
+    match precision {
+        Precision::F32 => to_npy::<f32>(grid, scheme, levels, boundary, budget_bytes, opts, path),
+        Precision::F64 => to_npy::<f64>(grid, scheme, levels, boundary, budget_bytes, opts, path),
+    }
+}
+
+fn to_npy<T: NpyFloat>(
+    grid: &Grid,
+    scheme: &Scheme,
+    levels: usize,
+    boundary: Boundary,
+    budget_bytes: u64,
+    opts: &CpuOptions,
+    path: &Path,
+) -> Result<(usize, usize)> {
+    let job = TiledJob::new(
+        grid,
+        scheme,
+        levels,
+        boundary,
+        budget_bytes,
+        std::mem::size_of::<T>(),
+        opts,
+    )?;
+    let (rows, cols) = job.output_shape();
+    let shape = if grid.dim == 1 {
+        vec![rows, cols]
+    } else {
+        vec![rows, cols, grid.dim]
+    };
+    let mut file = NpyStream::<T>::create(path, &shape)?;
+    job.run::<T>(grid, &mut |_, band| file.push(band))?;
+    file.finish()?;
+    Ok((rows, cols))
+}
