@@ -373,7 +373,6 @@ fn progress(bands: usize) -> indicatif::ProgressBar {
 /// Refines `grid` under `budget_bytes` (see the module docs), calling
 /// `sink(first_row, values)` with each band of output rows in order;
 /// returns the output's `(rows, cols)`.
-#[allow(clippy::too_many_arguments)]
 pub fn refine_grid_tiled<T: Float>(
     grid: &Grid,
     scheme: &Scheme,
