@@ -321,3 +321,28 @@ fn zero_levels_stream_the_input() {
     assert_eq!(got, g.data);
     assert_eq!(bands, 4);
 }
+
+#[cfg(unix)]
+#[test]
+fn npy_stream_gets_the_usual_file_mode() {
+    use std::os::unix::fs::PermissionsExt;
+    let dir = tempfile::tempdir().unwrap();
+    // The same mode as any other output (0666 less umask), not tempfile's 0600.
+    let plain = dir.path().join("plain.npy");
+    subdiv::io::write(
+        &plain,
+        &Data::Grid(Grid::new(1, 2, 1, vec![1.0, 2.0]).unwrap()),
+    )
+    .unwrap();
+    let p = dir.path().join("s.npy");
+    let mut w = NpyStream::<f32>::create(&p, &[1, 2]).unwrap();
+    w.push(&[1.0, 2.0]).unwrap();
+    w.finish().unwrap();
+    let mode = |p: &Path| std::fs::metadata(p).unwrap().permissions().mode() & 0o777;
+    assert_eq!(mode(&p), mode(&plain));
+    assert_ne!(
+        mode(&p),
+        0o600,
+        "umask is unusual here; the check cannot tell"
+    );
+}
