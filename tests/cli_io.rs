@@ -364,7 +364,15 @@ fn stdout_and_stdin() {
     assert!(r.stderr.is_empty(), "{}", r.stderr);
     // "-" as input reads CSV from stdin
     let out = std::process::Command::new(env!("CARGO_BIN_EXE_subdiv"))
-        .args(["refine", "--input", "-", "--output", "-", "--backend", "reference"])
+        .args([
+            "refine",
+            "--input",
+            "-",
+            "--output",
+            "-",
+            "--backend",
+            "reference",
+        ])
         .current_dir(d.path())
         .stdin(std::fs::File::open(d.path().join("in.csv")).unwrap())
         .output()
