@@ -158,14 +158,18 @@ fn fits(s: &Schedule, caps: &DeviceCaps, opts: &RunOptions) -> bool {
 
 fn too_large(what: &str, s: &Schedule, caps: &DeviceCaps, opts: &RunOptions) -> Error {
     let (max, total) = data_bytes(s);
-    let (limit_name, requested, limit) = match opts.memory_budget {
-        Some(b) if total > b => ("memory budget", total, b),
-        _ => ("largest GPU buffer allowed", max, buffer_limit(caps, opts)),
-    };
-    Error::Gpu(format!(
-        "{what}: even a one-point tile needs {requested} bytes, over the {limit_name} of {limit} bytes; \
-         raise the limit or use --backend cpu"
-    ))
+    match opts.memory_budget {
+        Some(budget) if total > budget => Error::MemoryBudget {
+            budget,
+            needed: total,
+            what: format!("the GPU buffers of a one-point {what} tile and its halo"),
+        },
+        _ => Error::Gpu(format!(
+            "{what}: even a one-point tile needs {max} bytes per GPU buffer, over the \
+             largest buffer allowed of {} bytes; raise the limit or use --backend cpu",
+            buffer_limit(caps, opts)
+        )),
+    }
 }
 
 /// Splits `0..n` into `parts` near-equal windows.
