@@ -152,7 +152,7 @@ fn gpu_and_auto_backends_run_on_the_gpu() {
 }
 
 #[test]
-fn auto_falls_back_to_the_cpu_when_the_job_is_over_the_gpus_limits() {
+fn jobs_over_the_gpus_limits_run_tile_by_tile() {
     let Some(ctx) = gpu_or_skip() else { return };
     let limit = ctx.caps().max_storage_binding;
     // A curve of D = 4 whose one level exceeds the binding but not the crate's output limit.
@@ -161,15 +161,13 @@ fn auto_falls_back_to_the_cpu_when_the_job_is_over_the_gpus_limits() {
         eprintln!("SKIP: this device's binding limit is beyond the crate's output limit");
         return;
     }
+    // P(0,0,0) reproduces constants exactly, in f32 too; the tiles' seams must as well.
     let s = Scheme::binary(0, 0, 0.0).unwrap();
     let c = Curve::new(4, vec![1.0; 4 * n]).unwrap();
-    assert!(matches!(
-        backend::refine_curve(&c, &s, 1, Boundary::Periodic, Backend::Gpu),
-        Err(subdiv::Error::DeviceLimit { .. })
-    ));
-    let (got, used) = backend::refine_curve(&c, &s, 1, Boundary::Periodic, Backend::Auto).unwrap();
-    assert_eq!(used, BackendUsed::Cpu);
+    let (got, used) = backend::refine_curve(&c, &s, 1, Boundary::Periodic, Backend::Gpu).unwrap();
+    assert!(matches!(used, BackendUsed::Gpu { .. }));
     assert_eq!(got.len(), 2 * n);
+    assert!(got.data.iter().all(|&v| v == 1.0));
 }
 
 #[test]
