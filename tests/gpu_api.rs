@@ -100,15 +100,21 @@ fn backend_names_parse() {
 }
 
 #[test]
-fn cpu_backend_is_the_reference() {
+fn cpu_backends_match_the_reference() {
     let s = Scheme::ternary(6.0).unwrap();
     let c = Curve::scalar(vec![1.0, 2.0, 1.5, 3.0, 2.5, 4.0, 3.0]).unwrap();
+    let want = reference::refine_curve(&c, &s, 3, Boundary::Trim).unwrap();
+    // The reference backend is the oracle itself, bit for bit.
+    let (got, used) = backend::refine_curve(&c, &s, 3, Boundary::Trim, Backend::Reference).unwrap();
+    assert_eq!(used, BackendUsed::Reference);
+    assert_eq!(got, want);
+    // The fast CPU backend fuses levels, so it rounds differently: a few ulps.
     let (got, used) = backend::refine_curve(&c, &s, 3, Boundary::Trim, Backend::Cpu).unwrap();
     assert_eq!(used, BackendUsed::Cpu);
-    assert_eq!(
-        got,
-        reference::refine_curve(&c, &s, 3, Boundary::Trim).unwrap()
-    );
+    assert_eq!(got.data.len(), want.data.len());
+    for (a, b) in got.data.iter().zip(&want.data) {
+        assert!((a - b).abs() <= 1e-14 * b.abs().max(1.0), "{a} vs {b}");
+    }
 }
 
 #[test]

@@ -43,6 +43,12 @@ fn struct_size(m: &naga::Module, name: &str) -> u32 {
         .unwrap_or_else(|| panic!("no struct {name}"))
 }
 
+/// Render shaders that the host prefixes with `render_grid_common.wgsl`.
+const WITH_GRID_COMMON: [&str; 2] = ["render_bounds.wgsl", "render_vertices.wgsl"];
+
+/// Every `.wgsl` file in `shaders/`, validated as the host assembles it: the
+/// stencil kernels on their own (with their Rust twins' constants checked), the
+/// render shaders with the common grid prelude where the host adds it.
 #[test]
 fn every_shader_file_validates() {
     let mut files: Vec<PathBuf> = std::fs::read_dir(shader_dir())
@@ -51,14 +57,25 @@ fn every_shader_file_validates() {
         .filter(|p| p.extension().is_some_and(|x| x == "wgsl"))
         .collect();
     files.sort();
-    assert!(
-        files.len() >= 2,
-        "expected the 1D and 2D kernels, found {files:?}"
-    );
+    let common = std::fs::read_to_string(shader_dir().join("render_grid_common.wgsl"))
+        .expect("render_grid_common.wgsl");
+    let mut stencils = 0;
     for f in &files {
         let src = std::fs::read_to_string(f).expect("readable shader");
         let name = f.file_name().unwrap().to_string_lossy().to_string();
+        if name == "render_grid_common.wgsl" {
+            continue; // a prelude, validated with each shader that includes it
+        }
+        if WITH_GRID_COMMON.contains(&name.as_str()) {
+            validate(&name, &format!("{common}\n{src}"));
+            continue;
+        }
         let m = validate(&name, &src);
+        if !name.starts_with("stencil") {
+            assert!(!m.entry_points.is_empty(), "{name}: no entry point");
+            continue;
+        }
+        stencils += 1;
         assert_eq!(m.entry_points.len(), 1, "{name}: one entry point");
         let ep = &m.entry_points[0];
         assert_eq!(ep.stage, naga::ShaderStage::Compute, "{name}");
@@ -80,6 +97,11 @@ fn every_shader_file_validates() {
             "{name}: override ARITY"
         );
     }
+    assert!(stencils >= 2, "expected the 1D and 2D kernels in {files:?}");
+    assert!(
+        files.len() >= 7,
+        "expected the render shaders too, found {files:?}"
+    );
 }
 
 #[test]
