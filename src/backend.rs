@@ -147,9 +147,13 @@ fn dispatch<T>(
     }
 }
 
-/// The fast CPU backend's defaults: fused, separable, all cores.
-fn fast() -> CpuOptions {
-    CpuOptions::default()
+/// The fast CPU backend with the same fusing and separable choices as the GPU's.
+fn fast_with(gpu: &RunOptions) -> CpuOptions {
+    CpuOptions {
+        fuse: gpu.fuse,
+        separable: gpu.separable,
+        ..CpuOptions::default()
+    }
 }
 
 fn last_only() -> RunOptions {
@@ -199,7 +203,7 @@ pub fn refine_curve_with(
                 ))
             } else {
                 Ok((
-                    cpu::refine_curve_f64(curve, scheme, levels, boundary, &fast())?,
+                    cpu::refine_curve_f64(curve, scheme, levels, boundary, &fast_with(gpu))?,
                     BackendUsed::Cpu,
                 ))
             }
@@ -263,7 +267,7 @@ pub fn refine_grid_with(
                 ))
             } else {
                 Ok((
-                    cpu::refine_grid_f64(grid, scheme, levels, boundary, &fast())?,
+                    cpu::refine_grid_f64(grid, scheme, levels, boundary, &fast_with(gpu))?,
                     BackendUsed::Cpu,
                 ))
             }

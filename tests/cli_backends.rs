@@ -70,3 +70,66 @@ fn fast_cpu_matches_reference() {
         }
     }
 }
+
+/// `--memory-budget` below the output's size streams a grid to .npy band by
+/// band; the file equals the in-memory reference result, and a budget too
+/// small for even one band is an error naming both sizes, leaving no file.
+#[test]
+fn memory_budget_streams_grids_to_npy() {
+    let d = tempdir();
+    let grid = put(d.path(), "g.csv", &grid_csv(13, 17));
+    for boundary in ["periodic", "trim", "extrapolate"] {
+        let base = [
+            "refine",
+            "--grid",
+            "--input",
+            grid.as_str(),
+            "--levels",
+            "2",
+            "--boundary",
+            boundary,
+        ];
+        let mut a = base.to_vec();
+        a.extend(["--output", "want.npy", "--backend", "reference"]);
+        ok(d.path(), &a);
+        let mut a = base.to_vec();
+        a.extend([
+            "--output",
+            "got.npy",
+            "--memory-budget",
+            "12000",
+            "--backend",
+            "cpu",
+        ]);
+        let r = ok(d.path(), &a);
+        assert!(r.stderr.contains("streamed in bands"), "{}", r.stderr);
+        let (ws, want) = get_npy(&d.path().join("want.npy"));
+        let (gs, got) = get_npy(&d.path().join("got.npy"));
+        assert_eq!(ws, gs, "{boundary}");
+        let scale = want.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+        let err = got
+            .iter()
+            .zip(&want)
+            .map(|(x, y)| (x - y).abs())
+            .fold(0.0, f64::max);
+        assert!(err <= 1e-13 * scale, "{boundary}: {err}");
+    }
+    let mut a = vec![
+        "refine",
+        "--grid",
+        "--input",
+        grid.as_str(),
+        "--levels",
+        "2",
+    ];
+    a.extend([
+        "--output",
+        "small.npy",
+        "--memory-budget",
+        "1000",
+        "--backend",
+        "cpu",
+    ]);
+    let line = fails(d.path(), &a, &["1000 bytes", "at least"]);
+    assert!(line.contains("--memory-budget"), "{line}");
+}

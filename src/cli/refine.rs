@@ -115,13 +115,15 @@ pub struct JobArgs {
         env = "SUBDIV_BACKEND"
     )]
     pub backend: Backend,
-    /// GPU: run every level as its own pass (no fused groups)
+    /// Run every level as its own pass (no fused groups), on the GPU and the fast CPU backend
     #[arg(long)]
     pub no_fuse: bool,
-    /// GPU: use the general 2D kernel even for rank-1 (separable) masks
+    /// Use the general 2D kernel even for rank-1 (separable) masks (GPU and fast CPU)
     #[arg(long)]
     pub no_separable: bool,
-    /// GPU: at most this many bytes of buffers at once; larger jobs run tile by tile
+    /// At most this many bytes of buffers at once: GPU jobs run tile by tile; a grid
+    /// written to .npy whose output exceeds it is refined on the CPU and streamed to
+    /// the file band by band
     #[arg(long, value_name = "BYTES")]
     pub memory_budget: Option<u64>,
 }
@@ -238,6 +240,46 @@ pub fn run_refine_with(
     })
 }
 
+/// Streams a grid whose f64 output exceeds `budget` bytes straight to `path`
+/// (CPU, band by band); `None` when the output fits and the normal path runs.
+fn stream_if_over_budget(
+    g: &subdiv::Grid,
+    scheme: &Scheme,
+    levels: usize,
+    boundary: Boundary,
+    budget: u64,
+    job: &JobArgs,
+    path: &Path,
+) -> Result<Option<(usize, usize)>> {
+    let plan = subdiv::plan::plan_grid(g.rows, g.cols, g.dim, scheme, levels, boundary)?;
+    let (rows, cols) = plan.output_shape(g.rows, g.cols);
+    let bytes = (rows * cols * g.dim * 8) as u64;
+    if bytes <= budget {
+        return Ok(None);
+    }
+    if job.backend == Backend::Gpu {
+        return Err(Error::Usage(format!(
+            "the output ({bytes} bytes) exceeds --memory-budget {budget}: streaming to .npy runs on the CPU; use --backend cpu or auto"
+        )));
+    }
+    let opts = subdiv::cpu::CpuOptions {
+        fuse: !job.no_fuse,
+        separable: !job.no_separable,
+        ..subdiv::cpu::CpuOptions::default()
+    };
+    subdiv::stream::refine_grid_to_npy(
+        g,
+        scheme,
+        levels,
+        boundary,
+        budget,
+        &opts,
+        path,
+        subdiv::stream::Precision::F64,
+    )
+    .map(Some)
+}
+
 fn is_dash(p: &Path) -> bool {
     p.as_os_str() == "-"
 }
@@ -289,6 +331,25 @@ pub fn run(a: RefineArgs) -> Result<()> {
     }
 
     let every = a.all_levels.is_some();
+    if let (Some(budget), Some(Format::Npy), Some(path), Data::Grid(g), false) =
+        (a.job.memory_budget, out_format, out_file, &data, every)
+    {
+        if let Some(shape) =
+            stream_if_over_budget(g, &scheme, a.job.levels, boundary, budget, &a.job, path)?
+        {
+            let _ = writeln!(
+                std::io::stderr(),
+                "wrote {}: {}×{} grid, {}, {boundary}, {} level{}, on cpu (fast f64, streamed in bands under {budget} bytes)",
+                path.display(),
+                shape.0,
+                shape.1,
+                scheme.describe(),
+                a.job.levels,
+                if a.job.levels == 1 { "" } else { "s" }
+            );
+            return Ok(());
+        }
+    }
     let gpu = a.job.gpu_options();
     let (mut levels, used) = run_refine_with(
         &data,
