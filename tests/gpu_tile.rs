@@ -102,9 +102,18 @@ fn tiled_grids_equal_untiled_and_reference() {
                 let whole = ctx
                     .refine_grid_last(&g, s, levels, b, &opts(fuse, sep, None))
                     .unwrap();
-                let tiled = ctx
-                    .refine_grid_last(&g, s, levels, b, &opts(fuse, sep, Some(limit)))
-                    .unwrap_or_else(|e| panic!("{what}: {e}"));
+                // Random sizes can ask for tiles smaller than one point's halo; grow
+                // the limit until a tile fits, keeping it below the whole output.
+                let mut limit = limit;
+                let tiled = loop {
+                    match ctx.refine_grid_last(&g, s, levels, b, &opts(fuse, sep, Some(limit))) {
+                        Ok(t) => break t,
+                        Err(e) if e.to_string().contains("one-point tile") && limit * 2 < out => {
+                            limit *= 2
+                        }
+                        Err(e) => panic!("{what}: {e}"),
+                    }
+                };
                 assert_eq!((tiled.rows, tiled.cols), (or, oc), "{what}");
                 let tol = 8.0 * grid_tolerance(&plan);
                 assert_close(

@@ -68,7 +68,7 @@ fn auto_framing_fits_the_box_tightly() {
         let fill = ((hi.x - lo.x) / fw).max((hi.y - lo.y) / fh);
         assert!(
             fill > 0.97,
-            "box fills only {fill:.3} of the frame: not tight"
+            "box fills only {fill:.3} of the frame: not tight ({b:?} {aspect:?} {angles:?} {size:?} {m:?})"
         );
     }
 }

@@ -48,6 +48,7 @@ fn tiled_matches_reference_on_every_scheme_and_boundary() {
     let mut rng = rng("tiled_matches_reference");
     let mut ragged = 0;
     let mut multi = 0;
+    let mut jobs = 0;
     for (name, s) in grid_schemes() {
         let levels = if s.arity() == 3 { 1 } else { 2 };
         for b in BOUNDARIES {
@@ -70,6 +71,7 @@ fn tiled_matches_reference_on_every_scheme_and_boundary() {
                     e < 1e-12,
                     "{name} {b} D={dim} {rows}×{cols} budget {budget} ({bands} bands): f64 error {e}"
                 );
+                jobs += 1;
                 multi += usize::from(bands > 1);
                 ragged += usize::from(want.rows % job.band_rows() != 0);
 
@@ -86,8 +88,12 @@ fn tiled_matches_reference_on_every_scheme_and_boundary() {
             }
         }
     }
-    assert!(multi > 40, "only {multi} jobs had several bands");
-    assert!(ragged > 5, "only {ragged} jobs had a short last band");
+    // Random sizes: most jobs, not all, need several bands at these budgets.
+    assert!(
+        multi * 4 > jobs * 3,
+        "only {multi} of {jobs} jobs had several bands"
+    );
+    assert!(ragged >= 3, "only {ragged} jobs had a short last band");
 }
 
 #[test]

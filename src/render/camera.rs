@@ -186,8 +186,13 @@ impl Camera {
         let setup = |d: f32| {
             let eye = dir * d;
             let view = Mat4::look_at_rh(eye, Vec3::ZERO, Vec3::Z);
-            let near = (d - radius * 1.5).max(d * 0.01);
-            let far = d + radius * 1.5;
+            // Near and far from the corners' depths, so the camera may come closer
+            // than the bounding sphere (flat or thin boxes) without clipping the box.
+            let depths = world.map(|c| -(view * c.extend(1.0)).z);
+            let dmin = depths.iter().copied().fold(f32::MAX, f32::min);
+            let dmax = depths.iter().copied().fold(f32::MIN, f32::max);
+            let near = (dmin * 0.9).max(d * 1e-3);
+            let far = (dmax * 1.1).max(near * 2.0);
             let proj = Mat4::perspective_rh(fov, w / h, near, far);
             let (mut lo, mut hi) = (Vec2::splat(f32::MAX), Vec2::splat(f32::MIN));
             for c in &world {
@@ -196,18 +201,19 @@ impl Camera {
                 lo = lo.min(n);
                 hi = hi.max(n);
             }
-            (eye, view, proj, lo, hi)
+            (eye, view, proj, lo, hi, dmin > d * 1e-3)
         };
-        // Projected size shrinks as the camera backs off: bisect for the tightest fit.
+        // Projected size shrinks as the camera backs off: bisect for the tightest
+        // fit with every corner in front of the camera.
         let fits = |d: f32| {
-            let (.., lo, hi) = setup(d);
-            (hi.x - lo.x) / 2.0 <= hw && (hi.y - lo.y) / 2.0 <= hh
+            let (.., lo, hi, in_front) = setup(d);
+            in_front && (hi.x - lo.x) / 2.0 <= hw && (hi.y - lo.y) / 2.0 <= hh
         };
-        let (mut lo_d, mut hi_d) = (radius * 1.01, radius / (fov / 2.0).sin().min(0.5) * 8.0);
+        let (mut lo_d, mut hi_d) = (radius * 1e-2, radius / (fov / 2.0).sin().min(0.5) * 8.0);
         while !fits(hi_d) {
             hi_d *= 2.0;
         }
-        for _ in 0..40 {
+        for _ in 0..60 {
             let mid = 0.5 * (lo_d + hi_d);
             if fits(mid) {
                 hi_d = mid;
@@ -215,7 +221,7 @@ impl Camera {
                 lo_d = mid;
             }
         }
-        let (eye, view, proj, lo, hi) = setup(hi_d);
+        let (eye, view, proj, lo, hi, _) = setup(hi_d);
         let shift = Vec2::new((x0 + x1) / 2.0, (y0 + y1) / 2.0) - (lo + hi) / 2.0;
         let proj = Mat4::from_translation(Vec3::new(shift.x, shift.y, 0.0)) * proj;
         Camera {
