@@ -11,7 +11,7 @@
 use crate::scheme::ternary_levels;
 
 /// The monotonicity bound `Q < 9/2` (any number of steps).
-pub const MONOTONE_BOUND: f64 = 4.5;
+pub const MONOTONE_BOUND: f64 = crate::analyze::shape::MONOTONICITY_BOUND;
 
 fn max_ratio(v: &[f64]) -> Option<f64> {
     v.windows(2)
@@ -54,17 +54,14 @@ pub fn gamma_for_level(beta0: f64, n: usize) -> f64 {
     ternary_levels(beta0, n + 1)[n].gamma
 }
 
-/// `λ_n = min{(−90γ + 43)/(90γ + 1), (90γ + 17)/(90γ − 1)}`, `γ = γ_{n+1}`.
+/// `λ_n` at `γ = γ_{n+1}` ([`crate::analyze::shape::lambda`]).
 pub fn lambda(beta0: f64, n: usize) -> f64 {
-    let g = gamma_for_level(beta0, n);
-    ((-90.0 * g + 43.0) / (90.0 * g + 1.0)).min((90.0 * g + 17.0) / (90.0 * g - 1.0))
+    crate::analyze::shape::lambda(gamma_for_level(beta0, n))
 }
 
-/// `ν_n = (21 − 270γ + sqrt(15(31 − 852γ + 540γ²))) / (4(90γ − 1))`, `γ = γ_{n+1}`.
+/// `ν_n` at `γ = γ_{n+1}` ([`crate::analyze::shape::nu`]); NaN where it is undefined.
 pub fn nu(beta0: f64, n: usize) -> f64 {
-    let g = gamma_for_level(beta0, n);
-    (21.0 - 270.0 * g + (15.0 * (31.0 - 852.0 * g + 540.0 * g * g)).sqrt())
-        / (4.0 * (90.0 * g - 1.0))
+    crate::analyze::shape::nu(gamma_for_level(beta0, n)).unwrap_or(f64::NAN)
 }
 
 /// Indices `i` with `f_i ≤ 0`.
