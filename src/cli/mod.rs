@@ -33,7 +33,7 @@ struct Cli {
 enum Command {
     /// Refine one curve or grid from a file.
     Refine(refine::RefineArgs),
-    /// Refine the bundled data of paper 000 (Tables 3 and 5) and write the results.
+    /// Refine the bundled data of paper 000 (Tables 3 and 5); write the results and the papers' figures.
     Demo(demo::DemoArgs),
     /// Refine, then draw the result to PNG (surfaces offscreen on the GPU, curves as plots).
     Render(render::RenderCmd),
