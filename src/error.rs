@@ -72,7 +72,7 @@ pub enum Error {
     #[error("invalid mask: {0}")]
     InvalidMask(String),
     /// The job would produce more output than the documented limit.
-    #[error("output too large: {levels} level(s) would produce {values} values, over the limit of {limit}; ask for fewer levels or a smaller input")]
+    #[error("output too large: {levels} level(s) would produce {} values, over the limit of {limit}; ask for fewer levels or a smaller input", count(*values))]
     TooLarge {
         /// Levels asked for.
         levels: usize,
@@ -140,6 +140,16 @@ pub enum Error {
         #[source]
         source: std::io::Error,
     },
+}
+
+/// A value count for messages: saturated counts (absurd level counts) read as
+/// "more than 10^38" rather than as a 39-digit number.
+fn count(v: u128) -> String {
+    if v == u128::MAX {
+        "more than 10^38".to_string()
+    } else {
+        v.to_string()
+    }
 }
 
 /// Result with [`Error`].
