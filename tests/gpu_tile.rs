@@ -25,6 +25,19 @@ fn opts(fuse: bool, separable: bool, max_tile_values: Option<u64>) -> RunOptions
     }
 }
 
+/// Runs `job` with tiles of at most `limit` values. Random sizes can ask for
+/// tiles smaller than one point's halo; the limit then grows until a tile
+/// fits, staying below the whole output `out` so the job is still tiled.
+fn tiled_run<T>(out: u64, mut limit: u64, what: &str, job: impl Fn(u64) -> subdiv::Result<T>) -> T {
+    loop {
+        match job(limit) {
+            Ok(t) => return t,
+            Err(e) if e.to_string().contains("one-point tile") && limit * 2 < out => limit *= 2,
+            Err(e) => panic!("{what}: {e}"),
+        }
+    }
+}
+
 #[test]
 fn tiled_curves_equal_untiled_and_reference() {
     let Some(ctx) = gpu_or_skip() else { return };
@@ -52,9 +65,9 @@ fn tiled_curves_equal_untiled_and_reference() {
                 let whole = ctx
                     .refine_curve_last(&c, s, levels, b, &opts(fuse, true, None))
                     .unwrap();
-                let tiled = ctx
-                    .refine_curve_last(&c, s, levels, b, &opts(fuse, true, Some(limit)))
-                    .unwrap_or_else(|e| panic!("{what}: {e}"));
+                let tiled = tiled_run(out, limit, &what, |l| {
+                    ctx.refine_curve_last(&c, s, levels, b, &opts(fuse, true, Some(l)))
+                });
                 let tol = 8.0 * curve_tolerance(&plan);
                 assert_close(
                     &format!("tiled vs reference: {what}"),
@@ -102,18 +115,9 @@ fn tiled_grids_equal_untiled_and_reference() {
                 let whole = ctx
                     .refine_grid_last(&g, s, levels, b, &opts(fuse, sep, None))
                     .unwrap();
-                // Random sizes can ask for tiles smaller than one point's halo; grow
-                // the limit until a tile fits, keeping it below the whole output.
-                let mut limit = limit;
-                let tiled = loop {
-                    match ctx.refine_grid_last(&g, s, levels, b, &opts(fuse, sep, Some(limit))) {
-                        Ok(t) => break t,
-                        Err(e) if e.to_string().contains("one-point tile") && limit * 2 < out => {
-                            limit *= 2
-                        }
-                        Err(e) => panic!("{what}: {e}"),
-                    }
-                };
+                let tiled = tiled_run(out, limit, &what, |l| {
+                    ctx.refine_grid_last(&g, s, levels, b, &opts(fuse, sep, Some(l)))
+                });
                 assert_eq!((tiled.rows, tiled.cols), (or, oc), "{what}");
                 let tol = 8.0 * grid_tolerance(&plan);
                 assert_close(
