@@ -1,10 +1,12 @@
 // One refinement step of a curve by a 1D mask: g_i = Σ_l a_l f_{(i − l)/r}.
 //
-// One kernel for every arity. The arity r is the pipeline-overridable
-// constant ARITY, so the host builds one specialised pipeline per arity from
-// this one source: binary, ternary and custom masks share one code path (one
-// thing to validate against the f64 reference), while the phase loops still
-// get constant trip counts and the accumulators can live in registers.
+// One source for every mask. The host specialises it per pass through the
+// pipeline-overridable constants ARITY (phases), N_T (taps per phase), DIM
+// (components) and BORDER, so every loop below has a constant trip count:
+// the compiler unrolls them, the accumulators live in registers and every
+// tap is a load at a constant offset of a uniform block (no per-invocation
+// gather). Binary, ternary, fused and custom masks share this one code path,
+// which is the one validated against the f64 reference.
 //
 // Each invocation owns one coarse cell q and computes all r phases
 // i = r·q + p of it. It walks the union of the phases' tap windows once,
@@ -17,59 +19,84 @@
 // ghost-extended input; `periodic` wraps modulo n_in, `trim` never leaves
 // 0..n_in for a kept output, and `extrapolate` computes its linear ghost
 // points inline (f_{−k} = f_0 − k(f_1 − f_0), f_{n−1+k} = f_{n−1} − k(f_{n−2} − f_{n−1}))
-// so no extended copy of an intermediate level is ever made.
+// so no extended copy of an intermediate level is ever made. The host runs
+// the cells whose whole window lies inside the input with BORDER = false,
+// which drops that logic (and its integer division) from the hot loop, and
+// only the few cells near the ends with BORDER = true.
 
-// Twin: `Stencil1Params` in src/gpu/params.rs (64 bytes).
+// Twin: `Stencil1Params` in src/gpu/params.rs (80 bytes).
 //
 // The kernel refines `n_batch` independent lines at once. Point j of line b
 // starts at value `b·in_batch + j·in_point` of `src` (components contiguous);
 // output o of line b at `b·out_batch + o·out_point` of `dst`. A curve is one
 // line with point stride DIM; the separable grid passes are the rows
 // (stride DIM) or the columns (stride cols·DIM) of a row-major grid.
+//
+// A dispatch runs `n_run` cells of every line: run index k is cell
+// `cell_base + k`, plus `jump` once k reaches `split` (so one border
+// dispatch covers both ends of a line).
 struct Params {
     n_in: u32,       // input points per line, before ghost extension
     n_batch: u32,    // lines
     n_out: u32,      // output points per line
-    n_cells: u32,    // coarse cells per line, one per invocation
+    n_run: u32,      // cells per line this dispatch runs
     first: i32,      // extended fine index of output 0
-    q0: i32,         // coarse index of the first cell (floor(first / r))
+    q0: i32,         // coarse index of cell 0 (floor(first / r))
     ghost_lo: i32,   // ghost points before input 0 (extrapolate)
     wrap: u32,       // 1: indices modulo n_in (periodic)
     t_min: i32,      // smallest tap offset t of any phase
-    n_t: u32,        // taps per phase: t = t_min ..< t_min + n_t
-    tap_offset: u32, // this level's first tap in `taps`
+    cell_base: u32,  // cell of run index 0
+    split: u32,      // run indices from here on skip `jump` cells
+    jump: u32,
     lines_fast: u32, // 1: neighbouring invocations take neighbouring lines
     in_point: u32,   // value strides, see above
     in_batch: u32,
     out_point: u32,
     out_batch: u32,
+    fast_base: u32,  // first fast / slow index of this dispatch
+    slow_base: u32,
+    _pad0: u32,
 }
 
 override ARITY: u32 = 2u;
-// Components per point, 1..=4: also specialised, so the component loops
-// unroll and points stay in registers.
+// Taps per phase: t = t_min ..< t_min + N_T.
+override N_T: u32 = 4u;
+// Components per point, 1..=4.
 override DIM: u32 = 1u;
+// false: every cell of the dispatch reads only inside the input.
+override BORDER: bool = true;
 // Accumulators per invocation; arities above this run in groups of phases
-// (each group re-reads the window): fused groups of levels have arity r^k.
+// (each group re-reads the window).
 const MAX_PHASES: u32 = 16u;
+// Phases per group: a constant, so the phase loops unroll.
+override NP: u32 = min(ARITY, MAX_PHASES);
 // Twin: `WORKGROUP_SIZE` in src/gpu/mod.rs.
 const WG: u32 = 64u;
+// Twin: `TAP_BLOCK_VEC4` in src/gpu/mod.rs: vec4s in one pass's tap block.
+const TAP_BLOCK: u32 = 4096u;
 
 @group(0) @binding(0) var<uniform> P: Params;
 @group(0) @binding(1) var<storage, read> src: array<f32>;
 @group(0) @binding(2) var<storage, read_write> dst: array<f32>;
-// Per level, phase-major: taps[tap_offset + p·n_t + k] = a_{p + r·(t_min + k)} (0 outside the mask).
-@group(0) @binding(3) var<storage, read> taps: array<f32>;
+// This pass's taps, phase-major, bound at the pass's own offset:
+// tap p·N_T + k = a_{p + r·(t_min + k)} (0 outside the mask).
+@group(0) @binding(3) var<uniform> taps: array<vec4<f32>, TAP_BLOCK>;
+
+// A private copy of P, made once per invocation: llvmpipe reloads uniform
+// fields at every use otherwise (measured: a quarter of the kernel time).
+var<private> Q: Params;
 
 // The first value of this invocation's line in `src` and in `dst`.
 var<private> line_in: u32;
 var<private> line_out: u32;
 
-// Input point j, clamped into 0..n_in: only cells' discarded phases reach
-// outside, and they must not read out of bounds.
+fn tap(i: u32) -> f32 {
+    return taps[i / 4u][i % 4u];
+}
+
+// Input point j, which must be in 0..n_in.
 fn fetch(j: i32) -> vec4<f32> {
-    let jj = u32(clamp(j, 0, i32(P.n_in) - 1));
-    let b = line_in + jj * P.in_point;
+    let b = line_in + u32(j) * Q.in_point;
     var v = vec4<f32>(0.0);
     for (var c = 0u; c < DIM; c++) {
         v[c] = src[b + c];
@@ -90,65 +117,80 @@ fn modulo(j: i32, n: i32) -> i32 {
     return i32(u32(k) % u32(n));
 }
 
-// Point j of the extended input.
-fn load(j_ext: i32) -> vec4<f32> {
-    let n = i32(P.n_in);
-    if (P.wrap != 0u) {
+// Point j of the extended input, for cells near the ends.
+fn load_border(j_ext: i32) -> vec4<f32> {
+    let n = i32(Q.n_in);
+    if (Q.wrap != 0u) {
         return fetch(modulo(j_ext, n));
     }
-    let j = j_ext - P.ghost_lo;
+    // Clamped: only cells' discarded phases reach outside, and they must
+    // not read out of bounds.
+    let j = j_ext - Q.ghost_lo;
     if (j < 0) {
         let f0 = fetch(0);
-        return f0 - f32(-j) * (fetch(1) - f0);
+        return f0 - f32(-j) * (fetch(min(1, n - 1)) - f0);
     }
     if (j >= n) {
         let f = fetch(n - 1);
-        return f - f32(j - n + 1) * (fetch(n - 2) - f);
+        return f - f32(j - n + 1) * (fetch(max(n - 2, 0)) - f);
     }
     return fetch(j);
 }
 
+fn load(j_ext: i32) -> vec4<f32> {
+    if (BORDER) {
+        return load_border(j_ext);
+    }
+    return fetch(j_ext - Q.ghost_lo);
+}
+
 fn store(o: u32, v: vec4<f32>) {
-    let b = line_out + o * P.out_point;
+    let b = line_out + o * Q.out_point;
     for (var c = 0u; c < DIM; c++) {
         dst[b + c] = v[c];
+    }
+}
+
+fn run_cell(line: u32, run: u32) {
+    line_in = line * Q.in_batch;
+    line_out = line * Q.out_batch;
+    let cell = Q.cell_base + run + select(0u, Q.jump, run >= Q.split);
+    let q = Q.q0 + i32(cell);
+    for (var g = 0u; g < ARITY; g += NP) {
+        var acc: array<vec4<f32>, MAX_PHASES>;
+        for (var k = 0u; k < N_T; k++) {
+            let f = load(q - (Q.t_min + i32(k)));
+            for (var p = 0u; p < NP; p++) {
+                if (g + p < ARITY) {
+                    acc[p] += tap((g + p) * N_T + k) * f;
+                }
+            }
+        }
+        for (var p = 0u; p < NP; p++) {
+            let o = i32(ARITY) * q + i32(g + p) - Q.first;
+            if (g + p < ARITY && o >= 0 && o < i32(Q.n_out)) {
+                store(u32(o), acc[p]);
+            }
+        }
     }
 }
 
 @compute @workgroup_size(WG)
 fn main(
     @builtin(workgroup_id) wid: vec3<u32>,
-    @builtin(num_workgroups) nwg: vec3<u32>,
     @builtin(local_invocation_index) lid: u32,
 ) {
-    // Dispatches over the per-dimension limit are split into rows of workgroups.
-    let id = (wid.y * nwg.x + wid.x) * WG + lid;
-    if (id >= P.n_cells * P.n_batch) {
+    // x runs the fast index (cells, or lines when lines_fast), y the slow
+    // one. Jobs over the per-dimension workgroup limit are split into
+    // dispatches, each with its own bases: a loop here would cost more than
+    // the extra dispatches (it keeps llvmpipe from optimising the cell).
+    Q = P;
+    let f = Q.fast_base + wid.x * WG + lid;
+    let s = Q.slow_base + wid.y;
+    let fast_lines = Q.lines_fast != 0u;
+    if (f >= select(Q.n_run, Q.n_batch, fast_lines)) {
         return;
     }
-    var line = id / P.n_cells;
-    var cell = id % P.n_cells;
-    if (P.lines_fast != 0u) {
-        line = id % P.n_batch;
-        cell = id / P.n_batch;
-    }
-    line_in = line * P.in_batch;
-    line_out = line * P.out_batch;
-    let q = P.q0 + i32(cell);
-    for (var g = 0u; g < ARITY; g += MAX_PHASES) {
-        let np = min(ARITY - g, MAX_PHASES);
-        var acc: array<vec4<f32>, MAX_PHASES>;
-        for (var k = 0u; k < P.n_t; k++) {
-            let f = load(q - (P.t_min + i32(k)));
-            for (var p = 0u; p < np; p++) {
-                acc[p] += taps[P.tap_offset + (g + p) * P.n_t + k] * f;
-            }
-        }
-        for (var p = 0u; p < np; p++) {
-            let o = i32(ARITY) * q + i32(g + p) - P.first;
-            if (o >= 0 && o < i32(P.n_out)) {
-                store(u32(o), acc[p]);
-            }
-        }
-    }
+    // select, not if: lanes do not diverge on a uniform choice.
+    run_cell(select(s, f, fast_lines), select(f, s, fast_lines));
 }

@@ -1,8 +1,10 @@
 // One refinement step of a grid by a general (non-separable) 2D mask:
 // g_{i1,i2} = Σ a_{l1,l2} f_{(i1 − l1)/r, (i2 − l2)/r}; axis 0 (rows) goes with z1.
 //
-// Like stencil1d.wgsl, one source for every arity through the override
-// constant ARITY (one specialised pipeline per arity). Each invocation owns one
+// Like stencil1d.wgsl, one source for every mask: the host specialises it per
+// pass through the overrides ARITY, N_T_R, N_T_C, DIM and BORDER, so the
+// loops have constant trip counts, the accumulators live in registers and
+// the taps are uniform loads at constant offsets. Each invocation owns one
 // coarse cell (q1, q2) and computes all r×r phase pairs of it: it walks the
 // union tap window once, loads each input once and adds it into every phase
 // pair's accumulator. Up to MAX_PHASES phase pairs (arity ≤ 4) fit in one
@@ -11,21 +13,23 @@
 // Boundaries per axis as in `AxisStep`: wrap modulo the axis length
 // (periodic), stay inside (trim) or extrapolate linear ghosts inline — first
 // along columns, then along rows, the order `reference::step_grid` extends in,
-// so corner ghosts are the same bilinear extension.
+// so corner ghosts are the same bilinear extension. Cells whose window lies
+// inside the input run with BORDER = false, without that logic; the frame of
+// border cells runs as up to two BORDER = true dispatches.
 
-// Twin: `Stencil2Params` in src/gpu/params.rs (80 bytes).
+// Twin: `Stencil2Params` in src/gpu/params.rs (96 bytes).
+//
+// A dispatch runs `run_r × run_c` cells: run index k on an axis is cell
+// `base + k`, plus `jump` once k reaches `split` (so one dispatch can cover
+// both ends of an axis).
 struct Params {
     rows_in: u32,
     cols_in: u32,
-    _pad0: u32,
-    n_cells: u32,    // cell_rows × cell_cols, one per invocation
     rows_out: u32,
     cols_out: u32,
-    cell_cols: u32,  // cells along axis 1
-    tap_offset: u32, // this level's first tap in `taps`
     first_r: i32,    // extended fine index of output row 0
     first_c: i32,
-    q0_r: i32,       // coarse index of the first cell, per axis
+    q0_r: i32,       // coarse index of cell 0, per axis
     q0_c: i32,
     ghost_lo_r: i32, // ghost rows/columns before input 0 (extrapolate)
     ghost_lo_c: i32,
@@ -33,24 +37,49 @@ struct Params {
     wrap_c: u32,
     t_min_r: i32,    // smallest tap offset per axis
     t_min_c: i32,
-    n_t_r: u32,      // tap offsets per axis
-    n_t_c: u32,
+    run_r: u32,      // cells this dispatch runs, per axis
+    run_c: u32,
+    base_r: u32,
+    base_c: u32,
+    split_r: u32,
+    split_c: u32,
+    jump_r: u32,
+    jump_c: u32,
+    base_x: u32,     // first run column / row of this dispatch
+    base_y: u32,
 }
 
 override ARITY: u32 = 2u;
-// Components per point, 1..=4: also specialised, so the component loops
-// unroll and points stay in registers.
+// Tap offsets per axis.
+override N_T_R: u32 = 4u;
+override N_T_C: u32 = 4u;
+// Components per point, 1..=4.
 override DIM: u32 = 1u;
+// false: every cell of the dispatch reads only inside the input.
+override BORDER: bool = true;
 const MAX_PHASES: u32 = 16u;
+// Phase pairs per group: a constant, so the phase loops unroll.
+override NP: u32 = min(ARITY * ARITY, MAX_PHASES);
 // Twin: `WORKGROUP_SIZE` in src/gpu/mod.rs.
 const WG: u32 = 64u;
+// Twin: `TAP_BLOCK_VEC4` in src/gpu/mod.rs: vec4s in one pass's tap block.
+const TAP_BLOCK: u32 = 4096u;
 
 @group(0) @binding(0) var<uniform> P: Params;
 @group(0) @binding(1) var<storage, read> src: array<f32>;
 @group(0) @binding(2) var<storage, read_write> dst: array<f32>;
-// Per level: taps[tap_offset + ((p1·r + p2)·n_t_r + k1)·n_t_c + k2]
-//   = a_{p1 + r·(t_min_r + k1), p2 + r·(t_min_c + k2)} (0 outside the mask).
-@group(0) @binding(3) var<storage, read> taps: array<f32>;
+// This pass's taps, bound at the pass's own offset:
+//   tap ((p1·r + p2)·N_T_R + k1)·N_T_C + k2 = a_{p1 + r·(t_min_r + k1), p2 + r·(t_min_c + k2)}
+//   (0 outside the mask).
+@group(0) @binding(3) var<uniform> taps: array<vec4<f32>, TAP_BLOCK>;
+
+// A private copy of P, made once per invocation: llvmpipe reloads uniform
+// fields at every use otherwise (measured: a quarter of the kernel time).
+var<private> Q: Params;
+
+fn tap(i: u32) -> f32 {
+    return taps[i / 4u][i % 4u];
+}
 
 // j mod n in 0..n. Only non-negative operands meet `%`: signed remainder
 // of a negative number came out differently on the GL backend.
@@ -88,7 +117,7 @@ fn resolve(j_ext: i32, n: i32, ghost_lo: i32, wrap: u32) -> Axis {
 }
 
 fn fetch(row: i32, col: i32) -> vec4<f32> {
-    let b = (u32(row) * P.cols_in + u32(col)) * DIM;
+    let b = (u32(row) * Q.cols_in + u32(col)) * DIM;
     var v = vec4<f32>(0.0);
     for (var c = 0u; c < DIM; c++) {
         v[c] = src[b + c];
@@ -105,8 +134,11 @@ fn along_cols(row: i32, c: Axis) -> vec4<f32> {
 }
 
 fn load(j1: i32, j2: i32) -> vec4<f32> {
-    let r = resolve(j1, i32(P.rows_in), P.ghost_lo_r, P.wrap_r);
-    let c = resolve(j2, i32(P.cols_in), P.ghost_lo_c, P.wrap_c);
+    if (!BORDER) {
+        return fetch(j1 - Q.ghost_lo_r, j2 - Q.ghost_lo_c);
+    }
+    let r = resolve(j1, i32(Q.rows_in), Q.ghost_lo_r, Q.wrap_r);
+    let c = resolve(j2, i32(Q.cols_in), Q.ghost_lo_c, Q.wrap_c);
     let x = along_cols(r.a, c);
     if (r.k == 0.0) {
         return x;
@@ -121,42 +153,48 @@ fn store(o: u32, v: vec4<f32>) {
     }
 }
 
-@compute @workgroup_size(WG)
-fn main(
-    @builtin(workgroup_id) wid: vec3<u32>,
-    @builtin(num_workgroups) nwg: vec3<u32>,
-    @builtin(local_invocation_index) lid: u32,
-) {
-    // Dispatches over the per-dimension limit are split into rows of workgroups.
-    let cell = (wid.y * nwg.x + wid.x) * WG + lid;
-    if (cell >= P.n_cells) {
-        return;
-    }
-    let q1 = P.q0_r + i32(cell / P.cell_cols);
-    let q2 = P.q0_c + i32(cell % P.cell_cols);
+fn run_cell(run_r: u32, run_c: u32) {
+    let q1 = Q.q0_r + i32(Q.base_r + run_r + select(0u, Q.jump_r, run_r >= Q.split_r));
+    let q2 = Q.q0_c + i32(Q.base_c + run_c + select(0u, Q.jump_c, run_c >= Q.split_c));
     let r = i32(ARITY);
     let nph = ARITY * ARITY;
-    let block = P.n_t_r * P.n_t_c;
-    for (var g = 0u; g < nph; g += MAX_PHASES) {
-        let np = min(nph - g, MAX_PHASES);
+    let block = N_T_R * N_T_C;
+    for (var g = 0u; g < nph; g += NP) {
         var acc: array<vec4<f32>, MAX_PHASES>;
-        for (var k1 = 0u; k1 < P.n_t_r; k1++) {
-            let j1 = q1 - (P.t_min_r + i32(k1));
-            for (var k2 = 0u; k2 < P.n_t_c; k2++) {
-                let f = load(j1, q2 - (P.t_min_c + i32(k2)));
-                let t = P.tap_offset + k1 * P.n_t_c + k2;
-                for (var p = 0u; p < np; p++) {
-                    acc[p] += taps[t + (g + p) * block] * f;
+        for (var k1 = 0u; k1 < N_T_R; k1++) {
+            let j1 = q1 - (Q.t_min_r + i32(k1));
+            for (var k2 = 0u; k2 < N_T_C; k2++) {
+                let f = load(j1, q2 - (Q.t_min_c + i32(k2)));
+                let t = k1 * N_T_C + k2;
+                for (var p = 0u; p < NP; p++) {
+                    if (g + p < nph) {
+                        acc[p] += tap(t + (g + p) * block) * f;
+                    }
                 }
             }
         }
-        for (var p = 0u; p < np; p++) {
+        for (var p = 0u; p < NP; p++) {
             let pp = g + p;
-            let o1 = r * q1 + i32(pp / ARITY) - P.first_r;
-            let o2 = r * q2 + i32(pp % ARITY) - P.first_c;
-            if (o1 >= 0 && o1 < i32(P.rows_out) && o2 >= 0 && o2 < i32(P.cols_out)) {
-                store(u32(o1) * P.cols_out + u32(o2), acc[p]);
+            let o1 = r * q1 + i32(pp / ARITY) - Q.first_r;
+            let o2 = r * q2 + i32(pp % ARITY) - Q.first_c;
+            if (pp < nph && o1 >= 0 && o1 < i32(Q.rows_out) && o2 >= 0 && o2 < i32(Q.cols_out)) {
+                store(u32(o1) * Q.cols_out + u32(o2), acc[p]);
             }
         }
     }
+}
+
+@compute @workgroup_size(WG)
+fn main(
+    @builtin(workgroup_id) wid: vec3<u32>,
+    @builtin(local_invocation_index) lid: u32,
+) {
+    // x runs cell columns, y cell rows. Jobs over the per-dimension
+    // workgroup limit are split into dispatches, each with its own bases.
+    Q = P;
+    let f = Q.base_x + wid.x * WG + lid;
+    if (f >= Q.run_c) {
+        return;
+    }
+    run_cell(Q.base_y + wid.y, f);
 }

@@ -64,6 +64,43 @@ pub const MAX_WINDOW_TAPS: usize = 256;
 /// separable passes, all phase pairs for general 2D ones.
 pub const MAX_TABLE: usize = 1 << 16;
 
+/// The tables a fused pass may need, per backend: the CPU loops over any
+/// table; the GPU kernels unroll theirs, so they keep them small.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct FuseLimits {
+    /// Largest composite arity along one axis.
+    pub max_arity: usize,
+    /// Largest number of phase pairs (arity²) of a general 2D pass.
+    pub max_phases_2d: usize,
+    /// Largest window along one axis, and of a general 2D pass.
+    pub max_window: usize,
+    /// Largest tap table (phases × window).
+    pub max_table: usize,
+}
+
+impl FuseLimits {
+    /// The CPU backend's limits ([`MAX_FUSED_ARITY`], [`MAX_WINDOW_TAPS`], [`MAX_TABLE`]).
+    pub const CPU: FuseLimits = FuseLimits {
+        max_arity: MAX_FUSED_ARITY,
+        max_phases_2d: MAX_FUSED_ARITY * MAX_FUSED_ARITY,
+        max_window: MAX_WINDOW_TAPS,
+        max_table: MAX_TABLE,
+    };
+    /// The GPU kernels' limits: one group of phase accumulators
+    /// (`MAX_PHASES` = 16) and tables that unroll into a few thousand
+    /// multiply-adds.
+    pub const GPU: FuseLimits = FuseLimits {
+        max_arity: 16,
+        max_phases_2d: 16,
+        max_window: 64,
+        max_table: 2048,
+    };
+
+    fn window_ok(&self, w: &Window) -> bool {
+        w.arity <= self.max_arity && w.taps <= self.max_window && w.arity * w.taps <= self.max_table
+    }
+}
+
 /// Whether levels under `boundary` may be fused (periodic and trim; see the module docs).
 pub fn fusable(boundary: Boundary) -> bool {
     !matches!(boundary, Boundary::Extrapolate)
@@ -249,10 +286,6 @@ pub fn grid_pass_cost(pass: &Pass2) -> f64 {
     }
 }
 
-fn window_ok(w: &Window) -> bool {
-    w.arity <= MAX_FUSED_ARITY && w.taps <= MAX_WINDOW_TAPS && w.arity * w.taps <= MAX_TABLE
-}
-
 /// Cheapest split of `levels` levels into groups of at most `max_group`
 /// (shortest path over level boundaries). `candidate(i, j)` is the pass for
 /// levels `i..j` and its cost, or `None` if that group is not allowed; groups
@@ -294,6 +327,15 @@ fn best_split<P: Clone>(
 /// `None` when they may not be fused (extrapolate, an empty range, or a
 /// composite over the table limits). A single level is always its own pass.
 pub fn curve_group(plan: &CurvePlan, levels: Range<usize>) -> Option<Pass1> {
+    curve_group_within(plan, levels, &FuseLimits::CPU)
+}
+
+/// [`curve_group`] under `limits`.
+pub fn curve_group_within(
+    plan: &CurvePlan,
+    levels: Range<usize>,
+    limits: &FuseLimits,
+) -> Option<Pass1> {
     let (i, j) = (levels.start, levels.end);
     if i >= j || j > plan.masks.len() {
         return None;
@@ -311,7 +353,7 @@ pub fn curve_group(plan: &CurvePlan, levels: Range<usize>) -> Option<Pass1> {
     let mask = plan.masks[i + 1..j]
         .iter()
         .fold(plan.masks[i].clone(), |acc, m| acc.then(m));
-    if !window_ok(&Window::of(&mask)) {
+    if !limits.window_ok(&Window::of(&mask)) {
         return None;
     }
     let step = fused_step(
@@ -328,13 +370,22 @@ pub fn curve_group(plan: &CurvePlan, levels: Range<usize>) -> Option<Pass1> {
 /// where the boundary allows ([`fusable`]) and the cost model says so;
 /// `max_group = 1` gives one pass per level.
 pub fn fused_curve_passes(plan: &CurvePlan, max_group: usize) -> Vec<Pass1> {
+    fused_curve_passes_within(plan, max_group, &FuseLimits::CPU)
+}
+
+/// [`fused_curve_passes`] under `limits`.
+pub fn fused_curve_passes_within(
+    plan: &CurvePlan,
+    max_group: usize,
+    limits: &FuseLimits,
+) -> Vec<Pass1> {
     let max_group = if fusable(plan.boundary) {
         max_group.max(1)
     } else {
         1
     };
     best_split(plan.masks.len(), max_group, |i, j| {
-        curve_group(plan, i..j).map(|p| {
+        curve_group_within(plan, i..j, limits).map(|p| {
             let c = curve_pass_cost(&p);
             (p, c)
         })
@@ -382,6 +433,16 @@ pub fn grid_group(
     factors: &[Option<(Mask1, Mask1)>],
     levels: Range<usize>,
 ) -> Option<Pass2> {
+    grid_group_within(plan, factors, levels, &FuseLimits::CPU)
+}
+
+/// [`grid_group`] under `limits`.
+pub fn grid_group_within(
+    plan: &GridPlan,
+    factors: &[Option<(Mask1, Mask1)>],
+    levels: Range<usize>,
+    limits: &FuseLimits,
+) -> Option<Pass2> {
     let (i, j) = (levels.start, levels.end);
     if i >= j || j > plan.masks.len() || (j > i + 1 && !fusable(plan.boundary)) {
         return None;
@@ -415,11 +476,12 @@ pub fn grid_group(
     }
     let [w1, w2] = stencil.windows();
     let ok = match stencil {
-        Stencil2::Separable { .. } => window_ok(&w1) && window_ok(&w2),
+        Stencil2::Separable { .. } => limits.window_ok(&w1) && limits.window_ok(&w2),
         Stencil2::General(_) => {
-            w1.arity <= MAX_FUSED_ARITY
-                && w1.taps * w2.taps <= MAX_WINDOW_TAPS
-                && w1.arity * w1.arity * w1.taps * w2.taps <= MAX_TABLE
+            w1.arity <= limits.max_arity
+                && w1.arity * w1.arity <= limits.max_phases_2d
+                && w1.taps * w2.taps <= limits.max_window
+                && w1.arity * w1.arity * w1.taps * w2.taps <= limits.max_table
         }
     };
     if !ok {
@@ -449,13 +511,23 @@ pub fn fused_grid_passes(
     factors: &[Option<(Mask1, Mask1)>],
     max_group: usize,
 ) -> Vec<Pass2> {
+    fused_grid_passes_within(plan, factors, max_group, &FuseLimits::CPU)
+}
+
+/// [`fused_grid_passes`] under `limits`.
+pub fn fused_grid_passes_within(
+    plan: &GridPlan,
+    factors: &[Option<(Mask1, Mask1)>],
+    max_group: usize,
+    limits: &FuseLimits,
+) -> Vec<Pass2> {
     let max_group = if fusable(plan.boundary) {
         max_group.max(1)
     } else {
         1
     };
     best_split(plan.masks.len(), max_group, |i, j| {
-        grid_group(plan, factors, i..j).map(|p| {
+        grid_group_within(plan, factors, i..j, limits).map(|p| {
             let c = grid_pass_cost(&p);
             (p, c)
         })

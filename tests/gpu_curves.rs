@@ -131,6 +131,32 @@ fn custom_masks_match_reference() {
     );
 }
 
+/// 17 phases, past MAX_PHASES: the kernel runs two phase groups per cell.
+#[test]
+fn arity_past_max_phases_matches_reference() {
+    let Some(ctx) = gpu_or_skip() else { return };
+    let mut rng = rng("arity_17");
+    let scheme = Scheme::Custom(CustomMasks::Curve(vec![random_mask1(
+        &mut rng, 17, -20, 45,
+    )]));
+    for b in BOUNDARIES {
+        let min = min_curve(&scheme, 2, b);
+        for (n, dim) in [(min, 1), (min + 6, 3)] {
+            check(
+                &ctx,
+                &mut rng,
+                "custom arity 17",
+                &scheme,
+                2,
+                b,
+                n,
+                dim,
+                &poisoned_all(),
+            );
+        }
+    }
+}
+
 /// Forcing a tiny per-dimension limit splits small dispatches into rows of
 /// workgroups, with a partly idle last row.
 #[test]
@@ -150,10 +176,13 @@ fn split_dispatches_match_reference() {
             let mut caps = ctx.caps();
             caps.max_workgroups_per_dim = 8;
             let sched = Schedule::for_curve(&plan, 600, &caps).expect("schedule");
-            assert!(sched
-                .passes
+            // Every dispatch within the limit, and the interior of every
+            // pass split into several dispatches.
+            assert!(sched.passes.iter().all(|p| p
+                .runs
                 .iter()
-                .all(|p| p.dispatch.x <= 8 && p.dispatch.y > 1));
+                .all(|r| r.dispatch.x <= 8 && r.dispatch.y <= 8)
+                && p.runs.iter().filter(|r| !r.border).count() > 1));
             check(
                 &ctx,
                 &mut rng,
@@ -178,9 +207,11 @@ fn job_over_65535_workgroups_matches_reference() {
     let scheme = Scheme::binary(1, 0, 0.1).unwrap();
     let plan = plan_curve(n, 1, &scheme, 1, Boundary::Periodic).expect("plan");
     let sched = Schedule::for_curve(&plan, n, &ctx.caps()).expect("schedule");
-    let d = sched.passes[0].dispatch;
-    assert!(d.workgroups() > 65535, "{d:?}");
-    assert!(d.x <= ctx.caps().max_workgroups_per_dim);
+    let runs = &sched.passes[0].runs;
+    let max = ctx.caps().max_workgroups_per_dim;
+    assert!(runs.iter().all(|r| r.dispatch.x <= max), "{runs:?}");
+    let groups: u64 = runs.iter().map(|r| r.dispatch.workgroups()).sum();
+    assert!(groups > 65535 && runs.len() > 2, "{runs:?}");
     let opts = RunOptions {
         download: subdiv::gpu::Download::Last,
         ..poisoned_all()

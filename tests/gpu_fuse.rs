@@ -9,6 +9,7 @@ use gpu_common::*;
 use rand::rngs::StdRng;
 use rand::Rng;
 use subdiv::data::{Curve, Grid};
+use subdiv::fuse::FuseLimits;
 use subdiv::gpu::{curve_schedule, grid_schedule, Download, GpuContext, Kernel, RunOptions};
 use subdiv::plan::{plan_curve, plan_grid};
 use subdiv::reference;
@@ -108,12 +109,17 @@ fn fused_curves_match_level_by_level_and_reference() {
                 let plan = plan_curve(n, dim, &s, levels, b).unwrap();
                 let what = format!("{name}, {b}, {levels} levels, n={n}, D={dim}");
                 let sched = curve_schedule(&plan, n, &ctx.caps(), &opts(true, true)).unwrap();
-                if b != Boundary::Extrapolate {
-                    // All levels in one pass of arity r^levels (4, 8, 9, 27).
+                let full = s.arity().pow(levels as u32);
+                let max = FuseLimits::GPU.max_arity;
+                if b != Boundary::Extrapolate && full <= max {
+                    // All levels in one pass of arity r^levels (4, 8, 9).
                     assert_eq!(sched.passes.len(), 1, "not fused: {what}");
-                    assert_eq!(
-                        sched.passes[0].arity as usize,
-                        s.arity().pow(levels as u32),
+                    assert_eq!(sched.passes[0].arity as usize, full, "{what}");
+                } else if b != Boundary::Extrapolate {
+                    // 27: groups within the GPU kernels' limit (9 and 3).
+                    assert!(sched.passes.len() < levels, "not fused: {what}");
+                    assert!(
+                        sched.passes.iter().all(|p| p.arity as usize <= max),
                         "{what}"
                     );
                 } else {

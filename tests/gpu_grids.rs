@@ -168,10 +168,11 @@ fn split_dispatches_match_reference() {
         let mut caps = ctx.caps();
         caps.max_workgroups_per_dim = 8;
         let sched = Schedule::for_grid(&plan, 23, 29, &caps).expect("schedule");
-        assert!(sched
-            .passes
+        assert!(sched.passes.iter().all(|p| p
+            .runs
             .iter()
-            .all(|p| p.dispatch.x <= 8 && p.dispatch.y > 1));
+            .all(|r| r.dispatch.x <= 8 && r.dispatch.y <= 8)
+            && p.runs.iter().filter(|r| !r.border).count() > 1));
         check(
             &ctx,
             &mut rng,

@@ -4,7 +4,9 @@
 
 use naga::valid::{Capabilities, ValidationFlags, Validator};
 use std::path::PathBuf;
-use subdiv::gpu::{Kernel, Stencil1Params, Stencil2Params, MAX_PHASES, WORKGROUP_SIZE};
+use subdiv::gpu::{
+    Kernel, Stencil1Params, Stencil2Params, MAX_PHASES, TAP_BLOCK_VEC4, WORKGROUP_SIZE,
+};
 
 fn shader_dir() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("shaders")
@@ -86,6 +88,11 @@ fn every_shader_file_validates() {
         );
         assert_eq!(const_u32(&m, "WG"), WORKGROUP_SIZE, "{name}: WG");
         assert_eq!(
+            const_u32(&m, "TAP_BLOCK"),
+            TAP_BLOCK_VEC4,
+            "{name}: TAP_BLOCK"
+        );
+        assert_eq!(
             const_u32(&m, "MAX_PHASES"),
             MAX_PHASES,
             "{name}: MAX_PHASES"
@@ -134,9 +141,9 @@ fn params_match_their_rust_twins() {
     );
 }
 
-/// The pipelines replace the override by a constant; validate those forms too
-/// (arities 2, 3, 5, 16 and 17 — phase groups in 2D, and in 1D past 16 — with
-/// every component count).
+/// The pipelines replace the overrides by constants; validate those forms too
+/// (arities 2, 3, 5, 16 and 17 — phase groups in 2D, and in 1D past 16 —,
+/// several window sizes, border and interior).
 #[test]
 fn specialised_arities_validate() {
     for k in [Kernel::Stencil1, Kernel::Stencil2] {
@@ -146,11 +153,33 @@ fn specialised_arities_validate() {
             "{}: ARITY declaration changed",
             k.file()
         );
+        let border = "override BORDER: bool = true;";
+        assert!(
+            k.source().contains(border),
+            "{}: BORDER declaration changed",
+            k.file()
+        );
         for r in [2u32, 3, 5, 16, 17] {
-            let src = k
-                .source()
-                .replace(decl, &format!("const ARITY: u32 = {r}u;"));
-            validate(&format!("{} with ARITY = {r}", k.file()), &src);
+            for b in [true, false] {
+                for n_t in [1u32, 3, 7] {
+                    let src = k
+                        .source()
+                        .replace(decl, &format!("const ARITY: u32 = {r}u;"))
+                        .replace(border, &format!("const BORDER: bool = {b};"))
+                        .replace(
+                            "override N_T: u32 = 4u;",
+                            &format!("const N_T: u32 = {n_t}u;"),
+                        )
+                        .replace(
+                            "override N_T_R: u32 = 4u;",
+                            &format!("const N_T_R: u32 = {n_t}u;"),
+                        );
+                    validate(
+                        &format!("{} with ARITY = {r}, BORDER = {b}, N_T = {n_t}", k.file()),
+                        &src,
+                    );
+                }
+            }
         }
     }
 }

@@ -212,6 +212,13 @@ impl GpuContext {
                 info.name, wanted.max_storage_buffers_per_shader_stage
             )));
         }
+        let tap_block = u64::from(super::TAP_BLOCK_VEC4) * 16;
+        if wanted.max_uniform_buffer_binding_size < tap_block {
+            return Err(Error::NoAdapter(format!(
+                "adapter {} binds at most {} bytes of uniforms; the kernels' tap block needs {tap_block}",
+                info.name, wanted.max_uniform_buffer_binding_size
+            )));
+        }
         if wanted.max_compute_invocations_per_workgroup < super::WORKGROUP_SIZE
             || wanted.max_compute_workgroup_size_x < super::WORKGROUP_SIZE
         {

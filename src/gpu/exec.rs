@@ -2,8 +2,9 @@
 
 use super::buffer::GpuBuffer;
 use super::context::{GpuContext, Scopes};
-use super::kernels::Kernel;
+use super::kernels::{Kernel, Spec};
 use super::schedule::{Schedule, Slot};
+use super::TAP_BLOCK_VEC4;
 use crate::error::{Error, Result};
 
 /// Which levels come back to the host after a run.
@@ -188,23 +189,22 @@ impl GpuContext {
         }
         let mut groups = Vec::new();
         if !schedule.passes.is_empty() {
+            let mut tap_bytes = vec![0u8; schedule.taps_bytes() as usize];
+            let t: &[u8] = bytemuck::cast_slice(&schedule.taps);
+            tap_bytes[..t.len()].copy_from_slice(t);
             let taps = self.upload(
                 "subdiv taps (all passes)",
-                bytemuck::cast_slice(if schedule.taps.is_empty() {
-                    &[0.0f32]
-                } else {
-                    &schedule.taps
-                }),
-                wgpu::BufferUsages::STORAGE,
+                &tap_bytes,
+                wgpu::BufferUsages::UNIFORM,
             );
             let stride = schedule.params_stride as usize;
-            let mut block = vec![0u8; stride * schedule.passes.len()];
-            for (i, p) in schedule.passes.iter().enumerate() {
-                let b = p.params.bytes();
+            let mut block = vec![0u8; stride * schedule.run_count()];
+            for (i, r) in schedule.passes.iter().flat_map(|p| &p.runs).enumerate() {
+                let b = r.params.bytes();
                 block[i * stride..i * stride + b.len()].copy_from_slice(b);
             }
             let params = self.upload(
-                "subdiv pass parameters",
+                "subdiv dispatch parameters",
                 &block,
                 wgpu::BufferUsages::UNIFORM,
             );
@@ -237,7 +237,11 @@ impl GpuContext {
                         },
                         wgpu::BindGroupEntry {
                             binding: 3,
-                            resource: taps.as_entire_binding(),
+                            resource: wgpu::BindingResource::Buffer(wgpu::BufferBinding {
+                                buffer: &taps,
+                                offset: 0,
+                                size: wgpu::BufferSize::new(u64::from(TAP_BLOCK_VEC4) * 16),
+                            }),
                         },
                     ],
                 });
@@ -279,10 +283,8 @@ impl GpuContext {
             copy(enc, 0, Slot::Input);
         }
         let stride = schedule.params_stride as usize;
-        for (i, p) in schedule.passes.iter().enumerate() {
-            let pipeline = self
-                .kernels()
-                .pipeline(device, p.kernel, p.arity, schedule.dim as u32);
+        let mut block = 0;
+        for p in &schedule.passes {
             let bg = &st
                 .groups
                 .iter()
@@ -294,9 +296,19 @@ impl GpuContext {
                     label: Some(&format!("subdiv level {}", p.level)),
                     timestamp_writes: None,
                 });
-                pass.set_pipeline(&pipeline);
-                pass.set_bind_group(0, bg, &[(i * stride) as u32]);
-                pass.dispatch_workgroups(p.dispatch.x, p.dispatch.y, 1);
+                for r in &p.runs {
+                    let spec = Spec {
+                        kernel: p.kernel,
+                        arity: p.arity,
+                        n_t: p.n_t,
+                        dim: schedule.dim as u32,
+                        border: r.border,
+                    };
+                    pass.set_pipeline(&self.kernels().pipeline(device, spec));
+                    pass.set_bind_group(0, bg, &[(block * stride) as u32, p.tap_offset as u32]);
+                    pass.dispatch_workgroups(r.dispatch.x, r.dispatch.y, 1);
+                    block += 1;
+                }
             }
             if p.dst != Slot::Mid && wanted.binary_search(&p.level).is_ok() {
                 copy(enc, p.level, p.dst);

@@ -1,9 +1,10 @@
 //! The compute kernels: WGSL sources, their bind-group layouts and pipelines.
 //!
 //! Shader modules, bind-group layouts and pipeline layouts are built once when
-//! the [`super::GpuContext`] opens. Pipelines are specialised per arity and
-//! component count (the WGSL overrides `ARITY` and `DIM`), built the first
-//! time a pair is used and cached for the life of the context.
+//! the [`super::GpuContext`] opens. Pipelines are specialised per [`Spec`]
+//! (the WGSL overrides: arity, taps per phase, components, border or
+//! interior), built the first time a spec is used and cached for the life
+//! of the context.
 
 use super::params::{Stencil1Params, Stencil2Params};
 use std::collections::HashMap;
@@ -57,6 +58,40 @@ impl Kernel {
     }
 }
 
+/// What a pipeline is specialised for: the values of the kernel's overrides.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub struct Spec {
+    /// The kernel.
+    pub kernel: Kernel,
+    /// `ARITY`.
+    pub arity: u32,
+    /// `N_T` (1D; `[n_t, 1]`) or `N_T_R`, `N_T_C` (2D).
+    pub n_t: [u32; 2],
+    /// `DIM`.
+    pub dim: u32,
+    /// `BORDER`.
+    pub border: bool,
+}
+
+impl Spec {
+    /// The override values, by WGSL name.
+    pub fn constants(&self) -> Vec<(&'static str, f64)> {
+        let mut c = vec![
+            ("ARITY", f64::from(self.arity)),
+            ("DIM", f64::from(self.dim)),
+            ("BORDER", if self.border { 1.0 } else { 0.0 }),
+        ];
+        match self.kernel {
+            Kernel::Stencil1 => c.push(("N_T", f64::from(self.n_t[0]))),
+            Kernel::Stencil2 => {
+                c.push(("N_T_R", f64::from(self.n_t[0])));
+                c.push(("N_T_C", f64::from(self.n_t[1])));
+            }
+        }
+        c
+    }
+}
+
 /// One kernel's module and layouts.
 struct KernelObjects {
     module: wgpu::ShaderModule,
@@ -67,7 +102,7 @@ struct KernelObjects {
 /// Modules, layouts and the per-arity pipeline cache of both kernels.
 pub(crate) struct Kernels {
     kernels: [KernelObjects; 2],
-    pipelines: Mutex<HashMap<(Kernel, u32, u32), wgpu::ComputePipeline>>,
+    pipelines: Mutex<HashMap<Spec, wgpu::ComputePipeline>>,
 }
 
 fn storage(binding: u32, read_only: bool) -> wgpu::BindGroupLayoutEntry {
@@ -105,7 +140,18 @@ fn build(device: &wgpu::Device, kernel: Kernel) -> KernelObjects {
             },
             storage(1, true),
             storage(2, false),
-            storage(3, true),
+            // The taps: a uniform block per pass (constant offsets in the
+            // unrolled loops are scalar loads), bound at the pass's offset.
+            wgpu::BindGroupLayoutEntry {
+                binding: 3,
+                visibility: wgpu::ShaderStages::COMPUTE,
+                ty: wgpu::BindingType::Buffer {
+                    ty: wgpu::BufferBindingType::Uniform,
+                    has_dynamic_offset: true,
+                    min_binding_size: NonZeroU64::new(u64::from(super::TAP_BLOCK_VEC4) * 16),
+                },
+                count: None,
+            },
         ],
     });
     let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
@@ -137,27 +183,28 @@ impl Kernels {
         &self.kernels[kernel.index()].bind_group_layout
     }
 
-    /// The pipeline of `kernel` specialised for `arity` and `dim` components,
-    /// built on first use.
-    pub(crate) fn pipeline(
-        &self,
-        device: &wgpu::Device,
-        kernel: Kernel,
-        arity: u32,
-        dim: u32,
-    ) -> wgpu::ComputePipeline {
+    /// The pipeline specialised for `spec`, built on first use.
+    pub(crate) fn pipeline(&self, device: &wgpu::Device, spec: Spec) -> wgpu::ComputePipeline {
         let mut cache = self.pipelines.lock().unwrap_or_else(|p| p.into_inner());
         cache
-            .entry((kernel, arity, dim))
+            .entry(spec)
             .or_insert_with(|| {
-                let k = &self.kernels[kernel.index()];
+                let k = &self.kernels[spec.kernel.index()];
+                let constants = spec.constants();
                 device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-                    label: Some(&format!("{} arity {arity} D={dim}", kernel.file())),
+                    label: Some(&format!(
+                        "{} arity {} taps {:?} D={}{}",
+                        spec.kernel.file(),
+                        spec.arity,
+                        spec.n_t,
+                        spec.dim,
+                        if spec.border { " border" } else { "" }
+                    )),
                     layout: Some(&k.pipeline_layout),
                     module: &k.module,
                     entry_point: Some("main"),
                     compilation_options: wgpu::PipelineCompilationOptions {
-                        constants: &[("ARITY", f64::from(arity)), ("DIM", f64::from(dim))],
+                        constants: &constants,
                         zero_initialize_workgroup_memory: false,
                     },
                     cache: None,

@@ -37,7 +37,7 @@ pub use kernels::{Kernel, STENCIL1D_WGSL, STENCIL2D_WGSL};
 pub use params::{Stencil1Params, Stencil2Params};
 pub use refine::{curve_schedule, grid_schedule, CurveRun, GridRun};
 pub use schedule::{
-    taps_1d, taps_2d, DeviceCaps, Dispatch, Pass, PassParams, Schedule, Shape, Slot,
+    taps_1d, taps_2d, DeviceCaps, Dispatch, Pass, PassParams, Run, Schedule, Shape, Slot,
 };
 
 use crate::plan::MAX_OUTPUT_VALUES;
@@ -45,6 +45,10 @@ use std::fmt;
 
 /// Invocations per workgroup of both kernels (twin of `WG` in the WGSL).
 pub const WORKGROUP_SIZE: u32 = 64;
+
+/// vec4s in the uniform tap block every pass binds (twin of `TAP_BLOCK` in
+/// the WGSL): 64 KiB, so one pass's table holds at most 16384 taps.
+pub const TAP_BLOCK_VEC4: u32 = 4096;
 
 /// Phase accumulators per invocation (twin of `MAX_PHASES` in the WGSL): 1D
 /// arities up to this, and 2D arities up to its square root, read each input

@@ -6,13 +6,14 @@
 
 use bytemuck::{Pod, Zeroable};
 
-/// Parameters of one pass of `shaders/stencil1d.wgsl`; twin of its `struct Params`.
+/// Parameters of one dispatch of `shaders/stencil1d.wgsl`; twin of its `struct Params`.
 ///
-/// The pass refines `n_batch` lines: point `j` of line `b` starts at value
+/// The dispatch refines `n_batch` lines: point `j` of line `b` starts at value
 /// `b·in_batch + j·in_point` of the input, output `o` at
 /// `b·out_batch + o·out_point` of the output (components contiguous). A
 /// curve is one line with point stride D; separable grid passes run on the
-/// rows or the columns of a grid.
+/// rows or the columns of a grid. It runs `n_run` cells of every line: run
+/// index `k` is cell `cell_base + k`, plus `jump` once `k ≥ split`.
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Pod, Zeroable)]
 pub struct Stencil1Params {
@@ -22,11 +23,11 @@ pub struct Stencil1Params {
     pub n_batch: u32,
     /// Output points per line.
     pub n_out: u32,
-    /// Coarse cells per line, one per invocation.
-    pub n_cells: u32,
+    /// Cells per line this dispatch runs.
+    pub n_run: u32,
     /// Extended fine index of output 0.
     pub first: i32,
-    /// Coarse index of the first cell, `floor(first / r)`.
+    /// Coarse index of cell 0, `floor(first / r)`.
     pub q0: i32,
     /// Ghost points before input 0 (extrapolate).
     pub ghost_lo: i32,
@@ -34,10 +35,12 @@ pub struct Stencil1Params {
     pub wrap: u32,
     /// Smallest tap offset `t` of any phase.
     pub t_min: i32,
-    /// Taps per phase.
-    pub n_t: u32,
-    /// This level's first tap in the taps buffer (in f32 elements).
-    pub tap_offset: u32,
+    /// Cell of run index 0.
+    pub cell_base: u32,
+    /// Run indices from here on skip `jump` cells.
+    pub split: u32,
+    /// Cells skipped at `split` (the interior, for a border dispatch).
+    pub jump: u32,
     /// 1 when neighbouring invocations take neighbouring lines (strided
     /// lines, so that neighbours touch neighbouring memory).
     pub lines_fast: u32,
@@ -49,12 +52,20 @@ pub struct Stencil1Params {
     pub out_point: u32,
     /// Values between the first output points of consecutive lines.
     pub out_batch: u32,
+    /// First fast index (x: cells, or lines when `lines_fast`) of this dispatch.
+    pub fast_base: u32,
+    /// First slow index (y) of this dispatch.
+    pub slow_base: u32,
+    /// Padding to a multiple of 16 bytes.
+    pub _pad: u32,
 }
 
-const _: () = assert!(std::mem::size_of::<Stencil1Params>() == 64);
+const _: () = assert!(std::mem::size_of::<Stencil1Params>() == 80);
 
-/// Parameters of one pass of `shaders/stencil2d.wgsl`; twin of its `struct Params`.
-/// Suffix `_r` is axis 0 (rows, `z1`), `_c` axis 1 (columns, `z2`).
+/// Parameters of one dispatch of `shaders/stencil2d.wgsl`; twin of its `struct Params`.
+/// Suffix `_r` is axis 0 (rows, `z1`), `_c` axis 1 (columns, `z2`). The
+/// dispatch runs `run_r × run_c` cells; run index `k` on an axis is cell
+/// `base + k`, plus `jump` once `k ≥ split`.
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Pod, Zeroable)]
 pub struct Stencil2Params {
@@ -62,25 +73,17 @@ pub struct Stencil2Params {
     pub rows_in: u32,
     /// Input columns, before ghost extension.
     pub cols_in: u32,
-    /// Padding (the kernels take the component count as the `DIM` override).
-    pub _pad0: u32,
-    /// Coarse cells (`cell rows × cell_cols`), one per invocation.
-    pub n_cells: u32,
     /// Output rows.
     pub rows_out: u32,
     /// Output columns.
     pub cols_out: u32,
-    /// Cells along axis 1.
-    pub cell_cols: u32,
-    /// This level's first tap in the taps buffer (in f32 elements).
-    pub tap_offset: u32,
     /// Extended fine row index of output row 0.
     pub first_r: i32,
     /// Extended fine column index of output column 0.
     pub first_c: i32,
-    /// Coarse row of the first cell.
+    /// Coarse row of cell row 0.
     pub q0_r: i32,
-    /// Coarse column of the first cell.
+    /// Coarse column of cell column 0.
     pub q0_c: i32,
     /// Ghost rows before input row 0.
     pub ghost_lo_r: i32,
@@ -94,10 +97,26 @@ pub struct Stencil2Params {
     pub t_min_r: i32,
     /// Smallest tap offset along axis 1.
     pub t_min_c: i32,
-    /// Tap offsets along axis 0.
-    pub n_t_r: u32,
-    /// Tap offsets along axis 1.
-    pub n_t_c: u32,
+    /// Cell rows this dispatch runs.
+    pub run_r: u32,
+    /// Cell columns this dispatch runs.
+    pub run_c: u32,
+    /// Cell row of run row 0.
+    pub base_r: u32,
+    /// Cell column of run column 0.
+    pub base_c: u32,
+    /// Run rows from here on skip `jump_r` cell rows.
+    pub split_r: u32,
+    /// Run columns from here on skip `jump_c` cell columns.
+    pub split_c: u32,
+    /// Cell rows skipped at `split_r`.
+    pub jump_r: u32,
+    /// Cell columns skipped at `split_c`.
+    pub jump_c: u32,
+    /// First run column (x) of this dispatch.
+    pub base_x: u32,
+    /// First run row (y) of this dispatch.
+    pub base_y: u32,
 }
 
-const _: () = assert!(std::mem::size_of::<Stencil2Params>() == 80);
+const _: () = assert!(std::mem::size_of::<Stencil2Params>() == 96);

@@ -78,7 +78,11 @@ pub fn curve_schedule(
     caps: &DeviceCaps,
     opts: &RunOptions,
 ) -> Result<Schedule> {
-    let groups = fuse::fused_curve_passes(plan, group_size(plan.masks.len(), opts));
+    let groups = fuse::fused_curve_passes_within(
+        plan,
+        group_size(plan.masks.len(), opts),
+        &fuse::FuseLimits::GPU,
+    );
     Schedule::for_curve_passes(plan, &groups, n_in, caps)
 }
 
@@ -96,7 +100,12 @@ pub fn grid_schedule(
     } else {
         vec![None; plan.masks.len()]
     };
-    let groups = fuse::fused_grid_passes(plan, &factors, group_size(plan.masks.len(), opts));
+    let groups = fuse::fused_grid_passes_within(
+        plan,
+        &factors,
+        group_size(plan.masks.len(), opts),
+        &fuse::FuseLimits::GPU,
+    );
     Schedule::for_grid_passes(plan, &groups, rows, cols, caps)
 }
 

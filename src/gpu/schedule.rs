@@ -7,11 +7,13 @@
 //!
 //! Level `k` (1-based) is written to ping-pong slot [`Slot::A`] when `k` is
 //! odd and [`Slot::B`] when even; pass 1 reads [`Slot::Input`]. Every level's
-//! taps sit in one buffer, uploaded once; each pass reads its own range.
+//! taps sit in one uniform buffer, uploaded once; each pass binds its own
+//! block. A pass is up to three dispatches ([`Run`]): the interior cells with
+//! the kernel specialised without boundary logic, and the border cells.
 
 use super::kernels::Kernel;
 use super::params::{Stencil1Params, Stencil2Params};
-use super::WORKGROUP_SIZE;
+use super::{TAP_BLOCK_VEC4, WORKGROUP_SIZE};
 use crate::boundary::AxisStep;
 use crate::data::MAX_DIM;
 use crate::error::{Error, Result};
@@ -84,35 +86,47 @@ impl Slot {
     }
 }
 
-/// A dispatch's workgroup counts. Jobs over the per-dimension limit use
-/// rows of `x` workgroups (`y > 1`); the kernels linearise `(x, y)` and
-/// idle the invocations past the last cell.
+/// One dispatch's workgroups: x runs groups of [`WORKGROUP_SIZE`] fast
+/// items (cells, or lines of strided passes), y one slow item each. A range
+/// over the per-dimension limit is split into several dispatches
+/// ([`Dispatch::split`]), each starting at its own `(fast_base, slow_base)`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Dispatch {
     /// Workgroups along x.
     pub x: u32,
     /// Workgroups along y.
     pub y: u32,
+    /// First fast item.
+    pub fast_base: u64,
+    /// First slow item.
+    pub slow_base: u64,
 }
 
 impl Dispatch {
-    /// Workgroups for `cells` invocations of [`WORKGROUP_SIZE`], at most
-    /// `max_per_dim` per dimension.
-    pub fn for_cells(cells: u64, max_per_dim: u32) -> Result<Dispatch> {
-        let groups = cells.div_ceil(u64::from(WORKGROUP_SIZE)).max(1);
+    /// The dispatches covering `fast × slow` items with at most
+    /// `max_per_dim` workgroups per dimension each.
+    pub fn split(fast: u64, slow: u64, max_per_dim: u32) -> Vec<Dispatch> {
         let max = u64::from(max_per_dim.max(1));
-        let x = groups.min(max);
-        let y = groups.div_ceil(x);
-        if y > max {
-            return Err(Error::Gpu(format!(
-                "{cells} cells need {groups} workgroups, more than {max}×{max} \
-                 (max_compute_workgroups_per_dimension); use --backend cpu or a smaller job"
-            )));
+        let wg = u64::from(WORKGROUP_SIZE);
+        let groups = fast.div_ceil(wg).max(1);
+        let mut out = Vec::new();
+        let mut s0 = 0;
+        while s0 < slow.max(1) {
+            let y = (slow.max(1) - s0).min(max);
+            let mut g0 = 0;
+            while g0 < groups {
+                let x = (groups - g0).min(max);
+                out.push(Dispatch {
+                    x: x as u32,
+                    y: y as u32,
+                    fast_base: g0 * wg,
+                    slow_base: s0,
+                });
+                g0 += x;
+            }
+            s0 += y;
         }
-        Ok(Dispatch {
-            x: x as u32,
-            y: y as u32,
-        })
+        out
     }
 
     /// Total workgroups.
@@ -140,8 +154,26 @@ impl PassParams {
     }
 }
 
-/// One dispatch: one level, a fused group of levels, or one half (column
-/// or row pass) of a separable group.
+/// One dispatch of a pass: its parameters, its workgroups and whether it
+/// runs the border specialisation (cells whose window leaves the input).
+/// The interior, the border and any split of either are separate runs.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Run {
+    /// The uniform parameters.
+    pub params: PassParams,
+    /// Workgroup counts.
+    pub dispatch: Dispatch,
+    /// `true`: the cells near the ends (wrap, ghosts, clamping); `false`:
+    /// cells reading only inside the input.
+    pub border: bool,
+    /// Coarse cells of the interior or border range this dispatch belongs
+    /// to (all of its split dispatches together).
+    pub cells: u64,
+}
+
+/// One level, a fused group of levels, or one half (column or row pass) of
+/// a separable group: the interior cells and the border cells as separate
+/// dispatches ([`Run`]).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Pass {
     /// The kernel it runs.
@@ -151,14 +183,17 @@ pub struct Pass {
     pub level: usize,
     /// The plan levels the pass covers (more than one when fused).
     pub levels: std::ops::Range<usize>,
-    /// The mask's arity (selects the specialised pipeline).
+    /// The mask's arity (the `ARITY` override).
     pub arity: u32,
-    /// The uniform parameters.
-    pub params: PassParams,
-    /// Coarse cells, one invocation each.
+    /// Taps per phase along each axis (the `N_T` / `N_T_R`, `N_T_C`
+    /// overrides; `[n_t, 1]` for the 1D kernel).
+    pub n_t: [u32; 2],
+    /// The dispatches: interior cells first, then the border.
+    pub runs: Vec<Run>,
+    /// Coarse cells of all runs.
     pub cells: u64,
-    /// Workgroup counts.
-    pub dispatch: Dispatch,
+    /// Byte offset of the pass's tap table in the taps buffer.
+    pub tap_offset: u64,
     /// Slot read.
     pub src: Slot,
     /// Slot written.
@@ -196,7 +231,8 @@ pub struct Schedule {
     pub shapes: Vec<Shape>,
     /// The dispatches, in order.
     pub passes: Vec<Pass>,
-    /// Every pass's tap table, concatenated (f32).
+    /// Every pass's tap table, each at its [`Pass::tap_offset`] (f32; a
+    /// multiple of the uniform offset alignment, zero-padded between).
     pub taps: Vec<f32>,
     /// Values (f32) that slots [`Slot::A`], [`Slot::B`] and [`Slot::Mid`]
     /// must hold (0: unused).
@@ -297,40 +333,149 @@ struct Lines {
     out_batch: u64,
 }
 
-/// One [`Kernel::Stencil1`] dispatch of `mask` along `step` over `lines`.
+/// The tap tables of all passes in one buffer, each starting at a multiple
+/// of the uniform offset alignment so a pass binds its own block.
+struct TapTables {
+    values: Vec<f32>,
+    align: usize,
+}
+
+impl TapTables {
+    fn new(caps: &DeviceCaps) -> Self {
+        TapTables {
+            values: Vec::new(),
+            align: (caps.uniform_align.max(16) / 4) as usize,
+        }
+    }
+
+    /// Appends `table`, returning its byte offset.
+    fn push(&mut self, table: &[f32]) -> Result<u64> {
+        let max = TAP_BLOCK_VEC4 as u64 * 4;
+        check(
+            "the kernels' tap block (f32 values)",
+            table.len() as u64,
+            max,
+        )?;
+        let at = self.values.len().div_ceil(self.align) * self.align;
+        self.values.resize(at, 0.0);
+        self.values.extend_from_slice(table);
+        Ok(at as u64 * 4)
+    }
+}
+
+/// A range of cells along one axis as a dispatch runs it: run index `k` is
+/// cell `base + k`, plus `jump` once `k ≥ split`.
+#[derive(Debug, Clone, Copy)]
+struct AxisRun {
+    base: u64,
+    count: u64,
+    split: u64,
+    jump: u64,
+}
+
+impl AxisRun {
+    fn all(cells: u64) -> AxisRun {
+        AxisRun {
+            base: 0,
+            count: cells,
+            split: u64::from(u32::MAX),
+            jump: 0,
+        }
+    }
+}
+
+/// The interior run and the border run of `cells` cells along `step` (cell
+/// `c` is coarse index `q0 + c`): interior cells read the extended inputs
+/// `q − t`, `t ∈ t_min ..< t_min + n_t`, all inside the input, so they need
+/// no wrapping, ghosts or clamping.
+fn axis_runs(
+    step: &AxisStep,
+    q0: i64,
+    cells: u64,
+    t_min: i64,
+    n_t: usize,
+) -> (Option<AxisRun>, Option<AxisRun>) {
+    let g = step.ghost_lo as i64;
+    let q_lo = g + t_min + n_t as i64 - 1;
+    let q_hi = step.n_in as i64 - 1 + g + t_min;
+    let a = (q_lo - q0).clamp(0, cells as i64) as u64;
+    let b = (q_hi - q0 + 1).clamp(a as i64, cells as i64) as u64;
+    let interior = (b > a).then_some(AxisRun {
+        base: a,
+        count: b - a,
+        split: u64::from(u32::MAX),
+        jump: 0,
+    });
+    let border = (cells > b - a).then_some(AxisRun {
+        base: 0,
+        count: cells - (b - a),
+        split: a,
+        jump: b - a,
+    });
+    (interior, border)
+}
+
+/// One [`Kernel::Stencil1`] pass of `mask` along `step` over `lines`.
 fn line_pass(
     mask: &Mask1,
     step: &AxisStep,
     lines: Lines,
     levels: std::ops::Range<usize>,
     (src, dst): (Slot, Slot),
-    taps: &mut Vec<f32>,
+    taps: &mut TapTables,
     caps: &DeviceCaps,
 ) -> Result<Pass> {
     let r = mask.arity as i64;
     let (t_min, n_t, table) = taps_1d(mask);
     let (q0, cells) = cells_of(step, r);
     let total = cells * lines.n_batch;
-    let params = Stencil1Params {
-        n_in: small_u(step.n_in as u64, "input points")?,
-        n_batch: small_u(lines.n_batch, "lines")?,
-        n_out: small_u(step.n_out as u64, "output points")?,
-        n_cells: small_u(cells, "cells")?,
-        first: small(step.first, "first output index")?,
-        q0: small(q0, "first cell")?,
-        ghost_lo: small(step.ghost_lo as i64, "ghost points")?,
-        wrap: u32::from(step.wrap),
-        t_min: small(t_min, "tap offset")?,
-        n_t: small_u(n_t as u64, "taps per phase")?,
-        tap_offset: small_u(taps.len() as u64, "tap offset")?,
-        lines_fast: u32::from(lines.lines_fast),
-        in_point: small_u(lines.in_point, "input point stride")?,
-        in_batch: small_u(lines.in_batch, "input line stride")?,
-        out_point: small_u(lines.out_point, "output point stride")?,
-        out_batch: small_u(lines.out_batch, "output line stride")?,
-    };
     small_u(total, "cells of all lines")?;
-    taps.extend(table);
+    let tap_offset = taps.push(&table)?;
+    let (interior, border) = axis_runs(step, q0, cells, t_min, n_t);
+    let mut runs = Vec::new();
+    for (run, is_border) in [(interior, false), (border, true)] {
+        let Some(run) = run else { continue };
+        let params = Stencil1Params {
+            n_in: small_u(step.n_in as u64, "input points")?,
+            n_batch: small_u(lines.n_batch, "lines")?,
+            n_out: small_u(step.n_out as u64, "output points")?,
+            n_run: small_u(run.count, "cells")?,
+            first: small(step.first, "first output index")?,
+            q0: small(q0, "first cell")?,
+            ghost_lo: small(step.ghost_lo as i64, "ghost points")?,
+            wrap: u32::from(step.wrap),
+            t_min: small(t_min, "tap offset")?,
+            cell_base: small_u(run.base, "cell")?,
+            split: small_u(run.split, "cell")?,
+            jump: small_u(run.jump, "cell")?,
+            lines_fast: u32::from(lines.lines_fast),
+            in_point: small_u(lines.in_point, "input point stride")?,
+            in_batch: small_u(lines.in_batch, "input line stride")?,
+            out_point: small_u(lines.out_point, "output point stride")?,
+            out_batch: small_u(lines.out_batch, "output line stride")?,
+            fast_base: 0,
+            slow_base: 0,
+            _pad: 0,
+        };
+        let (fast, slow) = if lines.lines_fast {
+            (lines.n_batch, run.count)
+        } else {
+            (run.count, lines.n_batch)
+        };
+        for d in Dispatch::split(fast, slow, caps.max_workgroups_per_dim) {
+            let params = Stencil1Params {
+                fast_base: small_u(d.fast_base, "first item")?,
+                slow_base: small_u(d.slow_base, "first item")?,
+                ..params
+            };
+            runs.push(Run {
+                params: PassParams::Curve(params),
+                dispatch: d,
+                border: is_border,
+                cells: run.count * lines.n_batch,
+            });
+        }
+    }
     let out_values = if lines.n_batch == 1 {
         step.n_out as u64 * lines.out_point
     } else {
@@ -342,23 +487,24 @@ fn line_pass(
         level: levels.end,
         levels,
         arity: mask.arity as u32,
-        params: PassParams::Curve(params),
+        n_t: [small_u(n_t as u64, "taps per phase")?, 1],
+        runs,
         cells: total,
-        dispatch: Dispatch::for_cells(total, caps.max_workgroups_per_dim)?,
+        tap_offset,
         src,
         dst,
         out_values,
     })
 }
 
-/// One [`Kernel::Stencil2`] dispatch of `mask` along `[rows, cols]` steps.
+/// One [`Kernel::Stencil2`] pass of `mask` along `[rows, cols]` steps.
 fn grid_pass(
     mask: &Mask2,
     dim: u64,
     [sr, sc]: [&AxisStep; 2],
     levels: std::ops::Range<usize>,
     (src, dst): (Slot, Slot),
-    taps: &mut Vec<f32>,
+    taps: &mut TapTables,
     caps: &DeviceCaps,
 ) -> Result<Pass> {
     let r = mask.arity as i64;
@@ -366,37 +512,72 @@ fn grid_pass(
     let (q0r, cr) = cells_of(sr, r);
     let (q0c, cc) = cells_of(sc, r);
     let cells = cr * cc;
-    let params = Stencil2Params {
-        rows_in: small_u(sr.n_in as u64, "input rows")?,
-        cols_in: small_u(sc.n_in as u64, "input columns")?,
-        _pad0: 0,
-        n_cells: small_u(cells, "cells")?,
-        rows_out: small_u(sr.n_out as u64, "output rows")?,
-        cols_out: small_u(sc.n_out as u64, "output columns")?,
-        cell_cols: small_u(cc, "cell columns")?,
-        tap_offset: small_u(taps.len() as u64, "tap offset")?,
-        first_r: small(sr.first, "first output row")?,
-        first_c: small(sc.first, "first output column")?,
-        q0_r: small(q0r, "first cell row")?,
-        q0_c: small(q0c, "first cell column")?,
-        ghost_lo_r: small(sr.ghost_lo as i64, "ghost rows")?,
-        ghost_lo_c: small(sc.ghost_lo as i64, "ghost columns")?,
-        wrap_r: u32::from(sr.wrap),
-        wrap_c: u32::from(sc.wrap),
-        t_min_r: small(tr, "row tap offset")?,
-        t_min_c: small(tc, "column tap offset")?,
-        n_t_r: small_u(nr as u64, "row taps")?,
-        n_t_c: small_u(nc as u64, "column taps")?,
-    };
-    taps.extend(table);
+    small_u(cells, "cells")?;
+    let tap_offset = taps.push(&table)?;
+    let (in_r, border_r) = axis_runs(sr, q0r, cr, tr, nr);
+    let (in_c, border_c) = axis_runs(sc, q0c, cc, tc, nc);
+    // The interior block, the border rows (all columns), and the border
+    // columns of the interior rows: together every cell once.
+    let blocks = [
+        (in_r.zip(in_c), false),
+        (border_r.map(|b| (b, AxisRun::all(cc))), true),
+        (in_r.zip(border_c), true),
+    ];
+    let mut runs = Vec::new();
+    for (block, is_border) in blocks {
+        let Some((rr, rc)) = block else { continue };
+        let params = Stencil2Params {
+            rows_in: small_u(sr.n_in as u64, "input rows")?,
+            cols_in: small_u(sc.n_in as u64, "input columns")?,
+            rows_out: small_u(sr.n_out as u64, "output rows")?,
+            cols_out: small_u(sc.n_out as u64, "output columns")?,
+            first_r: small(sr.first, "first output row")?,
+            first_c: small(sc.first, "first output column")?,
+            q0_r: small(q0r, "first cell row")?,
+            q0_c: small(q0c, "first cell column")?,
+            ghost_lo_r: small(sr.ghost_lo as i64, "ghost rows")?,
+            ghost_lo_c: small(sc.ghost_lo as i64, "ghost columns")?,
+            wrap_r: u32::from(sr.wrap),
+            wrap_c: u32::from(sc.wrap),
+            t_min_r: small(tr, "row tap offset")?,
+            t_min_c: small(tc, "column tap offset")?,
+            run_r: small_u(rr.count, "cell rows")?,
+            run_c: small_u(rc.count, "cell columns")?,
+            base_r: small_u(rr.base, "cell row")?,
+            base_c: small_u(rc.base, "cell column")?,
+            split_r: small_u(rr.split, "cell row")?,
+            split_c: small_u(rc.split, "cell column")?,
+            jump_r: small_u(rr.jump, "cell rows")?,
+            jump_c: small_u(rc.jump, "cell columns")?,
+            base_x: 0,
+            base_y: 0,
+        };
+        for d in Dispatch::split(rc.count, rr.count, caps.max_workgroups_per_dim) {
+            let params = Stencil2Params {
+                base_x: small_u(d.fast_base, "first cell column")?,
+                base_y: small_u(d.slow_base, "first cell row")?,
+                ..params
+            };
+            runs.push(Run {
+                params: PassParams::Grid(params),
+                dispatch: d,
+                border: is_border,
+                cells: rr.count * rc.count,
+            });
+        }
+    }
     Ok(Pass {
         kernel: Kernel::Stencil2,
         level: levels.end,
         levels,
         arity: mask.arity as u32,
-        params: PassParams::Grid(params),
+        n_t: [
+            small_u(nr as u64, "row taps")?,
+            small_u(nc as u64, "column taps")?,
+        ],
+        runs,
         cells,
-        dispatch: Dispatch::for_cells(cells, caps.max_workgroups_per_dim)?,
+        tap_offset,
         src,
         dst,
         out_values: (sr.n_out * sc.n_out) as u64 * dim,
@@ -450,10 +631,10 @@ impl Schedule {
         for v in self.slot_values {
             check_storage(v, caps)?;
         }
-        check_storage(self.taps.len().max(1) as u64, caps)?;
+        check("max_buffer_size", self.taps_bytes(), caps.max_buffer)?;
         check(
             "max_buffer_size",
-            self.params_stride * self.passes.len() as u64,
+            self.params_stride * self.run_count() as u64,
             caps.max_buffer,
         )?;
         if self.params_stride % u64::from(caps.uniform_align.max(1)) != 0 {
@@ -463,14 +644,16 @@ impl Schedule {
             )));
         }
         let max = caps.max_workgroups_per_dim;
-        if let Some(p) = self
-            .passes
-            .iter()
-            .find(|p| p.dispatch.x > max || p.dispatch.y > max)
-        {
+        if let Some((p, d)) = self.passes.iter().find_map(|p| {
+            p.runs
+                .iter()
+                .map(|r| r.dispatch)
+                .find(|d| d.x > max || d.y > max)
+                .map(|d| (p, d))
+        }) {
             return Err(Error::Gpu(format!(
                 "level {} dispatches {}×{} workgroups, over max_compute_workgroups_per_dimension = {max}",
-                p.level, p.dispatch.x, p.dispatch.y
+                p.level, d.x, d.y
             )));
         }
         Ok(())
@@ -503,7 +686,7 @@ impl Schedule {
             )));
         }
         let mut passes = Vec::with_capacity(groups.len());
-        let mut taps = Vec::new();
+        let mut taps = TapTables::new(caps);
         let mut src = Slot::Input;
         for (g, group) in groups.iter().enumerate() {
             let dst = Slot::of_group(g);
@@ -527,7 +710,7 @@ impl Schedule {
             )?);
             src = dst;
         }
-        Self::finish(dim, shapes, passes, taps, caps)
+        Self::finish(dim, shapes, passes, taps.values, caps)
     }
 
     /// The schedule of `plan` on a `rows × cols` grid, one general 2D pass per level.
@@ -572,7 +755,7 @@ impl Schedule {
             )));
         }
         let mut passes = Vec::with_capacity(2 * groups.len());
-        let mut taps = Vec::new();
+        let mut taps = TapTables::new(caps);
         let mut src = Slot::Input;
         for (g, group) in groups.iter().enumerate() {
             let dst = Slot::of_group(g);
@@ -631,7 +814,19 @@ impl Schedule {
             }
             src = dst;
         }
-        Self::finish(dim, shapes, passes, taps, caps)
+        Self::finish(dim, shapes, passes, taps.values, caps)
+    }
+
+    /// Bytes of the taps buffer: the tables plus a whole tap block past the
+    /// last offset, since every pass binds a full block.
+    pub fn taps_bytes(&self) -> u64 {
+        let last = self.passes.iter().map(|p| p.tap_offset).max().unwrap_or(0);
+        last + u64::from(TAP_BLOCK_VEC4) * 16
+    }
+
+    /// Dispatches of all passes (one parameter block each).
+    pub fn run_count(&self) -> usize {
+        self.passes.iter().map(|p| p.runs.len()).sum()
     }
 
     /// Number of levels.

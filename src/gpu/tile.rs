@@ -205,7 +205,11 @@ impl GpuContext {
             let run = self.run(&whole, &input, &o)?;
             run.levels.into_iter().next_back().expect("last level").1
         } else {
-            let groups = fuse::fused_curve_passes(&plan, if o.fuse { levels.max(1) } else { 1 });
+            let groups = fuse::fused_curve_passes_within(
+                &plan,
+                if o.fuse { levels.max(1) } else { 1 },
+                &fuse::FuseLimits::GPU,
+            );
             self.run_curve_tiled(&plan, &groups, &input, &o)?
         };
         Ok(Curve {
@@ -244,8 +248,12 @@ impl GpuContext {
             } else {
                 vec![None; levels]
             };
-            let groups =
-                fuse::fused_grid_passes(&plan, &factors, if o.fuse { levels.max(1) } else { 1 });
+            let groups = fuse::fused_grid_passes_within(
+                &plan,
+                &factors,
+                if o.fuse { levels.max(1) } else { 1 },
+                &fuse::FuseLimits::GPU,
+            );
             self.run_grid_tiled(&plan, &groups, &input, (grid.rows, grid.cols), &o)?
         };
         let (rows, cols) = plan.output_shape(grid.rows, grid.cols);
