@@ -129,17 +129,15 @@ impl BenchBackend for GpuBench {
             let (ctx, o) = (&self.ctx, &self.opts);
             let out = &mut self.out;
             let t = timed(|| {
-                let data = match input {
+                *out = match input {
                     Data::Curve(c) => {
-                        ctx.refine_curve_last(c, &w.scheme, w.levels, w.boundary, o)?
-                            .data
+                        ctx.refine_curve_last_f32(c, &w.scheme, w.levels, w.boundary, o)?
                     }
                     Data::Grid(g) => {
-                        ctx.refine_grid_last(g, &w.scheme, w.levels, w.boundary, o)?
-                            .data
+                        ctx.refine_grid_last_f32(g, &w.scheme, w.levels, w.boundary, o)?
+                            .2
                     }
                 };
-                *out = data.iter().map(|&x| x as f32).collect();
                 Ok(())
             })?;
             return Ok(RunTiming {

@@ -357,6 +357,17 @@ impl GpuContext {
 
     /// Reads the first `values` f32 of a `MAP_READ` buffer.
     pub(crate) async fn read_f32(&self, buffer: &wgpu::Buffer, values: u64) -> Result<Vec<f32>> {
+        self.read_f32_with(buffer, values, |v| Ok(v.to_vec())).await
+    }
+
+    /// Maps the first `values` f32 of `buffer` and hands them to `f`, so
+    /// callers copy straight out of the mapping (no intermediate vector).
+    pub(crate) async fn read_f32_with<T>(
+        &self,
+        buffer: &wgpu::Buffer,
+        values: u64,
+        f: impl FnOnce(&[f32]) -> Result<T>,
+    ) -> Result<T> {
         let state: MapState = Arc::new(Mutex::new((None, None)));
         let s = state.clone();
         let slice = buffer.slice(0..values * 4);
@@ -372,14 +383,17 @@ impl GpuContext {
         MapFuture { state }
             .await
             .map_err(|e| Error::Gpu(format!("mapping a result buffer failed: {e}")))?;
-        let data = {
+        let out = {
             let view = slice
                 .get_mapped_range()
                 .map_err(|e| Error::Gpu(format!("reading a result buffer failed: {e}")))?;
-            bytemuck::pod_collect_to_vec::<u8, f32>(&view)
+            match bytemuck::try_cast_slice::<u8, f32>(&view) {
+                Ok(v) => f(v),
+                Err(_) => f(&bytemuck::pod_collect_to_vec::<u8, f32>(&view)),
+            }
         };
         buffer.unmap();
-        Ok(data)
+        out
     }
 }
 

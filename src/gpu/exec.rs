@@ -109,7 +109,7 @@ fn wanted_levels(d: &Download, k: usize) -> Result<Vec<usize>> {
     })
 }
 
-fn check_finite(level: usize, v: &[f32], dim: usize) -> Result<()> {
+pub(crate) fn check_finite(level: usize, v: &[f32], dim: usize) -> Result<()> {
     if let Some(i) = v.iter().position(|x| !x.is_finite()) {
         return Err(Error::Gpu(format!(
             "level {level}: point {}, component {} came back as {} — an f32 overflow \
@@ -150,6 +150,18 @@ impl GpuContext {
     /// taps, parameters) and its bind groups; `poison` fills the outputs
     /// with NaN (see [`RunOptions::poison`]).
     pub fn stage(&self, schedule: &Schedule, poison: bool) -> Result<StagedRun> {
+        self.restage(schedule, poison, None)
+    }
+
+    /// [`GpuContext::stage`], keeping the data buffers (and the readback
+    /// buffer) of `old` that are large enough: tiles of one job reuse their
+    /// buffers instead of allocating (and zeroing) new ones per tile.
+    pub fn restage(
+        &self,
+        schedule: &Schedule,
+        poison: bool,
+        old: Option<StagedRun>,
+    ) -> Result<StagedRun> {
         // A schedule planned for other caps must still fit this device.
         schedule.check(&self.caps())?;
         self.health()?;
@@ -159,12 +171,21 @@ impl GpuContext {
             | wgpu::BufferUsages::VERTEX
             | wgpu::BufferUsages::COPY_SRC
             | wgpu::BufferUsages::COPY_DST;
+        let (mut kept, mut readback) = match old {
+            Some(st) => (st.slots, st.readback),
+            None => ([None, None, None, None], None),
+        };
+        let mut reuse =
+            |i: usize, bytes: u64| kept[i].take().filter(|b: &wgpu::Buffer| b.size() >= bytes);
         let mut slots: [Option<wgpu::Buffer>; 4] = [None, None, None, None];
-        slots[0] = Some(device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("subdiv level 0 (input)"),
-            size: schedule.values(0).max(1) * 4,
-            usage: storage,
-            mapped_at_creation: false,
+        let in_bytes = schedule.values(0).max(1) * 4;
+        slots[0] = Some(reuse(0, in_bytes).unwrap_or_else(|| {
+            device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("subdiv level 0 (input)"),
+                size: in_bytes,
+                usage: storage,
+                mapped_at_creation: false,
+            })
         }));
         const LABELS: [&str; 3] = [
             "subdiv ping",
@@ -175,11 +196,13 @@ impl GpuContext {
             if values == 0 {
                 continue;
             }
-            let b = device.create_buffer(&wgpu::BufferDescriptor {
-                label: Some(LABELS[i]),
-                size: values * 4,
-                usage: storage,
-                mapped_at_creation: false,
+            let b = reuse(i + 1, values * 4).unwrap_or_else(|| {
+                device.create_buffer(&wgpu::BufferDescriptor {
+                    label: Some(LABELS[i]),
+                    size: values * 4,
+                    usage: storage,
+                    mapped_at_creation: false,
+                })
             });
             if poison {
                 let nan = vec![f32::NAN; values as usize];
@@ -249,11 +272,13 @@ impl GpuContext {
             }
         }
         pollster::block_on(scopes.pop("preparing the refinement buffers"))?;
+        let last = schedule.values(schedule.levels()).max(1) * 4;
+        readback = readback.filter(|b| b.size() >= last);
         Ok(StagedRun {
             schedule: schedule.clone(),
             slots,
             groups,
-            readback: None,
+            readback,
         })
     }
 
@@ -361,6 +386,17 @@ impl GpuContext {
 
     /// Copies the last level of `st` back to the host (f32, interleaved).
     pub fn download_last(&self, st: &mut StagedRun) -> Result<Vec<f32>> {
+        self.download_last_with(st, |v| Ok(v.to_vec()))
+    }
+
+    /// Copies the last level of `st` into a readback buffer and hands its
+    /// mapped values to `f` (f32, interleaved), so a caller can copy them
+    /// straight to where they belong.
+    pub fn download_last_with<T>(
+        &self,
+        st: &mut StagedRun,
+        f: impl FnOnce(&[f32]) -> Result<T>,
+    ) -> Result<T> {
         let k = st.schedule.levels();
         let values = st.schedule.values(k);
         let device = self.device();
@@ -385,7 +421,7 @@ impl GpuContext {
         enc.copy_buffer_to_buffer(src, 0, &rb, 0, values * 4);
         self.queue().submit([enc.finish()]);
         self.after_submit(scopes, "downloading the last level")?;
-        pollster::block_on(self.read_f32(&rb, values))
+        pollster::block_on(self.read_f32_with(&rb, values, f))
     }
 
     /// Runs every pass of `schedule` on `input` (level 0, f32, interleaved) in

@@ -16,7 +16,7 @@
 
 use super::buffer::widen;
 use super::context::GpuContext;
-use super::exec::RunOptions;
+use super::exec::{check_finite, RunOptions, StagedRun};
 use super::refine::{curve_schedule, grid_schedule, narrow};
 use super::schedule::{DeviceCaps, Schedule};
 use crate::boundary::{AxisStep, Boundary};
@@ -181,6 +181,28 @@ fn split(n: i64, parts: i64) -> Vec<Win> {
 }
 
 impl GpuContext {
+    /// Runs one tile's schedule on `input` and hands its last level to
+    /// `place` (straight from the mapped readback buffer), reusing the
+    /// buffers of the previous tile (`staged`).
+    fn run_tile(
+        &self,
+        staged: &mut Option<StagedRun>,
+        s: &Schedule,
+        input: &[f32],
+        poison: bool,
+        place: impl FnOnce(&[f32]),
+    ) -> Result<()> {
+        let old = staged.take();
+        let st = staged.insert(self.restage(s, poison, old)?);
+        self.upload_input(st, input)?;
+        self.run_passes(st)?;
+        self.download_last_with(st, |v| {
+            check_finite(s.levels(), v, s.dim)?;
+            place(v);
+            Ok(())
+        })
+    }
+
     /// Refines `curve` by `levels` levels of `scheme` and returns the last
     /// level, fused and separable as `opts` say, tile by tile when the job's
     /// buffers exceed the device's limits, [`RunOptions::max_tile_values`] or
@@ -193,6 +215,23 @@ impl GpuContext {
         boundary: Boundary,
         opts: &RunOptions,
     ) -> Result<Curve> {
+        let data = self.refine_curve_last_f32(curve, scheme, levels, boundary, opts)?;
+        Ok(Curve {
+            dim: curve.dim,
+            data: widen(&data),
+        })
+    }
+
+    /// [`GpuContext::refine_curve_last`] returning the f32 values the GPU
+    /// computed (interleaved), without widening them to f64.
+    pub fn refine_curve_last_f32(
+        &self,
+        curve: &Curve,
+        scheme: &Scheme,
+        levels: usize,
+        boundary: Boundary,
+        opts: &RunOptions,
+    ) -> Result<Vec<f32>> {
         let plan = plan_curve(curve.len(), curve.dim, scheme, levels, boundary)?;
         let o = RunOptions {
             download: super::Download::Last,
@@ -201,21 +240,16 @@ impl GpuContext {
         let caps = self.caps_for(&o);
         let input = narrow(&curve.data, curve.dim, |p| format!("point {p}"))?;
         let whole = curve_schedule(&plan, curve.len(), &unlimited(&caps), &o)?;
-        let data = if fits(&whole, &caps, &o) {
+        if fits(&whole, &caps, &o) {
             let run = self.run(&whole, &input, &o)?;
-            run.levels.into_iter().next_back().expect("last level").1
-        } else {
-            let groups = fuse::fused_curve_passes_within(
-                &plan,
-                if o.fuse { levels.max(1) } else { 1 },
-                &fuse::FuseLimits::GPU,
-            );
-            self.run_curve_tiled(&plan, &groups, &input, &o)?
-        };
-        Ok(Curve {
-            dim: curve.dim,
-            data: widen(&data),
-        })
+            return Ok(run.levels.into_iter().next_back().expect("last level").1);
+        }
+        let groups = fuse::fused_curve_passes_within(
+            &plan,
+            if o.fuse { levels.max(1) } else { 1 },
+            &fuse::FuseLimits::GPU,
+        );
+        self.run_curve_tiled(&plan, &groups, &input, &o)
     }
 
     /// Refines `grid` by `levels` levels of `scheme` and returns the last
@@ -228,6 +262,26 @@ impl GpuContext {
         boundary: Boundary,
         opts: &RunOptions,
     ) -> Result<Grid> {
+        let (rows, cols, data) = self.refine_grid_last_f32(grid, scheme, levels, boundary, opts)?;
+        Ok(Grid {
+            rows,
+            cols,
+            dim: grid.dim,
+            data: widen(&data),
+        })
+    }
+
+    /// [`GpuContext::refine_grid_last`] returning the output's rows,
+    /// columns and the f32 values the GPU computed (row-major, interleaved),
+    /// without widening them to f64.
+    pub fn refine_grid_last_f32(
+        &self,
+        grid: &Grid,
+        scheme: &Scheme,
+        levels: usize,
+        boundary: Boundary,
+        opts: &RunOptions,
+    ) -> Result<(usize, usize, Vec<f32>)> {
         let plan = plan_grid(grid.rows, grid.cols, grid.dim, scheme, levels, boundary)?;
         let o = RunOptions {
             download: super::Download::Last,
@@ -257,12 +311,7 @@ impl GpuContext {
             self.run_grid_tiled(&plan, &groups, &input, (grid.rows, grid.cols), &o)?
         };
         let (rows, cols) = plan.output_shape(grid.rows, grid.cols);
-        Ok(Grid {
-            rows,
-            cols,
-            dim: grid.dim,
-            data: widen(&data),
-        })
+        Ok((rows, cols, data))
     }
 
     /// Refines a curve (`input`: f32, interleaved) through `groups`,
@@ -310,10 +359,7 @@ impl GpuContext {
             parts = (parts * 2).min(n_out);
         }
         let mut out = vec![0f32; n_out as usize * dim];
-        let run_opts = RunOptions {
-            download: super::Download::Last,
-            ..opts.clone()
-        };
+        let mut staged = None;
         for tile in split(n_out, parts) {
             let (w, s) = schedule_of(tile)?;
             let tile_in: Vec<f32> = (w[0].0..=w[0].1)
@@ -322,9 +368,10 @@ impl GpuContext {
                     input[j * dim..(j + 1) * dim].iter().copied()
                 })
                 .collect();
-            let run = self.run(&s, &tile_in, &run_opts)?;
-            let v = &run.levels.last().expect("last level").1;
-            out[tile.0 as usize * dim..(tile.1 as usize + 1) * dim].copy_from_slice(v);
+            let dst = &mut out[tile.0 as usize * dim..(tile.1 as usize + 1) * dim];
+            self.run_tile(&mut staged, &s, &tile_in, opts.poison, |v| {
+                dst.copy_from_slice(v)
+            })?;
         }
         Ok(out)
     }
@@ -378,10 +425,7 @@ impl GpuContext {
         }
         let (out_rows, out_cols) = (n_out[0] as usize, n_out[1] as usize);
         let mut out = vec![0f32; out_rows * out_cols * dim];
-        let run_opts = RunOptions {
-            download: super::Download::Last,
-            ..opts.clone()
-        };
+        let mut staged = None;
         for tr in split(n_out[0], parts[0]) {
             for tc in split(n_out[1], parts[1]) {
                 let (w, s) = schedule_of([tr, tc])?;
@@ -394,13 +438,14 @@ impl GpuContext {
                         tile_in.extend_from_slice(&input[b..b + dim]);
                     }
                 }
-                let run = self.run(&s, &tile_in, &run_opts)?;
-                let v = &run.levels.last().expect("last level").1;
                 let tw = (tc.1 - tc.0 + 1) as usize * dim;
-                for (k, i) in (tr.0..=tr.1).enumerate() {
-                    let b = (i as usize * out_cols + tc.0 as usize) * dim;
-                    out[b..b + tw].copy_from_slice(&v[k * tw..(k + 1) * tw]);
-                }
+                let out = &mut out;
+                self.run_tile(&mut staged, &s, &tile_in, opts.poison, |v| {
+                    for (k, i) in (tr.0..=tr.1).enumerate() {
+                        let b = (i as usize * out_cols + tc.0 as usize) * dim;
+                        out[b..b + tw].copy_from_slice(&v[k * tw..(k + 1) * tw]);
+                    }
+                })?;
             }
         }
         Ok(out)
