@@ -65,6 +65,10 @@ override N_T: u32 = 4u;
 override DIM: u32 = 1u;
 // false: every cell of the dispatch reads only inside the input.
 override BORDER: bool = true;
+// true: every point is one aligned vec4 (DIM = 4, all strides multiples of
+// 4), moved as a whole — llvmpipe's vec4 accesses cost about what a scalar
+// does. Four one-component lines side by side run this way too.
+override VEC: bool = false;
 // Accumulators per invocation; arities above this run in groups of phases
 // (each group re-reads the window).
 const MAX_PHASES: u32 = 16u;
@@ -76,8 +80,9 @@ const WG: u32 = 64u;
 const TAP_BLOCK: u32 = 4096u;
 
 @group(0) @binding(0) var<uniform> P: Params;
-@group(0) @binding(1) var<storage, read> src: array<f32>;
-@group(0) @binding(2) var<storage, read_write> dst: array<f32>;
+// The data as vec4s; value i is src[i / 4][i % 4].
+@group(0) @binding(1) var<storage, read> src: array<vec4<f32>>;
+@group(0) @binding(2) var<storage, read_write> dst: array<vec4<f32>>;
 // This pass's taps, phase-major, bound at the pass's own offset:
 // tap p·N_T + k = a_{p + r·(t_min + k)} (0 outside the mask).
 @group(0) @binding(3) var<uniform> taps: array<vec4<f32>, TAP_BLOCK>;
@@ -97,9 +102,13 @@ fn tap(i: u32) -> f32 {
 // Input point j, which must be in 0..n_in.
 fn fetch(j: i32) -> vec4<f32> {
     let b = line_in + u32(j) * Q.in_point;
+    if (VEC) {
+        return src[b / 4u];
+    }
     var v = vec4<f32>(0.0);
     for (var c = 0u; c < DIM; c++) {
-        v[c] = src[b + c];
+        let i = b + c;
+        v[c] = src[i / 4u][i % 4u];
     }
     return v;
 }
@@ -146,8 +155,13 @@ fn load(j_ext: i32) -> vec4<f32> {
 
 fn store(o: u32, v: vec4<f32>) {
     let b = line_out + o * Q.out_point;
+    if (VEC) {
+        dst[b / 4u] = v;
+        return;
+    }
     for (var c = 0u; c < DIM; c++) {
-        dst[b + c] = v[c];
+        let i = b + c;
+        dst[i / 4u][i % 4u] = v[c];
     }
 }
 

@@ -292,3 +292,41 @@ fn intermediate_levels_are_never_fused_away() {
         assert_close(&format!("level {k}"), &g.data, &w.data, 1e-5);
     }
 }
+
+/// Separable column passes of height fields whose width is a multiple of 4
+/// run four columns per invocation as vec4s (and D = 4 points run as whole
+/// vec4s); other widths one column at a time. All match the reference.
+#[test]
+fn packed_vec4_passes_match_reference() {
+    let Some(ctx) = gpu_or_skip() else { return };
+    let mut rng = rng("gpu_packed_vec4");
+    let s = Scheme::binary(1, 0, 0.0625).unwrap();
+    for b in BOUNDS {
+        for (rows, cols) in [(9, 12), (10, 13), (7, 16)] {
+            for dim in [1, 4] {
+                let plan = plan_grid(rows, cols, dim, &s, 2, b).unwrap();
+                let sched =
+                    grid_schedule(&plan, rows, cols, &ctx.caps(), &opts(true, true)).unwrap();
+                let what = format!("{b}, {rows}×{cols}, D={dim}");
+                // The column pass of each group: packed when its width allows.
+                for pair in sched.passes.chunks(2) {
+                    let (row_pass, col_pass) = (&pair[0], &pair[1]);
+                    let width = match sched.shapes[col_pass.level] {
+                        subdiv::gpu::Shape::Grid(_, c) => c,
+                        _ => unreachable!(),
+                    };
+                    let packed = dim == 4 || width % 4 == 0;
+                    assert_eq!(col_pass.vec, packed, "{what}: column pass");
+                    assert_eq!(col_pass.dim, if packed { 4 } else { 1 }, "{what}");
+                    assert_eq!(row_pass.vec, dim == 4, "{what}: row pass");
+                }
+                let g =
+                    Grid::new(rows, cols, dim, random_values(&mut rng, rows * cols * dim)).unwrap();
+                let want = reference::refine_grid(&g, &s, 2, b).unwrap();
+                let got = run_grid(&ctx, &g, &s, 2, b, &opts(true, true));
+                let tol = FUSED_SLACK * grid_tolerance(&plan);
+                assert_close(&what, &got, &want.data, tol);
+            }
+        }
+    }
+}

@@ -5,7 +5,8 @@
 use naga::valid::{Capabilities, ValidationFlags, Validator};
 use std::path::PathBuf;
 use subdiv::gpu::{
-    Kernel, Stencil1Params, Stencil2Params, MAX_PHASES, TAP_BLOCK_VEC4, WORKGROUP_SIZE,
+    FillParams, Kernel, Stencil1Params, Stencil2Params, FILL_STORES, FILL_WGSL, MAX_PHASES,
+    TAP_BLOCK_VEC4, WORKGROUP_SIZE,
 };
 
 fn shader_dir() -> PathBuf {
@@ -117,6 +118,19 @@ fn kernels_are_the_files_on_disk() {
         let on_disk = std::fs::read_to_string(shader_dir().join(k.file())).expect("shader file");
         assert_eq!(on_disk, k.source(), "{} embedded source is stale", k.file());
     }
+}
+
+#[test]
+fn fill_kernel_matches_its_rust_twins() {
+    let on_disk = std::fs::read_to_string(shader_dir().join("fill.wgsl")).expect("fill.wgsl");
+    assert_eq!(on_disk, FILL_WGSL, "fill.wgsl embedded source is stale");
+    let m = validate("fill.wgsl", FILL_WGSL);
+    assert_eq!(
+        struct_size(&m, "Params") as usize,
+        std::mem::size_of::<FillParams>()
+    );
+    assert_eq!(const_u32(&m, "WG"), WORKGROUP_SIZE);
+    assert_eq!(const_u32(&m, "STORES"), FILL_STORES);
 }
 
 #[test]

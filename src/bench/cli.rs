@@ -148,7 +148,7 @@ pub fn run_with(args: &BenchArgs, gpu: Vec<Box<dyn BenchBackend>>) -> Result<()>
 
 fn header() -> String {
     format!(
-        "{:<4} {:<8} {:>13} {:>10} {:>10} {:>9} {:>9} {:>9} {:>7} {:>7} {:>8} {:>6}",
+        "{:<4} {:<8} {:>13} {:>10} {:>10} {:>9} {:>9} {:>9} {:>7} {:>7} {:>8} {:>8} {:>6}",
         "id",
         "backend",
         "out points",
@@ -159,6 +159,7 @@ fn header() -> String {
         "GB/s",
         "memset",
         "memcpy",
+        "dev fill",
         "err",
         "check"
     )
@@ -177,7 +178,7 @@ fn row(r: &BenchResult) -> String {
         (u, d) => format!("{}/{}", u.map_or("-".into(), ms), d.map_or("-".into(), ms)),
     };
     format!(
-        "{:<4} {:<8} {:>13} {:>10} {:>10} {:>9} {:>9.1} {:>9.2} {:>6.0}% {:>6.0}% {:>8.1e} {:>6}",
+        "{:<4} {:<8} {:>13} {:>10} {:>10} {:>9} {:>9.1} {:>9.2} {:>6.0}% {:>6.0}% {:>8} {:>8.1e} {:>6}",
         r.workload,
         r.backend,
         r.output_points,
@@ -188,6 +189,8 @@ fn row(r: &BenchResult) -> String {
         r.bytes_per_s / 1e9,
         r.ratio_memset * 100.0,
         r.ratio_memcpy * 100.0,
+        r.ratio_device_fill
+            .map_or("-".into(), |x| format!("{:.0}%", x * 100.0)),
         r.max_rel_err.unwrap_or(f64::NAN),
         if r.checked { "ok" } else { "FAIL" }
     )

@@ -6,11 +6,13 @@
 //! then a blocking poll; nothing is downloaded) and the download of the last
 //! level. The total is their sum.
 //!
-//! A workload whose buffers exceed the device's limits (W4 on lavapipe) runs
-//! tile by tile ([`GpuContext::refine_grid_last`]); each tile uploads,
-//! computes and downloads in turn, so such a run reports only its total
-//! (as the kernel time too, host f64↔f32 conversions included) and no
-//! separate upload or download.
+//! A workload whose buffers exceed the device's limits (W4 and W5 on
+//! lavapipe) runs tile by tile ([`GpuContext::refine_grid_last_f32`]); each
+//! tile uploads, computes and downloads in turn, so such a run reports only
+//! its total (as the kernel time too) and no separate upload or download.
+//!
+//! [`BenchBackend::device_fill`] measures the device's own write bandwidth
+//! with `shaders/fill.wgsl`, the GPU-side roofline of the table.
 
 use super::cli::{BackendChoice, BenchArgs};
 use super::{BenchBackend, RunTiming, Workload};
@@ -155,9 +157,13 @@ impl BenchBackend for GpuBench {
         let up = timed(|| ctx.upload_input(st, &self.input))?;
         let kernels = timed(|| ctx.run_passes(st))?;
         let out = &mut self.out;
+        // Into the previous run's vector: its pages are already mapped.
         let down = timed(|| {
-            *out = ctx.download_last(st)?;
-            Ok(())
+            ctx.download_last_with(st, |v| {
+                out.clear();
+                out.extend_from_slice(v);
+                Ok(())
+            })
         })?;
         Ok(RunTiming {
             total_s: up + kernels + down,
@@ -178,6 +184,10 @@ impl BenchBackend for GpuBench {
                 })
             })
             .collect()
+    }
+
+    fn device_fill(&mut self, bytes: u64, runs: usize) -> Option<f64> {
+        self.ctx.fill_bandwidth(bytes, runs).ok()
     }
 
     fn release(&mut self) {

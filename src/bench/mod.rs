@@ -14,7 +14,9 @@ mod runner;
 
 pub use cpu_backend::CpuBench;
 pub use gpu_backend::{gpu_backends, GpuBench};
-pub use runner::{memcpy_bandwidth, memset_bandwidth, run_workload, BenchResult, RunnerOptions};
+pub use runner::{
+    median, memcpy_bandwidth, memset_bandwidth, run_workload, BenchResult, RunnerOptions,
+};
 
 use crate::boundary::Boundary;
 use crate::custom::parse_custom;
@@ -271,4 +273,10 @@ pub trait BenchBackend {
     fn sample(&self, idx: &[usize]) -> Result<Vec<f64>>;
     /// Frees what `prepare` and `run` allocated.
     fn release(&mut self) {}
+    /// The device's own write bandwidth (bytes/s) for an output of `bytes`,
+    /// median of `runs`, where the backend has a device apart from the
+    /// host's memory (the GPU's fill kernel); `None` otherwise.
+    fn device_fill(&mut self, _bytes: u64, _runs: usize) -> Option<f64> {
+        None
+    }
 }

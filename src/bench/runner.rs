@@ -67,6 +67,13 @@ pub struct BenchResult {
     pub ratio_memset: f64,
     /// `bytes_per_s / memcpy_bytes_per_s`.
     pub ratio_memcpy: f64,
+    /// The device's own write bandwidth for the output's size (the GPU's
+    /// fill kernel, this run; bytes/s); `None` for host backends.
+    pub device_fill_bytes_per_s: Option<f64>,
+    /// Output bandwidth of the kernels alone (output bytes / `kernel_s`)
+    /// over `device_fill_bytes_per_s`: how close the kernels come to what
+    /// the device can write at all.
+    pub ratio_device_fill: Option<f64>,
     /// Whether the sampled output matched the f64 reference within tolerance.
     pub checked: bool,
     /// Largest sampled error relative to the largest sampled reference
@@ -266,6 +273,8 @@ pub fn run_workload(
             memcpy_bytes_per_s: memcpy,
             ratio_memset: 0.0,
             ratio_memcpy: 0.0,
+            device_fill_bytes_per_s: b.device_fill(bytes, opts.runs),
+            ratio_device_fill: None,
             checked: false,
             max_rel_err: None,
             tolerance: tol,
@@ -287,6 +296,9 @@ pub fn run_workload(
                 r.bytes_per_s = bytes as f64 / r.median_s;
                 r.ratio_memset = r.bytes_per_s / memset;
                 r.ratio_memcpy = r.bytes_per_s / memcpy;
+                r.ratio_device_fill = r
+                    .device_fill_bytes_per_s
+                    .map(|f| bytes as f64 / r.kernel_s / f);
                 if err.is_finite() {
                     r.max_rel_err = Some(err);
                     r.checked = err <= tol;

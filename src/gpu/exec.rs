@@ -178,7 +178,8 @@ impl GpuContext {
         let mut reuse =
             |i: usize, bytes: u64| kept[i].take().filter(|b: &wgpu::Buffer| b.size() >= bytes);
         let mut slots: [Option<wgpu::Buffer>; 4] = [None, None, None, None];
-        let in_bytes = schedule.values(0).max(1) * 4;
+        // Sizes in whole vec4s: the 1D kernel sees its data as vec4 arrays.
+        let in_bytes = (schedule.values(0).max(1) * 4).next_multiple_of(16);
         slots[0] = Some(reuse(0, in_bytes).unwrap_or_else(|| {
             device.create_buffer(&wgpu::BufferDescriptor {
                 label: Some("subdiv level 0 (input)"),
@@ -196,10 +197,11 @@ impl GpuContext {
             if values == 0 {
                 continue;
             }
-            let b = reuse(i + 1, values * 4).unwrap_or_else(|| {
+            let bytes = (values * 4).next_multiple_of(16);
+            let b = reuse(i + 1, bytes).unwrap_or_else(|| {
                 device.create_buffer(&wgpu::BufferDescriptor {
                     label: Some(LABELS[i]),
-                    size: values * 4,
+                    size: bytes,
                     usage: storage,
                     mapped_at_creation: false,
                 })
@@ -326,8 +328,9 @@ impl GpuContext {
                         kernel: p.kernel,
                         arity: p.arity,
                         n_t: p.n_t,
-                        dim: schedule.dim as u32,
+                        dim: p.dim,
                         border: r.border,
+                        vec: p.vec,
                     };
                     pass.set_pipeline(&self.kernels().pipeline(device, spec));
                     pass.set_bind_group(0, bg, &[(block * stride) as u32, p.tap_offset as u32]);

@@ -50,6 +50,14 @@ impl Kernel {
         }
     }
 
+    /// Bytes of one element of the kernel's data arrays.
+    fn data_stride(self) -> u64 {
+        match self {
+            Kernel::Stencil1 => 16,
+            Kernel::Stencil2 => 4,
+        }
+    }
+
     fn index(self) -> usize {
         match self {
             Kernel::Stencil1 => 0,
@@ -71,6 +79,8 @@ pub struct Spec {
     pub dim: u32,
     /// `BORDER`.
     pub border: bool,
+    /// `VEC` (1D kernel only: points are whole aligned vec4s).
+    pub vec: bool,
 }
 
 impl Spec {
@@ -82,7 +92,10 @@ impl Spec {
             ("BORDER", if self.border { 1.0 } else { 0.0 }),
         ];
         match self.kernel {
-            Kernel::Stencil1 => c.push(("N_T", f64::from(self.n_t[0]))),
+            Kernel::Stencil1 => {
+                c.push(("N_T", f64::from(self.n_t[0])));
+                c.push(("VEC", if self.vec { 1.0 } else { 0.0 }));
+            }
             Kernel::Stencil2 => {
                 c.push(("N_T_R", f64::from(self.n_t[0])));
                 c.push(("N_T_C", f64::from(self.n_t[1])));
@@ -105,14 +118,14 @@ pub(crate) struct Kernels {
     pipelines: Mutex<HashMap<Spec, wgpu::ComputePipeline>>,
 }
 
-fn storage(binding: u32, read_only: bool) -> wgpu::BindGroupLayoutEntry {
+fn storage(binding: u32, read_only: bool, min_bytes: u64) -> wgpu::BindGroupLayoutEntry {
     wgpu::BindGroupLayoutEntry {
         binding,
         visibility: wgpu::ShaderStages::COMPUTE,
         ty: wgpu::BindingType::Buffer {
             ty: wgpu::BufferBindingType::Storage { read_only },
             has_dynamic_offset: false,
-            min_binding_size: NonZeroU64::new(4),
+            min_binding_size: NonZeroU64::new(min_bytes),
         },
         count: None,
     }
@@ -138,8 +151,9 @@ fn build(device: &wgpu::Device, kernel: Kernel) -> KernelObjects {
                 },
                 count: None,
             },
-            storage(1, true),
-            storage(2, false),
+            // The 1D kernel's data are vec4 arrays, the 2D kernel's f32 arrays.
+            storage(1, true, kernel.data_stride()),
+            storage(2, false, kernel.data_stride()),
             // The taps: a uniform block per pass (constant offsets in the
             // unrolled loops are scalar loads), bound at the pass's offset.
             wgpu::BindGroupLayoutEntry {
@@ -193,12 +207,13 @@ impl Kernels {
                 let constants = spec.constants();
                 device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
                     label: Some(&format!(
-                        "{} arity {} taps {:?} D={}{}",
+                        "{} arity {} taps {:?} D={}{}{}",
                         spec.kernel.file(),
                         spec.arity,
                         spec.n_t,
                         spec.dim,
-                        if spec.border { " border" } else { "" }
+                        if spec.border { " border" } else { "" },
+                        if spec.vec { " vec4" } else { "" }
                     )),
                     layout: Some(&k.pipeline_layout),
                     module: &k.module,

@@ -24,6 +24,7 @@
 mod buffer;
 mod context;
 mod exec;
+mod fill;
 mod kernels;
 mod params;
 mod refine;
@@ -33,6 +34,7 @@ mod tile;
 pub use buffer::GpuBuffer;
 pub use context::GpuContext;
 pub use exec::{Download, GpuRun, RunOptions, StagedRun};
+pub use fill::{FillParams, FILL_STORES, FILL_WGSL};
 pub use kernels::{Kernel, STENCIL1D_WGSL, STENCIL2D_WGSL};
 pub use params::{Stencil1Params, Stencil2Params};
 pub use refine::{curve_schedule, grid_schedule, CurveRun, GridRun};

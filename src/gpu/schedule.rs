@@ -188,6 +188,11 @@ pub struct Pass {
     /// Taps per phase along each axis (the `N_T` / `N_T_R`, `N_T_C`
     /// overrides; `[n_t, 1]` for the 1D kernel).
     pub n_t: [u32; 2],
+    /// Components per point the kernel runs with (`DIM`): the level's D,
+    /// or 4 when four one-component lines run packed as one.
+    pub dim: u32,
+    /// Points are whole aligned vec4s (the 1D kernel's `VEC` override).
+    pub vec: bool,
     /// The dispatches: interior cells first, then the border.
     pub runs: Vec<Run>,
     /// Coarse cells of all runs.
@@ -325,6 +330,7 @@ fn check_storage(values: u64, caps: &DeviceCaps) -> Result<()> {
 /// How a 1D pass lays out its lines (see [`Stencil1Params`]).
 #[derive(Debug, Clone, Copy)]
 struct Lines {
+    dim: u64,
     n_batch: u64,
     lines_fast: bool,
     in_point: u64,
@@ -415,6 +421,39 @@ fn axis_runs(
     (interior, border)
 }
 
+/// Whether every point of `lines` is one aligned vec4 (4 components, every
+/// stride a multiple of 4 values): the kernel then loads and stores whole
+/// vec4s, which llvmpipe does at about twice the speed of four scalars.
+fn whole_vec4(l: &Lines) -> bool {
+    l.dim == 4
+        && [l.in_point, l.in_batch, l.out_point, l.out_batch]
+            .iter()
+            .all(|s| s % 4 == 0)
+}
+
+/// Strided lines of one component, four neighbours at a time: lines
+/// `4k ..< 4k + 4` are the components of packed line `k` (the column pass
+/// of a height field), so the kernel moves whole vec4s.
+fn packed(l: Lines) -> Lines {
+    let ok = l.dim == 1
+        && l.lines_fast
+        && l.n_batch % 4 == 0
+        && l.in_batch == 1
+        && l.out_batch == 1
+        && l.in_point % 4 == 0
+        && l.out_point % 4 == 0;
+    if !ok {
+        return l;
+    }
+    Lines {
+        dim: 4,
+        n_batch: l.n_batch / 4,
+        in_batch: 4,
+        out_batch: 4,
+        ..l
+    }
+}
+
 /// One [`Kernel::Stencil1`] pass of `mask` along `step` over `lines`.
 fn line_pass(
     mask: &Mask1,
@@ -428,6 +467,13 @@ fn line_pass(
     let r = mask.arity as i64;
     let (t_min, n_t, table) = taps_1d(mask);
     let (q0, cells) = cells_of(step, r);
+    let out_values = if lines.n_batch == 1 {
+        step.n_out as u64 * lines.out_point
+    } else {
+        // Strided lines fill a dense block: lines × points × components.
+        step.n_out as u64 * lines.n_batch * lines.out_point.min(lines.out_batch)
+    };
+    let lines = packed(lines);
     let total = cells * lines.n_batch;
     small_u(total, "cells of all lines")?;
     let tap_offset = taps.push(&table)?;
@@ -476,18 +522,14 @@ fn line_pass(
             });
         }
     }
-    let out_values = if lines.n_batch == 1 {
-        step.n_out as u64 * lines.out_point
-    } else {
-        // Strided lines fill a dense block: lines × points × components.
-        step.n_out as u64 * lines.n_batch * lines.out_point.min(lines.out_batch)
-    };
     Ok(Pass {
         kernel: Kernel::Stencil1,
         level: levels.end,
         levels,
         arity: mask.arity as u32,
         n_t: [small_u(n_t as u64, "taps per phase")?, 1],
+        dim: lines.dim as u32,
+        vec: whole_vec4(&lines),
         runs,
         cells: total,
         tap_offset,
@@ -575,6 +617,8 @@ fn grid_pass(
             small_u(nr as u64, "row taps")?,
             small_u(nc as u64, "column taps")?,
         ],
+        dim: dim as u32,
+        vec: false,
         runs,
         cells,
         tap_offset,
@@ -692,6 +736,7 @@ impl Schedule {
             let dst = Slot::of_group(g);
             let d = dim as u64;
             let lines = Lines {
+                dim: d,
                 n_batch: 1,
                 lines_fast: false,
                 in_point: d,
@@ -774,6 +819,7 @@ impl Schedule {
                     let (n_in, mid_cols) = (sr.n_in as u64, sc.n_out as u64);
                     // Along axis 1: every input row is a line of contiguous points.
                     let along_cols = Lines {
+                        dim: d,
                         n_batch: n_in,
                         lines_fast: false,
                         in_point: d,
@@ -794,6 +840,7 @@ impl Schedule {
                     // of points one row apart; neighbouring invocations take
                     // neighbouring columns so their accesses are contiguous.
                     let along_rows = Lines {
+                        dim: d,
                         n_batch: mid_cols,
                         lines_fast: true,
                         in_point: mid_cols * d,
