@@ -353,7 +353,8 @@ fn push_row<T: Float>(step: &AxisStep, src: &[T], w: usize, j: i64, out: &mut Ve
     );
 }
 
-fn progress(bands: usize) -> indicatif::ProgressBar {
+/// A progress bar on stderr for `bands` bands (hidden for short jobs).
+pub(crate) fn progress(bands: usize) -> indicatif::ProgressBar {
     if bands < PROGRESS_MIN_BANDS {
         return indicatif::ProgressBar::hidden();
     }

@@ -60,6 +60,50 @@ fn refine_on_gpu_matches_cpu_reference() {
     assert!(err / scale < 1e-5, "relative error {}", err / scale);
 }
 
+/// A grid over `--memory-budget` written to .npy streams in bands on the
+/// backend asked for; the GPU's file agrees with the CPU's.
+#[test]
+fn streamed_npy_runs_on_the_gpu_when_asked() {
+    if !gpu_present() {
+        return;
+    }
+    let d = tempdir();
+    let input = put(d.path(), "in.csv", &grid_csv(11, 9));
+    for (backend, out) in [("gpu", "g.npy"), ("cpu", "c.npy")] {
+        let r = ok(
+            d.path(),
+            &args(&[
+                "--grid",
+                "--levels",
+                "3",
+                "--memory-budget",
+                "20000",
+                "--input",
+                &input,
+                "--output",
+                out,
+                "--backend",
+                backend,
+            ]),
+        );
+        assert!(
+            r.stderr.contains(&format!("on {backend}")) && r.stderr.contains("streamed"),
+            "{}",
+            r.stderr
+        );
+    }
+    let (gs, g) = get_npy(&d.path().join("g.npy"));
+    let (cs, c) = get_npy(&d.path().join("c.npy"));
+    assert_eq!(gs, cs);
+    let scale = c.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+    let err = g
+        .iter()
+        .zip(&c)
+        .map(|(a, b)| (a - b).abs())
+        .fold(0.0, f64::max);
+    assert!(err / scale < 1e-5, "relative error {}", err / scale);
+}
+
 #[test]
 fn info_reports_adapter_and_limits() {
     if !gpu_present() {

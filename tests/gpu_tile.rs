@@ -11,6 +11,7 @@ use subdiv::data::{Curve, Grid};
 use subdiv::gpu::RunOptions;
 use subdiv::plan::{plan_curve, plan_grid};
 use subdiv::reference;
+use subdiv::stream::Precision;
 use subdiv::{Boundary, Scheme};
 
 const BOUNDS: [Boundary; 3] = [Boundary::Periodic, Boundary::Trim, Boundary::Extrapolate];
@@ -183,5 +184,72 @@ fn a_tile_that_cannot_fit_names_both_sizes() {
     assert!(
         msg.contains("memory budget") && msg.contains("8 bytes"),
         "{msg}"
+    );
+}
+
+/// `refine_grid_to_npy` on the GPU: under a budget smaller than the output,
+/// bands of full rows stream to the file and equal the reference, in f32
+/// and f64 files; a budget no band fits is a budget error that leaves no file.
+#[test]
+fn gpu_streams_npy_bands_and_fails_cleanly() {
+    let Some(ctx) = gpu_or_skip() else { return };
+    let mut rng = rng("gpu_stream_npy");
+    let dir = tempfile::tempdir().unwrap();
+    let scheme = Scheme::binary(1, 0, 0.0625).unwrap();
+    for b in BOUNDS {
+        for (dim, precision) in [(1, Precision::F64), (3, Precision::F32)] {
+            let (rows, cols) = (13 + rng.gen_range(0..4), 11 + rng.gen_range(0..4));
+            let g = Grid::new(rows, cols, dim, random_values(&mut rng, rows * cols * dim)).unwrap();
+            let plan = plan_grid(rows, cols, dim, &scheme, 2, b).unwrap();
+            let (ro, co) = plan.output_shape(rows, cols);
+            // Under the output's own size: one band cannot hold it all.
+            let budget = (ro * co * dim * 4) as u64 * 3 / 4;
+            let o = RunOptions {
+                memory_budget: Some(budget),
+                ..opts(true, true, None)
+            };
+            let path = dir.path().join(format!("{b}-{dim}.npy"));
+            let what = format!("{b}, {rows}×{cols}, D={dim}");
+            let shape = ctx
+                .refine_grid_to_npy(&g, &scheme, 2, b, &o, &path, precision)
+                .unwrap_or_else(|e| panic!("{what}: {e}"));
+            assert_eq!(shape, (ro, co), "{what}");
+            let got = match subdiv::io::read(&path, true).unwrap() {
+                subdiv::Data::Grid(g) => g,
+                d => panic!("{what}: read back {d:?}"),
+            };
+            assert_eq!((got.rows, got.cols, got.dim), (ro, co, dim), "{what}");
+            let want = reference::refine_grid(&g, &scheme, 2, b).unwrap();
+            assert_close(&what, &got.data, &want.data, grid_tolerance(&plan));
+        }
+    }
+    let g = Grid::new(9, 9, 1, random_values(&mut rng, 81)).unwrap();
+    let path = dir.path().join("too-small.npy");
+    let o = RunOptions {
+        memory_budget: Some(64),
+        ..opts(true, true, None)
+    };
+    let before: Vec<_> = std::fs::read_dir(dir.path()).unwrap().collect();
+    match ctx.refine_grid_to_npy(
+        &g,
+        &scheme,
+        2,
+        Boundary::Periodic,
+        &o,
+        &path,
+        Precision::F64,
+    ) {
+        Err(subdiv::Error::MemoryBudget { budget, needed, .. }) => {
+            assert_eq!(budget, 64);
+            assert!(needed > 64);
+        }
+        other => panic!("a 64-byte budget must be refused, got {other:?}"),
+    }
+    assert!(!path.exists(), "a failed stream left {}", path.display());
+    let after: Vec<_> = std::fs::read_dir(dir.path()).unwrap().collect();
+    assert_eq!(
+        before.len(),
+        after.len(),
+        "a failed stream left a temporary file"
     );
 }

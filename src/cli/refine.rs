@@ -122,8 +122,8 @@ pub struct JobArgs {
     #[arg(long)]
     pub no_separable: bool,
     /// At most this many bytes of buffers at once: GPU jobs run tile by tile; a grid
-    /// written to .npy whose output exceeds it is refined on the CPU and streamed to
-    /// the file band by band
+    /// written to .npy whose output exceeds it is streamed to the file band by band
+    /// (on the GPU with --backend gpu, else on the CPU)
     #[arg(long, value_name = "BYTES")]
     pub memory_budget: Option<u64>,
 }
@@ -240,8 +240,10 @@ pub fn run_refine_with(
     })
 }
 
-/// Streams a grid whose f64 output exceeds `budget` bytes straight to `path`
-/// (CPU, band by band); `None` when the output fits and the normal path runs.
+/// Streams a grid whose f64 output exceeds `budget` bytes straight to `path`,
+/// band by band (on the GPU with `--backend gpu`, else on the CPU); returns
+/// the output shape and the backend's words, or `None` when the output fits
+/// and the normal path runs.
 fn stream_if_over_budget(
     g: &subdiv::Grid,
     scheme: &Scheme,
@@ -250,7 +252,7 @@ fn stream_if_over_budget(
     budget: u64,
     job: &JobArgs,
     path: &Path,
-) -> Result<Option<(usize, usize)>> {
+) -> Result<Option<((usize, usize), String)>> {
     let plan = subdiv::plan::plan_grid(g.rows, g.cols, g.dim, scheme, levels, boundary)?;
     let (rows, cols) = plan.output_shape(g.rows, g.cols);
     let bytes = (rows * cols * g.dim * 8) as u64;
@@ -258,9 +260,21 @@ fn stream_if_over_budget(
         return Ok(None);
     }
     if job.backend == Backend::Gpu {
-        return Err(Error::Usage(format!(
-            "the output ({bytes} bytes) exceeds --memory-budget {budget}: streaming to .npy runs on the CPU; use --backend cpu or auto"
-        )));
+        let ctx = subdiv::gpu::GpuContext::shared()?;
+        let shape = ctx.refine_grid_to_npy(
+            g,
+            scheme,
+            levels,
+            boundary,
+            &job.gpu_options(),
+            path,
+            subdiv::stream::Precision::F64,
+        )?;
+        let words = format!(
+            "on gpu ({}, f32, streamed in bands of GPU buffers under {budget} bytes)",
+            ctx.adapter_info().name
+        );
+        return Ok(Some((shape, words)));
     }
     let opts = subdiv::cpu::CpuOptions {
         fuse: !job.no_fuse,
@@ -277,7 +291,10 @@ fn stream_if_over_budget(
         path,
         subdiv::stream::Precision::F64,
     )
-    .map(Some)
+    .map(|shape| {
+        let words = format!("on cpu (fast f64, streamed in bands under {budget} bytes)");
+        Some((shape, words))
+    })
 }
 
 fn is_dash(p: &Path) -> bool {
@@ -334,12 +351,12 @@ pub fn run(a: RefineArgs) -> Result<()> {
     if let (Some(budget), Some(Format::Npy), Some(path), Data::Grid(g), false) =
         (a.job.memory_budget, out_format, out_file, &data, every)
     {
-        if let Some(shape) =
+        if let Some((shape, words)) =
             stream_if_over_budget(g, &scheme, a.job.levels, boundary, budget, &a.job, path)?
         {
             let _ = writeln!(
                 std::io::stderr(),
-                "wrote {}: {}×{} grid, {}, {boundary}, {} level{}, on cpu (fast f64, streamed in bands under {budget} bytes)",
+                "wrote {}: {}×{} grid, {}, {boundary}, {} level{}, {words}",
                 path.display(),
                 shape.0,
                 shape.1,

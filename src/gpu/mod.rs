@@ -29,6 +29,7 @@ mod kernels;
 mod params;
 mod refine;
 mod schedule;
+mod stream;
 mod tile;
 
 pub use buffer::GpuBuffer;

@@ -388,6 +388,44 @@ impl GpuContext {
         opts: &RunOptions,
     ) -> Result<Vec<f32>> {
         let dim = plan.dim;
+        let (out_rows, out_cols) = plan.output_shape(rows, cols);
+        let mut out = vec![0f32; out_rows * out_cols * dim];
+        self.run_grid_tiles(
+            plan,
+            groups,
+            input,
+            (rows, cols),
+            opts,
+            false,
+            &mut |tr, tc, v| {
+                let tw = (tc.1 - tc.0 + 1) as usize * dim;
+                for (k, i) in (tr.0..=tr.1).enumerate() {
+                    let b = (i as usize * out_cols + tc.0 as usize) * dim;
+                    out[b..b + tw].copy_from_slice(&v[k * tw..(k + 1) * tw]);
+                }
+                Ok(())
+            },
+        )?;
+        Ok(out)
+    }
+
+    /// Runs the tiles of a grid job (see [`GpuContext::run_grid_tiled`]) and
+    /// hands each tile's output rows `tr` × columns `tc` (inclusive) to
+    /// `sink`, row-major, in row-major tile order; with `bands`, every tile
+    /// spans all columns, so the sink sees whole rows in order. Returns the
+    /// number of tiles.
+    #[allow(clippy::too_many_arguments)]
+    pub(crate) fn run_grid_tiles(
+        &self,
+        plan: &crate::plan::GridPlan,
+        groups: &[Pass2],
+        input: &[f32],
+        (rows, cols): (usize, usize),
+        opts: &RunOptions,
+        bands: bool,
+        sink: &mut dyn FnMut(Win, Win, &[f32]) -> Result<()>,
+    ) -> Result<usize> {
+        let dim = plan.dim;
         let axes = grid_axes(groups);
         let n_in = [rows as i64, cols as i64];
         let n_out = [0, 1].map(|a| axes[a].last().map_or(n_in[a], |p| p.step.n_out as i64));
@@ -417,15 +455,15 @@ impl GpuContext {
             }
             // Halve the tiles along the axis where they are larger.
             let ext = [0, 1].map(|a| widest[a].1 - widest[a].0);
-            let a = if ext[0] >= ext[1] { 0 } else { 1 };
+            let a = if bands || ext[0] >= ext[1] { 0 } else { 1 };
             if parts[a] >= n_out[a] {
                 return Err(too_large("grid", &s, &caps, opts));
             }
             parts[a] = (parts[a] * 2).min(n_out[a]);
         }
-        let (out_rows, out_cols) = (n_out[0] as usize, n_out[1] as usize);
-        let mut out = vec![0f32; out_rows * out_cols * dim];
         let mut staged = None;
+        let mut tiles = 0;
+        let bar = crate::stream::progress((parts[0] * parts[1]) as usize);
         for tr in split(n_out[0], parts[0]) {
             for tc in split(n_out[1], parts[1]) {
                 let (w, s) = schedule_of([tr, tc])?;
@@ -438,16 +476,16 @@ impl GpuContext {
                         tile_in.extend_from_slice(&input[b..b + dim]);
                     }
                 }
-                let tw = (tc.1 - tc.0 + 1) as usize * dim;
-                let out = &mut out;
+                let mut placed = Ok(());
                 self.run_tile(&mut staged, &s, &tile_in, opts.poison, |v| {
-                    for (k, i) in (tr.0..=tr.1).enumerate() {
-                        let b = (i as usize * out_cols + tc.0 as usize) * dim;
-                        out[b..b + tw].copy_from_slice(&v[k * tw..(k + 1) * tw]);
-                    }
+                    placed = sink(tr, tc, v)
                 })?;
+                placed?;
+                tiles += 1;
+                bar.inc(1);
             }
         }
-        Ok(out)
+        bar.finish_and_clear();
+        Ok(tiles)
     }
 }

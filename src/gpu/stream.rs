@@ -1,0 +1,93 @@
+//! Streaming a GPU grid refinement to `.npy`: the tiles of a tiled job
+//! ([`GpuContext::run_grid_tiled`]) as full-width bands of output rows,
+//! appended to the file as each band comes back, so neither the GPU nor the
+//! host ever holds the whole output.
+
+use super::context::GpuContext;
+use super::exec::RunOptions;
+use super::refine::narrow;
+use crate::boundary::Boundary;
+use crate::data::Grid;
+use crate::error::Result;
+use crate::fuse;
+use crate::io::npy_stream::{NpyFloat, NpyStream};
+use crate::plan::plan_grid;
+use crate::scheme::Scheme;
+use crate::stream::Precision;
+use std::path::Path;
+
+impl GpuContext {
+    /// Refines `grid` by `levels` levels of `scheme` on the GPU and streams
+    /// the last level to the `.npy` file `path` (shape `(rows, cols)` for
+    /// D = 1, else `(rows, cols, D)`) in `precision`, band by band. Each band
+    /// is a tile of full rows whose GPU buffers fit the device's limits,
+    /// [`RunOptions::max_tile_values`] and [`RunOptions::memory_budget`];
+    /// the host holds the f32 input and one band. Atomic: on any error
+    /// nothing is left at `path`. Returns the output's `(rows, cols)`.
+    #[allow(clippy::too_many_arguments)]
+    pub fn refine_grid_to_npy(
+        &self,
+        grid: &Grid,
+        scheme: &Scheme,
+        levels: usize,
+        boundary: Boundary,
+        opts: &RunOptions,
+        path: &Path,
+        precision: Precision,
+    ) -> Result<(usize, usize)> {
+        match precision {
+            Precision::F32 => self.to_npy::<f32>(grid, scheme, levels, boundary, opts, path),
+            Precision::F64 => self.to_npy::<f64>(grid, scheme, levels, boundary, opts, path),
+        }
+    }
+
+    fn to_npy<T: NpyFloat>(
+        &self,
+        grid: &Grid,
+        scheme: &Scheme,
+        levels: usize,
+        boundary: Boundary,
+        opts: &RunOptions,
+        path: &Path,
+    ) -> Result<(usize, usize)> {
+        let plan = plan_grid(grid.rows, grid.cols, grid.dim, scheme, levels, boundary)?;
+        let cols = grid.cols;
+        let input = narrow(&grid.data, grid.dim, |p| {
+            format!("row {}, column {}", p / cols, p % cols)
+        })?;
+        let factors = if opts.separable {
+            fuse::rank1_levels(&plan)
+        } else {
+            vec![None; levels]
+        };
+        let groups = fuse::fused_grid_passes_within(
+            &plan,
+            &factors,
+            if opts.fuse { levels.max(1) } else { 1 },
+            &fuse::FuseLimits::GPU,
+        );
+        let (rows_out, cols_out) = plan.output_shape(grid.rows, grid.cols);
+        let shape = if grid.dim == 1 {
+            vec![rows_out, cols_out]
+        } else {
+            vec![rows_out, cols_out, grid.dim]
+        };
+        let mut file = NpyStream::<T>::create(path, &shape)?;
+        let mut band = Vec::new();
+        self.run_grid_tiles(
+            &plan,
+            &groups,
+            &input,
+            (grid.rows, grid.cols),
+            opts,
+            true,
+            &mut |_, _, v| {
+                band.clear();
+                band.extend(v.iter().map(|&x| T::from_f64(f64::from(x))));
+                file.push(&band)
+            },
+        )?;
+        file.finish()?;
+        Ok((rows_out, cols_out))
+    }
+}
