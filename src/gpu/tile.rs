@@ -38,6 +38,9 @@ struct AxisPass {
 /// Inclusive index window `[a, b]`.
 type Win = (i64, i64);
 
+/// Receives a tile's output rows × columns (inclusive windows) and values.
+type TileSink<'a> = dyn FnMut(Win, Win, &[f32]) -> Result<()> + 'a;
+
 /// The input window pass `p` needs for outputs `w`.
 fn need(p: &AxisPass, (oa, ob): Win) -> Win {
     let s = &p.step;
@@ -423,7 +426,7 @@ impl GpuContext {
         (rows, cols): (usize, usize),
         opts: &RunOptions,
         bands: bool,
-        sink: &mut dyn FnMut(Win, Win, &[f32]) -> Result<()>,
+        sink: &mut TileSink<'_>,
     ) -> Result<usize> {
         let dim = plan.dim;
         let axes = grid_axes(groups);
