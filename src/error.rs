@@ -72,13 +72,14 @@ pub enum Error {
     #[error("invalid mask: {0}")]
     InvalidMask(String),
     /// The job would produce more output than the documented limit.
-    #[error("output too large: {levels} level(s) would produce {} values, over the limit of {limit}; ask for fewer levels or a smaller input", count(*values))]
+    #[error("output too large: {levels} level(s) would produce {} values, over the limit of {limit}; ask for fewer levels or a smaller input{}", count(*values), stream_hint(*limit))]
     TooLarge {
         /// Levels asked for.
         levels: usize,
         /// Values (points × components) the last level would hold.
         values: u128,
-        /// The limit ([`crate::MAX_OUTPUT_VALUES`] or a device limit).
+        /// The limit ([`crate::MAX_OUTPUT_VALUES`], [`crate::plan::MAX_STREAMED_VALUES`]
+        /// or a device limit).
         limit: u128,
     },
     /// A memory budget too small for even the smallest tile of the job.
@@ -144,6 +145,15 @@ pub enum Error {
 
 /// A value count for messages: saturated counts (absurd level counts) read as
 /// "more than 10^38" rather than as a 39-digit number.
+/// In-memory outputs are capped lower than streamed ones: say how to stream.
+fn stream_hint(limit: u128) -> &'static str {
+    if limit == crate::plan::MAX_OUTPUT_VALUES {
+        ", or stream a grid to a .npy file with --memory-budget"
+    } else {
+        ""
+    }
+}
+
 fn count(v: u128) -> String {
     if v == u128::MAX {
         "more than 10^38".to_string()

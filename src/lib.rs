@@ -47,6 +47,7 @@ pub mod reference;
 pub mod render;
 pub mod scheme;
 pub mod stream;
+mod tiling;
 
 pub use boundary::Boundary;
 pub use data::{Curve, Data, Grid};

@@ -11,6 +11,11 @@ use crate::scheme::Scheme;
 /// [`Error::TooLarge`] before any work is done.
 pub const MAX_OUTPUT_VALUES: u128 = 1 << 29;
 
+/// The most values a refinement streamed to disk may produce
+/// ([`plan_curve_within`], [`plan_grid_within`]): 2^38, 1 TiB as f32. The
+/// streamed paths hold one band or tile at a time, so only the file grows.
+pub const MAX_STREAMED_VALUES: u128 = 1 << 38;
+
 /// K levels of a curve refinement, as data.
 #[derive(Debug, Clone, PartialEq)]
 pub struct CurvePlan {
@@ -64,7 +69,8 @@ fn check_size(levels: usize, values: u128, limit: u128) -> Result<()> {
     Ok(())
 }
 
-/// Plans `levels` steps of a curve of `n` points.
+/// Plans `levels` steps of a curve of `n` points, at most
+/// [`MAX_OUTPUT_VALUES`] values at the last level.
 pub fn plan_curve(
     n: usize,
     dim: usize,
@@ -72,13 +78,26 @@ pub fn plan_curve(
     levels: usize,
     boundary: Boundary,
 ) -> Result<CurvePlan> {
+    plan_curve_within(n, dim, scheme, levels, boundary, MAX_OUTPUT_VALUES)
+}
+
+/// [`plan_curve`] with at most `limit` values at the last level (the
+/// streamed paths use [`MAX_STREAMED_VALUES`]).
+pub fn plan_curve_within(
+    n: usize,
+    dim: usize,
+    scheme: &Scheme,
+    levels: usize,
+    boundary: Boundary,
+    limit: u128,
+) -> Result<CurvePlan> {
     // Refuse absurd level counts before building masks: arity^levels overflows fast.
     let grow = (scheme.arity() as u128).checked_pow(levels.min(200) as u32);
-    if grow.is_none_or(|g| g.saturating_mul(n as u128 * dim as u128) > MAX_OUTPUT_VALUES * 4) {
+    if grow.is_none_or(|g| g.saturating_mul(n as u128 * dim as u128) > limit.saturating_mul(4)) {
         return Err(Error::TooLarge {
             levels,
             values: grow.map_or(u128::MAX, |g| g.saturating_mul(n as u128 * dim as u128)),
-            limit: MAX_OUTPUT_VALUES,
+            limit,
         });
     }
     let masks = scheme.curve_masks(levels)?;
@@ -90,15 +109,12 @@ pub fn plan_curve(
         masks,
         steps,
     };
-    check_size(
-        levels,
-        plan.output_len(n) as u128 * dim as u128,
-        MAX_OUTPUT_VALUES,
-    )?;
+    check_size(levels, plan.output_len(n) as u128 * dim as u128, limit)?;
     Ok(plan)
 }
 
-/// Plans `levels` steps of a `rows × cols` grid.
+/// Plans `levels` steps of a `rows × cols` grid, at most
+/// [`MAX_OUTPUT_VALUES`] values at the last level.
 pub fn plan_grid(
     rows: usize,
     cols: usize,
@@ -107,14 +123,28 @@ pub fn plan_grid(
     levels: usize,
     boundary: Boundary,
 ) -> Result<GridPlan> {
+    plan_grid_within(rows, cols, dim, scheme, levels, boundary, MAX_OUTPUT_VALUES)
+}
+
+/// [`plan_grid`] with at most `limit` values at the last level (the
+/// streamed paths use [`MAX_STREAMED_VALUES`]).
+pub fn plan_grid_within(
+    rows: usize,
+    cols: usize,
+    dim: usize,
+    scheme: &Scheme,
+    levels: usize,
+    boundary: Boundary,
+    limit: u128,
+) -> Result<GridPlan> {
     let r2 = (scheme.arity() as u128).pow(2);
     let grow = r2.checked_pow(levels.min(100) as u32);
     let cells = rows as u128 * cols as u128 * dim as u128;
-    if grow.is_none_or(|g| g.saturating_mul(cells) > MAX_OUTPUT_VALUES * 4) {
+    if grow.is_none_or(|g| g.saturating_mul(cells) > limit.saturating_mul(4)) {
         return Err(Error::TooLarge {
             levels,
             values: grow.map_or(u128::MAX, |g| g.saturating_mul(cells)),
-            limit: MAX_OUTPUT_VALUES,
+            limit,
         });
     }
     let masks = scheme.grid_masks(levels)?;
@@ -134,10 +164,6 @@ pub fn plan_grid(
         steps: r.into_iter().zip(c).map(|(a, b)| [a, b]).collect(),
     };
     let (ro, co) = plan.output_shape(rows, cols);
-    check_size(
-        levels,
-        ro as u128 * co as u128 * dim as u128,
-        MAX_OUTPUT_VALUES,
-    )?;
+    check_size(levels, ro as u128 * co as u128 * dim as u128, limit)?;
     Ok(plan)
 }

@@ -133,3 +133,63 @@ fn memory_budget_streams_grids_to_npy() {
     let line = fails(d.path(), &a, &["1000 bytes", "at least"]);
     assert!(line.contains("--memory-budget"), "{line}");
 }
+
+/// A curve over `--memory-budget` written to .npy streams tile by tile on
+/// the CPU and equals the reference; a budget no tile fits is an error
+/// naming both sizes that leaves no file.
+#[test]
+fn memory_budget_streams_curves_to_npy() {
+    let d = tempdir();
+    let curve = put(d.path(), "c.csv", &curve_csv(29));
+    for boundary in ["periodic", "trim", "extrapolate"] {
+        let base = [
+            "refine",
+            "--input",
+            curve.as_str(),
+            "--levels",
+            "5",
+            "--boundary",
+            boundary,
+        ];
+        let mut a = base.to_vec();
+        a.extend(["--output", "want.npy", "--backend", "reference"]);
+        ok(d.path(), &a);
+        let mut a = base.to_vec();
+        a.extend([
+            "--output",
+            "got.npy",
+            "--memory-budget",
+            "9000",
+            "--backend",
+            "cpu",
+        ]);
+        let r = ok(d.path(), &a);
+        assert!(r.stderr.contains("streamed in tiles"), "{}", r.stderr);
+        let (ws, want) = get_npy(&d.path().join("want.npy"));
+        let (gs, got) = get_npy(&d.path().join("got.npy"));
+        assert_eq!(ws, gs, "{boundary}");
+        let scale = want.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+        let err = got
+            .iter()
+            .zip(&want)
+            .map(|(x, y)| (x - y).abs())
+            .fold(0.0, f64::max);
+        assert!(err <= 1e-13 * scale, "{boundary}: {err}");
+    }
+    let a = [
+        "refine",
+        "--input",
+        curve.as_str(),
+        "--levels",
+        "5",
+        "--output",
+        "small.npy",
+        "--memory-budget",
+        "100",
+        "--backend",
+        "cpu",
+    ];
+    let line = fails(d.path(), &a, &["100 bytes", "at least"]);
+    assert!(line.contains("--memory-budget"), "{line}");
+    assert!(!d.path().join("small.npy").exists());
+}

@@ -253,3 +253,35 @@ fn gpu_streams_npy_bands_and_fails_cleanly() {
         "a failed stream left a temporary file"
     );
 }
+
+/// `refine_curve_to_npy` on the GPU: tiles under a budget smaller than the
+/// output stream in order and equal the reference, for every boundary.
+#[test]
+fn gpu_streams_curves_to_npy() {
+    let Some(ctx) = gpu_or_skip() else { return };
+    let mut rng = rng("gpu_stream_curve");
+    let dir = tempfile::tempdir().unwrap();
+    let scheme = Scheme::ternary(2.26).unwrap();
+    for b in BOUNDS {
+        let (n, dim) = (21 + rng.gen_range(0..5), 2);
+        let c = Curve::new(dim, random_values(&mut rng, n * dim)).unwrap();
+        let plan = plan_curve(n, dim, &scheme, 3, b).unwrap();
+        let n_out = plan.output_len(n);
+        let o = RunOptions {
+            memory_budget: Some((n_out * dim * 4) as u64 / 2),
+            ..opts(true, true, None)
+        };
+        let path = dir.path().join(format!("{b}.npy"));
+        let what = format!("{b}, n={n}");
+        let points = ctx
+            .refine_curve_to_npy(&c, &scheme, 3, b, &o, &path, Precision::F64)
+            .unwrap_or_else(|e| panic!("{what}: {e}"));
+        assert_eq!(points, n_out, "{what}");
+        let got = match subdiv::io::read(&path, false).unwrap() {
+            subdiv::Data::Curve(c) => c,
+            d => panic!("{what}: read back {d:?}"),
+        };
+        let want = reference::refine_curve(&c, &scheme, 3, b).unwrap();
+        assert_close(&what, &got.data, &want.data, curve_tolerance(&plan));
+    }
+}

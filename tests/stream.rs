@@ -352,3 +352,112 @@ fn npy_stream_gets_the_usual_file_mode() {
         "umask is unusual here; the check cannot tell"
     );
 }
+
+/// Curves streamed tile by tile under budgets that force many tiles equal
+/// the reference on every scheme and boundary, tiles arriving in order; the
+/// budget error's `needed` is enough; a failed stream leaves no file.
+#[test]
+fn curves_stream_in_tiles_like_the_reference() {
+    use subdiv::stream::{refine_curve_tiled, refine_curve_to_npy};
+    let mut rng = rng("curve_tiles");
+    let dir = tempfile::tempdir().unwrap();
+    let mut multi = 0;
+    for (name, s) in curve_schemes() {
+        let levels = if s.arity() == 3 { 2 } else { 3 };
+        for b in BOUNDARIES {
+            let dim = rng.gen_range(1..=3);
+            let n = min_curve(&s, levels, b) + rng.gen_range(0..9);
+            let c = rand_curve(&mut rng, n, dim);
+            let want = reference::refine_curve(&c, &s, levels, b).unwrap();
+            let what = format!("{name}, {b}, n={n}, D={dim}");
+            let needed = match refine_curve_tiled::<f64>(
+                &c,
+                &s,
+                levels,
+                b,
+                0,
+                &CpuOptions::default(),
+                &mut |_, _| Ok(()),
+            ) {
+                Err(Error::MemoryBudget { needed, .. }) => needed,
+                other => panic!("{what}: a zero budget must be refused, got {other:?}"),
+            };
+            // The least budget, and one a quarter of the output.
+            let quarter = (want.data.len() * 8 / 4) as u64;
+            for budget in [needed, needed.max(quarter)] {
+                let mut got = Vec::new();
+                let mut tiles = 0;
+                let points = refine_curve_tiled::<f64>(
+                    &c,
+                    &s,
+                    levels,
+                    b,
+                    budget,
+                    &CpuOptions::default(),
+                    &mut |first, v| {
+                        assert_eq!(first * dim, got.len(), "{what}: tiles out of order");
+                        got.extend_from_slice(v);
+                        tiles += 1;
+                        Ok(())
+                    },
+                )
+                .unwrap_or_else(|e| panic!("{what}, budget {budget}: {e}"));
+                assert_eq!(points, want.len(), "{what}");
+                multi += usize::from(tiles > 1);
+                let e = rel_err(&got, &want.data);
+                assert!(e < 1e-13, "{what}, budget {budget}: error {e}");
+            }
+            let p = dir
+                .path()
+                .join(format!("{name}-{b}.npy").replace([' ', '/'], "_"));
+            let budget = needed.max(quarter_of(&want));
+            refine_curve_to_npy(
+                &c,
+                &s,
+                levels,
+                b,
+                budget,
+                &CpuOptions::default(),
+                &p,
+                Precision::F32,
+            )
+            .unwrap_or_else(|e| panic!("{what}: {e}"));
+            let got = match subdiv::io::read(&p, false).unwrap() {
+                Data::Curve(g) => g,
+                d => panic!("{what}: read back {d:?}"),
+            };
+            assert_eq!((got.len(), got.dim), (want.len(), dim), "{what}");
+            assert!(rel_err(&got.data, &want.data) < 2e-5, "{what}: f32 file");
+        }
+    }
+    assert!(
+        multi > 10,
+        "too few jobs streamed in several tiles: {multi}"
+    );
+    let c = rand_curve(&mut rng, 12, 2);
+    let s = Scheme::binary(1, 0, 0.0625).unwrap();
+    let p = dir.path().join("none.npy");
+    let before = std::fs::read_dir(dir.path()).unwrap().count();
+    let e = refine_curve_to_npy(
+        &c,
+        &s,
+        3,
+        Boundary::Periodic,
+        64,
+        &CpuOptions::default(),
+        &p,
+        Precision::F64,
+    )
+    .unwrap_err();
+    assert!(matches!(e, Error::MemoryBudget { budget: 64, .. }), "{e}");
+    assert!(!p.exists());
+    assert_eq!(
+        std::fs::read_dir(dir.path()).unwrap().count(),
+        before,
+        "stray files"
+    );
+}
+
+fn quarter_of(c: &subdiv::Curve) -> u64 {
+    (c.data.len() * 8 / 4) as u64
+}

@@ -105,13 +105,29 @@ pub fn main() -> ExitCode {
     }
 }
 
-/// "53 points × 2" or "49×49 grid" (with "× D" for vector grids).
+/// "53 points × 2" or "1 point × 3".
+fn curve_text(n: usize, dim: usize) -> String {
+    if n == 1 {
+        format!("1 point × {dim}")
+    } else {
+        format!("{n} points × {dim}")
+    }
+}
+
+/// "49×49 grid", with "× D" for vector grids.
+fn grid_text(rows: usize, cols: usize, dim: usize) -> String {
+    if dim == 1 {
+        format!("{rows}×{cols} grid")
+    } else {
+        format!("{rows}×{cols} grid × {dim}")
+    }
+}
+
+/// The shape of `d` in words ([`curve_text`], [`grid_text`]).
 fn shape_text(d: &subdiv::Data) -> String {
     match d {
-        subdiv::Data::Curve(c) if c.len() == 1 => format!("1 point × {}", c.dim),
-        subdiv::Data::Curve(c) => format!("{} points × {}", c.len(), c.dim),
-        subdiv::Data::Grid(g) if g.dim == 1 => format!("{}×{} grid", g.rows, g.cols),
-        subdiv::Data::Grid(g) => format!("{}×{} grid × {}", g.rows, g.cols, g.dim),
+        subdiv::Data::Curve(c) => curve_text(c.len(), c.dim),
+        subdiv::Data::Grid(g) => grid_text(g.rows, g.cols, g.dim),
     }
 }
 
@@ -122,9 +138,18 @@ fn summary(
     boundary: subdiv::Boundary,
     levels: usize,
 ) -> String {
+    summary_of(&shape_text(d), scheme, boundary, levels)
+}
+
+/// [`summary`] for a shape already in words (a streamed output).
+fn summary_of(
+    shape: &str,
+    scheme: &subdiv::Scheme,
+    boundary: subdiv::Boundary,
+    levels: usize,
+) -> String {
     format!(
-        "{}, {}, {boundary}, {levels} level{}",
-        shape_text(d),
+        "{shape}, {}, {boundary}, {levels} level{}",
         scheme.describe(),
         if levels == 1 { "" } else { "s" }
     )

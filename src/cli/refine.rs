@@ -240,38 +240,64 @@ pub fn run_refine_with(
     })
 }
 
-/// Streams a grid whose f64 output exceeds `budget` bytes straight to `path`,
-/// band by band (on the GPU with `--backend gpu`, else on the CPU); returns
-/// the output shape and the backend's words, or `None` when the output fits
+/// Streams a curve or grid whose f64 output exceeds `budget` bytes straight
+/// to `path` (on the GPU with `--backend gpu`, else on the CPU); returns the
+/// output's shape and the backend in words, or `None` when the output fits
 /// and the normal path runs.
 fn stream_if_over_budget(
-    g: &subdiv::Grid,
+    data: &Data,
     scheme: &Scheme,
     levels: usize,
     boundary: Boundary,
     budget: u64,
     job: &JobArgs,
     path: &Path,
-) -> Result<Option<((usize, usize), String)>> {
-    let plan = subdiv::plan::plan_grid(g.rows, g.cols, g.dim, scheme, levels, boundary)?;
-    let (rows, cols) = plan.output_shape(g.rows, g.cols);
-    let bytes = (rows * cols * g.dim * 8) as u64;
-    if bytes <= budget {
+) -> Result<Option<(String, String)>> {
+    use subdiv::plan::{plan_curve_within, plan_grid_within, MAX_STREAMED_VALUES};
+    use subdiv::stream::Precision;
+    let (values, shape) = match data {
+        Data::Curve(c) => {
+            let plan = plan_curve_within(
+                c.len(),
+                c.dim,
+                scheme,
+                levels,
+                boundary,
+                MAX_STREAMED_VALUES,
+            )?;
+            let n = plan.output_len(c.len());
+            (n * c.dim, super::curve_text(n, c.dim))
+        }
+        Data::Grid(g) => {
+            let plan = plan_grid_within(
+                g.rows,
+                g.cols,
+                g.dim,
+                scheme,
+                levels,
+                boundary,
+                MAX_STREAMED_VALUES,
+            )?;
+            let (r, c) = plan.output_shape(g.rows, g.cols);
+            (r * c * g.dim, super::grid_text(r, c, g.dim))
+        }
+    };
+    if (values as u64).saturating_mul(8) <= budget {
         return Ok(None);
     }
     if job.backend == Backend::Gpu {
         let ctx = subdiv::gpu::GpuContext::shared()?;
-        let shape = ctx.refine_grid_to_npy(
-            g,
-            scheme,
-            levels,
-            boundary,
-            &job.gpu_options(),
-            path,
-            subdiv::stream::Precision::F64,
-        )?;
+        let o = job.gpu_options();
+        match data {
+            Data::Curve(c) => {
+                ctx.refine_curve_to_npy(c, scheme, levels, boundary, &o, path, Precision::F64)?;
+            }
+            Data::Grid(g) => {
+                ctx.refine_grid_to_npy(g, scheme, levels, boundary, &o, path, Precision::F64)?;
+            }
+        }
         let words = format!(
-            "on gpu ({}, f32, streamed in bands of GPU buffers under {budget} bytes)",
+            "on gpu ({}, f32, streamed in tiles of GPU buffers under {budget} bytes)",
             ctx.adapter_info().name
         );
         return Ok(Some((shape, words)));
@@ -281,20 +307,39 @@ fn stream_if_over_budget(
         separable: !job.no_separable,
         ..subdiv::cpu::CpuOptions::default()
     };
-    subdiv::stream::refine_grid_to_npy(
-        g,
-        scheme,
-        levels,
-        boundary,
-        budget,
-        &opts,
-        path,
-        subdiv::stream::Precision::F64,
-    )
-    .map(|shape| {
-        let words = format!("on cpu (fast f64, streamed in bands under {budget} bytes)");
-        Some((shape, words))
-    })
+    match data {
+        Data::Curve(c) => {
+            subdiv::stream::refine_curve_to_npy(
+                c,
+                scheme,
+                levels,
+                boundary,
+                budget,
+                &opts,
+                path,
+                Precision::F64,
+            )?;
+        }
+        Data::Grid(g) => {
+            subdiv::stream::refine_grid_to_npy(
+                g,
+                scheme,
+                levels,
+                boundary,
+                budget,
+                &opts,
+                path,
+                Precision::F64,
+            )?;
+        }
+    }
+    let pieces = if matches!(data, Data::Grid(_)) {
+        "bands"
+    } else {
+        "tiles"
+    };
+    let words = format!("on cpu (fast f64, streamed in {pieces} under {budget} bytes)");
+    Ok(Some((shape, words)))
 }
 
 fn is_dash(p: &Path) -> bool {
@@ -348,21 +393,17 @@ pub fn run(a: RefineArgs) -> Result<()> {
     }
 
     let every = a.all_levels.is_some();
-    if let (Some(budget), Some(Format::Npy), Some(path), Data::Grid(g), false) =
-        (a.job.memory_budget, out_format, out_file, &data, every)
+    if let (Some(budget), Some(Format::Npy), Some(path), false) =
+        (a.job.memory_budget, out_format, out_file, every)
     {
         if let Some((shape, words)) =
-            stream_if_over_budget(g, &scheme, a.job.levels, boundary, budget, &a.job, path)?
+            stream_if_over_budget(&data, &scheme, a.job.levels, boundary, budget, &a.job, path)?
         {
             let _ = writeln!(
                 std::io::stderr(),
-                "wrote {}: {}×{} grid, {}, {boundary}, {} level{}, {words}",
+                "wrote {}: {}, {words}",
                 path.display(),
-                shape.0,
-                shape.1,
-                scheme.describe(),
-                a.job.levels,
-                if a.job.levels == 1 { "" } else { "s" }
+                super::summary_of(&shape, &scheme, boundary, a.job.levels)
             );
             return Ok(());
         }

@@ -62,7 +62,8 @@ impl Default for CpuOptions {
 }
 
 impl CpuOptions {
-    fn group(&self) -> usize {
+    /// The most levels one fused pass may cover: 1 without `fuse`.
+    pub fn group(&self) -> usize {
         if self.fuse {
             self.max_group.max(1)
         } else {

@@ -1,22 +1,85 @@
-//! Streaming a GPU grid refinement to `.npy`: the tiles of a tiled job
-//! ([`GpuContext::run_grid_tiled`]) as full-width bands of output rows,
-//! appended to the file as each band comes back, so neither the GPU nor the
-//! host ever holds the whole output.
+//! Streaming a GPU refinement to `.npy`: the tiles of a tiled job
+//! ([`GpuContext::run_grid_tiled`], [`GpuContext::run_curve_tiled`]) — for
+//! grids as full-width bands of output rows — appended to the file as each
+//! comes back, so neither the GPU nor the host ever holds the whole output.
 
 use super::context::GpuContext;
 use super::exec::RunOptions;
 use super::refine::narrow;
 use crate::boundary::Boundary;
-use crate::data::Grid;
+use crate::data::{Curve, Grid};
 use crate::error::Result;
 use crate::fuse;
 use crate::io::npy_stream::{NpyFloat, NpyStream};
-use crate::plan::plan_grid;
+use crate::plan::{plan_curve_within, plan_grid_within, MAX_STREAMED_VALUES};
 use crate::scheme::Scheme;
 use crate::stream::Precision;
 use std::path::Path;
 
 impl GpuContext {
+    /// Refines `curve` by `levels` levels of `scheme` on the GPU and streams
+    /// the last level to the `.npy` file `path` (shape `(points,)` for
+    /// D = 1, else `(points, D)`) in `precision`, tile by tile, each tile
+    /// within the device's limits, [`RunOptions::max_tile_values`] and
+    /// [`RunOptions::memory_budget`]. Atomic like
+    /// [`GpuContext::refine_grid_to_npy`]. Returns the output's points.
+    #[allow(clippy::too_many_arguments)]
+    pub fn refine_curve_to_npy(
+        &self,
+        curve: &Curve,
+        scheme: &Scheme,
+        levels: usize,
+        boundary: Boundary,
+        opts: &RunOptions,
+        path: &Path,
+        precision: Precision,
+    ) -> Result<usize> {
+        match precision {
+            Precision::F32 => self.curve_to_npy::<f32>(curve, scheme, levels, boundary, opts, path),
+            Precision::F64 => self.curve_to_npy::<f64>(curve, scheme, levels, boundary, opts, path),
+        }
+    }
+
+    fn curve_to_npy<T: NpyFloat>(
+        &self,
+        curve: &Curve,
+        scheme: &Scheme,
+        levels: usize,
+        boundary: Boundary,
+        opts: &RunOptions,
+        path: &Path,
+    ) -> Result<usize> {
+        let plan = plan_curve_within(
+            curve.len(),
+            curve.dim,
+            scheme,
+            levels,
+            boundary,
+            MAX_STREAMED_VALUES,
+        )?;
+        let input = narrow(&curve.data, curve.dim, |p| format!("point {p}"))?;
+        let groups = fuse::fused_curve_passes_within(
+            &plan,
+            if opts.fuse { levels.max(1) } else { 1 },
+            &fuse::FuseLimits::GPU,
+        );
+        let n_out = plan.output_len(curve.len());
+        let shape = if curve.dim == 1 {
+            vec![n_out]
+        } else {
+            vec![n_out, curve.dim]
+        };
+        let mut file = NpyStream::<T>::create(path, &shape)?;
+        let mut chunk = Vec::new();
+        self.run_curve_tiles(&plan, &groups, &input, opts, &mut |_, v| {
+            chunk.clear();
+            chunk.extend(v.iter().map(|&x| T::from_f64(f64::from(x))));
+            file.push(&chunk)
+        })?;
+        file.finish()?;
+        Ok(n_out)
+    }
+
     /// Refines `grid` by `levels` levels of `scheme` on the GPU and streams
     /// the last level to the `.npy` file `path` (shape `(rows, cols)` for
     /// D = 1, else `(rows, cols, D)`) in `precision`, band by band. Each band
@@ -50,7 +113,15 @@ impl GpuContext {
         opts: &RunOptions,
         path: &Path,
     ) -> Result<(usize, usize)> {
-        let plan = plan_grid(grid.rows, grid.cols, grid.dim, scheme, levels, boundary)?;
+        let plan = plan_grid_within(
+            grid.rows,
+            grid.cols,
+            grid.dim,
+            scheme,
+            levels,
+            boundary,
+            MAX_STREAMED_VALUES,
+        )?;
         let cols = grid.cols;
         let input = narrow(&grid.data, grid.dim, |p| {
             format!("row {}, column {}", p / cols, p % cols)

@@ -2,129 +2,25 @@
 //! [`RunOptions::max_tile_values`] / [`RunOptions::memory_budget`]) run tile
 //! by tile.
 //!
-//! A tile is a box of output points. Walking the passes backwards, each
-//! pass's output window needs the input window its stencil reaches
-//! (`floor((o + first − hi)/r) − ghost_lo ..= floor((o + first − lo)/r) −
-//! ghost_lo` along each axis): that is the tile's halo, level by level, for
-//! fused groups as for single levels. Each pass of a tile is then an
-//! ordinary pass over its window ([`sub_step`]): periodic windows are read
-//! modulo N from the input once and never wrap again; trim and extrapolate
-//! windows are clamped to the level, and a window touching an end keeps that
-//! end's ghosts (extrapolation reads the end points and their neighbours,
-//! which the window then holds). So every tile computes exactly the values
-//! the untiled run computes, seams included. Tiles are assembled on the host.
+//! The tiles and their halos are plan data ([`crate::tiling`]); here each
+//! tile's passes become a [`Schedule`], its buffers are reused from the
+//! previous tile, and its output is placed on the host (or streamed).
 
 use super::buffer::widen;
 use super::context::GpuContext;
 use super::exec::{check_finite, RunOptions, StagedRun};
 use super::refine::{curve_schedule, grid_schedule, narrow};
 use super::schedule::{DeviceCaps, Schedule};
-use crate::boundary::{AxisStep, Boundary};
+use crate::boundary::Boundary;
 use crate::data::{Curve, Grid};
 use crate::error::{Error, Result};
 use crate::fuse::{self, Pass1, Pass2};
 use crate::plan::{plan_curve, plan_grid};
 use crate::scheme::Scheme;
-
-/// One pass along one axis: arity, exponent range and index bookkeeping.
-#[derive(Debug, Clone, Copy)]
-struct AxisPass {
-    r: i64,
-    lo: i64,
-    hi: i64,
-    step: AxisStep,
-}
-
-/// Inclusive index window `[a, b]`.
-type Win = (i64, i64);
+use crate::tiling::{curve_axis, grid_axes, probe, split, sub_step, windows, Win};
 
 /// Receives a tile's output rows × columns (inclusive windows) and values.
 type TileSink<'a> = dyn FnMut(Win, Win, &[f32]) -> Result<()> + 'a;
-
-/// The input window pass `p` needs for outputs `w`.
-fn need(p: &AxisPass, (oa, ob): Win) -> Win {
-    let s = &p.step;
-    let g = s.ghost_lo as i64;
-    let ja = (oa + s.first - p.hi).div_euclid(p.r) - g;
-    let jb = (ob + s.first - p.lo).div_euclid(p.r) - g;
-    if s.wrap {
-        return (ja, jb);
-    }
-    let n = s.n_in as i64;
-    let (mut ja, mut jb) = (ja.max(0), jb.min(n - 1));
-    // Extrapolated ghosts read the end point and its neighbour.
-    if ja == 0 {
-        jb = jb.max(1.min(n - 1));
-    }
-    if jb == n - 1 {
-        ja = ja.min((n - 2).max(0));
-    }
-    (ja, jb)
-}
-
-/// The step of pass `p` computing outputs `out` from the stored input window `inp`.
-fn sub_step(p: &AxisPass, inp: Win, out: Win) -> AxisStep {
-    let s = &p.step;
-    let n = s.n_in as i64;
-    let (gl, gh) = if s.wrap {
-        (0, 0)
-    } else {
-        (
-            if inp.0 == 0 { s.ghost_lo } else { 0 },
-            if inp.1 == n - 1 { s.ghost_hi } else { 0 },
-        )
-    };
-    AxisStep {
-        n_in: (inp.1 - inp.0 + 1) as usize,
-        ghost_lo: gl,
-        ghost_hi: gh,
-        first: out.0 + s.first + p.r * (gl as i64 - s.ghost_lo as i64 - inp.0),
-        n_out: (out.1 - out.0 + 1) as usize,
-        wrap: false,
-    }
-}
-
-/// Windows of every pass boundary for output tile `tile`: `[0]` is the
-/// input window, the last the tile itself.
-fn windows(axis: &[AxisPass], tile: Win) -> Vec<Win> {
-    let mut w = vec![tile];
-    for p in axis.iter().rev() {
-        let next = need(p, *w.last().expect("window"));
-        w.push(next);
-    }
-    w.reverse();
-    w
-}
-
-fn curve_axis(groups: &[Pass1]) -> Vec<AxisPass> {
-    groups
-        .iter()
-        .map(|g| AxisPass {
-            r: g.mask.arity as i64,
-            lo: g.mask.lo,
-            hi: g.mask.hi(),
-            step: g.step,
-        })
-        .collect()
-}
-
-fn grid_axes(groups: &[Pass2]) -> [Vec<AxisPass>; 2] {
-    let axis = |a: usize| {
-        groups
-            .iter()
-            .map(|g| {
-                let e = g.stencil.extents()[a];
-                AxisPass {
-                    r: g.stencil.arity() as i64,
-                    lo: e.0,
-                    hi: e.1,
-                    step: g.steps[a],
-                }
-            })
-            .collect::<Vec<_>>()
-    };
-    [axis(0), axis(1)]
-}
 
 /// The most bytes one data buffer (input, level, intermediate) of a tile may
 /// hold: the device's storage limits, capped by [`RunOptions::max_tile_values`].
@@ -173,14 +69,6 @@ fn too_large(what: &str, s: &Schedule, caps: &DeviceCaps, opts: &RunOptions) -> 
             buffer_limit(caps, opts)
         )),
     }
-}
-
-/// Splits `0..n` into `parts` near-equal windows.
-fn split(n: i64, parts: i64) -> Vec<Win> {
-    (0..parts)
-        .map(|k| (k * n / parts, (k + 1) * n / parts - 1))
-        .filter(|w| w.1 >= w.0)
-        .collect()
 }
 
 impl GpuContext {
@@ -327,6 +215,27 @@ impl GpuContext {
         opts: &RunOptions,
     ) -> Result<Vec<f32>> {
         let dim = plan.dim;
+        let n = input.len() / dim.max(1);
+        let mut out = vec![0f32; plan.output_len(n) * dim];
+        self.run_curve_tiles(plan, groups, input, opts, &mut |tile, v| {
+            out[tile.0 as usize * dim..(tile.1 as usize + 1) * dim].copy_from_slice(v);
+            Ok(())
+        })?;
+        Ok(out)
+    }
+
+    /// Runs the tiles of a curve job (see [`GpuContext::run_curve_tiled`])
+    /// and hands each tile's output points (inclusive window) and values to
+    /// `sink`, in order. Returns the number of tiles.
+    pub(crate) fn run_curve_tiles(
+        &self,
+        plan: &crate::plan::CurvePlan,
+        groups: &[Pass1],
+        input: &[f32],
+        opts: &RunOptions,
+        sink: &mut dyn FnMut(Win, &[f32]) -> Result<()>,
+    ) -> Result<usize> {
+        let dim = plan.dim;
         let n = (input.len() / dim.max(1)) as i64;
         let axis = curve_axis(groups);
         let n_out = axis.last().map_or(n, |p| p.step.n_out as i64);
@@ -350,19 +259,24 @@ impl GpuContext {
         let mut parts = 1i64;
         loop {
             let tiles = split(n_out, parts);
-            // The widest tile has the largest windows.
-            let widest = *tiles.iter().max_by_key(|w| w.1 - w.0).expect("a tile");
-            let (_, s) = schedule_of(widest)?;
-            if fits(&s, &caps, opts) {
-                break;
+            // The first tile that does not fit, if any.
+            let mut misfit = None;
+            for t in probe(&tiles, 256) {
+                let (_, s) = schedule_of(t)?;
+                if !fits(&s, &caps, opts) {
+                    misfit = Some(s);
+                    break;
+                }
             }
+            let Some(s) = misfit else { break };
             if parts >= n_out {
                 return Err(too_large("curve", &s, &caps, opts));
             }
             parts = (parts * 2).min(n_out);
         }
-        let mut out = vec![0f32; n_out as usize * dim];
         let mut staged = None;
+        let mut tiles = 0;
+        let bar = crate::stream::progress(parts as usize);
         for tile in split(n_out, parts) {
             let (w, s) = schedule_of(tile)?;
             let tile_in: Vec<f32> = (w[0].0..=w[0].1)
@@ -371,12 +285,16 @@ impl GpuContext {
                     input[j * dim..(j + 1) * dim].iter().copied()
                 })
                 .collect();
-            let dst = &mut out[tile.0 as usize * dim..(tile.1 as usize + 1) * dim];
+            let mut placed = Ok(());
             self.run_tile(&mut staged, &s, &tile_in, opts.poison, |v| {
-                dst.copy_from_slice(v)
+                placed = sink(tile, v)
             })?;
+            placed?;
+            tiles += 1;
+            bar.inc(1);
         }
-        Ok(out)
+        bar.finish_and_clear();
+        Ok(tiles)
     }
 
     /// Refines a `rows × cols` grid (`input`: f32, row-major, interleaved)
@@ -452,10 +370,17 @@ impl GpuContext {
         loop {
             let tiles = [split(n_out[0], parts[0]), split(n_out[1], parts[1])];
             let widest = [0, 1].map(|a| *tiles[a].iter().max_by_key(|w| w.1 - w.0).expect("tile"));
-            let (_, s) = schedule_of(widest)?;
-            if fits(&s, &caps, opts) {
-                break;
+            let mut misfit = None;
+            'probe: for tr in probe(&tiles[0], 16) {
+                for &tc in &probe(&tiles[1], 16) {
+                    let (_, s) = schedule_of([tr, tc])?;
+                    if !fits(&s, &caps, opts) {
+                        misfit = Some(s);
+                        break 'probe;
+                    }
+                }
             }
+            let Some(s) = misfit else { break };
             // Halve the tiles along the axis where they are larger.
             let ext = [0, 1].map(|a| widest[a].1 - widest[a].0);
             let a = if bands || ext[0] >= ext[1] { 0 } else { 1 };

@@ -1,4 +1,5 @@
-//! Grid refinement under a memory budget, streamed band by band.
+//! Refinement under a memory budget, streamed: grids band by band (here),
+//! curves tile by tile ([`curve`]).
 //!
 //! A job is split into a *prefix* (the first levels, run in memory on the fast
 //! CPU backend) and a *last pass* (the remaining levels, fused into one
@@ -31,9 +32,12 @@ use crate::data::Grid;
 use crate::error::{Error, Result};
 use crate::fuse::{fused_grid_passes, grid_group, scheme_factors, Pass2, Stencil2};
 use crate::io::npy_stream::{NpyFloat, NpyStream};
-use crate::plan::{plan_grid, GridPlan};
+use crate::plan::{plan_grid_within, GridPlan, MAX_STREAMED_VALUES};
 use crate::scheme::Scheme;
 use std::path::Path;
+
+pub mod curve;
+pub use curve::{refine_curve_tiled, refine_curve_to_npy};
 
 /// Jobs with at least this many bands show a progress bar (on a terminal).
 const PROGRESS_MIN_BANDS: usize = 8;
@@ -118,7 +122,7 @@ impl TiledJob {
         opts: &CpuOptions,
     ) -> Result<Self> {
         let (rows, cols, d) = (grid.rows, grid.cols, grid.dim);
-        let plan = plan_grid(rows, cols, d, scheme, levels, boundary)?;
+        let plan = plan_grid_within(rows, cols, d, scheme, levels, boundary, MAX_STREAMED_VALUES)?;
         let sz = elem_bytes as u64;
         let mut job = TiledJob {
             dim: d,
