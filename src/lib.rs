@@ -6,9 +6,13 @@
 //! reference that defines the right answer.
 //!
 //! The module tree follows the architecture:
-//! [`mask`] (Laurent-polynomial algebra) → [`scheme`] (masks per level) →
-//! [`boundary`] and [`plan`] (index bookkeeping, sizes) → [`mod@reference`]
-//! (the f64 oracle) → [`io`] (files) → the `subdiv` binary.
+//! [`mask`] (Laurent-polynomial algebra) → [`scheme`] and [`custom`] (masks
+//! per level) → [`boundary`] and [`plan`] (index bookkeeping, sizes) →
+//! [`fuse`] (levels composed into passes) and the tiling of passes (halos per
+//! tile) → the backends: [`mod@reference`] (the f64 oracle), [`cpu`] (fast,
+//! multi-threaded), [`gpu`] (WGSL through wgpu), chosen by [`backend`] →
+//! [`stream`] (refinement under a memory budget, to disk) → [`io`] (files)
+//! → [`render`], [`analyze`], [`mod@bench`] → the `subdiv` binary.
 //!
 //! ## Index convention
 //! A mask `a(z) = Σ_l a_l z^l` of arity `r` maps `f_j` to `g_i = Σ_j a_{i−r·j} f_j`

@@ -2,7 +2,8 @@
 //!
 //! - [`GpuContext`] opens a headless adapter and device (honouring
 //!   `WGPU_BACKEND`, `WGPU_ADAPTER_NAME`, `WGPU_POWER_PREF`), builds the
-//!   kernels once and caches one pipeline per arity.
+//!   kernels once and caches one pipeline per specialisation (arity, taps
+//!   per phase, D, border or interior, vec4 moves).
 //! - [`Schedule`] is the plan of K levels as data — passes, tap tables, buffer
 //!   sizes, dispatch sizes — built from a [`crate::plan::CurvePlan`] or
 //!   [`crate::plan::GridPlan`] and checked against the device's limits before
@@ -11,6 +12,11 @@
 //!   between two buffers and stay on the GPU. [`RunOptions::download`] picks
 //!   the levels copied back; the last level is always returned as a
 //!   [`GpuBuffer`] for drawing.
+//! - Jobs over the device's limits or a memory budget run tile by tile
+//!   ([`GpuContext::refine_grid_last`], [`GpuContext::refine_curve_last`]),
+//!   or stream to `.npy` ([`GpuContext::refine_grid_to_npy`],
+//!   [`GpuContext::refine_curve_to_npy`]); [`GpuContext::fill_bandwidth`]
+//!   measures the device's write roofline for the benchmarks.
 //! - Failures inside wgpu (validation, out of memory, device loss) are caught
 //!   with error scopes and a device-lost callback and returned as
 //!   [`crate::Error::Gpu`]; nothing here panics on a GPU error.

@@ -2,7 +2,7 @@
 //!
 //! The output points are split into consecutive tiles; each tile's passes
 //! are ordinary passes over the windows its stencils reach
-//! ([`crate::tiling`]: the same halos the GPU tiles use), run on the fast
+//! (the same halos and windows the GPU tiles use), run on the fast
 //! CPU backend from the tile's window of the input and handed to a sink in
 //! order. The budget covers the input in the working precision plus one
 //! tile's windows: its input window, and for each pass its source, the
