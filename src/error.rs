@@ -148,7 +148,7 @@ pub enum Error {
 /// In-memory outputs are capped lower than streamed ones: say how to stream.
 fn stream_hint(limit: u128) -> &'static str {
     if limit == crate::plan::MAX_OUTPUT_VALUES {
-        ", or stream a grid to a .npy file with --memory-budget"
+        ", or stream it to a .npy file with --memory-budget"
     } else {
         ""
     }

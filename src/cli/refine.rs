@@ -285,6 +285,11 @@ fn stream_if_over_budget(
     if (values as u64).saturating_mul(8) <= budget {
         return Ok(None);
     }
+    let pieces = if matches!(data, Data::Grid(_)) {
+        "bands"
+    } else {
+        "tiles"
+    };
     if job.backend == Backend::Gpu {
         let ctx = subdiv::gpu::GpuContext::shared()?;
         let o = job.gpu_options();
@@ -297,7 +302,7 @@ fn stream_if_over_budget(
             }
         }
         let words = format!(
-            "on gpu ({}, f32, streamed in tiles of GPU buffers under {budget} bytes)",
+            "on gpu ({}, f32, streamed in {pieces} of GPU buffers under {budget} bytes)",
             ctx.adapter_info().name
         );
         return Ok(Some((shape, words)));

@@ -112,7 +112,7 @@ struct KernelObjects {
     pipeline_layout: wgpu::PipelineLayout,
 }
 
-/// Modules, layouts and the per-arity pipeline cache of both kernels.
+/// Modules, layouts and the per-specialisation pipeline cache of both kernels.
 pub(crate) struct Kernels {
     kernels: [KernelObjects; 2],
     pipelines: Mutex<HashMap<Spec, wgpu::ComputePipeline>>,
