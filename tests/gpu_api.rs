@@ -194,3 +194,39 @@ fn gpu_info_names_the_adapter_and_limits() {
     assert_eq!(info.max_curve_points(2), info.max_level_values / 2);
     assert!(info.max_level_values * 4 <= info.max_storage_binding.min(info.max_buffer));
 }
+
+/// A staged run downloads the same values whether it maps the last level's
+/// own buffer (devices sharing the host's memory, lavapipe included) or
+/// copies it into a readback buffer first (discrete GPUs), run after run.
+#[test]
+fn direct_and_copied_downloads_agree() {
+    let Some(ctx) = gpu_or_skip() else { return };
+    let mut rng = rng("direct_map");
+    let s = Scheme::binary(1, 0, 0.0625).unwrap();
+    let (rows, cols) = (21, 19);
+    let g = Grid::new(rows, cols, 1, random_values(&mut rng, rows * cols)).unwrap();
+    let plan = subdiv::plan::plan_grid(rows, cols, 1, &s, 2, Boundary::Periodic).unwrap();
+    let want = reference::refine_grid(&g, &s, 2, Boundary::Periodic).unwrap();
+    let sched =
+        subdiv::gpu::grid_schedule(&plan, rows, cols, &ctx.caps(), &RunOptions::default()).unwrap();
+    let mut st = ctx.stage(&sched, true).unwrap();
+    let input: Vec<f32> = g.data.iter().map(|&x| x as f32).collect();
+    let mut outs = Vec::new();
+    for direct in [true, false, true] {
+        st.set_direct_map(direct);
+        ctx.upload_input(&st, &input).unwrap();
+        ctx.run_passes(&st).unwrap();
+        let v = ctx.download_last(&mut st).unwrap();
+        let v: Vec<f64> = v.iter().map(|&x| f64::from(x)).collect();
+        assert_close(
+            &format!("direct = {direct}"),
+            &v,
+            &want.data,
+            grid_tolerance(&plan),
+        );
+        outs.push(v);
+    }
+    assert_eq!(outs[0], outs[1]);
+    assert_eq!(outs[1], outs[2]);
+    eprintln!("unified memory: {}", ctx.unified_memory());
+}

@@ -29,6 +29,9 @@ struct Inner {
     info: wgpu::AdapterInfo,
     limits: wgpu::Limits,
     kernels: Kernels,
+    // The device shares memory with the host and buffers may be mapped
+    // whatever their other usages (MAPPABLE_PRIMARY_BUFFERS).
+    unified: bool,
     lost: Arc<Mutex<Option<String>>>,
     uncaptured: Arc<Mutex<Vec<String>>>,
 }
@@ -231,10 +234,26 @@ impl GpuContext {
                 super::WORKGROUP_SIZE
             )));
         }
+        // Where the GPU shares the host's memory (lavapipe, integrated GPUs),
+        // results are mapped straight out of the buffers the kernels wrote,
+        // without a copy into a readback buffer; on a discrete GPU that
+        // would read across the bus, so it is not asked for there.
+        let shared_memory = matches!(
+            info.device_type,
+            wgpu::DeviceType::Cpu | wgpu::DeviceType::IntegratedGpu
+        );
+        let unified = shared_memory
+            && adapter
+                .features()
+                .contains(wgpu::Features::MAPPABLE_PRIMARY_BUFFERS);
         let (device, queue) = adapter
             .request_device(&wgpu::DeviceDescriptor {
                 label: Some("subdiv device"),
-                required_features: wgpu::Features::empty(),
+                required_features: if unified {
+                    wgpu::Features::MAPPABLE_PRIMARY_BUFFERS
+                } else {
+                    wgpu::Features::empty()
+                },
                 // The adapter's own limits: the big buffers need its maxima, not WebGPU's defaults.
                 required_limits: wanted,
                 experimental_features: wgpu::ExperimentalFeatures::disabled(),
@@ -270,6 +289,7 @@ impl GpuContext {
                 info,
                 limits,
                 kernels,
+                unified,
                 lost,
                 uncaptured,
             }),
@@ -314,6 +334,13 @@ impl GpuContext {
     /// The limits a job is planned against.
     pub fn caps(&self) -> DeviceCaps {
         DeviceCaps::from_limits(&self.inner.limits)
+    }
+
+    /// Whether the device shares memory with the host, so results are
+    /// mapped straight out of the buffers the kernels wrote (no copy into a
+    /// readback buffer); see [`super::StagedRun::set_direct_map`].
+    pub fn unified_memory(&self) -> bool {
+        self.inner.unified
     }
 
     /// The wgpu device (for callers that draw from [`super::GpuBuffer`]s).

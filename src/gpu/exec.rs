@@ -69,12 +69,24 @@ pub struct StagedRun {
     slots: [Option<wgpu::Buffer>; 4],
     groups: Vec<((Kernel, Slot, Slot), wgpu::BindGroup)>,
     readback: Option<wgpu::Buffer>,
+    direct_map: bool,
 }
 
 impl StagedRun {
     /// The schedule it runs.
     pub fn schedule(&self) -> &Schedule {
         &self.schedule
+    }
+
+    /// Whether downloads map the last level's own buffer (the default on
+    /// devices that share memory with the host,
+    /// [`GpuContext::unified_memory`]); `false` copies it into a readback
+    /// buffer first, as on a discrete GPU. Ignored where the device cannot.
+    pub fn set_direct_map(&mut self, on: bool) {
+        self.direct_map = on
+            && self.slots[0]
+                .as_ref()
+                .is_some_and(|b| b.usage().contains(wgpu::BufferUsages::MAP_READ));
     }
 }
 
@@ -167,10 +179,13 @@ impl GpuContext {
         self.health()?;
         let device = self.device();
         let scopes = Scopes::push(device);
-        let storage = wgpu::BufferUsages::STORAGE
+        let mut storage = wgpu::BufferUsages::STORAGE
             | wgpu::BufferUsages::VERTEX
             | wgpu::BufferUsages::COPY_SRC
             | wgpu::BufferUsages::COPY_DST;
+        if self.unified_memory() {
+            storage |= wgpu::BufferUsages::MAP_READ;
+        }
         let (mut kept, mut readback) = match old {
             Some(st) => (st.slots, st.readback),
             None => ([None, None, None, None], None),
@@ -281,6 +296,7 @@ impl GpuContext {
             slots,
             groups,
             readback,
+            direct_map: self.unified_memory(),
         })
     }
 
@@ -392,9 +408,10 @@ impl GpuContext {
         self.download_last_with(st, |v| Ok(v.to_vec()))
     }
 
-    /// Copies the last level of `st` into a readback buffer and hands its
-    /// mapped values to `f` (f32, interleaved), so a caller can copy them
-    /// straight to where they belong.
+    /// Hands the last level of `st` to `f` (f32, interleaved) straight from
+    /// a mapping, so a caller can copy it to where it belongs: the level's
+    /// own buffer where the device shares the host's memory
+    /// ([`StagedRun::set_direct_map`]), else a readback buffer it is copied into.
     pub fn download_last_with<T>(
         &self,
         st: &mut StagedRun,
@@ -403,6 +420,12 @@ impl GpuContext {
         let k = st.schedule.levels();
         let values = st.schedule.values(k);
         let device = self.device();
+        if st.direct_map {
+            let last = st.slots[slot_index(st.schedule.last_slot())]
+                .as_ref()
+                .expect("last slot");
+            return pollster::block_on(self.read_f32_with(last, values, f));
+        }
         let scopes = Scopes::push(device);
         let rb = st
             .readback
