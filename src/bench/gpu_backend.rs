@@ -131,15 +131,16 @@ impl BenchBackend for GpuBench {
             let (ctx, o) = (&self.ctx, &self.opts);
             let out = &mut self.out;
             let t = timed(|| {
-                *out = match input {
+                // Into the previous run's output (as the CPU bench does),
+                // so the timing is not that of faulting in fresh pages.
+                match input {
                     Data::Curve(c) => {
-                        ctx.refine_curve_last_f32(c, &w.scheme, w.levels, w.boundary, o)?
+                        *out = ctx.refine_curve_last_f32(c, &w.scheme, w.levels, w.boundary, o)?;
                     }
                     Data::Grid(g) => {
-                        ctx.refine_grid_last_f32(g, &w.scheme, w.levels, w.boundary, o)?
-                            .2
+                        ctx.refine_grid_last_f32_into(g, &w.scheme, w.levels, w.boundary, o, out)?;
                     }
-                };
+                }
                 Ok(())
             })?;
             return Ok(RunTiming {

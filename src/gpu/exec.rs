@@ -122,7 +122,15 @@ fn wanted_levels(d: &Download, k: usize) -> Result<Vec<usize>> {
 }
 
 pub(crate) fn check_finite(level: usize, v: &[f32], dim: usize) -> Result<()> {
-    if let Some(i) = v.iter().position(|x| !x.is_finite()) {
+    // Branch-free over chunks (it vectorises), the position only on failure.
+    const CHUNK: usize = 4096;
+    let bad = v
+        .chunks(CHUNK)
+        .position(|c| !c.iter().fold(true, |ok, x| ok & x.is_finite()));
+    if let Some(i) = bad.and_then(|k| {
+        let c = &v[k * CHUNK..];
+        c.iter().position(|x| !x.is_finite()).map(|j| k * CHUNK + j)
+    }) {
         return Err(Error::Gpu(format!(
             "level {level}: point {}, component {} came back as {} — an f32 overflow \
              (|value| > 3.4e38) or an element the kernel did not write; use --backend cpu",
@@ -512,5 +520,21 @@ impl GpuContext {
     /// Blocking [`GpuContext::run_async`].
     pub fn run(&self, schedule: &Schedule, input: &[f32], opts: &RunOptions) -> Result<GpuRun> {
         pollster::block_on(self.run_async(schedule, input, opts))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::check_finite;
+
+    #[test]
+    fn check_finite_names_the_first_bad_value_past_the_first_chunk() {
+        let mut v = vec![1.0f32; 3 * 5000];
+        assert!(check_finite(2, &v, 3).is_ok());
+        v[3 * 4321 + 2] = f32::NAN;
+        v[3 * 4900] = f32::INFINITY;
+        let e = check_finite(2, &v, 3).unwrap_err().to_string();
+        assert!(e.contains("point 4321, component 2"), "{e}");
+        assert!(check_finite(1, &[], 1).is_ok());
     }
 }

@@ -173,6 +173,24 @@ impl GpuContext {
         boundary: Boundary,
         opts: &RunOptions,
     ) -> Result<(usize, usize, Vec<f32>)> {
+        let mut out = Vec::new();
+        let (rows, cols) =
+            self.refine_grid_last_f32_into(grid, scheme, levels, boundary, opts, &mut out)?;
+        Ok((rows, cols, out))
+    }
+
+    /// [`GpuContext::refine_grid_last_f32`] into `out`, whose memory is
+    /// reused when it already has the output's length (a tiled job writes
+    /// every value of it); returns the output's rows and columns.
+    pub fn refine_grid_last_f32_into(
+        &self,
+        grid: &Grid,
+        scheme: &Scheme,
+        levels: usize,
+        boundary: Boundary,
+        opts: &RunOptions,
+        out: &mut Vec<f32>,
+    ) -> Result<(usize, usize)> {
         let plan = plan_grid(grid.rows, grid.cols, grid.dim, scheme, levels, boundary)?;
         let o = RunOptions {
             download: super::Download::Last,
@@ -184,9 +202,9 @@ impl GpuContext {
             format!("row {}, column {}", p / cols, p % cols)
         })?;
         let whole = grid_schedule(&plan, grid.rows, grid.cols, &unlimited(&caps), &o)?;
-        let data = if fits(&whole, &caps, &o) {
+        if fits(&whole, &caps, &o) {
             let run = self.run(&whole, &input, &o)?;
-            run.levels.into_iter().next_back().expect("last level").1
+            *out = run.levels.into_iter().next_back().expect("last level").1;
         } else {
             let factors = if o.separable {
                 fuse::rank1_levels(&plan)
@@ -199,10 +217,9 @@ impl GpuContext {
                 if o.fuse { levels.max(1) } else { 1 },
                 &fuse::FuseLimits::GPU,
             );
-            self.run_grid_tiled(&plan, &groups, &input, (grid.rows, grid.cols), &o)?
-        };
-        let (rows, cols) = plan.output_shape(grid.rows, grid.cols);
-        Ok((rows, cols, data))
+            self.run_grid_tiled_into(&plan, &groups, &input, (grid.rows, grid.cols), &o, out)?;
+        }
+        Ok(plan.output_shape(grid.rows, grid.cols))
     }
 
     /// Refines a curve (`input`: f32, interleaved) through `groups`,
@@ -308,9 +325,29 @@ impl GpuContext {
         (rows, cols): (usize, usize),
         opts: &RunOptions,
     ) -> Result<Vec<f32>> {
+        let mut out = Vec::new();
+        self.run_grid_tiled_into(plan, groups, input, (rows, cols), opts, &mut out)?;
+        Ok(out)
+    }
+
+    /// [`GpuContext::run_grid_tiled`] into `out`, reusing its memory when it
+    /// already has the output's length (every value is written by a tile).
+    pub fn run_grid_tiled_into(
+        &self,
+        plan: &crate::plan::GridPlan,
+        groups: &[Pass2],
+        input: &[f32],
+        (rows, cols): (usize, usize),
+        opts: &RunOptions,
+        out: &mut Vec<f32>,
+    ) -> Result<()> {
         let dim = plan.dim;
         let (out_rows, out_cols) = plan.output_shape(rows, cols);
-        let mut out = vec![0f32; out_rows * out_cols * dim];
+        let n = out_rows * out_cols * dim;
+        if out.len() != n {
+            out.clear();
+            out.resize(n, 0.0);
+        }
         self.run_grid_tiles(
             plan,
             groups,
@@ -327,7 +364,7 @@ impl GpuContext {
                 Ok(())
             },
         )?;
-        Ok(out)
+        Ok(())
     }
 
     /// Runs the tiles of a grid job (see [`GpuContext::run_grid_tiled`]) and
