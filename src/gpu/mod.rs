@@ -33,6 +33,7 @@ mod exec;
 mod fill;
 mod kernels;
 mod params;
+mod passes;
 mod refine;
 mod schedule;
 mod stream;
@@ -44,10 +45,9 @@ pub use exec::{Download, GpuRun, RunOptions, StagedRun};
 pub use fill::{FillParams, FILL_STORES, FILL_WGSL};
 pub use kernels::{Kernel, STENCIL1D_WGSL, STENCIL2D_WGSL};
 pub use params::{Stencil1Params, Stencil2Params};
+pub use passes::{taps_1d, taps_2d};
 pub use refine::{curve_schedule, grid_schedule, CurveRun, GridRun};
-pub use schedule::{
-    taps_1d, taps_2d, DeviceCaps, Dispatch, Pass, PassParams, Run, Schedule, Shape, Slot,
-};
+pub use schedule::{DeviceCaps, Dispatch, Pass, PassParams, Run, Schedule, Shape, Slot};
 
 use crate::plan::MAX_OUTPUT_VALUES;
 use std::fmt;

@@ -1,0 +1,370 @@
+//! Building the passes of a [`Schedule`]: tap tables, the interior and
+//! border ranges of cells, packed lines, and each pass's dispatches.
+
+use super::kernels::Kernel;
+use super::params::{Stencil1Params, Stencil2Params};
+use super::schedule::{check, DeviceCaps, Dispatch, Pass, PassParams, Run, Slot};
+use super::TAP_BLOCK_VEC4;
+use crate::boundary::AxisStep;
+use crate::error::{Error, Result};
+use crate::mask::{Mask1, Mask2};
+
+fn floor_div(a: i64, b: i64) -> i64 {
+    a.div_euclid(b)
+}
+
+fn small(v: i64, what: &str) -> Result<i32> {
+    i32::try_from(v).map_err(|_| Error::Gpu(format!("{what} = {v} does not fit the kernel's i32")))
+}
+
+fn small_u(v: u64, what: &str) -> Result<u32> {
+    u32::try_from(v).map_err(|_| Error::Gpu(format!("{what} = {v} does not fit the kernel's u32")))
+}
+
+/// The coarse cells an axis step covers: `(q0, cells)`.
+fn cells_of(step: &AxisStep, r: i64) -> (i64, u64) {
+    let q0 = floor_div(step.first, r);
+    let q1 = floor_div(step.first + step.n_out as i64 - 1, r);
+    (q0, (q1 - q0 + 1) as u64)
+}
+
+/// `(t_min, n_t)`: the tap offsets `t` with `p + r·t ∈ lo..=hi` for some phase `p`.
+fn tap_window(lo: i64, hi: i64, r: i64) -> (i64, usize) {
+    let t_min = floor_div(lo, r);
+    let t_max = floor_div(hi, r);
+    (t_min, (t_max - t_min + 1) as usize)
+}
+
+/// Phase-major tap table of a 1D mask: `[p · n_t + k] = a_{p + r·(t_min + k)}`.
+pub fn taps_1d(m: &Mask1) -> (i64, usize, Vec<f32>) {
+    let r = m.arity as i64;
+    let (t_min, n_t) = tap_window(m.lo, m.hi(), r);
+    let mut out = Vec::with_capacity(m.arity * n_t);
+    for p in 0..r {
+        for k in 0..n_t as i64 {
+            out.push(m.coeff(p + r * (t_min + k)) as f32);
+        }
+    }
+    (t_min, n_t, out)
+}
+
+/// Tap table of a 2D mask:
+/// `[((p1·r + p2)·n_t_r + k1)·n_t_c + k2] = a_{p1 + r·(t_min_r + k1), p2 + r·(t_min_c + k2)}`.
+pub fn taps_2d(m: &Mask2) -> ([i64; 2], [usize; 2], Vec<f32>) {
+    let r = m.arity as i64;
+    let hi = m.hi();
+    let (tr, nr) = tap_window(m.lo[0], hi[0], r);
+    let (tc, nc) = tap_window(m.lo[1], hi[1], r);
+    let mut out = Vec::with_capacity(m.arity * m.arity * nr * nc);
+    for p1 in 0..r {
+        for p2 in 0..r {
+            for k1 in 0..nr as i64 {
+                for k2 in 0..nc as i64 {
+                    out.push(m.coeff(p1 + r * (tr + k1), p2 + r * (tc + k2)) as f32);
+                }
+            }
+        }
+    }
+    ([tr, tc], [nr, nc], out)
+}
+
+/// How a 1D pass lays out its lines (see [`Stencil1Params`]).
+#[derive(Debug, Clone, Copy)]
+pub(super) struct Lines {
+    pub(super) dim: u64,
+    pub(super) n_batch: u64,
+    pub(super) lines_fast: bool,
+    pub(super) in_point: u64,
+    pub(super) in_batch: u64,
+    pub(super) out_point: u64,
+    pub(super) out_batch: u64,
+}
+
+/// The tap tables of all passes in one buffer, each starting at a multiple
+/// of the uniform offset alignment so a pass binds its own block.
+pub(super) struct TapTables {
+    pub(super) values: Vec<f32>,
+    align: usize,
+}
+
+impl TapTables {
+    pub(super) fn new(caps: &DeviceCaps) -> Self {
+        TapTables {
+            values: Vec::new(),
+            align: (caps.uniform_align.max(16) / 4) as usize,
+        }
+    }
+
+    /// Appends `table`, returning its byte offset.
+    fn push(&mut self, table: &[f32]) -> Result<u64> {
+        let max = TAP_BLOCK_VEC4 as u64 * 4;
+        check(
+            "the kernels' tap block (f32 values)",
+            table.len() as u64,
+            max,
+        )?;
+        let at = self.values.len().div_ceil(self.align) * self.align;
+        self.values.resize(at, 0.0);
+        self.values.extend_from_slice(table);
+        Ok(at as u64 * 4)
+    }
+}
+
+/// A range of cells along one axis as a dispatch runs it: run index `k` is
+/// cell `base + k`, plus `jump` once `k ≥ split`.
+#[derive(Debug, Clone, Copy)]
+struct AxisRun {
+    base: u64,
+    count: u64,
+    split: u64,
+    jump: u64,
+}
+
+impl AxisRun {
+    fn all(cells: u64) -> AxisRun {
+        AxisRun {
+            base: 0,
+            count: cells,
+            split: u64::from(u32::MAX),
+            jump: 0,
+        }
+    }
+}
+
+/// The interior run and the border run of `cells` cells along `step` (cell
+/// `c` is coarse index `q0 + c`): interior cells read the extended inputs
+/// `q − t`, `t ∈ t_min ..< t_min + n_t`, all inside the input, so they need
+/// no wrapping, ghosts or clamping.
+fn axis_runs(
+    step: &AxisStep,
+    q0: i64,
+    cells: u64,
+    t_min: i64,
+    n_t: usize,
+) -> (Option<AxisRun>, Option<AxisRun>) {
+    let g = step.ghost_lo as i64;
+    let q_lo = g + t_min + n_t as i64 - 1;
+    let q_hi = step.n_in as i64 - 1 + g + t_min;
+    let a = (q_lo - q0).clamp(0, cells as i64) as u64;
+    let b = (q_hi - q0 + 1).clamp(a as i64, cells as i64) as u64;
+    let interior = (b > a).then_some(AxisRun {
+        base: a,
+        count: b - a,
+        split: u64::from(u32::MAX),
+        jump: 0,
+    });
+    let border = (cells > b - a).then_some(AxisRun {
+        base: 0,
+        count: cells - (b - a),
+        split: a,
+        jump: b - a,
+    });
+    (interior, border)
+}
+
+/// Whether every point of `lines` is one aligned vec4 (4 components, every
+/// stride a multiple of 4 values): the kernel then loads and stores whole
+/// vec4s, which llvmpipe does at about twice the speed of four scalars.
+fn whole_vec4(l: &Lines) -> bool {
+    l.dim == 4
+        && [l.in_point, l.in_batch, l.out_point, l.out_batch]
+            .iter()
+            .all(|s| s % 4 == 0)
+}
+
+/// Strided lines of one component, four neighbours at a time: lines
+/// `4k ..< 4k + 4` are the components of packed line `k` (the column pass
+/// of a height field), so the kernel moves whole vec4s.
+fn packed(l: Lines) -> Lines {
+    let ok = l.dim == 1
+        && l.lines_fast
+        && l.n_batch % 4 == 0
+        && l.in_batch == 1
+        && l.out_batch == 1
+        && l.in_point % 4 == 0
+        && l.out_point % 4 == 0;
+    if !ok {
+        return l;
+    }
+    Lines {
+        dim: 4,
+        n_batch: l.n_batch / 4,
+        in_batch: 4,
+        out_batch: 4,
+        ..l
+    }
+}
+
+/// One [`Kernel::Stencil1`] pass of `mask` along `step` over `lines`.
+pub(super) fn line_pass(
+    mask: &Mask1,
+    step: &AxisStep,
+    lines: Lines,
+    levels: std::ops::Range<usize>,
+    (src, dst): (Slot, Slot),
+    taps: &mut TapTables,
+    caps: &DeviceCaps,
+) -> Result<Pass> {
+    let r = mask.arity as i64;
+    let (t_min, n_t, table) = taps_1d(mask);
+    let (q0, cells) = cells_of(step, r);
+    let out_values = if lines.n_batch == 1 {
+        step.n_out as u64 * lines.out_point
+    } else {
+        // Strided lines fill a dense block: lines × points × components.
+        step.n_out as u64 * lines.n_batch * lines.out_point.min(lines.out_batch)
+    };
+    let lines = packed(lines);
+    let total = cells * lines.n_batch;
+    small_u(total, "cells of all lines")?;
+    let tap_offset = taps.push(&table)?;
+    let (interior, border) = axis_runs(step, q0, cells, t_min, n_t);
+    let mut runs = Vec::new();
+    for (run, is_border) in [(interior, false), (border, true)] {
+        let Some(run) = run else { continue };
+        let params = Stencil1Params {
+            n_in: small_u(step.n_in as u64, "input points")?,
+            n_batch: small_u(lines.n_batch, "lines")?,
+            n_out: small_u(step.n_out as u64, "output points")?,
+            n_run: small_u(run.count, "cells")?,
+            first: small(step.first, "first output index")?,
+            q0: small(q0, "first cell")?,
+            ghost_lo: small(step.ghost_lo as i64, "ghost points")?,
+            wrap: u32::from(step.wrap),
+            t_min: small(t_min, "tap offset")?,
+            cell_base: small_u(run.base, "cell")?,
+            split: small_u(run.split, "cell")?,
+            jump: small_u(run.jump, "cell")?,
+            lines_fast: u32::from(lines.lines_fast),
+            in_point: small_u(lines.in_point, "input point stride")?,
+            in_batch: small_u(lines.in_batch, "input line stride")?,
+            out_point: small_u(lines.out_point, "output point stride")?,
+            out_batch: small_u(lines.out_batch, "output line stride")?,
+            fast_base: 0,
+            slow_base: 0,
+            _pad: 0,
+        };
+        let (fast, slow) = if lines.lines_fast {
+            (lines.n_batch, run.count)
+        } else {
+            (run.count, lines.n_batch)
+        };
+        for d in Dispatch::split(fast, slow, caps.max_workgroups_per_dim) {
+            let params = Stencil1Params {
+                fast_base: small_u(d.fast_base, "first item")?,
+                slow_base: small_u(d.slow_base, "first item")?,
+                ..params
+            };
+            runs.push(Run {
+                params: PassParams::Curve(params),
+                dispatch: d,
+                border: is_border,
+                cells: run.count * lines.n_batch,
+            });
+        }
+    }
+    Ok(Pass {
+        kernel: Kernel::Stencil1,
+        level: levels.end,
+        levels,
+        arity: mask.arity as u32,
+        n_t: [small_u(n_t as u64, "taps per phase")?, 1],
+        dim: lines.dim as u32,
+        vec: whole_vec4(&lines),
+        runs,
+        cells: total,
+        tap_offset,
+        src,
+        dst,
+        out_values,
+    })
+}
+
+/// One [`Kernel::Stencil2`] pass of `mask` along `[rows, cols]` steps.
+pub(super) fn grid_pass(
+    mask: &Mask2,
+    dim: u64,
+    [sr, sc]: [&AxisStep; 2],
+    levels: std::ops::Range<usize>,
+    (src, dst): (Slot, Slot),
+    taps: &mut TapTables,
+    caps: &DeviceCaps,
+) -> Result<Pass> {
+    let r = mask.arity as i64;
+    let ([tr, tc], [nr, nc], table) = taps_2d(mask);
+    let (q0r, cr) = cells_of(sr, r);
+    let (q0c, cc) = cells_of(sc, r);
+    let cells = cr * cc;
+    small_u(cells, "cells")?;
+    let tap_offset = taps.push(&table)?;
+    let (in_r, border_r) = axis_runs(sr, q0r, cr, tr, nr);
+    let (in_c, border_c) = axis_runs(sc, q0c, cc, tc, nc);
+    // The interior block, the border rows (all columns), and the border
+    // columns of the interior rows: together every cell once.
+    let blocks = [
+        (in_r.zip(in_c), false),
+        (border_r.map(|b| (b, AxisRun::all(cc))), true),
+        (in_r.zip(border_c), true),
+    ];
+    let mut runs = Vec::new();
+    for (block, is_border) in blocks {
+        let Some((rr, rc)) = block else { continue };
+        let params = Stencil2Params {
+            rows_in: small_u(sr.n_in as u64, "input rows")?,
+            cols_in: small_u(sc.n_in as u64, "input columns")?,
+            rows_out: small_u(sr.n_out as u64, "output rows")?,
+            cols_out: small_u(sc.n_out as u64, "output columns")?,
+            first_r: small(sr.first, "first output row")?,
+            first_c: small(sc.first, "first output column")?,
+            q0_r: small(q0r, "first cell row")?,
+            q0_c: small(q0c, "first cell column")?,
+            ghost_lo_r: small(sr.ghost_lo as i64, "ghost rows")?,
+            ghost_lo_c: small(sc.ghost_lo as i64, "ghost columns")?,
+            wrap_r: u32::from(sr.wrap),
+            wrap_c: u32::from(sc.wrap),
+            t_min_r: small(tr, "row tap offset")?,
+            t_min_c: small(tc, "column tap offset")?,
+            run_r: small_u(rr.count, "cell rows")?,
+            run_c: small_u(rc.count, "cell columns")?,
+            base_r: small_u(rr.base, "cell row")?,
+            base_c: small_u(rc.base, "cell column")?,
+            split_r: small_u(rr.split, "cell row")?,
+            split_c: small_u(rc.split, "cell column")?,
+            jump_r: small_u(rr.jump, "cell rows")?,
+            jump_c: small_u(rc.jump, "cell columns")?,
+            base_x: 0,
+            base_y: 0,
+        };
+        for d in Dispatch::split(rc.count, rr.count, caps.max_workgroups_per_dim) {
+            let params = Stencil2Params {
+                base_x: small_u(d.fast_base, "first cell column")?,
+                base_y: small_u(d.slow_base, "first cell row")?,
+                ..params
+            };
+            runs.push(Run {
+                params: PassParams::Grid(params),
+                dispatch: d,
+                border: is_border,
+                cells: rr.count * rc.count,
+            });
+        }
+    }
+    Ok(Pass {
+        kernel: Kernel::Stencil2,
+        level: levels.end,
+        levels,
+        arity: mask.arity as u32,
+        n_t: [
+            small_u(nr as u64, "row taps")?,
+            small_u(nc as u64, "column taps")?,
+        ],
+        dim: dim as u32,
+        vec: false,
+        runs,
+        cells,
+        tap_offset,
+        src,
+        dst,
+        out_values: (sr.n_out * sc.n_out) as u64 * dim,
+    })
+}
