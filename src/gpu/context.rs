@@ -441,12 +441,14 @@ mod tests {
         }
     }
 
-    /// MAP_READ | STORAGE is invalid without a feature: a validation error.
+    /// A buffer with no usage is invalid with any feature: a validation
+    /// error (MAP_READ | STORAGE would be valid where the context asked for
+    /// MAPPABLE_PRIMARY_BUFFERS).
     fn bad_buffer(device: &wgpu::Device) -> wgpu::Buffer {
         device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("deliberately invalid buffer"),
             size: 16,
-            usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::STORAGE,
+            usage: wgpu::BufferUsages::empty(),
             mapped_at_creation: false,
         })
     }
