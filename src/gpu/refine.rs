@@ -71,6 +71,33 @@ fn group_size(levels: usize, opts: &RunOptions) -> usize {
     }
 }
 
+/// The group size of a job that keeps only its last level: all levels when
+/// fusing, else one.
+pub(crate) fn last_only_group(levels: usize, fuse: bool) -> usize {
+    if fuse {
+        levels.max(1)
+    } else {
+        1
+    }
+}
+
+/// The passes of a curve plan on the GPU: groups of at most `group` levels
+/// within the GPU kernels' limits ([`fuse::FuseLimits::GPU`]).
+pub(crate) fn curve_groups(plan: &CurvePlan, group: usize) -> Vec<fuse::Pass1> {
+    fuse::fused_curve_passes_within(plan, group, &fuse::FuseLimits::GPU)
+}
+
+/// The passes of a grid plan on the GPU: [`curve_groups`]' rule, rank-1
+/// masks separable when `separable`.
+pub(crate) fn grid_groups(plan: &GridPlan, separable: bool, group: usize) -> Vec<fuse::Pass2> {
+    let factors = if separable {
+        fuse::rank1_levels(plan)
+    } else {
+        vec![None; plan.masks.len()]
+    };
+    fuse::fused_grid_passes_within(plan, &factors, group, &fuse::FuseLimits::GPU)
+}
+
 /// The GPU schedule of a curve plan under `opts` (fused or level by level).
 pub fn curve_schedule(
     plan: &CurvePlan,
@@ -78,11 +105,7 @@ pub fn curve_schedule(
     caps: &DeviceCaps,
     opts: &RunOptions,
 ) -> Result<Schedule> {
-    let groups = fuse::fused_curve_passes_within(
-        plan,
-        group_size(plan.masks.len(), opts),
-        &fuse::FuseLimits::GPU,
-    );
+    let groups = curve_groups(plan, group_size(plan.masks.len(), opts));
     Schedule::for_curve_passes(plan, &groups, n_in, caps)
 }
 
@@ -95,17 +118,7 @@ pub fn grid_schedule(
     caps: &DeviceCaps,
     opts: &RunOptions,
 ) -> Result<Schedule> {
-    let factors = if opts.separable {
-        fuse::rank1_levels(plan)
-    } else {
-        vec![None; plan.masks.len()]
-    };
-    let groups = fuse::fused_grid_passes_within(
-        plan,
-        &factors,
-        group_size(plan.masks.len(), opts),
-        &fuse::FuseLimits::GPU,
-    );
+    let groups = grid_groups(plan, opts.separable, group_size(plan.masks.len(), opts));
     Schedule::for_grid_passes(plan, &groups, rows, cols, caps)
 }
 

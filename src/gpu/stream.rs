@@ -5,12 +5,11 @@
 
 use super::context::GpuContext;
 use super::exec::RunOptions;
-use super::refine::narrow;
+use super::refine::{curve_groups, grid_groups, last_only_group, narrow};
 use crate::boundary::Boundary;
 use crate::data::{Curve, Grid};
 use crate::error::Result;
-use crate::fuse;
-use crate::io::npy_stream::{NpyFloat, NpyStream};
+use crate::io::npy_stream::{npy_shape, NpyFloat, NpyStream};
 use crate::plan::{plan_curve_within, plan_grid_within, MAX_STREAMED_VALUES};
 use crate::scheme::Scheme;
 use crate::stream::Precision;
@@ -58,17 +57,9 @@ impl GpuContext {
             MAX_STREAMED_VALUES,
         )?;
         let input = narrow(&curve.data, curve.dim, |p| format!("point {p}"))?;
-        let groups = fuse::fused_curve_passes_within(
-            &plan,
-            if opts.fuse { levels.max(1) } else { 1 },
-            &fuse::FuseLimits::GPU,
-        );
+        let groups = curve_groups(&plan, last_only_group(levels, opts.fuse));
         let n_out = plan.output_len(curve.len());
-        let shape = if curve.dim == 1 {
-            vec![n_out]
-        } else {
-            vec![n_out, curve.dim]
-        };
+        let shape = npy_shape(&[n_out], curve.dim);
         let mut file = NpyStream::<T>::create(path, &shape)?;
         let mut chunk = Vec::new();
         self.run_curve_tiles(&plan, &groups, &input, opts, &mut |_, v| {
@@ -126,23 +117,9 @@ impl GpuContext {
         let input = narrow(&grid.data, grid.dim, |p| {
             format!("row {}, column {}", p / cols, p % cols)
         })?;
-        let factors = if opts.separable {
-            fuse::rank1_levels(&plan)
-        } else {
-            vec![None; levels]
-        };
-        let groups = fuse::fused_grid_passes_within(
-            &plan,
-            &factors,
-            if opts.fuse { levels.max(1) } else { 1 },
-            &fuse::FuseLimits::GPU,
-        );
+        let groups = grid_groups(&plan, opts.separable, last_only_group(levels, opts.fuse));
         let (rows_out, cols_out) = plan.output_shape(grid.rows, grid.cols);
-        let shape = if grid.dim == 1 {
-            vec![rows_out, cols_out]
-        } else {
-            vec![rows_out, cols_out, grid.dim]
-        };
+        let shape = npy_shape(&[rows_out, cols_out], grid.dim);
         let mut file = NpyStream::<T>::create(path, &shape)?;
         let mut band = Vec::new();
         self.run_grid_tiles(

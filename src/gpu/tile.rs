@@ -9,12 +9,14 @@
 use super::buffer::widen;
 use super::context::GpuContext;
 use super::exec::{check_finite, RunOptions, StagedRun};
-use super::refine::{curve_schedule, grid_schedule, narrow};
+use super::refine::{
+    curve_groups, curve_schedule, grid_groups, grid_schedule, last_only_group, narrow,
+};
 use super::schedule::{DeviceCaps, Schedule};
 use crate::boundary::Boundary;
 use crate::data::{Curve, Grid};
 use crate::error::{Error, Result};
-use crate::fuse::{self, Pass1, Pass2};
+use crate::fuse::{Pass1, Pass2};
 use crate::plan::{plan_curve, plan_grid};
 use crate::scheme::Scheme;
 use crate::tiling::{curve_axis, grid_axes, probe, split, sub_step, windows, Win};
@@ -135,11 +137,7 @@ impl GpuContext {
             let run = self.run(&whole, &input, &o)?;
             return Ok(run.levels.into_iter().next_back().expect("last level").1);
         }
-        let groups = fuse::fused_curve_passes_within(
-            &plan,
-            if o.fuse { levels.max(1) } else { 1 },
-            &fuse::FuseLimits::GPU,
-        );
+        let groups = curve_groups(&plan, last_only_group(levels, o.fuse));
         self.run_curve_tiled(&plan, &groups, &input, &o)
     }
 
@@ -206,17 +204,7 @@ impl GpuContext {
             let run = self.run(&whole, &input, &o)?;
             *out = run.levels.into_iter().next_back().expect("last level").1;
         } else {
-            let factors = if o.separable {
-                fuse::rank1_levels(&plan)
-            } else {
-                vec![None; levels]
-            };
-            let groups = fuse::fused_grid_passes_within(
-                &plan,
-                &factors,
-                if o.fuse { levels.max(1) } else { 1 },
-                &fuse::FuseLimits::GPU,
-            );
+            let groups = grid_groups(&plan, o.separable, last_only_group(levels, o.fuse));
             self.run_grid_tiled_into(&plan, &groups, &input, (grid.rows, grid.cols), &o, out)?;
         }
         Ok(plan.output_shape(grid.rows, grid.cols))

@@ -51,6 +51,17 @@ pub fn npy_header(descr: &str, shape: &[usize]) -> Vec<u8> {
     h
 }
 
+/// The `.npy` shape of an array of points laid out along `axes`
+/// (`[points]` or `[rows, cols]`), with a trailing axis of `dim` components
+/// unless `dim` is 1 — the layout every `.npy` output of subdiv uses.
+pub fn npy_shape(axes: &[usize], dim: usize) -> Vec<usize> {
+    let mut s = axes.to_vec();
+    if dim != 1 {
+        s.push(dim);
+    }
+    s
+}
+
 /// A `.npy` file being written band by band (see the module docs).
 #[derive(Debug)]
 pub struct NpyStream<T: NpyFloat> {

@@ -16,7 +16,7 @@ use crate::cpu::{CpuOptions, CurveProgram, Float, Scratch};
 use crate::data::Curve;
 use crate::error::{Error, Result};
 use crate::fuse::{fused_curve_passes, Pass1};
-use crate::io::npy_stream::{NpyFloat, NpyStream};
+use crate::io::npy_stream::{npy_shape, NpyFloat, NpyStream};
 use crate::plan::{plan_curve_within, MAX_STREAMED_VALUES};
 use crate::scheme::Scheme;
 use crate::tiling::{curve_axis, probe, probe_points, split, sub_step, windows, AxisPass, Win};
@@ -142,11 +142,7 @@ fn to_npy<T: NpyFloat>(
         MAX_STREAMED_VALUES,
     )?;
     let n_out = plan.output_len(curve.len());
-    let shape = if curve.dim == 1 {
-        vec![n_out]
-    } else {
-        vec![n_out, curve.dim]
-    };
+    let shape = npy_shape(&[n_out], curve.dim);
     // A temporary file beside `path`: dropped (deleted) on any error.
     let mut file = NpyStream::<T>::create(path, &shape)?;
     refine_curve_tiled::<T>(

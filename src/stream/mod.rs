@@ -31,7 +31,7 @@ use crate::cpu::{Cpu, CpuOptions, Float, GridProgram, Scratch};
 use crate::data::Grid;
 use crate::error::{Error, Result};
 use crate::fuse::{fused_grid_passes, grid_group, scheme_factors, Pass2, Stencil2};
-use crate::io::npy_stream::{NpyFloat, NpyStream};
+use crate::io::npy_stream::{npy_shape, NpyFloat, NpyStream};
 use crate::plan::{plan_grid_within, GridPlan, MAX_STREAMED_VALUES};
 use crate::scheme::Scheme;
 use std::path::Path;
@@ -440,11 +440,7 @@ fn to_npy<T: NpyFloat>(
         opts,
     )?;
     let (rows, cols) = job.output_shape();
-    let shape = if grid.dim == 1 {
-        vec![rows, cols]
-    } else {
-        vec![rows, cols, grid.dim]
-    };
+    let shape = npy_shape(&[rows, cols], grid.dim);
     let mut file = NpyStream::<T>::create(path, &shape)?;
     job.run::<T>(grid, &mut |_, band| file.push(band))?;
     file.finish()?;
