@@ -83,7 +83,7 @@ impl GpuContext {
         s: &Schedule,
         input: &[f32],
         poison: bool,
-        place: impl FnOnce(&[f32]),
+        place: impl FnOnce(&[f32]) -> Result<()>,
     ) -> Result<()> {
         let old = staged.take();
         let st = staged.insert(self.restage(s, poison, old)?);
@@ -91,8 +91,7 @@ impl GpuContext {
         self.run_passes(st)?;
         self.download_last_with(st, |v| {
             check_finite(s.levels(), v, s.dim)?;
-            place(v);
-            Ok(())
+            place(v)
         })
     }
 
@@ -290,11 +289,7 @@ impl GpuContext {
                     input[j * dim..(j + 1) * dim].iter().copied()
                 })
                 .collect();
-            let mut placed = Ok(());
-            self.run_tile(&mut staged, &s, &tile_in, opts.poison, |v| {
-                placed = sink(tile, v)
-            })?;
-            placed?;
+            self.run_tile(&mut staged, &s, &tile_in, opts.poison, |v| sink(tile, v))?;
             tiles += 1;
             bar.inc(1);
         }
@@ -429,11 +424,7 @@ impl GpuContext {
                         tile_in.extend_from_slice(&input[b..b + dim]);
                     }
                 }
-                let mut placed = Ok(());
-                self.run_tile(&mut staged, &s, &tile_in, opts.poison, |v| {
-                    placed = sink(tr, tc, v)
-                })?;
-                placed?;
+                self.run_tile(&mut staged, &s, &tile_in, opts.poison, |v| sink(tr, tc, v))?;
                 tiles += 1;
                 bar.inc(1);
             }
