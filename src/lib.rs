@@ -37,6 +37,7 @@
 pub mod analyze;
 pub mod backend;
 pub mod bench;
+pub mod block;
 pub mod boundary;
 pub mod cpu;
 pub mod custom;

@@ -1,0 +1,248 @@
+//! One block of a job's output from the window of the input it needs: what a
+//! chunked or distributed caller (the Python package's Dask path) runs per
+//! chunk.
+//!
+//! A [`BlockPlan`] is planned once for the whole array (its true shape, so
+//! boundaries apply only at the array's real edges). For any box of output
+//! points, [`BlockPlan::input_window`] says which input indices (per axis,
+//! inclusive; periodic windows may run past the ends and are read modulo
+//! the axis length) the box's passes reach, level group by level group — the
+//! same halos the GPU tiles and the streamed bands use
+//! ([`crate::tiling`]) — and [`BlockPlan::refine_block`] computes exactly
+//! the values the whole-array run computes there, on the fast CPU backend.
+//! Blocks are therefore independent: any split of the output into boxes,
+//! computed anywhere, reassembles into the whole-array result.
+
+use crate::boundary::Boundary;
+use crate::cpu::{CpuOptions, CurveProgram, Float, GridProgram, Scratch};
+use crate::error::{Error, Result};
+use crate::fuse::{fused_curve_passes, fused_grid_passes, scheme_factors, Pass1, Pass2};
+use crate::plan::{plan_curve_within, plan_grid_within, MAX_STREAMED_VALUES};
+use crate::scheme::Scheme;
+use crate::tiling::{curve_axis, grid_axes, sub_step, windows, AxisPass, Win};
+
+/// The passes of a whole job, ready to be cut into blocks.
+#[derive(Debug, Clone)]
+enum Passes {
+    Curve(Vec<Pass1>, Vec<AxisPass>),
+    Grid(Vec<Pass2>, [Vec<AxisPass>; 2]),
+}
+
+/// A job over a whole curve or grid, planned once, run block by block.
+#[derive(Debug, Clone)]
+pub struct BlockPlan {
+    dim: usize,
+    shape_in: Vec<usize>,
+    shape_out: Vec<usize>,
+    passes: Passes,
+}
+
+impl BlockPlan {
+    /// Plans `levels` levels of a curve of `n` points of `dim` components.
+    /// The whole output may be as large as a streamed one
+    /// ([`MAX_STREAMED_VALUES`]); each block must fit in memory.
+    pub fn curve(
+        n: usize,
+        dim: usize,
+        scheme: &Scheme,
+        levels: usize,
+        boundary: Boundary,
+        opts: &CpuOptions,
+    ) -> Result<Self> {
+        let plan = plan_curve_within(n, dim, scheme, levels, boundary, MAX_STREAMED_VALUES)?;
+        let groups = fused_curve_passes(&plan, opts.group());
+        let axis = curve_axis(&groups);
+        Ok(BlockPlan {
+            dim,
+            shape_in: vec![n],
+            shape_out: vec![plan.output_len(n)],
+            passes: Passes::Curve(groups, axis),
+        })
+    }
+
+    /// Plans `levels` levels of a `rows × cols` grid of `dim` components.
+    pub fn grid(
+        rows: usize,
+        cols: usize,
+        dim: usize,
+        scheme: &Scheme,
+        levels: usize,
+        boundary: Boundary,
+        opts: &CpuOptions,
+    ) -> Result<Self> {
+        let plan = plan_grid_within(
+            rows,
+            cols,
+            dim,
+            scheme,
+            levels,
+            boundary,
+            MAX_STREAMED_VALUES,
+        )?;
+        let factors = if opts.separable {
+            scheme_factors(scheme, levels)
+        } else {
+            vec![None; levels]
+        };
+        let groups = fused_grid_passes(&plan, &factors, opts.group());
+        let axes = grid_axes(&groups);
+        let (ro, co) = plan.output_shape(rows, cols);
+        Ok(BlockPlan {
+            dim,
+            shape_in: vec![rows, cols],
+            shape_out: vec![ro, co],
+            passes: Passes::Grid(groups, axes),
+        })
+    }
+
+    /// Components per point.
+    pub fn dim(&self) -> usize {
+        self.dim
+    }
+
+    /// Points per axis of the whole input (`[n]` or `[rows, cols]`).
+    pub fn input_shape(&self) -> &[usize] {
+        &self.shape_in
+    }
+
+    /// Points per axis of the whole output.
+    pub fn output_shape(&self) -> &[usize] {
+        &self.shape_out
+    }
+
+    /// Whether the input windows wrap around the ends (periodic boundary).
+    pub fn wraps(&self) -> bool {
+        self.axes().iter().any(|a| a.iter().any(|p| p.step.wrap))
+    }
+
+    fn axes(&self) -> Vec<&[AxisPass]> {
+        match &self.passes {
+            Passes::Curve(_, a) => vec![a.as_slice()],
+            Passes::Grid(_, [a, b]) => vec![a.as_slice(), b.as_slice()],
+        }
+    }
+
+    fn check_box(&self, out: &[Win]) -> Result<()> {
+        if out.len() != self.shape_out.len() {
+            return Err(Error::Shape(format!(
+                "a block of this job has {} axes, got {}",
+                self.shape_out.len(),
+                out.len()
+            )));
+        }
+        for (a, (&(s, e), &n)) in out.iter().zip(&self.shape_out).enumerate() {
+            if s < 0 || e < s || e >= n as i64 {
+                return Err(Error::Shape(format!(
+                    "block {s}..={e} along axis {a} is not inside the output's 0..{n}"
+                )));
+            }
+        }
+        Ok(())
+    }
+
+    /// The input indices (inclusive, per axis) that the outputs `out`
+    /// (inclusive, per axis) depend on. Periodic windows may start below 0 or
+    /// end past the axis; read them modulo the axis length. For no levels the
+    /// window is the block itself.
+    pub fn input_window(&self, out: &[Win]) -> Result<Vec<Win>> {
+        self.check_box(out)?;
+        Ok(self
+            .axes()
+            .iter()
+            .zip(out)
+            .map(|(axis, &o)| windows(axis, o)[0])
+            .collect())
+    }
+
+    /// Refines the outputs `out` (inclusive, per axis) from `input`, the
+    /// values of [`Self::input_window`]'s window (row-major, interleaved
+    /// components, periodic windows already read modulo the axis lengths).
+    /// Returns the block's values, row-major and interleaved.
+    pub fn refine_block<T: Float>(&self, out: &[Win], input: &[T]) -> Result<Vec<T>> {
+        let win = self.input_window(out)?;
+        let len = |w: &Win| (w.1 - w.0 + 1) as usize;
+        let expect: usize = win.iter().map(len).product::<usize>() * self.dim;
+        if input.len() != expect {
+            return Err(Error::Shape(format!(
+                "the block's input window {win:?} holds {expect} values, got {}",
+                input.len()
+            )));
+        }
+        let mut res = Vec::new();
+        let mut scratch = Scratch::default();
+        match &self.passes {
+            Passes::Curve(groups, axis) => {
+                if groups.is_empty() {
+                    return Ok(input.to_vec());
+                }
+                let w = windows(axis, out[0]);
+                let sub: Vec<Pass1> = groups
+                    .iter()
+                    .zip(axis)
+                    .enumerate()
+                    .map(|(k, (g, p))| Pass1 {
+                        levels: g.levels.clone(),
+                        mask: g.mask.clone(),
+                        step: sub_step(p, w[k], w[k + 1]),
+                    })
+                    .collect();
+                CurveProgram::<T>::from_passes(self.dim, &sub)?.run(
+                    input,
+                    &mut res,
+                    &mut scratch,
+                )?;
+            }
+            Passes::Grid(groups, axes) => {
+                if groups.is_empty() {
+                    return Ok(input.to_vec());
+                }
+                let w = [windows(&axes[0], out[0]), windows(&axes[1], out[1])];
+                let sub: Vec<Pass2> = groups
+                    .iter()
+                    .enumerate()
+                    .map(|(k, g)| Pass2 {
+                        levels: g.levels.clone(),
+                        stencil: g.stencil.clone(),
+                        steps: [0, 1].map(|a| sub_step(&axes[a][k], w[a][k], w[a][k + 1])),
+                    })
+                    .collect();
+                GridProgram::<T>::from_passes(self.dim, &sub)?.run(
+                    input,
+                    &mut res,
+                    &mut scratch,
+                )?;
+            }
+        }
+        Ok(res)
+    }
+
+    /// Refines the outputs `out` reading the window from the whole input
+    /// `whole` (row-major, interleaved): a convenience for callers that hold
+    /// the whole array, and the check that blocks reassemble exactly.
+    pub fn refine_block_from<T: Float>(&self, out: &[Win], whole: &[T]) -> Result<Vec<T>> {
+        let win = self.input_window(out)?;
+        let d = self.dim;
+        let n = &self.shape_in;
+        let idx = |k: i64, a: usize| k.rem_euclid(n[a] as i64) as usize;
+        let mut input = Vec::new();
+        match win.as_slice() {
+            [w] => {
+                for j in w.0..=w.1 {
+                    let j = idx(j, 0);
+                    input.extend_from_slice(&whole[j * d..(j + 1) * d]);
+                }
+            }
+            [wr, wc] => {
+                for i in wr.0..=wr.1 {
+                    let i = idx(i, 0);
+                    for j in wc.0..=wc.1 {
+                        let b = (i * n[1] + idx(j, 1)) * d;
+                        input.extend_from_slice(&whole[b..b + d]);
+                    }
+                }
+            }
+            _ => unreachable!("curves and grids only"),
+        }
+        self.refine_block(out, &input)
+    }
+}
