@@ -124,12 +124,38 @@ pub enum Error {
         /// The device's `max_texture_dimension_2d`.
         limit: u32,
     },
+    /// A picture whose memory would exceed the bound (see `render::limits`).
+    #[error("a {width}x{height} {kind} would take about {needed} bytes ({}) of memory, over the bound of {limit} bytes ({}); the largest picture of that shape that fits is {}x{}: ask for --size {}x{} or smaller", human_bytes(*needed), human_bytes(*limit), fits.0, fits.1, fits.0, fits.1)]
+    PictureTooLarge {
+        /// Requested width in pixels.
+        width: u32,
+        /// Requested height in pixels.
+        height: u32,
+        /// "surface" or "plot".
+        kind: String,
+        /// Modelled bytes.
+        needed: u64,
+        /// The bound, in bytes.
+        limit: u64,
+        /// The largest (width, height) of the same shape within the bound.
+        fits: (u32, u32),
+    },
     /// Drawing a plot or annotation failed.
     #[error("cannot draw the picture: {0}")]
     Plot(String),
     /// The GPU failed: validation error, out of memory, device lost.
     #[error("GPU error: {0}")]
     Gpu(String),
+    /// The file system has less free space than a streamed output needs.
+    #[error("not enough free space for {path}: the output needs {needed} bytes ({}), the file system has {available} bytes ({}) free; free some space, write it elsewhere, or refine fewer levels", human_bytes(*needed), human_bytes(*available))]
+    NoSpace {
+        /// The output file.
+        path: PathBuf,
+        /// Bytes the file will take.
+        needed: u64,
+        /// Bytes free where it would be written.
+        available: u64,
+    },
     /// An I/O failure on a named file.
     #[error("cannot {action} {path}: {source}")]
     Io {
@@ -151,6 +177,22 @@ fn stream_hint(limit: u128) -> &'static str {
         ", or stream it to a .npy file with --memory-budget"
     } else {
         ""
+    }
+}
+
+/// Bytes in binary units, e.g. "256.0 GiB".
+fn human_bytes(b: u64) -> String {
+    const UNITS: [&str; 6] = ["B", "KiB", "MiB", "GiB", "TiB", "PiB"];
+    let mut v = b as f64;
+    let mut u = 0;
+    while v >= 1024.0 && u + 1 < UNITS.len() {
+        v /= 1024.0;
+        u += 1;
+    }
+    if u == 0 {
+        format!("{b} B")
+    } else {
+        format!("{v:.1} {}", UNITS[u])
     }
 }
 

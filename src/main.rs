@@ -4,17 +4,11 @@
 mod cli;
 
 fn main() -> std::process::ExitCode {
-    // Mesa's Vulkan/GL loaders print "error: XDG_RUNTIME_DIR is invalid" on
-    // stderr when it is unset (headless machines, CI), which would break the
-    // one-line error contract. Set before any thread exists.
-    if std::env::var_os("XDG_RUNTIME_DIR").is_none() {
-        let dir = std::env::temp_dir().join(format!("subdiv-runtime-{}", std::process::id()));
-        if std::fs::create_dir_all(&dir).is_ok() {
-            std::env::set_var("XDG_RUNTIME_DIR", &dir);
-        }
-        let code = cli::main();
-        let _ = std::fs::remove_dir_all(&dir);
-        return code;
-    }
+    // A SIGINT/SIGTERM/SIGHUP mid-write removes the temporary outputs, leaves
+    // the old outputs as they were and exits 130/143/129. If the handler
+    // cannot be installed, the run goes on without it.
+    let _ = subdiv::io::remove_temporaries_on_signals();
+    // (Mesa's "XDG_RUNTIME_DIR is invalid" is handled where the library makes
+    // its wgpu instances: subdiv::gpu::ensure_runtime_dir.)
     cli::main()
 }

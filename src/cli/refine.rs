@@ -396,6 +396,17 @@ pub fn run(a: RefineArgs) -> Result<()> {
     if to_stdout {
         Format::Csv.check_writable(&data)?;
     }
+    // A directory (or device) where an output file goes fails before any work.
+    if let Some(p) = out_file {
+        io::check_target(p, true)?;
+    }
+    if let Some(dir) = a.all_levels.as_deref().filter(|d| d.is_dir()) {
+        // No job of more than 64 levels fits any limit; the plan says so later.
+        for k in 1..=a.job.levels.min(64) {
+            let name = format!("level_{k}.{}", level_format.extension());
+            io::check_target(&dir.join(name), true)?;
+        }
+    }
 
     let every = a.all_levels.is_some();
     if let (Some(budget), Some(Format::Npy), Some(path), false) =
@@ -462,13 +473,16 @@ pub fn run(a: RefineArgs) -> Result<()> {
             .map_err(|e| Error::io("write", "<stdout>", e))?;
     }
     let mut err = std::io::stderr().lock();
-    for (p, (_, d, k)) in written.iter().zip(&names) {
-        let _ = writeln!(
-            err,
-            "wrote {}: {}, on {used}",
-            p.display(),
-            super::summary(d, &scheme, boundary, *k)
-        );
+    // A path named twice (e.g. --output DIR/level_K.csv) was written once.
+    for p in &written {
+        if let Some((_, d, k)) = names.iter().rev().find(|(n, _, _)| n == p) {
+            let _ = writeln!(
+                err,
+                "wrote {}: {}, on {used}",
+                p.display(),
+                super::summary(d, &scheme, boundary, *k)
+            );
+        }
     }
     Ok(())
 }

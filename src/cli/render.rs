@@ -34,6 +34,16 @@ fn render_context() -> Result<GpuContext> {
 pub fn run(a: RenderCmd) -> Result<()> {
     // Fail on an unwritable picture or mesh before any work.
     a.render.check_outputs()?;
+    // A picture too large for its memory bound fails before reading or refining.
+    {
+        use subdiv::render::limits::{check_picture, PictureKind, MAX_PICTURE_BYTES};
+        let kind = if a.job.grid {
+            PictureKind::Surface
+        } else {
+            PictureKind::Plot
+        };
+        check_picture(a.render.size(), kind, MAX_PICTURE_BYTES)?;
+    }
     let scheme = build_scheme(&a.job)?;
     let boundary = Boundary::from(a.job.boundary);
     let how = Refinement {

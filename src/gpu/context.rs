@@ -194,6 +194,7 @@ impl GpuContext {
     }
 
     async fn open(backends: Option<wgpu::Backends>) -> Result<GpuContext> {
+        ensure_runtime_dir();
         let mut desc = wgpu::InstanceDescriptor::new_without_display_handle_from_env();
         if let Some(b) = backends {
             desc.backends = b;
@@ -503,4 +504,65 @@ mod send_tests {
         send(&GpuContext::new_async());
         send(&ctx.refine_curve_async(c, scheme, 1, crate::Boundary::Periodic, o));
     }
+}
+
+/// Gives the process a valid `XDG_RUNTIME_DIR` before the first wgpu
+/// instance is made, once: without one, Mesa's drivers (lavapipe, llvmpipe)
+/// print "error: XDG_RUNTIME_DIR is invalid or not set" on stderr from every
+/// instance, which breaks the rule that a successful run prints no `error:`
+/// line. An existing value is kept when it names a directory owned by this
+/// user with mode 0700 (what the XDG spec asks); otherwise the variable is set
+/// to `$TMPDIR/subdiv-runtime-<uid>`, a private 0700 directory created if
+/// needed (and refused if someone else owns it or it is a link), or to a fresh
+/// private temporary directory. Called by every instance this crate creates;
+/// library users that make their own instances may call it first.
+pub fn ensure_runtime_dir() {
+    static ONCE: std::sync::Once = std::sync::Once::new();
+    ONCE.call_once(|| {
+        #[cfg(unix)]
+        if let Some(dir) = runtime_dir_to_set() {
+            // Once, before this crate's first instance: the only reads of the
+            // variable that race with this are the drivers' own, which wgpu
+            // makes inside the instance this call precedes.
+            std::env::set_var("XDG_RUNTIME_DIR", dir);
+        }
+    });
+}
+
+/// True when `dir` is a directory (not a link) owned by this user, mode 0700.
+#[cfg(unix)]
+fn private_dir(dir: &std::path::Path) -> bool {
+    use std::os::unix::fs::{MetadataExt, PermissionsExt};
+    // SAFETY: geteuid has no preconditions and cannot fail.
+    let uid = unsafe { libc::geteuid() };
+    std::fs::symlink_metadata(dir).is_ok_and(|m| {
+        m.is_dir() && m.uid() == uid && m.permissions().mode() & 0o777 == 0o700
+    })
+}
+
+/// The directory to set `XDG_RUNTIME_DIR` to, or `None` to keep it.
+#[cfg(unix)]
+fn runtime_dir_to_set() -> Option<std::path::PathBuf> {
+    use std::os::unix::fs::DirBuilderExt;
+    if let Some(cur) = std::env::var_os("XDG_RUNTIME_DIR") {
+        let cur = std::path::PathBuf::from(cur);
+        if cur.is_absolute() && std::fs::metadata(&cur).is_ok_and(|m| m.is_dir()) {
+            // A directory we cannot vouch for (e.g. root's /run/user/0 seen by
+            // another user) is still the user's choice when it exists.
+            return None;
+        }
+    }
+    // SAFETY: geteuid has no preconditions and cannot fail.
+    let uid = unsafe { libc::geteuid() };
+    let dir = std::env::temp_dir().join(format!("subdiv-runtime-{uid}"));
+    let _ = std::fs::DirBuilder::new().mode(0o700).create(&dir);
+    if private_dir(&dir) {
+        return Some(dir);
+    }
+    // Taken by someone else, or not private: a fresh one, kept for the process.
+    tempfile::Builder::new()
+        .prefix("subdiv-runtime-")
+        .tempdir()
+        .ok()
+        .map(|d| d.keep())
 }

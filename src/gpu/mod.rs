@@ -40,7 +40,7 @@ mod stream;
 mod tile;
 
 pub use buffer::GpuBuffer;
-pub use context::GpuContext;
+pub use context::{ensure_runtime_dir, GpuContext};
 pub use exec::{Download, GpuRun, RunOptions, StagedRun};
 pub use fill::{FillParams, FILL_STORES, FILL_WGSL};
 pub use kernels::{Kernel, STENCIL1D_WGSL, STENCIL2D_WGSL};

@@ -17,11 +17,15 @@
 //! never leaves a partial or stray file behind.
 
 mod atomic;
+pub mod cleanup;
 pub mod csv;
+#[doc(hidden)]
+pub mod fault;
 pub mod npy;
 pub mod npy_stream;
 
-pub use atomic::{write_atomic, Staged};
+pub use atomic::{check_target, write_atomic, Staged};
+pub use cleanup::remove_temporaries_on_signals;
 
 use crate::data::Data;
 use crate::error::{Error, Result};

@@ -2,18 +2,22 @@
 //! memory.
 //!
 //! The header for the final shape is written first, into a temporary file in
-//! the target's directory (mode 0666 less umask, as [`super::write_atomic`]);
-//! bands of whole rows are appended in order; [`NpyStream::finish`] checks
-//! that exactly the announced number of values arrived and renames the file
-//! into place. On any error, or if the writer is dropped before `finish`,
-//! the temporary file is deleted and the target is left as it was.
+//! the target's directory (mode 0666 less umask, as [`super::write_atomic`]),
+//! once the file system is known to have room for the whole file; bands of
+//! whole rows are appended in order; [`NpyStream::finish`] checks that
+//! exactly the announced number of values arrived and puts the file in place
+//! as [`super::Staged::commit`] does (a replaced file keeps its mode, a
+//! symlink is written through). On any error, on SIGINT/SIGTERM/SIGHUP (see
+//! [`super::cleanup`]), or if the writer is dropped before `finish`, the
+//! temporary file is deleted and the target is left as it was.
 
-use super::atomic::temp_beside;
+use super::atomic::{dir_of, Entry, Staged};
+use super::fault::{self, Checked, Step};
 use crate::cpu::Float;
 use crate::error::{Error, Result};
+use std::fs::File;
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
-use tempfile::NamedTempFile;
 
 /// An element type the streaming writer stores: `f32` (`<f4`) or `f64` (`<f8`).
 pub trait NpyFloat: Float + bytemuck::Pod {
@@ -65,7 +69,8 @@ pub fn npy_shape(axes: &[usize], dim: usize) -> Vec<usize> {
 /// A `.npy` file being written band by band (see the module docs).
 #[derive(Debug)]
 pub struct NpyStream<T: NpyFloat> {
-    w: BufWriter<NamedTempFile>,
+    w: BufWriter<Checked<File>>,
+    entry: Entry,
     path: PathBuf,
     expected: u64,
     written: u64,
@@ -85,12 +90,19 @@ impl<T: NpyFloat> NpyStream<T> {
             .iter()
             .try_fold(1u64, |a, &d| a.checked_mul(d as u64))
             .ok_or_else(|| Error::Shape(format!("array shape {shape:?} overflows")))?;
-        let tmp = temp_beside(path)?;
-        let mut w = BufWriter::with_capacity(1 << 20, tmp);
-        w.write_all(&npy_header(T::DESCR, shape))
+        let header = npy_header(T::DESCR, shape);
+        let bytes = expected
+            .checked_mul(std::mem::size_of::<T>() as u64)
+            .and_then(|b| b.checked_add(header.len() as u64))
+            .ok_or_else(|| Error::Shape(format!("array shape {shape:?} overflows")))?;
+        check_free_space(path, bytes)?;
+        let entry = Entry::new(path)?;
+        let mut w = BufWriter::with_capacity(1 << 20, Checked(entry.tmp.try_clone(path)?));
+        w.write_all(&header)
             .map_err(|e| Error::io("write", path, e))?;
         Ok(NpyStream {
             w,
+            entry,
             path: path.to_path_buf(),
             expected,
             written: 0,
@@ -144,15 +156,36 @@ impl<T: NpyFloat> NpyStream<T> {
             )));
         }
         let path = self.path;
-        let tmp = self
+        let file = self
             .w
             .into_inner()
             .map_err(|e| Error::io("write", &path, e.into_error()))?;
-        tmp.as_file()
-            .sync_all()
+        fault::check(Step::Sync)
+            .and_then(|()| file.0.sync_all())
             .map_err(|e| Error::io("write", &path, e))?;
-        tmp.persist(&path)
-            .map_err(|e| Error::io("write", &path, e.error))?;
+        drop(file);
+        let mut s = Staged::new();
+        s.push(self.entry);
+        s.commit()?;
         Ok(path)
     }
+}
+
+/// [`Error::NoSpace`] unless the file system that will hold `path` has at
+/// least `bytes` free. (A file being replaced is freed only after the new one
+/// is complete, so its size does not count.) Where the free space cannot be
+/// read, the write goes ahead and a full disk is reported when it happens.
+pub fn check_free_space(path: &Path, bytes: u64) -> Result<()> {
+    let target = super::atomic::resolve(path)?;
+    let dir = dir_of(&target);
+    if let Ok(available) = fs4::available_space(dir) {
+        if bytes > available {
+            return Err(Error::NoSpace {
+                path: path.to_path_buf(),
+                needed: bytes,
+                available,
+            });
+        }
+    }
+    Ok(())
 }

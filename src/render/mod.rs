@@ -13,6 +13,10 @@
 //!   ([`shape`] has the paper's conditions).
 //! - [`cli`] and [`job`]: the `subdiv render` flags and what they do.
 //!
+//! [`limits`] bounds a picture's memory before any work: surfaces are drawn
+//! on the GPU in strips of rows, and a picture too large for the CPU side is
+//! refused with the largest size that fits.
+//!
 //! Rendering needs a GPU adapter (lavapipe will do); plots and meshes do not.
 //! Every file is checked for writability before work starts and written
 //! atomically ([`output`]).
@@ -25,6 +29,7 @@ pub mod device;
 pub mod figures;
 mod gpu;
 pub mod job;
+pub mod limits;
 pub mod mesh;
 pub mod output;
 pub mod placement;

@@ -5,6 +5,8 @@
 //! midway never leaves a partial or empty file behind.
 
 use crate::error::{Error, Result};
+use image::codecs::png::PngEncoder;
+use image::{ExtendedColorType, ImageEncoder};
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
@@ -49,30 +51,24 @@ pub fn write_atomic(path: &Path, fill: impl FnOnce(&mut dyn Write) -> Result<()>
     crate::io::write_atomic(path, fill)
 }
 
-/// Saves an RGBA image as PNG, atomically.
+/// Saves an RGBA image as PNG, atomically, encoding straight into the file
+/// (no copy of the image is made).
 pub fn save_png(path: &Path, img: &image::RgbaImage) -> Result<()> {
-    write_atomic(path, |w| {
-        let mut bytes = Vec::new();
-        image::DynamicImage::ImageRgba8(img.clone())
-            .write_to(
-                &mut std::io::Cursor::new(&mut bytes),
-                image::ImageFormat::Png,
-            )
-            .map_err(|e| Error::Plot(format!("PNG encoding failed: {e}")))?;
-        w.write_all(&bytes).map_err(|e| Error::io("write", path, e))
-    })
+    save_raw(path, img.as_raw(), img.dimensions(), ExtendedColorType::Rgba8)
 }
 
-/// Saves an RGB image as PNG, atomically.
+/// Saves an RGB image as PNG, atomically (as [`save_png`]).
 pub fn save_png_rgb(path: &Path, img: &image::RgbImage) -> Result<()> {
-    write_atomic(path, |w| {
-        let mut bytes = Vec::new();
-        image::DynamicImage::ImageRgb8(img.clone())
-            .write_to(
-                &mut std::io::Cursor::new(&mut bytes),
-                image::ImageFormat::Png,
-            )
-            .map_err(|e| Error::Plot(format!("PNG encoding failed: {e}")))?;
-        w.write_all(&bytes).map_err(|e| Error::io("write", path, e))
+    save_raw(path, img.as_raw(), img.dimensions(), ExtendedColorType::Rgb8)
+}
+
+fn save_raw(path: &Path, raw: &[u8], (w, h): (u32, u32), color: ExtendedColorType) -> Result<()> {
+    write_atomic(path, |out| {
+        PngEncoder::new(out)
+            .write_image(raw, w, h, color)
+            .map_err(|e| match e {
+                image::ImageError::IoError(e) => Error::io("write", path, e),
+                e => Error::Plot(format!("PNG encoding failed: {e}")),
+            })
     })
 }

@@ -471,6 +471,8 @@ pub fn plot_image_mapped(spec: &PlotSpec) -> Result<(image::RgbImage, PlotMap)> 
 /// written atomically).
 pub fn plot_png(path: &Path, spec: &PlotSpec) -> Result<()> {
     check_writable(path)?;
+    use super::limits::{check_picture, PictureKind, MAX_PICTURE_BYTES};
+    check_picture(spec.size, PictureKind::Plot, MAX_PICTURE_BYTES)?;
     let img = plot_image(spec)?;
     save_png_rgb(path, &img)
 }

@@ -15,11 +15,12 @@ use super::annotate::{decorate, Decorations};
 use super::camera::{Aspect, Bounds, Camera, ViewAngles};
 use super::colormap::{Colormap, FRAME_COLOR, NET_COLOR, SURFACE_COLOR, VIRIDIS};
 use super::gpu::{self, Frame, GridParams, LineFrame, LineVertex, Pipelines};
+use super::limits::{self, PictureKind};
 use super::placement::Spacing;
 use super::readback::{read_buffer, read_texture};
 use crate::data::Grid;
 use crate::error::{Error, Result};
-use glam::Vec3;
+use glam::{Mat4, Vec3, Vec4};
 use wgpu::util::DeviceExt;
 
 /// View-space direction towards the key light (up, left, towards the viewer).
@@ -90,6 +91,12 @@ pub struct SurfaceOptions {
     /// Pixels kept free of the surface at (left, top, right, bottom); `None`
     /// makes room for the decorations.
     pub margins: Option<[f32; 4]>,
+    /// Bound on the picture's modelled CPU memory; `None`:
+    /// [`limits::MAX_PICTURE_BYTES`]. A larger picture is refused before any work.
+    pub memory_budget: Option<u64>,
+    /// Rows per GPU strip; `None` picks the most that fit
+    /// [`limits::STRIP_BYTES`] (see [`limits::strip_rows`]).
+    pub strip_rows: Option<u32>,
 }
 
 impl Default for SurfaceOptions {
@@ -105,6 +112,8 @@ impl Default for SurfaceOptions {
             frame_box: true,
             decorations: Decorations::default(),
             margins: None,
+            memory_budget: None,
+            strip_rows: None,
         }
     }
 }
@@ -186,6 +195,8 @@ impl<'a> SurfaceRenderer<'a> {
     /// Renders `src` as `opts` says.
     pub fn render(&self, src: SurfaceSource<'_>, opts: &SurfaceOptions) -> Result<Rendered> {
         self.check_size(opts.size)?;
+        let budget = opts.memory_budget.unwrap_or(limits::MAX_PICTURE_BYTES);
+        limits::check_picture(opts.size, PictureKind::Surface, budget)?;
         let uploaded;
         let gb = match src {
             SurfaceSource::Cpu(g) => {
@@ -286,13 +297,6 @@ impl<'a> SurfaceRenderer<'a> {
         });
 
         let frame = Frame::new(&cam, opts.colormap, g.cols as u32);
-        let fbuf = uniform(d, "frame", bytemuck::bytes_of(&frame));
-        let sbg = d.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("surface"),
-            layout: &self.pipes.surface.get_bind_group_layout(0),
-            entries: &[entry(0, &vbuf), entry(1, &fbuf)],
-        });
-
         let mut lines = Vec::new();
         if opts.frame_box {
             box_lines(&all, &cam, &mut lines);
@@ -300,26 +304,16 @@ impl<'a> SurfaceRenderer<'a> {
         if let Some((n, _)) = &opts.control_net {
             net_lines(n, net.as_deref().unwrap_or(&[]), &cam, &mut lines);
         }
-        let line_bg = (!lines.is_empty()).then(|| {
-            let lbuf = d.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+        let lbuf = (!lines.is_empty()).then(|| {
+            d.create_buffer_init(&wgpu::util::BufferInitDescriptor {
                 label: Some("lines"),
                 contents: bytemuck::cast_slice(&lines),
                 usage: wgpu::BufferUsages::STORAGE,
-            });
-            let lf = LineFrame {
-                view_proj: cam.view_proj().to_cols_array_2d(),
-                bias: [2e-3, 0.0, 0.0, 0.0],
-            };
-            let lfbuf = uniform(d, "line frame", bytemuck::bytes_of(&lf));
-            d.create_bind_group(&wgpu::BindGroupDescriptor {
-                label: Some("lines"),
-                layout: &self.pipes.lines.get_bind_group_layout(0),
-                entries: &[entry(0, &lbuf), entry(1, &lfbuf)],
             })
         });
 
-        let (w, h) = opts.size;
-        let targets = gpu::Targets::new(d, w, h);
+        // The vertices once, then the picture in strips of whole rows, each
+        // drawn with the projection narrowed to its rows (see `strip_matrix`).
         let mut enc = d.create_command_encoder(&Default::default());
         {
             let mut cp = enc.begin_compute_pass(&Default::default());
@@ -327,19 +321,60 @@ impl<'a> SurfaceRenderer<'a> {
             cp.set_bind_group(0, &vbg, &[]);
             cp.dispatch_workgroups((g.cols as u32).div_ceil(8), (g.rows as u32).div_ceil(8), 1);
         }
-        {
-            let mut rp = targets.begin(&mut enc);
-            rp.set_pipeline(&self.pipes.surface);
-            rp.set_bind_group(0, &sbg, &[]);
-            rp.draw(0..tris as u32, 0..1);
-            if let Some(bg) = &line_bg {
-                rp.set_pipeline(&self.pipes.lines);
-                rp.set_bind_group(0, bg, &[]);
-                rp.draw(0..lines.len() as u32, 0..1);
-            }
-        }
         self.queue.submit([enc.finish()]);
-        let mut image = read_texture(d, self.queue, &targets.resolve, w, h)?;
+        let (w, h) = opts.size;
+        let limit = d.limits().max_texture_dimension_2d;
+        let sh = opts
+            .strip_rows
+            .unwrap_or_else(|| limits::strip_rows(w, h, limit))
+            .clamp(1, h.min(limit));
+        let targets = gpu::Targets::new(d, w, sh);
+        let mut image = image::RgbaImage::new(w, h);
+        let row_bytes = w as usize * 4;
+        let mut y0 = 0;
+        while y0 < h {
+            let strip = strip_matrix(y0, sh, h);
+            let mut f = frame;
+            f.view_proj = (strip * cam.view_proj()).to_cols_array_2d();
+            let fbuf = uniform(d, "frame", bytemuck::bytes_of(&f));
+            let sbg = d.create_bind_group(&wgpu::BindGroupDescriptor {
+                label: Some("surface"),
+                layout: &self.pipes.surface.get_bind_group_layout(0),
+                entries: &[entry(0, &vbuf), entry(1, &fbuf)],
+            });
+            let line_bg = lbuf.as_ref().map(|lbuf| {
+                let lf = LineFrame {
+                    view_proj: (strip * cam.view_proj()).to_cols_array_2d(),
+                    bias: [2e-3, 0.0, 0.0, 0.0],
+                };
+                let lfbuf = uniform(d, "line frame", bytemuck::bytes_of(&lf));
+                d.create_bind_group(&wgpu::BindGroupDescriptor {
+                    label: Some("lines"),
+                    layout: &self.pipes.lines.get_bind_group_layout(0),
+                    entries: &[entry(0, lbuf), entry(1, &lfbuf)],
+                })
+            });
+            let mut enc = d.create_command_encoder(&Default::default());
+            {
+                let mut rp = targets.begin(&mut enc);
+                rp.set_pipeline(&self.pipes.surface);
+                rp.set_bind_group(0, &sbg, &[]);
+                rp.draw(0..tris as u32, 0..1);
+                if let Some(bg) = &line_bg {
+                    rp.set_pipeline(&self.pipes.lines);
+                    rp.set_bind_group(0, bg, &[]);
+                    rp.draw(0..lines.len() as u32, 0..1);
+                }
+            }
+            self.queue.submit([enc.finish()]);
+            let part = read_texture(d, self.queue, &targets.resolve, w, sh)?;
+            // The last strip may reach past the bottom: keep the rows inside.
+            let rows = sh.min(h - y0) as usize;
+            let at = y0 as usize * row_bytes;
+            image.as_mut()[at..at + rows * row_bytes]
+                .copy_from_slice(&part.as_raw()[..rows * row_bytes]);
+            y0 += sh;
+        }
         let bar = (opts.decorations.colorbar && opts.colormap == Colormap::Viridis)
             .then_some((z0 as f64, z1 as f64));
         decorate(&mut image, &cam, &all, &opts.decorations, bar)?;
@@ -394,6 +429,26 @@ impl<'a> SurfaceRenderer<'a> {
         }
         Ok(b)
     }
+}
+
+/// The clip-space map that shows rows `y0 .. y0 + rows` of an image `height`
+/// rows tall on a target `rows` tall: NDC y is scaled by `height / rows`
+/// about the strip's centre, x, z and w are kept, so each pixel of the strip
+/// samples the same scene point as in the whole picture. One strip of the
+/// whole height is the identity.
+fn strip_matrix(y0: u32, rows: u32, height: u32) -> Mat4 {
+    if y0 == 0 && rows == height {
+        return Mat4::IDENTITY;
+    }
+    let (h, r) = (height as f32, rows as f32);
+    let s = h / r;
+    let centre = 1.0 - (2.0 * y0 as f32 + r) / h;
+    Mat4::from_cols(
+        Vec4::X,
+        Vec4::new(0.0, s, 0.0, 0.0),
+        Vec4::Z,
+        Vec4::new(0.0, -s * centre, 0.0, 1.0),
+    )
 }
 
 /// [`Error::TextureTooLarge`] unless `device` can hold an image of `size`.

@@ -1,0 +1,58 @@
+//! Opening the GPU from the library prints no `error:` line (issue 12, item
+//! 13): Mesa complains about a missing XDG_RUNTIME_DIR unless the library
+//! gives the process one before it makes its wgpu instances.
+//!
+//! The test runs itself again as a child with XDG_RUNTIME_DIR removed, so the
+//! child is a plain library program that opens the GPU both ways (the compute
+//! context and the headless render device) and refines a curve.
+
+use std::process::Command;
+
+const CHILD: &str = "SUBDIV_QUIET_GPU_CHILD";
+
+/// In the child: open the GPU and use it; say whether an adapter opened.
+fn child() {
+    match subdiv::gpu::GpuContext::new() {
+        Ok(ctx) => {
+            let c = subdiv::Curve::scalar(vec![0.0, 1.0, 3.0, 2.0, 5.0]).unwrap();
+            let s = subdiv::Scheme::binary(1, 0, 0.1).unwrap();
+            ctx.refine_curve(&c, &s, 2, subdiv::Boundary::Periodic, &Default::default())
+                .unwrap();
+            subdiv::render::open_headless().unwrap();
+            println!("CHILD: adapter opened");
+        }
+        Err(e) => println!("CHILD: no adapter: {e}"),
+    }
+}
+
+#[test]
+fn opening_the_gpu_prints_no_error_lines() {
+    if std::env::var_os(CHILD).is_some() {
+        return child();
+    }
+    let out = Command::new(std::env::current_exe().unwrap())
+        .args(["--exact", "opening_the_gpu_prints_no_error_lines", "--nocapture"])
+        .args(["--test-threads", "1"])
+        .env(CHILD, "1")
+        .env_remove("XDG_RUNTIME_DIR")
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "child failed:\n{stdout}\n{stderr}");
+    if !stdout.contains("CHILD: adapter opened") {
+        assert_ne!(
+            std::env::var("CI").as_deref(),
+            Ok("true"),
+            "CI=true but no GPU adapter:\n{stdout}"
+        );
+        eprintln!("\n*** SKIP opening_the_gpu_prints_no_error_lines: no GPU adapter ***\n");
+        return;
+    }
+    let bad: Vec<&str> = stderr
+        .lines()
+        .chain(stdout.lines())
+        .filter(|l| l.to_lowercase().contains("error:"))
+        .collect();
+    assert!(bad.is_empty(), "error lines from a successful GPU run: {bad:?}");
+}

@@ -1,0 +1,122 @@
+//! Picture sizes and memory (issue 12, item 4): a picture over its memory
+//! bound is refused before any input is read or refined, with the size that
+//! fits; surfaces are drawn on the GPU in strips of rows, and a picture drawn
+//! in several strips equals the one drawn in one.
+
+mod cli_support;
+mod render_util;
+
+use render_util::gpu;
+use std::time::{Duration, Instant};
+use subdiv::render::limits::{largest_fitting, PictureKind, MAX_PICTURE_BYTES};
+use subdiv::render::{Colormap, Decorations, SurfaceOptions, SurfaceRenderer, SurfaceSource};
+use subdiv::{reference, Boundary, Error, Grid, Scheme};
+
+/// The refusal comes before the input is read: a missing input would
+/// otherwise be the error, and the whole run takes well under a second.
+#[test]
+fn oversized_pictures_are_refused_before_any_work() {
+    let t = cli_support::tempdir();
+    let d = t.path();
+    for (grid, kind) in [(true, PictureKind::Surface), (false, PictureKind::Plot)] {
+        let mut a = vec![
+            "render", "--input", "missing.csv", "--levels", "2", "--size", "16384x16384",
+            "--output", "c.png",
+        ];
+        if grid {
+            a.push("--grid");
+        }
+        let start = Instant::now();
+        let (w, h) = largest_fitting((16384, 16384), kind, MAX_PICTURE_BYTES);
+        let fit = format!("{w}x{h}");
+        let line = cli_support::fails(d, &a, &["16384x16384", "memory", &fit]);
+        assert!(!line.contains("missing.csv"), "{line}");
+        assert!(start.elapsed() < Duration::from_secs(20), "{:?}", start.elapsed());
+        // What the message offers does render (up to the input, which is missing).
+        let size = fit.clone();
+        let mut b = a.clone();
+        b[6] = &size;
+        let r = cli_support::run(d, &b);
+        assert!(r.stderr.contains("missing.csv"), "{fit}: {}", r.stderr);
+    }
+}
+
+/// A bump with a control net and a frame box, in colour.
+fn scene() -> (Grid, SurfaceOptions) {
+    let (rows, cols) = (6, 7);
+    let mut z = Vec::new();
+    for i in 0..rows {
+        for j in 0..cols {
+            let (x, y) = (i as f64 - 2.5, j as f64 - 3.0);
+            z.push((-(x * x + y * y) / 6.0).exp() + 0.05 * x);
+        }
+    }
+    let net = Grid::new(rows, cols, 1, z).unwrap();
+    let opts = SurfaceOptions {
+        colormap: Colormap::Viridis,
+        control_net: Some((net.clone(), Default::default())),
+        frame_box: true,
+        decorations: Decorations {
+            caption: vec!["strips".into()],
+            axes: Some(["x".into(), "y".into(), "z".into()]),
+            colorbar: true,
+        },
+        ..Default::default()
+    };
+    (net, opts)
+}
+
+#[test]
+fn a_surface_in_strips_equals_the_surface_in_one_pass() {
+    let Some(h) = gpu("a_surface_in_strips_equals_the_surface_in_one_pass") else {
+        return;
+    };
+    let r = SurfaceRenderer::new(&h.device, &h.queue).unwrap();
+    let (net, base) = scene();
+    let s = Scheme::binary(1, 0, 0.1).unwrap();
+    let fine = reference::refine_grid(&net, &s, 2, Boundary::Extrapolate).unwrap();
+    // 160 × 128: strips of 32 rows (exact powers of two: the narrowed
+    // projection is exact) and of 40 rows (the last one reaches past the
+    // bottom, and the scale 3.2 is not exact in binary).
+    let whole = SurfaceOptions {
+        size: (160, 128),
+        strip_rows: Some(128),
+        ..base.clone()
+    };
+    let one = r.render(SurfaceSource::Cpu(&fine), &whole).unwrap().image;
+    let surface_pixels = one.pixels().filter(|p| p[0] < 250 || p[2] < 250).count();
+    assert!(surface_pixels > 160 * 128 / 10, "the scene is nearly empty");
+    for (rows, most_off) in [(32, 160 * 128 / 200), (40, 160 * 128 / 200)] {
+        let opts = SurfaceOptions {
+            strip_rows: Some(rows),
+            ..whole.clone()
+        };
+        let strips = r.render(SurfaceSource::Cpu(&fine), &opts).unwrap().image;
+        assert_eq!(strips.dimensions(), one.dimensions());
+        // Pixels that differ by more than one step of 8 bits in a channel.
+        let off = one
+            .pixels()
+            .zip(strips.pixels())
+            .filter(|(a, b)| (0..4).any(|c| a[c].abs_diff(b[c]) > 1))
+            .count();
+        assert!(off <= most_off, "strips of {rows}: {off} pixels differ");
+    }
+}
+
+#[test]
+fn a_surface_over_the_bound_is_refused_by_the_library_too() {
+    let Some(h) = gpu("a_surface_over_the_bound_is_refused_by_the_library_too") else {
+        return;
+    };
+    let r = SurfaceRenderer::new(&h.device, &h.queue).unwrap();
+    let (net, base) = scene();
+    let opts = SurfaceOptions {
+        size: (100, 100),
+        memory_budget: Some(100 * 100 * 12 - 1),
+        ..base
+    };
+    match r.render(SurfaceSource::Cpu(&net), &opts) {
+        Err(Error::PictureTooLarge { fits, .. }) => assert_eq!(fits, (99, 99)),
+        other => panic!("expected PictureTooLarge, got {other:?}"),
+    }
+}
