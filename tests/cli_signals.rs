@@ -31,8 +31,18 @@ fn interrupt_stream(signal: i32, code: i32) {
     // A 1.26 GB stream: it cannot finish in the moment it takes to signal it.
     let mut child = Command::new(env!("CARGO_BIN_EXE_subdiv"))
         .args([
-            "refine", "--grid", "--input", &input, "--levels", "12", "--memory-budget",
-            "16000000", "--output", "big.npy", "--backend", "cpu",
+            "refine",
+            "--grid",
+            "--input",
+            &input,
+            "--levels",
+            "12",
+            "--memory-budget",
+            "16000000",
+            "--output",
+            "big.npy",
+            "--backend",
+            "cpu",
         ])
         .current_dir(d)
         .stdout(Stdio::null())
@@ -49,7 +59,10 @@ fn interrupt_stream(signal: i32, code: i32) {
             child.try_wait().unwrap().is_none(),
             "the job ended before it could be signalled"
         );
-        assert!(start.elapsed() < Duration::from_secs(60), "no temporary appeared");
+        assert!(
+            start.elapsed() < Duration::from_secs(60),
+            "no temporary appeared"
+        );
         std::thread::sleep(Duration::from_millis(5));
     }
     // SAFETY: kill has no memory-safety preconditions; the pid is our child's.

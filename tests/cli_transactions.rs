@@ -38,13 +38,28 @@ fn all_levels_with_a_directory_in_the_way_keeps_every_old_level() {
     fs::write(d.join("lv/level_2.csv"), "PRE2\n").unwrap();
     let t3 = table3();
     let a = [
-        "refine", "--input", &t3, "--levels", "3", "--all-levels", "lv", "--output", "o.csv",
-        "--backend", "cpu",
+        "refine",
+        "--input",
+        &t3,
+        "--levels",
+        "3",
+        "--all-levels",
+        "lv",
+        "--output",
+        "o.csv",
+        "--backend",
+        "cpu",
     ];
     // `fails` checks that every file is byte-for-byte as before and nothing was added.
     fails(d, &a, &["level_3.csv", "directory"]);
-    assert_eq!(fs::read_to_string(d.join("lv/level_1.csv")).unwrap(), "PRE1\n");
-    assert_eq!(fs::read_to_string(d.join("lv/level_2.csv")).unwrap(), "PRE2\n");
+    assert_eq!(
+        fs::read_to_string(d.join("lv/level_1.csv")).unwrap(),
+        "PRE1\n"
+    );
+    assert_eq!(
+        fs::read_to_string(d.join("lv/level_2.csv")).unwrap(),
+        "PRE2\n"
+    );
 }
 
 #[test]
@@ -57,11 +72,23 @@ fn an_output_that_is_a_directory_keeps_the_old_levels() {
     fs::write(d.join("lv/level_2.csv"), "PRE2\n").unwrap();
     let t3 = table3();
     let a = [
-        "refine", "--input", &t3, "--levels", "3", "--all-levels", "lv", "--output", "o.csv",
-        "--backend", "cpu",
+        "refine",
+        "--input",
+        &t3,
+        "--levels",
+        "3",
+        "--all-levels",
+        "lv",
+        "--output",
+        "o.csv",
+        "--backend",
+        "cpu",
     ];
     fails(d, &a, &["o.csv", "directory"]);
-    assert_eq!(fs::read_to_string(d.join("lv/level_1.csv")).unwrap(), "PRE1\n");
+    assert_eq!(
+        fs::read_to_string(d.join("lv/level_1.csv")).unwrap(),
+        "PRE1\n"
+    );
 }
 
 #[test]
@@ -74,15 +101,27 @@ fn all_levels_replaces_every_file_when_it_succeeds() {
     ok(
         d,
         &[
-            "refine", "--input", &t3, "--levels", "2", "--all-levels", "lv", "--output", "o.csv",
-            "--backend", "reference",
+            "refine",
+            "--input",
+            &t3,
+            "--levels",
+            "2",
+            "--all-levels",
+            "lv",
+            "--output",
+            "o.csv",
+            "--backend",
+            "reference",
         ],
     );
     // A periodic binary level doubles the points.
     let n = table3_points();
     assert_eq!(get_csv(&d.join("lv/level_1.csv")).len(), 2 * n);
     assert_eq!(get_csv(&d.join("lv/level_2.csv")).len(), 4 * n);
-    assert_eq!(get_csv(&d.join("o.csv")), get_csv(&d.join("lv/level_2.csv")));
+    assert_eq!(
+        get_csv(&d.join("o.csv")),
+        get_csv(&d.join("lv/level_2.csv"))
+    );
     assert!(strays(d).is_empty(), "{:?}", strays(d));
 }
 
@@ -118,12 +157,22 @@ fn a_symlinked_output_is_written_through() {
     ok(d, &["refine", "--input", &t3, "--output", "link.csv"]);
     ok(d, &["refine", "--input", &t3, "--output", "dangling.csv"]);
     for link in ["link.csv", "dangling.csv"] {
-        assert!(fs::symlink_metadata(d.join(link)).unwrap().file_type().is_symlink(), "{link}");
+        assert!(
+            fs::symlink_metadata(d.join(link))
+                .unwrap()
+                .file_type()
+                .is_symlink(),
+            "{link}"
+        );
     }
     let fine = get_csv(&d.join("real/target.csv"));
     assert_eq!(fine.len(), 2 * table3_points());
     assert_eq!(get_csv(&d.join("real/new.csv")), fine);
-    let m = fs::metadata(d.join("real/target.csv")).unwrap().permissions().mode() & 0o777;
+    let m = fs::metadata(d.join("real/target.csv"))
+        .unwrap()
+        .permissions()
+        .mode()
+        & 0o777;
     assert_eq!(m, 0o600);
     assert!(strays(d).is_empty(), "{:?}", strays(d));
 }
@@ -188,8 +237,17 @@ fn a_streamed_output_larger_than_the_free_space_is_refused_first() {
     let line = fails(
         d,
         &[
-            "refine", "--input", "c.csv", "--levels", &l, "--memory-budget", "16000000",
-            "--output", "x.npy", "--backend", "cpu",
+            "refine",
+            "--input",
+            "c.csv",
+            "--levels",
+            &l,
+            "--memory-budget",
+            "16000000",
+            "--output",
+            "x.npy",
+            "--backend",
+            "cpu",
         ],
         &["not enough free space", "x.npy", "needs", "free"],
     );

@@ -31,7 +31,11 @@ fn opening_the_gpu_prints_no_error_lines() {
         return child();
     }
     let out = Command::new(std::env::current_exe().unwrap())
-        .args(["--exact", "opening_the_gpu_prints_no_error_lines", "--nocapture"])
+        .args([
+            "--exact",
+            "opening_the_gpu_prints_no_error_lines",
+            "--nocapture",
+        ])
         .args(["--test-threads", "1"])
         .env(CHILD, "1")
         .env_remove("XDG_RUNTIME_DIR")
@@ -54,5 +58,8 @@ fn opening_the_gpu_prints_no_error_lines() {
         .chain(stdout.lines())
         .filter(|l| l.to_lowercase().contains("error:"))
         .collect();
-    assert!(bad.is_empty(), "error lines from a successful GPU run: {bad:?}");
+    assert!(
+        bad.is_empty(),
+        "error lines from a successful GPU run: {bad:?}"
+    );
 }

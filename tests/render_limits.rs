@@ -20,8 +20,15 @@ fn oversized_pictures_are_refused_before_any_work() {
     let d = t.path();
     for (grid, kind) in [(true, PictureKind::Surface), (false, PictureKind::Plot)] {
         let mut a = vec![
-            "render", "--input", "missing.csv", "--levels", "2", "--size", "16384x16384",
-            "--output", "c.png",
+            "render",
+            "--input",
+            "missing.csv",
+            "--levels",
+            "2",
+            "--size",
+            "16384x16384",
+            "--output",
+            "c.png",
         ];
         if grid {
             a.push("--grid");
@@ -31,7 +38,11 @@ fn oversized_pictures_are_refused_before_any_work() {
         let fit = format!("{w}x{h}");
         let line = cli_support::fails(d, &a, &["16384x16384", "memory", &fit]);
         assert!(!line.contains("missing.csv"), "{line}");
-        assert!(start.elapsed() < Duration::from_secs(20), "{:?}", start.elapsed());
+        assert!(
+            start.elapsed() < Duration::from_secs(20),
+            "{:?}",
+            start.elapsed()
+        );
         // What the message offers does render (up to the input, which is missing).
         let size = fit.clone();
         let mut b = a.clone();
@@ -66,6 +77,9 @@ fn scene() -> (Grid, SurfaceOptions) {
     (net, opts)
 }
 
+const W: usize = 320;
+const H: usize = 256;
+
 #[test]
 fn a_surface_in_strips_equals_the_surface_in_one_pass() {
     let Some(h) = gpu("a_surface_in_strips_equals_the_surface_in_one_pass") else {
@@ -75,18 +89,23 @@ fn a_surface_in_strips_equals_the_surface_in_one_pass() {
     let (net, base) = scene();
     let s = Scheme::binary(1, 0, 0.1).unwrap();
     let fine = reference::refine_grid(&net, &s, 2, Boundary::Extrapolate).unwrap();
-    // 160 × 128: strips of 32 rows (exact powers of two: the narrowed
-    // projection is exact) and of 40 rows (the last one reaches past the
-    // bottom, and the scale 3.2 is not exact in binary).
+    // 320 × 256: strips of 64 rows (powers of two: the narrowed projection
+    // is exact), of 100 rows (the last one reaches past the bottom, and the
+    // scale 2.56 is not exact in binary). The whole picture is
+    // drawn as one strip: the projection unchanged.
     let whole = SurfaceOptions {
-        size: (160, 128),
-        strip_rows: Some(128),
+        size: (W as u32, H as u32),
+        strip_rows: Some(H as u32),
         ..base.clone()
     };
     let one = r.render(SurfaceSource::Cpu(&fine), &whole).unwrap().image;
     let surface_pixels = one.pixels().filter(|p| p[0] < 250 || p[2] < 250).count();
-    assert!(surface_pixels > 160 * 128 / 10, "the scene is nearly empty");
-    for (rows, most_off) in [(32, 160 * 128 / 200), (40, 160 * 128 / 200)] {
+    assert!(
+        surface_pixels > W * H / 20,
+        "the scene is nearly empty: {surface_pixels}"
+    );
+    // Edge pixels may flip where rounding moves a triangle edge by an ulp.
+    for (rows, most_off) in [(64, W * H / 1000), (100, W * H / 1000)] {
         let opts = SurfaceOptions {
             strip_rows: Some(rows),
             ..whole.clone()
@@ -99,6 +118,7 @@ fn a_surface_in_strips_equals_the_surface_in_one_pass() {
             .zip(strips.pixels())
             .filter(|(a, b)| (0..4).any(|c| a[c].abs_diff(b[c]) > 1))
             .count();
+        eprintln!("strips of {rows}: {off} of {} pixels differ", W * H);
         assert!(off <= most_off, "strips of {rows}: {off} pixels differ");
     }
 }

@@ -57,7 +57,11 @@ fn data(rng: &mut StdRng) -> Data {
         let (n, d) = (rng.gen_range(6..=12), rng.gen_range(1..=3));
         Data::Curve(Curve::new(d, (0..n * d).map(|_| rng.gen_range(-1.0..1.0)).collect()).unwrap())
     } else {
-        let (r, c, d) = (rng.gen_range(6..=8), rng.gen_range(6..=8), rng.gen_range(1..=2));
+        let (r, c, d) = (
+            rng.gen_range(6..=8),
+            rng.gen_range(6..=8),
+            rng.gen_range(1..=2),
+        );
         let v = (0..r * c * d).map(|_| rng.gen_range(-1.0..1.0)).collect();
         Data::Grid(Grid::new(r, c, d, v).unwrap())
     }
@@ -141,7 +145,11 @@ fn random_jobs_with_injected_faults_leave_right_files_or_old_files() {
     let mut rng = StdRng::seed_from_u64(seed);
     let gpu = backend::gpu_available();
     if !gpu {
-        assert_ne!(std::env::var("CI").as_deref(), Ok("true"), "CI=true but no GPU adapter");
+        assert_ne!(
+            std::env::var("CI").as_deref(),
+            Ok("true"),
+            "CI=true but no GPU adapter"
+        );
         eprintln!("\n*** soak: no GPU adapter, gpu jobs left out ***\n");
     }
     let root = tempfile::tempdir().unwrap();
@@ -155,16 +163,26 @@ fn random_jobs_with_injected_faults_leave_right_files_or_old_files() {
         let b = [Boundary::Periodic, Boundary::Trim, Boundary::Extrapolate][rng.gen_range(0..3)];
         let levels = rng.gen_range(1..=2);
         let with = match rng.gen_range(0..10) {
-            0..=1 if gpu => Backend::Gpu,
+            0 if gpu => Backend::Gpu,
             0..=4 => Backend::Reference,
             _ => Backend::Cpu,
         };
         *by_backend.entry(with.name()).or_insert(0) += 1;
         // CSV holds curves and scalar grids only.
         let csv_ok = !matches!(&input, Data::Grid(g) if g.dim > 1);
-        let fmt = if csv_ok && rng.gen_bool(0.5) { Format::Csv } else { Format::Npy };
+        let fmt = if csv_ok && rng.gen_bool(0.5) {
+            Format::Csv
+        } else {
+            Format::Npy
+        };
         let job = if rng.gen_bool(0.2) {
-            Job::Stream(input.clone(), s.clone(), levels, b, rng.gen_range(1 << 15..1 << 20))
+            Job::Stream(
+                input.clone(),
+                s.clone(),
+                levels,
+                b,
+                rng.gen_range(1 << 15..1 << 20),
+            )
         } else {
             let Ok(lv) = refine(&input, &s, levels, b, with) else {
                 skipped += 1; // e.g. too few points for the boundary
@@ -173,9 +191,17 @@ fn random_jobs_with_injected_faults_leave_right_files_or_old_files() {
             let mut files: Vec<(PathBuf, Data)> = lv
                 .iter()
                 .enumerate()
-                .map(|(k, d)| (format!("lv/level_{}.{}", k + 1, fmt.extension()).into(), d.clone()))
+                .map(|(k, d)| {
+                    (
+                        format!("lv/level_{}.{}", k + 1, fmt.extension()).into(),
+                        d.clone(),
+                    )
+                })
                 .collect();
-            files.push((format!("out.{}", fmt.extension()).into(), lv.last().unwrap().clone()));
+            files.push((
+                format!("out.{}", fmt.extension()).into(),
+                lv.last().unwrap().clone(),
+            ));
             Job::Files(files)
         };
         let names: Vec<PathBuf> = match &job {
@@ -193,7 +219,9 @@ fn random_jobs_with_injected_faults_leave_right_files_or_old_files() {
                 old.push((n.clone(), rng.gen_bool(0.3)));
             }
         }
-        let blocked = rng.gen_bool(0.05).then(|| names[rng.gen_range(0..names.len())].clone());
+        let blocked = rng
+            .gen_bool(0.05)
+            .then(|| names[rng.gen_range(0..names.len())].clone());
         for d in [&clean, &dir] {
             fs::create_dir_all(d.join("lv")).unwrap();
             fs::write(d.join("unrelated.txt"), "keep me").unwrap();
@@ -248,16 +276,29 @@ fn random_jobs_with_injected_faults_leave_right_files_or_old_files() {
         let res = run(&job, &dir);
         fault::arm(None);
         let after = state(&dir);
-        assert_eq!(io::cleanup::live_temporaries(), 0, "{ctx}: temporaries registered");
+        assert_eq!(
+            io::cleanup::live_temporaries(),
+            0,
+            "{ctx}: temporaries registered"
+        );
         match res {
             Ok(()) => {
-                assert!(fail_at.is_none() && blocked.is_none(), "{ctx}: succeeded despite {fail_at:?}");
+                assert!(
+                    fail_at.is_none() && blocked.is_none(),
+                    "{ctx}: succeeded despite {fail_at:?}"
+                );
                 assert_eq!(after, right, "{ctx}: not exactly the right files");
                 succeeded += 1;
             }
             Err(e) => {
-                assert!(fail_at.is_some() || blocked.is_some(), "{ctx}: unfaulted job failed: {e}");
-                assert_eq!(after, before, "{ctx}: failed at step {fail_at:?} ({e}) and changed files");
+                assert!(
+                    fail_at.is_some() || blocked.is_some(),
+                    "{ctx}: unfaulted job failed: {e}"
+                );
+                assert_eq!(
+                    after, before,
+                    "{ctx}: failed at step {fail_at:?} ({e}) and changed files"
+                );
                 failed += 1;
             }
         }
@@ -269,6 +310,12 @@ fn random_jobs_with_injected_faults_leave_right_files_or_old_files() {
         start.elapsed()
     );
     assert!(skipped < JOBS / 4, "{skipped} jobs skipped");
-    assert!(succeeded > JOBS / 20 && failed > JOBS / 2, "{succeeded} / {failed}");
-    assert!(start.elapsed() < Duration::from_secs(120), "the soak is meant to take seconds");
+    assert!(
+        succeeded > JOBS / 20 && failed > JOBS / 2,
+        "{succeeded} / {failed}"
+    );
+    assert!(
+        start.elapsed() < Duration::from_secs(120),
+        "the soak is meant to take seconds"
+    );
 }

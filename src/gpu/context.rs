@@ -535,9 +535,8 @@ fn private_dir(dir: &std::path::Path) -> bool {
     use std::os::unix::fs::{MetadataExt, PermissionsExt};
     // SAFETY: geteuid has no preconditions and cannot fail.
     let uid = unsafe { libc::geteuid() };
-    std::fs::symlink_metadata(dir).is_ok_and(|m| {
-        m.is_dir() && m.uid() == uid && m.permissions().mode() & 0o777 == 0o700
-    })
+    std::fs::symlink_metadata(dir)
+        .is_ok_and(|m| m.is_dir() && m.uid() == uid && m.permissions().mode() & 0o777 == 0o700)
 }
 
 /// The directory to set `XDG_RUNTIME_DIR` to, or `None` to keep it.

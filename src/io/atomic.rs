@@ -111,7 +111,9 @@ impl Temp {
     }
 
     fn inner(&self) -> &NamedTempFile {
-        self.file.as_ref().expect("a temporary is present until persisted")
+        self.file
+            .as_ref()
+            .expect("a temporary is present until persisted")
     }
 
     /// The open file.
@@ -340,7 +342,11 @@ fn rollback(files: &[Entry], done: Vec<(usize, Option<NamedTempFile<()>>)>, err:
         };
         if let Err((why, kept)) = res {
             lost.push(match kept {
-                Some(k) => format!("{} (its old contents are in {}: {why})", e.shown.display(), k.display()),
+                Some(k) => format!(
+                    "{} (its old contents are in {}: {why})",
+                    e.shown.display(),
+                    k.display()
+                ),
                 None => format!("{} ({why})", e.shown.display()),
             });
         }

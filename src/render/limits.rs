@@ -64,7 +64,10 @@ pub fn largest_fitting(size: (u32, u32), kind: PictureKind, budget: u64) -> (u32
     let pixels = (budget / kind.cpu_bytes()) as f64;
     let (w, h) = (size.0 as f64, size.1 as f64);
     let k = (pixels / (w * h)).sqrt().min(1.0);
-    let (mut fw, mut fh) = (((w * k).floor() as u32).max(1), ((h * k).floor() as u32).max(1));
+    let (mut fw, mut fh) = (
+        ((w * k).floor() as u32).max(1),
+        ((h * k).floor() as u32).max(1),
+    );
     // Rounding may overshoot by a pixel row or column.
     while picture_bytes((fw, fh), kind) > budget && fw > 1 && fh > 1 {
         fw -= 1;
@@ -116,8 +119,7 @@ mod tests {
     #[test]
     fn the_issue_sizes_are_refused_with_what_fits() {
         // 16384² × 12 B = 3 GiB > 2 GiB: refused; the fit keeps the square shape.
-        let e = check_picture((16384, 16384), PictureKind::Surface, MAX_PICTURE_BYTES)
-            .unwrap_err();
+        let e = check_picture((16384, 16384), PictureKind::Surface, MAX_PICTURE_BYTES).unwrap_err();
         let Error::PictureTooLarge { fits, needed, .. } = &e else {
             panic!("{e:?}")
         };
@@ -142,7 +144,9 @@ mod tests {
     fn strips_fit_their_budget() {
         // 16384 wide: 16384 × 40 B per row, 256 MiB / 640 KiB = 409 rows.
         assert_eq!(strip_rows(16384, 16384, 16384), 409);
-        assert!(409 * 16384 * SURFACE_GPU_BYTES <= STRIP_BYTES);
+        let rows = strip_rows(16384, 16384, 16384) as u64;
+        assert!(rows * 16384 * SURFACE_GPU_BYTES <= STRIP_BYTES);
+        assert!((rows + 1) * 16384 * SURFACE_GPU_BYTES > STRIP_BYTES);
         assert_eq!(strip_rows(800, 600, 16384), 600);
         assert_eq!(strip_rows(800, 600, 100), 100);
         assert_eq!(strip_rows(u32::MAX, 5, 16384), 1);

@@ -54,12 +54,22 @@ pub fn write_atomic(path: &Path, fill: impl FnOnce(&mut dyn Write) -> Result<()>
 /// Saves an RGBA image as PNG, atomically, encoding straight into the file
 /// (no copy of the image is made).
 pub fn save_png(path: &Path, img: &image::RgbaImage) -> Result<()> {
-    save_raw(path, img.as_raw(), img.dimensions(), ExtendedColorType::Rgba8)
+    save_raw(
+        path,
+        img.as_raw(),
+        img.dimensions(),
+        ExtendedColorType::Rgba8,
+    )
 }
 
 /// Saves an RGB image as PNG, atomically (as [`save_png`]).
 pub fn save_png_rgb(path: &Path, img: &image::RgbImage) -> Result<()> {
-    save_raw(path, img.as_raw(), img.dimensions(), ExtendedColorType::Rgb8)
+    save_raw(
+        path,
+        img.as_raw(),
+        img.dimensions(),
+        ExtendedColorType::Rgb8,
+    )
 }
 
 fn save_raw(path: &Path, raw: &[u8], (w, h): (u32, u32), color: ExtendedColorType) -> Result<()> {
