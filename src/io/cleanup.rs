@@ -1,13 +1,14 @@
 //! Temporary files that must not outlive the process: a registry of the
 //! temporaries that exist right now, and a signal handler that removes them.
 //!
-//! Every temporary output ([`super::atomic`]) is registered while it exists.
+//! Every temporary output (see [`super::Staged`]) is registered while it exists.
 //! [`remove_temporaries_on_signals`] starts a thread that waits for SIGINT,
 //! SIGTERM or SIGHUP; on one it takes the registry's lock, deletes every
 //! registered temporary and exits with the shell's code for the signal
-//! (130, 143, 129). Committing a set of files holds the same lock for all its
-//! renames, so a signal can never land between two renames of one set: it
-//! waits until the set is wholly in place or wholly rolled back.
+//! (130, 143, 129). Committing a set of files holds a commit lock for all its
+//! renames, which the handler takes first, so a signal can never land between
+//! two renames of one set: it waits until the set is wholly in place or
+//! wholly rolled back.
 //!
 //! SIGKILL cannot be caught; temporaries left by it are named
 //! `.<target>.subdiv-tmp-XXXXXX` (backups of replaced files during a commit:
