@@ -10,8 +10,8 @@ use rand::Rng;
 use subdiv::bench::cli::{run, BenchArgs};
 use subdiv::bench::pointwise::{curve_points, grid_points};
 use subdiv::bench::{
-    all_workloads, run_workload, w6_scheme, workload, BenchBackend, CpuBench, RunTiming,
-    RunnerOptions, Shape, Workload,
+    all_workloads, run_workload, w6_scheme, workload, BenchBackend, CpuBench, OutputCheck,
+    RunTiming, RunnerOptions, SampleKind, Shape, Workload, MIN_RANDOM_SAMPLES,
 };
 use subdiv::cpu::CpuOptions;
 use subdiv::plan::{plan_curve, plan_grid};
@@ -184,6 +184,12 @@ impl BenchBackend for Wrong {
     fn run(&mut self) -> subdiv::Result<RunTiming> {
         self.0.run()
     }
+    fn poison(&mut self) -> subdiv::Result<()> {
+        self.0.poison()
+    }
+    fn output_values(&self) -> usize {
+        self.0.output_values()
+    }
     fn sample(&self, idx: &[usize]) -> subdiv::Result<Vec<f64>> {
         let mut v = self.0.sample(idx)?;
         v[idx.len() / 2] += 1e-3;
@@ -202,11 +208,16 @@ fn runner_catches_a_wrong_output() {
         &mut b,
         &RunnerOptions {
             runs: 1,
-            samples: 32,
+            samples: 64,
         },
     )
     .unwrap();
     assert!(!r[0].checked);
+    assert_eq!(
+        r[0].failed_run,
+        Some(0),
+        "the warm-up's output is checked too"
+    );
     assert!(r[0].max_rel_err.unwrap() > 1e-4);
 }
 
@@ -242,7 +253,392 @@ fn bench_cli_writes_json() {
     assert!(list
         .iter()
         .all(|r| r["backend"] == "cpu" && r["checked"] == true));
+    for r in list {
+        // The warm-up and the one timed run, every kind of sample.
+        assert_eq!(r["runs_checked"], 2, "{r}");
+        for kind in ["edge", "seam", "phase", "interior"] {
+            assert!(
+                r["sample_counts"][kind].as_u64().unwrap() > 0,
+                "{kind}: {r}"
+            );
+        }
+        assert!(r["setup_s"].as_f64().unwrap() > 0.0, "{r}");
+    }
     let gpu = Cli::parse_from(["bench", "--backend", "gpu", "--quick"]);
     let e = run(&gpu.args).unwrap_err();
     assert!(e.to_string().contains("--backend cpu"), "{e}");
+}
+
+/// A backend that breaks the CPU backend in one chosen way, to show the
+/// runner's check rejects it.
+#[derive(Clone, Copy, PartialEq, Debug)]
+enum Fault {
+    /// Timed run `k` (1-based; 0 is the warm-up) does no work.
+    SkipRun(usize),
+    /// Poisoning does nothing (a backend that forgets its buffers).
+    NoPoison,
+    /// The output loses its last point.
+    Short,
+}
+
+struct Faulty {
+    inner: Box<dyn BenchBackend>,
+    fault: Fault,
+    runs: usize,
+}
+
+impl Faulty {
+    fn new(inner: Box<dyn BenchBackend>, fault: Fault) -> Self {
+        Faulty {
+            inner,
+            fault,
+            runs: 0,
+        }
+    }
+}
+
+impl BenchBackend for Faulty {
+    fn name(&self) -> String {
+        format!("{:?}", self.fault)
+    }
+    fn value_bytes(&self) -> usize {
+        self.inner.value_bytes()
+    }
+    fn tolerance(&self, levels: usize) -> f64 {
+        self.inner.tolerance(levels)
+    }
+    fn prepare(&mut self, w: &Workload, input: &Data) -> subdiv::Result<()> {
+        self.runs = 0;
+        self.inner.prepare(w, input)
+    }
+    fn run(&mut self) -> subdiv::Result<RunTiming> {
+        let k = self.runs;
+        self.runs += 1;
+        if self.fault == Fault::SkipRun(k) {
+            return Ok(RunTiming {
+                total_s: 1e-9,
+                kernel_s: 1e-9,
+                ..RunTiming::default()
+            });
+        }
+        self.inner.run()
+    }
+    fn poison(&mut self) -> subdiv::Result<()> {
+        if self.fault == Fault::NoPoison {
+            return Ok(());
+        }
+        self.inner.poison()
+    }
+    fn output_values(&self) -> usize {
+        self.inner.output_values() - usize::from(self.fault == Fault::Short)
+    }
+    fn sample(&self, idx: &[usize]) -> subdiv::Result<Vec<f64>> {
+        self.inner.sample(idx)
+    }
+}
+
+fn cpu_f32() -> Box<dyn BenchBackend> {
+    Box::new(CpuBench::<f32>::new(CpuOptions::default()).unwrap())
+}
+
+fn opts(runs: usize) -> RunnerOptions {
+    RunnerOptions { runs, samples: 64 }
+}
+
+#[test]
+fn runner_catches_a_skipped_run_a_missing_poison_and_a_short_output() {
+    let w = workload("W7", true).unwrap();
+    for (fault, why) in [
+        (Fault::SkipRun(3), "run 3"),
+        (Fault::SkipRun(1), "run 1"),
+        (Fault::NoPoison, "poison"),
+        (Fault::Short, "values"),
+    ] {
+        let mut b: Vec<Box<dyn BenchBackend>> = vec![Box::new(Faulty::new(cpu_f32(), fault))];
+        let r = run_workload(&w, &mut b, &opts(4)).unwrap();
+        assert!(!r[0].checked, "{fault:?} passed: {:?}", r[0]);
+        let e = r[0].error.as_deref().unwrap_or_default();
+        assert!(e.contains(why), "{fault:?}: {e}");
+    }
+    // The same wrapper without a fault passes: the check is not just strict.
+    let mut b: Vec<Box<dyn BenchBackend>> =
+        vec![Box::new(Faulty::new(cpu_f32(), Fault::SkipRun(99)))];
+    let r = run_workload(&w, &mut b, &opts(4)).unwrap();
+    assert!(r[0].checked, "{:?}", r[0]);
+    assert_eq!(r[0].runs_checked, 5);
+}
+
+#[test]
+fn too_few_samples_is_an_error() {
+    let w = workload("W1", true).unwrap();
+    let mut b = vec![cpu_f32()];
+    let e = run_workload(
+        &w,
+        &mut b,
+        &RunnerOptions {
+            runs: 1,
+            samples: 2,
+        },
+    )
+    .unwrap_err();
+    assert!(e.to_string().contains("samples"), "{e}");
+    assert!(
+        e.to_string().contains(&MIN_RANDOM_SAMPLES.to_string()),
+        "{e}"
+    );
+}
+
+/// The correct f32 output of `w` on the CPU backend, and its check.
+fn correct_output(w: &Workload) -> (Vec<f32>, OutputCheck, f64) {
+    let input = w.input().unwrap();
+    let check = OutputCheck::new(w, &input, 64).unwrap();
+    let mut b = CpuBench::<f32>::new(CpuOptions::default()).unwrap();
+    b.prepare(w, &input).unwrap();
+    b.run().unwrap();
+    let out = b.output().to_vec();
+    let tol = b.tolerance(w.levels);
+    let v = check.judge_output(&out).unwrap();
+    assert!(v.passes(tol), "the unbroken output fails: {}", v.describe());
+    (out, check, tol)
+}
+
+/// Asserts the check rejects `out`, and that the worst point is of `kind`
+/// when one is named.
+fn rejected(check: &OutputCheck, out: &[f32], tol: f64, what: &str, kind: Option<SampleKind>) {
+    let v = check.judge_output(out).unwrap();
+    assert!(!v.passes(tol), "{what} passed the check");
+    if let Some(k) = kind {
+        assert_eq!(v.worst.map(|w| w.1), Some(k), "{what}: {}", v.describe());
+    }
+}
+
+#[test]
+fn check_rejects_a_wrong_border_seam_phase_and_swapped_tiles() {
+    // W2 quick: 2048 × 2048 values, one component.
+    let w = workload("W2", true).unwrap();
+    let (out, check, tol) = correct_output(&w);
+    let (rows, cols) = check.shape();
+    let band = |a: usize| (0..a).step_by(1);
+    let off = |v: &mut Vec<f32>, i: usize| v[i] += 1e-2;
+    // A wrong border: one row, then one column, inside the edge band but
+    // away from the very ends.
+    for r in [3, rows - 5] {
+        let mut bad = out.clone();
+        band(cols).for_each(|j| off(&mut bad, r * cols + j));
+        rejected(&check, &bad, tol, &format!("wrong row {r}"), None);
+    }
+    for c in [2, cols - 7] {
+        let mut bad = out.clone();
+        band(rows).for_each(|i| off(&mut bad, i * cols + c));
+        rejected(&check, &bad, tol, &format!("wrong column {c}"), None);
+    }
+    // A wrong seam: the last row of the first of four GPU tiles, and the
+    // first column after a CPU column tile (within its 32-byte lead).
+    let r = rows / 4 - 1;
+    let mut bad = out.clone();
+    (0..cols).for_each(|j| off(&mut bad, r * cols + j));
+    rejected(&check, &bad, tol, "wrong tile seam row", None);
+    let c = subdiv::cpu::GRID_TILE_VALUES + 3;
+    let mut bad = out.clone();
+    (0..rows).for_each(|i| off(&mut bad, i * cols + c));
+    rejected(&check, &bad, tol, "wrong column-tile seam", None);
+    // Two tiles swapped: the top-left and top-right quarters of the first
+    // row band (a tiler placing tile (0, 1) at (0, 0) and back).
+    let mut bad = out.clone();
+    for i in 0..rows / 4 {
+        for j in 0..cols / 2 {
+            bad.swap(i * cols + j, i * cols + j + cols / 2);
+        }
+    }
+    rejected(&check, &bad, tol, "swapped tiles", None);
+    // One wrong phase: every 8th column (phase 5 of the fused 3-level step),
+    // in the middle rows only.
+    let mut bad = out.clone();
+    for i in rows / 3..2 * rows / 3 {
+        for j in (5..cols).step_by(8) {
+            off(&mut bad, i * cols + j);
+        }
+    }
+    rejected(&check, &bad, tol, "wrong phase", None);
+    // And a wrong length is an error, not a verdict.
+    assert!(check.judge_output(&out[1..]).is_err());
+}
+
+#[test]
+fn check_rejects_a_wrong_curve_chunk_seam_and_end() {
+    // W1 quick: 262144 points of 3 components, chunks of 16384/3 points.
+    let w = workload("W1", true).unwrap();
+    let (out, check, tol) = correct_output(&w);
+    let chunk = subdiv::cpu::CURVE_CHUNK_VALUES / 3;
+    for (p, what, kind) in [
+        // (The first chunk seam lies inside W1's 8185-point end band.)
+        (
+            2 * chunk,
+            "first point of the third chunk",
+            SampleKind::Seam,
+        ),
+        (
+            3 * chunk - 1,
+            "last point of the third chunk",
+            SampleKind::Seam,
+        ),
+        (
+            5 * chunk,
+            "first point of the sixth chunk",
+            SampleKind::Seam,
+        ),
+        (
+            out.len() / 3 - 9,
+            "a point of the end band",
+            SampleKind::Edge,
+        ),
+    ] {
+        let mut bad = out.clone();
+        bad[p * 3 + 1] -= 1e-2;
+        rejected(&check, &bad, tol, what, Some(kind));
+    }
+}
+
+#[test]
+fn samples_cover_every_band_seam_and_phase() {
+    for id in ["W2", "W4", "W5", "W1", "W3"] {
+        let w = workload(id, true).unwrap();
+        let input = w.input().unwrap();
+        let check = OutputCheck::new(&w, &input, 64).unwrap();
+        let s = check.samples();
+        let c = check.counts();
+        assert_eq!(c.interior + c.edge + c.seam + c.phase, s.points.len());
+        assert!(
+            c.edge > 0 && c.seam > 0 && c.phase > 0 && c.interior > 0,
+            "{id}: {c:?}"
+        );
+        let has = |p: (usize, usize)| s.points.binary_search(&p).is_ok();
+        let (rows, cols) = check.shape();
+        // Every row of the end bands (8 points deep at least) is sampled,
+        // and so are both sides of every cut of 2…64 equal tiles.
+        for k in 0..8 {
+            if rows > 1 {
+                assert!(s.points.iter().any(|p| p.0 == k), "{id}: row {k}");
+                assert!(
+                    s.points.iter().any(|p| p.0 == rows - 1 - k),
+                    "{id}: row −{k}"
+                );
+            }
+            assert!(s.points.iter().any(|p| p.1 == k), "{id}: col {k}");
+            assert!(
+                s.points.iter().any(|p| p.1 == cols - 1 - k),
+                "{id}: col −{k}"
+            );
+        }
+        for parts in [2, 4, 8, 16, 32, 64] {
+            for t in 1..parts {
+                let b = t * cols / parts;
+                for j in [b - 1, b] {
+                    assert!(s.points.iter().any(|p| p.1 == j), "{id}: col {j}");
+                }
+                if rows > 1 {
+                    let b = t * rows / parts;
+                    assert!(s.points.iter().any(|p| p.0 == b - 1), "{id}: row {b}");
+                }
+            }
+        }
+        // Every phase of the composite step, in both axes at once.
+        let r = match id {
+            "W1" => 1024,
+            "W3" => 729,
+            "W5" => 27,
+            _ => 8,
+        };
+        let phases: std::collections::BTreeSet<_> =
+            s.points.iter().map(|p| (p.0 % r, p.1 % r)).collect();
+        let want = if rows > 1 { r * r } else { r };
+        assert_eq!(phases.len(), want, "{id}: phases sampled");
+        assert!(has((0, 0)) && has((rows - 1, cols - 1)), "{id}: corners");
+    }
+}
+
+/// The process-wide GPU context; `None` with a loud message when no adapter
+/// opens, a failure when `CI=true`.
+fn gpu_or_skip() -> Option<subdiv::gpu::GpuContext> {
+    match subdiv::gpu::GpuContext::shared() {
+        Ok(c) => Some(c),
+        Err(e) => {
+            assert!(
+                !std::env::var("CI").is_ok_and(|v| v == "true"),
+                "CI=true but no GPU adapter opened: {e}"
+            );
+            eprintln!("\n######## SKIP: no GPU adapter ({e}); the GPU bench test did NOT run.\n");
+            None
+        }
+    }
+}
+
+/// Tiny workloads of the same kinds as BENCH.md's (a trimmed curve, a
+/// periodic ternary surface), small enough for lavapipe in a test.
+fn tiny_workloads() -> Vec<Workload> {
+    let w7 = workload("W7", true).unwrap();
+    let w5 = workload("W5", true).unwrap();
+    vec![
+        Workload {
+            shape: Shape::Curve { n: 120 },
+            levels: 3,
+            ..w7
+        },
+        Workload {
+            shape: Shape::Grid { rows: 12, cols: 10 },
+            levels: 2,
+            ..w5
+        },
+    ]
+}
+
+#[test]
+fn gpu_bench_backend_checks_every_run_tiled_or_not() {
+    use subdiv::bench::GpuBench;
+    use subdiv::gpu::RunOptions;
+    let Some(ctx) = gpu_or_skip() else { return };
+    for w in tiny_workloads() {
+        // Whole, and tiled by a small tile limit (the path W4 and W5 take on lavapipe).
+        for tile in [None, Some(1024)] {
+            let o = RunOptions {
+                max_tile_values: tile,
+                ..RunOptions::default()
+            };
+            let mut b: Vec<Box<dyn BenchBackend>> = vec![Box::new(GpuBench::new(ctx.clone(), o))];
+            let r = run_workload(&w, &mut b, &opts(2)).unwrap();
+            let r = &r[0];
+            let what = format!("{} tile {tile:?}", w.id);
+            assert!(r.checked, "{what}: {r:?}");
+            assert_eq!(r.runs_checked, 3, "{what}");
+            assert_eq!(r.backend, "gpu");
+            // Untiled runs time their setup apart; tiled ones include it.
+            assert_eq!(r.setup_s.is_some(), tile.is_none(), "{what}: {r:?}");
+            assert_eq!(r.upload_s.is_some(), tile.is_none(), "{what}");
+            assert!(
+                r.median_s >= r.kernel_s && r.kernel_s > 0.0,
+                "{what}: {r:?}"
+            );
+            let fill = r.device_fill_bytes.expect("the GPU measures its fill");
+            assert!(fill <= r.output_bytes.max(16), "{what}: {fill}");
+        }
+        // A GPU run that skips its work is caught by the poisoned output.
+        let g = GpuBench::new(ctx.clone(), RunOptions::default());
+        let mut b: Vec<Box<dyn BenchBackend>> =
+            vec![Box::new(Faulty::new(Box::new(g), Fault::SkipRun(2)))];
+        let r = run_workload(&w, &mut b, &opts(3)).unwrap();
+        assert!(!r[0].checked, "{}: {:?}", w.id, r[0]);
+        assert_eq!(r[0].failed_run, Some(2), "{:?}", r[0]);
+    }
+    // The small tile limit does make the bench backend tile.
+    let w = &tiny_workloads()[1];
+    let input = w.input().unwrap();
+    for (tile, tiled) in [(Some(1024), true), (None, false)] {
+        let o = RunOptions {
+            max_tile_values: tile,
+            ..RunOptions::default()
+        };
+        let mut g = GpuBench::new(ctx.clone(), o);
+        g.prepare(w, &input).unwrap();
+        assert_eq!(g.is_tiled(), tiled);
+    }
 }

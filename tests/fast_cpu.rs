@@ -194,3 +194,147 @@ fn bad_input_is_a_typed_error() {
     .unwrap_err();
     assert!(e.to_string().contains("threads"), "{e}");
 }
+
+/// The smallest input length whose `levels`-level refinement has exactly
+/// `n_out` points, if one has (output length grows with input length).
+fn input_for(s: &Scheme, levels: usize, b: Boundary, n_out: usize) -> Option<usize> {
+    let out = |n: usize| {
+        subdiv::plan::plan_curve(n, 1, s, levels, b)
+            .map(|p| p.output_len(n))
+            .unwrap_or(0)
+    };
+    let (mut lo, mut hi) = (1, n_out + 1);
+    while lo < hi {
+        let mid = (lo + hi) / 2;
+        if out(mid) < n_out {
+            lo = mid + 1;
+        } else {
+            hi = mid;
+        }
+    }
+    (out(lo) == n_out).then_some(lo)
+}
+
+/// Schemes whose output lengths together hit every parity: 7 taps
+/// (trim keeps 2N − 5), 6 taps (2N − 4), ternary (3N − 8).
+fn threshold_schemes() -> Vec<(&'static str, Scheme)> {
+    vec![
+        ("P(1,0,1/16)", Scheme::binary(1, 0, 1.0 / 16.0).unwrap()),
+        ("P(0,0,0.03)", Scheme::binary(0, 0, 0.03).unwrap()),
+        ("ternary β0=6", Scheme::ternary(6.0).unwrap()),
+    ]
+}
+
+/// Curves whose last pass is split into chunks of
+/// `CURVE_CHUNK_VALUES / D` points: one point under one chunk, exactly one,
+/// one over, and two chunks and a point, for every D, one and two (fused)
+/// levels, every value compared with the reference.
+#[test]
+fn curve_chunks_at_every_threshold_full_density() {
+    let mut rng = rng("curve_chunks_at_every_threshold_full_density");
+    for dim in 1..=4 {
+        let c = cpu::CURVE_CHUNK_VALUES / dim;
+        for target in [c - 1, c, c + 1, 2 * c + 1] {
+            let mut hits = 0;
+            for (name, s) in threshold_schemes() {
+                for b in BOUNDARIES {
+                    for levels in [1, 2] {
+                        if let Some(n) = input_for(&s, levels, b, target) {
+                            check_curve(&mut rng, name, &s, b, levels, n, dim);
+                            hits += 1;
+                        }
+                    }
+                }
+            }
+            assert!(hits > 0, "no case makes {target} points (D={dim})");
+        }
+    }
+}
+
+/// Grids whose output rows are `TILE − 1`, `TILE`, `TILE + 1` and
+/// `2·TILE + 1` values wide (or the nearest widths D allows), so the
+/// axis-0 pass cuts its rows into one tile, one and a bit, and three.
+#[test]
+fn grid_column_tiles_at_every_threshold_full_density() {
+    let mut rng = rng("grid_column_tiles_at_every_threshold_full_density");
+    let t = cpu::GRID_TILE_VALUES;
+    for dim in 1..=4 {
+        for width in [t - 1, t, t + 1, 2 * t + 1] {
+            let mut targets = vec![width / dim];
+            if width % dim != 0 {
+                targets.push(width / dim + 1);
+            }
+            for cols_out in targets {
+                let mut hits = 0;
+                for (name, s) in threshold_schemes() {
+                    for b in BOUNDARIES {
+                        // Columns: the scheme's axis-1 factor; find the input width.
+                        let cols_of = |c: usize| {
+                            subdiv::plan::plan_grid(6, c, 1, &s, 1, b)
+                                .map(|p| p.output_shape(6, c).1)
+                                .unwrap_or(0)
+                        };
+                        let Some(c) = (1..=cols_out).find(|&c| cols_of(c) >= cols_out) else {
+                            continue;
+                        };
+                        if cols_of(c) != cols_out {
+                            continue;
+                        }
+                        let r = min_grid(&s, 1, b).0 + 2;
+                        check_grid(&mut rng, name, &s, b, 1, (r, c), dim);
+                        hits += 1;
+                    }
+                }
+                assert!(hits > 0, "no case makes {cols_out} columns (D={dim})");
+            }
+        }
+    }
+}
+
+/// Separable outputs just under, exactly at and one row over
+/// `STREAM_BYTES` (8 MiB), above which the axis-0 pass writes with
+/// non-temporal stores: in f32 (2^21 values) and in f64 (2^20 values);
+/// every value compared with the reference.
+#[test]
+fn non_temporal_stores_at_the_threshold_full_density() {
+    let mut rng = rng("non_temporal_stores_at_the_threshold_full_density");
+    let s = Scheme::binary(1, 0, 1.0 / 16.0).unwrap();
+    // Rows keep 2N − 5 under trim (7 taps), columns 2N − 4 (6 taps).
+    for (cols_in, bytes) in [(1026usize, 4usize), (514, 8)] {
+        for (rows_in, b, rel) in [
+            (512, Boundary::Periodic, std::cmp::Ordering::Equal),
+            (514, Boundary::Trim, std::cmp::Ordering::Less),
+            (515, Boundary::Trim, std::cmp::Ordering::Greater),
+        ] {
+            // Periodic doubles: 2·(cols_in − 2) = the trimmed 2·cols_in − 4.
+            let cols_in = if b == Boundary::Periodic {
+                cols_in - 2
+            } else {
+                cols_in
+            };
+            let p = subdiv::plan::plan_grid(rows_in, cols_in, 1, &s, 1, b).unwrap();
+            let (r, c) = p.output_shape(rows_in, cols_in);
+            assert_eq!(
+                (r * c * bytes).cmp(&cpu::STREAM_BYTES),
+                rel,
+                "{r}×{c} of {bytes}-byte values against the threshold"
+            );
+            let g = rand_grid(&mut rng, rows_in, cols_in, 1);
+            let want = reference::refine_grid(&g, &s, 1, b).unwrap();
+            let opts = CpuOptions::default();
+            let e = if bytes == 8 {
+                let got = cpu::refine_grid_f64(&g, &s, 1, b, &opts).unwrap();
+                let e = rel_err(&got.data, &want.data);
+                assert!(e <= F64_TOL, "f64 {r}×{c}, {b}: {e:e}");
+                e
+            } else {
+                let got = cpu::refine_grid_f32(&g, &s, 1, b, &opts).unwrap();
+                let v: Vec<f64> = got.data.iter().map(|&x| f64::from(x)).collect();
+                let e = rel_err(&v, &want.data);
+                assert!(e <= f32_tol(1), "f32 {r}×{c}, {b}: {e:e}");
+                e
+            };
+            eprintln!("{r}×{c} × {bytes} B ({rel:?} 8 MiB), {b}: error {e:.1e}");
+        }
+    }
+}

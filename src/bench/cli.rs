@@ -38,7 +38,8 @@ pub struct BenchArgs {
     /// Timed runs per workload and backend (the median is reported).
     #[arg(long, default_value_t = 5)]
     pub runs: usize,
-    /// Output points checked against the f64 reference per run.
+    /// Random output points checked against the f64 reference per run (at
+    /// least 64), on top of every edge-band, seam and phase point.
     #[arg(long, default_value_t = 512)]
     pub samples: usize,
     /// CPU worker threads (default: one per core).
@@ -106,7 +107,8 @@ pub fn run_with(args: &BenchArgs, gpu: Vec<Box<dyn BenchBackend>>) -> Result<()>
     };
     let ropts = RunnerOptions {
         runs: args.runs.max(1),
-        samples: args.samples.max(2),
+        // The runner rejects too few samples (`MIN_RANDOM_SAMPLES`).
+        samples: args.samples,
     };
     println!("{}", header());
     let mut all = Vec::new();
@@ -148,11 +150,12 @@ pub fn run_with(args: &BenchArgs, gpu: Vec<Box<dyn BenchBackend>>) -> Result<()>
 
 fn header() -> String {
     format!(
-        "{:<4} {:<8} {:>13} {:>10} {:>10} {:>9} {:>9} {:>9} {:>7} {:>7} {:>8} {:>8} {:>6}",
+        "{:<4} {:<8} {:>13} {:>10} {:>9} {:>10} {:>9} {:>9} {:>9} {:>7} {:>7} {:>8} {:>8} {:>6} {:>20}",
         "id",
         "backend",
         "out points",
         "median ms",
+        "setup ms",
         "kernel ms",
         "up/dn ms",
         "Mpts/s",
@@ -161,7 +164,8 @@ fn header() -> String {
         "memcpy",
         "dev fill",
         "err",
-        "check"
+        "check",
+        "samples e/s/p/i"
     )
 }
 
@@ -177,12 +181,14 @@ fn row(r: &BenchResult) -> String {
         (None, None) => "-".to_string(),
         (u, d) => format!("{}/{}", u.map_or("-".into(), ms), d.map_or("-".into(), ms)),
     };
+    let c = r.sample_counts;
     format!(
-        "{:<4} {:<8} {:>13} {:>10} {:>10} {:>9} {:>9.1} {:>9.2} {:>6.0}% {:>6.0}% {:>8} {:>8.1e} {:>6}",
+        "{:<4} {:<8} {:>13} {:>10} {:>9} {:>10} {:>9} {:>9.1} {:>9.2} {:>6.0}% {:>6.0}% {:>8} {:>8.1e} {:>6} {:>20}",
         r.workload,
         r.backend,
         r.output_points,
         ms(r.median_s),
+        r.setup_s.map_or("incl.".into(), ms),
         ms(r.kernel_s),
         updown,
         r.points_per_s / 1e6,
@@ -192,6 +198,11 @@ fn row(r: &BenchResult) -> String {
         r.ratio_device_fill
             .map_or("-".into(), |x| format!("{:.0}%", x * 100.0)),
         r.max_rel_err.unwrap_or(f64::NAN),
-        if r.checked { "ok" } else { "FAIL" }
+        if r.checked {
+            format!("ok×{}", r.runs_checked)
+        } else {
+            "FAIL".into()
+        },
+        format!("{}/{}/{}/{}", c.edge, c.seam, c.phase, c.interior)
     )
 }

@@ -14,10 +14,16 @@ enum Prepared<T> {
 }
 
 /// The CPU backend in precision `T` (`cpu` for f32, `cpu-f64` for f64).
-/// The input is converted to `T` when the workload is prepared; there is no
-/// upload or download, so those times are absent.
+///
+/// Every run repeats the setup a job pays (planning, the programs' tap
+/// tables, converting the f64 input to `T`), timed as `setup_s`, then runs
+/// the programs (`kernel_s`); the total is their sum. There is no upload or
+/// download, so those times are absent. The output and scratch vectors are
+/// kept from run to run, so their pages are already mapped (a fresh job
+/// also pays the page faults of its output).
 pub struct CpuBench<T> {
     cpu: Cpu,
+    job: Option<(Workload, Data)>,
     prepared: Prepared<T>,
     out: Vec<T>,
     scratch: Scratch<T>,
@@ -28,6 +34,7 @@ impl<T: Float> CpuBench<T> {
     pub fn new(opts: CpuOptions) -> Result<Self> {
         Ok(CpuBench {
             cpu: Cpu::new(opts)?,
+            job: None,
             prepared: Prepared::None,
             out: Vec::new(),
             scratch: Scratch::default(),
@@ -37,6 +44,37 @@ impl<T: Float> CpuBench<T> {
     /// The last run's output (interleaved values).
     pub fn output(&self) -> &[T] {
         &self.out
+    }
+}
+
+impl<T: Float> CpuBench<T> {
+    /// Plans `w` and prepares its programs and converted input.
+    fn setup(&mut self, w: &Workload, input: &Data) -> Result<()> {
+        let conv = |v: &[f64]| v.iter().map(|&x| T::from_f64(x)).collect::<Vec<T>>();
+        let opts = self.cpu.options();
+        self.prepared = match input {
+            Data::Curve(c) => {
+                let plan = plan_curve(c.len(), c.dim, &w.scheme, w.levels, w.boundary)?;
+                Prepared::Curve(CurveProgram::new(&plan, opts)?, conv(&c.data))
+            }
+            Data::Grid(g) => {
+                let plan = plan_grid(g.rows, g.cols, g.dim, &w.scheme, w.levels, w.boundary)?;
+                Prepared::Grid(GridProgram::new(&plan, &w.scheme, opts)?, conv(&g.data))
+            }
+        };
+        Ok(())
+    }
+
+    /// Runs the prepared programs into the output; returns the seconds taken.
+    fn run_prepared(&mut self) -> Result<f64> {
+        let (out, scratch) = (&mut self.out, &mut self.scratch);
+        let start = Instant::now();
+        match &self.prepared {
+            Prepared::None => return Err(Error::Shape("no workload prepared".into())),
+            Prepared::Curve(p, x) => self.cpu.install(|| p.run(x, out, scratch))?,
+            Prepared::Grid(p, x) => self.cpu.install(|| p.run(x, out, scratch))?,
+        }
+        Ok(start.elapsed().as_secs_f64())
     }
 }
 
@@ -62,36 +100,39 @@ impl<T: Float> BenchBackend for CpuBench<T> {
     }
 
     fn prepare(&mut self, w: &Workload, input: &Data) -> Result<()> {
-        let conv = |v: &[f64]| v.iter().map(|&x| T::from_f64(x)).collect::<Vec<T>>();
-        let opts = self.cpu.options();
-        self.prepared = match input {
-            Data::Curve(c) => {
-                let plan = plan_curve(c.len(), c.dim, &w.scheme, w.levels, w.boundary)?;
-                Prepared::Curve(CurveProgram::new(&plan, opts)?, conv(&c.data))
-            }
-            Data::Grid(g) => {
-                let plan = plan_grid(g.rows, g.cols, g.dim, &w.scheme, w.levels, w.boundary)?;
-                Prepared::Grid(GridProgram::new(&plan, &w.scheme, opts)?, conv(&g.data))
-            }
-        };
+        self.setup(w, input)?;
+        self.job = Some((w.clone(), input.clone()));
         Ok(())
     }
 
     fn run(&mut self) -> Result<RunTiming> {
-        let (out, scratch) = (&mut self.out, &mut self.scratch);
         let start = Instant::now();
-        match &self.prepared {
-            Prepared::None => return Err(Error::Shape("no workload prepared".into())),
-            Prepared::Curve(p, x) => self.cpu.install(|| p.run(x, out, scratch))?,
-            Prepared::Grid(p, x) => self.cpu.install(|| p.run(x, out, scratch))?,
-        }
-        let t = start.elapsed().as_secs_f64();
+        let (w, input) = self
+            .job
+            .take()
+            .ok_or_else(|| Error::Shape("no workload prepared".into()))?;
+        let setup = self.setup(&w, &input);
+        self.job = Some((w, input));
+        setup?;
+        let setup_s = start.elapsed().as_secs_f64();
+        let kernel_s = self.run_prepared()?;
         Ok(RunTiming {
-            total_s: t,
+            total_s: setup_s + kernel_s,
+            setup_s: Some(setup_s),
             upload_s: None,
-            kernel_s: t,
+            kernel_s,
             download_s: None,
         })
+    }
+
+    fn poison(&mut self) -> Result<()> {
+        self.out.fill(T::from_f64(f64::NAN));
+        self.scratch.poison(T::from_f64(f64::NAN));
+        Ok(())
+    }
+
+    fn output_values(&self) -> usize {
+        self.out.len()
     }
 
     fn sample(&self, idx: &[usize]) -> Result<Vec<f64>> {
@@ -108,6 +149,7 @@ impl<T: Float> BenchBackend for CpuBench<T> {
     }
 
     fn release(&mut self) {
+        self.job = None;
         self.prepared = Prepared::None;
         self.out = Vec::new();
         self.scratch = Scratch::default();

@@ -1,24 +1,36 @@
 //! The GPU backend as a [`BenchBackend`].
 //!
-//! The schedule, buffers and bind groups are made in `prepare` (not timed).
-//! Each run times three steps apart, each waiting for the device to go
-//! idle: the upload of the input, the kernels (one submission of every pass,
-//! then a blocking poll; nothing is downloaded) and the download of the last
-//! level. The total is their sum.
+//! Every run is timed as a whole job from the f64 input in host memory to
+//! the f32 output in host memory, in the same way whether or not the job
+//! fits the device in one piece:
 //!
-//! A workload whose buffers exceed the device's limits (W4 and W5 on
-//! lavapipe) runs tile by tile ([`GpuContext::refine_grid_last_f32`]); each
-//! tile uploads, computes and downloads in turn, so such a run reports only
-//! its total (as the kernel time too) and no separate upload or download.
+//! - **untiled**: the setup (planning, f64 → f32 conversion, the schedule,
+//!   fresh device buffers and bind groups; `setup_s`), then three steps
+//!   apart, each waiting for the device to go idle: the upload of the
+//!   input, the kernels (one submission of every pass, then a blocking
+//!   poll; nothing is downloaded) and the download of the last level. The
+//!   total is the sum of the four.
+//! - **tiled** (a workload whose buffers exceed the device's limits, W4 and
+//!   W5 on lavapipe, or [`RunOptions::max_tile_values`]): the same work
+//!   tile by tile ([`GpuContext::refine_grid_last_f32_into`]), each tile
+//!   staged, uploaded, computed and downloaded in turn, so such a run
+//!   reports only its total (as the kernel time too) and no separate setup,
+//!   upload or download.
+//!
+//! Both kinds copy the output into the previous run's host vector, whose
+//! pages are already mapped; [`BenchBackend::poison`] fills it with NaN
+//! before each timed run (the device buffers are fresh, zeroed, each run).
 //!
 //! [`BenchBackend::device_fill`] measures the device's own write bandwidth
-//! with `shaders/fill.wgsl`, the GPU-side roofline of the table.
+//! with `shaders/fill.wgsl`, the GPU-side roofline of the table, on a buffer
+//! of the output's size or of the largest storage binding where that is
+//! smaller (one kernel cannot write more; lavapipe: 128 MiB).
 
 use super::cli::{BackendChoice, BenchArgs};
-use super::{BenchBackend, RunTiming, Workload};
+use super::{BenchBackend, DeviceFill, RunTiming, Workload};
 use crate::data::Data;
 use crate::error::{Error, Result};
-use crate::gpu::{curve_schedule, grid_schedule, GpuContext, RunOptions, StagedRun};
+use crate::gpu::{curve_schedule, grid_schedule, GpuContext, RunOptions, Schedule, StagedRun};
 use crate::plan::{plan_curve, plan_grid};
 use std::time::Instant;
 
@@ -27,9 +39,9 @@ use std::time::Instant;
 pub struct GpuBench {
     ctx: GpuContext,
     opts: RunOptions,
+    job: Option<(Workload, Data)>,
+    tiled: bool,
     staged: Option<StagedRun>,
-    tiled: Option<(Workload, Data)>,
-    input: Vec<f32>,
     out: Vec<f32>,
 }
 
@@ -39,11 +51,53 @@ impl GpuBench {
         GpuBench {
             ctx,
             opts,
+            job: None,
+            tiled: false,
             staged: None,
-            tiled: None,
-            input: Vec::new(),
             out: Vec::new(),
         }
+    }
+
+    /// Whether the prepared workload runs tile by tile.
+    pub fn is_tiled(&self) -> bool {
+        self.tiled
+    }
+
+    /// The last run's output (f32, interleaved).
+    pub fn output(&self) -> &[f32] {
+        &self.out
+    }
+
+    /// Plans `w` on `input` and converts the input: the schedule (planned
+    /// without size limits) and the f32 input.
+    fn plan(&self, w: &Workload, input: &Data) -> Result<(Schedule, Vec<f32>)> {
+        let caps = crate::gpu::DeviceCaps {
+            // Planned without size limits: too large a job is tiled, not refused.
+            max_storage_binding: u64::MAX / 8,
+            max_buffer: u64::MAX / 8,
+            ..self.ctx.caps_for(&self.opts)
+        };
+        Ok(match input {
+            Data::Curve(c) => {
+                let plan = plan_curve(c.len(), c.dim, &w.scheme, w.levels, w.boundary)?;
+                (
+                    curve_schedule(&plan, c.len(), &caps, &self.opts)?,
+                    narrow(&c.data),
+                )
+            }
+            Data::Grid(g) => {
+                let plan = plan_grid(g.rows, g.cols, g.dim, &w.scheme, w.levels, w.boundary)?;
+                let s = grid_schedule(&plan, g.rows, g.cols, &caps, &self.opts)?;
+                (s, narrow(&g.data))
+            }
+        })
+    }
+
+    /// Whether `s` has a data buffer over [`RunOptions::max_tile_values`].
+    fn over_tile_limit(&self, s: &Schedule) -> bool {
+        self.opts
+            .max_tile_values
+            .is_some_and(|v| s.slot_values.iter().chain([&s.values(0)]).any(|&x| x > v))
     }
 }
 
@@ -97,39 +151,28 @@ impl BenchBackend for GpuBench {
     }
 
     fn prepare(&mut self, w: &Workload, input: &Data) -> Result<()> {
-        let caps = self.ctx.caps_for(&self.opts);
-        let caps = crate::gpu::DeviceCaps {
-            // Planned without size limits: too large a job is tiled, not refused.
-            max_storage_binding: u64::MAX / 8,
-            max_buffer: u64::MAX / 8,
-            ..caps
-        };
-        let schedule = match input {
-            Data::Curve(c) => {
-                let plan = plan_curve(c.len(), c.dim, &w.scheme, w.levels, w.boundary)?;
-                self.input = narrow(&c.data);
-                curve_schedule(&plan, c.len(), &caps, &self.opts)?
-            }
-            Data::Grid(g) => {
-                let plan = plan_grid(g.rows, g.cols, g.dim, &w.scheme, w.levels, w.boundary)?;
-                self.input = narrow(&g.data);
-                grid_schedule(&plan, g.rows, g.cols, &caps, &self.opts)?
-            }
-        };
-        self.tiled = None;
+        self.job = None;
         self.staged = None;
-        match self.ctx.stage(&schedule, false) {
-            Ok(st) => self.staged = Some(st),
-            Err(Error::DeviceLimit { .. }) => self.tiled = Some((w.clone(), input.clone())),
-            Err(e) => return Err(e),
+        let (schedule, _) = self.plan(w, input)?;
+        self.tiled = self.over_tile_limit(&schedule);
+        if !self.tiled {
+            match schedule.check(&self.ctx.caps()) {
+                Ok(()) => {}
+                Err(Error::DeviceLimit { .. }) => self.tiled = true,
+                Err(e) => return Err(e),
+            }
         }
+        self.job = Some((w.clone(), input.clone()));
         Ok(())
     }
 
     fn run(&mut self) -> Result<RunTiming> {
-        if let Some((w, input)) = &self.tiled {
-            let (ctx, o) = (&self.ctx, &self.opts);
-            let out = &mut self.out;
+        let (w, input) = self
+            .job
+            .as_ref()
+            .ok_or_else(|| Error::Shape("no workload prepared".into()))?;
+        if self.tiled {
+            let (ctx, o, out) = (&self.ctx, &self.opts, &mut self.out);
             let t = timed(|| {
                 // Into the previous run's output (as the CPU bench does),
                 // so the timing is not that of faulting in fresh pages.
@@ -145,19 +188,22 @@ impl BenchBackend for GpuBench {
             })?;
             return Ok(RunTiming {
                 total_s: t,
+                setup_s: None,
                 upload_s: None,
                 kernel_s: t,
                 download_s: None,
             });
         }
-        let st = self
-            .staged
-            .as_mut()
-            .ok_or_else(|| Error::Shape("no workload prepared".into()))?;
-        let ctx = &self.ctx;
-        let up = timed(|| ctx.upload_input(st, &self.input))?;
+        // The previous run's device buffers go first, so that a run does
+        // not hold two sets; the new ones are fresh (zeroed) ones.
+        self.staged = None;
+        let start = Instant::now();
+        let (schedule, host_in) = self.plan(w, input)?;
+        let (ctx, out) = (&self.ctx, &mut self.out);
+        let st = self.staged.insert(ctx.stage(&schedule, false)?);
+        let setup = start.elapsed().as_secs_f64();
+        let up = timed(|| ctx.upload_input(st, &host_in))?;
         let kernels = timed(|| ctx.run_passes(st))?;
-        let out = &mut self.out;
         // Into the previous run's vector: its pages are already mapped.
         let down = timed(|| {
             ctx.download_last_with(st, |v| {
@@ -167,11 +213,21 @@ impl BenchBackend for GpuBench {
             })
         })?;
         Ok(RunTiming {
-            total_s: up + kernels + down,
+            total_s: setup + up + kernels + down,
+            setup_s: Some(setup),
             upload_s: Some(up),
             kernel_s: kernels,
             download_s: Some(down),
         })
+    }
+
+    fn poison(&mut self) -> Result<()> {
+        self.out.fill(f32::NAN);
+        Ok(())
+    }
+
+    fn output_values(&self) -> usize {
+        self.out.len()
     }
 
     fn sample(&self, idx: &[usize]) -> Result<Vec<f64>> {
@@ -187,14 +243,22 @@ impl BenchBackend for GpuBench {
             .collect()
     }
 
-    fn device_fill(&mut self, bytes: u64, runs: usize) -> Option<f64> {
-        self.ctx.fill_bandwidth(bytes, runs).ok()
+    fn device_fill(&mut self, bytes: u64, runs: usize) -> Option<DeviceFill> {
+        // The size `fill_bandwidth` fills: capped at one storage binding.
+        let caps = self.ctx.caps();
+        let max = caps.max_storage_binding.min(caps.max_buffer);
+        let filled = bytes.clamp(16, max) / 16 * 16;
+        let bytes_per_s = self.ctx.fill_bandwidth(bytes, runs).ok()?;
+        Some(DeviceFill {
+            bytes_per_s,
+            bytes: filled,
+        })
     }
 
     fn release(&mut self) {
+        self.job = None;
+        self.tiled = false;
         self.staged = None;
-        self.tiled = None;
-        self.input = Vec::new();
         self.out = Vec::new();
     }
 }

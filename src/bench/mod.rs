@@ -1,22 +1,27 @@
 //! Benchmarks: the workloads W1–W7 of `BENCH.md` as data, a pluggable
 //! backend trait, and a runner that times each workload against the same
-//! run's memset and memcpy of the output's size and checks every output
-//! against the f64 reference at sampled points ([`pointwise`]).
+//! run's memset and memcpy of the output's size and checks the output of
+//! every run (poisoned before it) against the f64 reference at sampled
+//! points ([`check`], [`samples`], [`pointwise`]).
 //!
 //! `subdiv bench` ([`cli`]) and the criterion benches (`benches/`) both use
 //! these definitions, so their numbers describe the same work.
 
+pub mod check;
 pub mod cli;
 mod cpu_backend;
 mod gpu_backend;
 pub mod pointwise;
 mod runner;
+pub mod samples;
 
+pub use check::{OutputCheck, Verdict, MIN_RANDOM_SAMPLES};
 pub use cpu_backend::CpuBench;
 pub use gpu_backend::{gpu_backends, GpuBench};
 pub use runner::{
     median, memcpy_bandwidth, memset_bandwidth, run_workload, BenchResult, RunnerOptions,
 };
+pub use samples::{SampleCounts, SampleKind};
 
 use crate::boundary::Boundary;
 use crate::custom::parse_custom;
@@ -246,8 +251,14 @@ impl Workload {
 /// Times of one run of a backend, in seconds.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct RunTiming {
-    /// Wall time of the whole refinement (upload + kernels + download).
+    /// Wall time of the whole job from the f64 input in host memory to the
+    /// output in host memory: setup + upload + kernels + download.
     pub total_s: f64,
+    /// The part of `total_s` spent on setup (planning, f64 → working
+    /// precision conversion, programs or schedule, device buffers and bind
+    /// groups), where the backend can time it apart; `None` where it is
+    /// interleaved with the work (the GPU's tiled runs) and only in `total_s`.
+    pub setup_s: Option<f64>,
     /// Host → device copies, where the backend has them.
     pub upload_s: Option<f64>,
     /// The refinement passes.
@@ -269,14 +280,33 @@ pub trait BenchBackend {
     fn prepare(&mut self, w: &Workload, input: &Data) -> Result<()>;
     /// Runs the prepared workload once.
     fn run(&mut self) -> Result<RunTiming>;
+    /// Overwrites the output and every buffer a run writes (host and device)
+    /// with NaN, so that a run that skips any of its work leaves NaN behind
+    /// instead of the previous run's values. The runner calls it before
+    /// every timed run, outside the timed region, and checks that the
+    /// output reads NaN afterwards.
+    fn poison(&mut self) -> Result<()>;
+    /// Values (points × components) the last run's output has.
+    fn output_values(&self) -> usize;
     /// Values of the last run's output at flat value indices, widened to f64.
     fn sample(&self, idx: &[usize]) -> Result<Vec<f64>>;
     /// Frees what `prepare` and `run` allocated.
     fn release(&mut self) {}
-    /// The device's own write bandwidth (bytes/s) for an output of `bytes`,
-    /// median of `runs`, where the backend has a device apart from the
-    /// host's memory (the GPU's fill kernel); `None` otherwise.
-    fn device_fill(&mut self, _bytes: u64, _runs: usize) -> Option<f64> {
+    /// The device's own write bandwidth for an output of `bytes`, median of
+    /// `runs`, where the backend has a device apart from the host's memory
+    /// (the GPU's fill kernel); `None` otherwise.
+    fn device_fill(&mut self, _bytes: u64, _runs: usize) -> Option<DeviceFill> {
         None
     }
+}
+
+/// A measured device fill ([`BenchBackend::device_fill`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DeviceFill {
+    /// Bytes written per second.
+    pub bytes_per_s: f64,
+    /// Size of the buffer filled: the output's size, or less where one
+    /// storage binding of the device cannot hold the output (lavapipe:
+    /// 128 MiB), in which case it is the largest buffer one kernel can write.
+    pub bytes: u64,
 }

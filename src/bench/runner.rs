@@ -1,10 +1,10 @@
 //! The benchmark runner: baselines, timed runs, and the output check.
 
-use super::pointwise::{curve_points, grid_points};
-use super::{noise, BenchBackend, Shape, Workload};
+use super::check::{OutputCheck, Verdict};
+use super::samples::SampleCounts;
+use super::{BenchBackend, Workload};
 use crate::data::Data;
-use crate::error::Result;
-use crate::plan::{plan_curve, plan_grid};
+use crate::error::{Error, Result};
 use rayon::prelude::*;
 use serde::Serialize;
 use std::time::Instant;
@@ -14,7 +14,9 @@ use std::time::Instant;
 pub struct RunnerOptions {
     /// Timed runs per workload and backend (after one warm-up run).
     pub runs: usize,
-    /// Output points checked against the reference.
+    /// Random interior points checked against the reference per run, on
+    /// top of the edge, seam and phase points
+    /// (at least [`super::MIN_RANDOM_SAMPLES`]).
     pub samples: usize,
 }
 
@@ -47,8 +49,12 @@ pub struct BenchResult {
     pub output_points: u64,
     /// Output bytes (points × D × value size).
     pub output_bytes: u64,
-    /// Median wall time of the refinement.
+    /// Median wall time of the whole job: setup, upload, kernels and
+    /// download (see [`super::RunTiming::total_s`]).
     pub median_s: f64,
+    /// Median setup time (part of `median_s`), where the backend times it
+    /// apart; `None` where setup is interleaved with the work (GPU tiles).
+    pub setup_s: Option<f64>,
     /// Median time of the kernels alone.
     pub kernel_s: f64,
     /// Median upload time, where the backend has one.
@@ -70,19 +76,30 @@ pub struct BenchResult {
     /// The device's own write bandwidth for the output's size (the GPU's
     /// fill kernel, this run; bytes/s); `None` for host backends.
     pub device_fill_bytes_per_s: Option<f64>,
+    /// Size of the buffer that fill wrote: the output's size, or the largest
+    /// one storage binding of the device holds when that is smaller.
+    pub device_fill_bytes: Option<u64>,
     /// Output bandwidth of the kernels alone (output bytes / `kernel_s`)
     /// over `device_fill_bytes_per_s`: how close the kernels come to what
     /// the device can write at all.
     pub ratio_device_fill: Option<f64>,
-    /// Whether the sampled output matched the f64 reference within tolerance.
+    /// Whether the sampled output of every run (warm-up included) matched
+    /// the f64 reference within tolerance.
     pub checked: bool,
+    /// Runs whose output was checked (the warm-up and every timed run).
+    pub runs_checked: usize,
+    /// The first run whose output failed the check (0 = the warm-up).
+    pub failed_run: Option<usize>,
     /// Largest sampled error relative to the largest sampled reference
-    /// magnitude (`None` when the run failed or the output was not finite).
+    /// magnitude, over the runs checked (the failing run's, if one failed;
+    /// `None` when a backend error stopped the runs or values were not finite).
     pub max_rel_err: Option<f64>,
     /// The tolerance it was held to.
     pub tolerance: f64,
-    /// Output points checked.
+    /// Output points checked per run (all kinds).
     pub samples: usize,
+    /// Output points checked per run, by kind.
+    pub sample_counts: SampleCounts,
     /// Why the backend could not run the workload, if it could not.
     pub error: Option<String>,
 }
@@ -156,98 +173,88 @@ pub fn memcpy_bandwidth(bytes: usize, runs: usize) -> f64 {
     bytes as f64 / one.min(all)
 }
 
-/// The output points checked, as `(row, col)` (row 0 for curves), and the output shape.
-struct Samples {
-    pts: Vec<(usize, usize)>,
-    rows: usize,
-    cols: usize,
+/// What the timed runs of one backend gave: their timings and the worst
+/// verdict among them (the first failing run, if any).
+struct Measured {
+    timings: Vec<super::RunTiming>,
+    worst: Verdict,
+    failed_run: Option<usize>,
+    runs_checked: usize,
 }
 
-/// Output points sampled for the check: the first and last, then a
-/// deterministic scatter.
-fn sample_points(w: &Workload, input: &Data, count: usize) -> Result<Samples> {
-    let (rows, cols) = match (w.shape, input) {
-        (Shape::Curve { .. }, Data::Curve(c)) => {
-            let p = plan_curve(c.len(), c.dim, &w.scheme, w.levels, w.boundary)?;
-            (1, p.output_len(c.len()))
-        }
-        (_, Data::Grid(g)) => {
-            let p = plan_grid(g.rows, g.cols, g.dim, &w.scheme, w.levels, w.boundary)?;
-            p.output_shape(g.rows, g.cols)
-        }
-        _ => unreachable!("Workload::input matches the shape"),
-    };
-    let n = rows * cols;
-    let mut pts: Vec<usize> = vec![0, n - 1];
-    pts.extend(
-        (0..count.saturating_sub(2) as u64)
-            .map(|i| ((noise(i + 17) + 1.0) * 0.5 * n as f64) as usize % n),
-    );
-    pts.sort_unstable();
-    pts.dedup();
-    Ok(Samples {
-        pts: pts.iter().map(|&p| (p / cols, p % cols)).collect(),
-        rows,
-        cols,
-    })
-}
-
-/// Reference values at the sampled points.
-fn reference_at(w: &Workload, input: &Data, pts: &[(usize, usize)]) -> Result<Vec<f64>> {
-    Ok(match input {
-        Data::Curve(c) => {
-            let p = plan_curve(c.len(), c.dim, &w.scheme, w.levels, w.boundary)?;
-            let idx: Vec<usize> = pts.iter().map(|&(_, j)| j).collect();
-            curve_points(&p, &c.data, &idx)
-        }
-        Data::Grid(g) => {
-            let p = plan_grid(g.rows, g.cols, g.dim, &w.scheme, w.levels, w.boundary)?;
-            grid_points(&p, &g.data, g.cols, pts)
-        }
-    })
-}
-
+/// Prepares `b`, runs it once to warm up, then `opts.runs` times, each
+/// after poisoning its buffers (outside the timed region); checks that the
+/// poison reached the output, and the length and sampled values of the
+/// output of every run, the warm-up included (run 0).
 fn measure(
     b: &mut dyn BenchBackend,
     w: &Workload,
     input: &Data,
     opts: &RunnerOptions,
-    flat: &[usize],
-    want: &[f64],
-) -> Result<(Vec<super::RunTiming>, f64)> {
+    check: &OutputCheck,
+    tol: f64,
+) -> Result<Measured> {
     b.prepare(w, input)?;
-    b.run()?; // warm-up: grows buffers, maps pages, compiles pipelines
-    let mut t = Vec::with_capacity(opts.runs);
-    for _ in 0..opts.runs.max(1) {
-        t.push(b.run()?);
-    }
-    let got = b.sample(flat)?;
-    let scale = want.iter().fold(0.0f64, |m, x| m.max(x.abs())).max(1e-300);
-    let err = got.iter().zip(want).fold(0.0f64, |e, (x, y)| {
-        if x.is_finite() {
-            e.max((x - y).abs())
-        } else {
-            f64::INFINITY
+    let idx = check.indices();
+    let mut m = Measured {
+        timings: Vec::with_capacity(opts.runs),
+        worst: Verdict {
+            max_rel_err: 0.0,
+            worst: None,
+            non_finite: 0,
+        },
+        failed_run: None,
+        runs_checked: 0,
+    };
+    for run in 0..=opts.runs.max(1) {
+        if run > 0 {
+            b.poison()?;
+            let p = b.sample(idx)?;
+            if let Some(k) = p.iter().position(|x| !x.is_nan()) {
+                return Err(Error::Shape(format!(
+                    "run {run}: the output still holds {} at value {} after poisoning; \
+                     the backend's poison does not reach its output",
+                    p[k], idx[k]
+                )));
+            }
         }
-    }) / scale;
-    Ok((t, err))
+        // Run 0 is the warm-up: grows buffers, maps pages, compiles pipelines.
+        let t = b.run()?;
+        if run > 0 {
+            m.timings.push(t);
+        }
+        if b.output_values() != check.values() {
+            return Err(Error::Shape(format!(
+                "run {run}: the output has {} values, the workload makes {}",
+                b.output_values(),
+                check.values()
+            )));
+        }
+        let v = check.judge(&b.sample(idx)?);
+        m.runs_checked += 1;
+        if m.failed_run.is_none() && !v.passes(tol) {
+            m.failed_run = Some(run);
+            m.worst = v;
+        } else if m.failed_run.is_none() && v.max_rel_err >= m.worst.max_rel_err {
+            m.worst = v;
+        }
+    }
+    Ok(m)
 }
 
 /// Runs workload `w` on every backend: baselines of the output's size first,
-/// then a warm-up run and `opts.runs` timed runs per backend, then the check.
+/// then a warm-up run and `opts.runs` timed runs per backend, each poisoned
+/// before and checked after (see [`OutputCheck`]). Fewer than
+/// [`super::MIN_RANDOM_SAMPLES`] random samples is an error.
 pub fn run_workload(
     w: &Workload,
     backends: &mut [Box<dyn BenchBackend>],
     opts: &RunnerOptions,
 ) -> Result<Vec<BenchResult>> {
     let input = w.input()?;
-    let Samples { pts, rows, cols } = sample_points(w, &input, opts.samples)?;
-    let want = reference_at(w, &input, &pts)?;
+    let check = OutputCheck::new(w, &input, opts.samples)?;
+    let (rows, cols) = check.shape();
     let d = w.dim;
-    let flat: Vec<usize> = pts
-        .iter()
-        .flat_map(|&(a, b)| (0..d).map(move |c| (a * cols + b) * d + c))
-        .collect();
     let out_points = (rows * cols) as u64;
     let mut results = Vec::new();
     for b in backends.iter_mut() {
@@ -255,6 +262,7 @@ pub fn run_workload(
         let memset = memset_bandwidth(bytes as usize, opts.runs);
         let memcpy = memcpy_bandwidth(bytes as usize, opts.runs);
         let tol = b.tolerance(w.levels);
+        let fill = b.device_fill(bytes, opts.runs);
         let mut r = BenchResult {
             workload: w.id.to_string(),
             backend: b.name(),
@@ -273,21 +281,28 @@ pub fn run_workload(
             memcpy_bytes_per_s: memcpy,
             ratio_memset: 0.0,
             ratio_memcpy: 0.0,
-            device_fill_bytes_per_s: b.device_fill(bytes, opts.runs),
+            setup_s: None,
+            device_fill_bytes_per_s: fill.map(|f| f.bytes_per_s),
+            device_fill_bytes: fill.map(|f| f.bytes),
             ratio_device_fill: None,
             checked: false,
+            runs_checked: 0,
+            failed_run: None,
             max_rel_err: None,
             tolerance: tol,
-            samples: pts.len(),
+            samples: check.counts().total(),
+            sample_counts: check.counts(),
             error: None,
         };
-        match measure(b.as_mut(), w, &input, opts, &flat, &want) {
-            Ok((t, err)) => {
+        match measure(b.as_mut(), w, &input, opts, &check, tol) {
+            Ok(m) => {
+                let t = &m.timings;
                 let med = |f: &dyn Fn(&super::RunTiming) -> f64| {
                     median(&mut t.iter().map(f).collect::<Vec<_>>())
                 };
                 r.median_s = med(&|x| x.total_s);
                 r.kernel_s = med(&|x| x.kernel_s);
+                r.setup_s = t[0].setup_s.map(|_| med(&|x| x.setup_s.unwrap_or(0.0)));
                 r.upload_s = t[0].upload_s.map(|_| med(&|x| x.upload_s.unwrap_or(0.0)));
                 r.download_s = t[0]
                     .download_s
@@ -299,12 +314,17 @@ pub fn run_workload(
                 r.ratio_device_fill = r
                     .device_fill_bytes_per_s
                     .map(|f| bytes as f64 / r.kernel_s / f);
-                if err.is_finite() {
-                    r.max_rel_err = Some(err);
-                    r.checked = err <= tol;
-                } else {
-                    r.error =
-                        Some("the output has NaN or infinite values at sampled points".into());
+                r.runs_checked = m.runs_checked;
+                r.failed_run = m.failed_run;
+                r.checked = m.failed_run.is_none();
+                if m.worst.non_finite == 0 && m.worst.max_rel_err.is_finite() {
+                    r.max_rel_err = Some(m.worst.max_rel_err);
+                }
+                if let Some(k) = m.failed_run {
+                    r.error = Some(format!(
+                        "run {k} failed the check: {} (tolerance {tol:.1e})",
+                        m.worst.describe()
+                    ));
                 }
             }
             Err(e) => r.error = Some(e.to_string()),

@@ -24,13 +24,17 @@ use crate::fuse::{table2, Window};
 use crate::mask::{Mask1, Mask2};
 use rayon::prelude::*;
 
-/// Outputs larger than this many bytes are written with non-temporal
-/// stores (they would not stay in the last-level cache anyway).
-const STREAM_BYTES: usize = 8 << 20;
+/// Outputs of a separable pass larger than this many bytes are written with
+/// non-temporal stores (they would not stay in the last-level cache anyway).
+/// Public so that tests can size outputs on either side of it.
+pub const STREAM_BYTES: usize = 8 << 20;
 
 /// Values per tile of the axis-0 pass: `taps` input tiles of this many f32
-/// values fit in a 32 KiB L1 cache.
-const TILE: usize = 512;
+/// values fit in a 32 KiB L1 cache. Tiles are cut at 32-byte boundaries of
+/// each task's first output row, so a seam lies within 32 bytes after a
+/// multiple of this. Public so that tests and the bench check can sample
+/// the seams.
+pub const TILE: usize = 512;
 
 /// A prepared separable pass.
 #[derive(Debug, Clone)]

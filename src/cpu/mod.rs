@@ -26,6 +26,13 @@ mod poly;
 mod simd;
 
 pub use float::Float;
+pub use grid::{STREAM_BYTES, TILE as GRID_TILE_VALUES};
+
+/// Values per task of a curve pass (whole points: `CURVE_CHUNK_VALUES / D`
+/// points, at least one arity): outputs longer than that are computed in
+/// several chunks. Public so that tests and the bench check can reach the
+/// chunk seams.
+pub const CURVE_CHUNK_VALUES: usize = 16 * 1024;
 
 use crate::boundary::Boundary;
 use crate::data::{Curve, Grid, MAX_DIM};
@@ -99,6 +106,16 @@ pub struct GridOf<T> {
 pub struct Scratch<T> {
     a: Vec<T>,
     mid: Vec<T>,
+}
+
+impl<T: Float> Scratch<T> {
+    /// Overwrites every value the buffers hold with `value` (NaN for a
+    /// poisoned benchmark run): a pass that skips its work then leaves
+    /// `value` behind instead of the previous run's correct result.
+    pub fn poison(&mut self, value: T) {
+        self.a.fill(value);
+        self.mid.fill(value);
+    }
 }
 
 fn check_dim(dim: usize) -> Result<()> {
@@ -210,7 +227,7 @@ impl<T: Float> CurveProgram<T> {
                 let pad: &[T] = pad;
                 dst.resize(p.step().n_out * d, T::ZERO);
                 // Chunks of whole points, large enough to amortise the task.
-                let chunk = (16 * 1024 / d).max(p.win.arity);
+                let chunk = (CURVE_CHUNK_VALUES / d).max(p.win.arity);
                 dst.par_chunks_mut(chunk * d)
                     .enumerate()
                     .for_each(|(c, o)| p.run(pad, d, c * chunk, o));
