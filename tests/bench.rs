@@ -418,18 +418,17 @@ fn check_rejects_a_wrong_border_seam_phase_and_swapped_tiles() {
     let w = workload("W2", true).unwrap();
     let (out, check, tol) = correct_output(&w);
     let (rows, cols) = check.shape();
-    let band = |a: usize| (0..a).step_by(1);
     let off = |v: &mut Vec<f32>, i: usize| v[i] += 1e-2;
     // A wrong border: one row, then one column, inside the edge band but
     // away from the very ends.
     for r in [3, rows - 5] {
         let mut bad = out.clone();
-        band(cols).for_each(|j| off(&mut bad, r * cols + j));
+        (0..cols).for_each(|j| off(&mut bad, r * cols + j));
         rejected(&check, &bad, tol, &format!("wrong row {r}"), None);
     }
     for c in [2, cols - 7] {
         let mut bad = out.clone();
-        band(rows).for_each(|i| off(&mut bad, i * cols + c));
+        (0..rows).for_each(|i| off(&mut bad, i * cols + c));
         rejected(&check, &bad, tol, &format!("wrong column {c}"), None);
     }
     // A wrong seam: the last row of the first of four GPU tiles, and the

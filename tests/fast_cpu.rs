@@ -196,13 +196,18 @@ fn bad_input_is_a_typed_error() {
 }
 
 /// The smallest input length whose `levels`-level refinement has exactly
-/// `n_out` points, if one has (output length grows with input length).
+/// `n_out` points, if one has.
 fn input_for(s: &Scheme, levels: usize, b: Boundary, n_out: usize) -> Option<usize> {
-    let out = |n: usize| {
+    smallest(n_out, |n| {
         subdiv::plan::plan_curve(n, 1, s, levels, b)
             .map(|p| p.output_len(n))
             .unwrap_or(0)
-    };
+    })
+}
+
+/// The smallest `n` with `out(n) == n_out`, if any, by bisection (output
+/// length grows with input length; rejected inputs count as 0).
+fn smallest(n_out: usize, out: impl Fn(usize) -> usize) -> Option<usize> {
     let (mut lo, mut hi) = (1, n_out + 1);
     while lo < hi {
         let mid = (lo + hi) / 2;
@@ -269,17 +274,13 @@ fn grid_column_tiles_at_every_threshold_full_density() {
                 for (name, s) in threshold_schemes() {
                     for b in BOUNDARIES {
                         // Columns: the scheme's axis-1 factor; find the input width.
-                        let cols_of = |c: usize| {
-                            subdiv::plan::plan_grid(6, c, 1, &s, 1, b)
-                                .map(|p| p.output_shape(6, c).1)
+                        let Some(c) = smallest(cols_out, |c| {
+                            subdiv::plan::plan_grid(12, c, 1, &s, 1, b)
+                                .map(|p| p.output_shape(12, c).1)
                                 .unwrap_or(0)
-                        };
-                        let Some(c) = (1..=cols_out).find(|&c| cols_of(c) >= cols_out) else {
+                        }) else {
                             continue;
                         };
-                        if cols_of(c) != cols_out {
-                            continue;
-                        }
                         let r = min_grid(&s, 1, b).0 + 2;
                         check_grid(&mut rng, name, &s, b, 1, (r, c), dim);
                         hits += 1;
