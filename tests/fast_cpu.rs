@@ -221,10 +221,13 @@ fn smallest(n_out: usize, out: impl Fn(usize) -> usize) -> Option<usize> {
 }
 
 /// Schemes whose output lengths together hit every parity: 7 taps
-/// (trim keeps 2N − 5), 6 taps (2N − 4), ternary (3N − 8).
+/// (trim keeps 2N − 5), 6 taps (2N − 4), ternary (3N − 8); on grids the
+/// columns take the `z2` factor, which is odd-length (9 taps, 2N − 7 under
+/// trim) only for n ≥ 1 (`P(0,1,μ)`).
 fn threshold_schemes() -> Vec<(&'static str, Scheme)> {
     vec![
         ("P(1,0,1/16)", Scheme::binary(1, 0, 1.0 / 16.0).unwrap()),
+        ("P(0,1,0.02)", Scheme::binary(0, 1, 0.02).unwrap()),
         ("P(0,0,0.03)", Scheme::binary(0, 0, 0.03).unwrap()),
         ("ternary β0=6", Scheme::ternary(6.0).unwrap()),
     ]
