@@ -4,6 +4,8 @@
 // non-finite values met (tested on the bits: NaN comparisons are not
 // reliable across drivers), so bad data is an error rather than a picture.
 
+#import grid_common
+
 @group(0) @binding(2) var<storage, read_write> bounds: array<vec4<f32>, 2>;
 
 const WG: u32 = 256u;

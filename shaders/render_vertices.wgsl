@@ -3,6 +3,8 @@
 // along rows and columns (one-sided at the edges), taken in world space so
 // they match the stretched box the picture shows.
 
+#import grid_common
+
 struct Vertex {
     // xyz world position, w the colour-map parameter in [0, 1].
     pos: vec4<f32>,

@@ -15,14 +15,17 @@
 // terms are added with t (and so the exponent l) increasing, the reference's
 // order.
 //
-// Boundaries follow `AxisStep` (src/boundary.rs): indices are those of the
-// ghost-extended input; `periodic` wraps modulo n_in, `trim` never leaves
-// 0..n_in for a kept output, and `extrapolate` computes its linear ghost
-// points inline (f_{−k} = f_0 − k(f_1 − f_0), f_{n−1+k} = f_{n−1} − k(f_{n−2} − f_{n−1}))
-// so no extended copy of an intermediate level is ever made. The host runs
-// the cells whose whole window lies inside the input with BORDER = false,
-// which drops that logic (and its integer division) from the hot loop, and
-// only the few cells near the ends with BORDER = true.
+// Boundaries follow `AxisStep` (src/boundary.rs) through the shared boundary
+// table (shaders/shared/boundary.wgsl): indices are those of the
+// ghost-extended input, and wrapped, ghost and mirrored points are computed
+// inline, so no extended copy of an intermediate level is ever made. The
+// host runs the cells whose whole window lies inside the input with
+// BORDER = false, which drops that logic (and its integer division) from
+// the hot loop, and only the few cells near the ends with BORDER = true.
+
+#import constants
+#import boundary
+#import taps
 
 // Twin: `Stencil1Params` in src/gpu/params.rs (80 bytes).
 //
@@ -42,8 +45,8 @@ struct Params {
     n_run: u32,      // cells per line this dispatch runs
     first: i32,      // extended fine index of output 0
     q0: i32,         // coarse index of cell 0 (floor(first / r))
-    ghost_lo: i32,   // ghost points before input 0 (extrapolate)
-    wrap: u32,       // 1: indices modulo n_in (periodic)
+    ghost_lo: i32,   // ghost points before input 0 (extrapolate, reflect)
+    mode: u32,       // EXT_*: how indices outside the input land
     t_min: i32,      // smallest tap offset t of any phase
     cell_base: u32,  // cell of run index 0
     split: u32,      // run indices from here on skip `jump` cells
@@ -69,23 +72,17 @@ override BORDER: bool = true;
 // 4), moved as a whole — llvmpipe's vec4 accesses cost about what a scalar
 // does. Four one-component lines side by side run this way too.
 override VEC: bool = false;
-// Accumulators per invocation; arities above this run in groups of phases
-// (each group re-reads the window).
-const MAX_PHASES: u32 = 16u;
+// MAX_PHASES (constants): accumulators per invocation; arities above it run
+// in groups of phases (each group re-reads the window).
 // Phases per group: a constant, so the phase loops unroll.
 override NP: u32 = min(ARITY, MAX_PHASES);
-// Twin: `WORKGROUP_SIZE` in src/gpu/mod.rs.
-const WG: u32 = 64u;
-// Twin: `TAP_BLOCK_VEC4` in src/gpu/mod.rs: vec4s in one pass's tap block.
-const TAP_BLOCK: u32 = 4096u;
 
 @group(0) @binding(0) var<uniform> P: Params;
 // The data as vec4s; value i is src[i / 4][i % 4].
 @group(0) @binding(1) var<storage, read> src: array<vec4<f32>>;
 @group(0) @binding(2) var<storage, read_write> dst: array<vec4<f32>>;
-// This pass's taps, phase-major, bound at the pass's own offset:
+// This pass's taps (`taps`, shared), phase-major:
 // tap p·N_T + k = a_{p + r·(t_min + k)} (0 outside the mask).
-@group(0) @binding(3) var<uniform> taps: array<vec4<f32>, TAP_BLOCK>;
 
 // A private copy of P, made once per invocation: llvmpipe reloads uniform
 // fields at every use otherwise (measured: a quarter of the kernel time).
@@ -94,10 +91,6 @@ var<private> Q: Params;
 // The first value of this invocation's line in `src` and in `dst`.
 var<private> line_in: u32;
 var<private> line_out: u32;
-
-fn tap(i: u32) -> f32 {
-    return taps[i / 4u][i % 4u];
-}
 
 // Input point j, which must be in 0..n_in.
 fn fetch(j: i32) -> vec4<f32> {
@@ -113,37 +106,14 @@ fn fetch(j: i32) -> vec4<f32> {
     return v;
 }
 
-// j mod n in 0..n. Only non-negative operands meet `%`: signed remainder
-// of a negative number came out differently on the GL backend.
-fn modulo(j: i32, n: i32) -> i32 {
-    if (j >= 0 && j < n) {
-        return j;
-    }
-    var k = j;
-    if (k < 0) {
-        k += n * ((n - 1 - k) / n);
-    }
-    return i32(u32(k) % u32(n));
-}
-
 // Point j of the extended input, for cells near the ends.
 fn load_border(j_ext: i32) -> vec4<f32> {
-    let n = i32(Q.n_in);
-    if (Q.wrap != 0u) {
-        return fetch(modulo(j_ext, n));
+    let at = land(j_ext, i32(Q.n_in), Q.ghost_lo, Q.mode);
+    let x = fetch(at.a);
+    if (at.k == 0.0) {
+        return x;
     }
-    // Clamped: only cells' discarded phases reach outside, and they must
-    // not read out of bounds.
-    let j = j_ext - Q.ghost_lo;
-    if (j < 0) {
-        let f0 = fetch(0);
-        return f0 - f32(-j) * (fetch(min(1, n - 1)) - f0);
-    }
-    if (j >= n) {
-        let f = fetch(n - 1);
-        return f - f32(j - n + 1) * (fetch(max(n - 2, 0)) - f);
-    }
-    return fetch(j);
+    return x - at.k * (fetch(at.b) - x);
 }
 
 fn load(j_ext: i32) -> vec4<f32> {

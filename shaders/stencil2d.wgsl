@@ -10,12 +10,17 @@
 // pair's accumulator. Up to MAX_PHASES phase pairs (arity ≤ 4) fit in one
 // group; larger arities run several groups, each re-reading the window.
 //
-// Boundaries per axis as in `AxisStep`: wrap modulo the axis length
-// (periodic), stay inside (trim) or extrapolate linear ghosts inline — first
-// along columns, then along rows, the order `reference::step_grid` extends in,
-// so corner ghosts are the same bilinear extension. Cells whose window lies
-// inside the input run with BORDER = false, without that logic; the frame of
+// Boundaries per axis as in `AxisStep`, through the shared boundary table
+// (shaders/shared/boundary.wgsl): wrap (periodic), stay inside (trim),
+// linear ghosts (extrapolate) or mirror (reflect), inline — first along
+// columns, then along rows, the order the reference extends in, so corner
+// ghosts are the same bilinear extension. Cells whose window lies inside
+// the input run with BORDER = false, without that logic; the frame of
 // border cells runs as up to two BORDER = true dispatches.
+
+#import constants
+#import boundary
+#import taps
 
 // Twin: `Stencil2Params` in src/gpu/params.rs (96 bytes).
 //
@@ -31,10 +36,10 @@ struct Params {
     first_c: i32,
     q0_r: i32,       // coarse index of cell 0, per axis
     q0_c: i32,
-    ghost_lo_r: i32, // ghost rows/columns before input 0 (extrapolate)
+    ghost_lo_r: i32, // ghost rows/columns before input 0 (extrapolate, reflect)
     ghost_lo_c: i32,
-    wrap_r: u32,     // 1: wrap modulo the axis length (periodic)
-    wrap_c: u32,
+    mode_r: u32,     // EXT_*: how rows / columns outside the input land
+    mode_c: u32,
     t_min_r: i32,    // smallest tap offset per axis
     t_min_c: i32,
     run_r: u32,      // cells this dispatch runs, per axis
@@ -57,64 +62,19 @@ override N_T_C: u32 = 4u;
 override DIM: u32 = 1u;
 // false: every cell of the dispatch reads only inside the input.
 override BORDER: bool = true;
-const MAX_PHASES: u32 = 16u;
-// Phase pairs per group: a constant, so the phase loops unroll.
+// Phase pairs per group (MAX_PHASES: constants): a constant, so the phase loops unroll.
 override NP: u32 = min(ARITY * ARITY, MAX_PHASES);
-// Twin: `WORKGROUP_SIZE` in src/gpu/mod.rs.
-const WG: u32 = 64u;
-// Twin: `TAP_BLOCK_VEC4` in src/gpu/mod.rs: vec4s in one pass's tap block.
-const TAP_BLOCK: u32 = 4096u;
 
 @group(0) @binding(0) var<uniform> P: Params;
 @group(0) @binding(1) var<storage, read> src: array<f32>;
 @group(0) @binding(2) var<storage, read_write> dst: array<f32>;
-// This pass's taps, bound at the pass's own offset:
+// This pass's taps (`taps`, shared):
 //   tap ((p1·r + p2)·N_T_R + k1)·N_T_C + k2 = a_{p1 + r·(t_min_r + k1), p2 + r·(t_min_c + k2)}
 //   (0 outside the mask).
-@group(0) @binding(3) var<uniform> taps: array<vec4<f32>, TAP_BLOCK>;
 
 // A private copy of P, made once per invocation: llvmpipe reloads uniform
 // fields at every use otherwise (measured: a quarter of the kernel time).
 var<private> Q: Params;
-
-fn tap(i: u32) -> f32 {
-    return taps[i / 4u][i % 4u];
-}
-
-// j mod n in 0..n. Only non-negative operands meet `%`: signed remainder
-// of a negative number came out differently on the GL backend.
-fn modulo(j: i32, n: i32) -> i32 {
-    var k = j;
-    if (k < 0) {
-        k += n * ((n - 1 - k) / n);
-    }
-    return i32(u32(k) % u32(n));
-}
-
-// Where an extended index lands on one axis: the value is
-// F(a) − k·(F(b) − F(a)); k = 0 inside the input or when wrapping.
-struct Axis {
-    a: i32,
-    b: i32,
-    k: f32,
-}
-
-fn resolve(j_ext: i32, n: i32, ghost_lo: i32, wrap: u32) -> Axis {
-    if (wrap != 0u) {
-        let j = modulo(j_ext, n);
-        return Axis(j, j, 0.0);
-    }
-    let j = j_ext - ghost_lo;
-    // min(…, n − 1) keeps b in range for one-point trim axes, whose
-    // discarded phases may still get here.
-    if (j < 0) {
-        return Axis(0, min(1, n - 1), f32(-j));
-    }
-    if (j >= n) {
-        return Axis(n - 1, max(n - 2, 0), f32(j - n + 1));
-    }
-    return Axis(j, j, 0.0);
-}
 
 fn fetch(row: i32, col: i32) -> vec4<f32> {
     let b = (u32(row) * Q.cols_in + u32(col)) * DIM;
@@ -125,7 +85,7 @@ fn fetch(row: i32, col: i32) -> vec4<f32> {
     return v;
 }
 
-fn along_cols(row: i32, c: Axis) -> vec4<f32> {
+fn along_cols(row: i32, c: Landing) -> vec4<f32> {
     let x = fetch(row, c.a);
     if (c.k == 0.0) {
         return x;
@@ -137,8 +97,8 @@ fn load(j1: i32, j2: i32) -> vec4<f32> {
     if (!BORDER) {
         return fetch(j1 - Q.ghost_lo_r, j2 - Q.ghost_lo_c);
     }
-    let r = resolve(j1, i32(Q.rows_in), Q.ghost_lo_r, Q.wrap_r);
-    let c = resolve(j2, i32(Q.cols_in), Q.ghost_lo_c, Q.wrap_c);
+    let r = land(j1, i32(Q.rows_in), Q.ghost_lo_r, Q.mode_r);
+    let c = land(j2, i32(Q.cols_in), Q.ghost_lo_c, Q.mode_c);
     let x = along_cols(r.a, c);
     if (r.k == 0.0) {
         return x;

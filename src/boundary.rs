@@ -1,10 +1,19 @@
 //! Boundary modes and the index bookkeeping of one refinement step along one axis.
 //!
 //! Every backend uses the same [`AxisStep`]: the input is first extended by
-//! `ghost_lo`/`ghost_hi` ghost points (extrapolate only), then outputs
+//! `ghost_lo`/`ghost_hi` ghost points (extrapolate and reflect), then outputs
 //! `first ..= first + n_out − 1` of the extended array's refinement are computed
-//! (in extended fine indices), reading inputs `(i − l)/r` — wrapped modulo the
-//! length for `periodic`, always in range for `trim` and `extrapolate`.
+//! (in extended fine indices), reading inputs `(i − l)/r`.
+//!
+//! **Where an extended index lands** is decided in one place, [`land`] (with
+//! [`reach`], its image over a window, for the tilers): the fast CPU
+//! backend, the tilers of every backend, the streamer and the GPU host read
+//! it, and `shaders/shared/boundary.wgsl` is its WGSL twin (same
+//! [`Extension`] codes, generated into the shader prelude by
+//! [`crate::gpu::prelude`]). Adding a boundary rule means a new
+//! [`Boundary`] variant, its [`one_step`] arm and, if it fills ghosts a new
+//! way, an [`Extension`] with its arm here and in the WGSL module. The f64
+//! reference deliberately does *not* use this module's index arithmetic.
 
 use crate::error::{Error, Result};
 use std::fmt;
@@ -20,6 +29,10 @@ pub enum Boundary {
     /// Open, extent kept: linear ghost points are added at each end, then the
     /// outputs whose parameter `(i − τ)/r` lies in `[0, N − 1]` are kept.
     Extrapolate,
+    /// Open, mirrored at the end samples (whole-sample symmetric extension:
+    /// `f_{−j} = f_j`, `f_{N−1+j} = f_{N−1−j}`, period `2(N − 1)`), then the
+    /// outputs whose parameter `(i − τ)/r` lies in `[0, N − 1]` are kept.
+    Reflect,
 }
 
 impl Boundary {
@@ -29,6 +42,7 @@ impl Boundary {
             Boundary::Periodic => "periodic",
             Boundary::Trim => "trim",
             Boundary::Extrapolate => "extrapolate",
+            Boundary::Reflect => "reflect",
         }
     }
 }
@@ -46,10 +60,11 @@ impl std::str::FromStr for Boundary {
             "periodic" => Ok(Boundary::Periodic),
             "trim" | "open" => Ok(Boundary::Trim),
             "extrapolate" => Ok(Boundary::Extrapolate),
+            "reflect" | "mirror" => Ok(Boundary::Reflect),
             _ => Err(Error::param(
                 "boundary",
                 s,
-                "use periodic, trim or extrapolate",
+                "use periodic, trim, extrapolate or reflect",
             )),
         }
     }
@@ -81,8 +96,8 @@ pub struct AxisStep {
     pub first: i64,
     /// Output points along this axis.
     pub n_out: usize,
-    /// Whether input indices wrap modulo `n_in` (periodic).
-    pub wrap: bool,
+    /// How extended indices outside the input are filled ([`land`]).
+    pub ext: Extension,
 }
 
 impl AxisStep {
@@ -90,10 +105,153 @@ impl AxisStep {
     pub fn n_ext(&self) -> usize {
         self.n_in + self.ghost_lo + self.ghost_hi
     }
+
+    /// Whether input indices wrap modulo `n_in` (periodic).
+    pub fn wraps(&self) -> bool {
+        self.ext == Extension::Wrap
+    }
 }
 
-/// Smallest input that `boundary` accepts for one step, or `None` if any does.
-fn one_step(boundary: Boundary, n: usize, m: AxisMask) -> Option<AxisStep> {
+/// How a step fills the extended indices outside its input: the rows of the
+/// boundary table ([`land`]). Twin: the `EXT_*` constants of
+/// `shaders/shared/boundary.wgsl`, generated from [`Extension::code`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Extension {
+    /// Linear ghosts (`extrapolate`); `trim` has none, so it never reads one.
+    Linear,
+    /// Indices modulo `n_in` (`periodic`); no ghosts.
+    Wrap,
+    /// Whole-sample mirror about the end points (`reflect`), period `2(n_in − 1)`.
+    Mirror,
+}
+
+impl Extension {
+    /// Every variant, in code order.
+    pub const ALL: [Extension; 3] = [Extension::Linear, Extension::Wrap, Extension::Mirror];
+
+    /// The value the GPU kernels receive in their `mode` parameter.
+    pub const fn code(self) -> u32 {
+        match self {
+            Extension::Linear => 0,
+            Extension::Wrap => 1,
+            Extension::Mirror => 2,
+        }
+    }
+
+    /// The WGSL constant that names [`Extension::code`].
+    pub const fn wgsl_name(self) -> &'static str {
+        match self {
+            Extension::Linear => "EXT_LINEAR",
+            Extension::Wrap => "EXT_WRAP",
+            Extension::Mirror => "EXT_MIRROR",
+        }
+    }
+}
+
+/// Where a point of a step's extended input comes from.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Land {
+    /// Outside the extended input: only zero taps read it.
+    Zero,
+    /// Input point `j`.
+    Real(usize),
+    /// A linear ghost `f_near + k·(f_near − f_far)`.
+    Ghost {
+        /// The end point.
+        near: usize,
+        /// Its neighbour.
+        far: usize,
+        /// How many spacings beyond the end.
+        k: f64,
+    },
+}
+
+/// `x` mirrored into `0..n` about `0` and `n − 1` (whole-sample symmetric
+/// extension, period `2(n − 1)`); `0` when `n = 1`.
+pub fn mirror(x: i64, n: i64) -> i64 {
+    if (0..n).contains(&x) {
+        return x;
+    }
+    let p = 2 * (n - 1);
+    if p <= 0 {
+        return 0;
+    }
+    let y = x.rem_euclid(p);
+    if y >= n {
+        p - y
+    } else {
+        y
+    }
+}
+
+/// The boundary table: where extended index `j` of `step` lands.
+pub fn land(step: &AxisStep, j: i64) -> Land {
+    let n = step.n_in as i64;
+    if step.ext == Extension::Wrap {
+        return Land::Real(j.rem_euclid(n) as usize);
+    }
+    if j < 0 || j >= step.n_ext() as i64 {
+        return Land::Zero;
+    }
+    let x = j - step.ghost_lo as i64;
+    if (0..n).contains(&x) {
+        return Land::Real(x as usize);
+    }
+    match step.ext {
+        Extension::Mirror => Land::Real(mirror(x, n) as usize),
+        _ if x < 0 => Land::Ghost {
+            near: 0,
+            far: 1.min(step.n_in - 1),
+            k: -x as f64,
+        },
+        _ => Land::Ghost {
+            near: step.n_in - 1,
+            far: step.n_in.saturating_sub(2),
+            k: (x - (n - 1)) as f64,
+        },
+    }
+}
+
+/// The input points (`a ..= b`, in input indices) that the extended points
+/// `ja ..= jb` (input indices, i.e. extended index minus `ghost_lo`) of
+/// `step` read: the halo a tile's window must hold so that a sub-step over
+/// it ([`crate::tiling`]) computes what the whole step computes. Periodic
+/// windows stay unwrapped (the caller reads them modulo `n_in`); the others
+/// are clamped to the input and widened to cover their ghosts' sources.
+pub fn reach(step: &AxisStep, ja: i64, jb: i64) -> (i64, i64) {
+    let n = step.n_in as i64;
+    let (mut a, mut b) = (ja.max(0), jb.min(n - 1));
+    match step.ext {
+        Extension::Wrap => return (ja, jb),
+        Extension::Linear => {
+            // Linear ghosts read the end point and its neighbour.
+            if a == 0 {
+                b = b.max(1.min(n - 1));
+            }
+            if b == n - 1 {
+                a = a.min((n - 2).max(0));
+            }
+        }
+        Extension::Mirror => {
+            // One fold lands on `−x` or `2(n − 1) − x`; a window that folds
+            // more than once holds the whole input, and a sub-step over it
+            // mirrors exactly as the whole step does.
+            if ja < -(n - 1) || jb > 2 * (n - 1) {
+                return (0, n - 1);
+            }
+            if ja < 0 {
+                b = b.max(-ja);
+            }
+            if jb > n - 1 {
+                a = a.min(2 * (n - 1) - jb);
+            }
+        }
+    }
+    (a, b)
+}
+
+/// One step of `n` points under `boundary`, or `None` when the input is too short.
+pub fn one_step(boundary: Boundary, n: usize, m: AxisMask) -> Option<AxisStep> {
     let r = m.arity as i64;
     let n_i = n as i64;
     match boundary {
@@ -103,7 +261,7 @@ fn one_step(boundary: Boundary, n: usize, m: AxisMask) -> Option<AxisStep> {
             ghost_hi: 0,
             first: 0,
             n_out: m.arity * n,
-            wrap: true,
+            ext: Extension::Wrap,
         }),
         Boundary::Trim => {
             // Output i needs j in [ceil((i−hi)/r), floor((i−lo)/r)] ⊂ [0, n): i ∈ [hi−r+1, r·n+lo−1].
@@ -115,14 +273,15 @@ fn one_step(boundary: Boundary, n: usize, m: AxisMask) -> Option<AxisStep> {
                 ghost_hi: 0,
                 first,
                 n_out: (last - first + 1) as usize,
-                wrap: false,
+                ext: Extension::Linear,
             })
         }
-        Boundary::Extrapolate => {
+        Boundary::Extrapolate | Boundary::Reflect => {
             if n < 2 {
                 return None;
             }
             // Keep i with (i − τ)/r ∈ [0, n − 1]; a small slack absorbs rounding in τ.
+            // Reflect's ghosts may outnumber the input (the mirror repeats).
             let eps = 1e-9;
             let i0 = (m.centre - eps).ceil() as i64;
             let i1 = ((r * (n_i - 1)) as f64 + m.centre + eps).floor() as i64;
@@ -138,7 +297,11 @@ fn one_step(boundary: Boundary, n: usize, m: AxisMask) -> Option<AxisStep> {
                 ghost_hi: gh as usize,
                 first: i0 + r * gl,
                 n_out: (i1 - i0 + 1) as usize,
-                wrap: false,
+                ext: if boundary == Boundary::Reflect {
+                    Extension::Mirror
+                } else {
+                    Extension::Linear
+                },
             })
         }
     }
@@ -152,13 +315,13 @@ pub fn axis_steps(
     masks: &[AxisMask],
     axis: &str,
 ) -> Result<Vec<AxisStep>> {
-    if boundary == Boundary::Extrapolate {
+    if matches!(boundary, Boundary::Extrapolate | Boundary::Reflect) {
         if let Some(m) = masks
             .iter()
             .find(|m| !(m.centre.is_finite() && m.centre >= m.lo as f64 && m.centre <= m.hi as f64))
         {
             return Err(Error::InvalidMask(format!(
-                "extrapolate places outputs by the mask's centre τ = a'(1)/a(1), which is {} for a mask \
+                "{boundary} places outputs by the mask's centre τ = a'(1)/a(1), which is {} for a mask \
                  with exponents {}..={} (its coefficients sum to 0 or it is centred outside its support); \
                  use --boundary trim or periodic",
                 m.centre, m.lo, m.hi

@@ -25,6 +25,11 @@
 //!   differ from any single composite stencil on non-linear data
 //!   (tests/fuse.rs shows the difference), so extrapolate plans keep one pass
 //!   per level.
+//! - **reflect** does not fuse either: each level mirrors *that level's*
+//!   end samples. (For symmetric masks with integer τ the kept outputs are
+//!   themselves whole-sample symmetric, so a composite would agree; for
+//!   half-integer τ, e.g. `m = 0`, they are half-sample symmetric and it
+//!   would not, so no reflect plan fuses.)
 //!
 //! ## Cost model (how the group size is picked)
 //! The unit is one multiply-add on one component. A pass that computes
@@ -101,9 +106,11 @@ impl FuseLimits {
     }
 }
 
-/// Whether levels under `boundary` may be fused (periodic and trim; see the module docs).
+/// Whether levels under `boundary` may be fused (periodic and trim; see the
+/// module docs). Extrapolate and reflect re-extend every level's ends, so
+/// their levels run one by one.
 pub fn fusable(boundary: Boundary) -> bool {
-    !matches!(boundary, Boundary::Extrapolate)
+    !matches!(boundary, Boundary::Extrapolate | Boundary::Reflect)
 }
 
 /// The window of a mask along one axis, shared by all phases: output
@@ -179,7 +186,7 @@ pub fn fused_step(first: &AxisStep, last: &AxisStep, arity: usize, lo: i64, hi: 
     );
     let r = arity as i64;
     let n = first.n_in as i64;
-    let (start, n_out) = if first.wrap {
+    let (start, n_out) = if first.wraps() {
         (0, arity * first.n_in)
     } else {
         let f = hi - r + 1;
@@ -195,7 +202,7 @@ pub fn fused_step(first: &AxisStep, last: &AxisStep, arity: usize, lo: i64, hi: 
         ghost_hi: 0,
         first: start,
         n_out,
-        wrap: first.wrap,
+        ext: first.ext,
     }
 }
 
@@ -406,7 +413,7 @@ pub fn rank1_levels(plan: &GridPlan) -> Vec<Option<(Mask1, Mask1)>> {
 /// The separable factors the scheme itself knows ([`Scheme::grid_factors`]),
 /// exact for the bivariate and tensor-product schemes.
 pub fn scheme_factors(scheme: &Scheme, levels: usize) -> Vec<Option<(Mask1, Mask1)>> {
-    (0..levels).map(|k| scheme.grid_factors(k)).collect()
+    scheme.grid_factors_all(levels)
 }
 
 /// Whether `u ⊗ v` reproduces `mask` (same box, entries within tolerance).

@@ -263,9 +263,35 @@ impl Scheme {
         }
     }
 
-    /// The masks of the first `levels` grid steps.
+    /// The masks of the first `levels` grid steps. The ternary tensions are
+    /// computed once for the whole job ([`Scheme::grid_factors_all`]), not
+    /// from β0 again at every level.
     pub fn grid_masks(&self, levels: usize) -> Result<Vec<Mask2>> {
-        (0..levels).map(|k| self.grid_mask(k)).collect()
+        match self {
+            Scheme::Custom(CustomMasks::Grid(_)) => {
+                (0..levels).map(|k| self.grid_mask(k)).collect()
+            }
+            _ => Ok(self
+                .grid_factors_all(levels)
+                .iter()
+                .map(|f| {
+                    let (u, v) = f.as_ref().expect("univariate schemes have factors");
+                    Mask2::outer(u, v)
+                })
+                .collect()),
+        }
+    }
+
+    /// [`Scheme::grid_factors`] of the first `levels` levels, with the
+    /// ternary β, γ sequence run once (O(levels), not O(levels²)).
+    pub fn grid_factors_all(&self, levels: usize) -> Vec<Option<(Mask1, Mask1)>> {
+        match self {
+            Scheme::Ternary { .. } | Scheme::Custom(CustomMasks::Curve(_)) => self
+                .curve_masks(levels)
+                .map(|v| v.into_iter().map(|a| Some((a.clone(), a))).collect())
+                .unwrap_or_else(|_| vec![None; levels]),
+            _ => (0..levels).map(|k| self.grid_factors(k)).collect(),
+        }
     }
 
     /// A one-line description for logs, captions and legends.

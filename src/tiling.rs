@@ -7,13 +7,15 @@
 //! ghost_lo` along each axis): that is the tile's halo, level by level, for
 //! fused groups as for single levels. Each pass of a tile is then an
 //! ordinary pass over its window ([`sub_step`]): periodic windows are read
-//! modulo N from the input once and never wrap again; trim and extrapolate
-//! windows are clamped to the level, and a window touching an end keeps that
-//! end's ghosts (extrapolation reads the end points and their neighbours,
-//! which the window then holds). So every tile computes exactly the values
+//! modulo N from the input once and never wrap again; trim, extrapolate and
+//! reflect windows are clamped to the level, widened to what their ghosts
+//! read ([`crate::boundary::reach`]: the end point and its neighbour for
+//! linear ghosts, the mirrored points for reflect — the whole level when the
+//! mirror folds more than once), and a window touching an end keeps that
+//! end's ghosts. So every tile computes exactly the values
 //! the untiled run computes, seams included.
 
-use crate::boundary::AxisStep;
+use crate::boundary::{reach, AxisStep, Extension};
 use crate::fuse::{Pass1, Pass2};
 
 /// One pass along one axis: arity, exponent range and index bookkeeping.
@@ -28,32 +30,22 @@ pub(crate) struct AxisPass {
 /// Inclusive index window `[a, b]`.
 pub(crate) type Win = (i64, i64);
 
-/// The input window pass `p` needs for outputs `w`.
+/// The input window pass `p` needs for outputs `w`: the extended inputs
+/// its stencil reaches, mapped to input points by the boundary table
+/// ([`crate::boundary::reach`]).
 pub(crate) fn need(p: &AxisPass, (oa, ob): Win) -> Win {
     let s = &p.step;
     let g = s.ghost_lo as i64;
     let ja = (oa + s.first - p.hi).div_euclid(p.r) - g;
     let jb = (ob + s.first - p.lo).div_euclid(p.r) - g;
-    if s.wrap {
-        return (ja, jb);
-    }
-    let n = s.n_in as i64;
-    let (mut ja, mut jb) = (ja.max(0), jb.min(n - 1));
-    // Extrapolated ghosts read the end point and its neighbour.
-    if ja == 0 {
-        jb = jb.max(1.min(n - 1));
-    }
-    if jb == n - 1 {
-        ja = ja.min((n - 2).max(0));
-    }
-    (ja, jb)
+    reach(s, ja, jb)
 }
 
 /// The step of pass `p` computing outputs `out` from the stored input window `inp`.
 pub(crate) fn sub_step(p: &AxisPass, inp: Win, out: Win) -> AxisStep {
     let s = &p.step;
     let n = s.n_in as i64;
-    let (gl, gh) = if s.wrap {
+    let (gl, gh) = if s.wraps() {
         (0, 0)
     } else {
         (
@@ -67,7 +59,8 @@ pub(crate) fn sub_step(p: &AxisPass, inp: Win, out: Win) -> AxisStep {
         ghost_hi: gh,
         first: out.0 + s.first + p.r * (gl as i64 - s.ghost_lo as i64 - inp.0),
         n_out: (out.1 - out.0 + 1) as usize,
-        wrap: false,
+        // A periodic window is read modulo N once and never wraps again.
+        ext: if s.wraps() { Extension::Linear } else { s.ext },
     }
 }
 

@@ -13,7 +13,9 @@ fn shader_dir() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("shaders")
 }
 
+/// Validates `src` as the host assembles it (`#import`s resolved).
 fn validate(name: &str, src: &str) -> naga::Module {
+    let src = &subdiv::gpu::prelude::assemble(src).unwrap_or_else(|e| panic!("{name}: {e}"));
     let module = naga::front::wgsl::parse_str(src)
         .unwrap_or_else(|e| panic!("{name}: WGSL parse error:\n{}", e.emit_to_string(src)));
     Validator::new(ValidationFlags::all(), Capabilities::default())
@@ -46,12 +48,9 @@ fn struct_size(m: &naga::Module, name: &str) -> u32 {
         .unwrap_or_else(|| panic!("no struct {name}"))
 }
 
-/// Render shaders that the host prefixes with `render_grid_common.wgsl`.
-const WITH_GRID_COMMON: [&str; 2] = ["render_bounds.wgsl", "render_vertices.wgsl"];
-
 /// Every `.wgsl` file in `shaders/`, validated as the host assembles it: the
-/// stencil kernels on their own (with their Rust twins' constants checked), the
-/// render shaders with the common grid prelude where the host adds it.
+/// stencil kernels (with their Rust twins' constants checked) and the render
+/// shaders, each with its `#import`s from `shaders/shared/` resolved.
 #[test]
 fn every_shader_file_validates() {
     let mut files: Vec<PathBuf> = std::fs::read_dir(shader_dir())
@@ -60,19 +59,10 @@ fn every_shader_file_validates() {
         .filter(|p| p.extension().is_some_and(|x| x == "wgsl"))
         .collect();
     files.sort();
-    let common = std::fs::read_to_string(shader_dir().join("render_grid_common.wgsl"))
-        .expect("render_grid_common.wgsl");
     let mut stencils = 0;
     for f in &files {
         let src = std::fs::read_to_string(f).expect("readable shader");
         let name = f.file_name().unwrap().to_string_lossy().to_string();
-        if name == "render_grid_common.wgsl" {
-            continue; // a prelude, validated with each shader that includes it
-        }
-        if WITH_GRID_COMMON.contains(&name.as_str()) {
-            validate(&name, &format!("{common}\n{src}"));
-            continue;
-        }
         let m = validate(&name, &src);
         if !name.starts_with("stencil") {
             assert!(!m.entry_points.is_empty(), "{name}: no entry point");

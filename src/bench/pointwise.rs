@@ -31,7 +31,7 @@ fn ext_of(step: &AxisStep, r: i64, i: i64, l: i64) -> Option<Ext> {
         return None;
     }
     let j = d.div_euclid(r);
-    if step.wrap {
+    if step.wraps() {
         return Some(Ext::Real(j.rem_euclid(step.n_in as i64) as usize));
     }
     let x = j - step.ghost_lo as i64;

@@ -34,6 +34,9 @@ pub enum BoundaryArg {
     Trim,
     /// Open, extent kept: linear ghost points at the ends, then trim to the input's extent.
     Extrapolate,
+    /// Open, mirrored at the end samples (whole-sample symmetric), kept to the input's extent.
+    #[value(alias = "mirror")]
+    Reflect,
 }
 
 impl From<BoundaryArg> for Boundary {
@@ -42,6 +45,7 @@ impl From<BoundaryArg> for Boundary {
             BoundaryArg::Periodic => Boundary::Periodic,
             BoundaryArg::Trim => Boundary::Trim,
             BoundaryArg::Extrapolate => Boundary::Extrapolate,
+            BoundaryArg::Reflect => Boundary::Reflect,
         }
     }
 }

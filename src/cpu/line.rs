@@ -13,42 +13,12 @@ use crate::boundary::AxisStep;
 use crate::fuse::Window;
 use crate::mask::Mask1;
 
-/// Where a point of the extended input comes from.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub(crate) enum Src {
-    /// Outside the extended input: only zero taps read it.
-    Zero,
-    /// Input point `j`.
-    Real(usize),
-    /// A linear ghost `f_near + k·(f_near − f_far)`.
-    Ghost { near: usize, far: usize, k: f64 },
-}
+/// Where a point of the extended input comes from: the boundary table's answer.
+pub(crate) use crate::boundary::Land as Src;
 
-/// The source of extended index `j` under `step` (wrap, ghosts, or out of range).
+/// The source of extended index `j` under `step` ([`crate::boundary::land`]).
 pub(crate) fn source(step: &AxisStep, j: i64) -> Src {
-    let n = step.n_in as i64;
-    if step.wrap {
-        return Src::Real(j.rem_euclid(n) as usize);
-    }
-    if j < 0 || j >= step.n_ext() as i64 {
-        return Src::Zero;
-    }
-    let x = j - step.ghost_lo as i64;
-    if x < 0 {
-        Src::Ghost {
-            near: 0,
-            far: 1,
-            k: -x as f64,
-        }
-    } else if x >= n {
-        Src::Ghost {
-            near: step.n_in - 1,
-            far: step.n_in - 2,
-            k: (x - (n - 1)) as f64,
-        }
-    } else {
-        Src::Real(x as usize)
-    }
+    crate::boundary::land(step, j)
 }
 
 /// Writes the value of `src` (a point of `w` values, taken from `line`, whose

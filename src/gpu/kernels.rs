@@ -9,7 +9,7 @@
 use super::params::{Stencil1Params, Stencil2Params};
 use std::collections::HashMap;
 use std::num::NonZeroU64;
-use std::sync::Mutex;
+use std::sync::{Mutex, OnceLock};
 
 /// WGSL source of the 1D stencil kernel (`shaders/stencil1d.wgsl`).
 pub const STENCIL1D_WGSL: &str = include_str!("../../shaders/stencil1d.wgsl");
@@ -34,12 +34,19 @@ impl Kernel {
         }
     }
 
-    /// The WGSL source.
+    /// The WGSL source as written (with its `#import` lines).
     pub fn source(self) -> &'static str {
         match self {
             Kernel::Stencil1 => STENCIL1D_WGSL,
             Kernel::Stencil2 => STENCIL2D_WGSL,
         }
+    }
+
+    /// The WGSL the device compiles: [`Kernel::source`] with its imports
+    /// resolved ([`super::prelude::assemble`]), built once.
+    pub fn wgsl(self) -> &'static str {
+        static CACHE: [OnceLock<String>; 2] = [OnceLock::new(), OnceLock::new()];
+        CACHE[self.index()].get_or_init(|| super::prelude::assembled(self.source()))
     }
 
     /// Size in bytes of the kernel's uniform parameter block.
@@ -135,7 +142,7 @@ fn build(device: &wgpu::Device, kernel: Kernel) -> KernelObjects {
     let name = kernel.file();
     let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
         label: Some(name),
-        source: wgpu::ShaderSource::Wgsl(kernel.source().into()),
+        source: wgpu::ShaderSource::Wgsl(kernel.wgsl().into()),
     });
     let bind_group_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
         label: Some(&format!("{name} bind group layout")),

@@ -34,6 +34,7 @@ mod fill;
 mod kernels;
 mod params;
 mod passes;
+pub mod prelude;
 mod refine;
 mod schedule;
 mod stream;

@@ -31,8 +31,8 @@ pub struct Stencil1Params {
     pub q0: i32,
     /// Ghost points before input 0 (extrapolate).
     pub ghost_lo: i32,
-    /// 1 when indices wrap modulo `n_in` (periodic).
-    pub wrap: u32,
+    /// How indices outside the input land: [`crate::boundary::Extension::code`].
+    pub mode: u32,
     /// Smallest tap offset `t` of any phase.
     pub t_min: i32,
     /// Cell of run index 0.
@@ -89,10 +89,10 @@ pub struct Stencil2Params {
     pub ghost_lo_r: i32,
     /// Ghost columns before input column 0.
     pub ghost_lo_c: i32,
-    /// 1 when rows wrap (periodic).
-    pub wrap_r: u32,
-    /// 1 when columns wrap (periodic).
-    pub wrap_c: u32,
+    /// How rows outside the input land: [`crate::boundary::Extension::code`].
+    pub mode_r: u32,
+    /// How columns outside the input land: [`crate::boundary::Extension::code`].
+    pub mode_c: u32,
     /// Smallest tap offset along axis 0.
     pub t_min_r: i32,
     /// Smallest tap offset along axis 1.

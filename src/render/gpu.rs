@@ -18,7 +18,6 @@ pub const MSAA: u32 = 4;
 pub const COLOR_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8Unorm;
 const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
 
-const GRID_COMMON: &str = include_str!("../../shaders/render_grid_common.wgsl");
 const BOUNDS_WGSL: &str = include_str!("../../shaders/render_bounds.wgsl");
 const VERTICES_WGSL: &str = include_str!("../../shaders/render_vertices.wgsl");
 const SURFACE_WGSL: &str = include_str!("../../shaders/render_surface.wgsl");
@@ -203,11 +202,16 @@ fn render(
 
 impl Pipelines {
     pub fn new(d: &wgpu::Device) -> Self {
-        let b = module(d, "render_bounds", &format!("{GRID_COMMON}\n{BOUNDS_WGSL}"));
+        // `#import grid_common` (shaders/shared/grid_common.wgsl).
+        let b = module(
+            d,
+            "render_bounds",
+            &crate::gpu::prelude::assembled(BOUNDS_WGSL),
+        );
         let v = module(
             d,
             "render_vertices",
-            &format!("{GRID_COMMON}\n{VERTICES_WGSL}"),
+            &crate::gpu::prelude::assembled(VERTICES_WGSL),
         );
         let s = module(d, "render_surface", SURFACE_WGSL);
         let l = module(d, "render_lines", LINES_WGSL);

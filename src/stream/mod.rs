@@ -26,7 +26,7 @@
 //! trim) when only a smaller prefix does. If no split fits,
 //! [`Error::MemoryBudget`] names the budget and the least that would do.
 
-use crate::boundary::{AxisStep, Boundary};
+use crate::boundary::{AxisStep, Boundary, Extension, Land};
 use crate::cpu::{Cpu, CpuOptions, Float, GridProgram, Scratch};
 use crate::data::Grid;
 use crate::error::{Error, Result};
@@ -285,7 +285,7 @@ impl TiledJob {
             let i1 = s0.first + b as i64 - 1;
             let mut j_lo = i0.div_euclid(r) - w0.t_hi;
             let mut j_hi = i1.div_euclid(r) - w0.t_hi + w0.taps as i64 - 1;
-            if !s0.wrap {
+            if !s0.wraps() {
                 // Rows outside the extended input meet only zero taps.
                 j_lo = j_lo.max(0);
                 j_hi = j_hi.min(s0.n_ext() as i64 - 1);
@@ -300,7 +300,7 @@ impl TiledJob {
                 ghost_hi: 0,
                 first: i0 - r * j_lo,
                 n_out: b - a,
-                wrap: false,
+                ext: Extension::Linear,
             };
             let pass = Pass2 {
                 levels: last.levels.clone(),
@@ -330,31 +330,24 @@ impl TiledJob {
     }
 }
 
-/// Appends extended row `j` of `step` (wrapped, a linear ghost, or real) of
-/// `src` (rows of `w` values).
+/// Appends extended row `j` of `step` (wrapped, mirrored, a linear ghost or
+/// real: [`crate::boundary::land`]) of `src` (rows of `w` values).
 fn push_row<T: Float>(step: &AxisStep, src: &[T], w: usize, j: i64, out: &mut Vec<T>) {
-    let n = step.n_in as i64;
-    let row = |k: i64| &src[k as usize * w..(k as usize + 1) * w];
-    let x = if step.wrap {
-        j.rem_euclid(n)
-    } else {
-        j - step.ghost_lo as i64
-    };
-    let (near, far, k) = if x < 0 {
-        (0, 1, -x)
-    } else if x >= n {
-        (n - 1, n - 2, x - (n - 1))
-    } else {
-        out.extend_from_slice(row(x));
-        return;
-    };
-    let k = T::from_f64(k as f64);
-    out.extend(
-        row(near)
-            .iter()
-            .zip(row(far))
-            .map(|(&a, &b)| a + k * (a - b)),
-    );
+    let row = |k: usize| &src[k * w..(k + 1) * w];
+    match crate::boundary::land(step, j) {
+        Land::Real(x) => out.extend_from_slice(row(x)),
+        Land::Ghost { near, far, k } => {
+            let k = T::from_f64(k);
+            out.extend(
+                row(near)
+                    .iter()
+                    .zip(row(far))
+                    .map(|(&a, &b)| a + k * (a - b)),
+            );
+        }
+        // The band window is clamped to the extended input.
+        Land::Zero => out.extend(std::iter::repeat_n(T::ZERO, w)),
+    }
 }
 
 /// A progress bar on stderr for `bands` bands (hidden for short jobs).

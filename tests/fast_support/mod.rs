@@ -42,7 +42,12 @@ pub fn rand_grid(rng: &mut StdRng, rows: usize, cols: usize, dim: usize) -> Grid
     Grid::new(rows, cols, dim, data).unwrap()
 }
 
-pub const BOUNDARIES: [Boundary; 3] = [Boundary::Periodic, Boundary::Trim, Boundary::Extrapolate];
+pub const BOUNDARIES: [Boundary; 4] = [
+    Boundary::Periodic,
+    Boundary::Trim,
+    Boundary::Extrapolate,
+    Boundary::Reflect,
+];
 
 /// The four-point scheme as a custom arity-2 mask (exponents −3..=3).
 pub fn four_point() -> Mask1 {

@@ -1,4 +1,4 @@
-// Shared by render_bounds.wgsl and render_vertices.wgsl (prepended to each):
+// Shared by render_bounds.wgsl and render_vertices.wgsl (`#import grid_common`):
 // reads point (r, c) of a refined grid kept as packed f32, row-major,
 // components interleaved (rows × cols × dim), and places it in data space.
 
