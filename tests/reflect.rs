@@ -356,6 +356,7 @@ fn cpu_opts() -> Vec<CpuOptions> {
 #[test]
 fn curves_on_cpu_paths() {
     let mut rng = gpu_common::rng("reflect_curves_cpu");
+    let mut multi = 0;
     for (name, s) in curve_schemes(&mut rng) {
         for n in [2, 3, rng.gen_range(4..40)] {
             let levels = rng.gen_range(1..=3);
@@ -380,24 +381,25 @@ fn curves_on_cpu_paths() {
                     TOL,
                 );
             }
-            // Streamed with a budget that forces many small tiles.
+            // Streamed under the smallest budget the job accepts: many small tiles.
+            let o = CpuOptions::default();
+            let mut none = |_: usize, _: &[f64]| Ok(());
+            let b = Boundary::Reflect;
+            let budget =
+                match subdiv::stream::refine_curve_tiled(&c, &s, levels, b, 0, &o, &mut none) {
+                    Err(Error::MemoryBudget { needed, .. }) => needed,
+                    other => panic!("{what}: a zero budget must be refused, got {other:?}"),
+                };
             let mut out = vec![f64::NAN; want.data.len()];
             let mut tiles = 0;
-            let budget = (n * dim * 8 + 2048) as u64;
-            subdiv::stream::refine_curve_tiled::<f64>(
-                &c,
-                &s,
-                levels,
-                Boundary::Reflect,
-                budget,
-                &CpuOptions::default(),
-                &mut |p0, v| {
-                    out[p0 * dim..p0 * dim + v.len()].copy_from_slice(v);
-                    tiles += 1;
-                    Ok(())
-                },
-            )
-            .unwrap_or_else(|e| panic!("{what}: {e}"));
+            let mut sink = |p0: usize, v: &[f64]| {
+                out[p0 * dim..p0 * dim + v.len()].copy_from_slice(v);
+                tiles += 1;
+                Ok(())
+            };
+            subdiv::stream::refine_curve_tiled(&c, &s, levels, b, budget, &o, &mut sink)
+                .unwrap_or_else(|e| panic!("{what}: {e}"));
+            multi += usize::from(tiles > 1);
             close(
                 &format!("streamed ({tiles} tiles): {what}"),
                 &out,
@@ -406,11 +408,16 @@ fn curves_on_cpu_paths() {
             );
         }
     }
+    assert!(
+        multi >= 10,
+        "only {multi} streamed jobs ran in several tiles"
+    );
 }
 
 #[test]
 fn grids_on_cpu_paths() {
     let mut rng = gpu_common::rng("reflect_grids_cpu");
+    let mut banded = 0;
     for (name, s) in grid_schemes(&mut rng) {
         for (rows, cols) in [(2, 3), (3, 2), (rng.gen_range(2..12), rng.gen_range(2..12))] {
             let levels = if s.arity() == 3 {
@@ -475,8 +482,13 @@ fn grids_on_cpu_paths() {
                 &want.data,
                 TOL,
             );
+            banded += usize::from(job.bands() > 1);
         }
     }
+    assert!(
+        banded >= 6,
+        "only {banded} streamed grids ran in several bands"
+    );
 }
 
 /// Extrapolate and trim with custom masks whose `lo ≠ 0`, on the fast CPU

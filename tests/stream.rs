@@ -310,7 +310,7 @@ fn refine_to_npy_matches_reference_and_fails_cleanly() {
     assert!(!p.exists());
     assert_eq!(
         std::fs::read_dir(dir.path()).unwrap().count(),
-        3,
+        BOUNDARIES.len(),
         "stray files"
     );
 }
