@@ -11,8 +11,8 @@ struct Params {
     _pad: u32,
 }
 
-// Twin: `WORKGROUP_SIZE` in src/gpu/mod.rs.
-const WG: u32 = 64u;
+// WG: the workgroup size of every kernel, from the generated prelude.
+#import constants
 // Twin: `FILL_STORES` in src/gpu/fill.rs.
 const STORES: u32 = 8u;
 

@@ -381,3 +381,82 @@ pub fn extend_linear(src: &[f64], dim: usize, ghost_lo: usize, ghost_hi: usize) 
     }
     out
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn step(n: usize, ext: Extension, ghosts: usize) -> AxisStep {
+        AxisStep {
+            n_in: n,
+            ghost_lo: ghosts,
+            ghost_hi: ghosts,
+            first: 0,
+            n_out: 1,
+            ext,
+        }
+    }
+
+    #[test]
+    fn mirror_folds_with_period_two_n_minus_one() {
+        // n = 3: … f_2 f_1 | f_0 f_1 f_2 | f_1 f_0 f_1 f_2 …
+        let got: Vec<i64> = (-5..=7).map(|x| mirror(x, 3)).collect();
+        assert_eq!(got, [1, 0, 1, 2, 1, 0, 1, 2, 1, 0, 1, 2, 1]);
+        assert_eq!(mirror(-7, 2), 1);
+        assert_eq!(mirror(9, 1), 0);
+    }
+
+    #[test]
+    fn land_follows_each_rule() {
+        let m = step(3, Extension::Mirror, 4);
+        // Extended 0..4 are input −4..−1, i.e. mirrored 0, 1, 2, 1.
+        let got: Vec<Land> = (0..4).map(|j| land(&m, j)).collect();
+        assert_eq!(got, [0, 1, 2, 1].map(Land::Real));
+        assert_eq!(land(&m, 100), Land::Zero);
+        let l = step(3, Extension::Linear, 2);
+        assert_eq!(
+            land(&l, 0),
+            Land::Ghost {
+                near: 0,
+                far: 1,
+                k: 2.0
+            }
+        );
+        assert_eq!(
+            land(&l, 6),
+            Land::Ghost {
+                near: 2,
+                far: 1,
+                k: 2.0
+            }
+        );
+        let w = step(3, Extension::Wrap, 0);
+        assert_eq!(land(&w, -1), Land::Real(2));
+    }
+
+    /// Every point a window's extended indices land on lies in its reach.
+    #[test]
+    fn reach_covers_every_landing() {
+        for ext in [Extension::Linear, Extension::Mirror] {
+            for n in 2..7usize {
+                let s = step(n, ext, 2 * n + 3);
+                let g = s.ghost_lo as i64;
+                for ja in -(g)..(n as i64 + g) {
+                    for jb in ja..(n as i64 + g) {
+                        let (a, b) = reach(&s, ja, jb);
+                        for j in ja..=jb {
+                            match land(&s, j + g) {
+                                Land::Real(x) => assert!((a..=b).contains(&(x as i64))),
+                                Land::Ghost { near, far, .. } => {
+                                    assert!((a..=b).contains(&(near as i64)));
+                                    assert!((a..=b).contains(&(far as i64)));
+                                }
+                                Land::Zero => {}
+                            }
+                        }
+                    }
+                }
+            }
+        }
+    }
+}

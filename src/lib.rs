@@ -30,7 +30,13 @@
 //! is `r(N − 1) + 1` points from `f_0`'s position to `f_{N−1}`'s, so the extent
 //! is kept and linear data are reproduced exactly; for half-integer τ (e.g.
 //! `m = 0`) the ends move in by `1/(2r)` of a coarse spacing per level.
-//! `extrapolate` needs N ≥ 2. On grids every rule applies per axis.
+//! `extrapolate` needs N ≥ 2. `reflect` mirrors each level's end samples
+//! (`f_{−j} = f_j`, `f_{N−1+j} = f_{N−1−j}`, period `2(N − 1)`, so a stencil
+//! wider than the input just folds again) and keeps the same
+//! `i = ⌈τ⌉ ..= ⌊τ + r(N − 1)⌋` as extrapolate; it needs N ≥ 2 (the full
+//! contract is in `docs/contract.md`). On grids every rule applies per axis.
+//! Where an extended index lands is one table, [`boundary::land`], with its
+//! WGSL twin in `shaders/shared/boundary.wgsl`.
 
 #![warn(missing_docs)]
 

@@ -42,7 +42,7 @@ impl GpuContext {
         let scopes = Scopes::push(device);
         let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
             label: Some("fill.wgsl"),
-            source: wgpu::ShaderSource::Wgsl(FILL_WGSL.into()),
+            source: wgpu::ShaderSource::Wgsl(super::prelude::assembled(FILL_WGSL).into()),
         });
         let pipeline = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
             label: Some("fill.wgsl pipeline"),
