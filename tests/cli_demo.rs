@@ -38,7 +38,7 @@ fn demo_writes_what_it_prints() {
     let d = tempdir();
     let r = ok(d.path(), &["demo", "--out", "res/x"]);
     let lines: Vec<&str> = r.stdout.lines().filter(|l| l.contains(".csv:")).collect();
-    assert_eq!(lines.len(), 7, "{}", r.stdout);
+    assert_eq!(lines.len(), 8, "{}", r.stdout);
     let mut files: Vec<String> = Vec::new();
     // The figures: PNG files that decode, one per line; the surfaces need a GPU.
     let pngs: Vec<&str> = r.stdout.lines().filter(|l| l.contains(".png:")).collect();
@@ -147,4 +147,12 @@ fn demo_results_agree_with_independent_facts() {
         }
     }
     assert_eq!(e.len(), 16 * 10 + 1);
+
+    // reflect keeps r(N − 1) + 1 points per level for the integer centre τ = 3,
+    // and the mirror makes the curve leave the end points flat: its ends lie
+    // strictly inside the data (an approximating scheme pulls them towards
+    // the mirrored neighbour).
+    let m = get_csv(&o.join("table3_binary_reflect.csv"));
+    assert_eq!(m.len(), 8 * 10 + 1);
+    assert!(m[0][0] > TABLE3[0][0] && m[0][0] < TABLE3[1][0], "{:?}", m[0]);
 }

@@ -46,7 +46,8 @@ fn table5() -> Result<Data> {
 }
 
 /// Table 3 as a planar curve (x, y). The data are open, so no periodic runs:
-/// `trim` is the exact contract, `extrapolate` keeps the ends (0.1 … 66).
+/// `trim` is the exact contract, `extrapolate` keeps the ends (0.1 … 66),
+/// `reflect` mirrors them (whole-sample symmetric, extent kept).
 fn table3_jobs() -> Result<Vec<Job>> {
     let p10 = Scheme::binary(1, 0, 0.1)?;
     let t6 = Scheme::ternary(6.0)?;
@@ -59,9 +60,15 @@ fn table3_jobs() -> Result<Vec<Job>> {
         },
         Job {
             file: "table3_binary_extrapolate.csv",
-            scheme: p10,
+            scheme: p10.clone(),
             boundary: Boundary::Extrapolate,
             levels: 4,
+        },
+        Job {
+            file: "table3_binary_reflect.csv",
+            scheme: p10,
+            boundary: Boundary::Reflect,
+            levels: 3,
         },
         Job {
             file: "table3_ternary_trim.csv",
