@@ -72,7 +72,10 @@ fn demo_writes_what_it_prints() {
         };
         assert!(l.contains(&shape), "{l}: file holds {shape}");
         assert!(
-            l.contains("levels") && (l.contains("trim") || l.contains("extrapolate")),
+            l.contains("levels")
+                && ["trim", "extrapolate", "reflect"]
+                    .iter()
+                    .any(|b| l.contains(b)),
             "{l}"
         );
         files.push(path.to_string());
@@ -154,5 +157,9 @@ fn demo_results_agree_with_independent_facts() {
     // the mirrored neighbour).
     let m = get_csv(&o.join("table3_binary_reflect.csv"));
     assert_eq!(m.len(), 8 * 10 + 1);
-    assert!(m[0][0] > TABLE3[0][0] && m[0][0] < TABLE3[1][0], "{:?}", m[0]);
+    assert!(
+        m[0][0] > TABLE3[0][0] && m[0][0] < TABLE3[1][0],
+        "{:?}",
+        m[0]
+    );
 }

@@ -175,7 +175,10 @@ fn code_lines(src: &str) -> Vec<String> {
         .filter(|l| {
             !l.is_empty()
                 && !l.starts_with('@')
-                && !matches!(l.as_str(), "}" | "{" | "};" | "} else {" | ") {" | "fn main(")
+                && !matches!(
+                    l.as_str(),
+                    "}" | "{" | "};" | "} else {" | ") {" | "fn main("
+                )
         })
         .collect()
 }
