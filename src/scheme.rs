@@ -347,3 +347,26 @@ impl Mask2 {
         ]
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The once-per-job ternary sequence gives exactly the masks the
+    /// per-level definition does (β_{k+1} = sqrt(2 + β_k) from β0 each time).
+    #[test]
+    fn grid_masks_run_the_ternary_sequence_once_with_the_same_result() {
+        let s = Scheme::ternary(-1.7).unwrap();
+        let all = s.grid_masks(9).unwrap();
+        let factors = s.grid_factors_all(9);
+        let mut b = -1.7f64;
+        for (k, (m, f)) in all.iter().zip(&factors).enumerate() {
+            b = (2.0 + b).sqrt();
+            let g = -1.0 / (3.0 * (1.0 - b * b) * (1.0 + b));
+            let u = ternary_mask(g);
+            assert_eq!(*m, Mask2::outer(&u, &u), "level {k}");
+            assert_eq!(f.as_ref().unwrap().0, u, "level {k}");
+            assert_eq!(*m, s.grid_mask(k).unwrap(), "level {k}");
+        }
+    }
+}
