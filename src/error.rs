@@ -71,6 +71,32 @@ pub enum Error {
     /// A mask is malformed (bad arity, empty, wrong shape).
     #[error("invalid mask: {0}")]
     InvalidMask(String),
+    /// A level's mask has a coefficient outside the range every backend can
+    /// compute with (finite and within f32's ±3.4e38); refused when the job
+    /// is planned, the same on every backend.
+    #[error("level {level}: mask coefficient {value} is outside ±3.4e38, the range every backend computes in; {hint}")]
+    TapOutOfRange {
+        /// The level (1-based) whose mask it is.
+        level: usize,
+        /// The coefficient, as text.
+        value: String,
+        /// The likely cause and what to do.
+        hint: String,
+    },
+    /// A refined value came out NaN or infinite; the same error on every backend.
+    #[error("level {level}: the refined value at point {point}, component {component} is {value}; {hint}")]
+    NonFiniteOutput {
+        /// The level (1-based) where it was found.
+        level: usize,
+        /// The point (row-major for grids).
+        point: usize,
+        /// The component.
+        component: usize,
+        /// The value, as text.
+        value: String,
+        /// The likely cause and what to do.
+        hint: String,
+    },
     /// The job would produce more output than the documented limit.
     #[error("output too large: {levels} level(s) would produce {} values, over the limit of {limit}; ask for fewer levels or a smaller input{}", count(*values), stream_hint(*limit))]
     TooLarge {

@@ -58,6 +58,24 @@ fn check_coeffs(c: &[f64]) -> Result<()> {
     Ok(())
 }
 
+/// The largest `|exponent|` a mask may have: `2^20`. Every backend indexes
+/// in (at most) 32 bits — the GPU kernels in `i32` — and fine indices are
+/// exponents plus `r·j`, so the exponents are bounded once, here, for all of
+/// them (a custom mask with `"lo": 9223372036854775807` is refused instead of
+/// overflowing).
+pub const MAX_EXPONENT: i64 = 1 << 20;
+
+fn check_exponents(lo: i64, len: usize) -> Result<()> {
+    let hi = (len as i64).checked_sub(1).and_then(|l| lo.checked_add(l));
+    if lo.abs() > MAX_EXPONENT || hi.is_none_or(|h| h.abs() > MAX_EXPONENT) {
+        return Err(Error::InvalidMask(format!(
+            "exponents from lo = {lo} over {len} coefficient(s) leave the supported range \
+             −2^20 ..= 2^20 (every backend indexes in 32 bits); shift \"lo\" towards 0"
+        )));
+    }
+    Ok(())
+}
+
 fn floor_div(a: i64, b: i64) -> i64 {
     a.div_euclid(b)
 }
@@ -67,6 +85,7 @@ impl Mask1 {
     pub fn new(arity: usize, lo: i64, coeffs: Vec<f64>) -> Result<Self> {
         check_arity(arity)?;
         check_coeffs(&coeffs)?;
+        check_exponents(lo, coeffs.len())?;
         Ok(Mask1 { arity, lo, coeffs })
     }
 
@@ -266,6 +285,8 @@ impl Mask2 {
     ) -> Result<Self> {
         check_arity(arity)?;
         check_coeffs(&coeffs)?;
+        check_exponents(lo[0], rows)?;
+        check_exponents(lo[1], cols)?;
         if coeffs.len() != rows * cols {
             return Err(Error::InvalidMask(format!(
                 "a {rows}×{cols} mask needs {} coefficients, got {}",

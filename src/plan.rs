@@ -58,6 +58,22 @@ impl GridPlan {
     }
 }
 
+/// Refuses a level whose mask has a coefficient that is not finite or is
+/// beyond f32's range: the GPU computes in f32, so no backend accepts such a
+/// job (e.g. `--mu 1e300`, or a ternary β0 so close to −1 that γ is infinite).
+fn check_taps<'a>(scheme: &Scheme, masks: impl Iterator<Item = &'a [f64]>) -> Result<()> {
+    for (k, c) in masks.enumerate() {
+        if let Some(&a) = c.iter().find(|a| !(a.abs() <= f32::MAX as f64)) {
+            return Err(Error::TapOutOfRange {
+                level: k + 1,
+                value: format!("{a:e}"),
+                hint: scheme.overflow_hint(),
+            });
+        }
+    }
+    Ok(())
+}
+
 fn check_size(levels: usize, values: u128, limit: u128) -> Result<()> {
     if values > limit {
         return Err(Error::TooLarge {
@@ -101,6 +117,7 @@ pub fn plan_curve_within(
         });
     }
     let masks = scheme.curve_masks(levels)?;
+    check_taps(scheme, masks.iter().map(|m| m.coeffs.as_slice()))?;
     let shapes: Vec<AxisMask> = masks.iter().map(AxisMask::from).collect();
     let steps = axis_steps(boundary, n, &shapes, "the curve")?;
     let plan = CurvePlan {
@@ -148,6 +165,7 @@ pub fn plan_grid_within(
         });
     }
     let masks = scheme.grid_masks(levels)?;
+    check_taps(scheme, masks.iter().map(|m| m.coeffs.as_slice()))?;
     let (s0, s1): (Vec<AxisMask>, Vec<AxisMask>) = masks
         .iter()
         .map(|m| {

@@ -387,6 +387,35 @@ fn too_large(levels: usize, cap: usize, grow: u128, values: u128) -> Result<()> 
     }
 }
 
+/// Refuses taps beyond f32's range (what the GPU can compute with), so the
+/// oracle accepts exactly the jobs every backend accepts.
+fn check_taps(scheme: &Scheme, level: usize, coeffs: &[f64]) -> Result<()> {
+    for &a in coeffs {
+        if !a.is_finite() || a.abs() > f32::MAX as f64 {
+            return Err(Error::TapOutOfRange {
+                level: level + 1,
+                value: format!("{a:e}"),
+                hint: scheme.overflow_hint(),
+            });
+        }
+    }
+    Ok(())
+}
+
+/// The first non-finite value of level `level` (1-based), as the typed error.
+fn check_finite(scheme: &Scheme, level: usize, v: &[f64], dim: usize) -> Result<()> {
+    match v.iter().position(|x| !x.is_finite()) {
+        None => Ok(()),
+        Some(i) => Err(Error::NonFiniteOutput {
+            level,
+            point: i / dim,
+            component: i % dim,
+            value: v[i].to_string(),
+            hint: scheme.overflow_hint(),
+        }),
+    }
+}
+
 fn check_out(levels: usize, values: u128) -> Result<()> {
     let limit = crate::MAX_OUTPUT_VALUES;
     if values > limit {
@@ -409,6 +438,9 @@ fn curve_axes(
     let values = (curve.len() * curve.dim) as u128;
     too_large(levels, 200, scheme.arity() as u128, values)?;
     let masks = scheme.curve_masks(levels)?;
+    for (k, m) in masks.iter().enumerate() {
+        check_taps(scheme, k, &m.coeffs)?;
+    }
     let shapes: Vec<Shape> = masks.iter().map(shape1).collect();
     let ax = axes(b, curve.len(), &shapes, "the curve")?;
     let last = ax.last().map_or(curve.len(), |a| a.n_out);
@@ -426,8 +458,9 @@ pub fn refine_curve_levels(
     let (masks, ax) = curve_axes(curve, scheme, levels, boundary)?;
     let mut cur = curve.data.clone();
     let mut out = Vec::with_capacity(levels);
-    for (mask, a) in masks.iter().zip(&ax) {
+    for (k, (mask, a)) in masks.iter().zip(&ax).enumerate() {
         cur = curve_step(&cur, curve.dim, mask, a);
+        check_finite(scheme, k + 1, &cur, curve.dim)?;
         out.push(Curve {
             dim: curve.dim,
             data: cur.clone(),
@@ -445,8 +478,9 @@ pub fn refine_curve(
 ) -> Result<Curve> {
     let (masks, ax) = curve_axes(curve, scheme, levels, boundary)?;
     let mut cur = curve.data.clone();
-    for (mask, a) in masks.iter().zip(&ax) {
+    for (k, (mask, a)) in masks.iter().zip(&ax).enumerate() {
         cur = curve_step(&cur, curve.dim, mask, a);
+        check_finite(scheme, k + 1, &cur, curve.dim)?;
     }
     Ok(Curve {
         dim: curve.dim,
@@ -464,6 +498,9 @@ fn grid_levels(
     let cells = (grid.rows * grid.cols * grid.dim) as u128;
     too_large(levels, 100, (scheme.arity() as u128).pow(2), cells)?;
     let masks = scheme.grid_masks(levels)?;
+    for (k, m) in masks.iter().enumerate() {
+        check_taps(scheme, k, &m.coeffs)?;
+    }
     let (s0, s1): (Vec<Shape>, Vec<Shape>) = masks
         .iter()
         .map(|m| {
@@ -479,13 +516,14 @@ fn grid_levels(
         .map_or((grid.rows, grid.cols), |(a, b)| (a.n_out, b.n_out));
     check_out(levels, (ro * co * grid.dim) as u128)?;
     let mut cur = grid.clone();
-    for ((mask, ar), ac) in masks.iter().zip(rows).zip(cols) {
+    for (k, ((mask, ar), ac)) in masks.iter().zip(rows).zip(cols).enumerate() {
         cur = Grid {
             rows: ar.n_out,
             cols: ac.n_out,
             dim: grid.dim,
             data: grid_step(&cur.data, grid.dim, mask, &[ar, ac]),
         };
+        check_finite(scheme, k + 1, &cur.data, grid.dim)?;
         each(&cur);
     }
     Ok(cur)

@@ -315,6 +315,22 @@ impl Scheme {
     }
 }
 
+impl Scheme {
+    /// The likely cause of huge or non-finite values under this scheme, and
+    /// what to do ([`Error::TapOutOfRange`], [`Error::NonFiniteOutput`]).
+    pub fn overflow_hint(&self) -> String {
+        match self {
+            Scheme::Binary { mu, .. } => format!(
+                "the values overflowed: the tension μ = {mu} makes the mask's taps about 8|μ|; use a smaller |μ|"
+            ),
+            Scheme::Ternary { beta0 } => format!(
+                "the tension is out of range: β0 = {beta0} drives β_k towards ±1, where γ = −1/(3(1 − β²)(1 + β)) blows up; choose β0 further from −1"
+            ),
+            Scheme::Custom(_) => "the values overflowed: the mask's taps or the data are too large".into(),
+        }
+    }
+}
+
 impl From<&Mask1> for AxisMask {
     fn from(m: &Mask1) -> Self {
         AxisMask {

@@ -148,8 +148,10 @@ fn f32_overflow_during_refinement_is_reported() {
     let s = Scheme::Custom(subdiv::scheme::CustomMasks::Curve(vec![m]));
     let c = Curve::scalar(vec![3e38, 3e38]).unwrap();
     match ctx.refine_curve(&c, &s, 2, Boundary::Periodic, &RunOptions::default()) {
-        Err(Error::Gpu(m)) => assert!(m.contains("overflow"), "{m}"),
-        other => panic!("expected Error::Gpu, got {other:?}"),
+        Err(e @ Error::NonFiniteOutput { .. }) => {
+            assert!(e.to_string().contains("overflow"), "{e}")
+        }
+        other => panic!("expected Error::NonFiniteOutput, got {other:?}"),
     }
 }
 

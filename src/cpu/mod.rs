@@ -379,6 +379,7 @@ impl Cpu {
         let input: Vec<T> = curve.data.iter().map(|&x| T::from_f64(x)).collect();
         let mut out = Vec::new();
         self.install(|| prog.run(&input, &mut out, &mut Scratch::default()))?;
+        check_finite(scheme, levels, &out, curve.dim)?;
         Ok(CurveOf {
             dim: curve.dim,
             data: out,
@@ -398,6 +399,7 @@ impl Cpu {
         let input: Vec<T> = grid.data.iter().map(|&x| T::from_f64(x)).collect();
         let mut out = Vec::new();
         self.install(|| prog.run(&input, &mut out, &mut Scratch::default()))?;
+        check_finite(scheme, levels, &out, grid.dim)?;
         let (rows, cols) = if prog.passes() == 0 {
             (grid.rows, grid.cols)
         } else {
@@ -410,6 +412,24 @@ impl Cpu {
             data: out,
         })
     }
+}
+
+/// The post-condition every backend checks: no NaN or infinity in the
+/// output (fused levels are not materialised, so the job's last level is
+/// named), else [`Error::NonFiniteOutput`] with the scheme's likely cause.
+fn check_finite<T: Float>(scheme: &Scheme, level: usize, v: &[T], dim: usize) -> Result<()> {
+    // Branch-free over the data (it vectorises); the position only on failure.
+    if v.iter().fold(true, |ok, x| ok & x.to_f64().is_finite()) {
+        return Ok(());
+    }
+    let i = v.iter().position(|x| !x.to_f64().is_finite()).unwrap_or(0);
+    Err(crate::error::Error::NonFiniteOutput {
+        level,
+        point: i / dim.max(1),
+        component: i % dim.max(1),
+        value: v[i].to_f64().to_string(),
+        hint: scheme.overflow_hint(),
+    })
 }
 
 /// Refines a curve in f64 on the fast CPU backend.

@@ -131,13 +131,15 @@ pub(crate) fn check_finite(level: usize, v: &[f32], dim: usize) -> Result<()> {
         let c = &v[k * CHUNK..];
         c.iter().position(|x| !x.is_finite()).map(|j| k * CHUNK + j)
     }) {
-        return Err(Error::Gpu(format!(
-            "level {level}: point {}, component {} came back as {} — an f32 overflow \
-             (|value| > 3.4e38) or an element the kernel did not write; use --backend cpu",
-            i / dim,
-            i % dim,
-            v[i]
-        )));
+        return Err(Error::NonFiniteOutput {
+            level,
+            point: i / dim,
+            component: i % dim,
+            value: v[i].to_string(),
+            hint: "an f32 overflow (|value| > 3.4e38) or an element the kernel did not write; \
+                   use --backend cpu"
+                .into(),
+        });
     }
     Ok(())
 }
