@@ -215,7 +215,7 @@ pub fn land(step: &AxisStep, j: i64) -> Land {
 /// The input points (`a ..= b`, in input indices) that the extended points
 /// `ja ..= jb` (input indices, i.e. extended index minus `ghost_lo`) of
 /// `step` read: the halo a tile's window must hold so that a sub-step over
-/// it ([`crate::tiling`]) computes what the whole step computes. Periodic
+/// it (the tiler's `sub_step`) computes what the whole step computes. Periodic
 /// windows stay unwrapped (the caller reads them modulo `n_in`); the others
 /// are clamped to the input and widened to cover their ghosts' sources.
 pub fn reach(step: &AxisStep, ja: i64, jb: i64) -> (i64, i64) {

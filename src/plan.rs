@@ -63,7 +63,10 @@ impl GridPlan {
 /// job (e.g. `--mu 1e300`, or a ternary β0 so close to −1 that γ is infinite).
 fn check_taps<'a>(scheme: &Scheme, masks: impl Iterator<Item = &'a [f64]>) -> Result<()> {
     for (k, c) in masks.enumerate() {
-        if let Some(&a) = c.iter().find(|a| !(a.abs() <= f32::MAX as f64)) {
+        if let Some(&a) = c
+            .iter()
+            .find(|a| !a.is_finite() || a.abs() > f32::MAX as f64)
+        {
             return Err(Error::TapOutOfRange {
                 level: k + 1,
                 value: format!("{a:e}"),

@@ -102,11 +102,9 @@ fn plain_grid_step(
     // Marginals give each axis' centre of mass.
     let mut u = vec![0.0; m.rows];
     let mut v = vec![0.0; m.cols];
-    for k1 in 0..m.rows {
-        for k2 in 0..m.cols {
-            u[k1] += m.coeffs[k1 * m.cols + k2];
-            v[k2] += m.coeffs[k1 * m.cols + k2];
-        }
+    for (k, &c) in m.coeffs.iter().enumerate() {
+        u[k / m.cols] += c;
+        v[k % m.cols] += c;
     }
     let (a1, b1) = kept(&u, m.lo[0], m.arity, rows);
     let (a2, b2) = kept(&v, m.lo[1], m.arity, cols);
