@@ -60,7 +60,7 @@ impl std::str::FromStr for Boundary {
             "periodic" => Ok(Boundary::Periodic),
             "trim" | "open" => Ok(Boundary::Trim),
             "extrapolate" => Ok(Boundary::Extrapolate),
-            "reflect" | "mirror" => Ok(Boundary::Reflect),
+            "reflect" => Ok(Boundary::Reflect),
             _ => Err(Error::param(
                 "boundary",
                 s,

@@ -134,6 +134,6 @@ fn demo_says_which_backend_ran() {
     let d = tempdir();
     let r = ok(d.path(), &["demo", "--out", "o", "--backend", "gpu"]);
     let data: Vec<&str> = r.stdout.lines().filter(|l| l.contains(".csv:")).collect();
-    assert_eq!(data.len(), 7, "{}", r.stdout);
+    assert_eq!(data.len(), 8, "{}", r.stdout);
     assert!(data.iter().all(|l| l.contains("on gpu")), "{}", r.stdout);
 }

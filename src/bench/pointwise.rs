@@ -36,6 +36,9 @@ fn ext_of(step: &AxisStep, r: i64, i: i64, l: i64) -> Option<Ext> {
     }
     let x = j - step.ghost_lo as i64;
     let n = step.n_in as i64;
+    if step.ext == crate::boundary::Extension::Mirror && !(0..n).contains(&x) {
+        return Some(Ext::Real(crate::boundary::mirror(x, n) as usize));
+    }
     Some(if x < 0 {
         Ext::Lo((-x) as usize)
     } else if x >= n {

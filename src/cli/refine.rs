@@ -35,7 +35,6 @@ pub enum BoundaryArg {
     /// Open, extent kept: linear ghost points at the ends, then trim to the input's extent.
     Extrapolate,
     /// Open, mirrored at the end samples (whole-sample symmetric), kept to the input's extent.
-    #[value(alias = "mirror")]
     Reflect,
 }
 
