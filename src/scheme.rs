@@ -263,9 +263,35 @@ impl Scheme {
         }
     }
 
-    /// The masks of the first `levels` grid steps.
+    /// The masks of the first `levels` grid steps. The ternary tensions are
+    /// computed once for the whole job ([`Scheme::grid_factors_all`]), not
+    /// from β0 again at every level.
     pub fn grid_masks(&self, levels: usize) -> Result<Vec<Mask2>> {
-        (0..levels).map(|k| self.grid_mask(k)).collect()
+        match self {
+            Scheme::Custom(CustomMasks::Grid(_)) => {
+                (0..levels).map(|k| self.grid_mask(k)).collect()
+            }
+            _ => Ok(self
+                .grid_factors_all(levels)
+                .iter()
+                .map(|f| {
+                    let (u, v) = f.as_ref().expect("univariate schemes have factors");
+                    Mask2::outer(u, v)
+                })
+                .collect()),
+        }
+    }
+
+    /// [`Scheme::grid_factors`] of the first `levels` levels, with the
+    /// ternary β, γ sequence run once (O(levels), not O(levels²)).
+    pub fn grid_factors_all(&self, levels: usize) -> Vec<Option<(Mask1, Mask1)>> {
+        match self {
+            Scheme::Ternary { .. } | Scheme::Custom(CustomMasks::Curve(_)) => self
+                .curve_masks(levels)
+                .map(|v| v.into_iter().map(|a| Some((a.clone(), a))).collect())
+                .unwrap_or_else(|_| vec![None; levels]),
+            _ => (0..levels).map(|k| self.grid_factors(k)).collect(),
+        }
     }
 
     /// A one-line description for logs, captions and legends.
@@ -285,6 +311,22 @@ impl Scheme {
                 v.len(),
                 if v.len() == 1 { "" } else { "s" }
             ),
+        }
+    }
+}
+
+impl Scheme {
+    /// The likely cause of huge or non-finite values under this scheme, and
+    /// what to do ([`Error::TapOutOfRange`], [`Error::NonFiniteOutput`]).
+    pub fn overflow_hint(&self) -> String {
+        match self {
+            Scheme::Binary { mu, .. } => format!(
+                "the values overflowed: the tension μ = {mu} makes the mask's taps about 8|μ|; use a smaller |μ|"
+            ),
+            Scheme::Ternary { beta0 } => format!(
+                "the tension is out of range: β0 = {beta0} drives β_k towards ±1, where γ = −1/(3(1 − β²)(1 + β)) blows up; choose β0 further from −1"
+            ),
+            Scheme::Custom(_) => "the values overflowed: the mask's taps or the data are too large".into(),
         }
     }
 }
@@ -319,5 +361,28 @@ impl Mask2 {
                 centre: c[1],
             },
         ]
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The once-per-job ternary sequence gives exactly the masks the
+    /// per-level definition does (β_{k+1} = sqrt(2 + β_k) from β0 each time).
+    #[test]
+    fn grid_masks_run_the_ternary_sequence_once_with_the_same_result() {
+        let s = Scheme::ternary(-1.7).unwrap();
+        let all = s.grid_masks(9).unwrap();
+        let factors = s.grid_factors_all(9);
+        let mut b = -1.7f64;
+        for (k, (m, f)) in all.iter().zip(&factors).enumerate() {
+            b = (2.0 + b).sqrt();
+            let g = -1.0 / (3.0 * (1.0 - b * b) * (1.0 + b));
+            let u = ternary_mask(g);
+            assert_eq!(*m, Mask2::outer(&u, &u), "level {k}");
+            assert_eq!(f.as_ref().unwrap().0, u, "level {k}");
+            assert_eq!(*m, s.grid_mask(k).unwrap(), "level {k}");
+        }
     }
 }

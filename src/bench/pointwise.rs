@@ -31,11 +31,14 @@ fn ext_of(step: &AxisStep, r: i64, i: i64, l: i64) -> Option<Ext> {
         return None;
     }
     let j = d.div_euclid(r);
-    if step.wrap {
+    if step.wraps() {
         return Some(Ext::Real(j.rem_euclid(step.n_in as i64) as usize));
     }
     let x = j - step.ghost_lo as i64;
     let n = step.n_in as i64;
+    if step.ext == crate::boundary::Extension::Mirror && !(0..n).contains(&x) {
+        return Some(Ext::Real(crate::boundary::mirror(x, n) as usize));
+    }
     Some(if x < 0 {
         Ext::Lo((-x) as usize)
     } else if x >= n {
