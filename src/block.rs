@@ -13,7 +13,7 @@
 //! Blocks are therefore independent: any split of the output into boxes,
 //! computed anywhere, reassembles into the whole-array result.
 
-use crate::boundary::Boundary;
+use crate::boundary::{Boundary, Extension};
 use crate::cpu::{CpuOptions, CurveProgram, Float, GridProgram, Scratch};
 use crate::error::{Error, Result};
 use crate::fuse::{fused_curve_passes, fused_grid_passes, scheme_factors, Pass1, Pass2};
@@ -112,7 +112,7 @@ impl BlockPlan {
 
     /// Whether the input windows wrap around the ends (periodic boundary).
     pub fn wraps(&self) -> bool {
-        self.axes().iter().any(|a| a.iter().any(|p| p.step.wrap))
+        self.axes().iter().any(|a| a.iter().any(|p| p.step.ext == Extension::Wrap))
     }
 
     fn axes(&self) -> Vec<&[AxisPass]> {

@@ -9,7 +9,12 @@ use subdiv::block::BlockPlan;
 use subdiv::cpu::CpuOptions;
 use subdiv::{reference, Boundary, Curve, Grid, Scheme};
 
-const BOUNDARIES: [Boundary; 3] = [Boundary::Periodic, Boundary::Trim, Boundary::Extrapolate];
+const BOUNDARIES: [Boundary; 4] = [
+    Boundary::Periodic,
+    Boundary::Trim,
+    Boundary::Extrapolate,
+    Boundary::Reflect,
+];
 
 fn schemes() -> Vec<Scheme> {
     vec![
