@@ -104,9 +104,10 @@ fn demo_results_agree_with_independent_facts() {
     // Table 3 y with P(1,0,1/10), trim, 3 levels is golden case G01.
     let golden = std::env::var_os("SUBDIV_GOLDEN_DIR")
         .map(std::path::PathBuf::from)
-        .unwrap_or_else(|| Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/golden"));
+        .unwrap_or_else(|| Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/golden"));
     let g01: serde_json::Value = serde_json::from_str(
-        &std::fs::read_to_string(golden.join("G01_binary_open_table3y_q10_mu0.1.json")).unwrap(),
+        &std::fs::read_to_string(golden.join("G01_binary_open_table3y_q10_mu0.1.json"))
+            .unwrap_or_else(|e| panic!("golden G01 in {}: {e}", golden.display())),
     )
     .unwrap();
     let want: Vec<f64> = g01["output_f64"][2]

@@ -1,4 +1,4 @@
-//! Every golden file in `../shared/golden` (or `$SUBDIV_GOLDEN_DIR`), refined
+//! Every golden file in `tests/data/golden` (or `$SUBDIV_GOLDEN_DIR`), refined
 //! through the `subdiv` binary, matches `output_f64` and the exactly rounded
 //! result to 1e-13 relative (‖got − ref‖∞ ≤ 1e-13 · ‖ref‖∞).
 
@@ -10,7 +10,7 @@ use std::path::{Path, PathBuf};
 fn golden_dir() -> PathBuf {
     std::env::var_os("SUBDIV_GOLDEN_DIR")
         .map(PathBuf::from)
-        .unwrap_or_else(|| Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/golden"))
+        .unwrap_or_else(|| Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/golden"))
 }
 
 fn golden_files() -> Vec<PathBuf> {

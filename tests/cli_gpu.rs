@@ -1,30 +1,19 @@
 //! `--backend gpu` through the binary: the GPU result agrees with the f64
-//! reference within the f32 tolerance, the summary says which backend ran,
-//! and `subdiv info` reports the adapter. With `CI=true` a missing adapter
-//! fails these tests; elsewhere they skip loudly.
+//! reference backend (`--backend reference`) within the f32 tolerance, the
+//! summary says which backend ran, and `subdiv info` reports the adapter.
+//! The GPU harness ([`harness`]) reports these tests as ignored when no
+//! adapter opens, and fails them with `CI=true`.
 
 mod cli_support;
+#[path = "gpu_common/harness.rs"]
+mod harness;
 use cli_support::*;
+use subdiv::gpu::GpuContext;
 
-fn gpu_present() -> bool {
-    if subdiv::backend::gpu_available() {
-        return true;
-    }
-    if std::env::var("CI").is_ok_and(|v| v == "true") {
-        panic!("CI=true but no GPU adapter opened: install mesa-vulkan-drivers (lavapipe)");
-    }
-    eprintln!("\n*** SKIPPING GPU CLI TESTS: no GPU adapter (install mesa-vulkan-drivers) ***\n");
-    false
-}
-
-#[test]
-fn refine_on_gpu_matches_cpu_reference() {
-    if !gpu_present() {
-        return;
-    }
+fn refine_on_gpu_matches_the_f64_reference(_ctx: &GpuContext) {
     let d = tempdir();
     let input = put(d.path(), "in.csv", &curve_csv(37));
-    for (backend, out) in [("gpu", "g.csv"), ("cpu", "c.csv")] {
+    for (backend, out) in [("gpu", "g.csv"), ("reference", "c.csv")] {
         let r = ok(
             d.path(),
             &args(&[
@@ -62,11 +51,7 @@ fn refine_on_gpu_matches_cpu_reference() {
 
 /// A grid over `--memory-budget` written to .npy streams in bands on the
 /// backend asked for; the GPU's file agrees with the CPU's.
-#[test]
-fn streamed_npy_runs_on_the_gpu_when_asked() {
-    if !gpu_present() {
-        return;
-    }
+fn streamed_npy_runs_on_the_gpu_when_asked(_ctx: &GpuContext) {
     let d = tempdir();
     let input = put(d.path(), "in.csv", &grid_csv(11, 9));
     for (backend, out) in [("gpu", "g.npy"), ("cpu", "c.npy")] {
@@ -104,13 +89,16 @@ fn streamed_npy_runs_on_the_gpu_when_asked() {
     assert!(err / scale < 1e-5, "relative error {}", err / scale);
 }
 
-#[test]
-fn info_reports_adapter_and_limits() {
-    if !gpu_present() {
-        return;
-    }
+fn info_reports_adapter_and_limits(ctx: &GpuContext) {
     let d = tempdir();
     let r = ok(d.path(), &["info"]);
+    // The binary opens the same adapter as the harness (same environment).
+    let name = &ctx.adapter_info().name;
+    assert!(
+        r.stdout.contains(name.as_str()),
+        "{name} missing from:\n{}",
+        r.stdout
+    );
     for needle in [
         "adapter:",
         "max storage buffer binding",
@@ -126,14 +114,28 @@ fn info_reports_adapter_and_limits() {
     }
 }
 
-#[test]
-fn demo_says_which_backend_ran() {
-    if !gpu_present() {
-        return;
-    }
+fn demo_says_which_backend_ran(_ctx: &GpuContext) {
     let d = tempdir();
     let r = ok(d.path(), &["demo", "--out", "o", "--backend", "gpu"]);
     let data: Vec<&str> = r.stdout.lines().filter(|l| l.contains(".csv:")).collect();
     assert_eq!(data.len(), 7, "{}", r.stdout);
     assert!(data.iter().all(|l| l.contains("on gpu")), "{}", r.stdout);
+}
+
+fn main() -> std::process::ExitCode {
+    harness::main(vec![
+        harness::gpu(
+            "refine_on_gpu_matches_the_f64_reference",
+            refine_on_gpu_matches_the_f64_reference,
+        ),
+        harness::gpu(
+            "streamed_npy_runs_on_the_gpu_when_asked",
+            streamed_npy_runs_on_the_gpu_when_asked,
+        ),
+        harness::gpu(
+            "info_reports_adapter_and_limits",
+            info_reports_adapter_and_limits,
+        ),
+        harness::gpu("demo_says_which_backend_ran", demo_says_which_backend_ran),
+    ])
 }

@@ -1,4 +1,4 @@
-//! Every golden vector of `../shared/golden` through the library's f64 reference.
+//! Every golden vector of `tests/data/golden` through the library's f64 reference.
 
 mod common;
 

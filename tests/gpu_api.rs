@@ -5,13 +5,12 @@ mod gpu_common;
 
 use gpu_common::*;
 use subdiv::backend::{self, Backend, BackendUsed};
+use subdiv::gpu::GpuContext;
 use subdiv::gpu::{Download, RunOptions, Shape};
 use subdiv::plan::plan_curve;
 use subdiv::{reference, Boundary, Curve, Data, Grid, Scheme};
 
-#[test]
-fn chosen_levels_and_the_kept_buffer_match_the_reference() {
-    let Some(ctx) = gpu_or_skip() else { return };
+fn chosen_levels_and_the_kept_buffer_match_the_reference(ctx: &GpuContext) {
     let mut rng = rng("chosen_levels");
     let s = Scheme::ternary(0.5).unwrap();
     let c = Curve::new(3, random_values(&mut rng, 3 * 40)).unwrap();
@@ -34,7 +33,7 @@ fn chosen_levels_and_the_kept_buffer_match_the_reference() {
     assert_eq!(run.buffer.shape(), Shape::Curve(want[4].len()));
     assert_eq!(run.buffer.byte_len(), (want[4].data.len() * 4) as u64);
     assert!(run.buffer.raw().size() >= run.buffer.byte_len());
-    let last = run.buffer.to_curve(&ctx).expect("download");
+    let last = run.buffer.to_curve(ctx).expect("download");
     assert_close(
         "level 5 from the GPU buffer",
         &last.data,
@@ -42,14 +41,12 @@ fn chosen_levels_and_the_kept_buffer_match_the_reference() {
         tol,
     );
     assert!(
-        run.buffer.to_grid(&ctx).is_err(),
+        run.buffer.to_grid(ctx).is_err(),
         "a curve buffer is not a grid"
     );
 }
 
-#[test]
-fn nothing_downloaded_keeps_a_grid_on_the_gpu() {
-    let Some(ctx) = gpu_or_skip() else { return };
+fn nothing_downloaded_keeps_a_grid_on_the_gpu(ctx: &GpuContext) {
     let mut rng = rng("keep_grid");
     let s = Scheme::binary(1, 0, 0.1).unwrap();
     let g = Grid::new(6, 7, 2, random_values(&mut rng, 84)).unwrap();
@@ -63,15 +60,13 @@ fn nothing_downloaded_keeps_a_grid_on_the_gpu() {
         .expect("run");
     assert!(run.levels.is_empty());
     let want = reference::refine_grid(&g, &s, 3, Boundary::Periodic).unwrap();
-    let got = run.buffer.to_grid(&ctx).expect("download");
+    let got = run.buffer.to_grid(ctx).expect("download");
     assert_eq!((got.rows, got.cols, got.dim), (48, 56, 2));
     let plan = subdiv::plan::plan_grid(6, 7, 2, &s, 3, Boundary::Periodic).unwrap();
     assert_close("kept grid", &got.data, &want.data, grid_tolerance(&plan));
 }
 
-#[test]
-fn zero_levels_return_the_input() {
-    let Some(ctx) = gpu_or_skip() else { return };
+fn zero_levels_return_the_input(ctx: &GpuContext) {
     let s = Scheme::binary(0, 0, 0.0).unwrap();
     let c = Curve::scalar(vec![0.25, -1.5, 3.0]).unwrap();
     let run = ctx
@@ -82,7 +77,6 @@ fn zero_levels_return_the_input() {
     assert_eq!(run.buffer.level(), 0);
 }
 
-#[test]
 fn backend_names_parse() {
     for (s, b) in [
         ("cpu", Backend::Cpu),
@@ -99,7 +93,6 @@ fn backend_names_parse() {
     ));
 }
 
-#[test]
 fn cpu_backends_match_the_reference() {
     let s = Scheme::ternary(6.0).unwrap();
     let c = Curve::scalar(vec![1.0, 2.0, 1.5, 3.0, 2.5, 4.0, 3.0]).unwrap();
@@ -117,9 +110,7 @@ fn cpu_backends_match_the_reference() {
     }
 }
 
-#[test]
-fn gpu_and_auto_backends_run_on_the_gpu() {
-    let Some(ctx) = gpu_or_skip() else { return };
+fn gpu_and_auto_backends_run_on_the_gpu(ctx: &GpuContext) {
     let mut rng = rng("facade");
     let s = Scheme::binary(1, 1, 0.05).unwrap();
     let g = Grid::new(9, 8, 1, random_values(&mut rng, 72)).unwrap();
@@ -157,28 +148,43 @@ fn gpu_and_auto_backends_run_on_the_gpu() {
     assert_eq!(all.len(), 4);
 }
 
-#[test]
-fn jobs_over_the_gpus_limits_run_tile_by_tile() {
-    let Some(ctx) = gpu_or_skip() else { return };
-    let limit = ctx.caps().max_storage_binding;
-    // A curve of D = 4 whose one level exceeds the binding but not the crate's output limit.
-    let n = (limit / 16 / 2 + 1) as usize;
-    if (2 * n * 4) as u128 > subdiv::MAX_OUTPUT_VALUES {
-        eprintln!("SKIP: this device's binding limit is beyond the crate's output limit");
-        return;
-    }
-    // P(0,0,0) reproduces constants exactly, in f32 too; the tiles' seams must as well.
-    let s = Scheme::binary(0, 0, 0.0).unwrap();
-    let c = Curve::new(4, vec![1.0; 4 * n]).unwrap();
-    let (got, used) = backend::refine_curve(&c, &s, 1, Boundary::Periodic, Backend::Gpu).unwrap();
+/// A job over the per-buffer limit runs tile by tile through the backend
+/// facade. The limit is forced small (`max_tile_values`) instead of relying
+/// on the device's own, which on a real GPU is beyond any job a test can
+/// afford; the data are random, so a tile placed at the wrong offset, swapped
+/// with another or duplicated shows against the reference.
+fn jobs_over_the_gpus_limits_run_tile_by_tile(ctx: &GpuContext) {
+    let mut rng = rng("facade_tiles");
+    let s = Scheme::binary(1, 1, 0.05).unwrap();
+    let n = 157;
+    let c = Curve::new(4, random_values(&mut rng, 4 * n)).unwrap();
+    let b = Boundary::Periodic;
+    let plan = plan_curve(n, 4, &s, 2, b).unwrap();
+    let out_values = (plan.output_len(n) * 4) as u64;
+    // About a fifth of the output per buffer: several tiles, each with its halo.
+    let opts = RunOptions {
+        max_tile_values: Some(out_values / 5),
+        poison: true,
+        ..RunOptions::default()
+    };
+    let (got, used) = backend::refine_curve_with(&c, &s, 2, b, Backend::Gpu, &opts).unwrap();
     assert!(matches!(used, BackendUsed::Gpu { .. }));
-    assert_eq!(got.len(), 2 * n);
-    assert!(got.data.iter().all(|&v| v == 1.0));
+    let want = reference::refine_curve(&c, &s, 2, b).unwrap();
+    assert_eq!(got.len(), want.len());
+    let tol = curve_tolerance(&plan);
+    assert_close("facade, tiled", &got.data, &want.data, tol);
+    // The same options through the counted call: it was tiled, and equal.
+    let (counted, tiles) = ctx.refine_curve_last_counted(&c, &s, 2, b, &opts).unwrap();
+    assert!(tiles >= 5, "{tiles} tiles: the job was not cut as asked");
+    assert_eq!(counted.data, got.data, "the facade ran the same tiles");
+    // Without the limit it runs whole: one tile.
+    let (_, whole) = ctx
+        .refine_curve_last_counted(&c, &s, 2, b, &RunOptions::default())
+        .unwrap();
+    assert_eq!(whole, 1);
 }
 
-#[test]
-fn gpu_info_names_the_adapter_and_limits() {
-    let Some(ctx) = gpu_or_skip() else { return };
+fn gpu_info_names_the_adapter_and_limits(ctx: &GpuContext) {
     let text = backend::gpu_info().expect("info");
     let info = ctx.info();
     assert!(text.contains(&info.name), "{text}");
@@ -198,9 +204,10 @@ fn gpu_info_names_the_adapter_and_limits() {
 /// A staged run downloads the same values whether it maps the last level's
 /// own buffer (devices sharing the host's memory, lavapipe included) or
 /// copies it into a readback buffer first (discrete GPUs), run after run.
-#[test]
-fn direct_and_copied_downloads_agree() {
-    let Some(ctx) = gpu_or_skip() else { return };
+/// The run reports the path it takes (`StagedRun::direct_map`), and each
+/// comparison checks it; where the device offers only the copied path the
+/// test is reported as ignored, since there is nothing to compare.
+fn direct_and_copied_downloads_agree(ctx: &GpuContext) -> Result<(), harness::Skip> {
     let mut rng = rng("direct_map");
     let s = Scheme::binary(1, 0, 0.0625).unwrap();
     let (rows, cols) = (21, 19);
@@ -210,10 +217,29 @@ fn direct_and_copied_downloads_agree() {
     let sched =
         subdiv::gpu::grid_schedule(&plan, rows, cols, &ctx.caps(), &RunOptions::default()).unwrap();
     let mut st = ctx.stage(&sched, true).unwrap();
+    assert_eq!(
+        st.direct_map(),
+        ctx.unified_memory(),
+        "a fresh run maps directly exactly where memory is shared"
+    );
+    if !st.can_direct_map() {
+        // Asking for it is ignored, visibly.
+        st.set_direct_map(true);
+        assert!(!st.direct_map());
+        return Err(harness::Skip(format!(
+            "{} has no direct-mapped download (no shared memory): only the copied path exists",
+            ctx.adapter_info().name
+        )));
+    }
     let input: Vec<f32> = g.data.iter().map(|&x| x as f32).collect();
     let mut outs = Vec::new();
     for direct in [true, false, true] {
         st.set_direct_map(direct);
+        assert_eq!(
+            st.direct_map(),
+            direct,
+            "the path asked for is the path taken"
+        );
         ctx.upload_input(&st, &input).unwrap();
         ctx.run_passes(&st).unwrap();
         let v = ctx.download_last(&mut st).unwrap();
@@ -228,5 +254,40 @@ fn direct_and_copied_downloads_agree() {
     }
     assert_eq!(outs[0], outs[1]);
     assert_eq!(outs[1], outs[2]);
-    eprintln!("unified memory: {}", ctx.unified_memory());
+    Ok(())
+}
+
+fn main() -> std::process::ExitCode {
+    harness::main(vec![
+        harness::gpu(
+            "chosen_levels_and_the_kept_buffer_match_the_reference",
+            chosen_levels_and_the_kept_buffer_match_the_reference,
+        ),
+        harness::gpu(
+            "nothing_downloaded_keeps_a_grid_on_the_gpu",
+            nothing_downloaded_keeps_a_grid_on_the_gpu,
+        ),
+        harness::gpu("zero_levels_return_the_input", zero_levels_return_the_input),
+        harness::cpu("backend_names_parse", backend_names_parse),
+        harness::cpu(
+            "cpu_backends_match_the_reference",
+            cpu_backends_match_the_reference,
+        ),
+        harness::gpu(
+            "gpu_and_auto_backends_run_on_the_gpu",
+            gpu_and_auto_backends_run_on_the_gpu,
+        ),
+        harness::gpu(
+            "jobs_over_the_gpus_limits_run_tile_by_tile",
+            jobs_over_the_gpus_limits_run_tile_by_tile,
+        ),
+        harness::gpu(
+            "gpu_info_names_the_adapter_and_limits",
+            gpu_info_names_the_adapter_and_limits,
+        ),
+        harness::gpu_may_skip(
+            "direct_and_copied_downloads_agree",
+            direct_and_copied_downloads_agree,
+        ),
+    ])
 }

@@ -44,8 +44,7 @@ fn check(
 }
 
 /// Every boundary × {minimum, minimum + 1, an odd size}, D cycling through 1..=4.
-fn matrix(test: &str, schemes: &[(&str, Scheme)]) {
-    let Some(ctx) = gpu_or_skip() else { return };
+fn matrix(ctx: &GpuContext, test: &str, schemes: &[(&str, Scheme)]) {
     let mut rng = rng(test);
     for (name, scheme) in schemes {
         for (bi, b) in BOUNDARIES.into_iter().enumerate() {
@@ -57,7 +56,7 @@ fn matrix(test: &str, schemes: &[(&str, Scheme)]) {
             for (si, n) in [min, min + 1, odd].into_iter().enumerate() {
                 let dim = 1 + (3 * bi + si) % 4;
                 check(
-                    &ctx,
+                    ctx,
                     &mut rng,
                     name,
                     scheme,
@@ -72,10 +71,10 @@ fn matrix(test: &str, schemes: &[(&str, Scheme)]) {
     }
 }
 
-#[test]
-fn binary_family_matches_reference() {
+fn binary_family_matches_reference(ctx: &GpuContext) {
     let s = |m, n, mu| Scheme::binary(m, n, mu).expect("scheme");
     matrix(
+        ctx,
         "binary_family",
         &[
             ("P(0,0,0) (Chaikin)", s(0, 0, 0.0)),
@@ -88,10 +87,10 @@ fn binary_family_matches_reference() {
     );
 }
 
-#[test]
-fn ternary_matches_reference() {
+fn ternary_matches_reference(ctx: &GpuContext) {
     let s = |b| Scheme::ternary(b).expect("scheme");
     matrix(
+        ctx,
         "ternary",
         &[
             ("ternary β0=-2", s(-2.0)),
@@ -102,8 +101,7 @@ fn ternary_matches_reference() {
     );
 }
 
-#[test]
-fn custom_masks_match_reference() {
+fn custom_masks_match_reference(ctx: &GpuContext) {
     let mut r = rng("custom_masks (masks)");
     let binary = random_mask1(&mut r, 2, -2, 7);
     // Non-stationary: level 0 has its own mask, the second repeats.
@@ -113,6 +111,7 @@ fn custom_masks_match_reference() {
     ];
     let quaternary = random_mask1(&mut r, 4, -1, 10);
     matrix(
+        ctx,
         "custom_masks",
         &[
             (
@@ -132,9 +131,7 @@ fn custom_masks_match_reference() {
 }
 
 /// 17 phases, past MAX_PHASES: the kernel runs two phase groups per cell.
-#[test]
-fn arity_past_max_phases_matches_reference() {
-    let Some(ctx) = gpu_or_skip() else { return };
+fn arity_past_max_phases_matches_reference(ctx: &GpuContext) {
     let mut rng = rng("arity_17");
     let scheme = Scheme::Custom(CustomMasks::Curve(vec![random_mask1(
         &mut rng, 17, -20, 45,
@@ -143,7 +140,7 @@ fn arity_past_max_phases_matches_reference() {
         let min = min_curve(&scheme, 2, b);
         for (n, dim) in [(min, 1), (min + 6, 3)] {
             check(
-                &ctx,
+                ctx,
                 &mut rng,
                 "custom arity 17",
                 &scheme,
@@ -159,9 +156,7 @@ fn arity_past_max_phases_matches_reference() {
 
 /// Forcing a tiny per-dimension limit splits small dispatches into rows of
 /// workgroups, with a partly idle last row.
-#[test]
-fn split_dispatches_match_reference() {
-    let Some(ctx) = gpu_or_skip() else { return };
+fn split_dispatches_match_reference(ctx: &GpuContext) {
     let mut rng = rng("split_dispatches");
     let opts = RunOptions {
         max_workgroups_per_dim: Some(8),
@@ -184,7 +179,7 @@ fn split_dispatches_match_reference() {
                 .all(|r| r.dispatch.x <= 8 && r.dispatch.y <= 8)
                 && p.runs.iter().filter(|r| !r.border).count() > 1));
             check(
-                &ctx,
+                ctx,
                 &mut rng,
                 &scheme.describe(),
                 &scheme,
@@ -199,9 +194,7 @@ fn split_dispatches_match_reference() {
 }
 
 /// One job needing more than 65535 workgroups in one dispatch.
-#[test]
-fn job_over_65535_workgroups_matches_reference() {
-    let Some(ctx) = gpu_or_skip() else { return };
+fn job_over_65535_workgroups_matches_reference(ctx: &GpuContext) {
     let mut rng = rng("over_65535_workgroups");
     let n = 64 * 65535 + 4097;
     let scheme = Scheme::binary(1, 0, 0.1).unwrap();
@@ -225,4 +218,27 @@ fn job_over_65535_workgroups_matches_reference() {
         &want.data,
         curve_tolerance(&plan),
     );
+}
+
+fn main() -> std::process::ExitCode {
+    harness::main(vec![
+        harness::gpu(
+            "binary_family_matches_reference",
+            binary_family_matches_reference,
+        ),
+        harness::gpu("ternary_matches_reference", ternary_matches_reference),
+        harness::gpu("custom_masks_match_reference", custom_masks_match_reference),
+        harness::gpu(
+            "arity_past_max_phases_matches_reference",
+            arity_past_max_phases_matches_reference,
+        ),
+        harness::gpu(
+            "split_dispatches_match_reference",
+            split_dispatches_match_reference,
+        ),
+        harness::gpu(
+            "job_over_65535_workgroups_matches_reference",
+            job_over_65535_workgroups_matches_reference,
+        ),
+    ])
 }

@@ -6,7 +6,7 @@ mod gpu_common;
 
 use gpu_common::*;
 use subdiv::gpu::{DeviceCaps, Download, GpuContext, RunOptions, Schedule};
-use subdiv::plan::{plan_curve, plan_grid, MAX_OUTPUT_VALUES};
+use subdiv::plan::{plan_curve, plan_grid};
 use subdiv::{Boundary, Curve, Error, Grid, Scheme};
 
 fn small_caps() -> DeviceCaps {
@@ -19,7 +19,6 @@ fn small_caps() -> DeviceCaps {
 }
 
 /// Pure planning, no device: a grid whose output exceeds the binding limit.
-#[test]
 fn schedule_refuses_a_grid_over_the_storage_binding() {
     let s = Scheme::binary(1, 0, 0.1).unwrap();
     // 600×600 f32 = 1.44 MB > 1 MiB.
@@ -38,7 +37,6 @@ fn schedule_refuses_a_grid_over_the_storage_binding() {
     }
 }
 
-#[test]
 fn schedule_names_max_buffer_size_when_that_is_the_smaller_limit() {
     let caps = DeviceCaps {
         max_storage_binding: 1 << 30,
@@ -60,31 +58,28 @@ fn schedule_names_max_buffer_size_when_that_is_the_smaller_limit() {
     }
 }
 
-/// A grid over the real device's max storage binding: refused with the
-/// limit's name and the size asked for, and the context still works after.
-#[test]
-fn grid_over_the_devices_storage_binding_is_a_device_limit_error() {
-    let Some(ctx) = gpu_or_skip() else { return };
-    let limit = ctx.caps().max_storage_binding;
+/// A grid over the storage binding limit, on the real device: refused with
+/// the limit's name, the size asked for and the limit, before any buffer
+/// exists, and the context still works after. The limit is forced small
+/// (`max_tile_values`: the per-buffer binding limit of the run) so the test
+/// runs on every device; one with a ~4 GiB binding could not be pushed over
+/// its own limit by any affordable job.
+fn grid_over_the_storage_binding_is_a_device_limit_error(ctx: &GpuContext) {
     let s = Scheme::binary(1, 0, 0.1).unwrap();
-    let side = 200usize;
-    let Some(levels) = (1..12).find(|&l| ((side << l) as u64).pow(2) * 4 > limit) else {
-        eprintln!("SKIP: the device's binding limit ({limit} bytes) is beyond any allowed job");
-        return;
-    };
+    let side = 20usize;
+    let levels = 2;
     let out = ((side << levels) as u64).pow(2);
-    if u128::from(out) > MAX_OUTPUT_VALUES {
-        eprintln!("SKIP: the device's binding limit ({limit} bytes) is beyond the output limit");
-        return;
-    }
+    // The last level needs `out` values, every other buffer (the input,
+    // level 1, a separable pass's half-refined level: at most out / 2) fits
+    // under 5/8 of it, so the last level is the one refused.
+    let max_values = out * 5 / 8;
+    let opts = RunOptions {
+        max_tile_values: Some(max_values),
+        ..RunOptions::default()
+    };
+    let limit = (max_values * 4).min(ctx.caps().max_storage_binding);
     let grid = Grid::new(side, side, 1, vec![0.5; side * side]).unwrap();
-    match ctx.refine_grid(
-        &grid,
-        &s,
-        levels,
-        Boundary::Periodic,
-        &RunOptions::default(),
-    ) {
+    match ctx.refine_grid(&grid, &s, levels, Boundary::Periodic, &opts) {
         Err(Error::DeviceLimit {
             limit_name,
             requested,
@@ -106,8 +101,9 @@ fn grid_over_the_devices_storage_binding_is_a_device_limit_error() {
         }
         other => panic!("expected DeviceLimit, got {other:?}"),
     }
+    // One level less fits under the same limit.
     let small = ctx
-        .refine_grid(&grid, &s, 1, Boundary::Periodic, &RunOptions::default())
+        .refine_grid(&grid, &s, 1, Boundary::Periodic, &opts)
         .expect("the context works after a refused job");
     let (_, g) = &small.levels[0];
     assert!(
@@ -116,9 +112,7 @@ fn grid_over_the_devices_storage_binding_is_a_device_limit_error() {
     );
 }
 
-#[test]
-fn a_lost_device_is_a_typed_error() {
-    let Some(_) = gpu_or_skip() else { return };
+fn a_lost_device_is_a_typed_error(_ctx: &GpuContext) {
     let ctx = GpuContext::new().expect("a private context");
     ctx.device().destroy();
     let s = Scheme::binary(1, 0, 0.1).unwrap();
@@ -129,9 +123,7 @@ fn a_lost_device_is_a_typed_error() {
     }
 }
 
-#[test]
-fn values_outside_f32_are_refused() {
-    let Some(ctx) = gpu_or_skip() else { return };
+fn values_outside_f32_are_refused(ctx: &GpuContext) {
     let s = Scheme::binary(1, 0, 0.1).unwrap();
     let c = Curve::scalar(vec![1.0, 1e300, 3.0]).unwrap();
     match ctx.refine_curve(&c, &s, 1, Boundary::Periodic, &RunOptions::default()) {
@@ -140,9 +132,7 @@ fn values_outside_f32_are_refused() {
     }
 }
 
-#[test]
-fn f32_overflow_during_refinement_is_reported() {
-    let Some(ctx) = gpu_or_skip() else { return };
+fn f32_overflow_during_refinement_is_reported(ctx: &GpuContext) {
     // A mask that doubles every level takes 3e38 past f32's range.
     let m = subdiv::Mask1::new(2, 0, vec![2.0, 2.0]).unwrap();
     let s = Scheme::Custom(subdiv::scheme::CustomMasks::Curve(vec![m]));
@@ -153,9 +143,7 @@ fn f32_overflow_during_refinement_is_reported() {
     }
 }
 
-#[test]
-fn bad_download_levels_and_mismatched_plans_are_refused() {
-    let Some(ctx) = gpu_or_skip() else { return };
+fn bad_download_levels_and_mismatched_plans_are_refused(ctx: &GpuContext) {
     let s = Scheme::ternary(6.0).unwrap();
     let c = Curve::scalar((0..10).map(f64::from).collect()).unwrap();
     let opts = RunOptions {
@@ -193,7 +181,6 @@ fn bad_download_levels_and_mismatched_plans_are_refused() {
     ));
 }
 
-#[test]
 fn more_than_four_components_are_refused_before_the_gpu() {
     let s = Scheme::binary(0, 0, 0.0).unwrap();
     let plan = plan_curve(4, 5, &s, 1, Boundary::Periodic).unwrap();
@@ -203,25 +190,75 @@ fn more_than_four_components_are_refused_before_the_gpu() {
     ));
 }
 
-/// A schedule planned for a bigger device is refused by this one before any buffer exists.
-#[test]
-fn a_schedule_for_bigger_caps_is_checked_against_this_device() {
-    let Some(ctx) = gpu_or_skip() else { return };
+/// A schedule planned for a bigger device is refused by this run before any
+/// buffer exists. "This device" is made small by the run's own limit
+/// (`max_tile_values`), so a modest job crosses it on any GPU.
+fn a_schedule_for_bigger_caps_is_checked_against_this_run(ctx: &GpuContext) {
     let mut caps = ctx.caps();
     caps.max_storage_binding = u64::MAX;
     caps.max_buffer = u64::MAX;
-    let limit = ctx.caps().max_storage_binding.min(ctx.caps().max_buffer);
-    let n = (limit / 4 / 2 + 1) as usize;
-    if n as u128 * 2 > MAX_OUTPUT_VALUES {
-        eprintln!("SKIP: this device's limits are beyond the crate's output limit");
-        return;
-    }
+    let n = 5000;
     let s = Scheme::binary(0, 0, 0.0).unwrap();
     let plan = plan_curve(n, 1, &s, 1, Boundary::Periodic).unwrap();
     let sched = Schedule::for_curve(&plan, n, &caps).expect("fits the pretend caps");
     let input = vec![0.0f32; n];
-    assert!(matches!(
-        ctx.run(&sched, &input, &RunOptions::default()),
-        Err(Error::DeviceLimit { .. })
-    ));
+    let small = RunOptions {
+        max_tile_values: Some(n as u64), // the output needs 2n
+        ..RunOptions::default()
+    };
+    match ctx.run(&sched, &input, &small) {
+        Err(Error::DeviceLimit {
+            requested, limit, ..
+        }) => {
+            assert_eq!(requested, 2 * n as u64 * 4);
+            assert_eq!(limit, n as u64 * 4);
+        }
+        other => panic!("expected DeviceLimit, got {other:?}"),
+    }
+    // Within the device's and the run's limits the same schedule runs.
+    let run = ctx
+        .run(&sched, &input, &RunOptions::default())
+        .expect("the schedule fits this device");
+    assert_eq!(run.levels[0].1.len(), 2 * n);
+}
+
+fn main() -> std::process::ExitCode {
+    harness::main(vec![
+        harness::cpu(
+            "schedule_refuses_a_grid_over_the_storage_binding",
+            schedule_refuses_a_grid_over_the_storage_binding,
+        ),
+        harness::cpu(
+            "schedule_names_max_buffer_size_when_that_is_the_smaller_limit",
+            schedule_names_max_buffer_size_when_that_is_the_smaller_limit,
+        ),
+        harness::gpu(
+            "grid_over_the_storage_binding_is_a_device_limit_error",
+            grid_over_the_storage_binding_is_a_device_limit_error,
+        ),
+        harness::gpu(
+            "a_lost_device_is_a_typed_error",
+            a_lost_device_is_a_typed_error,
+        ),
+        harness::gpu(
+            "values_outside_f32_are_refused",
+            values_outside_f32_are_refused,
+        ),
+        harness::gpu(
+            "f32_overflow_during_refinement_is_reported",
+            f32_overflow_during_refinement_is_reported,
+        ),
+        harness::gpu(
+            "bad_download_levels_and_mismatched_plans_are_refused",
+            bad_download_levels_and_mismatched_plans_are_refused,
+        ),
+        harness::cpu(
+            "more_than_four_components_are_refused_before_the_gpu",
+            more_than_four_components_are_refused_before_the_gpu,
+        ),
+        harness::gpu(
+            "a_schedule_for_bigger_caps_is_checked_against_this_run",
+            a_schedule_for_bigger_caps_is_checked_against_this_run,
+        ),
+    ])
 }

@@ -10,15 +10,37 @@ use rand::rngs::StdRng;
 use rand::Rng;
 use subdiv::data::{Curve, Grid};
 use subdiv::fuse::FuseLimits;
-use subdiv::gpu::{curve_schedule, grid_schedule, Download, GpuContext, Kernel, RunOptions};
+use subdiv::gpu::{
+    curve_schedule, grid_schedule, Download, GpuContext, Kernel, RunOptions, Schedule,
+};
 use subdiv::plan::{plan_curve, plan_grid};
 use subdiv::reference;
 use subdiv::scheme::CustomMasks;
 use subdiv::{Boundary, Scheme};
 
-/// A fused composite sums more products per output than one level; its
-/// rounding stays within a few times the level-by-level bound.
+/// Extra error allowed for a run in which at least one pass fused several
+/// levels, over the level-by-level bound of `gpu_common::tolerance`.
+///
+/// Why: a fused pass of g levels applies the composite mask (arity r^g) in
+/// one step. Its taps are products of the level masks computed in f64 and
+/// rounded once to f32 (good), but each output sums up to T_1·…·T_g
+/// products instead of T per level, and the composite's ∞-norm can exceed
+/// the product of the level norms' rounding budget that `tolerance` assigns
+/// per level. The level-by-level bound is therefore not a bound for a fused
+/// pass; a factor 8 covers the groups the GPU forms (arities 4, 8, 9, 27 in
+/// 1D, up to 9 per axis in 2D). Runs that did not fuse — `fuse: false`,
+/// extrapolate (never fused), a single level — get no slack: [`slack`]
+/// reads from the run's own schedule whether fusion happened.
 const FUSED_SLACK: f64 = 8.0;
+
+/// [`FUSED_SLACK`] if any pass of `sched` covers more than one level, else 1.
+fn slack(sched: &Schedule) -> f64 {
+    if sched.passes.iter().any(|p| p.levels.len() > 1) {
+        FUSED_SLACK
+    } else {
+        1.0
+    }
+}
 
 fn opts(fuse: bool, separable: bool) -> RunOptions {
     RunOptions {
@@ -97,9 +119,7 @@ fn run_grid(
     run.levels.last().expect("last level").1.data.clone()
 }
 
-#[test]
-fn fused_curves_match_level_by_level_and_reference() {
-    let Some(ctx) = gpu_or_skip() else { return };
+fn fused_curves_match_level_by_level_and_reference(ctx: &GpuContext) {
     let mut rng = rng("gpu_fused_curves");
     for (name, s) in curve_schemes(&mut rng) {
         for b in BOUNDS {
@@ -131,35 +151,38 @@ fn fused_curves_match_level_by_level_and_reference() {
                 }
                 let c = Curve::new(dim, random_values(&mut rng, n * dim)).unwrap();
                 let want = reference::refine_curve(&c, &s, levels, b).unwrap();
-                let tol = FUSED_SLACK * curve_tolerance(&plan);
-                let fused = run_curve(&ctx, &c, &s, levels, b, &opts(true, true));
-                let plain = run_curve(&ctx, &c, &s, levels, b, &opts(false, true));
+                let tol = curve_tolerance(&plan);
+                let plain_sched =
+                    curve_schedule(&plan, n, &ctx.caps(), &opts(false, true)).unwrap();
+                assert_eq!(slack(&plain_sched), 1.0, "fuse: false fused: {what}");
+                let (tol_fused, tol_plain) = (slack(&sched) * tol, tol);
+                let fused = run_curve(ctx, &c, &s, levels, b, &opts(true, true));
+                let plain = run_curve(ctx, &c, &s, levels, b, &opts(false, true));
                 assert_close(
                     &format!("fused vs reference: {what}"),
                     &fused,
                     &want.data,
-                    tol,
+                    tol_fused,
                 );
                 assert_close(
                     &format!("level by level vs reference: {what}"),
                     &plain,
                     &want.data,
-                    tol,
+                    tol_plain,
                 );
+                // Both errors against the reference, added.
                 assert_close(
                     &format!("fused vs level by level: {what}"),
                     &fused,
                     &plain,
-                    tol,
+                    tol_fused + tol_plain,
                 );
             }
         }
     }
 }
 
-#[test]
-fn fused_grids_match_level_by_level_and_reference() {
-    let Some(ctx) = gpu_or_skip() else { return };
+fn fused_grids_match_level_by_level_and_reference(ctx: &GpuContext) {
     let mut rng = rng("gpu_fused_grids");
     for (name, s) in grid_schemes(&mut rng) {
         for b in BOUNDS {
@@ -175,23 +198,33 @@ fn fused_grids_match_level_by_level_and_reference() {
                 let g =
                     Grid::new(rows, cols, dim, random_values(&mut rng, rows * cols * dim)).unwrap();
                 let want = reference::refine_grid(&g, &s, levels, b).unwrap();
-                let tol = FUSED_SLACK * grid_tolerance(&plan);
+                let tol = grid_tolerance(&plan);
                 for sep in [true, false] {
                     let w = format!("{what}, separable {sep}");
-                    let fused = run_grid(&ctx, &g, &s, levels, b, &opts(true, sep));
-                    let plain = run_grid(&ctx, &g, &s, levels, b, &opts(false, sep));
-                    assert_close(&format!("fused vs reference: {w}"), &fused, &want.data, tol);
+                    let schedule = |fuse| {
+                        grid_schedule(&plan, rows, cols, &ctx.caps(), &opts(fuse, sep)).unwrap()
+                    };
+                    assert_eq!(slack(&schedule(false)), 1.0, "fuse: false fused: {w}");
+                    let (tol_fused, tol_plain) = (slack(&schedule(true)) * tol, tol);
+                    let fused = run_grid(ctx, &g, &s, levels, b, &opts(true, sep));
+                    let plain = run_grid(ctx, &g, &s, levels, b, &opts(false, sep));
+                    assert_close(
+                        &format!("fused vs reference: {w}"),
+                        &fused,
+                        &want.data,
+                        tol_fused,
+                    );
                     assert_close(
                         &format!("level by level vs reference: {w}"),
                         &plain,
                         &want.data,
-                        tol,
+                        tol_plain,
                     );
                     assert_close(
                         &format!("fused vs level by level: {w}"),
                         &fused,
                         &plain,
-                        tol,
+                        tol_fused + tol_plain,
                     );
                 }
             }
@@ -199,9 +232,7 @@ fn fused_grids_match_level_by_level_and_reference() {
     }
 }
 
-#[test]
-fn separable_passes_are_used_for_rank1_masks_only() {
-    let Some(ctx) = gpu_or_skip() else { return };
+fn separable_passes_are_used_for_rank1_masks_only(ctx: &GpuContext) {
     let mut rng = rng("gpu_separable_choice");
     for (name, s) in grid_schemes(&mut rng) {
         let plan = plan_grid(9, 11, 1, &s, 2, Boundary::Periodic).unwrap();
@@ -225,9 +256,7 @@ fn separable_passes_are_used_for_rank1_masks_only() {
     }
 }
 
-#[test]
-fn separable_matches_general_on_rank1_masks() {
-    let Some(ctx) = gpu_or_skip() else { return };
+fn separable_matches_general_on_rank1_masks(ctx: &GpuContext) {
     let mut rng = rng("gpu_separable_vs_general");
     let u = random_mask1(&mut rng, 2, -2, 6);
     let v = random_mask1(&mut rng, 2, -1, 5);
@@ -256,8 +285,8 @@ fn separable_matches_general_on_rank1_masks() {
             let g = Grid::new(rows, cols, dim, random_values(&mut rng, rows * cols * dim)).unwrap();
             let want = reference::refine_grid(&g, &s, 1, b).unwrap();
             let tol = grid_tolerance(&plan);
-            let sep = run_grid(&ctx, &g, &s, 1, b, &opts(false, true));
-            let gen = run_grid(&ctx, &g, &s, 1, b, &opts(false, false));
+            let sep = run_grid(ctx, &g, &s, 1, b, &opts(false, true));
+            let gen = run_grid(ctx, &g, &s, 1, b, &opts(false, false));
             assert_close(
                 &format!("separable vs reference: {what}"),
                 &sep,
@@ -274,9 +303,7 @@ fn separable_matches_general_on_rank1_masks() {
     }
 }
 
-#[test]
-fn intermediate_levels_are_never_fused_away() {
-    let Some(ctx) = gpu_or_skip() else { return };
+fn intermediate_levels_are_never_fused_away(ctx: &GpuContext) {
     let mut rng = rng("gpu_fuse_all_levels");
     let s = Scheme::binary(1, 0, 1.0 / 16.0).unwrap();
     let c = Curve::new(2, random_values(&mut rng, 2 * 13)).unwrap();
@@ -296,9 +323,7 @@ fn intermediate_levels_are_never_fused_away() {
 /// Separable column passes of height fields whose width is a multiple of 4
 /// run four columns per invocation as vec4s (and D = 4 points run as whole
 /// vec4s); other widths one column at a time. All match the reference.
-#[test]
-fn packed_vec4_passes_match_reference() {
-    let Some(ctx) = gpu_or_skip() else { return };
+fn packed_vec4_passes_match_reference(ctx: &GpuContext) {
     let mut rng = rng("gpu_packed_vec4");
     let s = Scheme::binary(1, 0, 0.0625).unwrap();
     for b in BOUNDS {
@@ -323,10 +348,39 @@ fn packed_vec4_passes_match_reference() {
                 let g =
                     Grid::new(rows, cols, dim, random_values(&mut rng, rows * cols * dim)).unwrap();
                 let want = reference::refine_grid(&g, &s, 2, b).unwrap();
-                let got = run_grid(&ctx, &g, &s, 2, b, &opts(true, true));
-                let tol = FUSED_SLACK * grid_tolerance(&plan);
+                let got = run_grid(ctx, &g, &s, 2, b, &opts(true, true));
+                let tol = slack(&sched) * grid_tolerance(&plan);
                 assert_close(&what, &got, &want.data, tol);
             }
         }
     }
+}
+
+fn main() -> std::process::ExitCode {
+    harness::main(vec![
+        harness::gpu(
+            "fused_curves_match_level_by_level_and_reference",
+            fused_curves_match_level_by_level_and_reference,
+        ),
+        harness::gpu(
+            "fused_grids_match_level_by_level_and_reference",
+            fused_grids_match_level_by_level_and_reference,
+        ),
+        harness::gpu(
+            "separable_passes_are_used_for_rank1_masks_only",
+            separable_passes_are_used_for_rank1_masks_only,
+        ),
+        harness::gpu(
+            "separable_matches_general_on_rank1_masks",
+            separable_matches_general_on_rank1_masks,
+        ),
+        harness::gpu(
+            "intermediate_levels_are_never_fused_away",
+            intermediate_levels_are_never_fused_away,
+        ),
+        harness::gpu(
+            "packed_vec4_passes_match_reference",
+            packed_vec4_passes_match_reference,
+        ),
+    ])
 }

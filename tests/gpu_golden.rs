@@ -1,8 +1,8 @@
-//! The golden vectors of `shared/golden/` through the GPU path, against their
+//! The golden vectors of `tests/data/golden/` through the GPU path, against their
 //! exactly rounded results, to the f32 tolerance of `common::tolerance`.
 //!
-//! The folder is `$SUBDIV_GOLDEN_DIR`, else `../shared/golden` beside the
-//! crate (CI clones the repository with `shared/` next to it).
+//! The folder is `$SUBDIV_GOLDEN_DIR`, else the vendored `tests/data/golden`;
+//! a missing folder is a failure, never a skip.
 
 mod gpu_common;
 
@@ -10,24 +10,20 @@ use gpu_common::*;
 use serde_json::Value;
 use std::path::PathBuf;
 use subdiv::custom::parse_rational;
+use subdiv::gpu::GpuContext;
 use subdiv::plan::{plan_curve, plan_grid};
 use subdiv::{Boundary, Curve, Grid, Scheme};
 
-fn golden_dir() -> Option<PathBuf> {
+fn golden_dir() -> PathBuf {
     let dir = std::env::var_os("SUBDIV_GOLDEN_DIR")
         .map(PathBuf::from)
-        .unwrap_or_else(|| PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared/golden"));
-    if dir.is_dir() {
-        return Some(dir);
-    }
-    if std::env::var("CI").is_ok_and(|v| v == "true") {
-        panic!("CI=true but the golden folder {} is missing", dir.display());
-    }
-    eprintln!(
-        "\n######## SKIP: golden folder {} not found; set SUBDIV_GOLDEN_DIR.\n",
+        .unwrap_or_else(|| PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/data/golden"));
+    assert!(
+        dir.is_dir(),
+        "the golden folder {} is missing (set SUBDIV_GOLDEN_DIR)",
         dir.display()
     );
-    None
+    dir
 }
 
 fn num(v: &Value) -> f64 {
@@ -76,10 +72,8 @@ fn expected(g: &Value) -> &Value {
         .expect("an exactly rounded output")
 }
 
-#[test]
-fn golden_files_through_the_gpu() {
-    let Some(dir) = golden_dir() else { return };
-    let Some(ctx) = gpu_or_skip() else { return };
+fn golden_files_through_the_gpu(ctx: &GpuContext) {
+    let dir = golden_dir();
     let mut files: Vec<PathBuf> = std::fs::read_dir(&dir)
         .expect("golden folder readable")
         .map(|e| e.expect("entry").path())
@@ -160,4 +154,11 @@ fn golden_files_through_the_gpu() {
     for k in ["binary_1d", "ternary_1d", "binary_2d"] {
         assert!(kinds.contains(k), "no golden file of kind {k}");
     }
+}
+
+fn main() -> std::process::ExitCode {
+    harness::main(vec![harness::gpu(
+        "golden_files_through_the_gpu",
+        golden_files_through_the_gpu,
+    )])
 }

@@ -1,20 +1,49 @@
-//! GPU grid refinement (general 2D kernel) against the f64 reference on fresh
-//! random inputs: the bivariate family, the ternary tensor product, custom
-//! non-separable 2D masks (arity 2, 3 non-stationary, and 5 to exercise phase
-//! groups), all three boundaries, D = 1..=4, 4 levels, sizes at the minimum,
-//! minimum + 1 and odd non-square sizes. Outputs are NaN-poisoned before every run.
+//! GPU grid refinement against the f64 reference on fresh random inputs, on
+//! both grid paths, each by name: the general 2D kernel (`separable: false`,
+//! every pass `Stencil2`) and, for rank-1 masks, the separable column and row
+//! passes (`separable: true`, every pass `Stencil1`); each run checks from its
+//! schedule that the path it names is the one that ran. Schemes: the
+//! bivariate family, the ternary tensor product, custom non-separable 2D
+//! masks (arity 2, 3 non-stationary, and 5 to exercise phase groups), all
+//! three boundaries, D = 1..=4, 4 levels, sizes at the minimum, minimum + 1
+//! and odd non-square sizes. Outputs are NaN-poisoned before every run.
 
 mod gpu_common;
 
 use gpu_common::*;
 use rand::rngs::StdRng;
-use subdiv::gpu::{GpuContext, RunOptions, Schedule};
+use subdiv::gpu::{grid_schedule, GpuContext, Kernel, RunOptions, Schedule};
 use subdiv::plan::plan_grid;
 use subdiv::scheme::CustomMasks;
 use subdiv::{reference, Boundary, Grid, Scheme};
 
 const LEVELS: usize = 4;
 const BOUNDARIES: [Boundary; 3] = [Boundary::Periodic, Boundary::Trim, Boundary::Extrapolate];
+
+/// Which grid path a run must take.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Path {
+    /// The general 2D kernel, whatever the mask.
+    General,
+    /// A column pass and a row pass of the 1D kernel (rank-1 masks only).
+    Separable,
+}
+
+impl Path {
+    fn options(self) -> RunOptions {
+        RunOptions {
+            separable: self == Path::Separable,
+            ..poisoned_all()
+        }
+    }
+
+    fn kernel(self) -> Kernel {
+        match self {
+            Path::General => Kernel::Stencil2,
+            Path::Separable => Kernel::Stencil1,
+        }
+    }
+}
 
 #[allow(clippy::too_many_arguments)]
 fn check(
@@ -32,6 +61,20 @@ fn check(
     let grid = Grid::new(rows, cols, dim, random_values(rng, rows * cols * dim)).expect("grid");
     let plan = plan_grid(rows, cols, dim, scheme, levels, boundary).expect("plan");
     let tol = grid_tolerance(&plan);
+    // The schedule `run_grid_plan` builds from these options: its kernels
+    // say which path runs.
+    let sched = grid_schedule(&plan, rows, cols, &ctx.caps_for(opts), opts).expect("schedule");
+    let path = if opts.separable {
+        Path::Separable
+    } else {
+        Path::General
+    };
+    assert!(
+        sched.passes.iter().all(|p| p.kernel == path.kernel()),
+        "{what}: the {path:?} path must run only {:?} passes, got {:?}",
+        path.kernel(),
+        sched.passes.iter().map(|p| p.kernel).collect::<Vec<_>>()
+    );
     let run = ctx
         .run_grid_plan(&plan, &grid, opts)
         .unwrap_or_else(|e| panic!("{what}: {e}"));
@@ -48,8 +91,7 @@ fn check(
 }
 
 /// Every boundary × {minimum, minimum + 1, odd non-square}, D cycling through 1..=4.
-fn matrix(test: &str, levels: usize, schemes: &[(&str, Scheme)]) {
-    let Some(ctx) = gpu_or_skip() else { return };
+fn matrix(ctx: &GpuContext, test: &str, levels: usize, path: Path, schemes: &[(&str, Scheme)]) {
     let mut rng = rng(test);
     for (name, scheme) in schemes {
         for (bi, b) in BOUNDARIES.into_iter().enumerate() {
@@ -61,7 +103,7 @@ fn matrix(test: &str, levels: usize, schemes: &[(&str, Scheme)]) {
             for (si, shape) in [(mr, mc), (mr + 1, mc + 1), odd].into_iter().enumerate() {
                 let dim = 1 + (3 * bi + si) % 4;
                 check(
-                    &ctx,
+                    ctx,
                     &mut rng,
                     name,
                     scheme,
@@ -69,45 +111,76 @@ fn matrix(test: &str, levels: usize, schemes: &[(&str, Scheme)]) {
                     b,
                     shape,
                     dim,
-                    &poisoned_all(),
+                    &path.options(),
                 );
             }
         }
     }
 }
 
-#[test]
-fn bivariate_family_matches_reference() {
+fn bivariate_family() -> Vec<(&'static str, Scheme)> {
     let s = |m, n, mu| Scheme::binary(m, n, mu).expect("scheme");
+    vec![
+        ("bivariate P(0,0,0)", s(0, 0, 0.0)),
+        ("bivariate P(1,0,1/10)", s(1, 0, 0.1)),
+        ("bivariate P(1,1,1/20)", s(1, 1, 0.05)),
+        ("bivariate P(0,2,-1/25)", s(0, 2, -0.04)),
+    ]
+}
+
+fn bivariate_family_general_2d_kernel(ctx: &GpuContext) {
     matrix(
-        "bivariate_family",
+        ctx,
+        "bivariate_general",
         LEVELS,
-        &[
-            ("bivariate P(0,0,0)", s(0, 0, 0.0)),
-            ("bivariate P(1,0,1/10)", s(1, 0, 0.1)),
-            ("bivariate P(1,1,1/20)", s(1, 1, 0.05)),
-            ("bivariate P(0,2,-1/25)", s(0, 2, -0.04)),
-        ],
+        Path::General,
+        &bivariate_family(),
     );
 }
 
-#[test]
-fn ternary_tensor_product_matches_reference() {
+fn bivariate_family_separable_passes(ctx: &GpuContext) {
+    matrix(
+        ctx,
+        "bivariate_separable",
+        LEVELS,
+        Path::Separable,
+        &bivariate_family(),
+    );
+}
+
+fn ternary_family() -> Vec<(&'static str, Scheme)> {
     let s = |b| Scheme::ternary(b).expect("scheme");
+    vec![
+        ("ternary β0=-2", s(-2.0)),
+        ("ternary β0=0.5", s(0.5)),
+        ("ternary β0=2", s(2.0)),
+        ("ternary β0=6", s(6.0)),
+    ]
+}
+
+fn ternary_tensor_product_general_2d_kernel(ctx: &GpuContext) {
     matrix(
-        "ternary_grid",
+        ctx,
+        "ternary_general",
         LEVELS,
-        &[
-            ("ternary β0=-2", s(-2.0)),
-            ("ternary β0=0.5", s(0.5)),
-            ("ternary β0=2", s(2.0)),
-            ("ternary β0=6", s(6.0)),
-        ],
+        Path::General,
+        &ternary_family(),
     );
 }
 
-#[test]
-fn custom_masks_match_reference() {
+fn ternary_tensor_product_separable_passes(ctx: &GpuContext) {
+    matrix(
+        ctx,
+        "ternary_separable",
+        LEVELS,
+        Path::Separable,
+        &ternary_family(),
+    );
+}
+
+/// Non-separable 2D masks (which only the general kernel can run) and a
+/// random 1D mask as a tensor product.
+fn custom_masks_general_2d_kernel(ctx: &GpuContext) {
     let mut r = rng("custom_grid (masks)");
     let two = random_mask2(&mut r, 2, [-2, -1], 5, 6);
     let three = vec![
@@ -116,8 +189,10 @@ fn custom_masks_match_reference() {
     ];
     let tensor = random_mask1(&mut r, 2, -1, 6);
     matrix(
+        ctx,
         "custom_grid",
         LEVELS,
+        Path::General,
         &[
             (
                 "custom 2D arity 2",
@@ -135,15 +210,44 @@ fn custom_masks_match_reference() {
     );
 }
 
+/// Random custom rank-1 masks (a 1D mask as a tensor product, and a 2D mask
+/// given as an outer product) on the separable passes.
+fn custom_rank1_masks_separable_passes(ctx: &GpuContext) {
+    let mut r = rng("custom_rank1 (masks)");
+    let tensor = random_mask1(&mut r, 3, -2, 7);
+    let (u, v) = (
+        random_mask1(&mut r, 2, -2, 6),
+        random_mask1(&mut r, 2, -1, 5),
+    );
+    let outer = subdiv::mask::Mask2::outer(&u, &v);
+    matrix(
+        ctx,
+        "custom_rank1",
+        LEVELS,
+        Path::Separable,
+        &[
+            (
+                "custom 1D arity 3 as tensor product",
+                Scheme::Custom(CustomMasks::Curve(vec![tensor])),
+            ),
+            (
+                "custom 2D rank-1 arity 2",
+                Scheme::Custom(CustomMasks::Grid(vec![outer])),
+            ),
+        ],
+    );
+}
+
 /// 25 phase pairs: more than one thread's accumulators, so the kernel runs
 /// phase groups.
-#[test]
-fn arity_five_uses_phase_groups_and_matches_reference() {
+fn arity_five_uses_phase_groups_and_matches_reference(ctx: &GpuContext) {
     let mut r = rng("arity_5 (mask)");
     let five = random_mask2(&mut r, 5, [-2, -3], 6, 7);
     matrix(
+        ctx,
         "arity_5",
         2,
+        Path::General,
         &[(
             "custom 2D arity 5",
             Scheme::Custom(CustomMasks::Grid(vec![five])),
@@ -152,9 +256,7 @@ fn arity_five_uses_phase_groups_and_matches_reference() {
 }
 
 /// A tiny per-dimension limit splits the 2D kernel's dispatches too.
-#[test]
-fn split_dispatches_match_reference() {
-    let Some(ctx) = gpu_or_skip() else { return };
+fn split_dispatches_match_reference(ctx: &GpuContext) {
     let mut rng = rng("split_dispatches_2d");
     let opts = RunOptions {
         max_workgroups_per_dim: Some(8),
@@ -174,7 +276,7 @@ fn split_dispatches_match_reference() {
             .all(|r| r.dispatch.x <= 8 && r.dispatch.y <= 8)
             && p.runs.iter().filter(|r| !r.border).count() > 1));
         check(
-            &ctx,
+            ctx,
             &mut rng,
             &scheme.describe(),
             &scheme,
@@ -185,4 +287,41 @@ fn split_dispatches_match_reference() {
             &opts,
         );
     }
+}
+
+fn main() -> std::process::ExitCode {
+    harness::main(vec![
+        harness::gpu(
+            "bivariate_family_general_2d_kernel",
+            bivariate_family_general_2d_kernel,
+        ),
+        harness::gpu(
+            "bivariate_family_separable_passes",
+            bivariate_family_separable_passes,
+        ),
+        harness::gpu(
+            "ternary_tensor_product_general_2d_kernel",
+            ternary_tensor_product_general_2d_kernel,
+        ),
+        harness::gpu(
+            "ternary_tensor_product_separable_passes",
+            ternary_tensor_product_separable_passes,
+        ),
+        harness::gpu(
+            "custom_masks_general_2d_kernel",
+            custom_masks_general_2d_kernel,
+        ),
+        harness::gpu(
+            "custom_rank1_masks_separable_passes",
+            custom_rank1_masks_separable_passes,
+        ),
+        harness::gpu(
+            "arity_five_uses_phase_groups_and_matches_reference",
+            arity_five_uses_phase_groups_and_matches_reference,
+        ),
+        harness::gpu(
+            "split_dispatches_match_reference",
+            split_dispatches_match_reference,
+        ),
+    ])
 }

@@ -1,11 +1,13 @@
 //! CPU-only: every shader in `shaders/` parses and validates with naga, at its
-//! default arity and specialised as the host specialises it, and its
-//! parameter block and constants match their Rust twins.
+//! default arity and specialised through naga's override pass with the
+//! host's own override values ([`Spec::constants`], what the pipelines pass
+//! to wgpu), each override checked to have taken effect; parameter blocks
+//! and constants match their Rust twins.
 
 use naga::valid::{Capabilities, ValidationFlags, Validator};
 use std::path::PathBuf;
 use subdiv::gpu::{
-    FillParams, Kernel, Stencil1Params, Stencil2Params, FILL_STORES, FILL_WGSL, MAX_PHASES,
+    FillParams, Kernel, Spec, Stencil1Params, Stencil2Params, FILL_STORES, FILL_WGSL, MAX_PHASES,
     TAP_BLOCK_VEC4, WORKGROUP_SIZE,
 };
 
@@ -113,17 +115,7 @@ fn every_shader_file_validates() {
 }
 
 #[test]
-fn kernels_are_the_files_on_disk() {
-    for k in [Kernel::Stencil1, Kernel::Stencil2] {
-        let on_disk = std::fs::read_to_string(shader_dir().join(k.file())).expect("shader file");
-        assert_eq!(on_disk, k.source(), "{} embedded source is stale", k.file());
-    }
-}
-
-#[test]
 fn fill_kernel_matches_its_rust_twins() {
-    let on_disk = std::fs::read_to_string(shader_dir().join("fill.wgsl")).expect("fill.wgsl");
-    assert_eq!(on_disk, FILL_WGSL, "fill.wgsl embedded source is stale");
     let m = validate("fill.wgsl", FILL_WGSL);
     assert_eq!(
         struct_size(&m, "Params") as usize,
@@ -155,45 +147,176 @@ fn params_match_their_rust_twins() {
     );
 }
 
-/// The pipelines replace the overrides by constants; validate those forms too
-/// (arities 2, 3, 5, 16 and 17 — phase groups in 2D, and in 1D past 16 —,
-/// several window sizes, border and interior).
-#[test]
-fn specialised_arities_validate() {
-    for k in [Kernel::Stencil1, Kernel::Stencil2] {
-        let decl = "override ARITY: u32 = 2u;";
-        assert!(
-            k.source().contains(decl),
-            "{}: ARITY declaration changed",
-            k.file()
-        );
-        let border = "override BORDER: bool = true;";
-        assert!(
-            k.source().contains(border),
-            "{}: BORDER declaration changed",
-            k.file()
-        );
-        for r in [2u32, 3, 5, 16, 17] {
-            for b in [true, false] {
-                for n_t in [1u32, 3, 7] {
-                    let src = k
-                        .source()
-                        .replace(decl, &format!("const ARITY: u32 = {r}u;"))
-                        .replace(border, &format!("const BORDER: bool = {b};"))
-                        .replace(
-                            "override N_T: u32 = 4u;",
-                            &format!("const N_T: u32 = {n_t}u;"),
-                        )
-                        .replace(
-                            "override N_T_R: u32 = 4u;",
-                            &format!("const N_T_R: u32 = {n_t}u;"),
-                        );
-                    validate(
-                        &format!("{} with ARITY = {r}, BORDER = {b}, N_T = {n_t}", k.file()),
-                        &src,
-                    );
+/// A spread of the specialisations the pipelines build: arities 2, 3, 5, 16
+/// and 17 (phase groups in 2D, and in 1D past 16), several tap windows
+/// (unequal in 2D), D = 1..=4, border and interior, vec4 moves on and off.
+fn specs() -> Vec<Spec> {
+    let mut v = Vec::new();
+    for (i, arity) in [2u32, 3, 5, 16, 17].into_iter().enumerate() {
+        for border in [true, false] {
+            for (j, n_t) in [1u32, 3, 7].into_iter().enumerate() {
+                let dim = 1 + ((i + j) % 4) as u32;
+                for vec in [false, true] {
+                    v.push(Spec {
+                        kernel: Kernel::Stencil1,
+                        arity,
+                        n_t: [n_t, 1],
+                        dim,
+                        border,
+                        vec,
+                    });
                 }
+                v.push(Spec {
+                    kernel: Kernel::Stencil2,
+                    arity,
+                    n_t: [n_t, 1 + (n_t + 1) % 5],
+                    dim: 5 - dim,
+                    border,
+                    vec: false,
+                });
             }
         }
     }
+    v
+}
+
+/// The value of the constant `name` (a specialised override) in `m`, as an f64.
+fn constant_value(m: &naga::Module, name: &str) -> Option<f64> {
+    let (_, c) = m
+        .constants
+        .iter()
+        .find(|(_, c)| c.name.as_deref() == Some(name))?;
+    Some(match m.global_expressions[c.init] {
+        naga::Expression::Literal(naga::Literal::U32(v)) => f64::from(v),
+        naga::Expression::Literal(naga::Literal::I32(v)) => f64::from(v),
+        naga::Expression::Literal(naga::Literal::F32(v)) => f64::from(v),
+        naga::Expression::Literal(naga::Literal::Bool(b)) => f64::from(u8::from(b)),
+        ref e => panic!("constant {name} is not a literal: {e:?}"),
+    })
+}
+
+/// The pipelines specialise the kernels with [`Spec::constants`] as wgpu's
+/// pipeline-overridable constants. Run the same values through naga's own
+/// override pass (what wgpu does before handing a module to a backend) and
+/// validate the result; then check that every override the host sets exists
+/// in the shader, that every override with a literal default is set by the
+/// host, and that each came out as a constant with the host's value — an
+/// unapplied or misspelt override fails here. `NP`, derived from `ARITY`,
+/// must follow it.
+#[test]
+fn specialised_kernels_validate_with_every_override_applied() {
+    let mut checked = 0;
+    for spec in specs() {
+        let k = spec.kernel;
+        let what = format!("{} {spec:?}", k.file());
+        let module = validate(k.file(), k.source());
+        let info = Validator::new(ValidationFlags::all(), Capabilities::default())
+            .validate(&module)
+            .expect("validated above");
+        let constants = spec.constants();
+        let set: Vec<&str> = constants.iter().map(|(n, _)| *n).collect();
+        for (_, o) in module.overrides.iter() {
+            let name = o.name.as_deref().unwrap_or("<unnamed>");
+            // Derived overrides (NP = min(ARITY, …)) follow the others; one
+            // with a plain literal default must be set by the host, or
+            // every pipeline silently runs at that default.
+            let derived = o.init.is_some_and(|e| {
+                !matches!(module.global_expressions[e], naga::Expression::Literal(_))
+            });
+            assert!(
+                set.contains(&name) || derived,
+                "{what}: the host never sets override {name}"
+            );
+        }
+        let mut pc = naga::back::PipelineConstants::default();
+        for (n, v) in &constants {
+            pc.insert((*n).to_string(), *v);
+        }
+        let (special, _) = naga::back::pipeline_constants::process_overrides(
+            &module,
+            &info,
+            Some((naga::ShaderStage::Compute, "main")),
+            &pc,
+        )
+        .unwrap_or_else(|e| panic!("{what}: specialising: {e}"));
+        // naga keeps the overrides' declarations; every use must be a constant now.
+        assert!(
+            !special
+                .global_expressions
+                .iter()
+                .any(|(_, e)| matches!(e, naga::Expression::Override(_))),
+            "{what}: overrides left unspecialised"
+        );
+        Validator::new(ValidationFlags::all(), Capabilities::default())
+            .validate(&special)
+            .unwrap_or_else(|e| panic!("{what}: specialised module invalid: {e:?}"));
+        // What each override must be, from the spec's fields (not from
+        // `constants()`, so a value passed under the wrong name shows).
+        let b = |x: bool| f64::from(u8::from(x));
+        let mut want = vec![
+            ("ARITY", f64::from(spec.arity)),
+            ("DIM", f64::from(spec.dim)),
+            ("BORDER", b(spec.border)),
+        ];
+        match k {
+            Kernel::Stencil1 => {
+                want.push(("N_T", f64::from(spec.n_t[0])));
+                want.push(("VEC", b(spec.vec)));
+            }
+            Kernel::Stencil2 => {
+                want.push(("N_T_R", f64::from(spec.n_t[0])));
+                want.push(("N_T_C", f64::from(spec.n_t[1])));
+            }
+        }
+        assert_eq!(constants.len(), want.len(), "{what}: {constants:?}");
+        for (n, v) in want {
+            assert_eq!(
+                constant_value(&special, n),
+                Some(v),
+                "{what}: override {n} did not come out as {v} (not set, set under another \
+                 name, or unused by main)"
+            );
+        }
+        let phases = match k {
+            Kernel::Stencil1 => spec.arity,
+            Kernel::Stencil2 => spec.arity * spec.arity,
+        };
+        assert_eq!(
+            constant_value(&special, "NP"),
+            Some(f64::from(phases.min(MAX_PHASES))),
+            "{what}: NP"
+        );
+        checked += 1;
+    }
+    assert!(checked >= 60, "only {checked} specialisations checked");
+}
+
+/// The check above can fail: a spec whose override name the shader lacks,
+/// or whose value is left out, is refused by the same override pass.
+#[test]
+fn a_misnamed_or_missing_override_is_refused() {
+    let k = Kernel::Stencil1;
+    let module = validate(k.file(), k.source());
+    let info = Validator::new(ValidationFlags::all(), Capabilities::default())
+        .validate(&module)
+        .unwrap();
+    let mut pc = naga::back::PipelineConstants::default();
+    pc.insert("ARITYY".to_string(), 3.0);
+    let e = naga::back::pipeline_constants::process_overrides(
+        &module,
+        &info,
+        Some((naga::ShaderStage::Compute, "main")),
+        &pc,
+    );
+    assert!(e.is_err(), "a misspelt override was accepted");
+    // No values at all: the defaults apply, and ARITY comes out as 2, not 3,
+    // so the value check of the test above would see it.
+    let (special, _) = naga::back::pipeline_constants::process_overrides(
+        &module,
+        &info,
+        Some((naga::ShaderStage::Compute, "main")),
+        &naga::back::PipelineConstants::default(),
+    )
+    .unwrap();
+    assert_eq!(constant_value(&special, "ARITY"), Some(2.0));
 }

@@ -1,6 +1,7 @@
 //! Tiling on the GPU: forced small tiles (`max_tile_values`, `memory_budget`)
-//! on small inputs equal the untiled run and the f64 reference, seams
-//! included, for every boundary, fused or not, separable or not; a job whose
+//! on small random inputs equal the untiled run and the f64 reference, seams
+//! included (random data, so a misplaced or swapped tile shows), each run
+//! checked to have been cut into more than one tile (the `_counted` calls), for every boundary, fused or not, separable or not; a job whose
 //! one-point tile cannot fit is a clear error naming both sizes.
 
 mod gpu_common;
@@ -8,6 +9,7 @@ mod gpu_common;
 use gpu_common::*;
 use rand::Rng;
 use subdiv::data::{Curve, Grid};
+use subdiv::gpu::GpuContext;
 use subdiv::gpu::RunOptions;
 use subdiv::plan::{plan_curve, plan_grid};
 use subdiv::reference;
@@ -39,9 +41,7 @@ fn tiled_run<T>(out: u64, mut limit: u64, what: &str, job: impl Fn(u64) -> subdi
     }
 }
 
-#[test]
-fn tiled_curves_equal_untiled_and_reference() {
-    let Some(ctx) = gpu_or_skip() else { return };
+fn tiled_curves_equal_untiled_and_reference(ctx: &GpuContext) {
     let mut rng = rng("gpu_tiled_curves");
     let schemes = [
         Scheme::binary(1, 1, 0.05).unwrap(),
@@ -66,9 +66,10 @@ fn tiled_curves_equal_untiled_and_reference() {
                 let whole = ctx
                     .refine_curve_last(&c, s, levels, b, &opts(fuse, true, None))
                     .unwrap();
-                let tiled = tiled_run(out, limit, &what, |l| {
-                    ctx.refine_curve_last(&c, s, levels, b, &opts(fuse, true, Some(l)))
+                let (tiled, tiles) = tiled_run(out, limit, &what, |l| {
+                    ctx.refine_curve_last_counted(&c, s, levels, b, &opts(fuse, true, Some(l)))
                 });
+                assert!(tiles > 1, "{what}: ran as {tiles} tile(s)");
                 let tol = 8.0 * curve_tolerance(&plan);
                 assert_close(
                     &format!("tiled vs reference: {what}"),
@@ -87,9 +88,7 @@ fn tiled_curves_equal_untiled_and_reference() {
     }
 }
 
-#[test]
-fn tiled_grids_equal_untiled_and_reference() {
-    let Some(ctx) = gpu_or_skip() else { return };
+fn tiled_grids_equal_untiled_and_reference(ctx: &GpuContext) {
     let mut rng = rng("gpu_tiled_grids");
     let schemes = [
         Scheme::binary(1, 0, 1.0 / 16.0).unwrap(),
@@ -116,9 +115,10 @@ fn tiled_grids_equal_untiled_and_reference() {
                 let whole = ctx
                     .refine_grid_last(&g, s, levels, b, &opts(fuse, sep, None))
                     .unwrap();
-                let tiled = tiled_run(out, limit, &what, |l| {
-                    ctx.refine_grid_last(&g, s, levels, b, &opts(fuse, sep, Some(l)))
+                let (tiled, tiles) = tiled_run(out, limit, &what, |l| {
+                    ctx.refine_grid_last_counted(&g, s, levels, b, &opts(fuse, sep, Some(l)))
                 });
+                assert!(tiles > 1, "{what}: ran as {tiles} tile(s)");
                 assert_eq!((tiled.rows, tiled.cols), (or, oc), "{what}");
                 let tol = 8.0 * grid_tolerance(&plan);
                 assert_close(
@@ -138,9 +138,7 @@ fn tiled_grids_equal_untiled_and_reference() {
     }
 }
 
-#[test]
-fn a_memory_budget_tiles_too() {
-    let Some(ctx) = gpu_or_skip() else { return };
+fn a_memory_budget_tiles_too(ctx: &GpuContext) {
     let mut rng = rng("gpu_budget_tiles");
     let s = Scheme::binary(1, 0, 1.0 / 16.0).unwrap();
     let g = Grid::new(20, 17, 1, random_values(&mut rng, 20 * 17)).unwrap();
@@ -151,7 +149,11 @@ fn a_memory_budget_tiles_too() {
         memory_budget: Some(30_000),
         ..RunOptions::default()
     };
-    let got = ctx.refine_grid_last(&g, &s, 3, b, &o).unwrap();
+    let (got, tiles) = ctx.refine_grid_last_counted(&g, &s, 3, b, &o).unwrap();
+    assert!(
+        tiles >= 6,
+        "a sixth of the job's memory ran as {tiles} tile(s)"
+    );
     let plan = plan_grid(20, 17, 1, &s, 3, b).unwrap();
     assert_close(
         "budget-tiled vs reference",
@@ -161,9 +163,7 @@ fn a_memory_budget_tiles_too() {
     );
 }
 
-#[test]
-fn a_tile_that_cannot_fit_names_both_sizes() {
-    let Some(ctx) = gpu_or_skip() else { return };
+fn a_tile_that_cannot_fit_names_both_sizes(ctx: &GpuContext) {
     let s = Scheme::binary(1, 0, 1.0 / 16.0).unwrap();
     let g = Grid::new(12, 12, 2, vec![0.5; 12 * 12 * 2]).unwrap();
     let e = ctx
@@ -190,9 +190,7 @@ fn a_tile_that_cannot_fit_names_both_sizes() {
 /// `refine_grid_to_npy` on the GPU: under a budget smaller than the output,
 /// bands of full rows stream to the file and equal the reference, in f32
 /// and f64 files; a budget no band fits is a budget error that leaves no file.
-#[test]
-fn gpu_streams_npy_bands_and_fails_cleanly() {
-    let Some(ctx) = gpu_or_skip() else { return };
+fn gpu_streams_npy_bands_and_fails_cleanly(ctx: &GpuContext) {
     let mut rng = rng("gpu_stream_npy");
     let dir = tempfile::tempdir().unwrap();
     let scheme = Scheme::binary(1, 0, 0.0625).unwrap();
@@ -210,10 +208,11 @@ fn gpu_streams_npy_bands_and_fails_cleanly() {
             };
             let path = dir.path().join(format!("{b}-{dim}.npy"));
             let what = format!("{b}, {rows}×{cols}, D={dim}");
-            let shape = ctx
-                .refine_grid_to_npy(&g, &scheme, 2, b, &o, &path, precision)
+            let (shape, bands) = ctx
+                .refine_grid_to_npy_counted(&g, &scheme, 2, b, &o, &path, precision)
                 .unwrap_or_else(|e| panic!("{what}: {e}"));
             assert_eq!(shape, (ro, co), "{what}");
+            assert!(bands > 1, "{what}: streamed as {bands} band(s)");
             let got = match subdiv::io::read(&path, true).unwrap() {
                 subdiv::Data::Grid(g) => g,
                 d => panic!("{what}: read back {d:?}"),
@@ -256,9 +255,7 @@ fn gpu_streams_npy_bands_and_fails_cleanly() {
 
 /// `refine_curve_to_npy` on the GPU: tiles under a budget smaller than the
 /// output stream in order and equal the reference, for every boundary.
-#[test]
-fn gpu_streams_curves_to_npy() {
-    let Some(ctx) = gpu_or_skip() else { return };
+fn gpu_streams_curves_to_npy(ctx: &GpuContext) {
     let mut rng = rng("gpu_stream_curve");
     let dir = tempfile::tempdir().unwrap();
     let scheme = Scheme::ternary(2.26).unwrap();
@@ -273,10 +270,11 @@ fn gpu_streams_curves_to_npy() {
         };
         let path = dir.path().join(format!("{b}.npy"));
         let what = format!("{b}, n={n}");
-        let points = ctx
-            .refine_curve_to_npy(&c, &scheme, 3, b, &o, &path, Precision::F64)
+        let (points, tiles) = ctx
+            .refine_curve_to_npy_counted(&c, &scheme, 3, b, &o, &path, Precision::F64)
             .unwrap_or_else(|e| panic!("{what}: {e}"));
         assert_eq!(points, n_out, "{what}");
+        assert!(tiles > 1, "{what}: streamed as {tiles} tile(s)");
         let got = match subdiv::io::read(&path, false).unwrap() {
             subdiv::Data::Curve(c) => c,
             d => panic!("{what}: read back {d:?}"),
@@ -284,4 +282,27 @@ fn gpu_streams_curves_to_npy() {
         let want = reference::refine_curve(&c, &scheme, 3, b).unwrap();
         assert_close(&what, &got.data, &want.data, curve_tolerance(&plan));
     }
+}
+
+fn main() -> std::process::ExitCode {
+    harness::main(vec![
+        harness::gpu(
+            "tiled_curves_equal_untiled_and_reference",
+            tiled_curves_equal_untiled_and_reference,
+        ),
+        harness::gpu(
+            "tiled_grids_equal_untiled_and_reference",
+            tiled_grids_equal_untiled_and_reference,
+        ),
+        harness::gpu("a_memory_budget_tiles_too", a_memory_budget_tiles_too),
+        harness::gpu(
+            "a_tile_that_cannot_fit_names_both_sizes",
+            a_tile_that_cannot_fit_names_both_sizes,
+        ),
+        harness::gpu(
+            "gpu_streams_npy_bands_and_fails_cleanly",
+            gpu_streams_npy_bands_and_fails_cleanly,
+        ),
+        harness::gpu("gpu_streams_curves_to_npy", gpu_streams_curves_to_npy),
+    ])
 }

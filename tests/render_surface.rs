@@ -360,3 +360,106 @@ fn odd_width_read_back_keeps_rows_aligned() {
         "only {rows_checked} rows show the surface"
     );
 }
+
+/// An image property that no blessed image enters: on random 3D point grids
+/// seen from random directions, the picture's silhouette (its non-background
+/// pixels) has the bounding box of the data's vertices projected by the
+/// camera (the projection of a triangle mesh reaches its extremes at
+/// vertices), and every vertex lands on a surface pixel. A renderer that
+/// flips an axis, drops or moves triangles, or draws with another projection
+/// than the camera it reports fails here. Viridis colours are never near
+/// white, so every covered pixel counts.
+#[test]
+fn silhouette_matches_the_projected_bounding_box_of_the_data() {
+    let Some(h) = gpu("silhouette") else { return };
+    let r = SurfaceRenderer::new(&h.device, &h.queue).unwrap();
+    common::cases("silhouette", 12, |mut rng| {
+        let (rows, cols) = (rng.gen_range(3..9), rng.gen_range(3..9));
+        let mut d = Vec::new();
+        for i in 0..rows {
+            for j in 0..cols {
+                let (x, y) = (i as f64, j as f64 * rng.gen_range(0.5..1.5));
+                d.extend([x, y, rng.gen_range(-1.0..1.0) * rows as f64 / 3.0]);
+            }
+        }
+        let net = Grid::new(rows, cols, 3, d).unwrap();
+        let s = Scheme::binary(1, 0, 1.0 / 16.0).unwrap();
+        let fine = reference::refine_grid(&net, &s, 1, Boundary::Extrapolate).unwrap();
+        let (w, h_px) = (160u32, 120u32);
+        let opts = SurfaceOptions {
+            size: (w, h_px),
+            angles: ViewAngles {
+                azimuth: rng.gen_range(-180.0..180.0),
+                elevation: rng.gen_range(10.0..70.0),
+                ..Default::default()
+            },
+            colormap: Colormap::Viridis,
+            frame_box: false,
+            margins: Some([6.0; 4]),
+            ..Default::default()
+        };
+        let out = r.render(SurfaceSource::Cpu(&fine), &opts).unwrap();
+        let what = format!("{rows}×{cols} net, {:?}", opts.angles);
+        // The vertices' projections.
+        let px: Vec<glam::Vec2> = fine
+            .data
+            .chunks(3)
+            .map(|p| {
+                let v = Vec3::new(p[0] as f32, p[1] as f32, p[2] as f32);
+                out.camera.project(v).expect("every vertex in front").0
+            })
+            .collect();
+        let lo = px
+            .iter()
+            .fold(glam::Vec2::splat(f32::MAX), |m, p| m.min(*p));
+        let hi = px
+            .iter()
+            .fold(glam::Vec2::splat(f32::MIN), |m, p| m.max(*p));
+        // The silhouette's pixel box (pixel x covers [x, x + 1)).
+        let (mut x0, mut y0, mut x1, mut y1) = (u32::MAX, u32::MAX, 0, 0);
+        for (x, y, p) in out.image.enumerate_pixels() {
+            if !is_background(p) {
+                (x0, y0, x1, y1) = (x0.min(x), y0.min(y), x1.max(x), y1.max(y));
+            }
+        }
+        assert!(x0 <= x1, "{what}: nothing drawn");
+        // Rasterisation and 4× MSAA: a covered pixel is within 1.5 px of the
+        // exact projected outline.
+        let tol = 1.5;
+        for (got, want, axis) in [
+            (x0 as f32, lo.x, "left"),
+            (y0 as f32, lo.y, "top"),
+            (x1 as f32 + 1.0, hi.x, "right"),
+            (y1 as f32 + 1.0, hi.y, "bottom"),
+        ] {
+            assert!(
+                (got - want).abs() <= tol,
+                "{what}: silhouette {axis} edge at {got}, projected data at {want:.2}"
+            );
+        }
+        // The camera frames the data inside the margins.
+        assert!(lo.x >= 5.0 && lo.y >= 5.0, "{what}: framed {lo:?}..{hi:?}");
+        assert!(
+            hi.x <= w as f32 - 5.0 && hi.y <= h_px as f32 - 5.0,
+            "{what}: framed {lo:?}..{hi:?}"
+        );
+        // Every vertex lands on the surface (or within a pixel of it).
+        for (k, p) in px.iter().enumerate() {
+            let (cx, cy) = (p.x.floor() as i64, p.y.floor() as i64);
+            let covered = (-1..=1).any(|dy| {
+                (-1..=1).any(|dx| {
+                    let (x, y) = (cx + dx, cy + dy);
+                    x >= 0
+                        && y >= 0
+                        && (x as u32) < w
+                        && (y as u32) < h_px
+                        && !is_background(out.image.get_pixel(x as u32, y as u32))
+                })
+            });
+            assert!(
+                covered,
+                "{what}: vertex {k} projects to {p:?}, a background pixel"
+            );
+        }
+    });
+}

@@ -39,7 +39,10 @@ pub struct RunOptions {
     /// ([`crate::mask::Mask2::rank1_factors`]); `false`: the general 2D kernel.
     pub separable: bool,
     /// At most this many f32 values per GPU buffer: larger jobs are tiled
-    /// ([`GpuContext::run_grid_tiled`]). `None`: the device's limits.
+    /// by the tiling methods ([`GpuContext::refine_grid_last`],
+    /// [`GpuContext::run_grid_tiled`], the `.npy` streams) and refused with
+    /// [`Error::DeviceLimit`] by the untiled ones, as on a device with this
+    /// binding limit. `None`: the device's limits.
     pub max_tile_values: Option<u64>,
     /// At most this many bytes of GPU buffers at once (all of a tile's
     /// buffers together); larger jobs are tiled. `None`: no budget.
@@ -83,10 +86,23 @@ impl StagedRun {
     /// [`GpuContext::unified_memory`]); `false` copies it into a readback
     /// buffer first, as on a discrete GPU. Ignored where the device cannot.
     pub fn set_direct_map(&mut self, on: bool) {
-        self.direct_map = on
-            && self.slots[0]
-                .as_ref()
-                .is_some_and(|b| b.usage().contains(wgpu::BufferUsages::MAP_READ));
+        self.direct_map = on && self.can_direct_map();
+    }
+
+    /// Whether the next download maps the last level's own buffer (`true`)
+    /// or copies it into a readback buffer (`false`): the path that
+    /// [`StagedRun::set_direct_map`] actually chose.
+    pub fn direct_map(&self) -> bool {
+        self.direct_map
+    }
+
+    /// Whether this run's buffers can be mapped directly at all (only on
+    /// devices sharing memory with the host); where not, only the copied
+    /// path exists.
+    pub fn can_direct_map(&self) -> bool {
+        self.slots[0]
+            .as_ref()
+            .is_some_and(|b| b.usage().contains(wgpu::BufferUsages::MAP_READ))
     }
 }
 
@@ -474,6 +490,9 @@ impl GpuContext {
                 input.len()
             )));
         }
+        // A schedule planned for other caps must fit this run's limits
+        // (`max_tile_values`); `stage` checks the device's own.
+        schedule.check(&self.caps_for(opts))?;
         let wanted = wanted_levels(&opts.download, k_last)?;
         let written = schedule.written_levels();
         if let Some(&l) = wanted.iter().find(|&&l| l != 0 && !written.contains(&l)) {

@@ -43,7 +43,7 @@ pub use buffer::GpuBuffer;
 pub use context::GpuContext;
 pub use exec::{Download, GpuRun, RunOptions, StagedRun};
 pub use fill::{FillParams, FILL_STORES, FILL_WGSL};
-pub use kernels::{Kernel, STENCIL1D_WGSL, STENCIL2D_WGSL};
+pub use kernels::{Kernel, Spec, STENCIL1D_WGSL, STENCIL2D_WGSL};
 pub use params::{Stencil1Params, Stencil2Params};
 pub use passes::{taps_1d, taps_2d};
 pub use refine::{curve_schedule, grid_schedule, CurveRun, GridRun};

@@ -123,11 +123,17 @@ pub fn grid_schedule(
 }
 
 impl GpuContext {
-    /// The device caps a run with `opts` is planned against.
+    /// The device caps a run with `opts` is planned against: the device's,
+    /// lowered by [`RunOptions::max_workgroups_per_dim`] and
+    /// [`RunOptions::max_tile_values`] (a per-buffer binding limit, so an
+    /// untiled run over it is refused as on a smaller device).
     pub fn caps_for(&self, opts: &RunOptions) -> DeviceCaps {
         let mut caps = self.caps();
         if let Some(m) = opts.max_workgroups_per_dim {
             caps.max_workgroups_per_dim = caps.max_workgroups_per_dim.min(m.max(1));
+        }
+        if let Some(v) = opts.max_tile_values {
+            caps.max_storage_binding = caps.max_storage_binding.min(v.saturating_mul(4));
         }
         caps
     }

@@ -33,6 +33,24 @@ impl GpuContext {
         path: &Path,
         precision: Precision,
     ) -> Result<usize> {
+        let (points, _) = self
+            .refine_curve_to_npy_counted(curve, scheme, levels, boundary, opts, path, precision)?;
+        Ok(points)
+    }
+
+    /// [`GpuContext::refine_curve_to_npy`] that also returns how many tiles
+    /// were streamed, so a caller can see that the job was cut.
+    #[allow(clippy::too_many_arguments)]
+    pub fn refine_curve_to_npy_counted(
+        &self,
+        curve: &Curve,
+        scheme: &Scheme,
+        levels: usize,
+        boundary: Boundary,
+        opts: &RunOptions,
+        path: &Path,
+        precision: Precision,
+    ) -> Result<(usize, usize)> {
         match precision {
             Precision::F32 => self.curve_to_npy::<f32>(curve, scheme, levels, boundary, opts, path),
             Precision::F64 => self.curve_to_npy::<f64>(curve, scheme, levels, boundary, opts, path),
@@ -47,7 +65,7 @@ impl GpuContext {
         boundary: Boundary,
         opts: &RunOptions,
         path: &Path,
-    ) -> Result<usize> {
+    ) -> Result<(usize, usize)> {
         let plan = plan_curve_within(
             curve.len(),
             curve.dim,
@@ -62,13 +80,13 @@ impl GpuContext {
         let shape = npy_shape(&[n_out], curve.dim);
         let mut file = NpyStream::<T>::create(path, &shape)?;
         let mut chunk = Vec::new();
-        self.run_curve_tiles(&plan, &groups, &input, opts, &mut |_, v| {
+        let tiles = self.run_curve_tiles(&plan, &groups, &input, opts, &mut |_, v| {
             chunk.clear();
             chunk.extend(v.iter().map(|&x| T::from_f64(f64::from(x))));
             file.push(&chunk)
         })?;
         file.finish()?;
-        Ok(n_out)
+        Ok((n_out, tiles))
     }
 
     /// Refines `grid` by `levels` levels of `scheme` on the GPU and streams
@@ -89,6 +107,24 @@ impl GpuContext {
         path: &Path,
         precision: Precision,
     ) -> Result<(usize, usize)> {
+        let (shape, _) =
+            self.refine_grid_to_npy_counted(grid, scheme, levels, boundary, opts, path, precision)?;
+        Ok(shape)
+    }
+
+    /// [`GpuContext::refine_grid_to_npy`] that also returns how many bands
+    /// were streamed, so a caller can see that the job was cut.
+    #[allow(clippy::too_many_arguments)]
+    pub fn refine_grid_to_npy_counted(
+        &self,
+        grid: &Grid,
+        scheme: &Scheme,
+        levels: usize,
+        boundary: Boundary,
+        opts: &RunOptions,
+        path: &Path,
+        precision: Precision,
+    ) -> Result<((usize, usize), usize)> {
         match precision {
             Precision::F32 => self.to_npy::<f32>(grid, scheme, levels, boundary, opts, path),
             Precision::F64 => self.to_npy::<f64>(grid, scheme, levels, boundary, opts, path),
@@ -103,7 +139,7 @@ impl GpuContext {
         boundary: Boundary,
         opts: &RunOptions,
         path: &Path,
-    ) -> Result<(usize, usize)> {
+    ) -> Result<((usize, usize), usize)> {
         let plan = plan_grid_within(
             grid.rows,
             grid.cols,
@@ -122,7 +158,7 @@ impl GpuContext {
         let shape = npy_shape(&[rows_out, cols_out], grid.dim);
         let mut file = NpyStream::<T>::create(path, &shape)?;
         let mut band = Vec::new();
-        self.run_grid_tiles(
+        let tiles = self.run_grid_tiles(
             &plan,
             &groups,
             &input,
@@ -136,6 +172,6 @@ impl GpuContext {
             },
         )?;
         file.finish()?;
-        Ok((rows_out, cols_out))
+        Ok(((rows_out, cols_out), tiles))
     }
 }

@@ -124,6 +124,38 @@ impl GpuContext {
         boundary: Boundary,
         opts: &RunOptions,
     ) -> Result<Vec<f32>> {
+        Ok(self
+            .curve_last_f32(curve, scheme, levels, boundary, opts)?
+            .0)
+    }
+
+    /// [`GpuContext::refine_curve_last`] that also returns how many tiles
+    /// ran (1: the job fitted in one run), so a caller can see that a job
+    /// was tiled.
+    pub fn refine_curve_last_counted(
+        &self,
+        curve: &Curve,
+        scheme: &Scheme,
+        levels: usize,
+        boundary: Boundary,
+        opts: &RunOptions,
+    ) -> Result<(Curve, usize)> {
+        let (data, tiles) = self.curve_last_f32(curve, scheme, levels, boundary, opts)?;
+        let c = Curve {
+            dim: curve.dim,
+            data: widen(&data),
+        };
+        Ok((c, tiles))
+    }
+
+    fn curve_last_f32(
+        &self,
+        curve: &Curve,
+        scheme: &Scheme,
+        levels: usize,
+        boundary: Boundary,
+        opts: &RunOptions,
+    ) -> Result<(Vec<f32>, usize)> {
         let plan = plan_curve(curve.len(), curve.dim, scheme, levels, boundary)?;
         let o = RunOptions {
             download: super::Download::Last,
@@ -134,10 +166,10 @@ impl GpuContext {
         let whole = curve_schedule(&plan, curve.len(), &unlimited(&caps), &o)?;
         if fits(&whole, &caps, &o) {
             let run = self.run(&whole, &input, &o)?;
-            return Ok(run.levels.into_iter().next_back().expect("last level").1);
+            return Ok((run.levels.into_iter().next_back().expect("last level").1, 1));
         }
         let groups = curve_groups(&plan, last_only_group(levels, o.fuse));
-        self.run_curve_tiled(&plan, &groups, &input, &o)
+        self.curve_tiled(&plan, &groups, &input, &o)
     }
 
     /// Refines `grid` by `levels` levels of `scheme` and returns the last
@@ -188,6 +220,44 @@ impl GpuContext {
         opts: &RunOptions,
         out: &mut Vec<f32>,
     ) -> Result<(usize, usize)> {
+        Ok(self
+            .grid_last_into(grid, scheme, levels, boundary, opts, out)?
+            .0)
+    }
+
+    /// [`GpuContext::refine_grid_last`] that also returns how many tiles
+    /// ran (1: the job fitted in one run), so a caller can see that a job
+    /// was tiled.
+    pub fn refine_grid_last_counted(
+        &self,
+        grid: &Grid,
+        scheme: &Scheme,
+        levels: usize,
+        boundary: Boundary,
+        opts: &RunOptions,
+    ) -> Result<(Grid, usize)> {
+        let mut out = Vec::new();
+        let ((rows, cols), tiles) =
+            self.grid_last_into(grid, scheme, levels, boundary, opts, &mut out)?;
+        let g = Grid {
+            rows,
+            cols,
+            dim: grid.dim,
+            data: widen(&out),
+        };
+        Ok((g, tiles))
+    }
+
+    /// Output shape and tiles run of [`GpuContext::refine_grid_last_f32_into`].
+    fn grid_last_into(
+        &self,
+        grid: &Grid,
+        scheme: &Scheme,
+        levels: usize,
+        boundary: Boundary,
+        opts: &RunOptions,
+        out: &mut Vec<f32>,
+    ) -> Result<((usize, usize), usize)> {
         let plan = plan_grid(grid.rows, grid.cols, grid.dim, scheme, levels, boundary)?;
         let o = RunOptions {
             download: super::Download::Last,
@@ -199,14 +269,15 @@ impl GpuContext {
             format!("row {}, column {}", p / cols, p % cols)
         })?;
         let whole = grid_schedule(&plan, grid.rows, grid.cols, &unlimited(&caps), &o)?;
-        if fits(&whole, &caps, &o) {
+        let tiles = if fits(&whole, &caps, &o) {
             let run = self.run(&whole, &input, &o)?;
             *out = run.levels.into_iter().next_back().expect("last level").1;
+            1
         } else {
             let groups = grid_groups(&plan, o.separable, last_only_group(levels, o.fuse));
-            self.run_grid_tiled_into(&plan, &groups, &input, (grid.rows, grid.cols), &o, out)?;
-        }
-        Ok(plan.output_shape(grid.rows, grid.cols))
+            self.grid_tiled_into(&plan, &groups, &input, (grid.rows, grid.cols), &o, out)?
+        };
+        Ok((plan.output_shape(grid.rows, grid.cols), tiles))
     }
 
     /// Refines a curve (`input`: f32, interleaved) through `groups`,
@@ -218,14 +289,25 @@ impl GpuContext {
         input: &[f32],
         opts: &RunOptions,
     ) -> Result<Vec<f32>> {
+        Ok(self.curve_tiled(plan, groups, input, opts)?.0)
+    }
+
+    /// [`GpuContext::run_curve_tiled`], with the number of tiles run.
+    fn curve_tiled(
+        &self,
+        plan: &crate::plan::CurvePlan,
+        groups: &[Pass1],
+        input: &[f32],
+        opts: &RunOptions,
+    ) -> Result<(Vec<f32>, usize)> {
         let dim = plan.dim;
         let n = input.len() / dim.max(1);
         let mut out = vec![0f32; plan.output_len(n) * dim];
-        self.run_curve_tiles(plan, groups, input, opts, &mut |tile, v| {
+        let tiles = self.run_curve_tiles(plan, groups, input, opts, &mut |tile, v| {
             out[tile.0 as usize * dim..(tile.1 as usize + 1) * dim].copy_from_slice(v);
             Ok(())
         })?;
-        Ok(out)
+        Ok((out, tiles))
     }
 
     /// Runs the tiles of a curve job (see [`GpuContext::run_curve_tiled`])
@@ -324,6 +406,20 @@ impl GpuContext {
         opts: &RunOptions,
         out: &mut Vec<f32>,
     ) -> Result<()> {
+        self.grid_tiled_into(plan, groups, input, (rows, cols), opts, out)?;
+        Ok(())
+    }
+
+    /// [`GpuContext::run_grid_tiled_into`], returning the number of tiles run.
+    fn grid_tiled_into(
+        &self,
+        plan: &crate::plan::GridPlan,
+        groups: &[Pass2],
+        input: &[f32],
+        (rows, cols): (usize, usize),
+        opts: &RunOptions,
+        out: &mut Vec<f32>,
+    ) -> Result<usize> {
         let dim = plan.dim;
         let (out_rows, out_cols) = plan.output_shape(rows, cols);
         let n = out_rows * out_cols * dim;
@@ -346,8 +442,7 @@ impl GpuContext {
                 }
                 Ok(())
             },
-        )?;
-        Ok(())
+        )
     }
 
     /// Runs the tiles of a grid job (see [`GpuContext::run_grid_tiled`]) and

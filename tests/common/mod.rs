@@ -2,47 +2,24 @@
 #![allow(dead_code)]
 
 use rand::rngs::StdRng;
-use rand::{Rng, SeedableRng};
+use rand::Rng;
 use std::path::PathBuf;
 
-/// A fresh RNG each run; the seed is printed so a failure can be replayed with
-/// `SUBDIV_SEED=<seed>`.
-pub fn rng(test: &str) -> StdRng {
-    let seed = std::env::var("SUBDIV_SEED")
-        .ok()
-        .and_then(|s| s.parse().ok())
-        .unwrap_or_else(|| {
-            std::time::SystemTime::now()
-                .duration_since(std::time::UNIX_EPOCH)
-                .map(|d| d.as_nanos() as u64)
-                .unwrap_or(1)
-        });
-    eprintln!("{test}: SUBDIV_SEED={seed}");
-    StdRng::seed_from_u64(seed)
-}
+mod seeds;
+#[allow(unused_imports)] // each test binary uses its own subset
+pub use seeds::{cases, rel_err, rng, FIXED_SEEDS};
 
 /// `n` values uniform in [-1, 1).
 pub fn random_vec(rng: &mut StdRng, n: usize) -> Vec<f64> {
     (0..n).map(|_| rng.gen_range(-1.0..1.0)).collect()
 }
 
-/// ‖a − b‖∞ / max(‖b‖∞, tiny).
-pub fn rel_err(a: &[f64], b: &[f64]) -> f64 {
-    assert_eq!(a.len(), b.len(), "lengths differ");
-    let scale = b.iter().fold(0.0f64, |m, x| m.max(x.abs())).max(1e-300);
-    a.iter()
-        .zip(b)
-        .map(|(x, y)| (x - y).abs())
-        .fold(0.0, f64::max)
-        / scale
-}
-
-/// The golden vectors: `$SUBDIV_GOLDEN_DIR`, else `../shared/golden` beside the repo.
+/// The golden vectors: `$SUBDIV_GOLDEN_DIR`, else the vendored `tests/data/golden`.
 pub fn golden_dir() -> PathBuf {
     if let Ok(d) = std::env::var("SUBDIV_GOLDEN_DIR") {
         return PathBuf::from(d);
     }
-    let d = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared/golden");
+    let d = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/data/golden");
     assert!(
         d.is_dir(),
         "golden vectors not found at {} (set SUBDIV_GOLDEN_DIR)",

@@ -3,7 +3,7 @@
 #![allow(dead_code)]
 
 use rand::rngs::StdRng;
-use rand::{Rng, SeedableRng};
+use rand::Rng;
 use std::path::Path;
 use subdiv::custom::parse_custom;
 use subdiv::mask::{Mask1, Mask2};
@@ -11,21 +11,10 @@ use subdiv::plan::{plan_curve, plan_grid};
 use subdiv::scheme::CustomMasks;
 use subdiv::{Boundary, Curve, Error, Grid, Scheme};
 
-/// A seeded generator; the seed comes from `SUBDIV_SEED` or the clock and is
-/// printed so a failure can be replayed.
-pub fn rng(test: &str) -> StdRng {
-    let seed = std::env::var("SUBDIV_SEED")
-        .ok()
-        .and_then(|s| s.parse().ok())
-        .unwrap_or_else(|| {
-            std::time::SystemTime::now()
-                .duration_since(std::time::UNIX_EPOCH)
-                .map(|d| d.as_nanos() as u64)
-                .unwrap_or(1)
-        });
-    eprintln!("{test}: SUBDIV_SEED={seed}");
-    StdRng::seed_from_u64(seed)
-}
+#[path = "../common/seeds.rs"]
+mod seeds;
+#[allow(unused_imports)] // each test binary uses its own subset
+pub use seeds::{cases, rel_err, rng, FIXED_SEEDS};
 
 pub fn rand_curve(rng: &mut StdRng, n: usize, dim: usize) -> Curve {
     Curve::new(
@@ -182,14 +171,4 @@ pub fn min_grid(s: &Scheme, levels: usize, b: Boundary) -> (usize, usize) {
         Err(e) => min_from(e),
     };
     (r, c)
-}
-
-/// `‖a − b‖∞ / max(‖b‖∞, tiny)`.
-pub fn rel_err(a: &[f64], b: &[f64]) -> f64 {
-    assert_eq!(a.len(), b.len(), "lengths differ");
-    let m = b.iter().fold(0.0f64, |m, x| m.max(x.abs())).max(1e-300);
-    a.iter()
-        .zip(b)
-        .fold(0.0f64, |e, (x, y)| e.max((x - y).abs()))
-        / m
 }

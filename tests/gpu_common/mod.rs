@@ -1,49 +1,22 @@
-//! Shared helpers of the GPU tests (`tests/gpu_*.rs`): the skip/fail policy, seeded random
-//! inputs, and the f32-vs-f64 tolerance.
+//! Shared helpers of the GPU tests (`tests/gpu_*.rs`): the harness (adapter
+//! or visible skip, [`harness`]), seeded random inputs, and the f32-vs-f64
+//! tolerance.
 #![allow(dead_code)]
 
+pub mod harness;
+#[path = "../common/seeds.rs"]
+mod seeds;
+#[allow(unused_imports)] // each test binary uses its own subset
+pub use seeds::{cases, rel_err, rng, FIXED_SEEDS};
+
 use rand::rngs::StdRng;
-use rand::{Rng, SeedableRng};
+use rand::Rng;
 use subdiv::boundary::AxisStep;
 use subdiv::error::Error;
-use subdiv::gpu::{GpuContext, RunOptions};
+use subdiv::gpu::RunOptions;
 use subdiv::mask::{Mask1, Mask2};
 use subdiv::plan::{plan_curve, plan_grid, CurvePlan, GridPlan};
 use subdiv::{Boundary, Scheme};
-
-/// The process-wide GPU context, or `None` (with a loud message) when there is
-/// no adapter. With `CI=true` a missing adapter fails the test instead.
-pub fn gpu_or_skip() -> Option<GpuContext> {
-    match GpuContext::shared() {
-        Ok(c) => Some(c),
-        Err(e) => {
-            if std::env::var("CI").is_ok_and(|v| v == "true") {
-                panic!("CI=true but no GPU adapter opened: {e}");
-            }
-            eprintln!(
-                "\n######## SKIP: no GPU adapter ({e}).\n\
-                 ######## This GPU test did NOT run. Install lavapipe \
-                 (mesa-vulkan-drivers) or set CI=true to make this a failure.\n"
-            );
-            None
-        }
-    }
-}
-
-/// A fresh seed per run (or `SUBDIV_SEED` to replay one), printed so a
-/// failing test shows it.
-pub fn rng(test: &str) -> StdRng {
-    let seed = std::env::var("SUBDIV_SEED")
-        .ok()
-        .and_then(|s| s.parse().ok())
-        .unwrap_or_else(|| {
-            std::time::SystemTime::now()
-                .duration_since(std::time::UNIX_EPOCH)
-                .map_or(1, |d| d.as_nanos() as u64)
-        });
-    eprintln!("{test}: seed {seed} (replay with SUBDIV_SEED={seed})");
-    StdRng::seed_from_u64(seed)
-}
 
 /// Uniform values in [−1, 1].
 pub fn random_values(rng: &mut StdRng, n: usize) -> Vec<f64> {
@@ -156,23 +129,6 @@ pub fn grid_tolerance(plan: &GridPlan) -> f64 {
         })
         .collect();
     tolerance(&lv)
-}
-
-/// `‖gpu − ref‖∞ / max(‖ref‖∞, tiny)`; NaN if any value is NaN or the lengths differ.
-pub fn rel_err(gpu: &[f64], reference: &[f64]) -> f64 {
-    if gpu.len() != reference.len() {
-        return f64::NAN;
-    }
-    let mut diff: f64 = 0.0;
-    let mut max: f64 = 0.0;
-    for (g, r) in gpu.iter().zip(reference) {
-        if g.is_nan() {
-            return f64::NAN;
-        }
-        diff = diff.max((g - r).abs());
-        max = max.max(r.abs());
-    }
-    diff / max.max(1e-300)
 }
 
 /// Asserts `rel_err ≤ tol`, failing on NaN too.
