@@ -13,7 +13,10 @@ use subdiv::gpu::GpuContext;
 fn refine_on_gpu_matches_the_f64_reference(_ctx: &GpuContext) {
     let d = tempdir();
     let input = put(d.path(), "in.csv", &curve_csv(37));
-    for (backend, out) in [("gpu", "g.csv"), ("reference", "c.csv")] {
+    for (backend, out, says) in [
+        ("gpu", "g.csv", "on gpu"),
+        ("reference", "c.csv", "(f64 reference)"),
+    ] {
         let r = ok(
             d.path(),
             &args(&[
@@ -33,7 +36,7 @@ fn refine_on_gpu_matches_the_f64_reference(_ctx: &GpuContext) {
                 backend,
             ]),
         );
-        assert!(r.stderr.contains(&format!("on {backend}")), "{}", r.stderr);
+        assert!(r.stderr.contains(says), "{}", r.stderr);
     }
     let g = get_csv(&d.path().join("g.csv"));
     let c = get_csv(&d.path().join("c.csv"));

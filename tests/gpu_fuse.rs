@@ -21,16 +21,18 @@ use subdiv::{Boundary, Scheme};
 /// Extra error allowed for a run in which at least one pass fused several
 /// levels, over the level-by-level bound of `gpu_common::tolerance`.
 ///
-/// Why: a fused pass of g levels applies the composite mask (arity r^g) in
-/// one step. Its taps are products of the level masks computed in f64 and
-/// rounded once to f32 (good), but each output sums up to T_1·…·T_g
-/// products instead of T per level, and the composite's ∞-norm can exceed
-/// the product of the level norms' rounding budget that `tolerance` assigns
-/// per level. The level-by-level bound is therefore not a bound for a fused
-/// pass; a factor 8 covers the groups the GPU forms (arities 4, 8, 9, 27 in
-/// 1D, up to 9 per axis in 2D). Runs that did not fuse — `fuse: false`,
-/// extrapolate (never fused), a single level — get no slack: [`slack`]
-/// reads from the run's own schedule whether fusion happened.
+/// Why: that bound adds one rounding budget (T_k + 2)·u·S_k per level, T_k
+/// being the level's taps per output. A fused pass of g levels applies the
+/// composite mask (arity r^g, its taps the level masks' products computed in
+/// f64 and rounded once to f32) in one step: one rounding budget, but with
+/// the composite's taps per output T' and norm S' ≤ Π S_k in place of the
+/// levels' own, and T' is not bounded by Σ T_k in general. The factor 8 is a
+/// margin for that, not a derived bound; measured over these tests, fused
+/// runs stay under 0.03 of the slackened tolerance (about a fifth of the
+/// plain bound), so it hides nothing near the size of a wrong tap or a wrong
+/// border. Runs that did not fuse — `fuse: false`, extrapolate (never
+/// fused) — get no slack: [`slack`] reads from each run's own schedule
+/// whether fusion happened.
 const FUSED_SLACK: f64 = 8.0;
 
 /// [`FUSED_SLACK`] if any pass of `sched` covers more than one level, else 1.

@@ -1,6 +1,6 @@
 //! The GPU test harness itself ([`harness`]): a GPU test whose adapter is
 //! missing is reported as **ignored** with the reason and the run exits 0;
-//! with `CI=true` the same run fails. The binary re-runs itself with
+//! with `CI=true` the same run fails; a failing test shows its seed. The binary re-runs itself with
 //! `WGPU_ADAPTER_NAME` naming no adapter (honoured by
 //! `GpuContext::new`, which then finds none) and reads the report.
 
@@ -25,6 +25,53 @@ fn probe_runs_on_the_adapter(ctx: &GpuContext) {
         .expect("run");
     let want = reference::refine_curve(&c, &s, 2, Boundary::Periodic).unwrap();
     assert_close(PROBE, &got.data, &want.data, curve_tolerance(&plan));
+}
+
+const FAILING: &str = "probe_fails_when_asked";
+const FAIL_ENV: &str = "SUBDIV_HARNESS_PROBE_FAIL";
+
+/// Passes, unless the child run of [`a_failure_shows_its_seed`] asks it to
+/// fail after drawing its random input.
+fn probe_fails_when_asked(_ctx: &GpuContext) {
+    let mut rng = rng(FAILING);
+    let v = random_values(&mut rng, 3);
+    assert!(
+        std::env::var_os(FAIL_ENV).is_none(),
+        "failing on request with input {v:?}"
+    );
+}
+
+/// The harness captures no output, so seeds are printed only for a failing
+/// test: a failure shows the seed that replays it, a pass prints none.
+fn a_failure_shows_its_seed() {
+    let exe = std::env::current_exe().expect("the test binary's path");
+    let run = |fail: bool| {
+        let mut cmd = Command::new(&exe);
+        cmd.args(["--exact", FAILING]).env_remove("SUBDIV_SEED");
+        if fail {
+            cmd.env(FAIL_ENV, "1");
+        } else {
+            cmd.env_remove(FAIL_ENV);
+        }
+        cmd.output().expect("re-running the test binary")
+    };
+    let ok = run(false);
+    if String::from_utf8_lossy(&ok.stdout).contains("1 ignored") {
+        return; // no adapter here: the probe did not run (the tests above cover that)
+    }
+    assert!(ok.status.success(), "{}", text(&ok));
+    assert!(
+        !text(&ok).contains("SUBDIV_SEED="),
+        "a passing test printed its seed:\n{}",
+        text(&ok)
+    );
+    let bad = run(true);
+    assert!(!bad.status.success(), "{}", text(&bad));
+    assert!(
+        text(&bad).contains(&format!("{FAILING}: SUBDIV_SEED=")),
+        "the failure does not show its seed:\n{}",
+        text(&bad)
+    );
 }
 
 /// This binary, running only the probe, with no adapter to be found.
@@ -116,5 +163,7 @@ fn main() -> std::process::ExitCode {
             a_missing_adapter_fails_under_ci,
         ),
         harness::cpu("list_names_every_test", list_names_every_test),
+        harness::gpu(FAILING, probe_fails_when_asked),
+        harness::cpu("a_failure_shows_its_seed", a_failure_shows_its_seed),
     ])
 }

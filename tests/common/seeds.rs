@@ -3,7 +3,8 @@
 //! `tests/gpu_common` include it with `#[path]`).
 //!
 //! - [`rng`]: one generator per test, seeded from `SUBDIV_SEED` or the clock;
-//!   the seed is printed (shown with a failing test's output).
+//!   the seed is printed (shown with a failing test's output; under the GPU
+//!   harness, which captures nothing, only when the test panics).
 //! - [`cases`]: a property run on [`FIXED_SEEDS`] (regressions, the same every
 //!   run) and then on `n` fresh clock-derived seeds (`SUBDIV_CASES` overrides
 //!   `n`). A failing case prints its own seed; `SUBDIV_SEED=<that seed>` re-runs
@@ -14,7 +15,35 @@
 
 use rand::rngs::StdRng;
 use rand::SeedableRng;
+use std::cell::RefCell;
 use std::panic::{catch_unwind, resume_unwind, AssertUnwindSafe};
+
+/// Set by the GPU harness (`tests/gpu_common/harness.rs`), which does not
+/// capture a test's output: seeds are then kept and printed only when the
+/// test panics, instead of interleaving with the report of passing tests.
+pub const QUIET_ENV: &str = "SUBDIV_TEST_QUIET_SEEDS";
+
+thread_local! {
+    static NOTES: RefCell<Vec<String>> = const { RefCell::new(Vec::new()) };
+}
+
+/// Prints `msg` (the standard harness captures it and shows it with a
+/// failure), or under [`QUIET_ENV`] keeps it for this thread's panic, if any.
+fn note(msg: String) {
+    if std::env::var_os(QUIET_ENV).is_none() {
+        eprintln!("{msg}");
+        return;
+    }
+    static HOOK: std::sync::Once = std::sync::Once::new();
+    HOOK.call_once(|| {
+        let prev = std::panic::take_hook();
+        std::panic::set_hook(Box::new(move |info| {
+            NOTES.with(|n| n.borrow().iter().for_each(|m| eprintln!("{m}")));
+            prev(info);
+        }));
+    });
+    NOTES.with(|n| n.borrow_mut().push(msg));
+}
 
 /// Seeds every [`cases`] run checks first: found-once regressions and plain
 /// small values, so a property is never only as good as today's clock.
@@ -36,7 +65,7 @@ fn clock_seed() -> u64 {
 /// with `SUBDIV_SEED=<seed>`.
 pub fn rng(test: &str) -> StdRng {
     let seed = env_seed().unwrap_or_else(clock_seed);
-    eprintln!("{test}: SUBDIV_SEED={seed}");
+    note(format!("{test}: SUBDIV_SEED={seed}"));
     StdRng::seed_from_u64(seed)
 }
 
@@ -53,7 +82,7 @@ fn mix(mut z: u64) -> u64 {
 pub fn cases(test: &str, n: usize, mut f: impl FnMut(StdRng)) {
     let seeds: Vec<u64> = match env_seed() {
         Some(s) => {
-            eprintln!("{test}: the one case SUBDIV_SEED={s}");
+            note(format!("{test}: the one case SUBDIV_SEED={s}"));
             vec![s]
         }
         None => {
@@ -62,10 +91,10 @@ pub fn cases(test: &str, n: usize, mut f: impl FnMut(StdRng)) {
                 .and_then(|s| s.parse().ok())
                 .unwrap_or(n);
             let base = clock_seed();
-            eprintln!(
+            note(format!(
                 "{test}: {} fixed + {n} fresh cases from base seed {base}",
                 FIXED_SEEDS.len()
-            );
+            ));
             FIXED_SEEDS
                 .into_iter()
                 .chain((0..n as u64).map(|i| mix(base.wrapping_add(i))))

@@ -65,6 +65,10 @@ pub fn ci() -> bool {
 /// The `main` of a GPU test binary: opens the adapter, then runs `tests`.
 pub fn main(tests: Vec<Test>) -> ExitCode {
     let args = Arguments::from_args();
+    // libtest-mimic captures no output: the seed helpers (tests/common/seeds.rs)
+    // then print a test's seeds only if it fails. Set before any test thread
+    // starts.
+    std::env::set_var("SUBDIV_TEST_QUIET_SEEDS", "1");
     // `--list` must not pay for (or print about) opening a device.
     let ctx = if args.list {
         Err("not opened for --list".to_string())
@@ -88,7 +92,7 @@ pub fn main(tests: Vec<Test>) -> ExitCode {
         .into_iter()
         .map(|t| match t.body {
             Body::Cpu(f) => Trial::test(t.name, move || {
-                f();
+                fresh_thread(f);
                 Ok(())
             }),
             Body::Gpu(_) | Body::GpuMaySkip(_) => {
@@ -97,10 +101,10 @@ pub fn main(tests: Vec<Test>) -> ExitCode {
                 Trial::ignorable_test(t.name, move || match ctx {
                     Ok(c) => match body {
                         Body::Gpu(f) => {
-                            f(&c);
+                            fresh_thread(|| f(&c));
                             Ok(Completion::Completed)
                         }
-                        Body::GpuMaySkip(f) => Ok(match f(&c) {
+                        Body::GpuMaySkip(f) => Ok(match fresh_thread(|| f(&c)) {
                             Ok(()) => Completion::Completed,
                             Err(Skip(why)) => Completion::ignored_with(why),
                         }),
@@ -109,11 +113,21 @@ pub fn main(tests: Vec<Test>) -> ExitCode {
                     Err(e) if ci() => Err(Failed::from(format!(
                         "CI=true but no GPU adapter opened: {e}"
                     ))),
-                    Err(e) => Ok(Completion::ignored_with(format!("no GPU adapter: {e}"))),
+                    // The full reason is printed once at startup.
+                    Err(_) => Ok(Completion::ignored_with("no GPU adapter")),
                 })
                 .with_kind("gpu")
             }
         })
         .collect();
     libtest_mimic::run(&args, trials).exit_code()
+}
+
+/// Runs `f` on a thread of its own, so thread-local state (the seeds noted
+/// for a failure report) starts empty for every test; a panic is passed on.
+fn fresh_thread<R: Send>(f: impl FnOnce() -> R + Send) -> R {
+    std::thread::scope(|s| match s.spawn(f).join() {
+        Ok(r) => r,
+        Err(p) => std::panic::resume_unwind(p),
+    })
 }
