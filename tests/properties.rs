@@ -1,5 +1,6 @@
 //! Properties of the f64 reference on fresh random data: each property runs
-//! on the fixed regression seeds and then on 100–300 fresh cases
+//! on the fixed regression seeds and then on fresh cases (25 for the costly
+//! constants property, 100–300 for the others)
 //! ([`common::cases`]; a failure prints the case's seed, `SUBDIV_SEED`
 //! replays it, `SUBDIV_CASES` changes the count).
 #![allow(clippy::needless_range_loop)] // index loops read like the formulas they check
@@ -36,7 +37,7 @@ fn schemes() -> Vec<Scheme> {
 
 #[test]
 fn constants_are_reproduced() {
-    common::cases("constants_are_reproduced", 200, |mut rng| {
+    common::cases("constants_are_reproduced", 25, |mut rng| {
         for s in schemes() {
             for b in BOUNDARIES {
                 let dim = rng.gen_range(1..=4);

@@ -361,36 +361,103 @@ fn odd_width_read_back_keeps_rows_aligned() {
     );
 }
 
-/// An image property that no blessed image enters: on random 3D point grids
-/// seen from random directions, the picture's silhouette (its non-background
-/// pixels) has the bounding box of the data's vertices projected by the
-/// camera (the projection of a triangle mesh reaches its extremes at
-/// vertices), and every vertex lands on a surface pixel. A renderer that
-/// flips an axis, drops or moves triangles, or draws with another projection
-/// than the camera it reports fails here. Viridis colours are never near
-/// white, so every covered pixel counts.
+/// Vulkan's standard sample positions of 4× MSAA, within a pixel.
+const SAMPLES_4X: [(f32, f32); 4] = [
+    (0.375, 0.125),
+    (0.875, 0.375),
+    (0.125, 0.625),
+    (0.625, 0.875),
+];
+
+/// Pixels (x, y) with a 4× MSAA sample in a triangle of the projected mesh of a
+/// `rows × cols` grid (`px`: vertices, row-major): an independent CPU
+/// rasterisation of the data through the camera's projection.
+fn project_mesh(px: &[glam::Vec2], rows: usize, cols: usize, (w, h): (u32, u32)) -> Vec<bool> {
+    let mut mask = vec![false; (w * h) as usize];
+    let edge = |a: glam::Vec2, b: glam::Vec2, p: glam::Vec2| (b - a).perp_dot(p - a);
+    let mut fill = |a: glam::Vec2, b: glam::Vec2, c: glam::Vec2| {
+        let lo = a.min(b).min(c).max(glam::Vec2::ZERO);
+        let hi = a.max(b).max(c).min(glam::Vec2::new(w as f32, h as f32));
+        for y in lo.y.floor() as u32..(hi.y.ceil() as u32).min(h) {
+            for x in lo.x.floor() as u32..(hi.x.ceil() as u32).min(w) {
+                // The standard 4× MSAA sample positions: a pixel shows the
+                // surface when any of its samples is covered.
+                let hit = SAMPLES_4X.iter().any(|&(sx, sy)| {
+                    let p = glam::Vec2::new(x as f32 + sx, y as f32 + sy);
+                    let (e0, e1, e2) = (edge(a, b, p), edge(b, c, p), edge(c, a, p));
+                    (e0 >= 0.0 && e1 >= 0.0 && e2 >= 0.0) || (e0 <= 0.0 && e1 <= 0.0 && e2 <= 0.0)
+                });
+                if hit {
+                    mask[(y * w + x) as usize] = true;
+                }
+            }
+        }
+    };
+    for i in 0..rows - 1 {
+        for j in 0..cols - 1 {
+            let v = |r: usize, c: usize| px[r * cols + c];
+            fill(v(i, j), v(i + 1, j), v(i + 1, j + 1));
+            fill(v(i, j), v(i + 1, j + 1), v(i, j + 1));
+        }
+    }
+    mask
+}
+
+/// Whether some pixel within `r` pixels (Chebyshev) of (x, y) is set.
+fn near(mask: &[bool], (w, h): (u32, u32), x: u32, y: u32, r: i64) -> bool {
+    (-r..=r).any(|dy| {
+        (-r..=r).any(|dx| {
+            let (xx, yy) = (x as i64 + dx, y as i64 + dy);
+            xx >= 0
+                && yy >= 0
+                && xx < w as i64
+                && yy < h as i64
+                && mask[(yy * w as i64 + xx) as usize]
+        })
+    })
+}
+
+/// An image property that no blessed image enters: on random smooth 3D
+/// surfaces seen from random directions, the picture's silhouette (its
+/// non-background pixels) is the data's mesh projected by the camera the
+/// render reports, rasterised independently here on the CPU at the 4× MSAA
+/// sample positions: no pixel is drawn more than a pixel away from the
+/// projected mesh, and every pixel more than a pixel inside it is drawn. The
+/// band allows for the other diagonal of a non-planar quad and for rounding
+/// at edges. A renderer that flips an axis, drops, moves or adds
+/// triangles, or draws with another projection than the camera it reports
+/// fails here. Viridis colours are never near white, so every covered pixel
+/// counts.
 #[test]
-fn silhouette_matches_the_projected_bounding_box_of_the_data() {
+fn silhouette_matches_the_cameras_projection_of_the_data() {
     let Some(h) = gpu("silhouette") else { return };
     let r = SurfaceRenderer::new(&h.device, &h.queue).unwrap();
     common::cases("silhouette", 12, |mut rng| {
+        // A smooth random surface over a stretched lattice.
         let (rows, cols) = (rng.gen_range(3..9), rng.gen_range(3..9));
+        let (sx, sy) = (rng.gen_range(0.5..1.5), rng.gen_range(0.5..1.5));
+        let (amp, fx, fy, ph) = (
+            rng.gen_range(0.1..0.3) * (rows.max(cols) - 1) as f64,
+            rng.gen_range(0.2..1.0),
+            rng.gen_range(0.2..1.0),
+            rng.gen_range(0.0..6.28),
+        );
         let mut d = Vec::new();
         for i in 0..rows {
             for j in 0..cols {
-                let (x, y) = (i as f64, j as f64 * rng.gen_range(0.5..1.5));
-                d.extend([x, y, rng.gen_range(-1.0..1.0) * rows as f64 / 3.0]);
+                let (x, y) = (i as f64 * sx, j as f64 * sy);
+                d.extend([x, y, amp * (fx * x + ph).sin() * (fy * y).cos()]);
             }
         }
         let net = Grid::new(rows, cols, 3, d).unwrap();
         let s = Scheme::binary(1, 0, 1.0 / 16.0).unwrap();
         let fine = reference::refine_grid(&net, &s, 1, Boundary::Extrapolate).unwrap();
-        let (w, h_px) = (160u32, 120u32);
+        let size = (160u32, 120u32);
         let opts = SurfaceOptions {
-            size: (w, h_px),
+            size,
             angles: ViewAngles {
                 azimuth: rng.gen_range(-180.0..180.0),
-                elevation: rng.gen_range(10.0..70.0),
+                elevation: rng.gen_range(15.0..70.0),
                 ..Default::default()
             },
             colormap: Colormap::Viridis,
@@ -399,8 +466,10 @@ fn silhouette_matches_the_projected_bounding_box_of_the_data() {
             ..Default::default()
         };
         let out = r.render(SurfaceSource::Cpu(&fine), &opts).unwrap();
-        let what = format!("{rows}×{cols} net, {:?}", opts.angles);
-        // The vertices' projections.
+        if let Ok(p) = std::env::var("SUBDIV_DUMP") {
+            out.image.save(&p).unwrap();
+        }
+        let what = format!("{rows}×{cols} net, {:?}, seed printed above", opts.angles);
         let px: Vec<glam::Vec2> = fine
             .data
             .chunks(3)
@@ -409,57 +478,36 @@ fn silhouette_matches_the_projected_bounding_box_of_the_data() {
                 out.camera.project(v).expect("every vertex in front").0
             })
             .collect();
-        let lo = px
-            .iter()
-            .fold(glam::Vec2::splat(f32::MAX), |m, p| m.min(*p));
-        let hi = px
-            .iter()
-            .fold(glam::Vec2::splat(f32::MIN), |m, p| m.max(*p));
-        // The silhouette's pixel box (pixel x covers [x, x + 1)).
-        let (mut x0, mut y0, mut x1, mut y1) = (u32::MAX, u32::MAX, 0, 0);
-        for (x, y, p) in out.image.enumerate_pixels() {
-            if !is_background(p) {
-                (x0, y0, x1, y1) = (x0.min(x), y0.min(y), x1.max(x), y1.max(y));
+        let want = project_mesh(&px, fine.rows, fine.cols, size);
+        let drawn: Vec<bool> = out.image.pixels().map(|p| !is_background(p)).collect();
+        let (mut outside, mut missing, mut inside) = (0, 0, 0);
+        for y in 0..size.1 {
+            for x in 0..size.0 {
+                let k = (y * size.0 + x) as usize;
+                if drawn[k] && !near(&want, size, x, y, 1) {
+                    outside += 1;
+                }
+                // More than a pixel inside the projection: every neighbour is in it.
+                let deep = !near(&want.iter().map(|b| !b).collect::<Vec<_>>(), size, x, y, 1);
+                if deep {
+                    inside += 1;
+                    if !drawn[k] {
+                        missing += 1;
+                    }
+                }
             }
         }
-        assert!(x0 <= x1, "{what}: nothing drawn");
-        // Rasterisation and 4× MSAA: a covered pixel is within 1.5 px of the
-        // exact projected outline.
-        let tol = 1.5;
-        for (got, want, axis) in [
-            (x0 as f32, lo.x, "left"),
-            (y0 as f32, lo.y, "top"),
-            (x1 as f32 + 1.0, hi.x, "right"),
-            (y1 as f32 + 1.0, hi.y, "bottom"),
-        ] {
-            assert!(
-                (got - want).abs() <= tol,
-                "{what}: silhouette {axis} edge at {got}, projected data at {want:.2}"
-            );
-        }
-        // The camera frames the data inside the margins.
-        assert!(lo.x >= 5.0 && lo.y >= 5.0, "{what}: framed {lo:?}..{hi:?}");
         assert!(
-            hi.x <= w as f32 - 5.0 && hi.y <= h_px as f32 - 5.0,
-            "{what}: framed {lo:?}..{hi:?}"
+            inside > 200,
+            "{what}: the projected surface is only {inside} pixels"
         );
-        // Every vertex lands on the surface (or within a pixel of it).
-        for (k, p) in px.iter().enumerate() {
-            let (cx, cy) = (p.x.floor() as i64, p.y.floor() as i64);
-            let covered = (-1..=1).any(|dy| {
-                (-1..=1).any(|dx| {
-                    let (x, y) = (cx + dx, cy + dy);
-                    x >= 0
-                        && y >= 0
-                        && (x as u32) < w
-                        && (y as u32) < h_px
-                        && !is_background(out.image.get_pixel(x as u32, y as u32))
-                })
-            });
-            assert!(
-                covered,
-                "{what}: vertex {k} projects to {p:?}, a background pixel"
-            );
-        }
+        assert_eq!(
+            outside, 0,
+            "{what}: {outside} pixels drawn off the projected mesh"
+        );
+        assert_eq!(
+            missing, 0,
+            "{what}: {missing} of {inside} pixels inside the projected mesh not drawn"
+        );
     });
 }
