@@ -179,14 +179,16 @@ fn json_has_the_documented_top_level_keys() {
     assert_eq!(j["continuity"]["L"], 1);
     assert_eq!(j["holder"]["lower"], 2.0);
     assert_eq!(j["holder"]["upper"], 2.0);
-    assert_eq!(j["holder"]["L"], 4);
+    // Chaikin is the quadratic B-spline: exponent 2 exactly, from L = 1 on.
+    assert_eq!(j["holder"]["exact"], "2");
+    assert_eq!(j["holder"]["L"], 1);
     assert!(r.table.contains("C^1 proved"));
-    // With only a time budget L = 1 is always computed, so Chaikin's C^1 (L = 1) stands.
-    let r = render(&["--m", "0", "--n", "0", "--mu", "0", "--time-budget", "0.05"]).unwrap();
+    // With only a tiny work budget L = 1 is always computed, so Chaikin's C^1 (L = 1) stands.
+    let r = render(&["--m", "0", "--n", "0", "--mu", "0", "--work-budget", "1"]).unwrap();
     assert_eq!(r.json["continuity"]["k"], 1);
     assert!(r.json["holder"]["L"].as_u64().unwrap() >= 1);
     assert!(matches!(
-        render(&["--time-budget", "0"]),
+        render(&["--work-budget", "0"]),
         Err(subdiv::Error::InvalidParameter { .. })
     ));
     let r = render(&[

@@ -12,9 +12,10 @@
 //!   and one header line are skipped) for the empirical shape check after
 //!   `--levels` refinements, plus for the ternary scheme the sufficient
 //!   conditions of paper 002.
-//! - `--max-l L`, `--time-budget SECS`: how far the L searches go (both:
-//!   whichever stops first; neither: a budget of 2 s per mask, 0.25 s per
-//!   sweep point).
+//! - `--max-l L`, `--work-budget UNITS`: how far the L searches go (both:
+//!   whichever stops first; neither: [`super::DEFAULT_WORK`] per mask and per
+//!   sweep point alike, so a sweep point equals the single-point run).
+//! - `--paper 000|002`, `--claims FILE`: check a paper's claims ([`super::claims`]).
 //! - `--json`: JSON with the keys documented in [`super::report`].
 
 use super::rational::Ratio;
@@ -28,7 +29,6 @@ use crate::error::{Error, Result};
 use crate::scheme::{self, CustomMasks, Scheme};
 use serde_json::{json, Map, Value};
 use std::path::{Path, PathBuf};
-use std::time::Duration;
 
 /// Which scheme to analyse.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
@@ -53,9 +53,9 @@ pub struct AnalyzeArgs {
     /// n of P(m, n, μ).
     #[arg(long, default_value_t = 0)]
     pub n: u32,
-    /// μ of P(m, n, μ): a decimal or p/q, read exactly.
-    #[arg(long, default_value = "1/10", allow_hyphen_values = true)]
-    pub mu: String,
+    /// μ of P(m, n, μ): a decimal or p/q, read exactly [default: 1/10].
+    #[arg(long, allow_hyphen_values = true)]
+    pub mu: Option<String>,
     /// β0 of the ternary scheme, in [−2, ∞) \ {−1}: a decimal or p/q.
     #[arg(long, default_value = "6", value_parser = parse_real, allow_hyphen_values = true)]
     pub beta0: f64,
@@ -77,9 +77,17 @@ pub struct AnalyzeArgs {
     /// Largest product length L for the smoothness and Hölder searches.
     #[arg(long = "max-l", value_name = "L")]
     pub max_l: Option<usize>,
-    /// Time budget in seconds per mask (per point in a sweep).
-    #[arg(long, value_name = "SECS")]
-    pub time_budget: Option<f64>,
+    /// Work budget per mask (per point in a sweep), in multiply-adds
+    /// (default 2e8 when --max-l is not given); counted, never timed, so
+    /// results do not depend on the machine's load.
+    #[arg(long, value_name = "UNITS")]
+    pub work_budget: Option<f64>,
+    /// Check the bundled claims of paper 000 or 002 (`subdiv analyze --paper 000`).
+    #[arg(long, value_name = "ID")]
+    pub paper: Option<String>,
+    /// Check the claims in a JSON file (the format of assets/claims/*.json).
+    #[arg(long, value_name = "FILE")]
+    pub claims: Option<PathBuf>,
     /// Analyse the scheme's bivariate (grid) mask.
     #[arg(long)]
     pub grid: bool,
@@ -96,27 +104,27 @@ fn parse_real(s: &str) -> std::result::Result<f64, String> {
 /// Largest number of levels accepted by `--levels`.
 pub const MAX_LEVELS: usize = 32;
 
-fn limits(args: &AnalyzeArgs, default_secs: f64) -> Result<Limits> {
+fn limits(args: &AnalyzeArgs) -> Result<Limits> {
     if let Some(l) = args.max_l {
         if l == 0 {
             return Err(Error::param("max-l", l, "L must be at least 1"));
         }
     }
-    let budget = match args.time_budget {
-        Some(t) if !(t.is_finite() && t > 0.0 && t <= 1e6) => {
+    let work = match args.work_budget {
+        Some(w) if !(w.is_finite() && (1.0..=1e15).contains(&w)) => {
             return Err(Error::param(
-                "time-budget",
-                t,
-                "give a positive number of seconds",
+                "work-budget",
+                w,
+                "give a number of work units between 1 and 1e15, e.g. 2e8",
             ))
         }
-        Some(t) => Some(Duration::from_secs_f64(t)),
-        None if args.max_l.is_none() => Some(Duration::from_secs_f64(default_secs)),
+        Some(w) => Some(w as u64),
+        None if args.max_l.is_none() => Some(super::DEFAULT_WORK),
         None => None,
     };
     Ok(Limits {
         max_l: args.max_l,
-        time_budget: budget,
+        work,
     })
 }
 
@@ -267,6 +275,9 @@ fn with_scheme(name: &str, mut m: Map<String, Value>) -> Map<String, Value> {
 
 /// Computes the report of `subdiv analyze` without printing it.
 pub fn render(args: &AnalyzeArgs) -> Result<Rendered> {
+    if args.paper.is_some() || args.claims.is_some() {
+        return run_claims(args);
+    }
     let kind = match (args.scheme, &args.mask) {
         (None, Some(_)) | (Some(SchemeKind::Custom), Some(_)) => SchemeKind::Custom,
         (None, None) => SchemeKind::Binary,
@@ -337,24 +348,50 @@ fn empirical_part(
     Ok(())
 }
 
+fn run_claims(args: &AnalyzeArgs) -> Result<Rendered> {
+    use super::claims;
+    let file = match (&args.paper, &args.claims) {
+        (Some(p), None) => claims::bundled(p)?,
+        (None, Some(path)) => claims::load(path)?,
+        _ => {
+            return Err(Error::param(
+                "claims",
+                "--paper and --claims",
+                "give one of --paper 000|002 and --claims FILE",
+            ))
+        }
+    };
+    let checked = claims::check_all(&file)?;
+    let json = claims::report_json(&file.paper, &checked);
+    let table = claims::report_table(&file, &checked);
+    Ok(Rendered { json, table })
+}
+
 fn run_binary(args: &AnalyzeArgs) -> Result<Rendered> {
     let (m, n) = (args.m, args.n);
     if let Some(range) = &args.sweep_mu {
         let range = sweep::parse_range(range)?;
-        let lim = limits(args, 0.25)?;
+        if let Some(mu) = &args.mu {
+            return Err(Error::param(
+                "mu",
+                mu,
+                "--mu and --sweep-mu exclude each other: drop --mu, or drop --sweep-mu to analyse one μ",
+            ));
+        }
+        let lim = limits(args)?;
         let sw = sweep::sweep_mu(m, n, range, &lim, true)?;
         let mut obj = Map::new();
         obj.insert("scheme".into(), json!(format!("binary P({m},{n},μ) sweep")));
         obj.insert("sweep".into(), report::sweep_json(&sw));
         return done(obj, table::sweep_table(&sw));
     }
-    let (mu, mu_exact) = parse_mu(&args.mu)?;
+    let (mu, mu_exact) = parse_mu(args.mu.as_deref().unwrap_or("1/10"))?;
     let sch = Scheme::binary(m, n, mu)?;
     let name = format!(
         "binary P({m},{n},{})",
         mu_exact.map_or(mu.to_string(), |r| r.to_string())
     );
-    let lim = limits(args, 2.0)?;
+    let lim = limits(args)?;
     let (mut obj, mut table) = if args.grid {
         let (u, v) = scheme::bivariate_factors(m, n, mu);
         let ex = |a: u32, b: u32| -> Option<ExactMask> {
@@ -382,7 +419,7 @@ fn run_binary(args: &AnalyzeArgs) -> Result<Rendered> {
 
 fn run_ternary(args: &AnalyzeArgs) -> Result<Rendered> {
     let sch = Scheme::ternary(args.beta0)?;
-    let lim = limits(args, 2.0)?;
+    let lim = limits(args)?;
     let sh = shape::ternary_shape(args.beta0, args.levels)?;
     let name = sch.describe();
     let (mut obj, mut table) = if args.grid {
@@ -456,7 +493,7 @@ fn run_custom(args: &AnalyzeArgs) -> Result<Rendered> {
     };
     let (mut obj, mut table) = match masks {
         CustomMasks::Curve(v) => {
-            let lim = limits(args, 2.0)?.share(1.0 / v.len() as f64);
+            let lim = limits(args)?.share(1.0 / v.len() as f64);
             let all: Vec<MaskAnalysis> = v.iter().map(|m| analyze_mask(m, None, &lim)).collect();
             let last = all.last().expect("at least one mask");
             let mut o = with_scheme(&name, report::mask_json(last));
@@ -477,7 +514,7 @@ fn run_custom(args: &AnalyzeArgs) -> Result<Rendered> {
             (o, t)
         }
         CustomMasks::Grid(v) => {
-            let lim = limits(args, 2.0)?.share(1.0 / v.len() as f64);
+            let lim = limits(args)?.share(1.0 / v.len() as f64);
             let all: Vec<_> = v.iter().map(|m| analyze_mask2(m, None, &lim)).collect();
             let last = all.last().expect("at least one mask");
             let mut o = with_scheme(&name, report::mask2_json(last));

@@ -19,15 +19,23 @@
 //! sweeps ([`sweep`]). [`report`] renders everything as a table or as JSON
 //! with stable keys; [`cli`] is the `subdiv analyze` command.
 //!
-//! How far the searches go is set by [`Limits`]: a largest L, a time budget,
-//! or both (whichever stops first; L = 1 is always computed).
+//! How far the searches go is set by [`Limits`]: a largest L, a work budget,
+//! or both (whichever stops first; L = 1 is always computed). Budgets count
+//! work, never time, so results do not depend on the machine or its load.
+//! Every bound is rounded outward ([`rigor`]) and is exact where the truth is
+//! a rational the computation reaches (B-splines, powers of r).
 
+pub mod claims;
+pub mod claims_binary;
+pub mod claims_ternary;
 pub mod cli;
 pub mod holder;
+pub mod invariance;
 pub mod linalg;
 pub mod norms;
 pub mod rational;
 pub mod report;
+pub mod rigor;
 pub mod shape;
 pub mod smoothness;
 pub mod sweep;
@@ -39,29 +47,37 @@ use crate::scheme;
 use holder::HolderBounds;
 use rational::Ratio;
 use smoothness::Continuity;
-use std::time::{Duration, Instant};
 use symbol::{ExactMask, Factored, SymbolFacts};
 
-/// The largest L searched when neither a largest L nor a time budget is given.
+/// The largest L searched when neither a largest L nor a work budget is given.
 pub const DEFAULT_MAX_L: usize = 8;
 
 /// The largest L ever searched (the coefficient and word caps usually stop sooner).
 pub const HARD_MAX_L: usize = 64;
 
-/// How far the L searches go.
+/// The work budget of one mask's analysis when the command line gives neither
+/// `--max-l` nor `--work-budget`: about a second of one core, and the same for
+/// a single mask and for each point of a sweep (so a sweep point is the
+/// single-point run).
+pub const DEFAULT_WORK: u64 = 200_000_000;
+
+/// How far the L searches go. Budgets count work (multiply-adds of the norm
+/// computations, matrix products and eigenvalue problems of the word search,
+/// each weighted by its size), never time, so the same question gives the
+/// same numbers on any machine under any load.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Limits {
-    /// The largest L (`None`: as far as the time budget allows).
+    /// The largest L (`None`: as far as the work budget allows).
     pub max_l: Option<usize>,
-    /// Wall-clock budget for one mask's analysis (`None`: no limit).
-    pub time_budget: Option<Duration>,
+    /// Work budget for one mask's analysis (`None`: no limit).
+    pub work: Option<u64>,
 }
 
 impl Default for Limits {
     fn default() -> Self {
         Limits {
             max_l: Some(DEFAULT_MAX_L),
-            time_budget: None,
+            work: None,
         }
     }
 }
@@ -71,52 +87,75 @@ impl Limits {
     pub fn max_l(l: usize) -> Limits {
         Limits {
             max_l: Some(l),
-            time_budget: None,
+            work: None,
         }
     }
 
-    /// The same limits with the time budget scaled by `frac` (for sub-analyses).
+    /// Only a work budget.
+    pub fn work(w: u64) -> Limits {
+        Limits {
+            max_l: None,
+            work: Some(w),
+        }
+    }
+
+    /// The same limits with the work budget scaled by `frac` (for sub-analyses).
     pub fn share(&self, frac: f64) -> Limits {
         Limits {
             max_l: self.max_l,
-            time_budget: self.time_budget.map(|t| t.mul_f64(frac)),
+            work: self.work.map(|w| (w as f64 * frac) as u64),
         }
     }
 
-    /// A clock starting now with `frac` of the budget.
+    /// A work counter with `frac` of the budget.
     pub fn clock(&self, frac: f64) -> Clock {
-        let max_l = match (self.max_l, self.time_budget) {
+        let max_l = match (self.max_l, self.work) {
             (Some(l), _) => l.min(HARD_MAX_L),
             (None, Some(_)) => HARD_MAX_L,
             (None, None) => DEFAULT_MAX_L,
         };
         Clock {
-            until: self.time_budget.map(|t| Instant::now() + t.mul_f64(frac)),
+            budget: self.work.map(|w| (w as f64 * frac) as u64),
+            spent: std::cell::Cell::new(0),
             max_l,
         }
     }
 }
 
-/// A deadline and a largest L for one search.
-#[derive(Debug, Clone, Copy)]
+/// A work budget and a largest L for one search (deterministic: no clock).
+#[derive(Debug, Clone)]
 pub struct Clock {
-    until: Option<Instant>,
+    budget: Option<u64>,
+    spent: std::cell::Cell<u64>,
     max_l: usize,
 }
 
 impl Clock {
-    /// Whether the search may compute length `l`, which is predicted to take
-    /// `predicted` (L = 1 is always allowed).
-    pub fn allows(&self, l: usize, predicted: Duration) -> bool {
+    /// Whether the search may compute length `l`, which is predicted to cost
+    /// `predicted` units of work (L = 1 is always allowed).
+    pub fn allows(&self, l: usize, predicted: u64) -> bool {
         if l > self.max_l.max(1) {
             return false;
         }
-        l == 1 || self.until.is_none_or(|u| Instant::now() + predicted <= u)
+        l == 1
+            || self
+                .budget
+                .is_none_or(|b| self.spent.get().saturating_add(predicted) <= b)
     }
 
-    /// Whether the deadline has passed.
+    /// Records `w` units of work done.
+    pub fn spend(&self, w: u64) {
+        self.spent.set(self.spent.get().saturating_add(w));
+    }
+
+    /// Whether the budget is used up.
     pub fn expired(&self) -> bool {
-        self.until.is_some_and(|u| Instant::now() > u)
+        self.budget.is_some_and(|b| self.spent.get() > b)
+    }
+
+    /// The largest L this clock allows.
+    pub fn max_l(&self) -> usize {
+        self.max_l
     }
 }
 
@@ -158,6 +197,7 @@ fn analyze_with(mask: &Mask1, exact: Option<&ExactMask>, limits: &Limits) -> Mas
     let facts = symbol::symbol_facts(mask, exact, &f);
     let continuity = smoothness::continuity(&f, facts.sum_rules, &limits.clock(0.4));
     let holder = holder::holder_bounds(&f, facts.sum_rules, limits);
+    let continuity = continuity.with_holder(holder.lower, holder.lower_rational.as_ref());
     MaskAnalysis {
         mask: mask.clone(),
         exact_mask: exact.cloned(),
@@ -236,7 +276,7 @@ pub struct TernaryAnalysis {
     pub levels: Vec<(f64, f64, MaskAnalysis)>,
 }
 
-/// Analyses the ternary scheme's limit and level masks; the time budget is
+/// Analyses the ternary scheme's limit and level masks; the work budget is
 /// split evenly between the `levels + 1` masks.
 pub fn analyze_ternary(
     beta0: f64,

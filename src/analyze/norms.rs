@@ -70,6 +70,10 @@ pub struct PowerNorm {
     pub exact: bool,
     /// Exactly decided: the norm is < 1 (only meaningful when `exact`).
     pub exact_below_one: bool,
+    /// The exact norm as `(numerator, denominator)` when `exact`.
+    pub fraction: Option<(i128, i128)>,
+    /// Multiply-adds spent on this power (the work unit of [`super::Limits`]).
+    pub work: u64,
 }
 
 impl PowerNorm {
@@ -128,12 +132,26 @@ impl PowerNorms {
         self.l
     }
 
-    /// Computes the next power's norm; `None` when it would exceed [`MAX_POWER_COEFFS`].
+    /// The work (multiply-adds) the next power will take.
+    pub fn next_work(&self) -> u64 {
+        let nz = self.d.iter().filter(|&&x| x != 0.0).count() as u64;
+        let exact = if self.cur_exact.is_some() && self.d_exact.is_some() {
+            4
+        } else {
+            2
+        };
+        nz * self.cur.len() as u64 * exact + self.next_len() as u64
+    }
+
+    /// Computes the next power's norm; `None` when it would exceed
+    /// [`MAX_POWER_COEFFS`] or `r^L` would overflow.
     pub fn next_norm(&mut self) -> Option<PowerNorm> {
         let len = self.next_len();
         if len > MAX_POWER_COEFFS {
             return None;
         }
+        let next_stride = self.stride.checked_mul(self.arity)?;
+        let work = self.next_work();
         let s = self.stride;
         let mut out = vec![0.0; len];
         let mut out_abs = vec![0.0; len];
@@ -154,11 +172,11 @@ impl PowerNorms {
         self.cur = out;
         self.cur_abs = out_abs;
         self.l += 1;
-        self.stride *= self.arity;
-        Some(self.norm())
+        self.stride = next_stride;
+        Some(self.norm(work))
     }
 
-    fn norm(&self) -> PowerNorm {
+    fn norm(&self, work: u64) -> PowerNorm {
         let rl = self.stride; // r^L after the update
         let mut best = 0.0f64;
         let mut best_abs = 0.0f64;
@@ -190,6 +208,8 @@ impl PowerNorms {
                     upper: v,
                     exact: true,
                     exact_below_one: num_max < den,
+                    fraction: Some((num_max, den)),
+                    work,
                 };
             }
         }
@@ -199,6 +219,8 @@ impl PowerNorms {
             upper,
             exact: false,
             exact_below_one: false,
+            fraction: None,
+            work,
         }
     }
 }

@@ -15,8 +15,8 @@
 //! | `reproduction_degree` | int | largest d with Π_d reproduced (−1: none) |
 //! | `tau` | float | the parameter shift τ = a'(1)/a(1) |
 //! | `tau_exact` | string or null | τ as `"p/q"` |
-//! | `continuity` | object | `k` (largest k with C^k proved, or null), `L` (the power that proved it), `method`, `tests`: per k `{k, proved, L, norm, norm_L, exact, L_max, hopeless_rho}` |
-//! | `holder` | object | `lower`, `upper` (null: not computed or, for `upper`, +∞), `L` (largest product length searched), `lower_L` / `upper_L` (the lengths that gave the bounds), `lower_L_max` / `upper_L_max`, `lower_exact`, `upper_word`, `matrix_order`, `factors`, `lower_method`, `upper_method`, `history`: `[{L, lower, upper}]` |
+//! | `continuity` | object | `k` (largest k with C^k proved by any test, or null), `L` (the power that proved it, null when the Hölder bound did), `proved_by` (`"difference-scheme test"` or `"Hölder lower bound"`), `difference_k`, `holder_k` (what each test alone proves), `method`, `tests`: per k `{k, proved, L, norm, norm_L, exact, L_max, hopeless_rho}` |
+//! | `holder` | object | `lower`, `upper` (null: not computed or, for `upper`, +∞), `L` (largest product length searched), `lower_L` / `upper_L` (the lengths that gave the bounds), `lower_L_max` / `upper_L_max`, `lower_exact` / `upper_exact` (the bound is an exact rational, given as `lower_rational` / `upper_rational`), `lower_norm_exact` (the norm behind `lower` was exact), `exact` (the exponent itself as `"p/q"` when both bounds are that rational), `closed_form` (set for B-splines), `upper_word`, `matrix_order`, `factors`, `lower_method`, `upper_method`, `history`: `[{L, lower, upper}]` |
 //!
 //! A bivariate mask has `sum_rules`, `phase_sums`, `separable`, and for
 //! separable masks `factors: [axis0, axis1]` (each as above) and, at the top
@@ -26,7 +26,7 @@
 //!
 //! The ternary scheme reports its stationary limit at the top level (key
 //! `analysed_mask`) and adds `ternary` (per level `n, beta, gamma, lambda,
-//! nu, positivity_gamma_ok, convexity_gamma_ok, mask`; the limits
+//! nu` (null where γ is outside the lemma's range), `lambda_formula, nu_formula, positivity_gamma_ok, convexity_gamma_ok, mask`; the limits
 //! `lambda_limit(_exact)`, `nu_limit(_exact)`; the β0 ranges), and with
 //! `--input`, `data` (`len, positive, P, monotone, Q, convex, R, weakly_monotone, weakly_convex`),
 //! `guarantees` (per property) and `empirical` (per level). A sweep has
@@ -47,10 +47,10 @@ pub const CONTINUITY_METHOD: &str =
     "difference-scheme test: C^k when ‖S_{d_k}^L‖∞ < 1 for d_k = r^k a/σ^{k+1} (exact rationals, or f64 with a rigorous rounding bound)";
 /// Method statement for the Hölder lower bound.
 pub const LOWER_METHOD: &str =
-    "−log_r ‖S_b^L‖∞^{1/L}, a = σ^N b: norm of the L-fold product (best over lengths ≤ L)";
+    "−log_r ‖S_b^L‖∞^{1/L}, a = σ^N b: norm of the L-fold product (best over lengths ≤ L), rounded down";
 /// Method statement for the Hölder upper bound.
 pub const UPPER_METHOD: &str =
-    "−log_r max ρ(T_w)^{1/L}: spectral radii of all products of L transition matrices of b (best over lengths ≤ L)";
+    "−log_r max ρ(T_w)^{1/L}: spectral radii of all products of L transition matrices of b (best over lengths ≤ L), the best product's ρ certified in exact arithmetic, rounded up";
 
 fn fnum(x: f64) -> Value {
     if x.is_finite() {
@@ -68,6 +68,9 @@ fn continuity_json(c: &Continuity) -> Value {
     json!({
         "k": c.k,
         "L": c.l,
+        "proved_by": c.proved_by.map(|p| p.name()),
+        "difference_k": c.difference_k,
+        "holder_k": c.holder_k,
         "method": CONTINUITY_METHOD,
         "tests": c.tests.iter().map(|t| json!({
             "k": t.k,
@@ -89,7 +92,13 @@ fn holder_json(h: &HolderBounds) -> Value {
         "L": h.lower_l_max.max(h.upper_l_max),
         "lower_L": h.lower_l,
         "lower_L_max": h.lower_l_max,
-        "lower_exact": h.lower_exact,
+        "lower_exact": h.lower_exact(),
+        "lower_rational": h.lower_rational.as_ref().map(|q| q.to_string()),
+        "lower_norm_exact": h.lower_norm_exact,
+        "upper_exact": h.upper_rational.is_some(),
+        "upper_rational": h.upper_rational.as_ref().map(|q| q.to_string()),
+        "exact": h.exact.as_ref().map(|q| q.to_string()),
+        "closed_form": h.closed_form,
         "upper_L": h.upper_l,
         "upper_L_max": h.upper_l_max,
         "upper_word": h.upper_word,
@@ -230,8 +239,13 @@ pub fn ternary_json(s: &TernaryShape, t: Option<&TernaryAnalysis>) -> Value {
         .enumerate()
         .map(|(i, lv)| {
             let mask = t.and_then(|t| t.levels.get(i)).map(|(_, _, a)| Value::Object(mask_json(a)));
-            json!({"n": lv.n, "beta": fnum(lv.beta), "gamma": fnum(lv.gamma), "lambda": fnum(lv.lambda),
-                "nu": onum(lv.nu), "positivity_gamma_ok": lv.positivity_gamma_ok,
+            // λ_n, ν_n are only derived for γ in the lemmas' ranges; outside
+            // them the formulas can go negative and bound nothing: null.
+            json!({"n": lv.n, "beta": fnum(lv.beta), "gamma": fnum(lv.gamma),
+                "lambda": if lv.positivity_gamma_ok { fnum(lv.lambda) } else { Value::Null },
+                "nu": if lv.convexity_gamma_ok { onum(lv.nu) } else { Value::Null },
+                "lambda_formula": fnum(lv.lambda), "nu_formula": onum(lv.nu),
+                "positivity_gamma_ok": lv.positivity_gamma_ok,
                 "convexity_gamma_ok": lv.convexity_gamma_ok, "mask": mask})
         })
         .collect();

@@ -8,7 +8,8 @@
 //! Tests run for `k = 0, 1, …` and stop at the first k not proved: since
 //! `d_k = (σ/r)·d_{k+1}` and multiplying by `σ/r` never raises the norm of a
 //! power, a proof for k+1 at some L gives one for k at the same L, so nothing
-//! is lost. A test is abandoned early when a transition matrix of `d_k` has
+//! is lost. [`Continuity::with_holder`] adds the second proof of C^k: a
+//! rigorous Hölder lower bound `s > k`. A test is abandoned early when a transition matrix of `d_k` has
 //! spectral radius ≥ 1: then no power can have norm < 1.
 
 use super::holder::{matrix_order, transition_matrices, MAX_MATRIX_ORDER};
@@ -39,15 +40,81 @@ pub struct ContinuityTest {
     pub hopeless: Option<f64>,
 }
 
-/// The largest k proved, with the L that proved it.
+/// The largest k proved, with the test and the L that proved it.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Continuity {
-    /// The largest k with C^0 … C^k all proved (`None`: not even C^0).
+    /// The largest k with C^k proved by any test (`None`: not even C^0).
     pub k: Option<usize>,
-    /// The L that proved C^k.
+    /// The L of the test that proved C^k.
     pub l: Option<usize>,
-    /// Every test run, in order of k.
+    /// Which test proved C^k: [`Proof::DifferenceScheme`] or [`Proof::Holder`]
+    /// (the difference-scheme test is named when both reach the same k).
+    pub proved_by: Option<Proof>,
+    /// The largest k proved by the difference-scheme test alone.
+    pub difference_k: Option<usize>,
+    /// The largest k implied by the Hölder lower bound alone (`s > k ⇒ C^k`).
+    pub holder_k: Option<usize>,
+    /// Every difference-scheme test run, in order of k.
     pub tests: Vec<ContinuityTest>,
+}
+
+/// A test that proves C^k.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Proof {
+    /// `‖S_{d_k}^L‖∞ < 1`.
+    DifferenceScheme,
+    /// A rigorous Hölder lower bound `s > k` (then the limit functions are C^k).
+    Holder,
+}
+
+impl Proof {
+    /// A short name for reports.
+    pub fn name(self) -> &'static str {
+        match self {
+            Proof::DifferenceScheme => "difference-scheme test",
+            Proof::Holder => "Hölder lower bound",
+        }
+    }
+}
+
+/// The largest k with `k < s` for a lower bound `s` (exact when given):
+/// `⌈s⌉ − 1`, `None` when `s ≤ 0`.
+pub fn k_below(s: f64, exact: Option<&super::rigor::Q>) -> Option<usize> {
+    if let Some(e) = exact {
+        // s = p/q exactly: largest integer k < p/q.
+        if !num_traits::Signed::is_positive(e) {
+            return None;
+        }
+        let c = e.ceil().to_integer();
+        let k: i64 = num_traits::ToPrimitive::to_i64(&c)? - 1;
+        return usize::try_from(k).ok();
+    }
+    if !(s > 0.0) || !s.is_finite() {
+        return None;
+    }
+    Some(s.ceil() as usize - 1)
+}
+
+impl Continuity {
+    /// Adds what the Hölder lower bound proves (`s > k ⇒ C^k`).
+    pub fn with_holder(mut self, lower: Option<f64>, exact: Option<&super::rigor::Q>) -> Self {
+        self.holder_k = lower.and_then(|s| k_below(s, exact));
+        self.difference_k = self.k;
+        match (self.k, self.holder_k) {
+            (Some(d), Some(h)) if h > d => {
+                self.k = Some(h);
+                self.l = None;
+                self.proved_by = Some(Proof::Holder);
+            }
+            (None, Some(h)) => {
+                self.k = Some(h);
+                self.l = None;
+                self.proved_by = Some(Proof::Holder);
+            }
+            _ => {}
+        }
+        self
+    }
 }
 
 /// `r^k · q` for a coefficient list (exact when given).
@@ -77,6 +144,9 @@ pub fn continuity(f: &Factored, sum_rules: bool, clock: &Clock) -> Continuity {
         return Continuity {
             k: None,
             l: None,
+            proved_by: None,
+            difference_k: None,
+            holder_k: None,
             tests,
         };
     }
@@ -96,6 +166,9 @@ pub fn continuity(f: &Factored, sum_rules: bool, clock: &Clock) -> Continuity {
     Continuity {
         k: best.map(|b| b.0),
         l: best.map(|b| b.1),
+        proved_by: best.map(|_| Proof::DifferenceScheme),
+        difference_k: best.map(|b| b.0),
+        holder_k: None,
         tests,
     }
 }
@@ -122,15 +195,13 @@ fn test_one(k: usize, r: usize, d: &[f64], de: Option<&[Ratio]>, clock: &Clock) 
         l_max: 0,
         hopeless,
     };
-    let mut last = std::time::Duration::ZERO;
     loop {
         let l = pn.l() + 1;
-        if !clock.allows(l, last * r as u32) {
+        if !clock.allows(l, pn.next_work()) {
             break;
         }
-        let t0 = std::time::Instant::now();
         let Some(n) = pn.next_norm() else { break };
-        last = t0.elapsed();
+        clock.spend(n.work);
         out.l_max = l;
         let v = if n.exact { n.value } else { n.upper };
         if v < out.norm {

@@ -20,6 +20,15 @@ fn opt(x: Option<f64>, prec: usize) -> String {
     }
 }
 
+/// A bound, as its exact rational when it is one.
+fn bound(x: Option<f64>, exact: Option<&super::rigor::Q>, prec: usize) -> String {
+    match exact {
+        Some(e) if e.is_integer() => e.to_string(),
+        Some(e) => format!("{e} = {}", opt(x, prec)),
+        None => opt(x, prec),
+    }
+}
+
 /// A readable multi-line description of one univariate mask's analysis.
 pub fn mask_table(title: &str, a: &MaskAnalysis) -> String {
     let f = &a.facts;
@@ -89,11 +98,16 @@ pub fn mask_table(title: &str, a: &MaskAnalysis) -> String {
 
 fn continuity_table(c: &Continuity) -> String {
     let mut s = String::new();
-    let head = match (c.k, c.l) {
-        (Some(k), Some(l)) => format!("C^{k} proved (L = {l})"),
-        _ => "C^0 not proved".to_string(),
+    let head = match (c.k, c.l, c.proved_by) {
+        (Some(k), Some(l), _) => format!("C^{k} proved (L = {l})   [difference-scheme test]"),
+        (Some(k), None, _) => format!(
+            "C^{k} proved   [Hölder lower bound s > {k}; the difference-scheme test proved {}]",
+            c.difference_k
+                .map_or("nothing".to_string(), |d| format!("C^{d}"))
+        ),
+        _ => "C^0 not proved   [difference-scheme test, Hölder lower bound]".to_string(),
     };
-    let _ = writeln!(s, "  continuity    {head}   [difference-scheme test]");
+    let _ = writeln!(s, "  continuity    {head}");
     for t in &c.tests {
         let how = if t.exact { "exact" } else { "f64 bound" };
         if t.proved {
@@ -121,17 +135,28 @@ fn continuity_table(c: &Continuity) -> String {
 
 fn holder_table(h: &HolderBounds, r: usize) -> String {
     let mut s = String::new();
-    let _ = writeln!(
-        s,
-        "  Hölder        {} ≤ s ≤ {}",
-        opt(h.lower, 6),
-        opt(h.upper, 6)
-    );
+    match (&h.exact, h.closed_form) {
+        (Some(e), Some(form)) => {
+            let _ = writeln!(s, "  Hölder        s = {e} exactly   [{form}]");
+            return s;
+        }
+        (Some(e), None) => {
+            let _ = writeln!(s, "  Hölder        s = {e} exactly (both bounds below are {e})");
+        }
+        _ => {
+            let _ = writeln!(
+                s,
+                "  Hölder        {} ≤ s ≤ {}",
+                bound(h.lower, h.lower_rational.as_ref(), 6),
+                bound(h.upper, h.upper_rational.as_ref(), 6)
+            );
+        }
+    }
     if let Some(l) = h.lower_l {
         let _ = writeln!(
             s,
-            "                lower: −log_{r} ‖S_b^L‖∞^(1/L) at L = {l} ({}; norms computed to L = {})",
-            if h.lower_exact { "exact norm" } else { "f64 norm bound" },
+            "                lower: −log_{r} ‖S_b^L‖∞^(1/L) at L = {l} ({}; norms computed to L = {}; rounded down)",
+            if h.lower_norm_exact { "exact norm" } else { "f64 norm bound" },
             h.lower_l_max
         );
     }
@@ -151,7 +176,7 @@ fn holder_table(h: &HolderBounds, r: usize) -> String {
             .collect::<String>();
         let _ = writeln!(
             s,
-            "                upper: −log_{r} ρ(T_w)^(1/L) for w = {w} (L = {l}; all products searched to L = {}, matrices {}×{})",
+            "                upper: −log_{r} ρ(T_w)^(1/L) for w = {w} (L = {l}; all products searched to L = {}, matrices {}×{}; ρ certified exactly, rounded up)",
             h.upper_l_max, h.matrix_order, h.matrix_order
         );
     }
@@ -219,14 +244,32 @@ pub fn ternary_table(sh: &TernaryShape) -> String {
     for lv in &sh.levels {
         let _ = writeln!(
             s,
-            "  {:<2} {:<11.6} {:<12.7} {:<12.6} {:<12} {:<14} {}",
+            "  {:<2} {:<11.6} {:<12.7} {:<12} {:<12} {:<14} {}",
             lv.n,
             lv.beta,
             lv.gamma,
-            lv.lambda,
-            opt(lv.nu, 6),
+            if lv.positivity_gamma_ok {
+                format!("{:.6}", lv.lambda)
+            } else {
+                "n/a (γ out)".into()
+            },
+            if lv.convexity_gamma_ok {
+                opt(lv.nu, 6)
+            } else {
+                "n/a (γ out)".into()
+            },
             lv.positivity_gamma_ok,
             lv.convexity_gamma_ok
+        );
+    }
+    if sh
+        .levels
+        .iter()
+        .any(|l| !l.positivity_gamma_ok || !l.convexity_gamma_ok)
+    {
+        let _ = writeln!(
+            s,
+            "  n/a: γ lies outside the range where paper 002 derives λ_n (γ ∈ (1/90, 1/27]) or ν_n (γ ∈ [3/90, 1/27]); the formulas' values there bound nothing"
         );
     }
     let _ = writeln!(
@@ -279,12 +322,16 @@ pub fn shape_table(d: &DataShape, g: Option<&[Guarantee]>, e: &[LevelCheck]) -> 
                 let _ = writeln!(s, "  {:<13} data do not have it", x.property);
                 continue;
             }
+            let held = match x.condition_levels {
+                0 => "condition fails at the first level".to_string(),
+                1 => "condition holds for level 1".to_string(),
+                k => format!("condition holds for levels 1..={k}"),
+            };
             let _ = writeln!(
                 s,
-                "  {:<13} value {}: condition holds for levels 1..={}; guaranteed for {} level(s){}; limit condition {}, limit {}",
+                "  {:<13} value {}: {held}; guaranteed for {} level(s){}; limit condition {}, limit {}",
                 x.property,
                 opt(x.value, 5),
-                x.condition_levels,
                 x.guaranteed_levels,
                 if x.in_paper_range { "" } else { " (β0 outside the paper's range: not established)" },
                 x.limit_condition,

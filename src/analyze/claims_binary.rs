@@ -1,0 +1,556 @@
+//! Checks of the binary family's claims (paper 000): smoothness, Hölder
+//! bounds, generation, reproduction, the masks, and monotonicity.
+//!
+//! Every case is analysed by [`super::analyze_mask`] with the exact rational
+//! mask and the fixed limits [`claim_limits`], so the verdicts repeat exactly.
+
+use super::claims::{Lin, MuSet, Outcome, ShownData, Verdict};
+use super::invariance::Rule;
+use super::rational::Ratio;
+use super::symbol::{binary_mask_exact, ExactMask};
+use super::{analyze_mask, Limits, MaskAnalysis};
+use crate::error::{Error, Result};
+use crate::mask::Mask1;
+use crate::scheme;
+use serde_json::{json, Value};
+
+/// The limits of every analysis behind a claim (work-counted: deterministic).
+pub fn claim_limits() -> Limits {
+    Limits {
+        max_l: Some(14),
+        work: Some(30_000_000),
+    }
+}
+
+/// The analysis of q_{m,n,μ}.
+pub fn analyse(m: u32, n: u32, mu: Ratio) -> Result<MaskAnalysis> {
+    scheme::check_binary(m, n, mu.to_f64())?;
+    let e = binary_mask_exact(m, n, mu)
+        .ok_or_else(|| Error::Shape(format!("μ = {mu}: the exact mask overflows")))?;
+    Ok(analyze_mask(&e.to_mask(), Some(&e), &claim_limits()))
+}
+
+/// The analyses of the bivariate mask's factors q_{m,0,μ}(z1), q_{0,n,μ}(z2).
+fn analyse_grid(m: u32, n: u32, mu: Ratio) -> Result<[MaskAnalysis; 2]> {
+    Ok([analyse(m, 0, mu)?, analyse(0, n, mu)?])
+}
+
+fn int_of(r: Ratio, what: &str) -> Result<usize> {
+    if r.den() != 1 || r.num() < 0 {
+        return Err(Error::Shape(format!("{what} must be a non-negative integer, got {r}")));
+    }
+    Ok(r.num() as usize)
+}
+
+fn cases(m: &[u32], n: &[u32], mu: &MuSet) -> Result<Vec<(u32, u32, Ratio)>> {
+    let mut v = Vec::new();
+    for &mm in m {
+        for &nn in n {
+            for x in mu.sample(mm, nn)? {
+                v.push((mm, nn, x));
+            }
+        }
+    }
+    Ok(v)
+}
+
+fn fmt_cases(m: &[u32], n: &[u32]) -> String {
+    let j = |v: &[u32]| v.iter().map(|x| x.to_string()).collect::<Vec<_>>().join(", ");
+    format!("m ∈ {{{}}}, n ∈ {{{}}}", j(m), j(n))
+}
+
+/// C^k proved, disproved (Hölder upper < k), or neither; with the proof's name.
+fn smooth(a: &[&MaskAnalysis], k: usize) -> (Option<bool>, &'static str, f64) {
+    let proved = a.iter().all(|x| x.continuity.k.is_some_and(|c| c >= k));
+    let upper = a
+        .iter()
+        .filter_map(|x| x.holder.upper)
+        .fold(f64::INFINITY, f64::min);
+    if proved {
+        let by = a
+            .iter()
+            .find_map(|x| x.continuity.proved_by.filter(|_| x.continuity.k == Some(k)))
+            .or(a[0].continuity.proved_by)
+            .map_or("", |p| p.name());
+        (Some(true), by, upper)
+    } else if upper < k as f64 {
+        (Some(false), "Hölder upper bound", upper)
+    } else {
+        (None, "", upper)
+    }
+}
+
+/// `continuity`: C^k at every sampled μ.
+pub fn continuity(grid: bool, m: &[u32], n: &[u32], mu: &MuSet, k: &Lin) -> Result<Outcome> {
+    let mut proved = 0;
+    let mut by_holder = 0;
+    let mut fail: Option<Value> = None;
+    let mut open = Vec::new();
+    let all = cases(m, n, mu)?;
+    for &(mm, nn, x) in &all {
+        let kk = int_of(k.at(mm, nn)?, "k")?;
+        let an = if grid { analyse_grid(mm, nn, x)?.to_vec() } else { vec![analyse(mm, nn, x)?] };
+        let refs: Vec<&MaskAnalysis> = an.iter().collect();
+        match smooth(&refs, kk) {
+            (Some(true), by, _) => {
+                proved += 1;
+                if by == "Hölder lower bound" {
+                    by_holder += 1;
+                }
+            }
+            (Some(false), _, up) if fail.is_none() => {
+                fail = Some(json!({"m": mm, "n": nn, "mu": x.to_string(), "k": kk, "holder_upper": up}));
+            }
+            (Some(false), ..) => {}
+            (None, _, _) => open.push(format!("m = {mm}, μ = {x}")),
+        }
+    }
+    // Outside a stated range: is C^k proved there too (the range understated)?
+    let mut beyond = Vec::new();
+    if let (Some((lo, hi)), Some(&mm), Some(&nn)) = (mu.range(), m.first(), n.first()) {
+        let w = hi.checked_sub(lo).unwrap_or(Ratio::ZERO);
+        let eighth = w.checked_mul(Ratio::new(1, 8).expect("1/8")).unwrap_or(Ratio::ZERO);
+        let kk = int_of(k.at(mm, nn)?, "k")?;
+        for x in [lo.checked_sub(eighth), hi.checked_add(eighth)].into_iter().flatten() {
+            let an = if grid { analyse_grid(mm, nn, x)?.to_vec() } else { vec![analyse(mm, nn, x)?] };
+            let refs: Vec<&MaskAnalysis> = an.iter().collect();
+            if smooth(&refs, kk).0 == Some(true) {
+                beyond.push(format!("μ = {x} (m = {mm})"));
+            }
+        }
+    }
+    let what = if grid { "bivariate P(m,n,μ) (through its factors)" } else { "P(m,n,μ)" };
+    let method = "difference-scheme test or rigorous Hölder lower bound s > k proves C^k; a certified Hölder upper bound s < k disproves it (stable schemes)".to_string();
+    let mut detail = format!(
+        "{} sampled cases ({}); {} proved, {} of them by the Hölder lower bound",
+        all.len(),
+        fmt_cases(m, n),
+        proved,
+        by_holder
+    );
+    if !beyond.is_empty() {
+        detail.push_str(&format!(
+            "; C^k is also proved outside the stated range, at {} (the range is understated)",
+            beyond.join(", ")
+        ));
+    }
+    Ok(match fail {
+        Some(w) => Outcome {
+            computed: format!(
+                "not C^{} at m = {}, μ = {}: Hölder exponent ≤ {:.6}",
+                w["k"], w["m"], w["mu"].as_str().unwrap_or(""), w["holder_upper"].as_f64().unwrap_or(f64::NAN)
+            ),
+            verdict: Verdict::Contradicted,
+            method,
+            detail,
+            witness: w,
+        },
+        None if open.is_empty() => Outcome {
+            computed: format!("{what} is C^k at every sampled μ"),
+            verdict: Verdict::Confirmed,
+            method,
+            detail,
+            witness: Value::Null,
+        },
+        None => Outcome {
+            computed: format!("C^k neither proved nor disproved at {}", open.join("; ")),
+            verdict: Verdict::Unsettled,
+            method,
+            detail,
+            witness: json!(open),
+        },
+    })
+}
+
+fn holder_text(a: &MaskAnalysis) -> String {
+    let h = &a.holder;
+    match &h.exact {
+        Some(e) => format!("s = {e} exactly"),
+        None => format!(
+            "{:.6} ≤ s ≤ {:.6}",
+            h.lower.unwrap_or(f64::NAN),
+            h.upper.unwrap_or(f64::INFINITY)
+        ),
+    }
+}
+
+/// `holder`: claimed C^k and Hölder bounds at the listed μ.
+pub fn holder(
+    m: &[u32],
+    n: &[u32],
+    mu: &MuSet,
+    k: Option<&Lin>,
+    lower: Option<&Lin>,
+    upper: Option<&Lin>,
+) -> Result<Outcome> {
+    let mut bad = Vec::new();
+    let mut open = Vec::new();
+    let mut computed = Vec::new();
+    for (mm, nn, x) in cases(m, n, mu)? {
+        let a = analyse(mm, nn, x)?;
+        let (lo, up) = (a.holder.lower.unwrap_or(f64::NEG_INFINITY), a.holder.upper.unwrap_or(f64::INFINITY));
+        let ck = a.continuity.k.map_or("no C^0 proof".to_string(), |c| format!("C^{c}"));
+        computed.push(format!("m = {mm}, n = {nn}, μ = {x}: {ck}, {}", holder_text(&a)));
+        if let Some(k) = k {
+            let kk = int_of(k.at(mm, nn)?, "k")?;
+            match smooth(&[&a], kk).0 {
+                Some(false) => bad.push(format!("m = {mm}: not C^{kk} (s ≤ {up:.6})")),
+                None => open.push(format!("m = {mm}: C^{kk} not settled")),
+                Some(true) => {}
+            }
+        }
+        if let Some(l) = lower {
+            let v = l.at(mm, nn)?.to_f64();
+            let t = l.tolerance();
+            if up < v - t {
+                bad.push(format!("m = {mm}: claimed lower bound {v} exceeds the exponent (s ≤ {up:.6})"));
+            } else if lo < v - t {
+                open.push(format!("m = {mm}: lower bound {v} not reached (s ≥ {lo:.6})"));
+            }
+        }
+        if let Some(u) = upper {
+            let v = u.at(mm, nn)?.to_f64();
+            let t = u.tolerance();
+            if lo > v + t {
+                bad.push(format!("m = {mm}: claimed upper bound {v} is below the exponent (s ≥ {lo:.6})"));
+            } else if up > v + t {
+                open.push(format!("m = {mm}: upper bound {v} not reached (s ≤ {up:.6})"));
+            }
+        }
+    }
+    let verdict = if !bad.is_empty() {
+        Verdict::Contradicted
+    } else if open.is_empty() {
+        Verdict::Confirmed
+    } else {
+        Verdict::Unsettled
+    };
+    Ok(Outcome {
+        computed: computed.join("; "),
+        verdict,
+        method: "rigorous Hölder bounds (norms of L-fold products, rounded down; certified spectral radii, rounded up; exact for B-splines); printed values get half a unit of their last digit".into(),
+        detail: bad.iter().chain(&open).cloned().collect::<Vec<_>>().join("; "),
+        witness: if bad.is_empty() { Value::Null } else { json!(bad) },
+    })
+}
+
+/// `generation`: the degree of polynomial generation.
+pub fn generation(grid: bool, m: &[u32], n: &[u32], mu: &MuSet, degree: &Lin) -> Result<Outcome> {
+    let mut bad = Vec::new();
+    let mut more = Vec::new();
+    let all = cases(m, n, mu)?;
+    for &(mm, nn, x) in &all {
+        let d = degree.at(mm, nn)?.to_f64() as i64;
+        let got = if grid {
+            let [u, v] = analyse_grid(mm, nn, x)?;
+            u.facts.generation_degree.min(v.facts.generation_degree)
+        } else {
+            analyse(mm, nn, x)?.facts.generation_degree
+        };
+        if got < d {
+            bad.push(json!({"m": mm, "n": nn, "mu": x.to_string(), "claimed": d, "computed": got}));
+        } else if got > d {
+            more.push(format!("m = {mm}, n = {nn}, μ = {x}: π_{got}"));
+        }
+    }
+    let mut detail = format!("{} cases ({})", all.len(), fmt_cases(m, n));
+    if !more.is_empty() {
+        detail.push_str(&format!("; more than claimed at {}", more.join(", ")));
+    }
+    Ok(Outcome {
+        computed: if bad.is_empty() {
+            "the generation degree is at least the claimed one in every case".into()
+        } else {
+            format!("generation degree below the claim: {}", Value::Array(bad.clone()))
+        },
+        verdict: if bad.is_empty() { Verdict::Confirmed } else { Verdict::Contradicted },
+        method: "number of exact factors (1+z) of the symbol, minus one (min over the two factors on grids)".into(),
+        detail,
+        witness: if bad.is_empty() { Value::Null } else { Value::Array(bad) },
+    })
+}
+
+/// `reproduction`: degree and shifts.
+pub fn reproduction(grid: bool, m: &[u32], n: &[u32], mu: &MuSet, degree: u32, tau: &[Lin]) -> Result<Outcome> {
+    let mut bad = Vec::new();
+    let all = cases(m, n, mu)?;
+    for &(mm, nn, x) in &all {
+        let an = if grid { analyse_grid(mm, nn, x)?.to_vec() } else { vec![analyse(mm, nn, x)?] };
+        for (axis, a) in an.iter().enumerate() {
+            let d = a.facts.reproduction_degree;
+            let t = a.facts.tau_exact.map_or(a.facts.tau.to_string(), |t| t.to_string());
+            if d < degree as i64 {
+                bad.push(json!({"m": mm, "n": nn, "mu": x.to_string(), "axis": axis, "reproduction_degree": d, "tau": t}));
+                continue;
+            }
+            if let Some(l) = tau.get(axis) {
+                let want = l.at(mm, nn)?;
+                if a.facts.tau_exact.is_some_and(|t| t != want) {
+                    bad.push(json!({"m": mm, "n": nn, "mu": x.to_string(), "axis": axis, "claimed_tau": want.to_string(), "tau": t}));
+                }
+            }
+        }
+    }
+    Ok(Outcome {
+        computed: if bad.is_empty() {
+            format!("π_{degree} reproduced with the claimed shift in every case")
+        } else {
+            format!("fails: {}", Value::Array(bad.clone()))
+        },
+        verdict: if bad.is_empty() { Verdict::Confirmed } else { Verdict::Contradicted },
+        method: "exact conditions D^j a(1) = r·τ(τ−1)…(τ−j+1), j ≤ d, with τ = a'(1)/a(1) (Conti & Hormann 2011)".into(),
+        detail: format!("{} cases ({})", all.len(), fmt_cases(m, n)),
+        witness: if bad.is_empty() { Value::Null } else { Value::Array(bad) },
+    })
+}
+
+fn exact(lo: i64, c: &[(i128, i128)]) -> ExactMask {
+    ExactMask {
+        arity: 2,
+        lo,
+        coeffs: c.iter().map(|&(p, q)| Ratio::new(p, q).expect("nonzero")).collect(),
+    }
+}
+
+/// `mask-product`: eq. (5) expanded equals the product of eqs. (1)–(3).
+pub fn mask_product(m: &[u32], n: &[u32], mu: &MuSet) -> Result<Outcome> {
+    let mut bad = Vec::new();
+    let all = cases(m, n, mu)?;
+    for &(mm, nn, x) in &all {
+        let overflow = || Error::Shape("exact mask overflows".into());
+        let half = exact(0, &[(1, 2), (1, 2)]);
+        let quad = exact(0, &[(-1, 8), (10, 8), (-1, 8)]);
+        let e8 = Ratio::int(8).checked_mul(x).ok_or_else(overflow)?;
+        let mid = Ratio::int(2).checked_sub(Ratio::int(16).checked_mul(x).ok_or_else(overflow)?).ok_or_else(overflow)?;
+        let tail = ExactMask { arity: 2, lo: 0, coeffs: vec![e8, mid, e8] };
+        let eq5 = half
+            .pow(mm + nn + 3)
+            .and_then(|p| p.mul(&quad.pow(nn)?))
+            .and_then(|p| p.mul(&tail))
+            .ok_or_else(overflow)?;
+        let prod = binary_mask_exact(mm, nn, x).ok_or_else(overflow)?;
+        if eq5 != prod {
+            bad.push(json!({"m": mm, "n": nn, "mu": x.to_string()}));
+        }
+    }
+    Ok(Outcome {
+        computed: if bad.is_empty() { "identical coefficients in every case".into() } else { "coefficients differ".into() },
+        verdict: if bad.is_empty() { Verdict::Confirmed } else { Verdict::Contradicted },
+        method: "both forms expanded in exact rational arithmetic and compared coefficient by coefficient".into(),
+        detail: format!("{} cases ({})", all.len(), fmt_cases(m, n)),
+        witness: if bad.is_empty() { Value::Null } else { Value::Array(bad) },
+    })
+}
+
+/// `mask-printed`: a printed bivariate mask against the construction.
+pub fn mask_printed(m: u32, n: u32, rows: &[Vec<[String; 3]>]) -> Result<Outcome> {
+    let overflow = || Error::Shape("exact mask overflows".into());
+    // Entries are quadratics in μ: recover them from μ = 0, 1, 2.
+    let at = |x: i128| -> Result<(Vec<Ratio>, Vec<Ratio>)> {
+        let u = binary_mask_exact(m, 0, Ratio::int(x)).ok_or_else(overflow)?;
+        let v = binary_mask_exact(0, n, Ratio::int(x)).ok_or_else(overflow)?;
+        Ok((u.coeffs, v.coeffs))
+    };
+    let (s0, s1, s2) = (at(0)?, at(1)?, at(2)?);
+    let (nr, nc) = (s0.0.len(), s0.1.len());
+    if rows.len() != nr || rows.iter().any(|r| r.len() != nc) {
+        return Ok(Outcome {
+            computed: format!("the construction has {nr}×{nc} entries"),
+            verdict: Verdict::Contradicted,
+            method: "size of the printed mask".into(),
+            detail: String::new(),
+            witness: Value::Null,
+        });
+    }
+    let show = |c: &[Ratio; 3]| format!("{}μ² + {}μ + {}", c[2], c[1], c[0]);
+    let mut bad = Vec::new();
+    for i in 0..nr {
+        for j in 0..nc {
+            let y = |s: &(Vec<Ratio>, Vec<Ratio>)| s.0[i].checked_mul(s.1[j]);
+            let (y0, y1, y2) = (y(&s0).ok_or_else(overflow)?, y(&s1).ok_or_else(overflow)?, y(&s2).ok_or_else(overflow)?);
+            let c2 = y2
+                .checked_sub(y1.checked_mul(Ratio::int(2)).ok_or_else(overflow)?)
+                .and_then(|d| d.checked_add(y0))
+                .and_then(|d| d.checked_div(Ratio::int(2)))
+                .ok_or_else(overflow)?;
+            let c1 = y1.checked_sub(y0).and_then(|d| d.checked_sub(c2)).ok_or_else(overflow)?;
+            let got = [y0, c1, c2];
+            let printed = [super::claims::num(&rows[i][j][0])?, super::claims::num(&rows[i][j][1])?, super::claims::num(&rows[i][j][2])?];
+            if got != printed {
+                bad.push(json!({"row": i, "col": j, "printed": show(&printed), "computed": show(&got)}));
+            }
+        }
+    }
+    Ok(Outcome {
+        computed: if bad.is_empty() {
+            format!("all {} entries match", nr * nc)
+        } else {
+            bad.iter()
+                .map(|b| format!("entry z1^{} z2^{}: {} (printed {})", b["row"], b["col"], b["computed"].as_str().unwrap_or(""), b["printed"].as_str().unwrap_or("")))
+                .collect::<Vec<_>>()
+                .join("; ")
+        },
+        verdict: if bad.is_empty() { Verdict::Confirmed } else { Verdict::Contradicted },
+        method: "each entry of α(z1)^m γ_μ(z1) β(z2)^n γ_μ(z2) as a quadratic in μ, recovered exactly from μ = 0, 1, 2".into(),
+        detail: format!("{nr}×{nc} entries compared"),
+        witness: if bad.is_empty() { Value::Null } else { Value::Array(bad) },
+    })
+}
+
+/// `separable`: whether the bivariate mask is a tensor product.
+pub fn separable(m: &[u32], n: &[u32], mu: &MuSet, claimed: bool) -> Result<Outcome> {
+    let mut rank1 = 0;
+    let all = cases(m, n, mu)?;
+    for &(mm, nn, x) in &all {
+        if scheme::bivariate_mask(mm, nn, x.to_f64()).rank1_factors().is_some() {
+            rank1 += 1;
+        }
+    }
+    let sep = rank1 == all.len();
+    Ok(Outcome {
+        computed: if sep {
+            "rank 1 in every case: q_{m,n,μ}(z1, z2) = q_{m,0,μ}(z1) · q_{0,n,μ}(z2), a tensor product".into()
+        } else {
+            format!("rank 1 in {rank1} of {} cases", all.len())
+        },
+        verdict: if sep == claimed { Verdict::Confirmed } else { Verdict::Contradicted },
+        method: "rank-1 test of the engine's bivariate mask (Mask2::rank1_factors, relative 1e-12)".into(),
+        detail: format!("{} cases ({})", all.len(), fmt_cases(m, n)),
+        witness: Value::Null,
+    })
+}
+
+/// A counterexample to monotonicity: differences 1 with one spike, refined once.
+fn spike_counterexample(mask: &Mask1, rule: &Rule) -> Option<(Vec<f64>, f64)> {
+    let (at, _) = rule.min_coeff();
+    let len = 16usize;
+    let mut d = vec![1.0; len];
+    // The spike sits where the negative tap meets it for some output.
+    let spike = 6 + at / rule.arity;
+    d[spike] = 1e3;
+    let f = super::invariance::integrate(&d, 1);
+    let curve = crate::data::Curve::new(1, f.clone()).ok()?;
+    let sch = crate::scheme::Scheme::Custom(crate::scheme::CustomMasks::Curve(vec![mask.clone()]));
+    let out = crate::reference::refine_curve(&curve, &sch, 1, crate::Boundary::Trim).ok()?;
+    let worst = super::invariance::differences(&out.data, 1)
+        .into_iter()
+        .fold(f64::INFINITY, f64::min);
+    (worst < 0.0).then_some((f, worst))
+}
+
+/// `monotone`: monotonicity preservation by P(m, n, μ).
+pub fn monotone(grid: bool, m: u32, n: u32, mu: &MuSet, bound: Option<&str>, data: Option<&ShownData>) -> Result<Outcome> {
+    let mut notes = Vec::new();
+    if bound == Some("-1/mu") {
+        notes.push("the hypothesis 1/ξ ≤ R⁰ ≤ ξ with ξ = −1/μ < 0 cannot hold (R⁰ ≥ 1 > 0 > ξ): the theorem is vacuous as stated; checked here is the monotonicity it is used for".to_string());
+    }
+    let mut fail: Option<Value> = None;
+    let mut kept = 0;
+    let all = mu.sample(m, n)?;
+    for &x in &all {
+        let masks: Vec<(Mask1, &str)> = if grid {
+            let (u, v) = scheme::bivariate_factors(m, n, x.to_f64());
+            vec![(u, "axis 0 (z1)"), (v, "axis 1 (z2)")]
+        } else {
+            vec![(scheme::binary_mask(m, n, x.to_f64()), "curve")]
+        };
+        let mut ok = true;
+        for (mask, axis) in &masks {
+            let rule = Rule::derived(mask, 1).ok_or_else(|| Error::Shape("no factor (1+z)".into()))?;
+            let (_, c) = rule.min_coeff();
+            if c < 0.0 {
+                ok = false;
+                if fail.is_none() {
+                    let ce = spike_counterexample(mask, &rule);
+                    fail = Some(json!({"mu": x.to_string(), "factor": axis, "min_difference_coeff": c,
+                        "data": ce.as_ref().map(|c| c.0.clone()), "refined_min_difference": ce.map(|c| c.1)}));
+                }
+            }
+        }
+        if ok {
+            kept += 1;
+        }
+    }
+    let mut shown = None;
+    if let Some(d) = data {
+        let x = super::claims::num(&d.mu)?.to_f64();
+        let b: crate::Boundary = d.boundary.parse()?;
+        let sch = scheme::Scheme::binary(m, n, x)?;
+        let (rows, cols) = (d.values.len(), d.values.first().map_or(0, |r| r.len()));
+        let g = crate::data::Grid::new(rows, cols, 1, d.values.concat())?;
+        let out = crate::reference::refine_grid(&g, &sch, d.levels, b)?;
+        let at = |i: usize, j: usize| out.data[i * out.cols + j];
+        let (mut dec0, mut dec1, mut min0, mut min1) = (0, 0, f64::INFINITY, f64::INFINITY);
+        for i in 0..out.rows {
+            for j in 0..out.cols {
+                if i + 1 < out.rows {
+                    let dv = at(i + 1, j) - at(i, j);
+                    dec0 += usize::from(dv < 0.0);
+                    min0 = min0.min(dv);
+                }
+                if j + 1 < out.cols {
+                    let dv = at(i, j + 1) - at(i, j);
+                    dec1 += usize::from(dv < 0.0);
+                    min1 = min1.min(dv);
+                }
+            }
+        }
+        shown = Some(json!({"mu": d.mu, "levels": d.levels, "boundary": d.boundary, "rows": out.rows, "cols": out.cols,
+            "decreasing_steps_axis0": dec0, "decreasing_steps_axis1": dec1, "min_step_axis0": min0, "min_step_axis1": min1}));
+        notes.push(format!(
+            "the paper's data refined ({} levels, {}, μ = {}): {dec0} decreasing steps along axis 0 (min {min0:.4}), {dec1} along axis 1 (min {min1:.4})",
+            d.levels, d.boundary, d.mu
+        ));
+    }
+    let shown_bad = shown.as_ref().is_some_and(|s| {
+        s["decreasing_steps_axis0"].as_u64().unwrap_or(0) + s["decreasing_steps_axis1"].as_u64().unwrap_or(0) > 0
+    });
+    let verdict = if fail.is_some() || shown_bad { Verdict::Contradicted } else { Verdict::Confirmed };
+    Ok(Outcome {
+        computed: match &fail {
+            Some(f) => format!(
+                "not monotonicity preserving at μ = {}: the difference rule of the {} mask has a negative coefficient {:.4}",
+                f["mu"].as_str().unwrap_or(""), f["factor"].as_str().unwrap_or(""), f["min_difference_coeff"].as_f64().unwrap_or(f64::NAN)
+            ),
+            None if shown_bad => "the paper's own data lose monotonicity".into(),
+            None => format!("the difference rule is non-negative at all {} sampled μ: every monotone input stays monotone", all.len()),
+        },
+        verdict,
+        method: "invariance: the difference rule a/(1+z) (per factor on grids) keeps every positive difference sequence positive iff its coefficients are ≥ 0; adversarial data: unit differences with one spike of 1000 under the negative tap, refined once by the engine (trim)".into(),
+        detail: format!("{} of {} sampled μ keep monotonicity; {}", kept, all.len(), notes.join("; ")),
+        witness: json!({"counterexample": fail, "shown_data": shown}),
+    })
+}
+
+/// `holder-increases`: the exponent grows with n at each sampled μ.
+pub fn holder_increases(m: &[u32], n: &[u32], mu: &MuSet) -> Result<Outcome> {
+    let mut bad = Vec::new();
+    let mut open = Vec::new();
+    let mut rows = Vec::new();
+    for &mm in m {
+        for x in mu.sample(mm, 0)? {
+            let an = n.iter().map(|&nn| analyse(mm, nn, x)).collect::<Result<Vec<_>>>()?;
+            rows.push(format!(
+                "m = {mm}, μ = {x}: {}",
+                n.iter().zip(&an).map(|(nn, a)| format!("n = {nn}: {}", holder_text(a))).collect::<Vec<_>>().join(", ")
+            ));
+            for w in 0..an.len().saturating_sub(1) {
+                let (a, b) = (&an[w].holder, &an[w + 1].holder);
+                let (al, au) = (a.lower.unwrap_or(f64::NEG_INFINITY), a.upper.unwrap_or(f64::INFINITY));
+                let (bl, bu) = (b.lower.unwrap_or(f64::NEG_INFINITY), b.upper.unwrap_or(f64::INFINITY));
+                if bu < al {
+                    bad.push(format!("m = {mm}, μ = {x}: n = {} has s ≤ {bu:.6} < {al:.6} ≤ s at n = {}", n[w + 1], n[w]));
+                } else if bl <= au {
+                    open.push(format!("m = {mm}, μ = {x}: n = {} vs {} not separated", n[w], n[w + 1]));
+                }
+            }
+        }
+    }
+    Ok(Outcome {
+        computed: rows.join("; "),
+        verdict: if !bad.is_empty() { Verdict::Contradicted } else if open.is_empty() { Verdict::Confirmed } else { Verdict::Unsettled },
+        method: "rigorous Hölder bounds at consecutive n: an increase is proved when lower(n+1) > upper(n), a decrease when upper(n+1) < lower(n)".into(),
+        detail: bad.iter().chain(&open).cloned().collect::<Vec<_>>().join("; "),
+        witness: if bad.is_empty() { Value::Null } else { json!(bad) },
+    })
+}
