@@ -26,6 +26,7 @@
 //! "verdict", "evidence": {"method", "detail", "witness"}}]}`.
 
 use super::claims_binary as bin;
+use super::claims_monotone as mono;
 use super::claims_ternary as ter;
 use super::rational::Ratio;
 use crate::error::{Error, Result};
@@ -89,8 +90,12 @@ impl Lin {
     /// The value at (m, n), exactly.
     pub fn at(&self, m: u32, n: u32) -> Result<Ratio> {
         let over = || Error::Shape(format!("\"{}\" overflows", self.c));
-        let cm = num(&self.m)?.checked_mul(Ratio::int(m as i128)).ok_or_else(over)?;
-        let cn = num(&self.n)?.checked_mul(Ratio::int(n as i128)).ok_or_else(over)?;
+        let cm = num(&self.m)?
+            .checked_mul(Ratio::int(m as i128))
+            .ok_or_else(over)?;
+        let cn = num(&self.n)?
+            .checked_mul(Ratio::int(n as i128))
+            .ok_or_else(over)?;
         num(&self.c)?
             .checked_add(cm)
             .and_then(|x| x.checked_add(cn))
@@ -139,7 +144,9 @@ impl MuSet {
     pub fn sample(&self, m: u32, n: u32) -> Result<Vec<Ratio>> {
         let between = |lo: &str, hi: &str, closed: bool| -> Result<Vec<Ratio>> {
             let (a, b) = (num(lo)?, num(hi)?);
-            let w = b.checked_sub(a).ok_or_else(|| Error::Shape("range overflows".into()))?;
+            let w = b
+                .checked_sub(a)
+                .ok_or_else(|| Error::Shape("range overflows".into()))?;
             let at = |p: i128, q: i128| {
                 Ratio::new(p, q)
                     .and_then(|t| t.checked_mul(w))
@@ -531,7 +538,7 @@ pub fn check(c: &Check) -> Result<Outcome> {
             mu,
             bound,
             data,
-        } => bin::monotone(*grid, *m, *n, mu, bound.as_deref(), data.as_ref()),
+        } => mono::monotone(*grid, *m, *n, mu, bound.as_deref(), data.as_ref()),
         Check::TernaryTable {
             beta0,
             beta,
@@ -571,8 +578,21 @@ pub fn report_json(paper: &str, checked: &[Checked]) -> Value {
 pub fn report_table(f: &ClaimsFile, checked: &[Checked]) -> String {
     use std::fmt::Write;
     let mut s = String::new();
-    let _ = writeln!(s, "claims of paper {}{}", f.paper, if f.title.is_empty() { String::new() } else { format!(" ({})", f.title) });
-    for v in [Verdict::Contradicted, Verdict::Unsettled, Verdict::Confirmed] {
+    let _ = writeln!(
+        s,
+        "claims of paper {}{}",
+        f.paper,
+        if f.title.is_empty() {
+            String::new()
+        } else {
+            format!(" ({})", f.title)
+        }
+    );
+    for v in [
+        Verdict::Contradicted,
+        Verdict::Unsettled,
+        Verdict::Confirmed,
+    ] {
         let n = checked.iter().filter(|c| c.outcome.verdict == v).count();
         let _ = write!(s, "  {} {}", n, v.name());
     }

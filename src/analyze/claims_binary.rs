@@ -4,13 +4,11 @@
 //! Every case is analysed by [`super::analyze_mask`] with the exact rational
 //! mask and the fixed limits [`claim_limits`], so the verdicts repeat exactly.
 
-use super::claims::{Lin, MuSet, Outcome, ShownData, Verdict};
-use super::invariance::Rule;
+use super::claims::{Lin, MuSet, Outcome, Verdict};
 use super::rational::Ratio;
 use super::symbol::{binary_mask_exact, ExactMask};
 use super::{analyze_mask, Limits, MaskAnalysis};
 use crate::error::{Error, Result};
-use crate::mask::Mask1;
 use crate::scheme;
 use serde_json::{json, Value};
 
@@ -37,7 +35,9 @@ fn analyse_grid(m: u32, n: u32, mu: Ratio) -> Result<[MaskAnalysis; 2]> {
 
 fn int_of(r: Ratio, what: &str) -> Result<usize> {
     if r.den() != 1 || r.num() < 0 {
-        return Err(Error::Shape(format!("{what} must be a non-negative integer, got {r}")));
+        return Err(Error::Shape(format!(
+            "{what} must be a non-negative integer, got {r}"
+        )));
     }
     Ok(r.num() as usize)
 }
@@ -55,7 +55,12 @@ fn cases(m: &[u32], n: &[u32], mu: &MuSet) -> Result<Vec<(u32, u32, Ratio)>> {
 }
 
 fn fmt_cases(m: &[u32], n: &[u32]) -> String {
-    let j = |v: &[u32]| v.iter().map(|x| x.to_string()).collect::<Vec<_>>().join(", ");
+    let j = |v: &[u32]| {
+        v.iter()
+            .map(|x| x.to_string())
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
     format!("m ∈ {{{}}}, n ∈ {{{}}}", j(m), j(n))
 }
 
@@ -89,7 +94,11 @@ pub fn continuity(grid: bool, m: &[u32], n: &[u32], mu: &MuSet, k: &Lin) -> Resu
     let all = cases(m, n, mu)?;
     for &(mm, nn, x) in &all {
         let kk = int_of(k.at(mm, nn)?, "k")?;
-        let an = if grid { analyse_grid(mm, nn, x)?.to_vec() } else { vec![analyse(mm, nn, x)?] };
+        let an = if grid {
+            analyse_grid(mm, nn, x)?.to_vec()
+        } else {
+            vec![analyse(mm, nn, x)?]
+        };
         let refs: Vec<&MaskAnalysis> = an.iter().collect();
         match smooth(&refs, kk) {
             (Some(true), by, _) => {
@@ -99,7 +108,9 @@ pub fn continuity(grid: bool, m: &[u32], n: &[u32], mu: &MuSet, k: &Lin) -> Resu
                 }
             }
             (Some(false), _, up) if fail.is_none() => {
-                fail = Some(json!({"m": mm, "n": nn, "mu": x.to_string(), "k": kk, "holder_upper": up}));
+                fail = Some(
+                    json!({"m": mm, "n": nn, "mu": x.to_string(), "k": kk, "holder_upper": up}),
+                );
             }
             (Some(false), ..) => {}
             (None, _, _) => open.push(format!("m = {mm}, μ = {x}")),
@@ -109,17 +120,30 @@ pub fn continuity(grid: bool, m: &[u32], n: &[u32], mu: &MuSet, k: &Lin) -> Resu
     let mut beyond = Vec::new();
     if let (Some((lo, hi)), Some(&mm), Some(&nn)) = (mu.range(), m.first(), n.first()) {
         let w = hi.checked_sub(lo).unwrap_or(Ratio::ZERO);
-        let eighth = w.checked_mul(Ratio::new(1, 8).expect("1/8")).unwrap_or(Ratio::ZERO);
+        let eighth = w
+            .checked_mul(Ratio::new(1, 8).expect("1/8"))
+            .unwrap_or(Ratio::ZERO);
         let kk = int_of(k.at(mm, nn)?, "k")?;
-        for x in [lo.checked_sub(eighth), hi.checked_add(eighth)].into_iter().flatten() {
-            let an = if grid { analyse_grid(mm, nn, x)?.to_vec() } else { vec![analyse(mm, nn, x)?] };
+        for x in [lo.checked_sub(eighth), hi.checked_add(eighth)]
+            .into_iter()
+            .flatten()
+        {
+            let an = if grid {
+                analyse_grid(mm, nn, x)?.to_vec()
+            } else {
+                vec![analyse(mm, nn, x)?]
+            };
             let refs: Vec<&MaskAnalysis> = an.iter().collect();
             if smooth(&refs, kk).0 == Some(true) {
                 beyond.push(format!("μ = {x} (m = {mm})"));
             }
         }
     }
-    let what = if grid { "bivariate P(m,n,μ) (through its factors)" } else { "P(m,n,μ)" };
+    let what = if grid {
+        "bivariate P(m,n,μ) (through its factors)"
+    } else {
+        "P(m,n,μ)"
+    };
     let method = "difference-scheme test or rigorous Hölder lower bound s > k proves C^k; a certified Hölder upper bound s < k disproves it (stable schemes)".to_string();
     let mut detail = format!(
         "{} sampled cases ({}); {} proved, {} of them by the Hölder lower bound",
@@ -138,7 +162,10 @@ pub fn continuity(grid: bool, m: &[u32], n: &[u32], mu: &MuSet, k: &Lin) -> Resu
         Some(w) => Outcome {
             computed: format!(
                 "not C^{} at m = {}, μ = {}: Hölder exponent ≤ {:.6}",
-                w["k"], w["m"], w["mu"].as_str().unwrap_or(""), w["holder_upper"].as_f64().unwrap_or(f64::NAN)
+                w["k"],
+                w["m"],
+                w["mu"].as_str().unwrap_or(""),
+                w["holder_upper"].as_f64().unwrap_or(f64::NAN)
             ),
             verdict: Verdict::Contradicted,
             method,
@@ -188,9 +215,18 @@ pub fn holder(
     let mut computed = Vec::new();
     for (mm, nn, x) in cases(m, n, mu)? {
         let a = analyse(mm, nn, x)?;
-        let (lo, up) = (a.holder.lower.unwrap_or(f64::NEG_INFINITY), a.holder.upper.unwrap_or(f64::INFINITY));
-        let ck = a.continuity.k.map_or("no C^0 proof".to_string(), |c| format!("C^{c}"));
-        computed.push(format!("m = {mm}, n = {nn}, μ = {x}: {ck}, {}", holder_text(&a)));
+        let (lo, up) = (
+            a.holder.lower.unwrap_or(f64::NEG_INFINITY),
+            a.holder.upper.unwrap_or(f64::INFINITY),
+        );
+        let ck = a
+            .continuity
+            .k
+            .map_or("no C^0 proof".to_string(), |c| format!("C^{c}"));
+        computed.push(format!(
+            "m = {mm}, n = {nn}, μ = {x}: {ck}, {}",
+            holder_text(&a)
+        ));
         if let Some(k) = k {
             let kk = int_of(k.at(mm, nn)?, "k")?;
             match smooth(&[&a], kk).0 {
@@ -203,18 +239,26 @@ pub fn holder(
             let v = l.at(mm, nn)?.to_f64();
             let t = l.tolerance();
             if up < v - t {
-                bad.push(format!("m = {mm}: claimed lower bound {v} exceeds the exponent (s ≤ {up:.6})"));
+                bad.push(format!(
+                    "m = {mm}: claimed lower bound {v} exceeds the exponent (s ≤ {up:.6})"
+                ));
             } else if lo < v - t {
-                open.push(format!("m = {mm}: lower bound {v} not reached (s ≥ {lo:.6})"));
+                open.push(format!(
+                    "m = {mm}: lower bound {v} not reached (s ≥ {lo:.6})"
+                ));
             }
         }
         if let Some(u) = upper {
             let v = u.at(mm, nn)?.to_f64();
             let t = u.tolerance();
             if lo > v + t {
-                bad.push(format!("m = {mm}: claimed upper bound {v} is below the exponent (s ≥ {lo:.6})"));
+                bad.push(format!(
+                    "m = {mm}: claimed upper bound {v} is below the exponent (s ≥ {lo:.6})"
+                ));
             } else if up > v + t {
-                open.push(format!("m = {mm}: upper bound {v} not reached (s ≤ {up:.6})"));
+                open.push(format!(
+                    "m = {mm}: upper bound {v} not reached (s ≤ {up:.6})"
+                ));
             }
         }
     }
@@ -271,14 +315,28 @@ pub fn generation(grid: bool, m: &[u32], n: &[u32], mu: &MuSet, degree: &Lin) ->
 }
 
 /// `reproduction`: degree and shifts.
-pub fn reproduction(grid: bool, m: &[u32], n: &[u32], mu: &MuSet, degree: u32, tau: &[Lin]) -> Result<Outcome> {
+pub fn reproduction(
+    grid: bool,
+    m: &[u32],
+    n: &[u32],
+    mu: &MuSet,
+    degree: u32,
+    tau: &[Lin],
+) -> Result<Outcome> {
     let mut bad = Vec::new();
     let all = cases(m, n, mu)?;
     for &(mm, nn, x) in &all {
-        let an = if grid { analyse_grid(mm, nn, x)?.to_vec() } else { vec![analyse(mm, nn, x)?] };
+        let an = if grid {
+            analyse_grid(mm, nn, x)?.to_vec()
+        } else {
+            vec![analyse(mm, nn, x)?]
+        };
         for (axis, a) in an.iter().enumerate() {
             let d = a.facts.reproduction_degree;
-            let t = a.facts.tau_exact.map_or(a.facts.tau.to_string(), |t| t.to_string());
+            let t = a
+                .facts
+                .tau_exact
+                .map_or(a.facts.tau.to_string(), |t| t.to_string());
             if d < degree as i64 {
                 bad.push(json!({"m": mm, "n": nn, "mu": x.to_string(), "axis": axis, "reproduction_degree": d, "tau": t}));
                 continue;
@@ -308,7 +366,10 @@ fn exact(lo: i64, c: &[(i128, i128)]) -> ExactMask {
     ExactMask {
         arity: 2,
         lo,
-        coeffs: c.iter().map(|&(p, q)| Ratio::new(p, q).expect("nonzero")).collect(),
+        coeffs: c
+            .iter()
+            .map(|&(p, q)| Ratio::new(p, q).expect("nonzero"))
+            .collect(),
     }
 }
 
@@ -321,8 +382,14 @@ pub fn mask_product(m: &[u32], n: &[u32], mu: &MuSet) -> Result<Outcome> {
         let half = exact(0, &[(1, 2), (1, 2)]);
         let quad = exact(0, &[(-1, 8), (10, 8), (-1, 8)]);
         let e8 = Ratio::int(8).checked_mul(x).ok_or_else(overflow)?;
-        let mid = Ratio::int(2).checked_sub(Ratio::int(16).checked_mul(x).ok_or_else(overflow)?).ok_or_else(overflow)?;
-        let tail = ExactMask { arity: 2, lo: 0, coeffs: vec![e8, mid, e8] };
+        let mid = Ratio::int(2)
+            .checked_sub(Ratio::int(16).checked_mul(x).ok_or_else(overflow)?)
+            .ok_or_else(overflow)?;
+        let tail = ExactMask {
+            arity: 2,
+            lo: 0,
+            coeffs: vec![e8, mid, e8],
+        };
         let eq5 = half
             .pow(mm + nn + 3)
             .and_then(|p| p.mul(&quad.pow(nn)?))
@@ -367,17 +434,30 @@ pub fn mask_printed(m: u32, n: u32, rows: &[Vec<[String; 3]>]) -> Result<Outcome
     for i in 0..nr {
         for j in 0..nc {
             let y = |s: &(Vec<Ratio>, Vec<Ratio>)| s.0[i].checked_mul(s.1[j]);
-            let (y0, y1, y2) = (y(&s0).ok_or_else(overflow)?, y(&s1).ok_or_else(overflow)?, y(&s2).ok_or_else(overflow)?);
+            let (y0, y1, y2) = (
+                y(&s0).ok_or_else(overflow)?,
+                y(&s1).ok_or_else(overflow)?,
+                y(&s2).ok_or_else(overflow)?,
+            );
             let c2 = y2
                 .checked_sub(y1.checked_mul(Ratio::int(2)).ok_or_else(overflow)?)
                 .and_then(|d| d.checked_add(y0))
                 .and_then(|d| d.checked_div(Ratio::int(2)))
                 .ok_or_else(overflow)?;
-            let c1 = y1.checked_sub(y0).and_then(|d| d.checked_sub(c2)).ok_or_else(overflow)?;
+            let c1 = y1
+                .checked_sub(y0)
+                .and_then(|d| d.checked_sub(c2))
+                .ok_or_else(overflow)?;
             let got = [y0, c1, c2];
-            let printed = [super::claims::num(&rows[i][j][0])?, super::claims::num(&rows[i][j][1])?, super::claims::num(&rows[i][j][2])?];
+            let printed = [
+                super::claims::num(&rows[i][j][0])?,
+                super::claims::num(&rows[i][j][1])?,
+                super::claims::num(&rows[i][j][2])?,
+            ];
             if got != printed {
-                bad.push(json!({"row": i, "col": j, "printed": show(&printed), "computed": show(&got)}));
+                bad.push(
+                    json!({"row": i, "col": j, "printed": show(&printed), "computed": show(&got)}),
+                );
             }
         }
     }
@@ -402,7 +482,10 @@ pub fn separable(m: &[u32], n: &[u32], mu: &MuSet, claimed: bool) -> Result<Outc
     let mut rank1 = 0;
     let all = cases(m, n, mu)?;
     for &(mm, nn, x) in &all {
-        if scheme::bivariate_mask(mm, nn, x.to_f64()).rank1_factors().is_some() {
+        if scheme::bivariate_mask(mm, nn, x.to_f64())
+            .rank1_factors()
+            .is_some()
+        {
             rank1 += 1;
         }
     }
@@ -413,112 +496,15 @@ pub fn separable(m: &[u32], n: &[u32], mu: &MuSet, claimed: bool) -> Result<Outc
         } else {
             format!("rank 1 in {rank1} of {} cases", all.len())
         },
-        verdict: if sep == claimed { Verdict::Confirmed } else { Verdict::Contradicted },
-        method: "rank-1 test of the engine's bivariate mask (Mask2::rank1_factors, relative 1e-12)".into(),
+        verdict: if sep == claimed {
+            Verdict::Confirmed
+        } else {
+            Verdict::Contradicted
+        },
+        method: "rank-1 test of the engine's bivariate mask (Mask2::rank1_factors, relative 1e-12)"
+            .into(),
         detail: format!("{} cases ({})", all.len(), fmt_cases(m, n)),
         witness: Value::Null,
-    })
-}
-
-/// A counterexample to monotonicity: differences 1 with one spike, refined once.
-fn spike_counterexample(mask: &Mask1, rule: &Rule) -> Option<(Vec<f64>, f64)> {
-    let (at, _) = rule.min_coeff();
-    let len = 16usize;
-    let mut d = vec![1.0; len];
-    // The spike sits where the negative tap meets it for some output.
-    let spike = 6 + at / rule.arity;
-    d[spike] = 1e3;
-    let f = super::invariance::integrate(&d, 1);
-    let curve = crate::data::Curve::new(1, f.clone()).ok()?;
-    let sch = crate::scheme::Scheme::Custom(crate::scheme::CustomMasks::Curve(vec![mask.clone()]));
-    let out = crate::reference::refine_curve(&curve, &sch, 1, crate::Boundary::Trim).ok()?;
-    let worst = super::invariance::differences(&out.data, 1)
-        .into_iter()
-        .fold(f64::INFINITY, f64::min);
-    (worst < 0.0).then_some((f, worst))
-}
-
-/// `monotone`: monotonicity preservation by P(m, n, μ).
-pub fn monotone(grid: bool, m: u32, n: u32, mu: &MuSet, bound: Option<&str>, data: Option<&ShownData>) -> Result<Outcome> {
-    let mut notes = Vec::new();
-    if bound == Some("-1/mu") {
-        notes.push("the hypothesis 1/ξ ≤ R⁰ ≤ ξ with ξ = −1/μ < 0 cannot hold (R⁰ ≥ 1 > 0 > ξ): the theorem is vacuous as stated; checked here is the monotonicity it is used for".to_string());
-    }
-    let mut fail: Option<Value> = None;
-    let mut kept = 0;
-    let all = mu.sample(m, n)?;
-    for &x in &all {
-        let masks: Vec<(Mask1, &str)> = if grid {
-            let (u, v) = scheme::bivariate_factors(m, n, x.to_f64());
-            vec![(u, "axis 0 (z1)"), (v, "axis 1 (z2)")]
-        } else {
-            vec![(scheme::binary_mask(m, n, x.to_f64()), "curve")]
-        };
-        let mut ok = true;
-        for (mask, axis) in &masks {
-            let rule = Rule::derived(mask, 1).ok_or_else(|| Error::Shape("no factor (1+z)".into()))?;
-            let (_, c) = rule.min_coeff();
-            if c < 0.0 {
-                ok = false;
-                if fail.is_none() {
-                    let ce = spike_counterexample(mask, &rule);
-                    fail = Some(json!({"mu": x.to_string(), "factor": axis, "min_difference_coeff": c,
-                        "data": ce.as_ref().map(|c| c.0.clone()), "refined_min_difference": ce.map(|c| c.1)}));
-                }
-            }
-        }
-        if ok {
-            kept += 1;
-        }
-    }
-    let mut shown = None;
-    if let Some(d) = data {
-        let x = super::claims::num(&d.mu)?.to_f64();
-        let b: crate::Boundary = d.boundary.parse()?;
-        let sch = scheme::Scheme::binary(m, n, x)?;
-        let (rows, cols) = (d.values.len(), d.values.first().map_or(0, |r| r.len()));
-        let g = crate::data::Grid::new(rows, cols, 1, d.values.concat())?;
-        let out = crate::reference::refine_grid(&g, &sch, d.levels, b)?;
-        let at = |i: usize, j: usize| out.data[i * out.cols + j];
-        let (mut dec0, mut dec1, mut min0, mut min1) = (0, 0, f64::INFINITY, f64::INFINITY);
-        for i in 0..out.rows {
-            for j in 0..out.cols {
-                if i + 1 < out.rows {
-                    let dv = at(i + 1, j) - at(i, j);
-                    dec0 += usize::from(dv < 0.0);
-                    min0 = min0.min(dv);
-                }
-                if j + 1 < out.cols {
-                    let dv = at(i, j + 1) - at(i, j);
-                    dec1 += usize::from(dv < 0.0);
-                    min1 = min1.min(dv);
-                }
-            }
-        }
-        shown = Some(json!({"mu": d.mu, "levels": d.levels, "boundary": d.boundary, "rows": out.rows, "cols": out.cols,
-            "decreasing_steps_axis0": dec0, "decreasing_steps_axis1": dec1, "min_step_axis0": min0, "min_step_axis1": min1}));
-        notes.push(format!(
-            "the paper's data refined ({} levels, {}, μ = {}): {dec0} decreasing steps along axis 0 (min {min0:.4}), {dec1} along axis 1 (min {min1:.4})",
-            d.levels, d.boundary, d.mu
-        ));
-    }
-    let shown_bad = shown.as_ref().is_some_and(|s| {
-        s["decreasing_steps_axis0"].as_u64().unwrap_or(0) + s["decreasing_steps_axis1"].as_u64().unwrap_or(0) > 0
-    });
-    let verdict = if fail.is_some() || shown_bad { Verdict::Contradicted } else { Verdict::Confirmed };
-    Ok(Outcome {
-        computed: match &fail {
-            Some(f) => format!(
-                "not monotonicity preserving at μ = {}: the difference rule of the {} mask has a negative coefficient {:.4}",
-                f["mu"].as_str().unwrap_or(""), f["factor"].as_str().unwrap_or(""), f["min_difference_coeff"].as_f64().unwrap_or(f64::NAN)
-            ),
-            None if shown_bad => "the paper's own data lose monotonicity".into(),
-            None => format!("the difference rule is non-negative at all {} sampled μ: every monotone input stays monotone", all.len()),
-        },
-        verdict,
-        method: "invariance: the difference rule a/(1+z) (per factor on grids) keeps every positive difference sequence positive iff its coefficients are ≥ 0; adversarial data: unit differences with one spike of 1000 under the negative tap, refined once by the engine (trim)".into(),
-        detail: format!("{} of {} sampled μ keep monotonicity; {}", kept, all.len(), notes.join("; ")),
-        witness: json!({"counterexample": fail, "shown_data": shown}),
     })
 }
 
@@ -529,19 +515,40 @@ pub fn holder_increases(m: &[u32], n: &[u32], mu: &MuSet) -> Result<Outcome> {
     let mut rows = Vec::new();
     for &mm in m {
         for x in mu.sample(mm, 0)? {
-            let an = n.iter().map(|&nn| analyse(mm, nn, x)).collect::<Result<Vec<_>>>()?;
+            let an = n
+                .iter()
+                .map(|&nn| analyse(mm, nn, x))
+                .collect::<Result<Vec<_>>>()?;
             rows.push(format!(
                 "m = {mm}, μ = {x}: {}",
-                n.iter().zip(&an).map(|(nn, a)| format!("n = {nn}: {}", holder_text(a))).collect::<Vec<_>>().join(", ")
+                n.iter()
+                    .zip(&an)
+                    .map(|(nn, a)| format!("n = {nn}: {}", holder_text(a)))
+                    .collect::<Vec<_>>()
+                    .join(", ")
             ));
             for w in 0..an.len().saturating_sub(1) {
                 let (a, b) = (&an[w].holder, &an[w + 1].holder);
-                let (al, au) = (a.lower.unwrap_or(f64::NEG_INFINITY), a.upper.unwrap_or(f64::INFINITY));
-                let (bl, bu) = (b.lower.unwrap_or(f64::NEG_INFINITY), b.upper.unwrap_or(f64::INFINITY));
+                let (al, au) = (
+                    a.lower.unwrap_or(f64::NEG_INFINITY),
+                    a.upper.unwrap_or(f64::INFINITY),
+                );
+                let (bl, bu) = (
+                    b.lower.unwrap_or(f64::NEG_INFINITY),
+                    b.upper.unwrap_or(f64::INFINITY),
+                );
                 if bu < al {
-                    bad.push(format!("m = {mm}, μ = {x}: n = {} has s ≤ {bu:.6} < {al:.6} ≤ s at n = {}", n[w + 1], n[w]));
+                    bad.push(format!(
+                        "m = {mm}, μ = {x}: n = {} has s ≤ {bu:.6} < {al:.6} ≤ s at n = {}",
+                        n[w + 1],
+                        n[w]
+                    ));
                 } else if bl <= au {
-                    open.push(format!("m = {mm}, μ = {x}: n = {} vs {} not separated", n[w], n[w + 1]));
+                    open.push(format!(
+                        "m = {mm}, μ = {x}: n = {} vs {} not separated",
+                        n[w],
+                        n[w + 1]
+                    ));
                 }
             }
         }

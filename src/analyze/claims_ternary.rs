@@ -42,9 +42,18 @@ fn beta0_of(s: &str) -> Result<f64> {
 }
 
 /// `ternary-table`: β_{n+1}, γ_{n+1}, λ_n or ν_n against the printed digits.
-pub fn table(beta0: &str, beta: &[String], gamma: &[String], lambda: &[String], nu: &[String]) -> Result<Outcome> {
+pub fn table(
+    beta0: &str,
+    beta: &[String],
+    gamma: &[String],
+    lambda: &[String],
+    nu: &[String],
+) -> Result<Outcome> {
     let b0 = beta0_of(beta0)?;
-    let levels = scheme::ternary_levels(b0, beta.len().max(gamma.len()).max(lambda.len()).max(nu.len()));
+    let levels = scheme::ternary_levels(
+        b0,
+        beta.len().max(gamma.len()).max(lambda.len()).max(nu.len()),
+    );
     let mut bad = Vec::new();
     let mut rows = Vec::new();
     let mut cmp = |name: &str, printed: &[String], f: &dyn Fn(usize) -> f64| -> Result<()> {
@@ -56,13 +65,21 @@ pub fn table(beta0: &str, beta: &[String], gamma: &[String], lambda: &[String], 
                 bad.push(json!({"quantity": name, "n": i, "printed": p, "computed": v}));
             }
         }
-        rows.push(format!("{name}: {}", (0..printed.len()).map(|i| format!("{:.6}", f(i))).collect::<Vec<_>>().join(", ")));
+        rows.push(format!(
+            "{name}: {}",
+            (0..printed.len())
+                .map(|i| format!("{:.6}", f(i)))
+                .collect::<Vec<_>>()
+                .join(", ")
+        ));
         Ok(())
     };
     cmp("β_(n+1)", beta, &|i| levels[i].beta)?;
     cmp("γ_(n+1)", gamma, &|i| levels[i].gamma)?;
     cmp("λ_n", lambda, &|i| shape::lambda(levels[i].gamma))?;
-    cmp("ν_n", nu, &|i| shape::nu(levels[i].gamma).unwrap_or(f64::NAN))?;
+    cmp("ν_n", nu, &|i| {
+        shape::nu(levels[i].gamma).unwrap_or(f64::NAN)
+    })?;
     Ok(Outcome {
         computed: rows.join("; "),
         verdict: if bad.is_empty() { Verdict::Confirmed } else { Verdict::Contradicted },
@@ -93,7 +110,8 @@ pub fn beta0_ranges(positivity: &str, convexity: &str) -> Result<Outcome> {
     let c = shape::beta0_range(3.0 / 90.0).1;
     let pv = num(positivity)?.to_f64();
     let cv = num(convexity)?.to_f64();
-    let ok = (p - pv).abs() <= digits_tol(positivity) * 1.01 && (c - cv).abs() <= digits_tol(convexity) * 1.01;
+    let ok = (p - pv).abs() <= digits_tol(positivity) * 1.01
+        && (c - cv).abs() <= digits_tol(convexity) * 1.01;
     Ok(Outcome {
         computed: format!("positivity/monotonicity β0 ∈ [2, {p:.6}), convexity β0 ∈ [2, {c:.6}]"),
         verdict: if ok { Verdict::Confirmed } else { Verdict::Contradicted },
@@ -109,11 +127,22 @@ pub fn weights_sum() -> Result<Outcome> {
     let mut ok = true;
     for g in [Ratio::ZERO, Ratio::ONE] {
         let m = ternary_mask_exact(g).ok_or_else(|| Error::Shape("overflow".into()))?;
-        ok &= m.phase_sums().is_some_and(|s| s.iter().all(|x| *x == Ratio::ONE));
+        ok &= m
+            .phase_sums()
+            .is_some_and(|s| s.iter().all(|x| *x == Ratio::ONE));
     }
     Ok(Outcome {
-        computed: if ok { "every phase sums to 1 at γ = 0 and γ = 1, hence for all γ (the sums are affine in γ)".into() } else { "a phase sum differs from 1".into() },
-        verdict: if ok { Verdict::Confirmed } else { Verdict::Contradicted },
+        computed: if ok {
+            "every phase sums to 1 at γ = 0 and γ = 1, hence for all γ (the sums are affine in γ)"
+                .into()
+        } else {
+            "a phase sum differs from 1".into()
+        },
+        verdict: if ok {
+            Verdict::Confirmed
+        } else {
+            Verdict::Contradicted
+        },
         method: "exact phase sums of the mask of SPEC §2.3".into(),
         detail: String::new(),
         witness: Value::Null,
@@ -130,10 +159,23 @@ pub fn hids(mu: &str, weights: &[(String, String)]) -> Result<Outcome> {
     let ours = [coeff(4), coeff(1), coeff(-2), coeff(-5)];
     let mut theirs = Vec::new();
     for (c0, c1) in weights {
-        theirs.push(num(c0)?.checked_add(num(c1)?.checked_mul(m).ok_or_else(|| Error::Shape("overflow".into()))?).ok_or_else(|| Error::Shape("overflow".into()))?);
+        theirs.push(
+            num(c0)?
+                .checked_add(
+                    num(c1)?
+                        .checked_mul(m)
+                        .ok_or_else(|| Error::Shape("overflow".into()))?,
+                )
+                .ok_or_else(|| Error::Shape("overflow".into()))?,
+        );
     }
     let ok = theirs.len() == 4 && theirs.iter().zip(&ours).all(|(a, b)| a == b);
-    let show = |v: &[Ratio]| v.iter().map(|x| x.to_string()).collect::<Vec<_>>().join(", ");
+    let show = |v: &[Ratio]| {
+        v.iter()
+            .map(|x| x.to_string())
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
     Ok(Outcome {
         computed: format!("limit weights α0..α3 = {}; HIDS weights at μ = {m}: {}", show(&ours), show(&theirs)),
         verdict: if ok { Verdict::Confirmed } else { Verdict::Contradicted },
@@ -150,7 +192,10 @@ pub fn holder(value: &str, k: usize) -> Result<Outcome> {
     let a = super::analyze_mask(&e.to_mask(), Some(&e), &claim_limits());
     let v = num(value)?.to_f64();
     let t = digits_tol(value);
-    let (lo, up) = (a.holder.lower.unwrap_or(f64::NEG_INFINITY), a.holder.upper.unwrap_or(f64::INFINITY));
+    let (lo, up) = (
+        a.holder.lower.unwrap_or(f64::NEG_INFINITY),
+        a.holder.upper.unwrap_or(f64::INFINITY),
+    );
     let ck = a.continuity.k.is_some_and(|c| c >= k);
     let verdict = if v + t < lo || v - t > up || a.holder.upper.is_some_and(|u| u < k as f64) {
         Verdict::Contradicted
@@ -172,13 +217,22 @@ pub fn holder(value: &str, k: usize) -> Result<Outcome> {
 }
 
 fn interval(s: &str) -> Result<(f64, f64, bool, bool)> {
-    let bad = || Error::Shape(format!("\"{s}\" is not an interval such as \"(1/90, 1/27]\""));
+    let bad = || {
+        Error::Shape(format!(
+            "\"{s}\" is not an interval such as \"(1/90, 1/27]\""
+        ))
+    };
     let t = s.trim();
     let lo_closed = t.starts_with('[');
     let hi_closed = t.ends_with(']');
     let inner = t.get(1..t.len().saturating_sub(1)).ok_or_else(bad)?;
     let (a, b) = inner.split_once(',').ok_or_else(bad)?;
-    Ok((num(a.trim())?.to_f64(), num(b.trim())?.to_f64(), lo_closed, hi_closed))
+    Ok((
+        num(a.trim())?.to_f64(),
+        num(b.trim())?.to_f64(),
+        lo_closed,
+        hi_closed,
+    ))
 }
 
 /// `inequalities`: each item on 64 inner points of its γ interval and its closed ends.
@@ -201,7 +255,11 @@ pub fn inequalities(bound: &str, items: &[Inequality]) -> Result<Outcome> {
         if hc {
             pts.push(hi);
         }
-        let terms = it.terms.iter().map(|(c, a, b)| Ok((num(c)?.to_f64(), *a, *b))).collect::<Result<Vec<_>>>()?;
+        let terms = it
+            .terms
+            .iter()
+            .map(|(c, a, b)| Ok((num(c)?.to_f64(), *a, *b)))
+            .collect::<Result<Vec<_>>>()?;
         for g in pts {
             let b = b_of(g)?;
             let (mut v, mut scale) = (0.0, 0.0);
@@ -216,18 +274,31 @@ pub fn inequalities(bound: &str, items: &[Inequality]) -> Result<Outcome> {
                 ">=" => v >= -tol,
                 "<" => v < -tol,
                 "<=" => v <= tol,
-                r => return Err(Error::Shape(format!("relation \"{r}\": use >, >=, < or <="))),
+                r => {
+                    return Err(Error::Shape(format!(
+                        "relation \"{r}\": use >, >=, < or <="
+                    )))
+                }
             };
             checked += 1;
             if !ok {
-                bad.push(json!({"item": it.label, "gamma": g, "bound": b, "value": v, "rel": it.rel}));
+                bad.push(
+                    json!({"item": it.label, "gamma": g, "bound": b, "value": v, "rel": it.rel}),
+                );
                 break;
             }
         }
     }
     let failed: Vec<String> = bad
         .iter()
-        .map(|b| format!("{} fails at γ = {:.6} (value {:.4e})", b["item"].as_str().unwrap_or(""), b["gamma"].as_f64().unwrap_or(f64::NAN), b["value"].as_f64().unwrap_or(f64::NAN)))
+        .map(|b| {
+            format!(
+                "{} fails at γ = {:.6} (value {:.4e})",
+                b["item"].as_str().unwrap_or(""),
+                b["gamma"].as_f64().unwrap_or(f64::NAN),
+                b["value"].as_f64().unwrap_or(f64::NAN)
+            )
+        })
         .collect();
     Ok(Outcome {
         computed: if bad.is_empty() { format!("all {} items hold at every sampled γ", items.len()) } else { failed.join("; ") },
@@ -245,7 +316,11 @@ pub fn shape(what: &str, beta0: &str, ns: &[usize]) -> Result<Outcome> {
         "positivity" => 0,
         "monotonicity" => 1,
         "convexity" => 2,
-        o => return Err(Error::Shape(format!("shape \"{o}\": use positivity, monotonicity or convexity"))),
+        o => {
+            return Err(Error::Shape(format!(
+                "shape \"{o}\": use positivity, monotonicity or convexity"
+            )))
+        }
     };
     let top = ns.iter().copied().max().unwrap_or(0) + 1;
     let lv = scheme::ternary_levels(b0, top);
@@ -270,7 +345,8 @@ pub fn shape(what: &str, beta0: &str, ns: &[usize]) -> Result<Outcome> {
         let mut failed_at = None;
         let mut first_pattern = None;
         for (k, l) in lv.iter().enumerate().take(n + 1) {
-            let rule = Rule::derived(&scheme::ternary_mask(l.gamma), s).ok_or_else(|| Error::Shape("no factor σ".into()))?;
+            let rule = Rule::derived(&scheme::ternary_mask(l.gamma), s)
+                .ok_or_else(|| Error::Shape("no factor σ".into()))?;
             let st = invariance::step(&rule, bx);
             if st.min_value <= 0.0 {
                 failed_at = Some(k);
@@ -291,9 +367,16 @@ pub fn shape(what: &str, beta0: &str, ns: &[usize]) -> Result<Outcome> {
         for u in invariance::candidates(16, bound, 256, &pats) {
             let f = invariance::integrate(&u, s);
             let curve = crate::data::Curve::new(1, f.clone())?;
-            let out = crate::reference::refine_curve_levels(&curve, &sch, n + 1, crate::Boundary::Trim)?;
-            if let Some((lvl, c)) = out.iter().enumerate().find(|(_, c)| invariance::differences(&c.data, s).iter().any(|&d| d <= 0.0)) {
-                let worst = invariance::differences(&c.data, s).into_iter().fold(f64::INFINITY, f64::min);
+            let out =
+                crate::reference::refine_curve_levels(&curve, &sch, n + 1, crate::Boundary::Trim)?;
+            if let Some((lvl, c)) = out.iter().enumerate().find(|(_, c)| {
+                invariance::differences(&c.data, s)
+                    .iter()
+                    .any(|&d| d <= 0.0)
+            }) {
+                let worst = invariance::differences(&c.data, s)
+                    .into_iter()
+                    .fold(f64::INFINITY, f64::min);
                 found = Some(json!({"n": n, "data": f, "level": lvl + 1, "worst": worst}));
                 break;
             }

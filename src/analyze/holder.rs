@@ -33,10 +33,10 @@
 use super::linalg::Mat;
 use super::norms::PowerNorms;
 use super::rigor::{self, Dir, Q};
-use num_bigint::BigInt;
-use num_traits::Zero;
 use super::symbol::Factored;
 use super::{Clock, Limits};
+use num_bigint::BigInt;
+use num_traits::Zero;
 
 /// Largest `r^L` for which all products of length L are searched.
 pub const MAX_WORDS: usize = 1 << 18;
@@ -230,7 +230,11 @@ fn certified_upper(
     }
     let l = w.len();
     let rho = rigor::certify_rho(&p, &num_traits::Pow::pow(den, l as u32), ev)?;
-    if let Some(e) = rho.exact.as_ref().and_then(|c| rigor::exact_neg_log_r(c, r, l)) {
+    if let Some(e) = rho
+        .exact
+        .as_ref()
+        .and_then(|c| rigor::exact_neg_log_r(c, r, l))
+    {
         return Some(Bound {
             value: rigor::to_f64_up(&e),
             exact: Some(e),

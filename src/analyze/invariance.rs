@@ -49,10 +49,7 @@ impl Rule {
             }
             let scale: f64 = p.iter().map(|x| x.abs()).sum::<f64>().max(1.0);
             for k in n..p.len() {
-                let tail: f64 = (k + 1 - r..k)
-                    .filter(|&t| t < n)
-                    .map(|t| q[t])
-                    .sum();
+                let tail: f64 = (k + 1 - r..k).filter(|&t| t < n).map(|t| q[t]).sum();
                 if (p[k] - tail).abs() > 1e-12 * scale {
                     return None;
                 }
@@ -152,7 +149,11 @@ pub struct Rng(u64);
 impl Rng {
     /// A generator from a seed (0 is replaced by a constant).
     pub fn new(seed: u64) -> Rng {
-        Rng(if seed == 0 { 0x9E37_79B9_7F4A_7C15 } else { seed })
+        Rng(if seed == 0 {
+            0x9E37_79B9_7F4A_7C15
+        } else {
+            seed
+        })
     }
 
     /// A uniform double in [0, 1).

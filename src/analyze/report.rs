@@ -238,7 +238,9 @@ pub fn ternary_json(s: &TernaryShape, t: Option<&TernaryAnalysis>) -> Value {
         .iter()
         .enumerate()
         .map(|(i, lv)| {
-            let mask = t.and_then(|t| t.levels.get(i)).map(|(_, _, a)| Value::Object(mask_json(a)));
+            let mask = t
+                .and_then(|t| t.levels.get(i))
+                .map(|(_, _, a)| Value::Object(mask_json(a)));
             // λ_n, ν_n are only derived for γ in the lemmas' ranges; outside
             // them the formulas can go negative and bound nothing: null.
             json!({"n": lv.n, "beta": fnum(lv.beta), "gamma": fnum(lv.gamma),

@@ -36,11 +36,9 @@ pub fn q_of(x: f64) -> Q {
 
 /// The largest double ≤ `q`.
 pub fn to_f64_down(q: &Q) -> f64 {
-    let x = q.to_f64().unwrap_or(if q.is_negative() {
-        f64::MIN
-    } else {
-        f64::MAX
-    });
+    let x = q
+        .to_f64()
+        .unwrap_or(if q.is_negative() { f64::MIN } else { f64::MAX });
     if !x.is_finite() {
         return if x > 0.0 { f64::MAX } else { f64::NEG_INFINITY };
     }
@@ -155,10 +153,7 @@ pub fn common_denominator(v: &[Q]) -> (Vec<BigInt>, BigInt) {
     let den = v.iter().fold(BigInt::one(), |d, x| {
         num_integer::Integer::lcm(&d, x.denom())
     });
-    let ints = v
-        .iter()
-        .map(|x| x.numer() * (&den / x.denom()))
-        .collect();
+    let ints = v.iter().map(|x| x.numer() * (&den / x.denom())).collect();
     (ints, den)
 }
 
@@ -217,7 +212,16 @@ pub fn certify_rho(b: &[Vec<BigInt>], den: &BigInt, z: (f64, f64)) -> Option<Rho
     let p = char_poly_int(b);
     let den_q = Q::from_integer(den.clone());
     // The eigenvalue of B is w = den·z; write w = W/E with integers.
-    let try_at = |zr: f64, zi: f64| -> Option<(RhoLower, (BigInt, BigInt), (BigInt, BigInt), BigInt, BigInt, BigInt)> {
+    let try_at = |zr: f64,
+                  zi: f64|
+     -> Option<(
+        RhoLower,
+        (BigInt, BigInt),
+        (BigInt, BigInt),
+        BigInt,
+        BigInt,
+        BigInt,
+    )> {
         let (mr, er) = split(zr);
         let (mi, ei) = split(zi);
         let emin = er.min(ei).min(0);
@@ -225,7 +229,8 @@ pub fn certify_rho(b: &[Vec<BigInt>], den: &BigInt, z: (f64, f64)) -> Option<Rho
         let wr = &mr * den * (BigInt::one() << ((er - emin) as u64));
         let wi = &mi * den * (BigInt::one() << ((ei - emin) as u64));
         let (pv, dv) = eval_homogeneous(&p, &wr, &wi, &e);
-        let abs2_z = (Q::from_integer(&wr * &wr + &wi * &wi)) / Q::from_integer(&e * &e) / (&den_q * &den_q);
+        let abs2_z =
+            (Q::from_integer(&wr * &wr + &wi * &wi)) / Q::from_integer(&e * &e) / (&den_q * &den_q);
         if pv.0.is_zero() && pv.1.is_zero() {
             let exact = zi.eq(&0.0).then(|| q_of(zr).abs());
             let value = if zi == 0.0 {

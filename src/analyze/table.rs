@@ -141,7 +141,10 @@ fn holder_table(h: &HolderBounds, r: usize) -> String {
             return s;
         }
         (Some(e), None) => {
-            let _ = writeln!(s, "  Hölder        s = {e} exactly (both bounds below are {e})");
+            let _ = writeln!(
+                s,
+                "  Hölder        s = {e} exactly (both bounds below are {e})"
+            );
         }
         _ => {
             let _ = writeln!(

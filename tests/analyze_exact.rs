@@ -1,0 +1,210 @@
+//! Exactness, rigour and determinism of `subdiv analyze` (issue 13):
+//! B-spline members of P(m, n, μ) give their closed-form exponents exactly,
+//! lower ≤ upper on a dense μ grid, sweeps pass through the exact points
+//! without overflow, the results do not change under CPU load, and a sweep
+//! point equals the single-point run.
+
+use clap::Parser;
+use subdiv::analyze::rational::Ratio;
+use subdiv::analyze::symbol::binary_mask_exact;
+use subdiv::analyze::{self, cli, Limits};
+
+#[derive(Parser)]
+struct Cmd {
+    #[command(flatten)]
+    a: cli::AnalyzeArgs,
+}
+
+fn render(args: &[&str]) -> subdiv::Result<cli::Rendered> {
+    let c = Cmd::try_parse_from(std::iter::once("analyze").chain(args.iter().copied()))
+        .expect("arguments parse");
+    cli::render(&c.a)
+}
+
+fn q(p: i128, d: i128) -> Ratio {
+    Ratio::new(p, d).unwrap()
+}
+
+#[test]
+fn bspline_members_are_exact() {
+    // Closed forms (SPEC §2.1): q_{m,0,0} = z(1+z)^{m+3}/2^{m+2} is the B-spline
+    // of degree m+2 and q_{m,0,1/16} = (1+z)^{m+5}/2^{m+4} the one of degree
+    // m+4 (8z²/16 + z + 1/2 = (1+z)²/2). A degree-d B-spline has Hölder
+    // exponent exactly d and is C^{d−1}, not C^d.
+    for m in 0..=3u32 {
+        for (mu, d) in [(Ratio::ZERO, m + 2), (q(1, 16), m + 4)] {
+            let e = binary_mask_exact(m, 0, mu).unwrap();
+            let a = analyze::analyze_mask(&e.to_mask(), Some(&e), &Limits::max_l(64));
+            let h = &a.holder;
+            assert_eq!(
+                h.exact.as_ref().map(|x| x.to_string()),
+                Some(d.to_string()),
+                "m={m} μ={mu}"
+            );
+            assert_eq!(
+                h.lower,
+                Some(d as f64),
+                "m={m} μ={mu}: no cap turns it into +inf"
+            );
+            assert_eq!(h.upper, Some(d as f64));
+            assert_eq!(a.continuity.k, Some(d as usize - 1), "m={m} μ={mu}");
+        }
+    }
+    // The issue's examples through the CLI: +inf is gone, --max-l 64 included.
+    for args in [
+        &["--m", "0", "--n", "0", "--mu", "1/16"][..],
+        &["--m", "1", "--n", "0", "--mu", "1/16", "--max-l", "64"],
+        &["--m", "1", "--n", "0", "--mu", "0", "--json"],
+    ] {
+        let r = render(args).unwrap();
+        assert!(!r.table.contains("inf"), "{args:?}: {}", r.table);
+        let h = &r.json["holder"];
+        assert_eq!(h["lower"], h["upper"], "{args:?}");
+        assert!(h["exact"].is_string(), "{args:?}");
+    }
+    // The linear B-spline {lo −1: 1/2, 1, 1/2}: exponent 1 exactly.
+    let hat = subdiv::mask::Mask1::new(2, -1, vec![0.5, 1.0, 0.5]).unwrap();
+    let a = analyze::analyze_mask(&hat, None, &Limits::max_l(64));
+    assert_eq!(
+        a.holder.exact,
+        Some(num_rational::BigRational::from_integer(1.into()))
+    );
+}
+
+#[test]
+fn lower_never_exceeds_upper_on_a_dense_grid() {
+    let lim = Limits {
+        max_l: Some(8),
+        work: Some(2_000_000),
+    };
+    for n in 0..=3u32 {
+        for m in 0..=1u32 {
+            // μ = j/40 for j = −48..=64, i.e. −1.2 ..= 1.6, every exact point 1/16-free
+            // and 1/8 = 5/40 on it; plus 1/16 itself.
+            let mut mus: Vec<Ratio> = (-48..=64).map(|j| q(j, 40)).collect();
+            mus.push(q(1, 16));
+            for mu in mus {
+                let e = binary_mask_exact(m, n, mu).unwrap();
+                let a = analyze::analyze_mask(&e.to_mask(), Some(&e), &lim);
+                if let (Some(lo), Some(up)) = (a.holder.lower, a.holder.upper) {
+                    assert!(lo <= up, "P({m},{n},{mu}): {lo} > {up}");
+                }
+                // Whatever proves C^k, the upper bound must allow it.
+                if let (Some(k), Some(up)) = (a.continuity.k, a.holder.upper) {
+                    assert!(k as f64 <= up, "P({m},{n},{mu}): C^{k} but s ≤ {up}");
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn sweeps_pass_through_exact_points_and_match_single_runs() {
+    // The sweep that panicked (capacity overflow at μ = 1/16).
+    let r = render(&[
+        "--m",
+        "1",
+        "--n",
+        "0",
+        "--sweep-mu",
+        "0:0.125:0.0625",
+        "--json",
+    ])
+    .unwrap();
+    let pts = r.json["sweep"]["points"].as_array().unwrap();
+    let exact: Vec<_> = pts.iter().map(|p| p["holder"]["exact"].clone()).collect();
+    // μ = 0: cubic B-spline (3); μ = 1/16: quintic (5); μ = 1/8: not a B-spline.
+    assert_eq!(exact[0], "3");
+    assert_eq!(exact[1], "5");
+    assert!(exact[2].is_null());
+    // "Hölder lower > 3" must not include μ = 0, where s = 3 exactly.
+    let iv = &r.json["sweep"]["intervals"][3]["holder_above"];
+    assert!(
+        iv.as_array()
+            .unwrap()
+            .iter()
+            .all(|v| v[0].as_f64().unwrap() > 0.0),
+        "{iv}"
+    );
+    // A sweep point is the single-point run (same default work budget).
+    let sw = render(&["--m", "0", "--n", "1", "--sweep-mu", "0.1:0.1:1", "--json"]).unwrap();
+    let one = render(&["--m", "0", "--n", "1", "--mu", "0.1", "--json"]).unwrap();
+    assert_eq!(sw.json["sweep"]["points"][0]["holder"], one.json["holder"]);
+    assert_eq!(
+        sw.json["sweep"]["points"][0]["continuity"],
+        one.json["continuity"]
+    );
+    // --mu is no longer silently ignored by a sweep.
+    assert!(matches!(
+        render(&["--mu", "0.1", "--sweep-mu", "0:0.1:0.05"]),
+        Err(subdiv::Error::InvalidParameter { .. })
+    ));
+}
+
+#[test]
+fn results_do_not_depend_on_load() {
+    let args = [
+        "--m",
+        "0",
+        "--n",
+        "1",
+        "--mu",
+        "-0.2535",
+        "--work-budget",
+        "3e7",
+        "--json",
+    ];
+    let quiet = render(&args).unwrap().json;
+    // A CPU hog on every core for the duration of the second run.
+    let stop = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
+    let hogs: Vec<_> = (0..std::thread::available_parallelism().map_or(2, |n| n.get()))
+        .map(|_| {
+            let stop = stop.clone();
+            std::thread::spawn(move || {
+                let mut x = 1u64;
+                while !stop.load(std::sync::atomic::Ordering::Relaxed) {
+                    x = x.wrapping_mul(6364136223846793005).wrapping_add(1);
+                }
+                x
+            })
+        })
+        .collect();
+    let busy = render(&args).unwrap().json;
+    stop.store(true, std::sync::atomic::Ordering::Relaxed);
+    for h in hogs {
+        h.join().unwrap();
+    }
+    assert_eq!(quiet, busy);
+}
+
+#[test]
+fn holder_bound_proves_continuity() {
+    // The issue's cases: the difference test stops early, the Hölder lower
+    // bound s > k still proves C^k, and the report says which test did.
+    for (args, k) in [
+        (&["--m", "0", "--n", "2", "--mu", "-0.9", "--json"][..], 0),
+        (&["--m", "0", "--n", "1", "--mu", "-0.2535", "--json"], 1),
+    ] {
+        let j = render(args).unwrap().json;
+        let lo = j["holder"]["lower"].as_f64().unwrap();
+        assert!(lo > k as f64, "{args:?}");
+        assert_eq!(j["continuity"]["k"], k, "{args:?}");
+        assert_eq!(
+            j["continuity"]["proved_by"], "Hölder lower bound",
+            "{args:?}"
+        );
+    }
+}
+
+#[test]
+fn ternary_out_of_range_levels_print_no_lambda() {
+    // β0 = 7 > 6.62149: γ_1 < 1/90, outside Lemma 3.1's range, where the
+    // λ formula goes negative; it must not be reported as a bound.
+    let r = render(&[
+        "--scheme", "ternary", "--beta0", "7", "--levels", "2", "--max-l", "2", "--json",
+    ])
+    .unwrap();
+    let l0 = &r.json["ternary"]["levels"][0];
+    assert!(l0["lambda"].is_null() && l0["lambda_formula"].as_f64().unwrap() < 0.0);
+    assert!(r.table.contains("n/a (γ out)"));
+}
