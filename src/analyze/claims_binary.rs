@@ -410,6 +410,8 @@ pub fn mask_product(m: &[u32], n: &[u32], mu: &MuSet) -> Result<Outcome> {
 }
 
 /// `mask-printed`: a printed bivariate mask against the construction.
+// Entry (i, j) pairs the printed table with two factor lists: indices read clearest.
+#[allow(clippy::needless_range_loop)]
 pub fn mask_printed(m: u32, n: u32, rows: &[Vec<[String; 3]>]) -> Result<Outcome> {
     let overflow = || Error::Shape("exact mask overflows".into());
     // Entries are quadratics in μ: recover them from μ = 0, 1, 2.

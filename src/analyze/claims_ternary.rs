@@ -335,7 +335,7 @@ pub fn shape(what: &str, beta0: &str, ns: &[usize]) -> Result<Outcome> {
             1 => shape::MONOTONICITY_BOUND,
             _ => shape::nu(g).unwrap_or(f64::NAN),
         };
-        if !(bound > 1.0) {
+        if bound.is_nan() || bound <= 1.0 {
             lines.push(format!("n = {n}: bound {bound:.5} ≤ 1, no data satisfy it"));
             verdict = Verdict::Unsettled.min_with(verdict);
             continue;

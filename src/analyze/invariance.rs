@@ -19,9 +19,10 @@
 //! least value at the first step is a counterexample (the vertex data,
 //! moved into the open box).
 //!
-//! **Adversarial search.** [`search`] refines seeded pseudo-random data
-//! (a fixed xorshift generator, so runs repeat exactly) and vertex data with
-//! the engine's own reference refinement and reports the first violation.
+//! **Adversarial search.** [`candidates`] builds seeded pseudo-random data
+//! (a fixed xorshift generator, so runs repeat exactly) and vertex data; the
+//! claim checks refine them with the engine's own reference refinement and
+//! report the first violation.
 
 /// A linear rule of arity r: `u'_i = Σ_j c[i − r j − lo] u_j`.
 #[derive(Debug, Clone, PartialEq)]
@@ -48,9 +49,9 @@ impl Rule {
                 q[k] = p[k] - tail;
             }
             let scale: f64 = p.iter().map(|x| x.abs()).sum::<f64>().max(1.0);
-            for k in n..p.len() {
+            for (k, &pk) in p.iter().enumerate().skip(n) {
                 let tail: f64 = (k + 1 - r..k).filter(|&t| t < n).map(|t| q[t]).sum();
-                if (p[k] - tail).abs() > 1e-12 * scale {
+                if (pk - tail).abs() > 1e-12 * scale {
                     return None;
                 }
             }

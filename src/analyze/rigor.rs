@@ -34,6 +34,23 @@ pub fn q_of(x: f64) -> Q {
     BigRational::from_float(x).expect("finite double")
 }
 
+/// The next double above `x` (`f64::next_up`, which needs Rust 1.86).
+pub fn next_up(x: f64) -> f64 {
+    if x.is_nan() || x == f64::INFINITY {
+        return x;
+    }
+    if x == 0.0 {
+        return f64::from_bits(1);
+    }
+    let b = x.to_bits();
+    f64::from_bits(if x > 0.0 { b + 1 } else { b - 1 })
+}
+
+/// The next double below `x`.
+pub fn next_down(x: f64) -> f64 {
+    -next_up(-x)
+}
+
 /// The largest double ≤ `q`.
 pub fn to_f64_down(q: &Q) -> f64 {
     let x = q
@@ -43,7 +60,7 @@ pub fn to_f64_down(q: &Q) -> f64 {
         return if x > 0.0 { f64::MAX } else { f64::NEG_INFINITY };
     }
     if q_of(x) > *q {
-        x.next_down()
+        next_down(x)
     } else {
         x
     }
@@ -203,6 +220,16 @@ pub struct RhoLower {
     pub exact: Option<Q>,
 }
 
+/// One evaluation: the bound, `P`, `P'` and `W = (wr, wi)`, `E`.
+type Probe = (
+    RhoLower,
+    (BigInt, BigInt),
+    (BigInt, BigInt),
+    BigInt,
+    BigInt,
+    BigInt,
+);
+
 /// A certified lower bound on `ρ(A)` for `A = B/den` (`B` an integer
 /// matrix, `den > 0`) from the approximate eigenvalue `z = (re, im)` of `A`
 /// (see the module docs); `None` when the bound is useless (`p'(z) = 0`, or
@@ -212,16 +239,7 @@ pub fn certify_rho(b: &[Vec<BigInt>], den: &BigInt, z: (f64, f64)) -> Option<Rho
     let p = char_poly_int(b);
     let den_q = Q::from_integer(den.clone());
     // The eigenvalue of B is w = den·z; write w = W/E with integers.
-    let try_at = |zr: f64,
-                  zi: f64|
-     -> Option<(
-        RhoLower,
-        (BigInt, BigInt),
-        (BigInt, BigInt),
-        BigInt,
-        BigInt,
-        BigInt,
-    )> {
+    let try_at = |zr: f64, zi: f64| -> Option<Probe> {
         let (mr, er) = split(zr);
         let (mi, ei) = split(zi);
         let emin = er.min(ei).min(0);
@@ -236,7 +254,7 @@ pub fn certify_rho(b: &[Vec<BigInt>], den: &BigInt, z: (f64, f64)) -> Option<Rho
             let value = if zi == 0.0 {
                 zr.abs()
             } else {
-                to_f64_down(&abs2_z).sqrt().next_down().max(0.0)
+                next_down(to_f64_down(&abs2_z).sqrt()).max(0.0)
             };
             return Some((RhoLower { value, exact }, pv, dv, wr, wi, e));
         }
@@ -247,9 +265,9 @@ pub fn certify_rho(b: &[Vec<BigInt>], den: &BigInt, z: (f64, f64)) -> Option<Rho
         let p2 = &pv.0 * &pv.0 + &pv.1 * &pv.1;
         // Radius for A: n·|p(w)/p'(w)|/den = n·|P|/(E·|P'|·den).
         let rad2 = Q::new(BigInt::from(n * n) * p2, dp2 * &e * &e) / (&den_q * &den_q);
-        let zlo = to_f64_down(&abs2_z).sqrt().next_down();
-        let rad = to_f64_up(&rad2).sqrt().next_up();
-        let v = (zlo - rad).next_down();
+        let zlo = next_down(to_f64_down(&abs2_z).sqrt());
+        let rad = next_up(to_f64_up(&rad2).sqrt());
+        let v = next_down(zlo - rad);
         (v > 0.0).then_some((
             RhoLower {
                 value: v,

@@ -89,7 +89,7 @@ pub fn k_below(s: f64, exact: Option<&super::rigor::Q>) -> Option<usize> {
         let k: i64 = num_traits::ToPrimitive::to_i64(&c)? - 1;
         return usize::try_from(k).ok();
     }
-    if !(s > 0.0) || !s.is_finite() {
+    if s.is_nan() || s <= 0.0 || !s.is_finite() {
         return None;
     }
     Some(s.ceil() as usize - 1)
