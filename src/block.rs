@@ -14,7 +14,7 @@
 //! computed anywhere, reassembles into the whole-array result.
 
 use crate::boundary::{Boundary, Extension};
-use crate::cpu::{CpuOptions, CurveProgram, Float, GridProgram, Scratch};
+use crate::cpu::{check_finite, CpuOptions, CurveProgram, Float, GridProgram, Scratch};
 use crate::error::{Error, Result};
 use crate::fuse::{fused_curve_passes, fused_grid_passes, scheme_factors, Pass1, Pass2};
 use crate::plan::{plan_curve_within, plan_grid_within, MAX_STREAMED_VALUES};
@@ -31,6 +31,8 @@ enum Passes {
 /// A job over a whole curve or grid, planned once, run block by block.
 #[derive(Debug, Clone)]
 pub struct BlockPlan {
+    scheme: Scheme,
+    levels: usize,
     dim: usize,
     shape_in: Vec<usize>,
     shape_out: Vec<usize>,
@@ -53,6 +55,8 @@ impl BlockPlan {
         let groups = fused_curve_passes(&plan, opts.group());
         let axis = curve_axis(&groups);
         Ok(BlockPlan {
+            scheme: scheme.clone(),
+            levels,
             dim,
             shape_in: vec![n],
             shape_out: vec![plan.output_len(n)],
@@ -88,6 +92,8 @@ impl BlockPlan {
         let axes = grid_axes(&groups);
         let (ro, co) = plan.output_shape(rows, cols);
         Ok(BlockPlan {
+            scheme: scheme.clone(),
+            levels,
             dim,
             shape_in: vec![rows, cols],
             shape_out: vec![ro, co],
@@ -112,7 +118,9 @@ impl BlockPlan {
 
     /// Whether the input windows wrap around the ends (periodic boundary).
     pub fn wraps(&self) -> bool {
-        self.axes().iter().any(|a| a.iter().any(|p| p.step.ext == Extension::Wrap))
+        self.axes()
+            .iter()
+            .any(|a| a.iter().any(|p| p.step.ext == Extension::Wrap))
     }
 
     fn axes(&self) -> Vec<&[AxisPass]> {
@@ -168,6 +176,18 @@ impl BlockPlan {
                 input.len()
             )));
         }
+        // The same pre- and post-conditions as every backend: finite input,
+        // finite output.
+        if let Some(k) = input.iter().position(|x| !x.to_f64().is_finite()) {
+            return Err(Error::NonFinite {
+                location: format!(
+                    "point {}, component {} of the block's input window {win:?}",
+                    k / self.dim.max(1),
+                    k % self.dim.max(1)
+                ),
+                value: input[k].to_f64().to_string(),
+            });
+        }
         let mut res = Vec::new();
         let mut scratch = Scratch::default();
         match &self.passes {
@@ -213,6 +233,7 @@ impl BlockPlan {
                 )?;
             }
         }
+        check_finite(&self.scheme, self.levels, &res, self.dim)?;
         Ok(res)
     }
 

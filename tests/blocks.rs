@@ -133,3 +133,21 @@ fn bad_boxes_are_errors() {
     // The window's values must be all there.
     assert!(plan.refine_block::<f64>(&[(0, 3)], &[0.0; 3]).is_err());
 }
+
+#[test]
+fn non_finite_input_and_output_are_errors() {
+    let s = Scheme::binary(1, 0, 0.1).unwrap();
+    let plan = BlockPlan::curve(8, 1, &s, 1, Boundary::Periodic, &CpuOptions::default()).unwrap();
+    let mut whole = vec![1.0f64; 8];
+    whole[3] = f64::NAN;
+    let e = plan.refine_block_from(&[(4, 9)], &whole).unwrap_err();
+    assert!(e.to_string().contains("non-finite"), "{e}");
+    // Finite input whose refinement overflows f32: the ternary weights'
+    // |w| sum to about 1.075 at β0 = 6, so −M, M, M, −M reaches 1.075·M.
+    let t = Scheme::ternary(6.0).unwrap();
+    let plan = BlockPlan::curve(8, 1, &t, 1, Boundary::Periodic, &CpuOptions::default()).unwrap();
+    let m = 3.3e38f32;
+    let big = [-m, m, m, -m, -m, m, m, -m];
+    let e = plan.refine_block_from(&[(0, 23)], &big).unwrap_err();
+    assert!(matches!(e, subdiv::Error::NonFiniteOutput { .. }), "{e}");
+}

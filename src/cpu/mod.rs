@@ -434,7 +434,12 @@ impl Cpu {
 /// The post-condition every backend checks: no NaN or infinity in the
 /// output (fused levels are not materialised, so the job's last level is
 /// named), else [`Error::NonFiniteOutput`] with the scheme's likely cause.
-fn check_finite<T: Float>(scheme: &Scheme, level: usize, v: &[T], dim: usize) -> Result<()> {
+pub(crate) fn check_finite<T: Float>(
+    scheme: &Scheme,
+    level: usize,
+    v: &[T],
+    dim: usize,
+) -> Result<()> {
     // Branch-free over the data (it vectorises); the position only on failure.
     if v.iter().fold(true, |ok, x| ok & x.to_f64().is_finite()) {
         return Ok(());
