@@ -414,14 +414,17 @@ fn factors_match(mask: &Mask2, u: &Mask1, v: &Mask1) -> bool {
     if u.arity != mask.arity || v.arity != mask.arity {
         return false;
     }
-    let o = Mask2::outer(u, v);
-    o.lo == mask.lo
-        && o.rows == mask.rows
-        && o.cols == mask.cols
-        && o.coeffs
-            .iter()
-            .zip(&mask.coeffs)
-            .all(|(a, b)| (a - b).abs() <= SUM_RULE_TOL * mask.max_abs().max(1.0))
+    if u.coeffs.len() != mask.rows || v.coeffs.len() != mask.cols || [u.lo, v.lo] != mask.lo {
+        return false;
+    }
+    // The tolerance is computed once: taking `max_abs()` per tap made this
+    // quartic in the side of a square mask (a 501×501 mask took ~50 s).
+    // Compare row by row against `u_i · v` without building the outer product.
+    let tol = SUM_RULE_TOL * mask.max_abs().max(1.0);
+    mask.coeffs
+        .chunks(mask.cols.max(1))
+        .zip(&u.coeffs)
+        .all(|(row, ui)| row.iter().zip(&v.coeffs).all(|(a, vj)| (a - ui * vj).abs() <= tol))
 }
 
 /// The pass for levels `levels` of a grid plan as one composite stencil

@@ -12,7 +12,8 @@ use crate::scheme::Scheme;
 pub const MAX_OUTPUT_VALUES: u128 = 1 << 29;
 
 /// The most values a refinement streamed to disk may produce
-/// ([`plan_curve_within`], [`plan_grid_within`]): 2^38, 1 TiB as f32. The
+/// ([`plan_curve_within`], [`plan_grid_within`]): 2^38, so 2 TiB of the
+/// float64 `.npy` that `subdiv refine` streams (1 TiB as f32). The
 /// streamed paths hold one band or tile at a time, so only the file grows.
 pub const MAX_STREAMED_VALUES: u128 = 1 << 38;
 
