@@ -26,8 +26,12 @@ use std::path::Path;
 fn number(v: &Value, what: &str) -> std::result::Result<f64, String> {
     let x = match v {
         Value::Number(n) => n.as_f64().ok_or_else(|| format!("{what}: not a number"))?,
-        Value::String(s) => parse_rational(s)
-            .ok_or_else(|| format!("{what}: \"{s}\" is neither a number nor a rational p/q"))?,
+        Value::String(s) => parse_rational(s).ok_or_else(|| {
+            format!(
+                "{what}: {} is neither a number nor a rational p/q",
+                crate::error::quote(s)
+            )
+        })?,
         _ => {
             return Err(format!(
                 "{what}: expected a number or a string like \"1/16\""
@@ -40,17 +44,9 @@ fn number(v: &Value, what: &str) -> std::result::Result<f64, String> {
     Ok(x)
 }
 
-/// Parses `"3.5"`, `"-1/16"` or `"1e-3"`.
+/// Parses `"3.5"`, `"-1/16"` or `"1e-3"` ([`crate::scheme_args::Real::parse`]).
 pub fn parse_rational(s: &str) -> Option<f64> {
-    let s = s.trim();
-    match s.split_once('/') {
-        Some((p, q)) => {
-            let p: f64 = p.trim().parse().ok()?;
-            let q: f64 = q.trim().parse().ok()?;
-            (q != 0.0).then_some(p / q)
-        }
-        None => s.parse().ok(),
-    }
+    crate::scheme_args::Real::parse(s).map(|r| r.value)
 }
 
 fn int(v: &Value, what: &str) -> std::result::Result<i64, String> {
@@ -108,12 +104,19 @@ fn parse_mask(v: &Value, arity: usize, k: usize) -> std::result::Result<Parsed, 
     }
 }
 
-/// Parses the JSON text of a custom scheme; `origin` names it in errors.
+/// Parses the JSON text (at most [`MAX_MASK_BYTES`]) of a custom scheme;
+/// `origin` names it in errors.
 pub fn parse_custom(text: &str, origin: &Path, allow_nonconvergent: bool) -> Result<Scheme> {
     let err = |reason: String| Error::Parse {
         path: origin.to_path_buf(),
         reason,
     };
+    if text.len() as u64 > MAX_MASK_BYTES {
+        return Err(err(format!(
+            "the mask is {} bytes, over the limit of {MAX_MASK_BYTES}",
+            text.len()
+        )));
+    }
     let v: Value = serde_json::from_str(text).map_err(|e| err(format!("invalid JSON: {e}")))?;
     let arity = v
         .get("arity")
@@ -168,8 +171,13 @@ pub fn parse_custom(text: &str, origin: &Path, allow_nonconvergent: bool) -> Res
     Ok(Scheme::Custom(masks))
 }
 
-/// Reads and parses a custom scheme file.
+/// The largest mask file read, in bytes (64 MiB: a 1000×1000 mask written
+/// with 17 significant digits takes about 20 MB). JSON nesting is bounded by
+/// `serde_json`'s recursion limit of 128 (a mask nests 4 deep).
+pub const MAX_MASK_BYTES: u64 = 64 << 20;
+
+/// Reads and parses a custom scheme file of at most [`MAX_MASK_BYTES`].
 pub fn load_custom(path: &Path, allow_nonconvergent: bool) -> Result<Scheme> {
-    let text = std::fs::read_to_string(path).map_err(|e| Error::io("read", path, e))?;
+    let text = crate::io::read_text(path, MAX_MASK_BYTES)?;
     parse_custom(&text, path, allow_nonconvergent)
 }

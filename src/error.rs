@@ -179,8 +179,74 @@ impl Error {
     pub fn param(name: &str, value: impl ToString, reason: impl Into<String>) -> Self {
         Error::InvalidParameter {
             name: name.to_string(),
-            value: value.to_string(),
+            value: excerpt(&value.to_string()),
             reason: reason.into(),
         }
+    }
+}
+
+/// The most characters of input that a message quotes ([`excerpt`], [`quote`]).
+pub const MAX_ECHO_CHARS: usize = 40;
+
+/// Input text as a message may show it: at most [`MAX_ECHO_CHARS`]
+/// characters (then `…` and the full length in bytes), with control
+/// characters (NUL, ESC, newlines, …) escaped as `\u{1b}`, so that no input
+/// can flood or drive the terminal. Every place that echoes input uses this.
+pub fn excerpt(s: &str) -> String {
+    escaped(s, s.len())
+}
+
+/// The first [`MAX_ECHO_CHARS`] characters of `s`, escaped; `len` is the
+/// length in bytes of the whole input `s` was cut from.
+fn escaped(s: &str, len: usize) -> String {
+    let mut out = String::new();
+    let mut chars = s.chars();
+    for c in chars.by_ref().take(MAX_ECHO_CHARS) {
+        if c.is_control() {
+            out.extend(c.escape_default());
+        } else {
+            out.push(c);
+        }
+    }
+    if chars.next().is_some() || len > s.len() {
+        out.push_str(&format!("… ({len} bytes)"));
+    }
+    out
+}
+
+/// [`excerpt`] in double quotes.
+pub fn quote(s: &str) -> String {
+    format!("\"{}\"", excerpt(s))
+}
+
+/// [`excerpt`] of bytes that may not be UTF-8 (invalid sequences read as
+/// U+FFFD); only the prefix that can show is decoded.
+pub fn excerpt_bytes(b: &[u8]) -> String {
+    let cut = b.len().min(4 * MAX_ECHO_CHARS);
+    escaped(&String::from_utf8_lossy(&b[..cut]), b.len())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn excerpts_are_short_and_escaped() {
+        assert_eq!(excerpt("abc"), "abc");
+        assert_eq!(excerpt("a\0b\x1b[31mc\n"), "a\\u{0}b\\u{1b}[31mc\\n");
+        let long = "x".repeat(100_000_000 / 1000);
+        let e = excerpt(&long);
+        assert!(
+            e.starts_with(&"x".repeat(MAX_ECHO_CHARS)) && e.ends_with("… (100000 bytes)"),
+            "{e}"
+        );
+        assert!(e.chars().count() < 70);
+        assert_eq!(quote("1\u{7}"), "\"1\\u{7}\"");
+        let b = excerpt_bytes(&[b'a'; 1000]);
+        assert!(b.ends_with("… (1000 bytes)") && b.len() < 70, "{b}");
+        assert_eq!(excerpt_bytes(b"ab\xffc"), "ab\u{fffd}c");
+        assert!(!Error::param("mu", "\x1b[2J", "x")
+            .to_string()
+            .contains('\x1b'));
     }
 }

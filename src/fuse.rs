@@ -424,7 +424,11 @@ fn factors_match(mask: &Mask2, u: &Mask1, v: &Mask1) -> bool {
     mask.coeffs
         .chunks(mask.cols.max(1))
         .zip(&u.coeffs)
-        .all(|(row, ui)| row.iter().zip(&v.coeffs).all(|(a, vj)| (a - ui * vj).abs() <= tol))
+        .all(|(row, ui)| {
+            row.iter()
+                .zip(&v.coeffs)
+                .all(|(a, vj)| (a - ui * vj).abs() <= tol)
+        })
 }
 
 /// The pass for levels `levels` of a grid plan as one composite stencil

@@ -50,6 +50,7 @@ pub mod plan;
 pub mod reference;
 pub mod render;
 pub mod scheme;
+pub mod scheme_args;
 pub mod stream;
 mod tiling;
 

@@ -89,8 +89,9 @@ pub struct AnalyzeArgs {
 }
 
 fn parse_real(s: &str) -> std::result::Result<f64, String> {
-    crate::custom::parse_rational(s)
-        .ok_or_else(|| format!("\"{s}\" is neither a number nor a rational p/q"))
+    crate::scheme_args::parse_real("beta0", s)
+        .map(|r| r.value)
+        .map_err(|e| e.to_string())
 }
 
 /// Largest number of levels accepted by `--levels`.
@@ -122,11 +123,10 @@ fn limits(args: &AnalyzeArgs, default_secs: f64) -> Result<Limits> {
 
 /// Reads μ exactly; a value that does not fit `i128` rationals is used as f64.
 fn parse_mu(s: &str) -> Result<(f64, Option<Ratio>)> {
-    if let Some(r) = Ratio::parse(s) {
+    let crate::scheme_args::Real { value: x, exact } = crate::scheme_args::parse_real("mu", s)?;
+    if let Some(r) = exact {
         return Ok((r.to_f64(), Some(r)));
     }
-    let x: f64 = crate::custom::parse_rational(s)
-        .ok_or_else(|| Error::param("mu", s, "expected a decimal or p/q, e.g. 0.1 or 1/16"))?;
     Ok((
         x,
         Ratio::from_f64_simple(x, super::symbol::MAX_RECOVERED_DEN),

@@ -52,7 +52,50 @@ pub struct BenchArgs {
     pub no_separable: bool,
 }
 
+/// The most timed runs per workload and backend `--runs` accepts.
+pub const MAX_RUNS: usize = 1000;
+
+/// The most output points `--samples` checks per run (each is recomputed
+/// with the f64 reference, so more would only take longer).
+pub const MAX_SAMPLES: usize = 1 << 20;
+
+/// The most CPU worker threads `--threads` accepts.
+pub const MAX_THREADS: usize = 1024;
+
 impl BenchArgs {
+    /// Checks every argument before any work: `--runs` 1..=[`MAX_RUNS`],
+    /// `--samples` 2..=[`MAX_SAMPLES`], `--threads` 1..=[`MAX_THREADS`], and
+    /// every `--workload` name.
+    pub fn validate(&self) -> Result<()> {
+        if !(1..=MAX_RUNS).contains(&self.runs) {
+            return Err(Error::param(
+                "runs",
+                self.runs,
+                format!("give 1 to {MAX_RUNS} timed runs"),
+            ));
+        }
+        if !(2..=MAX_SAMPLES).contains(&self.samples) {
+            return Err(Error::param(
+                "samples",
+                self.samples,
+                format!("give 2 to {MAX_SAMPLES} sampled output points"),
+            ));
+        }
+        if let Some(t) = self.threads {
+            if !(1..=MAX_THREADS).contains(&t) {
+                return Err(Error::param(
+                    "threads",
+                    t,
+                    format!("give 1 to {MAX_THREADS} threads"),
+                ));
+            }
+        }
+        for id in &self.workload {
+            workload(id.trim(), true)?;
+        }
+        Ok(())
+    }
+
     /// The CPU options these arguments ask for.
     pub fn cpu_options(&self) -> CpuOptions {
         CpuOptions {
@@ -74,6 +117,7 @@ pub fn run(args: &BenchArgs) -> Result<()> {
 /// writes `--json`, and fails when any output check failed or any backend
 /// could not run a workload.
 pub fn run_with(args: &BenchArgs, gpu: Vec<Box<dyn BenchBackend>>) -> Result<()> {
+    args.validate()?;
     let opts = args.cpu_options();
     let mut backends: Vec<Box<dyn BenchBackend>> = Vec::new();
     match args.backend {
@@ -105,8 +149,8 @@ pub fn run_with(args: &BenchArgs, gpu: Vec<Box<dyn BenchBackend>>) -> Result<()>
             .collect::<Result<Vec<_>>>()?
     };
     let ropts = RunnerOptions {
-        runs: args.runs.max(1),
-        samples: args.samples.max(2),
+        runs: args.runs,
+        samples: args.samples,
     };
     println!("{}", header());
     let mut all = Vec::new();

@@ -45,16 +45,48 @@ enum Command {
     Analyze(subdiv::analyze::cli::AnalyzeArgs),
 }
 
-/// Prints `error: <message>` as one line.
+/// The longest `error:` line printed, in characters: a backstop, since
+/// every message quotes input through [`subdiv::error::excerpt`].
+const MAX_REPORT_CHARS: usize = 2000;
+
+/// Prints `error: <message>` as one line, with control characters escaped.
 fn report(msg: &str) {
     let one_line = msg.split_whitespace().collect::<Vec<_>>().join(" ");
-    let _ = writeln!(std::io::stderr(), "error: {one_line}");
+    let mut line = String::new();
+    for (k, c) in one_line.chars().enumerate() {
+        if k == MAX_REPORT_CHARS {
+            line.push('…');
+            break;
+        }
+        if c.is_control() {
+            line.extend(c.escape_default());
+        } else {
+            line.push(c);
+        }
+    }
+    let _ = writeln!(std::io::stderr(), "error: {line}");
 }
 
 /// Clap's errors span several lines (what is wrong, its details, a usage
 /// line, a tip); keep the first paragraph, which says what is wrong.
 fn clap_message(e: &clap::Error) -> String {
-    let text = e.render().to_string();
+    let mut text = e.render().to_string();
+    // Clap quotes a bad value whole ("invalid value '…' for '--mu <MU>'"),
+    // and its rendering drops some control characters: replace everything
+    // between the quotes with an excerpt of the value itself.
+    use clap::error::{ContextKind, ContextValue};
+    if let (Some(ContextValue::String(v)), Some(ContextValue::String(arg))) = (
+        e.get(ContextKind::InvalidValue),
+        e.get(ContextKind::InvalidArg),
+    ) {
+        let head = "invalid value '";
+        let tail = format!("' for '{arg}'");
+        if let (Some(a), Some(b)) = (text.find(head), text.rfind(&tail)) {
+            if a + head.len() <= b {
+                text.replace_range(a + head.len()..b, &subdiv::error::excerpt(v));
+            }
+        }
+    }
     let para: Vec<&str> = text
         .trim_start()
         .lines()
@@ -92,7 +124,9 @@ pub fn main() -> ExitCode {
         Command::Refine(a) => refine::run(a),
         Command::Demo(a) => demo::run(a),
         Command::Render(a) => render::run(a),
-        Command::Bench(a) => subdiv::bench::cli::run_with(&a, subdiv::bench::gpu_backends(&a)),
+        Command::Bench(a) => a
+            .validate()
+            .and_then(|()| subdiv::bench::cli::run_with(&a, subdiv::bench::gpu_backends(&a))),
         Command::Info => subdiv::backend::gpu_info().map(|s| println!("{s}")),
         Command::Analyze(a) => subdiv::analyze::cli::run(&a),
     };

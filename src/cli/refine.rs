@@ -1,7 +1,7 @@
 //! `subdiv refine`: one curve or grid from a file, refined and written.
 
 use clap::{Args, ValueEnum};
-use std::io::{Read, Write};
+use std::io::Write;
 use std::path::{Path, PathBuf};
 use subdiv::backend::{self, Backend, BackendUsed};
 use subdiv::gpu::RunOptions;
@@ -46,11 +46,18 @@ impl From<BoundaryArg> for Boundary {
     }
 }
 
-/// A real number written as a decimal (`0.1`, `1e-3`, `nan`) or a rational `p/q`.
-/// Non-finite values are let through so that the scheme's own check names them.
+/// A real number written as a decimal (`0.1`, `1e-3`, `nan`) or a rational `p/q`
+/// ([`subdiv::scheme_args`]). Non-finite values are let through so that the
+/// scheme's own check names them.
 fn parse_real(s: &str) -> std::result::Result<f64, String> {
-    subdiv::custom::parse_rational(s)
-        .ok_or_else(|| format!("\"{s}\" is neither a number nor a rational p/q"))
+    subdiv::scheme_args::Real::parse(s)
+        .map(|r| r.value)
+        .ok_or_else(|| {
+            format!(
+                "{} is neither a number nor a rational p/q",
+                subdiv::error::quote(s)
+            )
+        })
 }
 
 const REFINE_HELP: &str = "\
@@ -124,7 +131,7 @@ pub struct JobArgs {
     /// At most this many bytes of buffers at once: GPU jobs run tile by tile; a grid
     /// written to .npy whose output exceeds it is streamed to the file band by band
     /// (on the GPU with --backend gpu, else on the CPU)
-    #[arg(long, value_name = "BYTES")]
+    #[arg(long, value_name = "BYTES", value_parser = clap::value_parser!(u64).range(1..))]
     pub memory_budget: Option<u64>,
 }
 
@@ -355,12 +362,7 @@ pub fn read_input(path: &Path, grid: bool) -> Result<Data> {
     if !is_dash(path) {
         return io::read(path, grid);
     }
-    let origin = Path::new("<stdin>");
-    let mut text = String::new();
-    std::io::stdin()
-        .read_to_string(&mut text)
-        .map_err(|e| Error::io("read", origin, e))?;
-    io::csv::parse(&text, origin, grid)
+    io::csv::read(std::io::stdin().lock(), Path::new("<stdin>"), grid)
 }
 
 /// Creates `dir` (and its parents) if needed; returns the directories created,

@@ -32,7 +32,8 @@ fn render_context() -> Result<GpuContext> {
 }
 
 pub fn run(a: RenderCmd) -> Result<()> {
-    // Fail on an unwritable picture or mesh before any work.
+    // Fail on a bad argument, or an unwritable picture or mesh, before any work.
+    a.render.validate()?;
     a.render.check_outputs()?;
     let scheme = build_scheme(&a.job)?;
     let boundary = Boundary::from(a.job.boundary);

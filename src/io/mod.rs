@@ -71,18 +71,63 @@ impl Format {
     }
 }
 
-/// Reads a curve, or with `grid` a grid, from a `.csv` or `.npy` file.
+/// The most values (points × components) an input may hold: 2^29, the
+/// in-memory output limit ([`crate::plan::MAX_OUTPUT_VALUES`]), 4 GiB as f64.
+pub const MAX_INPUT_VALUES: usize = 1 << 29;
+
+/// Reads a curve, or with `grid` a grid, from a `.csv` or `.npy` file,
+/// within the bounds of [`csv`] and [`npy`] (a file of any kind, `/dev/zero`
+/// included, ends in data or an error after a bounded read).
 pub fn read(path: &Path, grid: bool) -> Result<Data> {
     match Format::from_path(path)? {
         Format::Csv => {
-            let text = std::fs::read_to_string(path).map_err(|e| Error::io("read", path, e))?;
-            csv::parse(&text, path, grid)
+            let f = std::fs::File::open(path).map_err(|e| Error::io("read", path, e))?;
+            check_size(&f, path, csv::MAX_CSV_BYTES)?;
+            csv::read(std::io::BufReader::new(f), path, grid)
         }
-        Format::Npy => {
-            let bytes = std::fs::read(path).map_err(|e| Error::io("read", path, e))?;
-            npy::parse(&bytes, path, grid)
-        }
+        Format::Npy => npy::parse(&npy::read_file(path)?, path, grid),
     }
+}
+
+/// Fails before reading when `f` is a regular file over `limit` bytes.
+fn check_size(f: &std::fs::File, path: &Path, limit: u64) -> Result<()> {
+    let meta = f.metadata().map_err(|e| Error::io("read", path, e))?;
+    if meta.is_file() && meta.len() > limit {
+        return Err(Error::Parse {
+            path: path.to_path_buf(),
+            reason: format!(
+                "the file is {} bytes, over the limit of {limit} bytes for this kind of input",
+                meta.len()
+            ),
+        });
+    }
+    Ok(())
+}
+
+/// Reads a text file of at most `limit` bytes (a regular file is checked
+/// against its size first; anything else is read up to one byte past the
+/// limit), as UTF-8.
+pub fn read_text(path: &Path, limit: u64) -> Result<String> {
+    use std::io::Read;
+    let f = std::fs::File::open(path).map_err(|e| Error::io("read", path, e))?;
+    check_size(&f, path, limit)?;
+    let mut bytes = Vec::new();
+    f.take(limit + 1)
+        .read_to_end(&mut bytes)
+        .map_err(|e| Error::io("read", path, e))?;
+    if bytes.len() as u64 > limit {
+        return Err(Error::Parse {
+            path: path.to_path_buf(),
+            reason: format!("the input is larger than the limit of {limit} bytes"),
+        });
+    }
+    String::from_utf8(bytes).map_err(|e| Error::Parse {
+        path: path.to_path_buf(),
+        reason: format!(
+            "not UTF-8 text (invalid bytes at offset {})",
+            e.utf8_error().valid_up_to()
+        ),
+    })
 }
 
 /// Writes `data` to `w` in `format`; `path` names the destination in errors.

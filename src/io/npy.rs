@@ -5,16 +5,29 @@
 //! `(rows, cols)` (scalar) or `(rows, cols, D)`. Writing produces
 //! little-endian float64 in C order: `(points, D)` for curves, `(rows, cols)`
 //! for scalar grids and `(rows, cols, D)` otherwise.
+//!
+//! A file is read header first: the magic, a header of at most
+//! [`MAX_HEADER_BYTES`] (nested at most [`MAX_HEADER_DEPTH`] deep), and a
+//! shape of at most [`super::MAX_INPUT_VALUES`] values are checked before
+//! any data is read; then the data must be exactly what the header declares
+//! (checked against the file's size for a regular file, by reading at most
+//! one byte past it otherwise): a short file and trailing bytes are errors.
 
 use crate::data::{Curve, Data, Grid, MAX_DIM};
-use crate::error::{Error, Result};
+use crate::error::{excerpt, Error, Result};
 use npyz::WriterBuilder;
-use std::io::Write;
+use std::io::{Read, Write};
 use std::path::Path;
 
-/// The shape and header length of an `.npy` file, read without trusting them:
-/// the element count is computed with overflow checks before any data is read.
-fn prescan(bytes: &[u8]) -> std::result::Result<(Vec<u64>, usize), String> {
+/// The longest `.npy` header read, in bytes (NumPy itself refuses headers
+/// over 10,000 bytes by default).
+pub const MAX_HEADER_BYTES: usize = 64 << 10;
+
+/// The deepest nesting of brackets in an `.npy` header (a real one nests 2).
+pub const MAX_HEADER_DEPTH: usize = 8;
+
+/// The fixed part before the header text: magic, version, header length.
+fn preamble(bytes: &[u8]) -> std::result::Result<(usize, usize), String> {
     if bytes.len() < 10 || &bytes[..6] != b"\x93NUMPY" {
         return Err("not an .npy file (missing the \\x93NUMPY magic)".into());
     }
@@ -24,13 +37,39 @@ fn prescan(bytes: &[u8]) -> std::result::Result<(Vec<u64>, usize), String> {
             u32::from_le_bytes([bytes[8], bytes[9], bytes[10], bytes[11]]) as usize,
             12,
         ),
+        2 | 3 => return Err("the header is cut short".into()),
         v => return Err(format!("unsupported .npy version {v}")),
     };
-    let end = start
-        .checked_add(len)
-        .filter(|&e| e <= bytes.len())
-        .ok_or("the header is cut short")?;
+    if len > MAX_HEADER_BYTES {
+        return Err(format!(
+            "the header is {len} bytes long, over the limit of {MAX_HEADER_BYTES}"
+        ));
+    }
+    Ok((start, start + len))
+}
+
+/// The shape and header length of an `.npy` file, read without trusting them:
+/// the element count is computed with overflow checks before any data is read.
+fn prescan(bytes: &[u8]) -> std::result::Result<(Vec<u64>, usize), String> {
+    let (start, end) = preamble(bytes)?;
+    if end > bytes.len() {
+        return Err("the header is cut short".into());
+    }
     let text = String::from_utf8_lossy(&bytes[start..end]);
+    // npyz parses the header recursively: refuse deep nesting first.
+    let mut depth = 0usize;
+    for c in text.chars() {
+        match c {
+            '(' | '[' | '{' => depth += 1,
+            ')' | ']' | '}' => depth = depth.saturating_sub(1),
+            _ => {}
+        }
+        if depth > MAX_HEADER_DEPTH {
+            return Err(format!(
+                "the header nests deeper than {MAX_HEADER_DEPTH} levels"
+            ));
+        }
+    }
     let shape_at = text.find("'shape'").ok_or("the header has no 'shape'")?;
     let rest = &text[shape_at..];
     let open = rest
@@ -49,10 +88,124 @@ fn prescan(bytes: &[u8]) -> std::result::Result<(Vec<u64>, usize), String> {
         .map(|s| {
             s.trim_end_matches('L')
                 .parse::<u64>()
-                .map_err(|_| format!("shape entry \"{s}\" is not a size"))
+                .map_err(|_| format!("shape entry \"{}\" is not a size", excerpt(s)))
         })
         .collect::<std::result::Result<Vec<_>, _>>()?;
     Ok((shape, end))
+}
+
+/// What the header declares: shape, element count, bytes per element, and
+/// where the data start.
+struct Declared {
+    shape: Vec<u64>,
+    count: usize,
+    item: usize,
+    data_start: usize,
+}
+
+impl Declared {
+    /// Bytes of data the header declares.
+    fn data_bytes(&self) -> u64 {
+        self.count as u64 * self.item as u64
+    }
+}
+
+/// Checks the header at the start of `bytes` (which must hold all of it).
+fn declared(bytes: &[u8], origin: &Path) -> Result<Declared> {
+    let (shape, data_start) = prescan(bytes).map_err(|r| parse_err(origin, r))?;
+    let count = shape
+        .iter()
+        .try_fold(1u64, |a, &d| a.checked_mul(d))
+        .filter(|&c| c <= super::MAX_INPUT_VALUES as u64)
+        .ok_or_else(|| {
+            parse_err(
+                origin,
+                format!(
+                    "shape {} holds more than {} values, the limit for an input",
+                    shape_text(&shape),
+                    super::MAX_INPUT_VALUES
+                ),
+            )
+        })? as usize;
+    let npy = npyz::NpyFile::new(&bytes[..data_start])
+        .map_err(|e| parse_err(origin, excerpt(&e.to_string())))?;
+    let dtype = npy.dtype();
+    let item = match &dtype {
+        npyz::DType::Plain(t) if t.type_char() == npyz::TypeChar::Float => {
+            t.num_bytes().filter(|&s| s == 4 || s == 8).unwrap_or(0)
+        }
+        _ => 0,
+    };
+    if item == 0 {
+        return Err(parse_err(
+            origin,
+            format!(
+                "dtype {} is not supported; save the array as float64 or float32",
+                excerpt(&dtype.descr())
+            ),
+        ));
+    }
+    Ok(Declared {
+        shape,
+        count,
+        item,
+        data_start,
+    })
+}
+
+/// Reads an `.npy` file header first and then exactly the data it declares
+/// (see the module docs for the checks); returns the whole file's bytes.
+pub fn read_file(path: &Path) -> Result<Vec<u8>> {
+    let io_err = |e| Error::io("read", path, e);
+    let file = std::fs::File::open(path).map_err(io_err)?;
+    let meta = file.metadata().map_err(io_err)?;
+    let mut r = std::io::BufReader::new(file);
+    // Magic, version and header length first, then the header itself.
+    let mut bytes = Vec::new();
+    (&mut r).take(12).read_to_end(&mut bytes).map_err(io_err)?;
+    let (_, end) = preamble(&bytes).map_err(|m| parse_err(path, m))?;
+    let more = end.saturating_sub(bytes.len()) as u64;
+    (&mut r)
+        .take(more)
+        .read_to_end(&mut bytes)
+        .map_err(io_err)?;
+    let d = declared(&bytes, path)?;
+    let want = d.data_start as u64 + d.data_bytes();
+    if meta.is_file() && meta.len() != want {
+        return Err(size_mismatch(&d, meta.len(), true, path));
+    }
+    // One byte past the declared end tells trailing data apart from none,
+    // also where the size is unknown (a pipe, /dev/zero).
+    let more = want + 1 - bytes.len() as u64;
+    if meta.is_file() {
+        bytes.reserve_exact(more as usize);
+    }
+    r.take(more).read_to_end(&mut bytes).map_err(io_err)?;
+    if bytes.len() as u64 != want {
+        return Err(size_mismatch(&d, bytes.len() as u64, false, path));
+    }
+    Ok(bytes)
+}
+
+/// The error for data of `file_len` bytes in all where the header declares
+/// otherwise; `exact` is false where only "at least one byte too many" is known.
+fn size_mismatch(d: &Declared, file_len: u64, exact: bool, origin: &Path) -> Error {
+    let have = file_len.saturating_sub(d.data_start as u64);
+    let need = d.data_bytes();
+    let shape = shape_text(&d.shape);
+    let reason = if have < need {
+        format!("the file is cut short: shape {shape} needs {need} bytes of data, it has {have}")
+    } else {
+        let extra = if exact {
+            format!("{} bytes", have - need)
+        } else {
+            "more bytes".to_string()
+        };
+        format!(
+            "{extra} follow the data of shape {shape} ({need} bytes); the file must hold one array and nothing after it"
+        )
+    };
+    parse_err(origin, reason)
 }
 
 fn parse_err(origin: &Path, reason: impl Into<String>) -> Error {
@@ -78,39 +231,15 @@ fn shape_text(shape: &[u64]) -> String {
 
 /// Reads the values of an `.npy` file in C order as f64, with its shape.
 pub fn parse_array(bytes: &[u8], origin: &Path) -> Result<(Vec<usize>, Vec<f64>)> {
-    let (shape, header_end) = prescan(bytes).map_err(|r| parse_err(origin, r))?;
-    let count = shape
-        .iter()
-        .try_fold(1u64, |a, &d| a.checked_mul(d))
-        .filter(|&c| c <= usize::MAX as u64 / 8)
-        .ok_or_else(|| parse_err(origin, format!("shape {} is too large", shape_text(&shape))))?
-        as usize;
-    let npy = npyz::NpyFile::new(bytes).map_err(|e| parse_err(origin, e.to_string()))?;
-    let dtype = npy.dtype();
-    let item = match &dtype {
-        npyz::DType::Plain(t) if t.type_char() == npyz::TypeChar::Float => {
-            t.num_bytes().filter(|&s| s == 4 || s == 8).unwrap_or(0)
-        }
-        _ => 0,
-    };
-    let descr = dtype.descr();
-    if item == 0 {
-        return Err(parse_err(
-            origin,
-            format!("dtype {descr} is not supported; save the array as float64 or float32"),
-        ));
+    let d = declared(bytes, origin)?;
+    let want = d.data_start as u64 + d.data_bytes();
+    if bytes.len() as u64 != want {
+        return Err(size_mismatch(&d, bytes.len() as u64, true, origin));
     }
-    let have = bytes.len() - header_end;
-    if (have as u64) < count as u64 * item as u64 {
-        return Err(parse_err(
-            origin,
-            format!(
-                "the file is cut short: shape {} needs {} bytes of data, it has {have}",
-                shape_text(&shape),
-                count * item
-            ),
-        ));
-    }
+    let Declared {
+        shape, count, item, ..
+    } = d;
+    let npy = npyz::NpyFile::new(bytes).map_err(|e| parse_err(origin, excerpt(&e.to_string())))?;
     let strides: Vec<usize> = npy.strides().iter().map(|&s| s as usize).collect();
     let stored: Vec<f64> = if item == 8 {
         npy.into_vec::<f64>()
@@ -118,7 +247,7 @@ pub fn parse_array(bytes: &[u8], origin: &Path) -> Result<(Vec<usize>, Vec<f64>)
         npy.into_vec::<f32>()
             .map(|v| v.into_iter().map(f64::from).collect())
     }
-    .map_err(|e| parse_err(origin, e.to_string()))?;
+    .map_err(|e| parse_err(origin, excerpt(&e.to_string())))?;
     let shape: Vec<usize> = shape.iter().map(|&d| d as usize).collect();
     // Visit C-order indices and fetch each through the file's strides, so a
     // Fortran-order file reads the same as its C-order twin.

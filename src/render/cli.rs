@@ -95,60 +95,37 @@ impl FromStr for SpacingArg {
 }
 
 /// A scheme written as in the papers: `P(m,n,mu)` or `T(beta0)`
-/// (also `binary(m,n,mu)` and `ternary(beta0)`), validated.
+/// (also `binary(m,n,mu)` and `ternary(beta0)`; μ and β0 decimals or `p/q`),
+/// validated; parsed by [`crate::scheme_args`].
 #[derive(Debug, Clone, PartialEq)]
 pub struct SchemeSpec(pub Scheme);
 
 impl FromStr for SchemeSpec {
     type Err = Error;
     fn from_str(s: &str) -> Result<SchemeSpec> {
-        let bad = || {
-            Error::param(
-                "overlay",
-                s,
-                "write P(m,n,mu) for the binary family or T(beta0) for the ternary scheme",
-            )
-        };
-        let t = s.trim();
-        let open = t.find('(').ok_or_else(bad)?;
-        let inner = t[open + 1..].strip_suffix(')').ok_or_else(bad)?;
-        let args: Vec<&str> = inner.split(',').map(str::trim).collect();
-        match (
-            t[..open].trim().to_ascii_lowercase().as_str(),
-            args.as_slice(),
-        ) {
-            ("p" | "binary", [m, n, mu]) => Ok(SchemeSpec(Scheme::binary(
-                m.parse().map_err(|_| bad())?,
-                n.parse().map_err(|_| bad())?,
-                mu.parse().map_err(|_| bad())?,
-            )?)),
-            ("t" | "ternary", [b]) => {
-                Ok(SchemeSpec(Scheme::ternary(b.parse().map_err(|_| bad())?)?))
-            }
-            _ => Err(bad()),
-        }
+        crate::scheme_args::parse_scheme("overlay", s).map(SchemeSpec)
     }
 }
 
-/// Comma-separated μ values.
+/// Comma-separated μ values, decimals or `p/q` ([`crate::scheme_args`]).
 #[derive(Debug, Clone, PartialEq)]
 pub struct MuList(pub Vec<f64>);
 
 impl FromStr for MuList {
     type Err = Error;
     fn from_str(s: &str) -> Result<MuList> {
-        s.split(',')
-            .map(|t| {
-                t.trim()
-                    .parse::<f64>()
-                    .ok()
-                    .filter(|v| v.is_finite())
-                    .ok_or_else(|| {
-                        Error::param("overlay-mu", s, "write finite numbers separated by commas")
-                    })
-            })
-            .collect::<Result<_>>()
-            .map(MuList)
+        let v = crate::scheme_args::parse_real_list("overlay-mu", s)?;
+        if let Some(bad) = v.iter().find(|r| !r.value.is_finite()) {
+            return Err(Error::param(
+                "overlay-mu",
+                s,
+                format!(
+                    "{} is not finite; every μ must be a finite number",
+                    bad.value
+                ),
+            ));
+        }
+        Ok(MuList(v.into_iter().map(|r| r.value).collect()))
     }
 }
 
@@ -268,6 +245,17 @@ impl RenderArgs {
             }
         }
         Ok(out)
+    }
+
+    /// Checks the arguments that clap's parsers let through: the camera
+    /// angles must be finite.
+    pub fn validate(&self) -> Result<()> {
+        for (name, v) in [("azimuth", self.azimuth), ("elevation", self.elevation)] {
+            if !v.is_finite() {
+                return Err(Error::param(name, v, "give a finite angle in degrees"));
+            }
+        }
+        Ok(())
     }
 
     /// Fails before any work unless `--output` (and `--mesh`) can be written.

@@ -1,0 +1,3 @@
+//! `cargo +nightly fuzz run csv`: see [`subdiv_fuzz::csv`].
+#![no_main]
+libfuzzer_sys::fuzz_target!(|data: &[u8]| subdiv_fuzz::csv(data));
