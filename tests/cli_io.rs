@@ -400,3 +400,50 @@ fn outputs_have_the_usual_file_mode() {
     let mode = |p: &std::path::Path| std::fs::metadata(p).unwrap().permissions().mode() & 0o777;
     assert_eq!(mode(&d.path().join("o.csv")), mode(&plain));
 }
+
+/// The CSV reader (the `csv` crate since issue 12) keeps every rule of the
+/// hand-written one: optional header, `#` comments (also indented), blank
+/// and space-only lines, CRLF, a BOM before numbers; it also reads quoted
+/// cells, and its messages give line, column and the line's byte offset.
+#[test]
+fn csv_reader_rules_and_positions() {
+    let p = Path::new("t.csv");
+    let t = io::csv::parse_table(
+        "\u{feff}1,2\r\n   \n  # indented comment, with a comma\n#x\n\"3\", 4 \n\t5,6\n",
+        p,
+    )
+    .unwrap();
+    assert_eq!((t.rows, t.cols), (3, 2));
+    assert_eq!(t.values, [1.0, 2.0, 3.0, 4.0, 5.0, 6.0]);
+    let t = io::csv::parse_table("a,b\n1,2\n", p).unwrap();
+    assert_eq!(t.values, [1.0, 2.0]);
+    // "1,2\n" is 4 bytes, "3,x" starts at byte 4 and x is its column 2
+    let e = io::csv::parse_table("1,2\n3,x\n", p)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("line 2, column 2 (byte 4)"), "{e}");
+    let e = io::csv::parse_table("1,2\n\n# c\n3,\n", p)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("line 4, column 2") && e.contains("empty cell"),
+        "{e}"
+    );
+    let e = io::csv::parse_table("# only\n\n", p)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("no data lines"), "{e}");
+    // a line over the bound, and values from a reader
+    let long = vec![b'1'; io::csv::MAX_LINE_BYTES + 1];
+    let e = io::csv::read_table(&long[..], p).unwrap_err().to_string();
+    assert!(e.contains("line 1 is longer than the limit"), "{e}");
+    let mut ok_then_long = b"1\n2\n".to_vec();
+    ok_then_long.extend_from_slice(&long);
+    let e = io::csv::read_table(&ok_then_long[..], p)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("line 3 is longer"), "{e}");
+    let line = vec![b'0'; io::csv::MAX_LINE_BYTES];
+    let t = io::csv::read_table(&line[..], p).unwrap();
+    assert_eq!(t.values.len(), 1);
+}

@@ -158,7 +158,7 @@ pub fn read_values(path: &Path) -> Result<Curve> {
 }
 
 fn read_text_values(path: &Path) -> Result<Curve> {
-    let text = std::fs::read_to_string(path).map_err(|e| Error::io("read", path, e))?;
+    let text = crate::io::read_text(path, crate::io::MAX_TEXT_BYTES)?;
     let mut data = Vec::new();
     let mut dim = 0usize;
     let mut first = true;
@@ -182,7 +182,11 @@ fn read_text_values(path: &Path) -> Result<Curve> {
             Err(_) => {
                 return Err(Error::Parse {
                     path: path.into(),
-                    reason: format!("line {}: \"{line}\" is not one or two numbers", ln + 1),
+                    reason: format!(
+                        "line {}: {} is not one or two numbers",
+                        ln + 1,
+                        crate::error::quote(line)
+                    ),
                 })
             }
         };

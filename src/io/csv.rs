@@ -1,13 +1,19 @@
 //! CSV text: one point (curve) or one grid row (`--grid`) per line.
 //!
-//! Reading (through the `csv` crate, streaming): cells are separated by
-//! commas, may carry surrounding spaces and may be quoted; blank lines and
-//! lines starting with `#` are skipped; a first line none of whose cells is a
-//! number is a header of column names and is skipped too. Messages name the
-//! line and column (from 1) and the byte offset of the line.
+//! Reading, streaming line by line: cells are separated by commas, may carry
+//! surrounding spaces and may be quoted (`"1.5"`; split by `csv-core`, the
+//! parser of the `csv` crate); blank lines and lines starting with `#` are
+//! skipped; a first line none of whose cells is a number is a header of
+//! column names and is skipped too. Messages name the line and column (from
+//! 1) and the byte offset of the line (from 0).
 //!
-//! Bounds, checked while reading: a line of at most [`MAX_LINE_BYTES`], a
-//! file of at most [`MAX_CSV_BYTES`], and at most
+//! Lines are cut here rather than by `csv::Reader`, whose record positions
+//! do not count the comment and blank lines it skips (a record on line 4
+//! after a blank and a comment line reads as line 2), so its messages would
+//! name the wrong line. A quoted cell therefore cannot span lines.
+//!
+//! Bounds, checked while reading: a line of at most [`MAX_LINE_BYTES`], an
+//! input of at most [`MAX_CSV_BYTES`], and at most
 //! [`super::MAX_INPUT_VALUES`] values, so `/dev/zero` or an endless pipe
 //! ends in an error instead of filling memory.
 //!
@@ -16,7 +22,7 @@
 
 use crate::data::{Curve, Data, Grid, MAX_DIM};
 use crate::error::{excerpt_bytes, Error, Result};
-use std::io::{Read, Write};
+use std::io::{BufRead, BufReader, Read, Write};
 use std::path::Path;
 
 /// The longest CSV line read, in bytes (16 MiB: a grid row of over half a
@@ -38,77 +44,49 @@ pub struct Table {
     pub values: Vec<f64>,
 }
 
-/// Which bound a read crossed.
-#[derive(Debug)]
-enum Over {
-    Line { line: u64 },
-    File,
-}
-
-impl std::fmt::Display for Over {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        match self {
-            Over::Line { line } => write!(
-                f,
-                "line {line} is longer than the limit of {MAX_LINE_BYTES} bytes; is this a CSV file?"
-            ),
-            Over::File => write!(f, "the input is larger than the limit of {MAX_CSV_BYTES} bytes"),
-        }
-    }
-}
-
-impl std::error::Error for Over {}
-
-/// Counts what passes through and fails once a line or the whole input
-/// exceeds its bound; the csv crate itself would buffer a line of any length.
-struct Bounded<R> {
-    inner: R,
-    total: u64,
-    line_len: usize,
-    lines: u64,
-}
-
-impl<R: Read> Read for Bounded<R> {
-    fn read(&mut self, buf: &mut [u8]) -> std::io::Result<usize> {
-        // Small chunks, so no line between two newlines of one chunk can
-        // exceed the bound unseen.
-        let cap = buf.len().min(64 << 10);
-        let n = self.inner.read(&mut buf[..cap])?;
-        let got = &buf[..n];
-        self.total += n as u64;
-        if self.total > MAX_CSV_BYTES {
-            return Err(std::io::Error::other(Over::File));
-        }
-        match got.iter().rposition(|&b| b == b'\n') {
-            Some(k) => {
-                // Only the bytes before the first newline extend the current line.
-                let first = got.iter().position(|&b| b == b'\n').unwrap_or(k);
-                if self.line_len + first > MAX_LINE_BYTES {
-                    return Err(self.over());
-                }
-                self.lines += got.iter().filter(|&&b| b == b'\n').count() as u64;
-                self.line_len = n - 1 - k;
-            }
-            None => self.line_len += n,
-        }
-        if self.line_len > MAX_LINE_BYTES {
-            return Err(self.over());
-        }
-        Ok(n)
-    }
-}
-
-impl<R> Bounded<R> {
-    /// The error for the line being read (lines count from 1).
-    fn over(&self) -> std::io::Error {
-        std::io::Error::other(Over::Line {
-            line: self.lines + 1,
-        })
-    }
-}
-
-fn cell_text(cell: &[u8]) -> Option<f64> {
+fn cell_value(cell: &[u8]) -> Option<f64> {
     std::str::from_utf8(cell).ok()?.parse().ok()
+}
+
+/// Splits one line (without its newline) into cells with `csv-core`
+/// (quotes removed), each trimmed of surrounding ASCII white space;
+/// `fields` and `ends` are buffers reused from line to line.
+fn split<'a>(
+    core: &mut csv_core::Reader,
+    line: &[u8],
+    fields: &'a mut Vec<u8>,
+    ends: &mut Vec<usize>,
+) -> Vec<&'a [u8]> {
+    use csv_core::ReadRecordResult as R;
+    // A cell is never longer than the line and there is at most one per
+    // comma, plus one, so the buffers never fill; growing them is a fallback.
+    fields.resize(line.len().max(1), 0);
+    ends.resize(line.iter().filter(|&&b| b == b',').count() + 1, 0);
+    core.reset();
+    let (mut input, mut nout, mut nend) = (line, 0, 0);
+    loop {
+        // Once the line is used up, the call with empty input marks its end.
+        let (res, nin, o, e) = core.read_record(input, &mut fields[nout..], &mut ends[nend..]);
+        input = &input[nin..];
+        nout += o;
+        nend += e;
+        match res {
+            R::InputEmpty => {}
+            R::OutputFull => fields.resize(2 * fields.len(), 0),
+            R::OutputEndsFull => ends.resize(2 * ends.len(), 0),
+            R::Record | R::End => break,
+        }
+    }
+    let fields: &'a [u8] = &fields[..nout];
+    let mut start = 0;
+    ends[..nend]
+        .iter()
+        .map(|&end| {
+            let cell = fields[start..end].trim_ascii();
+            start = end;
+            cell
+        })
+        .collect()
 }
 
 /// Reads CSV from `r` into a [`Table`]; `origin` names the source in errors.
@@ -123,56 +101,60 @@ pub fn read_table(r: impl Read, origin: &Path) -> Result<Table> {
         path: origin.to_path_buf(),
         reason,
     };
-    let mut rdr = csv::ReaderBuilder::new()
-        .has_headers(false)
-        .flexible(true)
-        .comment(Some(b'#'))
-        .trim(csv::Trim::All)
-        .from_reader(Bounded {
-            inner: r,
-            total: 0,
-            line_len: 0,
-            lines: 0,
-        });
-    let mut rec = csv::ByteRecord::new();
+    let mut r = BufReader::new(r);
+    // Only newlines end a record: the line is cut before, and a bare CR
+    // inside it stays part of a cell (and is reported), as before.
+    let mut core = csv_core::ReaderBuilder::new()
+        .terminator(csv_core::Terminator::Any(b'\n'))
+        .build();
+    let (mut buf, mut fields, mut ends) = (Vec::new(), Vec::new(), Vec::new());
     let (mut cols, mut rows, mut first_line) = (0usize, 0usize, 0u64);
+    let (mut line_no, mut offset) = (0u64, 0u64);
     let mut values = Vec::new();
     let mut seen_content = false;
     loop {
-        match rdr.read_byte_record(&mut rec) {
-            Ok(true) => {}
-            Ok(false) => break,
-            Err(e) => {
-                let text = e.to_string();
-                return Err(match e.into_kind() {
-                    csv::ErrorKind::Io(io) => {
-                        match io.get_ref().and_then(|i| i.downcast_ref::<Over>()) {
-                            Some(over) => parse_err(over.to_string()),
-                            None => Error::io("read", origin, io),
-                        }
-                    }
-                    _ => parse_err(text),
-                });
-            }
+        buf.clear();
+        let n = (&mut r)
+            .take(MAX_LINE_BYTES as u64 + 1)
+            .read_until(b'\n', &mut buf)
+            .map_err(|e| Error::io("read", origin, e))?;
+        if n == 0 {
+            break;
         }
-        let (line_no, byte) = rec.position().map_or((0, 0), |p| (p.line(), p.byte()));
-        // Blank lines (only spaces) and comments after leading spaces; the
-        // crate itself skips empty lines and `#` in the first column.
-        if (rec.len() == 1 && rec[0].is_empty()) || rec.get(0).is_some_and(|c| c.starts_with(b"#"))
-        {
+        line_no += 1;
+        let byte = offset;
+        offset += n as u64;
+        if offset > MAX_CSV_BYTES {
+            return Err(parse_err(format!(
+                "the input is larger than the limit of {MAX_CSV_BYTES} bytes"
+            )));
+        }
+        let mut line = buf.strip_suffix(b"\n").unwrap_or(&buf);
+        if line.len() > MAX_LINE_BYTES {
+            return Err(parse_err(format!(
+                "line {line_no} is longer than the limit of {MAX_LINE_BYTES} bytes; is this a CSV file?"
+            )));
+        }
+        line = line.strip_suffix(b"\r").unwrap_or(line);
+        if line_no == 1 {
+            line = line.strip_prefix("\u{feff}".as_bytes()).unwrap_or(line);
+        }
+        let trimmed = line.trim_ascii();
+        if trimmed.is_empty() || trimmed.starts_with(b"#") {
             continue;
         }
+        let cells = split(&mut core, line, &mut fields, &mut ends);
         if !seen_content {
             seen_content = true;
             // A header names columns: none of its cells reads as a number.
-            if rec.iter().all(|c| cell_text(c).is_none()) {
+            if cells.iter().all(|c| cell_value(c).is_none()) {
                 continue;
             }
         }
         let start = values.len();
-        for (c, cell) in rec.iter().enumerate() {
-            let at = format!("line {line_no}, column {} (byte {byte})", c + 1);
-            let v = cell_text(cell).ok_or_else(|| {
+        for (c, cell) in cells.iter().enumerate() {
+            let v = cell_value(cell).ok_or_else(|| {
+                let at = format!("line {line_no}, column {} (byte {byte})", c + 1);
                 parse_err(if cell.is_empty() {
                     format!("{at}: empty cell")
                 } else {

@@ -75,6 +75,10 @@ impl Format {
 /// in-memory output limit ([`crate::plan::MAX_OUTPUT_VALUES`]), 4 GiB as f64.
 pub const MAX_INPUT_VALUES: usize = 1 << 29;
 
+/// The largest other text input read whole ([`read_text`]), in bytes
+/// (256 MiB): `analyze --input` in its free text format.
+pub const MAX_TEXT_BYTES: u64 = 256 << 20;
+
 /// Reads a curve, or with `grid` a grid, from a `.csv` or `.npy` file,
 /// within the bounds of [`csv`] and [`npy`] (a file of any kind, `/dev/zero`
 /// included, ends in data or an error after a bounded read).
