@@ -15,9 +15,23 @@ fn render_overlay_takes_rationals() {
     ok(
         d.path(),
         &[
-            "render", "--input", &f, "--boundary", "trim", "--levels", "2", "--backend", "cpu",
-            "--overlay", "P(1,0,1/10)", "--overlay", "T(9/4)", "--overlay-mu", "0,1/20",
-            "--output", "c.png",
+            "render",
+            "--input",
+            &f,
+            "--boundary",
+            "trim",
+            "--levels",
+            "2",
+            "--backend",
+            "cpu",
+            "--overlay",
+            "P(1,0,1/10)",
+            "--overlay",
+            "T(9/4)",
+            "--overlay-mu",
+            "0,1/20",
+            "--output",
+            "c.png",
         ],
     );
     assert!(d.path().join("c.png").is_file());
@@ -27,10 +41,7 @@ fn render_overlay_takes_rationals() {
 fn refine_reads_a_rational_as_its_decimal() {
     let d = tempdir();
     let f = put(d.path(), "in.csv", &curve_csv(10));
-    for (flags, out) in [
-        (["--mu", "1/10"], "a.csv"),
-        (["--mu", "0.1"], "b.csv"),
-    ] {
+    for (flags, out) in [(["--mu", "1/10"], "a.csv"), (["--mu", "0.1"], "b.csv")] {
         let mut a = vec!["refine", "--input", &f, "--levels", "2", "--output", out];
         a.extend(flags);
         ok(d.path(), &a);
@@ -46,7 +57,9 @@ fn analyze_reads_mu_exactly() {
     let d = tempdir();
     let r = ok(
         d.path(),
-        &["analyze", "--m", "1", "--n", "0", "--mu", "1/10", "--max-l", "2", "--json"],
+        &[
+            "analyze", "--m", "1", "--n", "0", "--mu", "1/10", "--max-l", "2", "--json",
+        ],
     );
     assert!(r.stdout.contains("1/10"), "{}", r.stdout);
 }
