@@ -97,8 +97,9 @@ pub struct AnalyzeArgs {
 }
 
 fn parse_real(s: &str) -> std::result::Result<f64, String> {
-    crate::custom::parse_rational(s)
-        .ok_or_else(|| format!("\"{s}\" is neither a number nor a rational p/q"))
+    crate::scheme_args::parse_real("beta0", s)
+        .map(|r| r.value)
+        .map_err(|e| e.to_string())
 }
 
 /// Largest number of levels accepted by `--levels`.
@@ -130,11 +131,10 @@ fn limits(args: &AnalyzeArgs) -> Result<Limits> {
 
 /// Reads μ exactly; a value that does not fit `i128` rationals is used as f64.
 fn parse_mu(s: &str) -> Result<(f64, Option<Ratio>)> {
-    if let Some(r) = Ratio::parse(s) {
+    let crate::scheme_args::Real { value: x, exact } = crate::scheme_args::parse_real("mu", s)?;
+    if let Some(r) = exact {
         return Ok((r.to_f64(), Some(r)));
     }
-    let x: f64 = crate::custom::parse_rational(s)
-        .ok_or_else(|| Error::param("mu", s, "expected a decimal or p/q, e.g. 0.1 or 1/16"))?;
     Ok((
         x,
         Ratio::from_f64_simple(x, super::symbol::MAX_RECOVERED_DEN),
@@ -166,7 +166,7 @@ pub fn read_values(path: &Path) -> Result<Curve> {
 }
 
 fn read_text_values(path: &Path) -> Result<Curve> {
-    let text = std::fs::read_to_string(path).map_err(|e| Error::io("read", path, e))?;
+    let text = crate::io::read_text(path, crate::io::MAX_TEXT_BYTES)?;
     let mut data = Vec::new();
     let mut dim = 0usize;
     let mut first = true;
@@ -190,7 +190,11 @@ fn read_text_values(path: &Path) -> Result<Curve> {
             Err(_) => {
                 return Err(Error::Parse {
                     path: path.into(),
-                    reason: format!("line {}: \"{line}\" is not one or two numbers", ln + 1),
+                    reason: format!(
+                        "line {}: {} is not one or two numbers",
+                        ln + 1,
+                        crate::error::quote(line)
+                    ),
                 })
             }
         };

@@ -32,7 +32,8 @@ fn render_context() -> Result<GpuContext> {
 }
 
 pub fn run(a: RenderCmd) -> Result<()> {
-    // Fail on an unwritable picture or mesh before any work.
+    // Fail on a bad argument, or an unwritable picture or mesh, before any work.
+    a.render.validate()?;
     a.render.check_outputs()?;
     // A picture too large for its memory bound fails before reading or refining.
     {

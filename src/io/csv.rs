@@ -1,15 +1,37 @@
 //! CSV text: one point (curve) or one grid row (`--grid`) per line.
 //!
-//! Reading: cells are separated by commas and may carry surrounding spaces;
-//! blank lines and lines starting with `#` are skipped; a first line none of
-//! whose cells is a number is a header of column names and is skipped too.
+//! Reading, streaming line by line: cells are separated by commas, may carry
+//! surrounding spaces and may be quoted (`"1.5"`; split by `csv-core`, the
+//! parser of the `csv` crate); blank lines and lines starting with `#` are
+//! skipped; a first line none of whose cells is a number is a header of
+//! column names and is skipped too. Messages name the line and column (from
+//! 1) and the byte offset of the line (from 0).
+//!
+//! Lines are cut here rather than by `csv::Reader`, whose record positions
+//! do not count the comment and blank lines it skips (a record on line 4
+//! after a blank and a comment line reads as line 2), so its messages would
+//! name the wrong line. A quoted cell therefore cannot span lines.
+//!
+//! Bounds, checked while reading: a line of at most [`MAX_LINE_BYTES`], an
+//! input of at most [`MAX_CSV_BYTES`], and at most
+//! [`super::MAX_INPUT_VALUES`] values, so `/dev/zero` or an endless pipe
+//! ends in an error instead of filling memory.
+//!
 //! Writing: no header, numbers in the shortest form that reads back as the
 //! same f64 (`ryu`: `0.1`, `1e300`, `5e-324`, `-0.0`).
 
 use crate::data::{Curve, Data, Grid, MAX_DIM};
-use crate::error::{Error, Result};
-use std::io::Write;
+use crate::error::{excerpt_bytes, Error, Result};
+use std::io::{BufRead, BufReader, Read, Write};
 use std::path::Path;
+
+/// The longest CSV line read, in bytes (16 MiB: a grid row of over half a
+/// million values).
+pub const MAX_LINE_BYTES: usize = 16 << 20;
+
+/// The largest CSV input read, in bytes (16 GiB; the value count,
+/// [`super::MAX_INPUT_VALUES`], usually ends a read first).
+pub const MAX_CSV_BYTES: u64 = 16 << 30;
 
 /// A rectangular table of finite numbers read from CSV.
 #[derive(Debug, Clone, PartialEq)]
@@ -22,56 +44,136 @@ pub struct Table {
     pub values: Vec<f64>,
 }
 
-fn cells(line: &str) -> impl Iterator<Item = &str> {
-    line.split(',').map(str::trim)
+fn cell_value(cell: &[u8]) -> Option<f64> {
+    std::str::from_utf8(cell).ok()?.parse().ok()
 }
 
-/// Parses CSV text into a [`Table`]; `origin` names the source in errors.
+/// Splits one line (without its newline) into cells with `csv-core`
+/// (quotes removed), each trimmed of surrounding ASCII white space;
+/// `fields` and `ends` are buffers reused from line to line.
+fn split<'a>(
+    core: &mut csv_core::Reader,
+    line: &[u8],
+    fields: &'a mut Vec<u8>,
+    ends: &mut Vec<usize>,
+) -> Vec<&'a [u8]> {
+    use csv_core::ReadRecordResult as R;
+    // A cell is never longer than the line and there is at most one per
+    // comma, plus one, so the buffers never fill; growing them is a fallback.
+    fields.resize(line.len().max(1), 0);
+    ends.resize(line.iter().filter(|&&b| b == b',').count() + 1, 0);
+    core.reset();
+    let (mut input, mut nout, mut nend) = (line, 0, 0);
+    loop {
+        // Once the line is used up, the call with empty input marks its end.
+        let (res, nin, o, e) = core.read_record(input, &mut fields[nout..], &mut ends[nend..]);
+        input = &input[nin..];
+        nout += o;
+        nend += e;
+        match res {
+            R::InputEmpty => {}
+            R::OutputFull => fields.resize(2 * fields.len(), 0),
+            R::OutputEndsFull => ends.resize(2 * ends.len(), 0),
+            R::Record | R::End => break,
+        }
+    }
+    let fields: &'a [u8] = &fields[..nout];
+    let mut start = 0;
+    ends[..nend]
+        .iter()
+        .map(|&end| {
+            let cell = fields[start..end].trim_ascii();
+            start = end;
+            cell
+        })
+        .collect()
+}
+
+/// Reads CSV from `r` into a [`Table`]; `origin` names the source in errors.
 ///
 /// Errors: [`Error::Parse`] for a cell that is not a number (with line and
-/// column, both counted from 1), [`Error::Ragged`] for a line whose cell count
-/// differs from the first data line's, [`Error::NonFinite`] for `nan`/`inf`,
-/// [`Error::Empty`] when no data line remains.
-pub fn parse_table(text: &str, origin: &Path) -> Result<Table> {
-    let text = text.strip_prefix('\u{feff}').unwrap_or(text);
-    let mut cols = 0usize;
-    let mut rows = 0usize;
-    let mut first_line = 0usize;
+/// column, both counted from 1) or a bound crossed, [`Error::Ragged`] for a
+/// line whose cell count differs from the first data line's,
+/// [`Error::NonFinite`] for `nan`/`inf`, [`Error::Empty`] when no data line
+/// remains, [`Error::Io`] when reading fails.
+pub fn read_table(r: impl Read, origin: &Path) -> Result<Table> {
+    let parse_err = |reason: String| Error::Parse {
+        path: origin.to_path_buf(),
+        reason,
+    };
+    let mut r = BufReader::new(r);
+    // Only newlines end a record: the line is cut before, and a bare CR
+    // inside it stays part of a cell (and is reported), as before.
+    let mut core = csv_core::ReaderBuilder::new()
+        .terminator(csv_core::Terminator::Any(b'\n'))
+        .build();
+    let (mut buf, mut fields, mut ends) = (Vec::new(), Vec::new(), Vec::new());
+    let (mut cols, mut rows, mut first_line) = (0usize, 0usize, 0u64);
+    let (mut line_no, mut offset) = (0u64, 0u64);
     let mut values = Vec::new();
     let mut seen_content = false;
-    for (k, raw) in text.lines().enumerate() {
-        let line_no = k + 1;
-        let line = raw.trim();
-        if line.is_empty() || line.starts_with('#') {
+    loop {
+        buf.clear();
+        let n = (&mut r)
+            .take(MAX_LINE_BYTES as u64 + 1)
+            .read_until(b'\n', &mut buf)
+            .map_err(|e| Error::io("read", origin, e))?;
+        if n == 0 {
+            break;
+        }
+        line_no += 1;
+        let byte = offset;
+        offset += n as u64;
+        if offset > MAX_CSV_BYTES {
+            return Err(parse_err(format!(
+                "the input is larger than the limit of {MAX_CSV_BYTES} bytes"
+            )));
+        }
+        let mut line = buf.strip_suffix(b"\n").unwrap_or(&buf);
+        if line.len() > MAX_LINE_BYTES {
+            return Err(parse_err(format!(
+                "line {line_no} is longer than the limit of {MAX_LINE_BYTES} bytes; is this a CSV file?"
+            )));
+        }
+        line = line.strip_suffix(b"\r").unwrap_or(line);
+        if line_no == 1 {
+            line = line.strip_prefix("\u{feff}".as_bytes()).unwrap_or(line);
+        }
+        let trimmed = line.trim_ascii();
+        if trimmed.is_empty() || trimmed.starts_with(b"#") {
             continue;
         }
+        let cells = split(&mut core, line, &mut fields, &mut ends);
         if !seen_content {
             seen_content = true;
             // A header names columns: none of its cells reads as a number.
-            if cells(line).all(|c| c.parse::<f64>().is_err()) {
+            if cells.iter().all(|c| cell_value(c).is_none()) {
                 continue;
             }
         }
         let start = values.len();
-        for (c, cell) in cells(line).enumerate() {
-            let v: f64 = cell.parse().map_err(|_| Error::Parse {
-                path: origin.to_path_buf(),
-                reason: if cell.is_empty() {
-                    format!("line {line_no}, column {}: empty cell", c + 1)
+        for (c, cell) in cells.iter().enumerate() {
+            let v = cell_value(cell).ok_or_else(|| {
+                let at = format!("line {line_no}, column {} (byte {byte})", c + 1);
+                parse_err(if cell.is_empty() {
+                    format!("{at}: empty cell")
                 } else {
-                    format!(
-                        "line {line_no}, column {}: \"{cell}\" is not a number",
-                        c + 1
-                    )
-                },
+                    format!("{at}: \"{}\" is not a number", excerpt_bytes(cell))
+                })
             })?;
             if !v.is_finite() {
                 return Err(Error::NonFinite {
                     location: format!("line {line_no}, column {} of {}", c + 1, origin.display()),
-                    value: cell.to_string(),
+                    value: excerpt_bytes(cell),
                 });
             }
             values.push(v);
+        }
+        if values.len() > super::MAX_INPUT_VALUES {
+            return Err(parse_err(format!(
+                "line {line_no}: the input holds more than {} values, the limit for an input",
+                super::MAX_INPUT_VALUES
+            )));
         }
         let n = values.len() - start;
         if rows == 0 {
@@ -96,10 +198,23 @@ pub fn parse_table(text: &str, origin: &Path) -> Result<Table> {
     Ok(Table { rows, cols, values })
 }
 
+/// [`read_table`] of text in memory.
+pub fn parse_table(text: &str, origin: &Path) -> Result<Table> {
+    read_table(text.as_bytes(), origin)
+}
+
+/// Reads CSV from `r` as a curve or, with `grid`, a scalar grid (see [`parse`]).
+pub fn read(r: impl Read, origin: &Path, grid: bool) -> Result<Data> {
+    table_data(read_table(r, origin)?, origin, grid)
+}
+
 /// Parses CSV text as a curve (one point of 1..=4 components per line) or,
 /// with `grid`, as a scalar grid (one grid row per line).
 pub fn parse(text: &str, origin: &Path, grid: bool) -> Result<Data> {
-    let t = parse_table(text, origin)?;
+    read(text.as_bytes(), origin, grid)
+}
+
+fn table_data(t: Table, origin: &Path, grid: bool) -> Result<Data> {
     if grid {
         return Ok(Data::Grid(Grid::new(t.rows, t.cols, 1, t.values)?));
     }
