@@ -1,0 +1,182 @@
+"""Refinement of dask arrays, chunk by chunk (``pip install 'subdiv[dask]'``).
+
+The job is planned once for the whole array (its true shape), so boundary
+rules apply only at the array's real edges. The output is split into blocks
+that line up with the input's chunks: along each axis, input chunk
+``[a, b)`` owns the output indices ``[o(a), o(b))`` with
+``o(x) = round(x · N_out / N_in)`` (exactly ``r^K · x`` for ``periodic``).
+For each output block the plan gives the input window its level groups
+reach (the halo, per axis); the task reads that window — from the chunk and
+as many neighbours as the halo spans, modulo the length for ``periodic`` —
+and refines the block on the fast CPU backend. Blocks are independent, so
+any scheduler (threads, processes, a ``distributed`` cluster) runs them in
+any order, and ``to_zarr`` writes results larger than memory block by block.
+The result equals :func:`subdiv.refine` on the whole array; chunks smaller
+than the halo are allowed (their windows span several chunks).
+
+float64 input refines in f64; float32 input refines in f32 (half the memory
+and traffic) and stays float32.
+"""
+
+from __future__ import annotations
+
+import functools
+from typing import Any, List, Sequence, Tuple
+
+import numpy as np
+
+from . import _levels_arg, _scheme_args, _subdiv
+
+__all__ = ["refine", "plan_blocks"]
+
+Box = List[Tuple[int, int]]
+
+
+@functools.lru_cache(maxsize=32)
+def _plan(shape: Tuple[int, ...], dim: int, args: tuple, levels: int, boundary: str):
+    # Planning is cheap, and the plan itself does not pickle: each process
+    # builds its own from these plain values and keeps it for every chunk.
+    return _subdiv.Plan(list(shape), dim, *args, levels, boundary)
+
+
+def _refine_block(shape, dim, args, levels, boundary, out_box, window):
+    plan = _plan(shape, dim, args, levels, boundary)
+    return plan.refine_block([tuple(w) for w in out_box], np.ascontiguousarray(window))
+
+
+def _out_cuts(chunks: Sequence[int], n_in: int, n_out: int) -> List[int]:
+    """Output cut points per input cut point, strictly increasing, 0 … n_out."""
+    cuts = [0]
+    acc = 0
+    for c in chunks[:-1]:
+        acc += c
+        o = (acc * n_out + n_in // 2) // n_in
+        if cuts[-1] < o < n_out:
+            cuts.append(o)
+    cuts.append(n_out)
+    return cuts
+
+
+def plan_blocks(shape, dim, chunks, *, levels=1, boundary="periodic", **scheme_kw) -> dict:
+    """The block layout :func:`refine` uses, for inspection: the output shape,
+    per axis the output cut points, and for every output range its inclusive
+    input window and halo (points read beyond the range's own input chunk)."""
+    args = _scheme_args(**_scheme_defaults(scheme_kw))
+    plan = _plan(tuple(shape), dim, args, _levels_arg(levels), boundary)
+    out_shape = plan.output_shape()
+    axes = []
+    for a, n_in in enumerate(shape):
+        cuts = _out_cuts(chunks[a], n_in, out_shape[a])
+        wins = [_window(plan, len(shape), a, (cuts[k], cuts[k + 1] - 1)) for k in range(len(cuts) - 1)]
+        axes.append({"cuts": cuts, "windows": wins})
+    return {"output_shape": out_shape, "axes": axes, "wraps": plan.wraps()}
+
+
+def _scheme_defaults(kw: dict) -> dict:
+    d = dict(scheme="binary", m=1, n=0, mu="1/10", beta0=6.0, mask=None, allow_nonconvergent=False)
+    unknown = set(kw) - set(d)
+    if unknown:
+        raise TypeError(f"unexpected keyword(s): {', '.join(sorted(unknown))}")
+    d.update(kw)
+    return d
+
+
+def _window(plan, ndim: int, axis: int, rng: Tuple[int, int]) -> Tuple[int, int]:
+    # Windows are per axis; the other axes' ranges do not matter.
+    box = [(0, 0)] * ndim
+    box[axis] = rng
+    return tuple(plan.input_window(box)[axis])
+
+
+def _take(x, axis: int, win: Tuple[int, int], n: int):
+    lo, hi = win
+    if 0 <= lo and hi < n:
+        index = [slice(None)] * x.ndim
+        index[axis] = slice(lo, hi + 1)
+        return x[tuple(index)]
+    # A periodic window past an end: read it modulo the length.
+    index = [slice(None)] * x.ndim
+    index[axis] = np.arange(lo, hi + 1) % n
+    return x[tuple(index)]
+
+
+def refine(
+    darr,
+    *,
+    scheme: str = "binary",
+    m: int = 1,
+    n: int = 0,
+    mu: Any = "1/10",
+    beta0: float = 6.0,
+    mask=None,
+    levels: int = 1,
+    boundary: str = "periodic",
+    grid: bool = False,
+    backend: str = "auto",
+    all_levels: bool = False,
+    allow_nonconvergent: bool = False,
+):
+    """A lazy dask array: ``darr`` refined chunk by chunk (see the module docs).
+
+    Same keywords as :func:`subdiv.refine`. Blocks run on the fast CPU
+    backend in every worker (``backend`` may be ``"auto"`` or ``"cpu"``).
+    With ``all_levels=True`` returns a list of lazy arrays, levels 1..K.
+    """
+    import dask
+    import dask.array as da
+
+    if backend not in ("auto", "cpu"):
+        raise ValueError(
+            f"invalid parameter backend = {backend}: the Dask path refines each block on the "
+            "fast CPU backend of its worker; use backend='cpu' (or 'auto')"
+        )
+    args = _scheme_args(scheme, m, n, mu, beta0, mask, allow_nonconvergent)
+    levels = _levels_arg(levels)
+    darr = da.asarray(darr)
+    if darr.dtype.kind not in "fiub":
+        raise ValueError(f"input data must be real numbers, got dtype {darr.dtype}")
+    dtype = np.float32 if darr.dtype == np.float32 else np.float64
+    darr = darr.astype(dtype)
+    spatial = 2 if grid else 1
+    if darr.ndim not in (spatial, spatial + 1):
+        want = "(R, C) or (R, C, D)" if grid else "(N,) or (N, D); pass grid=True for a grid"
+        raise ValueError(f"expected an array of shape {want}, got {darr.shape}")
+    shape = tuple(int(s) for s in darr.shape[:spatial])
+    dim = int(darr.shape[spatial]) if darr.ndim > spatial else 1
+    if darr.ndim > spatial and len(darr.chunks[spatial]) > 1:
+        # Components belong together: one chunk along the last axis.
+        darr = darr.rechunk({spatial: -1})
+    if all_levels:
+        return [
+            _refine_levels(darr, shape, dim, args, k, str(boundary), spatial, dtype, dask, da)
+            for k in range(1, levels + 1)
+        ]
+    return _refine_levels(darr, shape, dim, args, levels, str(boundary), spatial, dtype, dask, da)
+
+
+def _refine_levels(darr, shape, dim, args, levels, boundary, spatial, dtype, dask, da):
+    # Plan here, in the client, so that a bad job fails now with its message.
+    plan = _plan(shape, dim, args, levels, boundary)
+    out_shape = plan.output_shape()
+    cuts = [_out_cuts(darr.chunks[a], shape[a], out_shape[a]) for a in range(spatial)]
+    ranges = [[(c[k], c[k + 1] - 1) for k in range(len(c) - 1)] for c in cuts]
+    wins = [[_window(plan, spatial, a, r) for r in ranges[a]] for a in range(spatial)]
+    tail = (dim,) if darr.ndim > spatial else ()
+    task = dask.delayed(_refine_block, pure=True)
+
+    def block(idx: Tuple[int, ...]):
+        piece = darr
+        for a, k in enumerate(idx):
+            piece = _take(piece, a, wins[a][k], shape[a])
+        box = [ranges[a][k] for a, k in enumerate(idx)]
+        bshape = tuple(r[1] - r[0] + 1 for r in box) + tail
+        t = task(shape, dim, args, levels, boundary, box, piece)
+        return da.from_delayed(t, shape=bshape, dtype=dtype)
+
+    if spatial == 1:
+        return da.concatenate([block((k,)) for k in range(len(ranges[0]))], axis=0)
+    rows = [
+        da.concatenate([block((i, j)) for j in range(len(ranges[1]))], axis=1)
+        for i in range(len(ranges[0]))
+    ]
+    return da.concatenate(rows, axis=0)

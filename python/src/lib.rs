@@ -1,0 +1,348 @@
+//! `subdiv._subdiv`: the native half of the Python package. The Python half
+//! (`py/subdiv/`) turns keyword arguments into these calls; everything that
+//! decides a result — schemes, plans, boundaries, backends, checks — is the
+//! Rust library's, so Python and the command line cannot disagree.
+
+use numpy::{IntoPyArray, PyArrayDyn, PyArrayMethods, PyReadonlyArrayDyn, PyUntypedArrayMethods};
+use pyo3::exceptions::{PyRuntimeError, PyValueError};
+use pyo3::prelude::*;
+use std::path::Path;
+use subdiv::backend::{self, Backend};
+use subdiv::block::BlockPlan;
+use subdiv::cpu::CpuOptions;
+use subdiv::{Boundary, Curve, Data, Error, Grid, Scheme};
+
+/// Input errors become `ValueError`, GPU failures `RuntimeError`; both carry
+/// the command line's message.
+fn py_err(e: Error) -> PyErr {
+    match e {
+        Error::Gpu(_)
+        | Error::NoAdapter(_)
+        | Error::NoRenderAdapter(_)
+        | Error::DeviceLimit { .. }
+        | Error::Io { .. } => PyRuntimeError::new_err(e.to_string()),
+        e => PyValueError::new_err(e.to_string()),
+    }
+}
+
+fn value_err(msg: impl Into<String>) -> PyErr {
+    PyValueError::new_err(msg.into())
+}
+
+/// The scheme named by the Python keywords (see `subdiv.refine`).
+#[allow(clippy::too_many_arguments)]
+fn scheme_of(
+    scheme: &str,
+    m: u32,
+    n: u32,
+    mu: &str,
+    beta0: f64,
+    mask: Option<&str>,
+    mask_is_path: bool,
+    allow_nonconvergent: bool,
+) -> PyResult<Scheme> {
+    match scheme {
+        "binary" => {
+            // The command line's own parser: exact for p/q, the same messages.
+            let mu = subdiv::scheme_args::parse_real("mu", mu).map_err(py_err)?;
+            Scheme::binary(m, n, mu.value).map_err(py_err)
+        }
+        "ternary" => Scheme::ternary(beta0).map_err(py_err),
+        "custom" => {
+            let mask = mask.ok_or_else(|| {
+                value_err("scheme=\"custom\" needs mask= (a dict in the JSON format, or a path)")
+            })?;
+            if mask_is_path {
+                subdiv::custom::load_custom(Path::new(mask), allow_nonconvergent)
+            } else {
+                subdiv::custom::parse_custom(mask, Path::new("<mask dict>"), allow_nonconvergent)
+            }
+            .map_err(py_err)
+        }
+        other => Err(value_err(format!(
+            "invalid parameter scheme = {other}: use \"binary\", \"ternary\" or \"custom\""
+        ))),
+    }
+}
+
+fn boundary_of(s: &str) -> PyResult<Boundary> {
+    s.parse::<Boundary>().map_err(py_err)
+}
+
+fn backend_of(s: &str) -> PyResult<Backend> {
+    s.parse::<Backend>().map_err(py_err)
+}
+
+/// `(points, D)` of a curve array `(N,)` or `(N, D)`; `(rows, cols, D)` of
+/// a grid array `(R, C)` or `(R, C, D)`.
+fn shape_of(shape: &[usize], grid: bool) -> PyResult<(Vec<usize>, usize)> {
+    match (grid, shape) {
+        (false, [n]) => Ok((vec![*n], 1)),
+        (false, [n, d]) => Ok((vec![*n], *d)),
+        (true, [r, c]) => Ok((vec![*r, *c], 1)),
+        (true, [r, c, d]) => Ok((vec![*r, *c], *d)),
+        (false, s) => Err(value_err(format!(
+            "a curve is an array of shape (N,) or (N, D), got {s:?}; pass grid=True for a grid"
+        ))),
+        (true, s) => Err(value_err(format!(
+            "a grid is an array of shape (R, C) or (R, C, D), got {s:?}"
+        ))),
+    }
+}
+
+fn data_of(values: Vec<f64>, shape: &[usize], dim: usize) -> PyResult<Data> {
+    match shape {
+        [_] => Curve::new(dim, values).map(Data::Curve).map_err(py_err),
+        [r, c] => Grid::new(*r, *c, dim, values)
+            .map(Data::Grid)
+            .map_err(py_err),
+        _ => Err(value_err("curves and grids only")),
+    }
+}
+
+/// The numpy shape of refined data, in the layout of its input.
+fn out_shape(d: &Data, scalar: bool) -> Vec<usize> {
+    let mut s = match d {
+        Data::Curve(c) => vec![c.len()],
+        Data::Grid(g) => vec![g.rows, g.cols],
+    };
+    if !scalar {
+        s.push(d.dim());
+    }
+    s
+}
+
+fn to_numpy<'py>(py: Python<'py>, d: Data, scalar: bool) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+    let shape = out_shape(&d, scalar);
+    let values = match d {
+        Data::Curve(c) => c.data,
+        Data::Grid(g) => g.data,
+    };
+    // The engine's vector becomes the array's buffer: no copy.
+    values.into_pyarray(py).reshape(shape)
+}
+
+/// Refines `data`; returns `(levels, backend_used)` with the last level only
+/// unless `all_levels` (then levels 1..=K).
+#[pyfunction]
+#[pyo3(signature = (data, grid, scheme, m, n, mu, beta0, mask, mask_is_path, allow_nonconvergent, levels, boundary, backend, all_levels))]
+#[allow(clippy::too_many_arguments)]
+fn refine<'py>(
+    py: Python<'py>,
+    data: PyReadonlyArrayDyn<'py, f64>,
+    grid: bool,
+    scheme: &str,
+    m: u32,
+    n: u32,
+    mu: &str,
+    beta0: f64,
+    mask: Option<&str>,
+    mask_is_path: bool,
+    allow_nonconvergent: bool,
+    levels: usize,
+    boundary: &str,
+    backend: &str,
+    all_levels: bool,
+) -> PyResult<(Vec<Bound<'py, PyArrayDyn<f64>>>, String)> {
+    let scheme = scheme_of(
+        scheme,
+        m,
+        n,
+        mu,
+        beta0,
+        mask,
+        mask_is_path,
+        allow_nonconvergent,
+    )?;
+    let boundary = boundary_of(boundary)?;
+    let backend = backend_of(backend)?;
+    let (shape, dim) = shape_of(data.shape(), grid)?;
+    let scalar = data.ndim() == shape.len();
+    // Read straight from numpy's buffer when it is contiguous; the engine
+    // takes one copy as its input (1/r^K of the output).
+    let values = match data.as_slice() {
+        Ok(s) => s.to_vec(),
+        Err(_) => data.as_array().iter().copied().collect(),
+    };
+    let input = data_of(values, &shape, dim)?;
+    let result = py.detach(move || -> subdiv::Result<(Vec<Data>, String)> {
+        match (&input, all_levels) {
+            (Data::Curve(c), true) => {
+                let (v, u) = backend::refine_curve_levels(c, &scheme, levels, boundary, backend)?;
+                Ok((v.into_iter().map(Data::Curve).collect(), u.to_string()))
+            }
+            (Data::Grid(g), true) => {
+                let (v, u) = backend::refine_grid_levels(g, &scheme, levels, boundary, backend)?;
+                Ok((v.into_iter().map(Data::Grid).collect(), u.to_string()))
+            }
+            (d, false) => {
+                let (v, u) = backend::refine(d, &scheme, levels, boundary, backend)?;
+                Ok((vec![v], u.to_string()))
+            }
+        }
+    });
+    let (levels_out, used) = result.map_err(py_err)?;
+    let arrays = levels_out
+        .into_iter()
+        .map(|d| to_numpy(py, d, scalar))
+        .collect::<PyResult<Vec<_>>>()?;
+    Ok((arrays, used))
+}
+
+/// A whole-array job planned once and refined block by block (the Dask
+/// path): `subdiv.dask` builds one per process and reuses it for every chunk.
+#[pyclass(frozen)]
+struct Plan {
+    inner: BlockPlan,
+}
+
+#[pymethods]
+impl Plan {
+    #[new]
+    #[pyo3(signature = (shape, dim, scheme, m, n, mu, beta0, mask, mask_is_path, allow_nonconvergent, levels, boundary))]
+    #[allow(clippy::too_many_arguments)]
+    fn new(
+        shape: Vec<usize>,
+        dim: usize,
+        scheme: &str,
+        m: u32,
+        n: u32,
+        mu: &str,
+        beta0: f64,
+        mask: Option<&str>,
+        mask_is_path: bool,
+        allow_nonconvergent: bool,
+        levels: usize,
+        boundary: &str,
+    ) -> PyResult<Self> {
+        let scheme = scheme_of(
+            scheme,
+            m,
+            n,
+            mu,
+            beta0,
+            mask,
+            mask_is_path,
+            allow_nonconvergent,
+        )?;
+        let boundary = boundary_of(boundary)?;
+        let opts = CpuOptions::default();
+        let inner = match shape.as_slice() {
+            [n] => BlockPlan::curve(*n, dim, &scheme, levels, boundary, &opts),
+            [r, c] => BlockPlan::grid(*r, *c, dim, &scheme, levels, boundary, &opts),
+            s => {
+                return Err(value_err(format!(
+                    "a plan is for a curve or a grid, got shape {s:?}"
+                )))
+            }
+        }
+        .map_err(py_err)?;
+        Ok(Plan { inner })
+    }
+
+    /// Points per axis of the whole output.
+    fn output_shape(&self) -> Vec<usize> {
+        self.inner.output_shape().to_vec()
+    }
+
+    /// Whether input windows wrap around the array's ends (periodic).
+    fn wraps(&self) -> bool {
+        self.inner.wraps()
+    }
+
+    /// Inclusive input index windows per axis for inclusive output ranges `out`.
+    fn input_window(&self, out: Vec<(i64, i64)>) -> PyResult<Vec<(i64, i64)>> {
+        self.inner.input_window(&out).map_err(py_err)
+    }
+
+    /// Refines the output box `out` from its input window (f64 or f32 array
+    /// of the window's points, components last); returns the block, in the
+    /// input's precision, shaped like the window.
+    fn refine_block<'py>(
+        &self,
+        py: Python<'py>,
+        out: Vec<(i64, i64)>,
+        window: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        let dims: Vec<usize> = out
+            .iter()
+            .map(|&(a, b)| (b - a + 1).max(0) as usize)
+            .collect();
+        if let Ok(w) = window.extract::<PyReadonlyArrayDyn<'py, f32>>() {
+            let shape = block_shape(&dims, w.ndim(), self.inner.dim());
+            let v = block(py, &self.inner, &out, &w)?;
+            return Ok(v.into_pyarray(py).reshape(shape)?.into_any());
+        }
+        let w = window.extract::<PyReadonlyArrayDyn<'py, f64>>()?;
+        let shape = block_shape(&dims, w.ndim(), self.inner.dim());
+        let v = block(py, &self.inner, &out, &w)?;
+        Ok(v.into_pyarray(py).reshape(shape)?.into_any())
+    }
+}
+
+fn block_shape(dims: &[usize], ndim: usize, dim: usize) -> Vec<usize> {
+    let mut s = dims.to_vec();
+    if ndim > dims.len() {
+        s.push(dim);
+    }
+    s
+}
+
+fn block<T: subdiv::cpu::Float + numpy::Element>(
+    py: Python<'_>,
+    plan: &BlockPlan,
+    out: &[(i64, i64)],
+    w: &PyReadonlyArrayDyn<'_, T>,
+) -> PyResult<Vec<T>> {
+    if let Ok(s) = w.as_slice() {
+        // Contiguous: the kernels read numpy's buffer in place.
+        let s: &[T] = s;
+        return py.detach(|| plan.refine_block(out, s)).map_err(py_err);
+    }
+    let owned: Vec<T> = w.as_array().iter().copied().collect();
+    py.detach(|| plan.refine_block(out, &owned)).map_err(py_err)
+}
+
+/// `subdiv analyze` with the command line's arguments `args` (without the
+/// program and subcommand names); returns the `--json` report as text.
+#[pyfunction]
+fn analyze_json(py: Python<'_>, args: Vec<String>) -> PyResult<String> {
+    use clap::Parser;
+    #[derive(Parser)]
+    #[command(name = "analyze")]
+    struct Cmd {
+        #[command(flatten)]
+        args: subdiv::analyze::cli::AnalyzeArgs,
+    }
+    let cmd = Cmd::try_parse_from(std::iter::once("analyze".to_string()).chain(args))
+        .map_err(|e| value_err(clap_first_line(&e)))?;
+    let report = py
+        .detach(|| subdiv::analyze::cli::render(&cmd.args))
+        .map_err(py_err)?;
+    serde_json::to_string(&report.json).map_err(|e| value_err(e.to_string()))
+}
+
+fn clap_first_line(e: &clap::Error) -> String {
+    let text = e.render().to_string();
+    let line = text
+        .lines()
+        .find(|l| !l.trim().is_empty())
+        .unwrap_or("invalid arguments");
+    line.trim().trim_start_matches("error:").trim().to_string()
+}
+
+/// Whether a GPU adapter opens, and its description.
+#[pyfunction]
+fn gpu_info(py: Python<'_>) -> Option<String> {
+    py.detach(|| backend::gpu_info().ok())
+}
+
+#[pymodule]
+fn _subdiv(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_function(wrap_pyfunction!(refine, m)?)?;
+    m.add_function(wrap_pyfunction!(analyze_json, m)?)?;
+    m.add_function(wrap_pyfunction!(gpu_info, m)?)?;
+    m.add_class::<Plan>()?;
+    m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    Ok(())
+}
