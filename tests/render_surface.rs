@@ -440,7 +440,7 @@ fn silhouette_matches_the_cameras_projection_of_the_data() {
             rng.gen_range(0.1..0.3) * (rows.max(cols) - 1) as f64,
             rng.gen_range(0.2..1.0),
             rng.gen_range(0.2..1.0),
-            rng.gen_range(0.0..6.28),
+            rng.gen_range(0.0..std::f64::consts::TAU),
         );
         let mut d = Vec::new();
         for i in 0..rows {
