@@ -216,3 +216,32 @@ fn figures_are_written() {
     assert_eq!(table5().rows, 4);
     assert!(render_figures(&dir.path().join("missing"), None).is_err());
 }
+
+/// `--backend` means for `render` what it means for `refine`: `cpu` is the
+/// fast CPU backend, `reference` the f64 oracle, on grids as on curves.
+#[test]
+fn backend_means_the_same_as_for_refine() {
+    let Some(_h) = gpu("render_backends") else {
+        return;
+    };
+    let dir = tempdir();
+    let net = Grid::new(4, 5, 1, (0..20).map(|k| ((k * 7) % 5) as f64).collect()).unwrap();
+    let s = Scheme::binary(1, 0, 0.1).unwrap();
+    let how = Refinement {
+        scheme: &s,
+        levels: 2,
+        boundary: Boundary::Extrapolate,
+    };
+    for (backend, want) in [
+        (subdiv::backend::Backend::Cpu, "cpu (fast f64)"),
+        (subdiv::backend::Backend::Reference, "cpu (f64 reference)"),
+        (subdiv::backend::Backend::Gpu, "gpu ("),
+    ] {
+        let mut a = parse(&["--output", "x.png", "--size", "160x120"]).unwrap();
+        a.output = dir.path().join(format!("{backend}.png"));
+        let data = subdiv::Data::Grid(net.clone());
+        let (files, used) = subdiv::render::job::render_data(&a, &data, how, backend).unwrap();
+        assert!(used.starts_with(want), "{backend}: refined on {used}");
+        assert_eq!(files, vec![a.output.clone()]);
+    }
+}

@@ -331,6 +331,71 @@ fn clap_first_line(e: &clap::Error) -> String {
     line.trim().trim_start_matches("error:").trim().to_string()
 }
 
+/// `subdiv render` on `data`: `args` are the render flags of the command
+/// line (`--output` included); returns the files written and what refined.
+#[pyfunction]
+#[pyo3(signature = (data, grid, scheme, m, n, mu, beta0, mask, mask_is_path, allow_nonconvergent, levels, boundary, backend, args))]
+#[allow(clippy::too_many_arguments)]
+fn render<'py>(
+    py: Python<'py>,
+    data: PyReadonlyArrayDyn<'py, f64>,
+    grid: bool,
+    scheme: &str,
+    m: u32,
+    n: u32,
+    mu: &str,
+    beta0: f64,
+    mask: Option<&str>,
+    mask_is_path: bool,
+    allow_nonconvergent: bool,
+    levels: usize,
+    boundary: &str,
+    backend: &str,
+    args: Vec<String>,
+) -> PyResult<(Vec<String>, String)> {
+    use clap::Parser;
+    #[derive(Parser)]
+    #[command(name = "render")]
+    struct Cmd {
+        #[command(flatten)]
+        args: subdiv::render::cli::RenderArgs,
+    }
+    let cmd = Cmd::try_parse_from(std::iter::once("render".to_string()).chain(args))
+        .map_err(|e| value_err(clap_first_line(&e)))?;
+    let scheme = scheme_of(
+        scheme,
+        m,
+        n,
+        mu,
+        beta0,
+        mask,
+        mask_is_path,
+        allow_nonconvergent,
+    )?;
+    let boundary = boundary_of(boundary)?;
+    let backend = backend_of(backend)?;
+    let (shape, dim) = shape_of(data.shape(), grid)?;
+    let values = match data.as_slice() {
+        Ok(s) => s.to_vec(),
+        Err(_) => data.as_array().iter().copied().collect(),
+    };
+    let input = data_of(values, &shape, dim)?;
+    let (files, used) = py
+        .detach(|| {
+            let how = subdiv::render::job::Refinement {
+                scheme: &scheme,
+                levels,
+                boundary,
+            };
+            subdiv::render::job::render_data(&cmd.args, &input, how, backend)
+        })
+        .map_err(py_err)?;
+    Ok((
+        files.iter().map(|p| p.display().to_string()).collect(),
+        used,
+    ))
+}
+
 /// Whether a GPU adapter opens, and its description.
 #[pyfunction]
 fn gpu_info(py: Python<'_>) -> Option<String> {
@@ -342,6 +407,7 @@ fn _subdiv(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(refine, m)?)?;
     m.add_function(wrap_pyfunction!(analyze_json, m)?)?;
     m.add_function(wrap_pyfunction!(gpu_info, m)?)?;
+    m.add_function(wrap_pyfunction!(render, m)?)?;
     m.add_class::<Plan>()?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())

@@ -200,3 +200,29 @@ def test_analyze_matches_closed_forms():
 def test_analyze_errors_are_value_errors():
     with pytest.raises(ValueError, match="mu"):
         subdiv.analyze(mu="abc")
+
+
+def test_render_curve_returns_png_bytes(rng):
+    pts = np.cumsum(rng.uniform(0.1, 1.0, size=(12, 2)), axis=0)
+    png = subdiv.render(pts, levels=2, boundary="trim", backend="reference", size="320x240")
+    assert png[:8] == b"\x89PNG\r\n\x1a\n"
+    import struct
+
+    # IHDR: width and height as asked.
+    assert struct.unpack(">II", png[16:24]) == (320, 240)
+
+
+def test_render_surface_to_a_file(tmp_path, rng, gpu):
+    z = rng.uniform(size=(6, 7))
+    out = tmp_path / "s.png"
+    assert subdiv.render(z, grid=True, levels=2, boundary="reflect" if _supported("reflect") else "trim",
+                         output=out, size="200x150", colormap=True) is None
+    data = out.read_bytes()
+    assert data[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_render_errors():
+    with pytest.raises(ValueError, match="size"):
+        subdiv.render(np.arange(8.0), size="0x10")
+    with pytest.raises(ValueError):
+        subdiv.render(np.arange(8.0), size="100000x100000")

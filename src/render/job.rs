@@ -184,3 +184,77 @@ pub fn render_curve(
     }
     Ok(written)
 }
+
+/// The context rendering needs, with the message users expect when there is none.
+fn render_context() -> Result<crate::gpu::GpuContext> {
+    crate::gpu::GpuContext::shared().map_err(|e| {
+        Error::NoRenderAdapter(match e {
+            Error::NoAdapter(s) => s,
+            e => e.to_string(),
+        })
+    })
+}
+
+/// `subdiv render` after its arguments are read, for the command line and
+/// the Python package alike: checks the picture's size and memory before
+/// any work, refines `data` on `backend` (as `refine` does), then draws it
+/// — surfaces through the GPU render pipeline, straight from the refined
+/// GPU buffer when the GPU refined; curves as plots — and writes the files
+/// `args` names. Returns them and what refined the data.
+pub fn render_data(
+    args: &RenderArgs,
+    data: &crate::data::Data,
+    how: Refinement<'_>,
+    backend: crate::backend::Backend,
+) -> Result<(Vec<PathBuf>, String)> {
+    use super::limits::{check_picture, PictureKind, MAX_PICTURE_BYTES};
+    use super::surface::GridBuffer;
+    use crate::backend::{self, Backend};
+    use crate::data::Data;
+    use crate::gpu::{Download, RunOptions};
+    args.validate()?;
+    args.check_outputs()?;
+    let kind = match data {
+        Data::Curve(_) => PictureKind::Plot,
+        Data::Grid(_) => PictureKind::Surface,
+    };
+    check_picture(args.size(), kind, MAX_PICTURE_BYTES)?;
+    let (scheme, levels, boundary) = (how.scheme, how.levels, how.boundary);
+    match data {
+        Data::Curve(c) => {
+            let (refined, used) = backend::refine_curve(c, scheme, levels, boundary, backend)?;
+            Ok((render_curve(args, c, how, &refined)?, used.to_string()))
+        }
+        Data::Grid(g) => {
+            let ctx = render_context()?;
+            let renderer = SurfaceRenderer::new(ctx.device(), ctx.queue())?;
+            renderer.check_size(args.size())?;
+            if matches!(backend, Backend::Cpu | Backend::Reference) {
+                // `--backend` means what it means for `refine`.
+                let (refined, used) = backend::refine_grid(g, scheme, levels, boundary, backend)?;
+                let files = render_surface(args, &renderer, g, how, SurfaceSource::Cpu(&refined))?;
+                return Ok((files, used.to_string()));
+            }
+            // Refine on the GPU and keep the last level there: no round trip.
+            let opts = RunOptions {
+                download: Download::Nothing,
+                ..RunOptions::default()
+            };
+            let run = ctx.refine_grid(g, scheme, levels, boundary, &opts)?;
+            let (rows, cols) = match run.buffer.shape() {
+                crate::gpu::Shape::Grid(r, c) => (r, c),
+                crate::gpu::Shape::Curve(_) => {
+                    return Err(Error::Shape("a grid job gave a curve".into()))
+                }
+            };
+            let src = SurfaceSource::Gpu(GridBuffer {
+                buffer: run.buffer.raw(),
+                rows,
+                cols,
+                dim: g.dim,
+            });
+            let files = render_surface(args, &renderer, g, how, src)?;
+            Ok((files, format!("gpu ({})", ctx.adapter_info().name)))
+        }
+    }
+}

@@ -29,7 +29,7 @@ import numpy as np
 
 from . import _subdiv
 
-__all__ = ["refine", "refine_and_report", "analyze", "gpu_info", "__version__"]
+__all__ = ["refine", "refine_and_report", "analyze", "render", "gpu_info", "__version__"]
 __version__ = _subdiv.__version__
 
 Mask = Union[dict, str, "os.PathLike[str]", None]
@@ -213,6 +213,55 @@ def analyze(**kw) -> dict:
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
     return json.loads(text)
+
+
+def render(
+    data,
+    *,
+    output=None,
+    scheme: str = "binary",
+    m: int = 1,
+    n: int = 0,
+    mu="1/10",
+    beta0: float = 6.0,
+    mask: Mask = None,
+    levels: int = 1,
+    boundary: str = "periodic",
+    grid: bool = False,
+    backend: str = "auto",
+    allow_nonconvergent: bool = False,
+    **flags,
+):
+    """``subdiv render``: refines ``data`` (keywords as :func:`refine`) and
+    draws it — a surface through the GPU render pipeline (``grid=True``;
+    needs a GPU adapter, e.g. lavapipe) or a curve plot.
+
+    With ``output=None`` returns the PNG's bytes; with a path, writes it
+    there and returns ``None``. The other keywords are the command's picture
+    flags with ``_`` for ``-``: ``size="800x600"``, ``azimuth``,
+    ``elevation``, ``colormap=True``, ``control_net=True``,
+    ``overlay=["P(1,1,1/10)", "T(6)"]``, ``mesh="surface.ply"`` …
+    """
+    args = _scheme_args(scheme, m, n, mu, beta0, mask, allow_nonconvergent)
+    tmp = tempfile.mkdtemp(prefix="subdiv-render-")
+    try:
+        target = os.path.join(tmp, "picture.png") if output is None else os.fspath(output)
+        argv = _flag_args({"output": target}, tmp)
+        for key, value in flags.items():
+            if isinstance(value, (list, tuple)):
+                for v in value:
+                    argv += _flag_args({key: v}, tmp)
+            else:
+                argv += _flag_args({key: value}, tmp)
+        _subdiv.render(
+            _as_input(data), bool(grid), *args, _levels_arg(levels), str(boundary), str(backend), argv
+        )
+        if output is None:
+            with open(target, "rb") as f:
+                return f.read()
+        return None
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
 
 
 def gpu_info() -> Optional[str]:
