@@ -8,7 +8,7 @@
 //! inclusive; periodic windows may run past the ends and are read modulo
 //! the axis length) the box's passes reach, level group by level group — the
 //! same halos the GPU tiles and the streamed bands use
-//! ([`crate::tiling`]) — and [`BlockPlan::refine_block`] computes exactly
+//! (the crate's tile windows) — and [`BlockPlan::refine_block`] computes exactly
 //! the values the whole-array run computes there, on the fast CPU backend.
 //! Blocks are therefore independent: any split of the output into boxes,
 //! computed anywhere, reassembles into the whole-array result.
