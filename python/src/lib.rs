@@ -29,6 +29,28 @@ fn value_err(msg: impl Into<String>) -> PyErr {
     PyValueError::new_err(msg.into())
 }
 
+/// The scheme keywords as `subdiv._scheme_args` packs them: scheme, m, n,
+/// mu (text), beta0, mask (JSON text or a path), mask is a path,
+/// allow_nonconvergent.
+type SchemeSpec = (String, u32, u32, String, f64, Option<String>, bool, bool);
+
+fn scheme_from(s: &SchemeSpec) -> PyResult<Scheme> {
+    scheme_of(&s.0, s.1, s.2, &s.3, s.4, s.5.as_deref(), s.6, s.7)
+}
+
+/// The input array as the engine's data, and whether it had no components axis.
+fn input_of(data: &PyReadonlyArrayDyn<'_, f64>, grid: bool) -> PyResult<(Data, bool)> {
+    let (shape, dim) = shape_of(data.shape(), grid)?;
+    let scalar = data.ndim() == shape.len();
+    // Read straight from numpy's buffer when it is contiguous; the engine
+    // takes one copy as its input (1/r^K of the output).
+    let values = match data.as_slice() {
+        Ok(s) => s.to_vec(),
+        Err(_) => data.as_array().iter().copied().collect(),
+    };
+    Ok((data_of(values, &shape, dim)?, scalar))
+}
+
 /// The scheme named by the Python keywords (see `subdiv.refine`).
 #[allow(clippy::too_many_arguments)]
 fn scheme_of(
@@ -125,46 +147,20 @@ fn to_numpy<'py>(py: Python<'py>, d: Data, scalar: bool) -> PyResult<Bound<'py, 
 /// Refines `data`; returns `(levels, backend_used)` with the last level only
 /// unless `all_levels` (then levels 1..=K).
 #[pyfunction]
-#[pyo3(signature = (data, grid, scheme, m, n, mu, beta0, mask, mask_is_path, allow_nonconvergent, levels, boundary, backend, all_levels))]
-#[allow(clippy::too_many_arguments)]
 fn refine<'py>(
     py: Python<'py>,
     data: PyReadonlyArrayDyn<'py, f64>,
     grid: bool,
-    scheme: &str,
-    m: u32,
-    n: u32,
-    mu: &str,
-    beta0: f64,
-    mask: Option<&str>,
-    mask_is_path: bool,
-    allow_nonconvergent: bool,
+    spec: SchemeSpec,
     levels: usize,
     boundary: &str,
     backend: &str,
     all_levels: bool,
 ) -> PyResult<(Vec<Bound<'py, PyArrayDyn<f64>>>, String)> {
-    let scheme = scheme_of(
-        scheme,
-        m,
-        n,
-        mu,
-        beta0,
-        mask,
-        mask_is_path,
-        allow_nonconvergent,
-    )?;
+    let scheme = scheme_from(&spec)?;
     let boundary = boundary_of(boundary)?;
     let backend = backend_of(backend)?;
-    let (shape, dim) = shape_of(data.shape(), grid)?;
-    let scalar = data.ndim() == shape.len();
-    // Read straight from numpy's buffer when it is contiguous; the engine
-    // takes one copy as its input (1/r^K of the output).
-    let values = match data.as_slice() {
-        Ok(s) => s.to_vec(),
-        Err(_) => data.as_array().iter().copied().collect(),
-    };
-    let input = data_of(values, &shape, dim)?;
+    let (input, scalar) = input_of(&data, grid)?;
     let result = py.detach(move || -> subdiv::Result<(Vec<Data>, String)> {
         match (&input, all_levels) {
             (Data::Curve(c), true) => {
@@ -199,32 +195,14 @@ struct Plan {
 #[pymethods]
 impl Plan {
     #[new]
-    #[pyo3(signature = (shape, dim, scheme, m, n, mu, beta0, mask, mask_is_path, allow_nonconvergent, levels, boundary))]
-    #[allow(clippy::too_many_arguments)]
     fn new(
         shape: Vec<usize>,
         dim: usize,
-        scheme: &str,
-        m: u32,
-        n: u32,
-        mu: &str,
-        beta0: f64,
-        mask: Option<&str>,
-        mask_is_path: bool,
-        allow_nonconvergent: bool,
+        spec: SchemeSpec,
         levels: usize,
         boundary: &str,
     ) -> PyResult<Self> {
-        let scheme = scheme_of(
-            scheme,
-            m,
-            n,
-            mu,
-            beta0,
-            mask,
-            mask_is_path,
-            allow_nonconvergent,
-        )?;
+        let scheme = scheme_from(&spec)?;
         let boundary = boundary_of(boundary)?;
         let opts = CpuOptions::default();
         let inner = match shape.as_slice() {
@@ -334,20 +312,11 @@ fn clap_first_line(e: &clap::Error) -> String {
 /// `subdiv render` on `data`: `args` are the render flags of the command
 /// line (`--output` included); returns the files written and what refined.
 #[pyfunction]
-#[pyo3(signature = (data, grid, scheme, m, n, mu, beta0, mask, mask_is_path, allow_nonconvergent, levels, boundary, backend, args))]
-#[allow(clippy::too_many_arguments)]
-fn render<'py>(
-    py: Python<'py>,
-    data: PyReadonlyArrayDyn<'py, f64>,
+fn render(
+    py: Python<'_>,
+    data: PyReadonlyArrayDyn<'_, f64>,
     grid: bool,
-    scheme: &str,
-    m: u32,
-    n: u32,
-    mu: &str,
-    beta0: f64,
-    mask: Option<&str>,
-    mask_is_path: bool,
-    allow_nonconvergent: bool,
+    spec: SchemeSpec,
     levels: usize,
     boundary: &str,
     backend: &str,
@@ -362,24 +331,10 @@ fn render<'py>(
     }
     let cmd = Cmd::try_parse_from(std::iter::once("render".to_string()).chain(args))
         .map_err(|e| value_err(clap_first_line(&e)))?;
-    let scheme = scheme_of(
-        scheme,
-        m,
-        n,
-        mu,
-        beta0,
-        mask,
-        mask_is_path,
-        allow_nonconvergent,
-    )?;
+    let scheme = scheme_from(&spec)?;
     let boundary = boundary_of(boundary)?;
     let backend = backend_of(backend)?;
-    let (shape, dim) = shape_of(data.shape(), grid)?;
-    let values = match data.as_slice() {
-        Ok(s) => s.to_vec(),
-        Err(_) => data.as_array().iter().copied().collect(),
-    };
-    let input = data_of(values, &shape, dim)?;
+    let (input, _) = input_of(&data, grid)?;
     let (files, used) = py
         .detach(|| {
             let how = subdiv::render::job::Refinement {

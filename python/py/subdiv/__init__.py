@@ -168,7 +168,7 @@ def refine_and_report(
     args = _scheme_args(scheme, m, n, mu, beta0, mask, allow_nonconvergent)
     arr = _as_input(data)
     out, used = _subdiv.refine(
-        arr, bool(grid), *args, _levels_arg(levels), str(boundary), str(backend), bool(all_levels)
+        arr, bool(grid), args, _levels_arg(levels), str(boundary), str(backend), bool(all_levels)
     )
     return (out if all_levels else out[0]), used
 
@@ -254,7 +254,7 @@ def render(
             else:
                 argv += _flag_args({key: value}, tmp)
         _subdiv.render(
-            _as_input(data), bool(grid), *args, _levels_arg(levels), str(boundary), str(backend), argv
+            _as_input(data), bool(grid), args, _levels_arg(levels), str(boundary), str(backend), argv
         )
         if output is None:
             with open(target, "rb") as f:

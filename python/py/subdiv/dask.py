@@ -36,7 +36,7 @@ Box = List[Tuple[int, int]]
 def _plan(shape: Tuple[int, ...], dim: int, args: tuple, levels: int, boundary: str):
     # Planning is cheap, and the plan itself does not pickle: each process
     # builds its own from these plain values and keeps it for every chunk.
-    return _subdiv.Plan(list(shape), dim, *args, levels, boundary)
+    return _subdiv.Plan(list(shape), dim, args, levels, boundary)
 
 
 def _refine_block(shape, dim, args, levels, boundary, out_box, window):
