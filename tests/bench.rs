@@ -2,8 +2,10 @@
 //! the workloads are BENCH.md's, the W6 mask is what it claims, and the
 //! runner reports, checks (and can fail) as documented.
 
+mod bench_support;
 mod fast_support;
 
+use bench_support::*;
 use clap::Parser;
 use fast_support::*;
 use rand::Rng;
@@ -269,80 +271,8 @@ fn bench_cli_writes_json() {
     assert!(e.to_string().contains("--backend cpu"), "{e}");
 }
 
-/// A backend that breaks the CPU backend in one chosen way, to show the
-/// runner's check rejects it.
-#[derive(Clone, Copy, PartialEq, Debug)]
-enum Fault {
-    /// Timed run `k` (1-based; 0 is the warm-up) does no work.
-    SkipRun(usize),
-    /// Poisoning does nothing (a backend that forgets its buffers).
-    NoPoison,
-    /// The output loses its last point.
-    Short,
-}
-
-struct Faulty {
-    inner: Box<dyn BenchBackend>,
-    fault: Fault,
-    runs: usize,
-}
-
-impl Faulty {
-    fn new(inner: Box<dyn BenchBackend>, fault: Fault) -> Self {
-        Faulty {
-            inner,
-            fault,
-            runs: 0,
-        }
-    }
-}
-
-impl BenchBackend for Faulty {
-    fn name(&self) -> String {
-        format!("{:?}", self.fault)
-    }
-    fn value_bytes(&self) -> usize {
-        self.inner.value_bytes()
-    }
-    fn tolerance(&self, levels: usize) -> f64 {
-        self.inner.tolerance(levels)
-    }
-    fn prepare(&mut self, w: &Workload, input: &Data) -> subdiv::Result<()> {
-        self.runs = 0;
-        self.inner.prepare(w, input)
-    }
-    fn run(&mut self) -> subdiv::Result<RunTiming> {
-        let k = self.runs;
-        self.runs += 1;
-        if self.fault == Fault::SkipRun(k) {
-            return Ok(RunTiming {
-                total_s: 1e-9,
-                kernel_s: 1e-9,
-                ..RunTiming::default()
-            });
-        }
-        self.inner.run()
-    }
-    fn poison(&mut self) -> subdiv::Result<()> {
-        if self.fault == Fault::NoPoison {
-            return Ok(());
-        }
-        self.inner.poison()
-    }
-    fn output_values(&self) -> usize {
-        self.inner.output_values() - usize::from(self.fault == Fault::Short)
-    }
-    fn sample(&self, idx: &[usize]) -> subdiv::Result<Vec<f64>> {
-        self.inner.sample(idx)
-    }
-}
-
 fn cpu_f32() -> Box<dyn BenchBackend> {
     Box::new(CpuBench::<f32>::new(CpuOptions::default()).unwrap())
-}
-
-fn opts(runs: usize) -> RunnerOptions {
-    RunnerOptions { runs, samples: 64 }
 }
 
 #[test]
@@ -553,91 +483,5 @@ fn samples_cover_every_band_seam_and_phase() {
         let want = if rows > 1 { r * r } else { r };
         assert_eq!(phases.len(), want, "{id}: phases sampled");
         assert!(has((0, 0)) && has((rows - 1, cols - 1)), "{id}: corners");
-    }
-}
-
-/// The process-wide GPU context; `None` with a loud message when no adapter
-/// opens, a failure when `CI=true`.
-fn gpu_or_skip() -> Option<subdiv::gpu::GpuContext> {
-    match subdiv::gpu::GpuContext::shared() {
-        Ok(c) => Some(c),
-        Err(e) => {
-            assert!(
-                !std::env::var("CI").is_ok_and(|v| v == "true"),
-                "CI=true but no GPU adapter opened: {e}"
-            );
-            eprintln!("\n######## SKIP: no GPU adapter ({e}); the GPU bench test did NOT run.\n");
-            None
-        }
-    }
-}
-
-/// Tiny workloads of the same kinds as BENCH.md's (a trimmed curve, a
-/// periodic ternary surface), small enough for lavapipe in a test.
-fn tiny_workloads() -> Vec<Workload> {
-    let w7 = workload("W7", true).unwrap();
-    let w5 = workload("W5", true).unwrap();
-    vec![
-        Workload {
-            shape: Shape::Curve { n: 120 },
-            levels: 3,
-            ..w7
-        },
-        Workload {
-            shape: Shape::Grid { rows: 12, cols: 10 },
-            levels: 2,
-            ..w5
-        },
-    ]
-}
-
-#[test]
-fn gpu_bench_backend_checks_every_run_tiled_or_not() {
-    use subdiv::bench::GpuBench;
-    use subdiv::gpu::RunOptions;
-    let Some(ctx) = gpu_or_skip() else { return };
-    for w in tiny_workloads() {
-        // Whole, and tiled by a small tile limit (the path W4 and W5 take on lavapipe).
-        for tile in [None, Some(1024)] {
-            let o = RunOptions {
-                max_tile_values: tile,
-                ..RunOptions::default()
-            };
-            let mut b: Vec<Box<dyn BenchBackend>> = vec![Box::new(GpuBench::new(ctx.clone(), o))];
-            let r = run_workload(&w, &mut b, &opts(2)).unwrap();
-            let r = &r[0];
-            let what = format!("{} tile {tile:?}", w.id);
-            assert!(r.checked, "{what}: {r:?}");
-            assert_eq!(r.runs_checked, 3, "{what}");
-            assert_eq!(r.backend, "gpu");
-            // Untiled runs time their setup apart; tiled ones include it.
-            assert_eq!(r.setup_s.is_some(), tile.is_none(), "{what}: {r:?}");
-            assert_eq!(r.upload_s.is_some(), tile.is_none(), "{what}");
-            assert!(
-                r.median_s >= r.kernel_s && r.kernel_s > 0.0,
-                "{what}: {r:?}"
-            );
-            let fill = r.device_fill_bytes.expect("the GPU measures its fill");
-            assert!(fill <= r.output_bytes.max(16), "{what}: {fill}");
-        }
-        // A GPU run that skips its work is caught by the poisoned output.
-        let g = GpuBench::new(ctx.clone(), RunOptions::default());
-        let mut b: Vec<Box<dyn BenchBackend>> =
-            vec![Box::new(Faulty::new(Box::new(g), Fault::SkipRun(2)))];
-        let r = run_workload(&w, &mut b, &opts(3)).unwrap();
-        assert!(!r[0].checked, "{}: {:?}", w.id, r[0]);
-        assert_eq!(r[0].failed_run, Some(2), "{:?}", r[0]);
-    }
-    // The small tile limit does make the bench backend tile.
-    let w = &tiny_workloads()[1];
-    let input = w.input().unwrap();
-    for (tile, tiled) in [(Some(1024), true), (None, false)] {
-        let o = RunOptions {
-            max_tile_values: tile,
-            ..RunOptions::default()
-        };
-        let mut g = GpuBench::new(ctx.clone(), o);
-        g.prepare(w, &input).unwrap();
-        assert_eq!(g.is_tiled(), tiled);
     }
 }

@@ -25,6 +25,9 @@
 
 use subdiv::cpu::{self, CpuOptions};
 use subdiv::gpu::{GpuContext, RunOptions};
+
+#[path = "gpu_common/harness.rs"]
+mod harness;
 use subdiv::scheme::CustomMasks;
 use subdiv::{reference, Boundary, Curve, Grid, Mask1, Scheme};
 
@@ -440,7 +443,6 @@ fn cpu_options() -> [CpuOptions; 2] {
     ]
 }
 
-#[test]
 fn curves_on_the_reference_and_the_cpu() {
     let c = curve4();
     for k in curve_cases() {
@@ -458,7 +460,6 @@ fn curves_on_the_reference_and_the_cpu() {
     }
 }
 
-#[test]
 fn grids_on_the_reference_and_the_cpu() {
     let g = grid45();
     for k in grid_cases() {
@@ -478,24 +479,6 @@ fn grids_on_the_reference_and_the_cpu() {
     }
 }
 
-/// The process-wide GPU context; `None` with a loud message when no adapter
-/// opens, a failure when `CI=true`.
-fn gpu_or_skip() -> Option<GpuContext> {
-    match GpuContext::shared() {
-        Ok(c) => Some(c),
-        Err(e) => {
-            assert!(
-                !std::env::var("CI").is_ok_and(|v| v == "true"),
-                "CI=true but no GPU adapter opened: {e}"
-            );
-            eprintln!(
-                "\n######## SKIP: no GPU adapter ({e}); the hand-worked GPU cases did NOT run.\n"
-            );
-            None
-        }
-    }
-}
-
 fn gpu_options() -> [RunOptions; 2] {
     [
         RunOptions {
@@ -511,9 +494,7 @@ fn gpu_options() -> [RunOptions; 2] {
     ]
 }
 
-#[test]
-fn curves_and_grids_on_the_gpu() {
-    let Some(ctx) = gpu_or_skip() else { return };
+fn curves_and_grids_on_the_gpu(ctx: &GpuContext) {
     let c = curve4();
     for k in curve_cases() {
         for o in gpu_options() {
@@ -533,4 +514,18 @@ fn curves_and_grids_on_the_gpu() {
             assert_close(&got.data, &k.want, 1e-5, &ctxs);
         }
     }
+}
+
+fn main() -> std::process::ExitCode {
+    harness::main(vec![
+        harness::cpu(
+            "curves_on_the_reference_and_the_cpu",
+            curves_on_the_reference_and_the_cpu,
+        ),
+        harness::cpu(
+            "grids_on_the_reference_and_the_cpu",
+            grids_on_the_reference_and_the_cpu,
+        ),
+        harness::gpu("curves_and_grids_on_the_gpu", curves_and_grids_on_the_gpu),
+    ])
 }

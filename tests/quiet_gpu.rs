@@ -6,6 +6,9 @@
 //! child is a plain library program that opens the GPU both ways (the compute
 //! context and the headless render device) and refines a curve.
 
+#[path = "gpu_common/harness.rs"]
+mod harness;
+
 use std::process::Command;
 
 const CHILD: &str = "SUBDIV_QUIET_GPU_CHILD";
@@ -25,18 +28,20 @@ fn child() {
     }
 }
 
-#[test]
-fn opening_the_gpu_prints_no_error_lines() {
+fn main() -> std::process::ExitCode {
     if std::env::var_os(CHILD).is_some() {
-        return child();
+        child();
+        return std::process::ExitCode::SUCCESS;
     }
+    harness::main(vec![harness::gpu(
+        "opening_the_gpu_prints_no_error_lines",
+        opening_the_gpu_prints_no_error_lines,
+    )])
+}
+
+/// A GPU test: the harness has opened an adapter, so the child must too.
+fn opening_the_gpu_prints_no_error_lines(_ctx: &subdiv::gpu::GpuContext) {
     let out = Command::new(std::env::current_exe().unwrap())
-        .args([
-            "--exact",
-            "opening_the_gpu_prints_no_error_lines",
-            "--nocapture",
-        ])
-        .args(["--test-threads", "1"])
         .env(CHILD, "1")
         .env_remove("XDG_RUNTIME_DIR")
         .output()
@@ -44,15 +49,10 @@ fn opening_the_gpu_prints_no_error_lines() {
     let stdout = String::from_utf8_lossy(&out.stdout);
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(out.status.success(), "child failed:\n{stdout}\n{stderr}");
-    if !stdout.contains("CHILD: adapter opened") {
-        assert_ne!(
-            std::env::var("CI").as_deref(),
-            Ok("true"),
-            "CI=true but no GPU adapter:\n{stdout}"
-        );
-        eprintln!("\n*** SKIP opening_the_gpu_prints_no_error_lines: no GPU adapter ***\n");
-        return;
-    }
+    assert!(
+        stdout.contains("CHILD: adapter opened"),
+        "the harness opened an adapter but the child did not:\n{stdout}\n{stderr}"
+    );
     let bad: Vec<&str> = stderr
         .lines()
         .chain(stdout.lines())

@@ -11,10 +11,11 @@
 
 mod gpu_common;
 
-use gpu_common::{curve_tolerance, gpu_or_skip, grid_tolerance, random_mask1, random_mask2};
+use gpu_common::{curve_tolerance, grid_tolerance, harness, random_mask1, random_mask2};
 use rand::rngs::StdRng;
 use rand::Rng;
 use subdiv::cpu::{self, CpuOptions};
+use subdiv::gpu::GpuContext;
 use subdiv::gpu::{Download, RunOptions};
 use subdiv::mask::{Mask1, Mask2};
 use subdiv::plan::{plan_curve, plan_grid};
@@ -182,7 +183,6 @@ fn every_cpu_curve(c: &Curve, s: &Scheme, levels: usize, b: Boundary) -> Vec<Vec
     v
 }
 
-#[test]
 fn cubic_bspline_by_hand() {
     // N = 3, f = (0, 8, 16), kept i = ⌈3⌉ ..= ⌊3 + 2·2⌋ = 3..=7 (five points):
     //   g_3 = (6f_0 + f_1 + f_{−1})/8, f_{−1} = f_1: (0 + 8 + 8)/8 = 2
@@ -218,7 +218,6 @@ fn cubic_bspline_by_hand() {
     }
 }
 
-#[test]
 fn chaikin_and_short_inputs_by_hand() {
     // Chaikin q_{0,0,0} = z(1 + z)³/4: 0, 1, 3, 3, 1, 0 over 4, τ = 5/2.
     // N = 3 keeps i = 3 ..= ⌊5/2 + 4⌋ = 6, r(N − 1) = 4 points:
@@ -261,7 +260,6 @@ fn chaikin_and_short_inputs_by_hand() {
     }
 }
 
-#[test]
 fn trim_2d_custom_lo_by_hand() {
     // Bilinear interpolation: (z⁻¹ + 2 + z)/2 ⊗ the same, exponents −1..=1 per axis
     // (lo = [−1, −1]). Trim keeps i with every j, −1 ≤ i − 2j ≤ 1, in 0..2:
@@ -351,7 +349,6 @@ fn cpu_opts() -> Vec<CpuOptions> {
     ]
 }
 
-#[test]
 fn curves_on_cpu_paths() {
     let mut rng = gpu_common::rng("reflect_curves_cpu");
     let mut multi = 0;
@@ -412,7 +409,6 @@ fn curves_on_cpu_paths() {
     );
 }
 
-#[test]
 fn grids_on_cpu_paths() {
     let mut rng = gpu_common::rng("reflect_grids_cpu");
     let mut banded = 0;
@@ -491,7 +487,6 @@ fn grids_on_cpu_paths() {
 
 /// Extrapolate and trim with custom masks whose `lo ≠ 0`, on the fast CPU
 /// backend against the independent reference.
-#[test]
 fn extrapolate_and_trim_custom_lo_on_cpu() {
     let mut rng = gpu_common::rng("custom_lo_cpu");
     for b in [Boundary::Extrapolate, Boundary::Trim] {
@@ -544,9 +539,7 @@ fn gpu_opts(fuse: bool, separable: bool, tile: Option<u64>) -> RunOptions {
     }
 }
 
-#[test]
-fn curves_on_the_gpu() {
-    let Some(ctx) = gpu_or_skip() else { return };
+fn curves_on_the_gpu(ctx: &GpuContext) {
     let mut rng = gpu_common::rng("reflect_curves_gpu");
     for (name, s) in curve_schemes(&mut rng) {
         for n in [2, 3, rng.gen_range(4..30)] {
@@ -605,9 +598,7 @@ fn curves_on_the_gpu() {
     }
 }
 
-#[test]
-fn grids_on_the_gpu() {
-    let Some(ctx) = gpu_or_skip() else { return };
+fn grids_on_the_gpu(ctx: &GpuContext) {
     let mut rng = gpu_common::rng("reflect_grids_gpu");
     let mut schemes = grid_schemes(&mut rng);
     for b in [Boundary::Extrapolate, Boundary::Trim] {
@@ -668,4 +659,23 @@ fn grids_on_the_gpu() {
             }
         }
     }
+}
+
+fn main() -> std::process::ExitCode {
+    harness::main(vec![
+        harness::cpu("cubic_bspline_by_hand", cubic_bspline_by_hand),
+        harness::cpu(
+            "chaikin_and_short_inputs_by_hand",
+            chaikin_and_short_inputs_by_hand,
+        ),
+        harness::cpu("trim_2d_custom_lo_by_hand", trim_2d_custom_lo_by_hand),
+        harness::cpu("curves_on_cpu_paths", curves_on_cpu_paths),
+        harness::cpu("grids_on_cpu_paths", grids_on_cpu_paths),
+        harness::cpu(
+            "extrapolate_and_trim_custom_lo_on_cpu",
+            extrapolate_and_trim_custom_lo_on_cpu,
+        ),
+        harness::gpu("curves_on_the_gpu", curves_on_the_gpu),
+        harness::gpu("grids_on_the_gpu", grids_on_the_gpu),
+    ])
 }

@@ -1,13 +1,16 @@
 //! The `subdiv render` flags (parsed through clap as the binary will) and the
 //! render jobs and figures end to end.
 
+#[path = "gpu_common/harness.rs"]
+mod harness;
 mod render_util;
 
 use clap::Parser;
-use render_util::{gpu, tempdir};
+use render_util::tempdir;
 use subdiv::render::cli::{RenderArgs, SchemeSpec, Size};
 use subdiv::render::figures::{render_figures, table3, table5};
 use subdiv::render::job::{render_curve, render_surface, Refinement};
+use subdiv::render::Headless;
 use subdiv::render::{Colormap, SurfaceRenderer, SurfaceSource};
 use subdiv::{reference, Boundary, Curve, Grid, Scheme};
 
@@ -21,7 +24,6 @@ fn parse(args: &[&str]) -> Result<RenderArgs, clap::Error> {
     Cmd::try_parse_from(std::iter::once("render").chain(args.iter().copied())).map(|c| c.r)
 }
 
-#[test]
 fn flags_parse() {
     let a = parse(&[
         "--output",
@@ -103,7 +105,6 @@ fn flags_parse() {
     }
 }
 
-#[test]
 fn curve_job_writes_plot_and_obj_with_overlays() {
     let dir = tempdir();
     let mut a = parse(&[
@@ -143,9 +144,7 @@ fn curve_job_writes_plot_and_obj_with_overlays() {
     assert!(e.to_string().contains("--mesh"), "{e}");
 }
 
-#[test]
-fn surface_job_writes_png_and_ply() {
-    let Some(h) = gpu("surface_job") else { return };
+fn surface_job_writes_png_and_ply(h: &Headless) {
     let r = SurfaceRenderer::new(&h.device, &h.queue).unwrap();
     let dir = tempdir();
     let mut a = parse(&[
@@ -180,16 +179,12 @@ fn surface_job_writes_png_and_ply() {
     );
 }
 
-/// All figures in one go: the curve figures always, the surface ones with a GPU.
-#[test]
-fn figures_are_written() {
+/// All figures in one go, the surface ones drawn on the GPU.
+fn figures_are_written(h: &Headless) {
     let dir = tempdir();
-    let h = gpu("figures_are_written");
-    let r = h
-        .as_ref()
-        .map(|h| SurfaceRenderer::new(&h.device, &h.queue).unwrap());
-    let figs = render_figures(dir.path(), r.as_ref()).unwrap();
-    assert_eq!(figs.len(), if r.is_some() { 9 } else { 6 });
+    let r = SurfaceRenderer::new(&h.device, &h.queue).unwrap();
+    let figs = render_figures(dir.path(), Some(&r)).unwrap();
+    assert_eq!(figs.len(), 9);
     for f in &figs {
         let img = image::open(&f.path).unwrap_or_else(|e| panic!("{}: {e}", f.path.display()));
         assert!(
@@ -219,11 +214,7 @@ fn figures_are_written() {
 
 /// `--backend` means for `render` what it means for `refine`: `cpu` is the
 /// fast CPU backend, `reference` the f64 oracle, on grids as on curves.
-#[test]
-fn backend_means_the_same_as_for_refine() {
-    let Some(_h) = gpu("render_backends") else {
-        return;
-    };
+fn backend_means_the_same_as_for_refine(_h: &Headless) {
     let dir = tempdir();
     let net = Grid::new(4, 5, 1, (0..20).map(|k| ((k * 7) % 5) as f64).collect()).unwrap();
     let s = Scheme::binary(1, 0, 0.1).unwrap();
@@ -244,4 +235,23 @@ fn backend_means_the_same_as_for_refine() {
         assert!(used.starts_with(want), "{backend}: refined on {used}");
         assert_eq!(files, vec![a.output.clone()]);
     }
+}
+
+fn main() -> std::process::ExitCode {
+    harness::main(vec![
+        harness::cpu("flags_parse", flags_parse),
+        harness::cpu(
+            "curve_job_writes_plot_and_obj_with_overlays",
+            curve_job_writes_plot_and_obj_with_overlays,
+        ),
+        harness::render(
+            "surface_job_writes_png_and_ply",
+            surface_job_writes_png_and_ply,
+        ),
+        harness::render("figures_are_written", figures_are_written),
+        harness::render(
+            "backend_means_the_same_as_for_refine",
+            backend_means_the_same_as_for_refine,
+        ),
+    ])
 }

@@ -2,9 +2,11 @@
 //! cannot be written (refused before any work, no file left behind), bad
 //! shapes, and the no-adapter message.
 
+#[path = "gpu_common/harness.rs"]
+mod harness;
 mod render_util;
 
-use render_util::{gpu, tempdir};
+use render_util::tempdir;
 use std::path::{Path, PathBuf};
 use subdiv::render::cli::RenderArgs;
 use subdiv::render::job::{render_curve, Refinement};
@@ -24,11 +26,7 @@ fn args(output: PathBuf) -> RenderArgs {
     t
 }
 
-#[test]
-fn texture_too_large_names_the_limit() {
-    let Some(h) = gpu("texture_too_large") else {
-        return;
-    };
+fn texture_too_large_names_the_limit(h: &Headless) {
     let r = SurfaceRenderer::new(&h.device, &h.queue).unwrap();
     let limit = h.device.limits().max_texture_dimension_2d;
     let g = Grid::new(2, 2, 1, vec![0.0, 1.0, 1.0, 2.0]).unwrap();
@@ -60,9 +58,7 @@ fn texture_too_large_names_the_limit() {
     ));
 }
 
-#[test]
-fn bad_grids_are_typed_errors() {
-    let Some(h) = gpu("bad_grids") else { return };
+fn bad_grids_are_typed_errors(h: &Headless) {
     let r = SurfaceRenderer::new(&h.device, &h.queue).unwrap();
     let opts = SurfaceOptions {
         size: (32, 32),
@@ -94,7 +90,6 @@ fn bad_grids_are_typed_errors() {
     assert!(matches!(r.render(src, &opts), Err(Error::Shape(_))));
 }
 
-#[test]
 fn unwritable_outputs_fail_up_front() {
     let dir = tempdir();
     let missing = dir.path().join("no/such/dir/out.png");
@@ -113,7 +108,6 @@ fn unwritable_outputs_fail_up_front() {
 /// The job checks the output before refining or drawing anything: a plot to
 /// a missing directory fails with the path in the message, and `--mesh` to a
 /// missing directory fails before the PNG is written.
-#[test]
 fn render_job_refuses_bad_paths_before_work() {
     let dir = tempdir();
     let curve = Curve::scalar(vec![1.0, 2.0, 0.5, 3.0, 2.0, 1.0]).unwrap();
@@ -136,7 +130,6 @@ fn render_job_refuses_bad_paths_before_work() {
     );
 }
 
-#[test]
 fn atomic_writes_leave_nothing_on_error() {
     let dir = tempdir();
     let path = dir.path().join("out.ply");
@@ -161,7 +154,6 @@ fn atomic_writes_leave_nothing_on_error() {
     assert!(!Path::new("/nonexistent-subdiv-dir").exists());
 }
 
-#[test]
 fn no_adapter_message_says_how_to_install_lavapipe() {
     let msg = Error::NoRenderAdapter("no adapters".into()).to_string();
     for want in [
@@ -174,12 +166,8 @@ fn no_adapter_message_says_how_to_install_lavapipe() {
     }
 }
 
-#[test]
-fn non_finite_gpu_data_is_an_error() {
+fn non_finite_gpu_data_is_an_error(h: &Headless) {
     use wgpu::util::DeviceExt;
-    let Some(h) = gpu("non_finite_gpu_data") else {
-        return;
-    };
     let r = SurfaceRenderer::new(&h.device, &h.queue).unwrap();
     for bad in [f32::NAN, f32::INFINITY, f32::NEG_INFINITY] {
         let mut f = vec![0.5f32; 3 * 4];
@@ -206,4 +194,34 @@ fn non_finite_gpu_data_is_an_error() {
             other => panic!("{bad}: expected NonFinite, got {other:?}"),
         }
     }
+}
+
+fn main() -> std::process::ExitCode {
+    harness::main(vec![
+        harness::render(
+            "texture_too_large_names_the_limit",
+            texture_too_large_names_the_limit,
+        ),
+        harness::render("bad_grids_are_typed_errors", bad_grids_are_typed_errors),
+        harness::cpu(
+            "unwritable_outputs_fail_up_front",
+            unwritable_outputs_fail_up_front,
+        ),
+        harness::cpu(
+            "render_job_refuses_bad_paths_before_work",
+            render_job_refuses_bad_paths_before_work,
+        ),
+        harness::cpu(
+            "atomic_writes_leave_nothing_on_error",
+            atomic_writes_leave_nothing_on_error,
+        ),
+        harness::cpu(
+            "no_adapter_message_says_how_to_install_lavapipe",
+            no_adapter_message_says_how_to_install_lavapipe,
+        ),
+        harness::render(
+            "non_finite_gpu_data_is_an_error",
+            non_finite_gpu_data_is_an_error,
+        ),
+    ])
 }

@@ -4,17 +4,19 @@
 //! in several strips equals the one drawn in one.
 
 mod cli_support;
+#[path = "gpu_common/harness.rs"]
+mod harness;
 mod render_util;
 
-use render_util::gpu;
 use std::time::{Duration, Instant};
 use subdiv::render::limits::{largest_fitting, PictureKind, MAX_PICTURE_BYTES};
-use subdiv::render::{Colormap, Decorations, SurfaceOptions, SurfaceRenderer, SurfaceSource};
+use subdiv::render::{
+    Colormap, Decorations, Headless, SurfaceOptions, SurfaceRenderer, SurfaceSource,
+};
 use subdiv::{reference, Boundary, Error, Grid, Scheme};
 
 /// The refusal comes before the input is read: a missing input would
 /// otherwise be the error, and the whole run takes well under a second.
-#[test]
 fn oversized_pictures_are_refused_before_any_work() {
     let t = cli_support::tempdir();
     let d = t.path();
@@ -80,11 +82,7 @@ fn scene() -> (Grid, SurfaceOptions) {
 const W: usize = 320;
 const H: usize = 256;
 
-#[test]
-fn a_surface_in_strips_equals_the_surface_in_one_pass() {
-    let Some(h) = gpu("a_surface_in_strips_equals_the_surface_in_one_pass") else {
-        return;
-    };
+fn a_surface_in_strips_equals_the_surface_in_one_pass(h: &Headless) {
     let r = SurfaceRenderer::new(&h.device, &h.queue).unwrap();
     let (net, base) = scene();
     let s = Scheme::binary(1, 0, 0.1).unwrap();
@@ -123,11 +121,7 @@ fn a_surface_in_strips_equals_the_surface_in_one_pass() {
     }
 }
 
-#[test]
-fn a_surface_over_the_bound_is_refused_by_the_library_too() {
-    let Some(h) = gpu("a_surface_over_the_bound_is_refused_by_the_library_too") else {
-        return;
-    };
+fn a_surface_over_the_bound_is_refused_by_the_library_too(h: &Headless) {
     let r = SurfaceRenderer::new(&h.device, &h.queue).unwrap();
     let (net, base) = scene();
     let opts = SurfaceOptions {
@@ -139,4 +133,21 @@ fn a_surface_over_the_bound_is_refused_by_the_library_too() {
         Err(Error::PictureTooLarge { fits, .. }) => assert_eq!(fits, (99, 99)),
         other => panic!("expected PictureTooLarge, got {other:?}"),
     }
+}
+
+fn main() -> std::process::ExitCode {
+    harness::main(vec![
+        harness::cpu(
+            "oversized_pictures_are_refused_before_any_work",
+            oversized_pictures_are_refused_before_any_work,
+        ),
+        harness::render(
+            "a_surface_in_strips_equals_the_surface_in_one_pass",
+            a_surface_in_strips_equals_the_surface_in_one_pass,
+        ),
+        harness::render(
+            "a_surface_over_the_bound_is_refused_by_the_library_too",
+            a_surface_over_the_bound_is_refused_by_the_library_too,
+        ),
+    ])
 }

@@ -9,11 +9,13 @@
 //! Regenerate them only with `SUBDIV_BLESS=1 cargo test --test render_surface`.
 
 mod common;
+#[path = "gpu_common/harness.rs"]
+mod harness;
 mod render_util;
 
 use glam::Vec3;
 use rand::Rng;
-use render_util::{coverage, gpu, is_background};
+use render_util::{coverage, is_background};
 use std::path::PathBuf;
 use subdiv::render::colormap::SURFACE_COLOR;
 use subdiv::render::surface::lambert;
@@ -109,11 +111,7 @@ fn small(opts: SurfaceOptions) -> SurfaceOptions {
     }
 }
 
-#[test]
-fn golden_height_field() {
-    let Some(h) = gpu("golden_height_field") else {
-        return;
-    };
+fn golden_height_field(h: &Headless) {
     let r = SurfaceRenderer::new(&h.device, &h.queue).unwrap();
     let s = Scheme::binary(1, 0, 0.1).unwrap();
     let fine = reference::refine_grid(&bumps(), &s, 2, Boundary::Extrapolate).unwrap();
@@ -123,11 +121,7 @@ fn golden_height_field() {
     check_golden("height_field.png", &out.image);
 }
 
-#[test]
-fn golden_points_viridis_net() {
-    let Some(h) = gpu("golden_points_viridis_net") else {
-        return;
-    };
+fn golden_points_viridis_net(h: &Headless) {
     let r = SurfaceRenderer::new(&h.device, &h.queue).unwrap();
     let net = saddle();
     let s = Scheme::ternary(2.26).unwrap();
@@ -147,9 +141,7 @@ fn golden_points_viridis_net() {
     check_golden("points_viridis_net.png", &out.image);
 }
 
-#[test]
-fn coverage_is_partial_and_corners_are_background() {
-    let Some(h) = gpu("coverage") else { return };
+fn coverage_is_partial_and_corners_are_background(h: &Headless) {
     let r = SurfaceRenderer::new(&h.device, &h.queue).unwrap();
     let opts = SurfaceOptions {
         size: (200, 150),
@@ -182,11 +174,7 @@ fn coverage_is_partial_and_corners_are_background() {
 /// The two halves of a roof face the key light differently: each must show
 /// the shade the Lambert model predicts for its own normal, and the half that
 /// faces the upper-left key light must be the lighter one.
-#[test]
-fn roof_halves_are_lit_as_their_normals_say() {
-    let Some(h) = gpu("roof_lighting") else {
-        return;
-    };
+fn roof_halves_are_lit_as_their_normals_say(h: &Headless) {
     let r = SurfaceRenderer::new(&h.device, &h.queue).unwrap();
     let opts = SurfaceOptions {
         size: (240, 180),
@@ -232,11 +220,7 @@ fn roof_halves_are_lit_as_their_normals_say() {
 
 /// Drawing from an existing GPU buffer gives the same picture as CPU data,
 /// and the GPU-computed bounding box is that of the f32 data.
-#[test]
-fn gpu_buffer_source_matches_cpu_source() {
-    let Some(h) = gpu("gpu_buffer_source") else {
-        return;
-    };
+fn gpu_buffer_source_matches_cpu_source(h: &Headless) {
     let r = SurfaceRenderer::new(&h.device, &h.queue).unwrap();
     let mut rng = common::rng("gpu_buffer_source");
     let (rows, cols) = (rng.gen_range(3..40), rng.gen_range(3..40));
@@ -288,9 +272,7 @@ fn gpu_buffer_source_matches_cpu_source() {
 }
 
 /// Captions, ticks and the colour bar put dark text pixels where they belong.
-#[test]
-fn decorations_draw_text() {
-    let Some(h) = gpu("decorations") else { return };
+fn decorations_draw_text(h: &Headless) {
     let r = SurfaceRenderer::new(&h.device, &h.queue).unwrap();
     let plain = SurfaceOptions {
         size: (400, 300),
@@ -321,11 +303,7 @@ fn decorations_draw_text() {
 /// A roof seen straight along its ridge is mirror-symmetric in outline; at an
 /// odd width (rows padded from 404 to 512 bytes in the read-back) a padding
 /// mistake would shear the picture and break the symmetry row by row.
-#[test]
-fn odd_width_read_back_keeps_rows_aligned() {
-    let Some(h) = gpu("odd_width_read_back") else {
-        return;
-    };
+fn odd_width_read_back_keeps_rows_aligned(h: &Headless) {
     let r = SurfaceRenderer::new(&h.device, &h.queue).unwrap();
     let opts = SurfaceOptions {
         size: (101, 77),
@@ -428,9 +406,7 @@ fn near(mask: &[bool], (w, h): (u32, u32), x: u32, y: u32, r: i64) -> bool {
 /// triangles, or draws with another projection than the camera it reports
 /// fails here. Viridis colours are never near white, so every covered pixel
 /// counts.
-#[test]
-fn silhouette_matches_the_cameras_projection_of_the_data() {
-    let Some(h) = gpu("silhouette") else { return };
+fn silhouette_matches_the_cameras_projection_of_the_data(h: &Headless) {
     let r = SurfaceRenderer::new(&h.device, &h.queue).unwrap();
     common::cases("silhouette", 12, |mut rng| {
         // A smooth random surface over a stretched lattice.
@@ -510,4 +486,32 @@ fn silhouette_matches_the_cameras_projection_of_the_data() {
             "{what}: {missing} of {inside} pixels inside the projected mesh not drawn"
         );
     });
+}
+
+fn main() -> std::process::ExitCode {
+    harness::main(vec![
+        harness::render("golden_height_field", golden_height_field),
+        harness::render("golden_points_viridis_net", golden_points_viridis_net),
+        harness::render(
+            "coverage_is_partial_and_corners_are_background",
+            coverage_is_partial_and_corners_are_background,
+        ),
+        harness::render(
+            "roof_halves_are_lit_as_their_normals_say",
+            roof_halves_are_lit_as_their_normals_say,
+        ),
+        harness::render(
+            "gpu_buffer_source_matches_cpu_source",
+            gpu_buffer_source_matches_cpu_source,
+        ),
+        harness::render("decorations_draw_text", decorations_draw_text),
+        harness::render(
+            "odd_width_read_back_keeps_rows_aligned",
+            odd_width_read_back_keeps_rows_aligned,
+        ),
+        harness::render(
+            "silhouette_matches_the_cameras_projection_of_the_data",
+            silhouette_matches_the_cameras_projection_of_the_data,
+        ),
+    ])
 }

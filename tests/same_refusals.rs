@@ -4,11 +4,12 @@
 //! −1), exponents beyond the 32-bit index range, inputs too short for the
 //! boundary, non-finite results. Values are never silently NaN.
 
-mod gpu_common;
+#[path = "gpu_common/harness.rs"]
+mod harness;
 
 use subdiv::cpu::{self, CpuOptions};
 use subdiv::custom::parse_custom;
-use subdiv::gpu::RunOptions;
+use subdiv::gpu::{GpuContext, RunOptions};
 use subdiv::{reference, Boundary, Curve, Error, Grid, Scheme};
 
 fn table3() -> Curve {
@@ -27,7 +28,13 @@ fn table3() -> Curve {
 }
 
 /// Every backend's answer to one curve job, as error messages (Ok is a failure).
-fn curve_errors(c: &Curve, s: &Scheme, levels: usize, b: Boundary) -> Vec<(String, Error)> {
+fn curve_errors(
+    ctx: &GpuContext,
+    c: &Curve,
+    s: &Scheme,
+    levels: usize,
+    b: Boundary,
+) -> Vec<(String, Error)> {
     let mut v = vec![
         (
             "reference".to_string(),
@@ -42,17 +49,21 @@ fn curve_errors(c: &Curve, s: &Scheme, levels: usize, b: Boundary) -> Vec<(Strin
                 .unwrap_err(),
         ),
     ];
-    if let Some(ctx) = gpu_common::gpu_or_skip() {
-        let e = ctx
-            .refine_curve_last(c, s, levels, b, &RunOptions::default())
-            .map(|_| ())
-            .expect_err("gpu accepted a bad job");
-        v.push(("gpu".to_string(), e));
-    }
+    let e = ctx
+        .refine_curve_last(c, s, levels, b, &RunOptions::default())
+        .map(|_| ())
+        .expect_err("gpu accepted a bad job");
+    v.push(("gpu".to_string(), e));
     v
 }
 
-fn grid_errors(g: &Grid, s: &Scheme, levels: usize, b: Boundary) -> Vec<(String, Error)> {
+fn grid_errors(
+    ctx: &GpuContext,
+    g: &Grid,
+    s: &Scheme,
+    levels: usize,
+    b: Boundary,
+) -> Vec<(String, Error)> {
     let mut v = vec![
         (
             "reference".to_string(),
@@ -67,13 +78,11 @@ fn grid_errors(g: &Grid, s: &Scheme, levels: usize, b: Boundary) -> Vec<(String,
                 .unwrap_err(),
         ),
     ];
-    if let Some(ctx) = gpu_common::gpu_or_skip() {
-        let e = ctx
-            .refine_grid_last(g, s, levels, b, &RunOptions::default())
-            .map(|_| ())
-            .expect_err("gpu accepted a bad job");
-        v.push(("gpu".to_string(), e));
-    }
+    let e = ctx
+        .refine_grid_last(g, s, levels, b, &RunOptions::default())
+        .map(|_| ())
+        .expect_err("gpu accepted a bad job");
+    v.push(("gpu".to_string(), e));
     v
 }
 
@@ -89,10 +98,9 @@ fn all_same(what: &str, errs: &[(String, Error)], want: impl Fn(&Error) -> bool)
     }
 }
 
-#[test]
-fn huge_tension_is_refused_everywhere_alike() {
+fn huge_tension_is_refused_everywhere_alike(ctx: &GpuContext) {
     let s = Scheme::binary(1, 0, 1e300).unwrap();
-    let errs = curve_errors(&table3(), &s, 2, Boundary::Periodic);
+    let errs = curve_errors(ctx, &table3(), &s, 2, Boundary::Periodic);
     all_same("μ = 1e300", &errs, |e| {
         matches!(e, Error::TapOutOfRange { level: 1, .. })
     });
@@ -103,23 +111,21 @@ fn huge_tension_is_refused_everywhere_alike() {
     );
 }
 
-#[test]
-fn ternary_tension_next_to_minus_one_is_refused_everywhere_alike() {
+fn ternary_tension_next_to_minus_one_is_refused_everywhere_alike(ctx: &GpuContext) {
     // β1 = sqrt(2 + β0) rounds to exactly 1, so γ1 = −1/0: an infinite tap.
     let s = Scheme::ternary(-0.9999999999999999).unwrap();
-    let errs = curve_errors(&table3(), &s, 2, Boundary::Trim);
+    let errs = curve_errors(ctx, &table3(), &s, 2, Boundary::Trim);
     all_same("β0 = −0.9999999999999999", &errs, |e| {
         matches!(e, Error::TapOutOfRange { level: 1, .. })
     });
     assert!(errs[0].1.to_string().contains("β0"), "{}", errs[0].1);
     let g = Grid::new(5, 5, 1, vec![1.0; 25]).unwrap();
-    let errs = grid_errors(&g, &s, 1, Boundary::Periodic);
+    let errs = grid_errors(ctx, &g, &s, 1, Boundary::Periodic);
     all_same("β0 on a grid", &errs, |e| {
         matches!(e, Error::TapOutOfRange { .. })
     });
 }
 
-#[test]
 fn exponents_beyond_the_index_range_are_refused_when_the_mask_is_read() {
     let json =
         r#"{"arity": 2, "masks": [{"lo": 9223372036854775807, "coeffs": ["1/2", "1", "1/2"]}]}"#;
@@ -129,24 +135,22 @@ fn exponents_beyond_the_index_range_are_refused_when_the_mask_is_read() {
     assert!(matches!(e, Error::InvalidMask(_)), "{e}");
 }
 
-#[test]
-fn short_inputs_are_refused_everywhere_alike() {
+fn short_inputs_are_refused_everywhere_alike(ctx: &GpuContext) {
     let s = Scheme::binary(1, 1, 0.05).unwrap();
     for b in [Boundary::Reflect, Boundary::Extrapolate, Boundary::Trim] {
         let c = Curve::new(2, vec![1.0, 2.0]).unwrap();
-        let errs = curve_errors(&c, &s, 1, b);
+        let errs = curve_errors(ctx, &c, &s, 1, b);
         all_same(&format!("{b}, one point"), &errs, |e| {
             matches!(e, Error::TooFewPoints { .. })
         });
         let g = Grid::new(1, 6, 1, vec![1.0; 6]).unwrap();
-        let errs = grid_errors(&g, &s, 1, b);
+        let errs = grid_errors(ctx, &g, &s, 1, b);
         all_same(&format!("{b}, one row"), &errs, |e| {
             matches!(e, Error::TooFewPoints { .. })
         });
     }
 }
 
-#[test]
 fn non_finite_results_are_a_typed_error_on_the_cpu_backends() {
     // Finite taps (×2 per level) and finite f64 data that overflow at level 2.
     let m = subdiv::Mask1::new(2, 0, vec![2.0, 2.0]).unwrap();
@@ -159,4 +163,29 @@ fn non_finite_results_are_a_typed_error_on_the_cpu_backends() {
         assert!(matches!(e, Error::NonFiniteOutput { .. }), "{e:?}");
         assert!(e.to_string().contains("overflowed"), "{e}");
     }
+}
+
+fn main() -> std::process::ExitCode {
+    harness::main(vec![
+        harness::gpu(
+            "huge_tension_is_refused_everywhere_alike",
+            huge_tension_is_refused_everywhere_alike,
+        ),
+        harness::gpu(
+            "ternary_tension_next_to_minus_one_is_refused_everywhere_alike",
+            ternary_tension_next_to_minus_one_is_refused_everywhere_alike,
+        ),
+        harness::cpu(
+            "exponents_beyond_the_index_range_are_refused_when_the_mask_is_read",
+            exponents_beyond_the_index_range_are_refused_when_the_mask_is_read,
+        ),
+        harness::gpu(
+            "short_inputs_are_refused_everywhere_alike",
+            short_inputs_are_refused_everywhere_alike,
+        ),
+        harness::cpu(
+            "non_finite_results_are_a_typed_error_on_the_cpu_backends",
+            non_finite_results_are_a_typed_error_on_the_cpu_backends,
+        ),
+    ])
 }

@@ -8,6 +8,9 @@
 //! right files (success) or exactly what it held before, modes included
 //! (failure), with no temporary left.
 
+#[path = "gpu_common/harness.rs"]
+mod harness;
+
 use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
 use std::collections::BTreeMap;
@@ -136,22 +139,30 @@ fn run(job: &Job, dir: &Path) -> subdiv::Result<()> {
     }
 }
 
-#[test]
-fn random_jobs_with_injected_faults_leave_right_files_or_old_files() {
+/// The soak on the CPU backends, and again with the GPU among them (a
+/// GPU test: ignored without an adapter, a failure under `CI=true`).
+fn main() -> std::process::ExitCode {
+    harness::main(vec![
+        harness::cpu(
+            "random_jobs_with_injected_faults_leave_right_files_or_old_files",
+            || soak(false),
+        ),
+        harness::gpu(
+            "random_jobs_with_injected_faults_on_every_backend_including_the_gpu",
+            |_| soak(true),
+        ),
+    ])
+}
+
+fn soak(gpu: bool) {
+    // One soak at a time: the registry of temporaries it checks is process-wide.
+    static SERIAL: std::sync::Mutex<()> = std::sync::Mutex::new(());
+    let _one = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
     let seed = std::env::var("SUBDIV_SOAK_SEED")
         .ok()
         .and_then(|s| s.parse().ok())
         .unwrap_or(12_15);
     let mut rng = StdRng::seed_from_u64(seed);
-    let gpu = backend::gpu_available();
-    if !gpu {
-        assert_ne!(
-            std::env::var("CI").as_deref(),
-            Ok("true"),
-            "CI=true but no GPU adapter"
-        );
-        eprintln!("\n*** soak: no GPU adapter, gpu jobs left out ***\n");
-    }
     let root = tempfile::tempdir().unwrap();
     let start = Instant::now();
     let (mut failed, mut succeeded, mut in_the_way, mut skipped) = (0, 0, 0, 0);

@@ -53,7 +53,7 @@ fn lock<T>(m: &Mutex<T>) -> std::sync::MutexGuard<'_, T> {
 ///
 /// wgpu's own `initialize_adapter_from_env` panics when the name matches
 /// nothing; this returns [`Error::NoAdapter`] listing what exists instead.
-async fn pick_adapter(instance: &wgpu::Instance) -> Result<wgpu::Adapter> {
+pub(crate) async fn pick_adapter(instance: &wgpu::Instance) -> Result<wgpu::Adapter> {
     if let Ok(want) = std::env::var("WGPU_ADAPTER_NAME") {
         let want_lc = want.to_lowercase();
         let adapters = instance.enumerate_adapters(wgpu::Backends::all()).await;

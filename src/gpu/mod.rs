@@ -41,6 +41,7 @@ mod stream;
 mod tile;
 
 pub use buffer::GpuBuffer;
+pub(crate) use context::pick_adapter;
 pub use context::{ensure_runtime_dir, GpuContext};
 pub use exec::{Download, GpuRun, RunOptions, StagedRun};
 pub use fill::{FillParams, FILL_STORES, FILL_WGSL};

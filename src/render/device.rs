@@ -25,8 +25,8 @@ impl Headless {
     }
 }
 
-/// Opens the first adapter wgpu offers (honouring `WGPU_BACKEND`,
-/// `WGPU_ADAPTER_NAME` and the other wgpu environment variables) and a device
+/// Opens the adapter the refinement context would ([`crate::gpu::GpuContext`]:
+/// `WGPU_ADAPTER_NAME`, `WGPU_POWER_PREF`, `WGPU_BACKEND`) and a device
 /// with that adapter's own limits, so that large images and grids are not
 /// refused below what the hardware allows.
 ///
@@ -37,11 +37,13 @@ pub fn open_headless() -> Result<Headless> {
     crate::gpu::ensure_runtime_dir();
     let instance =
         wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle_from_env());
-    let adapter = pollster::block_on(instance.request_adapter(&wgpu::RequestAdapterOptions {
-        power_preference: wgpu::PowerPreference::HighPerformance,
-        ..Default::default()
-    }))
-    .map_err(|e| Error::NoRenderAdapter(e.to_string()))?;
+    // The same choice as the refinement context's, so both draw on one adapter.
+    let adapter = pollster::block_on(crate::gpu::pick_adapter(&instance)).map_err(|e| {
+        Error::NoRenderAdapter(match e {
+            Error::NoAdapter(why) => why,
+            e => e.to_string(),
+        })
+    })?;
     let caps = adapter.get_downlevel_capabilities();
     if !caps
         .flags

@@ -12,7 +12,9 @@
 
 use libtest_mimic::{Arguments, Completion, Failed, Trial};
 use std::process::ExitCode;
+use std::sync::Arc;
 use subdiv::gpu::GpuContext;
+use subdiv::render::{open_headless, Headless};
 
 /// One test of a GPU test binary.
 pub struct Test {
@@ -23,6 +25,7 @@ pub struct Test {
 enum Body {
     Gpu(fn(&GpuContext)),
     GpuMaySkip(fn(&GpuContext) -> Result<(), Skip>),
+    Render(fn(&Headless)),
     Cpu(fn()),
 }
 
@@ -49,6 +52,16 @@ pub fn gpu_may_skip(name: &'static str, f: fn(&GpuContext) -> Result<(), Skip>) 
     }
 }
 
+/// A test that runs on the render device ([`open_headless`]): the render
+/// test binaries, which draw with their own device rather than the
+/// refinement context (or run the CLI, which opens its own).
+pub fn render(name: &'static str, f: fn(&Headless)) -> Test {
+    Test {
+        name,
+        body: Body::Render(f),
+    }
+}
+
 /// A test that needs no GPU.
 pub fn cpu(name: &'static str, f: fn()) -> Test {
     Test {
@@ -69,58 +82,85 @@ pub fn main(tests: Vec<Test>) -> ExitCode {
     // then print a test's seeds only if it fails. Set before any test thread
     // starts.
     std::env::set_var("SUBDIV_TEST_QUIET_SEEDS", "1");
-    // `--list` must not pay for (or print about) opening a device.
-    let ctx = if args.list {
-        Err("not opened for --list".to_string())
+    // `--list` must not pay for (or print about) opening a device; each
+    // device is opened only when a test needs it.
+    let wants = |f: fn(&Body) -> bool| !args.list && tests.iter().any(|t| f(&t.body));
+    let ctx = if wants(|b| matches!(b, Body::Gpu(_) | Body::GpuMaySkip(_))) {
+        let c = GpuContext::shared().map_err(|e| e.to_string());
+        announce(c.as_ref().map(|c| {
+            let i = c.adapter_info();
+            format!("{} ({:?})", i.name, i.backend)
+        }));
+        c
     } else {
-        GpuContext::shared().map_err(|e| e.to_string())
+        Err("not opened".to_string())
     };
-    if !args.list && tests.iter().any(|t| !matches!(t.body, Body::Cpu(_))) {
-        match &ctx {
-            Ok(c) => {
-                let i = c.adapter_info();
-                eprintln!("GPU tests on {} ({:?})", i.name, i.backend);
-            }
-            Err(e) if ci() => eprintln!("CI=true and no GPU adapter: every GPU test fails ({e})"),
-            Err(e) => eprintln!(
-                "no GPU adapter ({e}): GPU tests are reported as ignored. Install lavapipe \
-                 (mesa-vulkan-drivers), or set CI=true to make this a failure."
-            ),
-        }
-    }
+    let headless = if wants(|b| matches!(b, Body::Render(_))) {
+        let h = open_headless().map(Arc::new).map_err(|e| e.to_string());
+        announce(h.as_ref().map(|h| h.describe()));
+        h
+    } else {
+        Err("not opened".to_string())
+    };
     let trials = tests
         .into_iter()
-        .map(|t| match t.body {
-            Body::Cpu(f) => Trial::test(t.name, move || {
-                fresh_thread(f);
-                Ok(())
-            }),
-            Body::Gpu(_) | Body::GpuMaySkip(_) => {
-                let ctx = ctx.clone();
-                let body = t.body;
-                Trial::ignorable_test(t.name, move || match ctx {
-                    Ok(c) => match body {
-                        Body::Gpu(f) => {
-                            fresh_thread(|| f(&c));
-                            Ok(Completion::Completed)
-                        }
-                        Body::GpuMaySkip(f) => Ok(match fresh_thread(|| f(&c)) {
-                            Ok(()) => Completion::Completed,
-                            Err(Skip(why)) => Completion::ignored_with(why),
-                        }),
-                        Body::Cpu(_) => unreachable!("a CPU test in the GPU arm"),
-                    },
-                    Err(e) if ci() => Err(Failed::from(format!(
-                        "CI=true but no GPU adapter opened: {e}"
-                    ))),
-                    // The full reason is printed once at startup.
-                    Err(_) => Ok(Completion::ignored_with("no GPU adapter")),
-                })
-                .with_kind("gpu")
+        .map(|t| {
+            let body = t.body;
+            if let Body::Cpu(f) = body {
+                return Trial::test(t.name, move || {
+                    fresh_thread(f);
+                    Ok(())
+                });
             }
+            let (ctx, headless) = (ctx.clone(), headless.clone());
+            Trial::ignorable_test(t.name, move || {
+                let done = match (body, &ctx, &headless) {
+                    (Body::Gpu(f), Ok(c), _) => {
+                        fresh_thread(|| f(c));
+                        Completion::Completed
+                    }
+                    (Body::GpuMaySkip(f), Ok(c), _) => match fresh_thread(|| f(c)) {
+                        Ok(()) => Completion::Completed,
+                        Err(Skip(why)) => Completion::ignored_with(why),
+                    },
+                    (Body::Render(f), _, Ok(h)) => {
+                        fresh_thread(|| f(h));
+                        Completion::Completed
+                    }
+                    (Body::Render(_), _, Err(e)) | (_, Err(e), _) => return missing(e),
+                    (Body::Cpu(_), ..) => unreachable!("CPU tests return above"),
+                };
+                Ok(done)
+            })
+            .with_kind("gpu")
         })
         .collect();
     libtest_mimic::run(&args, trials).exit_code()
+}
+
+/// Says once, at startup, which adapter the GPU tests run on, or why they
+/// are ignored (or fail, under `CI=true`).
+fn announce(opened: Result<String, &String>) {
+    match opened {
+        Ok(name) => eprintln!("GPU tests on {name}"),
+        Err(e) if ci() => eprintln!("CI=true and no GPU adapter: every GPU test fails ({e})"),
+        Err(e) => eprintln!(
+            "no GPU adapter ({e}): GPU tests are reported as ignored. Install lavapipe \
+             (mesa-vulkan-drivers), or set CI=true to make this a failure."
+        ),
+    }
+}
+
+/// The outcome of a GPU test whose device did not open: ignored, or a
+/// failure under `CI=true`. The full reason is printed once at startup.
+fn missing(e: &str) -> Result<Completion, Failed> {
+    if ci() {
+        Err(Failed::from(format!(
+            "CI=true but no GPU adapter opened: {e}"
+        )))
+    } else {
+        Ok(Completion::ignored_with("no GPU adapter"))
+    }
 }
 
 /// Runs `f` on a thread of its own, so thread-local state (the seeds noted

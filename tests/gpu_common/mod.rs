@@ -18,23 +18,6 @@ use subdiv::mask::{Mask1, Mask2};
 use subdiv::plan::{plan_curve, plan_grid, CurvePlan, GridPlan};
 use subdiv::{Boundary, Scheme};
 
-/// The process-wide GPU context for test binaries that still use the
-/// standard harness (`reflect`, `same_refusals`): `None`, with a loud
-/// message, when no adapter opens, and a failure when `CI=true`. Binaries
-/// under [`harness`] report such tests as ignored instead.
-pub fn gpu_or_skip() -> Option<subdiv::gpu::GpuContext> {
-    match subdiv::gpu::GpuContext::shared() {
-        Ok(c) => Some(c),
-        Err(e) => {
-            if std::env::var("CI").is_ok_and(|v| v == "true") {
-                panic!("CI=true but no GPU adapter opened: {e}");
-            }
-            eprintln!("SKIP (GPU part): no GPU adapter ({e})");
-            None
-        }
-    }
-}
-
 /// Uniform values in [−1, 1].
 pub fn random_values(rng: &mut StdRng, n: usize) -> Vec<f64> {
     (0..n).map(|_| rng.gen_range(-1.0..=1.0)).collect()

@@ -1,24 +1,6 @@
 //! Helpers shared by the render tests.
 #![allow(dead_code)]
 
-use subdiv::render::{open_headless, Headless};
-
-/// A headless device, or `None` (with a loud SKIP on stderr) when there is no
-/// adapter. Under `CI=true` a missing adapter fails the test instead: CI
-/// installs lavapipe, so no adapter there is a broken setup, not a skip.
-pub fn gpu(test: &str) -> Option<Headless> {
-    match open_headless() {
-        Ok(h) => Some(h),
-        Err(e) => {
-            if std::env::var("CI").as_deref() == Ok("true") {
-                panic!("{test}: CI=true but no GPU adapter: {e}");
-            }
-            eprintln!("\n*** SKIP {test}: no GPU adapter ({e}) ***\n");
-            None
-        }
-    }
-}
-
 /// Fraction of pixels that differ from the white background.
 pub fn coverage(img: &image::RgbaImage) -> f64 {
     let n = img
