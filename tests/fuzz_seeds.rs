@@ -10,11 +10,15 @@ use std::path::Path;
 
 fn replay(target: &str, run: fn(&[u8])) {
     let mut n = 0;
-    for dir in ["seeds", "regressions"] {
-        let d = Path::new(env!("CARGO_MANIFEST_DIR"))
-            .join("fuzz")
-            .join(dir)
-            .join(target);
+    let fuzz = Path::new(env!("CARGO_MANIFEST_DIR")).join("fuzz");
+    let mut dirs = vec![fuzz.join("seeds"), fuzz.join("regressions")];
+    // A fuzzer's whole corpus, replayed with this build's overflow checks and
+    // debug assertions: `SUBDIV_FUZZ_REPLAY=fuzz/corpus cargo test --test fuzz_seeds`.
+    if let Some(extra) = std::env::var_os("SUBDIV_FUZZ_REPLAY") {
+        dirs.push(extra.into());
+    }
+    for dir in dirs {
+        let d = dir.join(target);
         let Ok(entries) = std::fs::read_dir(&d) else {
             continue;
         };
