@@ -265,7 +265,19 @@ fn bench_cli_writes_json() {
             );
         }
         assert!(r["setup_s"].as_f64().unwrap() > 0.0, "{r}");
+        // The least traffic: the input read once, the output written once, in f32.
+        let w = workload(r["workload"].as_str().unwrap(), true).unwrap();
+        let in_values = w.input().unwrap().values().len() as u64;
+        let out_values = r["output_points"].as_u64().unwrap() * w.dim as u64;
+        assert_eq!(r["plan_bytes"], (in_values + out_values) * 4, "{r}");
+        let rate = r["plan_bytes"].as_f64().unwrap() / r["kernel_s"].as_f64().unwrap();
+        assert!((r["plan_bytes_per_s"].as_f64().unwrap() / rate - 1.0).abs() < 1e-9);
+        let memset = r["memset_bytes_per_s"].as_f64().unwrap();
+        assert!((r["ratio_plan_fill"].as_f64().unwrap() * memset / rate - 1.0).abs() < 1e-9);
+        assert_eq!(r["kernel_timer"], "host", "{r}");
     }
+    // W1 --quick by hand: 256 points of D = 3, 10 binary levels, periodic.
+    assert_eq!(list[0]["plan_bytes"], (256 * 3 + (256 << 10) * 3) * 4);
     let gpu = Cli::parse_from(["bench", "--backend", "gpu", "--quick"]);
     let e = run(&gpu.args).unwrap_err();
     assert!(e.to_string().contains("--backend cpu"), "{e}");

@@ -195,7 +195,7 @@ pub fn run_with(args: &BenchArgs, gpu: Vec<Box<dyn BenchBackend>>) -> Result<()>
 
 fn header() -> String {
     format!(
-        "{:<4} {:<8} {:>13} {:>10} {:>9} {:>10} {:>9} {:>9} {:>9} {:>7} {:>7} {:>8} {:>8} {:>6} {:>20}",
+        "{:<4} {:<8} {:>13} {:>10} {:>9} {:>10} {:>9} {:>9} {:>9} {:>7} {:>7} {:>8} {:>9} {:>8} {:>6} {:>20}",
         "id",
         "backend",
         "out points",
@@ -208,6 +208,7 @@ fn header() -> String {
         "memset",
         "memcpy",
         "dev fill",
+        "plan fill",
         "err",
         "check",
         "samples e/s/p/i"
@@ -228,7 +229,7 @@ fn row(r: &BenchResult) -> String {
     };
     let c = r.sample_counts;
     format!(
-        "{:<4} {:<8} {:>13} {:>10} {:>9} {:>10} {:>9} {:>9.1} {:>9.2} {:>6.0}% {:>6.0}% {:>8} {:>8.1e} {:>6} {:>20}",
+        "{:<4} {:<8} {:>13} {:>10} {:>9} {:>10} {:>9} {:>9.1} {:>9.2} {:>6.0}% {:>6.0}% {:>8} {:>8.0}% {:>8.1e} {:>6} {:>20}",
         r.workload,
         r.backend,
         r.output_points,
@@ -242,6 +243,7 @@ fn row(r: &BenchResult) -> String {
         r.ratio_memcpy * 100.0,
         r.ratio_device_fill
             .map_or("-".into(), |x| format!("{:.0}%", x * 100.0)),
+        r.ratio_plan_fill * 100.0,
         r.max_rel_err.unwrap_or(f64::NAN),
         if r.checked {
             format!("ok×{}", r.runs_checked)

@@ -290,6 +290,11 @@ pub trait BenchBackend {
     fn output_values(&self) -> usize;
     /// Values of the last run's output at flat value indices, widened to f64.
     fn sample(&self, idx: &[usize]) -> Result<Vec<f64>>;
+    /// How the last run's `kernel_s` was measured: `"timestamp"` (device
+    /// timestamp queries) or `"host"` (the host clock, the default).
+    fn kernel_timer(&self) -> &'static str {
+        "host"
+    }
     /// Frees what `prepare` and `run` allocated.
     fn release(&mut self) {}
     /// The device's own write bandwidth for an output of `bytes`, median of

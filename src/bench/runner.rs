@@ -79,6 +79,20 @@ pub struct BenchResult {
     /// Size of the buffer that fill wrote: the output's size, or the largest
     /// one storage binding of the device holds when that is smaller.
     pub device_fill_bytes: Option<u64>,
+    /// The bytes the plan must move at the least: the input read once and
+    /// the output written once, in the backend's value size. Intermediate
+    /// levels, halos and re-reads of the input by wide stencils come on top.
+    pub plan_bytes: u64,
+    /// `plan_bytes / kernel_s`: the least traffic the kernels achieved per
+    /// second.
+    pub plan_bytes_per_s: f64,
+    /// `plan_bytes_per_s` over the device's own fill bandwidth
+    /// (`device_fill_bytes_per_s`), or over this run's memset where the
+    /// backend has no device apart from the host's memory.
+    pub ratio_plan_fill: f64,
+    /// How `kernel_s` was measured: `"timestamp"` (GPU timestamp queries
+    /// around the passes) or `"host"` (the host's clock around the work).
+    pub kernel_timer: String,
     /// Output bandwidth of the kernels alone (output bytes / `kernel_s`)
     /// over `device_fill_bytes_per_s`: how close the kernels come to what
     /// the device can write at all.
@@ -263,6 +277,8 @@ pub fn run_workload(
         let memcpy = memcpy_bandwidth(bytes as usize, opts.runs);
         let tol = b.tolerance(w.levels);
         let fill = b.device_fill(bytes, opts.runs);
+        let plan_bytes =
+            (input.values().len() as u64 + out_points * d as u64) * b.value_bytes() as u64;
         let mut r = BenchResult {
             workload: w.id.to_string(),
             backend: b.name(),
@@ -285,6 +301,10 @@ pub fn run_workload(
             device_fill_bytes_per_s: fill.map(|f| f.bytes_per_s),
             device_fill_bytes: fill.map(|f| f.bytes),
             ratio_device_fill: None,
+            plan_bytes,
+            plan_bytes_per_s: 0.0,
+            ratio_plan_fill: 0.0,
+            kernel_timer: String::new(),
             checked: false,
             runs_checked: 0,
             failed_run: None,
@@ -314,6 +334,10 @@ pub fn run_workload(
                 r.ratio_device_fill = r
                     .device_fill_bytes_per_s
                     .map(|f| bytes as f64 / r.kernel_s / f);
+                r.plan_bytes_per_s = plan_bytes as f64 / r.kernel_s;
+                r.ratio_plan_fill =
+                    r.plan_bytes_per_s / r.device_fill_bytes_per_s.unwrap_or(memset);
+                r.kernel_timer = b.kernel_timer().to_string();
                 r.runs_checked = m.runs_checked;
                 r.failed_run = m.failed_run;
                 r.checked = m.failed_run.is_none();
