@@ -24,7 +24,7 @@ prepare() {
     mkdir -p "$dir"
     if ! ls "$dir"/libvulkan1_*.deb >/dev/null 2>&1; then
         mkdir -p /tmp/subdiv-apt-amd64/partial
-        local o='-oAPT::Architecture=amd64 -oAPT::Architectures=amd64 -oDir::State::Lists=/tmp/subdiv-apt-amd64'
+        local o='-oAPT::Architecture=amd64 -oAPT::Architectures=amd64 -oDir::State::Lists=/tmp/subdiv-apt-amd64 -oAPT::Sandbox::User=root'
         # shellcheck disable=SC2086
         apt-get $o update -qq
         # shellcheck disable=SC2086
@@ -62,7 +62,7 @@ run() {
     "$bin" info 2>&1 | tee "$out/info.txt"
     "$bin" bench --backend all --runs 5 --json "$out/bench.json" 2>&1 | tee "$out/bench.txt"
     "$bin" bench --workload W4 --backend gpu --runs 5 --json "$out/w4.json" 2>&1 | tee "$out/w4.txt"
-    "$bin" render --grid --input assets/table5.csv --levels 11 --size 8192x8192 \
+    "$bin" render --grid --input assets/table5.csv --levels 10 --size 8192x8192 \
         --backend gpu --output "$out/surface.png" 2>&1 | tee "$out/render.txt"
     echo "results in $out: info.txt bench.{txt,json} w4.{txt,json} render.txt surface.png"
 }

@@ -268,15 +268,24 @@ pub fn excerpt(s: &str) -> String {
 /// length in bytes of the whole input `s` was cut from.
 fn escaped(s: &str, len: usize) -> String {
     let mut out = String::new();
-    let mut chars = s.chars();
-    for c in chars.by_ref().take(MAX_ECHO_CHARS) {
-        if c.is_control() {
-            out.extend(c.escape_default());
+    // Counted as shown: an escaped control character (`\u{14}`) takes up to
+    // ten characters, so a run of them must not multiply the excerpt.
+    let mut shown = 0;
+    let mut cut = false;
+    for c in s.chars() {
+        let piece: String = if c.is_control() {
+            c.escape_default().collect()
         } else {
-            out.push(c);
+            c.to_string()
+        };
+        shown += piece.chars().count();
+        if shown > MAX_ECHO_CHARS {
+            cut = true;
+            break;
         }
+        out.push_str(&piece);
     }
-    if chars.next().is_some() || len > s.len() {
+    if cut || len > s.len() {
         out.push_str(&format!("… ({len} bytes)"));
     }
     out
@@ -313,6 +322,12 @@ mod tests {
         let b = excerpt_bytes(&[b'a'; 1000]);
         assert!(b.ends_with("… (1000 bytes)") && b.len() < 70, "{b}");
         assert_eq!(excerpt_bytes(b"ab\xffc"), "ab\u{fffd}c");
+        // Escapes count as shown: 45 control characters echo as one short excerpt.
+        let ctl = excerpt(&"\u{14}".repeat(45));
+        assert!(
+            ctl.chars().count() < 70 && ctl.ends_with("… (45 bytes)"),
+            "{ctl}"
+        );
         assert!(!Error::param("mu", "\x1b[2J", "x")
             .to_string()
             .contains('\x1b'));
