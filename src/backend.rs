@@ -1,28 +1,44 @@
-//! One facade over the backends: the GPU kernels, the fast CPU backend
-//! ([`crate::cpu`], f64, multi-threaded, fused and separable) and the f64 CPU
-//! reference ([`crate::reference`], the oracle).
+//! One door to every backend: [`refine`] plans a [`Job`] once
+//! ([`Plan::new`]) for the backend that runs it, hands the plan to that
+//! backend's [`Refiner`], and passes every result through one [`Sink`]
+//! (the post-conditions: finite values, checked per level, band or tile;
+//! streams written atomically). The backends are the GPU kernels
+//! ([`GpuContext`]), the fast CPU backend ([`cpu::Cpu`], f64,
+//! multi-threaded, fused and separable) and the f64 reference
+//! ([`Reference`], the oracle).
 //!
 //! [`Backend::Auto`] (the default) runs on the GPU when an adapter opens and
-//! falls back to the CPU otherwise, saying so in one line on stderr. It also
-//! falls back when a job exceeds the GPU's limits ([`Error::DeviceLimit`]) or
-//! the GPU fails ([`Error::Gpu`]), again with a one-line notice. Errors about
-//! the input itself (too few points, bad parameters) are returned as they are:
-//! the CPU would refuse the job too. [`Backend::Gpu`] never falls back.
+//! falls back to the fast CPU backend otherwise, saying so in one line on
+//! stderr. It also falls back when a job exceeds the GPU's limits
+//! ([`Error::DeviceLimit`]) or the GPU fails ([`Error::Gpu`]), again with a
+//! one-line notice — for every output kind, streams included (a stream's
+//! partial file is discarded and the CPU starts it afresh). Errors about the
+//! job itself (too few points, bad parameters, a budget below the floor,
+//! non-finite values) are returned as they are: the CPU would refuse the job
+//! too. [`Backend::Gpu`] never falls back. `--backend` means the same in
+//! every command, because every command comes through here.
+//!
+//! Why a trait and not an enum of backends: the door owns everything the
+//! backends share (planning, the sink, the fallback rule), and a backend is
+//! only "run this plan into this sink". Tests and the GPU facade
+//! ([`GpuContext::refine`]) run one chosen backend through [`refine_on`]
+//! with the same post-conditions.
 
-use crate::boundary::Boundary;
 use crate::cpu::{self, CpuOptions};
-use crate::data::{Curve, Data, Grid};
+use crate::data::Data;
 use crate::error::{Error, Result};
-use crate::gpu::{Download, GpuContext, RunOptions};
+use crate::gpu::GpuContext;
+use crate::job::{Job, Output};
+use crate::plan::{Plan, Target};
 use crate::reference;
-use crate::scheme::Scheme;
+pub use crate::sink::{Produced, Sink};
 use std::fmt;
 use std::sync::atomic::{AtomicBool, Ordering};
 
 /// Which backend to refine on.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
 pub enum Backend {
-    /// The fast CPU backend in f64 ([`crate::cpu`]); every-level runs use the reference.
+    /// The fast CPU backend in f64 ([`crate::cpu`]).
     Cpu,
     /// The plain f64 CPU reference ([`crate::reference`]): slow, the oracle.
     Reference,
@@ -92,7 +108,148 @@ impl fmt::Display for BackendUsed {
     }
 }
 
-fn notice(msg: &str) {
+/// A backend: runs a planned job into the one [`Sink`].
+pub trait Refiner {
+    /// The target its plans are built for (it fixes the fused groups).
+    fn target(&self) -> Target;
+    /// Who ran, for reports.
+    fn used(&self) -> BackendUsed;
+    /// Runs `plan` (built from `job` for [`Refiner::target`]) and hands the
+    /// levels it produces — or, when [`Sink::streams`], the bands of the
+    /// last level in order — to `sink`.
+    fn run(&self, job: &Job, plan: &Plan, sink: &mut Sink) -> Result<Report>;
+}
+
+/// What a run did, beyond its output.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct Report {
+    /// Passes run (levels after fusion).
+    pub passes: usize,
+    /// Tiles or bands run (1: the job ran whole).
+    pub tiles: usize,
+}
+
+/// A job's result: its output, who ran it and a small report.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Refined {
+    /// The levels, or the file written.
+    pub output: Produced,
+    /// The backend that ran (after any fallback).
+    pub used: BackendUsed,
+    /// Passes and tiles.
+    pub report: Report,
+}
+
+impl Refined {
+    /// The levels kept in memory (`[last]` or `1..=K`); empty for a stream.
+    pub fn levels(&self) -> &[Data] {
+        match &self.output {
+            Produced::Levels(v) => v,
+            Produced::File { .. } => &[],
+        }
+    }
+
+    /// The levels kept in memory, owned.
+    pub fn into_levels(self) -> Vec<Data> {
+        match self.output {
+            Produced::Levels(v) => v,
+            Produced::File { .. } => Vec::new(),
+        }
+    }
+
+    /// The last level in memory, or an error for a stream or an
+    /// every-level job of 0 levels.
+    pub fn into_last(self) -> Result<Data> {
+        self.into_levels()
+            .pop()
+            .ok_or_else(|| Error::Usage("the job kept no level in memory".into()))
+    }
+}
+
+/// The f64 reference as a backend: it reads only the plan's checks and
+/// computes from the job with its own, independent index arithmetic; a
+/// stream is computed whole and written through the sink (the reference is
+/// the oracle, not a streaming engine: beyond the plan's floor it ignores
+/// the budget).
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Reference;
+
+impl Refiner for Reference {
+    fn target(&self) -> Target {
+        Target::Reference
+    }
+    fn used(&self) -> BackendUsed {
+        BackendUsed::Reference
+    }
+    fn run(&self, job: &Job, _plan: &Plan, sink: &mut Sink) -> Result<Report> {
+        let (s, k, b) = (&job.scheme, job.levels, job.boundary);
+        let levels: Vec<Data> = match (&job.data, &job.output) {
+            (Data::Curve(c), Output::Every) => reference::refine_curve_levels(c, s, k, b)?
+                .into_iter()
+                .map(Data::Curve)
+                .collect(),
+            (Data::Grid(g), Output::Every) => reference::refine_grid_levels(g, s, k, b)?
+                .into_iter()
+                .map(Data::Grid)
+                .collect(),
+            (Data::Curve(c), _) => vec![Data::Curve(reference::refine_curve(c, s, k, b)?)],
+            (Data::Grid(g), _) => vec![Data::Grid(reference::refine_grid(g, s, k, b)?)],
+        };
+        let first = if job.output == Output::Every { 1 } else { k };
+        for (i, d) in levels.into_iter().enumerate() {
+            sink.level(first + i, d)?;
+        }
+        Ok(Report {
+            passes: k,
+            tiles: 1,
+        })
+    }
+}
+
+/// Runs `job` on `refiner` alone (no fallback): plans it for the
+/// refiner's target, runs it into a fresh [`Sink`] and finishes the output.
+pub fn refine_on(job: &Job, refiner: &dyn Refiner) -> Result<Refined> {
+    let plan = Plan::new(job, refiner.target())?;
+    let mut sink = Sink::new(job, &plan)?;
+    let report = refiner.run(job, &plan, &mut sink)?;
+    Ok(Refined {
+        output: sink.finish()?,
+        used: refiner.used(),
+        report,
+    })
+}
+
+/// Refines `job` on `backend` (see the module docs): the one entry point of
+/// the library, the CLI, the renderer and the Python package.
+pub fn refine(job: &Job, backend: Backend) -> Result<Refined> {
+    let cpu = || -> Result<Refined> {
+        let engine = cpu::Cpu::new(CpuOptions {
+            threads: job.options.threads,
+            ..CpuOptions::default()
+        })?;
+        refine_on(job, &engine)
+    };
+    match backend {
+        Backend::Reference => refine_on(job, &Reference),
+        Backend::Cpu => cpu(),
+        Backend::Gpu => refine_on(job, &GpuContext::shared()?),
+        Backend::Auto => {
+            let Some(ctx) = context(backend)? else {
+                return cpu();
+            };
+            match refine_on(job, &ctx) {
+                Err(e @ (Error::DeviceLimit { .. } | Error::Gpu(_))) => {
+                    notice(&format!("{e}; running on the CPU instead"));
+                    cpu()
+                }
+                r => r,
+            }
+        }
+    }
+}
+
+/// One line on stderr, prefixed `subdiv:`.
+pub(crate) fn notice(msg: &str) {
     eprintln!("subdiv: {msg}");
 }
 
@@ -115,204 +272,6 @@ fn context(backend: Backend) -> Result<Option<GpuContext>> {
                 Ok(None)
             }
         },
-    }
-}
-
-/// Runs `gpu` on the chosen backend's context, or `cpu` when there is none
-/// (or, under `Auto`, when the GPU cannot do the job). `cpu(true)` must run
-/// the f64 reference, `cpu(false)` may run the fast CPU backend.
-fn dispatch<T>(
-    backend: Backend,
-    gpu: impl FnOnce(&GpuContext) -> Result<T>,
-    cpu: impl FnOnce(bool) -> Result<(T, BackendUsed)>,
-) -> Result<(T, BackendUsed)> {
-    if backend == Backend::Reference {
-        return cpu(true);
-    }
-    let Some(ctx) = context(backend)? else {
-        return cpu(false);
-    };
-    match gpu(&ctx) {
-        Ok(v) => Ok((
-            v,
-            BackendUsed::Gpu {
-                adapter: ctx.adapter_info().name.clone(),
-            },
-        )),
-        Err(e @ (Error::DeviceLimit { .. } | Error::Gpu(_))) if backend == Backend::Auto => {
-            notice(&format!("{e}; running on the CPU instead"));
-            cpu(false)
-        }
-        Err(e) => Err(e),
-    }
-}
-
-/// The fast CPU backend with the same fusing and separable choices as the GPU's.
-fn fast_with(gpu: &RunOptions) -> CpuOptions {
-    CpuOptions {
-        fuse: gpu.fuse,
-        separable: gpu.separable,
-        ..CpuOptions::default()
-    }
-}
-
-fn last_only() -> RunOptions {
-    RunOptions {
-        download: Download::Last,
-        ..RunOptions::default()
-    }
-}
-
-fn all_levels() -> RunOptions {
-    RunOptions {
-        download: Download::All,
-        ..RunOptions::default()
-    }
-}
-
-/// Refines a curve by `levels` levels; returns the last level (the input for 0 levels).
-pub fn refine_curve(
-    curve: &Curve,
-    scheme: &Scheme,
-    levels: usize,
-    boundary: Boundary,
-    backend: Backend,
-) -> Result<(Curve, BackendUsed)> {
-    refine_curve_with(curve, scheme, levels, boundary, backend, &last_only())
-}
-
-/// [`refine_curve`] with the GPU's options (fusion, separable passes, tile
-/// limits, memory budget); jobs over the GPU's limits run tile by tile
-/// ([`GpuContext::refine_curve_last`]). `gpu.download` is ignored.
-pub fn refine_curve_with(
-    curve: &Curve,
-    scheme: &Scheme,
-    levels: usize,
-    boundary: Boundary,
-    backend: Backend,
-    gpu: &RunOptions,
-) -> Result<(Curve, BackendUsed)> {
-    dispatch(
-        backend,
-        |ctx| ctx.refine_curve_last(curve, scheme, levels, boundary, gpu),
-        |oracle| {
-            if oracle {
-                Ok((
-                    reference::refine_curve(curve, scheme, levels, boundary)?,
-                    BackendUsed::Reference,
-                ))
-            } else {
-                Ok((
-                    cpu::refine_curve_f64(curve, scheme, levels, boundary, &fast_with(gpu))?,
-                    BackendUsed::Cpu,
-                ))
-            }
-        },
-    )
-}
-
-/// Refines a curve by `levels` levels; returns every level `1..=levels`.
-pub fn refine_curve_levels(
-    curve: &Curve,
-    scheme: &Scheme,
-    levels: usize,
-    boundary: Boundary,
-    backend: Backend,
-) -> Result<(Vec<Curve>, BackendUsed)> {
-    dispatch(
-        backend,
-        |ctx| {
-            let run = ctx.refine_curve(curve, scheme, levels, boundary, &all_levels())?;
-            Ok(run.levels.into_iter().map(|(_, c)| c).collect())
-        },
-        // Every level on the CPU: the reference (the fast backend fuses levels away).
-        |_| {
-            Ok((
-                reference::refine_curve_levels(curve, scheme, levels, boundary)?,
-                BackendUsed::Reference,
-            ))
-        },
-    )
-}
-
-/// Refines a grid by `levels` levels with the scheme's full 2D masks; returns the last level.
-pub fn refine_grid(
-    grid: &Grid,
-    scheme: &Scheme,
-    levels: usize,
-    boundary: Boundary,
-    backend: Backend,
-) -> Result<(Grid, BackendUsed)> {
-    refine_grid_with(grid, scheme, levels, boundary, backend, &last_only())
-}
-
-/// [`refine_grid`] with the GPU's options; tiled past the GPU's limits
-/// ([`GpuContext::refine_grid_last`]). `gpu.download` is ignored.
-pub fn refine_grid_with(
-    grid: &Grid,
-    scheme: &Scheme,
-    levels: usize,
-    boundary: Boundary,
-    backend: Backend,
-    gpu: &RunOptions,
-) -> Result<(Grid, BackendUsed)> {
-    dispatch(
-        backend,
-        |ctx| ctx.refine_grid_last(grid, scheme, levels, boundary, gpu),
-        |oracle| {
-            if oracle {
-                Ok((
-                    reference::refine_grid(grid, scheme, levels, boundary)?,
-                    BackendUsed::Reference,
-                ))
-            } else {
-                Ok((
-                    cpu::refine_grid_f64(grid, scheme, levels, boundary, &fast_with(gpu))?,
-                    BackendUsed::Cpu,
-                ))
-            }
-        },
-    )
-}
-
-/// Refines a grid by `levels` levels; returns every level `1..=levels`.
-pub fn refine_grid_levels(
-    grid: &Grid,
-    scheme: &Scheme,
-    levels: usize,
-    boundary: Boundary,
-    backend: Backend,
-) -> Result<(Vec<Grid>, BackendUsed)> {
-    dispatch(
-        backend,
-        |ctx| {
-            let run = ctx.refine_grid(grid, scheme, levels, boundary, &all_levels())?;
-            Ok(run.levels.into_iter().map(|(_, g)| g).collect())
-        },
-        |_| {
-            Ok((
-                reference::refine_grid_levels(grid, scheme, levels, boundary)?,
-                BackendUsed::Reference,
-            ))
-        },
-    )
-}
-
-/// Refines a curve or a grid; returns the last level.
-pub fn refine(
-    data: &Data,
-    scheme: &Scheme,
-    levels: usize,
-    boundary: Boundary,
-    backend: Backend,
-) -> Result<(Data, BackendUsed)> {
-    match data {
-        Data::Curve(c) => {
-            refine_curve(c, scheme, levels, boundary, backend).map(|(c, u)| (Data::Curve(c), u))
-        }
-        Data::Grid(g) => {
-            refine_grid(g, scheme, levels, boundary, backend).map(|(g, u)| (Data::Grid(g), u))
-        }
     }
 }
 

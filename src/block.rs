@@ -14,11 +14,13 @@
 //! computed anywhere, reassembles into the whole-array result.
 
 use crate::boundary::{Boundary, Extension};
-use crate::cpu::{check_finite, CpuOptions, CurveProgram, Float, GridProgram, Scratch};
+use crate::cpu::{Cpu, CpuOptions, CurveProgram, Float, GridProgram, Scratch};
 use crate::error::{Error, Result};
-use crate::fuse::{fused_curve_passes, fused_grid_passes, scheme_factors, Pass1, Pass2};
-use crate::plan::{plan_curve_within, plan_grid_within, MAX_STREAMED_VALUES};
+use crate::fuse::{Pass1, Pass2};
+use crate::job::{Output, Precision};
+use crate::plan::{self, Plan, Target, What};
 use crate::scheme::Scheme;
+use crate::sink::check_finite;
 use crate::tiling::{curve_axis, grid_axes, sub_step, windows, AxisPass, Win};
 
 /// The passes of a whole job, ready to be cut into blocks.
@@ -31,7 +33,7 @@ enum Passes {
 /// A job over a whole curve or grid, planned once, run block by block.
 #[derive(Debug, Clone)]
 pub struct BlockPlan {
-    scheme: Scheme,
+    hint: String,
     levels: usize,
     dim: usize,
     shape_in: Vec<usize>,
@@ -42,7 +44,7 @@ pub struct BlockPlan {
 impl BlockPlan {
     /// Plans `levels` levels of a curve of `n` points of `dim` components.
     /// The whole output may be as large as a streamed one
-    /// ([`MAX_STREAMED_VALUES`]); each block must fit in memory.
+    /// ([`crate::plan::MAX_STREAMED_VALUES`]); each block must fit in memory.
     pub fn curve(
         n: usize,
         dim: usize,
@@ -51,17 +53,7 @@ impl BlockPlan {
         boundary: Boundary,
         opts: &CpuOptions,
     ) -> Result<Self> {
-        let plan = plan_curve_within(n, dim, scheme, levels, boundary, MAX_STREAMED_VALUES)?;
-        let groups = fused_curve_passes(&plan, opts.group());
-        let axis = curve_axis(&groups);
-        Ok(BlockPlan {
-            scheme: scheme.clone(),
-            levels,
-            dim,
-            shape_in: vec![n],
-            shape_out: vec![plan.output_len(n)],
-            passes: Passes::Curve(groups, axis),
-        })
+        Self::planned(&[n], dim, scheme, levels, boundary, opts)
     }
 
     /// Plans `levels` levels of a `rows × cols` grid of `dim` components.
@@ -74,30 +66,48 @@ impl BlockPlan {
         boundary: Boundary,
         opts: &CpuOptions,
     ) -> Result<Self> {
-        let plan = plan_grid_within(
-            rows,
-            cols,
-            dim,
+        Self::planned(&[rows, cols], dim, scheme, levels, boundary, opts)
+    }
+
+    /// The job's [`Plan`] for the CPU, as large as a stream may be.
+    fn planned(
+        shape: &[usize],
+        dim: usize,
+        scheme: &Scheme,
+        levels: usize,
+        boundary: Boundary,
+        opts: &CpuOptions,
+    ) -> Result<Self> {
+        let options = Cpu::new(opts.clone())?.job_options();
+        let output = Output::Stream {
+            path: Default::default(),
+            precision: Precision::F64,
+        };
+        let what = What {
             scheme,
             levels,
             boundary,
-            MAX_STREAMED_VALUES,
-        )?;
-        let factors = if opts.separable {
-            scheme_factors(scheme, levels)
-        } else {
-            vec![None; levels]
+            options: &options,
+            output: &output,
         };
-        let groups = fused_grid_passes(&plan, &factors, opts.group());
-        let axes = grid_axes(&groups);
-        let (ro, co) = plan.output_shape(rows, cols);
+        let plan = Plan::for_shape(shape, dim, &what, Target::Cpu)?;
+        let passes = match plan.passes {
+            plan::Passes::Curve(g) => {
+                let axis = curve_axis(&g);
+                Passes::Curve(g, axis)
+            }
+            plan::Passes::Grid(g) => {
+                let axes = grid_axes(&g);
+                Passes::Grid(g, axes)
+            }
+        };
         Ok(BlockPlan {
-            scheme: scheme.clone(),
+            hint: scheme.overflow_hint(),
             levels,
             dim,
-            shape_in: vec![rows, cols],
-            shape_out: vec![ro, co],
-            passes: Passes::Grid(groups, axes),
+            shape_in: plan.shape_in,
+            shape_out: plan.shape_out,
+            passes,
         })
     }
 
@@ -233,7 +243,7 @@ impl BlockPlan {
                 )?;
             }
         }
-        check_finite(&self.scheme, self.levels, &res, self.dim)?;
+        check_finite(self.levels, 0, &res, self.dim, &self.hint)?;
         Ok(res)
     }
 

@@ -147,3 +147,15 @@ impl Data {
         }
     }
 }
+
+impl From<Curve> for Data {
+    fn from(c: Curve) -> Data {
+        Data::Curve(c)
+    }
+}
+
+impl From<Grid> for Data {
+    fn from(g: Grid) -> Data {
+        Data::Grid(g)
+    }
+}

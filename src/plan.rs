@@ -1,8 +1,22 @@
-//! Size planning shared by every backend: the masks of each level and the index
-//! bookkeeping ([`AxisStep`]) of each step, checked against the output limit.
+//! A job planned once for every backend: [`Plan`] carries the masks of each
+//! level and the index bookkeeping ([`AxisStep`]) of each step, the
+//! separable factors, the fused passes, the output shape, and the checks
+//! every backend must pass (output limits, finite taps that fit f32, the
+//! memory-budget floor). The backends receive the plan and derive none of it.
+//!
+//! The fused groups depend on the backend's table limits
+//! ([`FuseLimits::CPU`] against [`FuseLimits::GPU`]: the GPU unrolls its
+//! tap tables and keeps them small), so a plan is built *for a target*
+//! ([`Target`]); everything else in it is the same for every target. The
+//! tile split of a job over a device's limits or a budget is chosen by the
+//! backend that runs it (the GPU's depends on its adapter's limits) from the
+//! plan's passes, and the count is reported ([`crate::backend::Report`]).
 
 use crate::boundary::{axis_steps, AxisMask, AxisStep, Boundary};
+use crate::data::Data;
 use crate::error::{Error, Result};
+use crate::fuse::{self, FuseLimits, Pass1, Pass2};
+use crate::job::{Job, Output};
 use crate::mask::{Mask1, Mask2};
 use crate::scheme::Scheme;
 
@@ -189,3 +203,245 @@ pub fn plan_grid_within(
     check_size(levels, ro as u128 * co as u128 * dim as u128, limit)?;
     Ok(plan)
 }
+
+/// The backend a [`Plan`] is built for: it fixes the fused groups' table limits.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Target {
+    /// The f64 reference: one pass per level (it reads only the checks).
+    Reference,
+    /// The fast CPU backend ([`FuseLimits::CPU`]).
+    Cpu,
+    /// The GPU ([`FuseLimits::GPU`]).
+    Gpu,
+}
+
+impl Target {
+    /// The fused-table limits of this target.
+    pub fn fuse_limits(self) -> FuseLimits {
+        match self {
+            Target::Gpu => FuseLimits::GPU,
+            Target::Cpu | Target::Reference => FuseLimits::CPU,
+        }
+    }
+}
+
+/// The per-level masks and steps of a planned job.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Steps {
+    /// A curve's levels.
+    Curve(CurvePlan),
+    /// A grid's levels.
+    Grid(GridPlan),
+}
+
+/// The passes a backend runs (fused groups of levels, or one per level).
+#[derive(Debug, Clone)]
+pub enum Passes {
+    /// Curve passes.
+    Curve(Vec<Pass1>),
+    /// Grid passes (separable or general 2D).
+    Grid(Vec<Pass2>),
+}
+
+impl Passes {
+    /// Number of passes.
+    pub fn len(&self) -> usize {
+        match self {
+            Passes::Curve(v) => v.len(),
+            Passes::Grid(v) => v.len(),
+        }
+    }
+
+    /// Whether there are none (a job of 0 levels).
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+}
+
+/// A job planned once for a target (see the module docs).
+#[derive(Debug, Clone)]
+pub struct Plan {
+    /// The target it was built for.
+    pub target: Target,
+    /// Levels of the job.
+    pub levels: usize,
+    /// Components per point.
+    pub dim: usize,
+    /// The masks and steps of every level.
+    pub steps: Steps,
+    /// Grids: each level's separable factors, exact from the scheme where it
+    /// knows them ([`fuse::scheme_factors`]; numerical rank-1 detection only
+    /// for custom masks); all `None` when separable passes are off. Empty for curves.
+    pub factors: Vec<Option<(Mask1, Mask1)>>,
+    /// The passes: fused groups of at most `group` levels within the
+    /// target's limits; one per level for [`Output::Every`].
+    pub passes: Passes,
+    /// The most levels one pass may cover.
+    pub group: usize,
+    /// Points per axis of the input (`[n]` or `[rows, cols]`).
+    pub shape_in: Vec<usize>,
+    /// Points per axis of the last level.
+    pub shape_out: Vec<usize>,
+}
+
+impl Plan {
+    /// Plans `job` for `target`, refusing what no backend may run: outputs
+    /// over [`MAX_OUTPUT_VALUES`] ([`MAX_STREAMED_VALUES`] for a stream),
+    /// taps that are not finite or beyond f32's range, inputs too short for
+    /// the boundary, and a memory budget below the floor every backend
+    /// needs: the input plus one output row (curves: one point), counted in
+    /// the output's precision (f64 in memory, the file's when streamed).
+    pub fn new(job: &Job, target: Target) -> Result<Plan> {
+        let shape = match &job.data {
+            Data::Curve(c) => vec![c.len()],
+            Data::Grid(g) => vec![g.rows, g.cols],
+        };
+        let what = What {
+            scheme: &job.scheme,
+            levels: job.levels,
+            boundary: job.boundary,
+            options: &job.options,
+            output: &job.output,
+        };
+        Self::for_shape(&shape, job.data.dim(), &what, target)
+    }
+
+    /// [`Plan::new`] for data of `shape` (`[n]` or `[rows, cols]`) and
+    /// `dim` components that the caller does not hold (blocks of a larger array).
+    pub fn for_shape(shape: &[usize], dim: usize, job: &What<'_>, target: Target) -> Result<Plan> {
+        let streamed = matches!(job.output, Output::Stream { .. });
+        let limit = if streamed {
+            MAX_STREAMED_VALUES
+        } else {
+            MAX_OUTPUT_VALUES
+        };
+        let (k, o, b, s) = (job.levels, job.options, job.boundary, job.scheme);
+        let group = if *job.output == Output::Every || !o.fuse || target == Target::Reference {
+            1
+        } else {
+            let own = match target {
+                Target::Gpu => k.max(1),
+                _ => DEFAULT_CPU_GROUP,
+            };
+            o.max_group.unwrap_or(own).max(1)
+        };
+        let limits = target.fuse_limits();
+        let plan = match *shape {
+            [n] => {
+                let lv = plan_curve_within(n, dim, s, k, b, limit)?;
+                Plan {
+                    target,
+                    levels: k,
+                    dim,
+                    factors: Vec::new(),
+                    passes: Passes::Curve(fuse::fused_curve_passes_within(&lv, group, &limits)),
+                    group,
+                    shape_in: vec![n],
+                    shape_out: vec![lv.output_len(n)],
+                    steps: Steps::Curve(lv),
+                }
+            }
+            [rows, cols] => {
+                let lv = plan_grid_within(rows, cols, dim, s, k, b, limit)?;
+                let factors = if o.separable {
+                    fuse::scheme_factors(s, k)
+                } else {
+                    vec![None; k]
+                };
+                let passes = fuse::fused_grid_passes_within(&lv, &factors, group, &limits);
+                let (ro, co) = lv.output_shape(rows, cols);
+                Plan {
+                    target,
+                    levels: k,
+                    dim,
+                    factors,
+                    passes: Passes::Grid(passes),
+                    group,
+                    shape_in: vec![rows, cols],
+                    shape_out: vec![ro, co],
+                    steps: Steps::Grid(lv),
+                }
+            }
+            _ => {
+                return Err(Error::Shape(format!(
+                    "data of {} axes: use a curve or a grid",
+                    shape.len()
+                )))
+            }
+        };
+        plan.check_budget(job)?;
+        Ok(plan)
+    }
+
+    /// Values (points × components) of the last level.
+    pub fn output_values(&self) -> u64 {
+        self.shape_out.iter().product::<usize>() as u64 * self.dim as u64
+    }
+
+    /// Points per axis of level `level` (0: the input).
+    pub fn shape_at(&self, level: usize) -> Vec<usize> {
+        match (&self.steps, level) {
+            (_, 0) => self.shape_in.clone(),
+            (Steps::Curve(p), k) => vec![p.steps[k - 1].n_out],
+            (Steps::Grid(p), k) => p.steps[k - 1].iter().map(|s| s.n_out).collect(),
+        }
+    }
+
+    /// Level `level`'s values (interleaved, row-major) as data of its shape.
+    pub fn level_data(&self, level: usize, data: Vec<f64>) -> Data {
+        let dim = self.dim;
+        match self.shape_at(level).as_slice() {
+            [rows, cols] => Data::Grid(crate::data::Grid {
+                rows: *rows,
+                cols: *cols,
+                dim,
+                data,
+            }),
+            _ => Data::Curve(crate::data::Curve { dim, data }),
+        }
+    }
+
+    /// The memory-budget floor of [`Plan::new`].
+    fn check_budget(&self, job: &What<'_>) -> Result<()> {
+        let Some(budget) = job.options.memory_budget else {
+            return Ok(());
+        };
+        let elem = match &job.output {
+            Output::Stream { precision, .. } => precision.bytes(),
+            _ => 8,
+        };
+        let d = self.dim as u64;
+        let input = self.shape_in.iter().product::<usize>() as u64 * d;
+        let (row, what) = match self.shape_out.as_slice() {
+            [_, cols] => (*cols as u64 * d, "the input plus one output row"),
+            _ => (d, "the input plus one output point"),
+        };
+        let needed = (input + row).saturating_mul(elem);
+        if needed > budget {
+            return Err(Error::MemoryBudget {
+                budget,
+                needed,
+                what: what.into(),
+            });
+        }
+        Ok(())
+    }
+}
+
+/// A job without its data: what [`Plan::for_shape`] plans.
+#[derive(Debug, Clone, Copy)]
+pub struct What<'a> {
+    /// The scheme.
+    pub scheme: &'a Scheme,
+    /// Levels.
+    pub levels: usize,
+    /// The boundary rule.
+    pub boundary: Boundary,
+    /// Pass and memory options.
+    pub options: &'a crate::job::Options,
+    /// What to produce.
+    pub output: &'a Output,
+}
+
+/// Most levels one fused CPU pass covers unless [`crate::job::Options::max_group`] says otherwise.
+pub const DEFAULT_CPU_GROUP: usize = 16;

@@ -8,6 +8,7 @@ use subdiv::backend::{self, Backend, BackendUsed};
 use subdiv::gpu::GpuContext;
 use subdiv::gpu::{Download, RunOptions, Shape};
 use subdiv::plan::plan_curve;
+use subdiv::Job;
 use subdiv::{reference, Boundary, Curve, Data, Grid, Scheme};
 
 fn chosen_levels_and_the_kept_buffer_match_the_reference(ctx: &GpuContext) {
@@ -77,6 +78,31 @@ fn zero_levels_return_the_input(ctx: &GpuContext) {
     assert_eq!(run.buffer.level(), 0);
 }
 
+/// The job through the one door: the last level (or every level) and who ran.
+fn door(
+    data: impl Into<Data>,
+    s: &Scheme,
+    k: usize,
+    b: Boundary,
+    with: Backend,
+    every: bool,
+) -> (Vec<Data>, BackendUsed) {
+    let mut job = Job::new(data, s.clone(), k, b);
+    if every {
+        job = job.every_level();
+    }
+    let r = subdiv::refine(&job, with).unwrap();
+    let used = r.used.clone();
+    (r.into_levels(), used)
+}
+
+fn curve_of(mut v: Vec<Data>) -> Curve {
+    match v.pop() {
+        Some(Data::Curve(c)) => c,
+        d => panic!("a curve in, {d:?} out"),
+    }
+}
+
 fn backend_names_parse() {
     for (s, b) in [
         ("cpu", Backend::Cpu),
@@ -98,11 +124,12 @@ fn cpu_backends_match_the_reference() {
     let c = Curve::scalar(vec![1.0, 2.0, 1.5, 3.0, 2.5, 4.0, 3.0]).unwrap();
     let want = reference::refine_curve(&c, &s, 3, Boundary::Trim).unwrap();
     // The reference backend is the oracle itself, bit for bit.
-    let (got, used) = backend::refine_curve(&c, &s, 3, Boundary::Trim, Backend::Reference).unwrap();
+    let (got, used) = door(c.clone(), &s, 3, Boundary::Trim, Backend::Reference, false);
     assert_eq!(used, BackendUsed::Reference);
-    assert_eq!(got, want);
+    assert_eq!(curve_of(got), want);
     // The fast CPU backend fuses levels, so it rounds differently: a few ulps.
-    let (got, used) = backend::refine_curve(&c, &s, 3, Boundary::Trim, Backend::Cpu).unwrap();
+    let (got, used) = door(c.clone(), &s, 3, Boundary::Trim, Backend::Cpu, false);
+    let got = curve_of(got);
     assert_eq!(used, BackendUsed::Cpu);
     assert_eq!(got.data.len(), want.data.len());
     for (a, b) in got.data.iter().zip(&want.data) {
@@ -119,7 +146,7 @@ fn gpu_and_auto_backends_run_on_the_gpu(ctx: &GpuContext) {
     let tol = grid_tolerance(&plan);
     let adapter = ctx.adapter_info().name.clone();
     for b in [Backend::Gpu, Backend::Auto] {
-        let (levels, used) = backend::refine_grid_levels(&g, &s, 2, Boundary::Trim, b).unwrap();
+        let (levels, used) = door(g.clone(), &s, 2, Boundary::Trim, b, true);
         assert_eq!(
             used,
             BackendUsed::Gpu {
@@ -128,23 +155,22 @@ fn gpu_and_auto_backends_run_on_the_gpu(ctx: &GpuContext) {
         );
         assert_eq!(levels.len(), 2);
         for (k, (got, w)) in levels.iter().zip(&want).enumerate() {
-            assert_close(&format!("{b} level {}", k + 1), &got.data, &w.data, tol);
+            assert_close(&format!("{b} level {}", k + 1), got.values(), &w.data, tol);
         }
-        let (last, _) = backend::refine(&Data::Grid(g.clone()), &s, 2, Boundary::Trim, b).unwrap();
-        let Data::Grid(last) = last else {
+        let (mut last, _) = door(g.clone(), &s, 2, Boundary::Trim, b, false);
+        let Some(Data::Grid(last)) = last.pop() else {
             panic!("a grid in, a grid out")
         };
         assert_close(&format!("{b} last"), &last.data, &want[1].data, tol);
     }
     let c = Curve::new(2, random_values(&mut rng, 30)).unwrap();
-    let (curve, used) =
-        backend::refine_curve(&c, &s, 4, Boundary::Periodic, Backend::Auto).unwrap();
+    let (curve, used) = door(c.clone(), &s, 4, Boundary::Periodic, Backend::Auto, false);
+    let curve = curve_of(curve);
     assert!(matches!(used, BackendUsed::Gpu { .. }));
     let w = reference::refine_curve(&c, &s, 4, Boundary::Periodic).unwrap();
     let plan = plan_curve(15, 2, &s, 4, Boundary::Periodic).unwrap();
     assert_close("auto curve", &curve.data, &w.data, curve_tolerance(&plan));
-    let (all, _) =
-        backend::refine_curve_levels(&c, &s, 4, Boundary::Periodic, Backend::Gpu).unwrap();
+    let (all, _) = door(c.clone(), &s, 4, Boundary::Periodic, Backend::Gpu, true);
     assert_eq!(all.len(), 4);
 }
 
@@ -167,8 +193,9 @@ fn jobs_over_the_gpus_limits_run_tile_by_tile(ctx: &GpuContext) {
         poison: true,
         ..RunOptions::default()
     };
-    let (got, used) = backend::refine_curve_with(&c, &s, 2, b, Backend::Gpu, &opts).unwrap();
-    assert!(matches!(used, BackendUsed::Gpu { .. }));
+    let r = subdiv::refine(&job_of(c.clone(), &s, 2, b, &opts), Backend::Gpu).unwrap();
+    assert!(matches!(r.used, BackendUsed::Gpu { .. }));
+    let got = curve_of(r.into_levels());
     let want = reference::refine_curve(&c, &s, 2, b).unwrap();
     assert_eq!(got.len(), want.len());
     let tol = curve_tolerance(&plan);
@@ -214,12 +241,13 @@ fn direct_and_copied_downloads_agree(ctx: &GpuContext) -> Result<(), harness::Sk
     let g = Grid::new(rows, cols, 1, random_values(&mut rng, rows * cols)).unwrap();
     let plan = subdiv::plan::plan_grid(rows, cols, 1, &s, 2, Boundary::Periodic).unwrap();
     let want = reference::refine_grid(&g, &s, 2, Boundary::Periodic).unwrap();
-    let sched =
-        subdiv::gpu::grid_schedule(&plan, rows, cols, &ctx.caps(), &RunOptions::default()).unwrap();
+    let sched = grid_schedule(&plan, rows, cols, &ctx.caps(), &RunOptions::default()).unwrap();
     let mut st = ctx.stage(&sched, true).unwrap();
+    // Direct mapping needs mappable storage, which exists exactly where
+    // the device shares the host's memory.
     assert_eq!(
         st.direct_map(),
-        ctx.unified_memory(),
+        st.can_direct_map(),
         "a fresh run maps directly exactly where memory is shared"
     );
     if !st.can_direct_map() {
@@ -240,9 +268,9 @@ fn direct_and_copied_downloads_agree(ctx: &GpuContext) -> Result<(), harness::Sk
             direct,
             "the path asked for is the path taken"
         );
-        ctx.upload_input(&st, &input).unwrap();
-        ctx.run_passes(&st).unwrap();
-        let v = ctx.download_last(&mut st).unwrap();
+        st.upload_input(&input).unwrap();
+        st.run_passes().unwrap();
+        let v = st.download_last().unwrap();
         let v: Vec<f64> = v.iter().map(|&x| f64::from(x)).collect();
         assert_close(
             &format!("direct = {direct}"),

@@ -10,9 +10,7 @@ use rand::rngs::StdRng;
 use rand::Rng;
 use subdiv::data::{Curve, Grid};
 use subdiv::fuse::FuseLimits;
-use subdiv::gpu::{
-    curve_schedule, grid_schedule, Download, GpuContext, Kernel, RunOptions, Schedule,
-};
+use subdiv::gpu::{Download, GpuContext, Kernel, RunOptions, Schedule};
 use subdiv::plan::{plan_curve, plan_grid};
 use subdiv::reference;
 use subdiv::scheme::CustomMasks;

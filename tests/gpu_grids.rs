@@ -12,7 +12,7 @@ mod gpu_common;
 
 use gpu_common::*;
 use rand::rngs::StdRng;
-use subdiv::gpu::{grid_schedule, GpuContext, Kernel, RunOptions, Schedule};
+use subdiv::gpu::{GpuContext, Kernel, RunOptions, Schedule};
 use subdiv::plan::plan_grid;
 use subdiv::scheme::CustomMasks;
 use subdiv::{reference, Boundary, Grid, Scheme};

@@ -23,10 +23,13 @@
 //! `1e-5` per level (the bench's documented GPU tolerance, a loose cover of
 //! the ~1e-6 per level of SPEC §6).
 
+#[path = "common/via_door.rs"]
+mod via_door;
 use subdiv::cpu::{self, CpuOptions};
 use subdiv::gpu::{GpuContext, RunOptions};
 use subdiv::scheme::CustomMasks;
 use subdiv::{reference, Boundary, Curve, Grid, Mask1, Scheme};
+use via_door::ViaDoor;
 
 /// `n / d` as f64.
 fn q(n: i64, d: i64) -> f64 {

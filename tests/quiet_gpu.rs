@@ -6,7 +6,10 @@
 //! child is a plain library program that opens the GPU both ways (the compute
 //! context and the headless render device) and refines a curve.
 
+#[path = "common/via_door.rs"]
+mod via_door;
 use std::process::Command;
+use via_door::ViaDoor;
 
 const CHILD: &str = "SUBDIV_QUIET_GPU_CHILD";
 

@@ -11,7 +11,9 @@
 
 mod gpu_common;
 
-use gpu_common::{curve_tolerance, gpu_or_skip, grid_tolerance, random_mask1, random_mask2};
+use gpu_common::{
+    curve_tolerance, gpu_or_skip, grid_tolerance, random_mask1, random_mask2, ViaDoor,
+};
 use rand::rngs::StdRng;
 use rand::Rng;
 use subdiv::cpu::{self, CpuOptions};

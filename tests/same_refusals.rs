@@ -6,6 +6,8 @@
 
 mod gpu_common;
 
+use gpu_common::ViaDoor;
+
 use subdiv::cpu::{self, CpuOptions};
 use subdiv::custom::parse_custom;
 use subdiv::gpu::RunOptions;

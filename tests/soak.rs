@@ -75,18 +75,8 @@ fn refine(
     b: Boundary,
     with: Backend,
 ) -> subdiv::Result<Vec<Data>> {
-    Ok(match input {
-        Data::Curve(c) => backend::refine_curve_levels(c, s, levels, b, with)?
-            .0
-            .into_iter()
-            .map(Data::Curve)
-            .collect(),
-        Data::Grid(g) => backend::refine_grid_levels(g, s, levels, b, with)?
-            .0
-            .into_iter()
-            .map(Data::Grid)
-            .collect(),
-    })
+    let job = subdiv::Job::new(input.clone(), s.clone(), levels, b).every_level();
+    Ok(subdiv::refine(&job, with)?.into_levels())
 }
 
 /// What a job writes: files of refined data, or one streamed `.npy`.

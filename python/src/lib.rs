@@ -162,20 +162,14 @@ fn refine<'py>(
     let backend = backend_of(backend)?;
     let (input, scalar) = input_of(&data, grid)?;
     let result = py.detach(move || -> subdiv::Result<(Vec<Data>, String)> {
-        match (&input, all_levels) {
-            (Data::Curve(c), true) => {
-                let (v, u) = backend::refine_curve_levels(c, &scheme, levels, boundary, backend)?;
-                Ok((v.into_iter().map(Data::Curve).collect(), u.to_string()))
-            }
-            (Data::Grid(g), true) => {
-                let (v, u) = backend::refine_grid_levels(g, &scheme, levels, boundary, backend)?;
-                Ok((v.into_iter().map(Data::Grid).collect(), u.to_string()))
-            }
-            (d, false) => {
-                let (v, u) = backend::refine(d, &scheme, levels, boundary, backend)?;
-                Ok((vec![v], u.to_string()))
-            }
+        // The library's one door: the same job, plan and checks as the CLI.
+        let mut job = subdiv::Job::new(input, scheme, levels, boundary);
+        if all_levels {
+            job = job.every_level();
         }
+        let r = subdiv::refine(&job, backend)?;
+        let used = r.used.to_string();
+        Ok((r.into_levels(), used))
     });
     let (levels_out, used) = result.map_err(py_err)?;
     let arrays = levels_out

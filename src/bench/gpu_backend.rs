@@ -30,8 +30,9 @@ use super::cli::{BackendChoice, BenchArgs};
 use super::{BenchBackend, DeviceFill, RunTiming, Workload};
 use crate::data::Data;
 use crate::error::{Error, Result};
-use crate::gpu::{curve_schedule, grid_schedule, GpuContext, RunOptions, Schedule, StagedRun};
-use crate::plan::{plan_curve, plan_grid};
+use crate::gpu::{schedule, GpuContext, RunOptions, Schedule, StagedRun};
+use crate::job::{Options, Output};
+use crate::plan::{Plan, Target, What};
 use std::time::Instant;
 
 /// The GPU backend (f32) on a [`GpuContext`], fused and separable as
@@ -68,6 +69,28 @@ impl GpuBench {
         &self.out
     }
 
+    /// The job's plan, through the same [`Plan`] every backend runs.
+    fn job_plan(w: &Workload, input: &Data, o: &RunOptions) -> Result<Plan> {
+        let shape = match input {
+            Data::Curve(c) => vec![c.len()],
+            Data::Grid(g) => vec![g.rows, g.cols],
+        };
+        let options = Options {
+            fuse: o.fuse,
+            separable: o.separable,
+            max_tile_values: o.max_tile_values,
+            ..Options::default()
+        };
+        let what = What {
+            scheme: &w.scheme,
+            levels: w.levels,
+            boundary: w.boundary,
+            options: &options,
+            output: &Output::Last,
+        };
+        Plan::for_shape(&shape, input.dim(), &what, Target::Gpu)
+    }
+
     /// Plans `w` on `input` and converts the input: the schedule (planned
     /// without size limits) and the f32 input.
     fn plan(&self, w: &Workload, input: &Data) -> Result<(Schedule, Vec<f32>)> {
@@ -75,22 +98,10 @@ impl GpuBench {
             // Planned without size limits: too large a job is tiled, not refused.
             max_storage_binding: u64::MAX / 8,
             max_buffer: u64::MAX / 8,
-            ..self.ctx.caps_for(&self.opts)
+            ..self.opts.caps(self.ctx.caps())
         };
-        Ok(match input {
-            Data::Curve(c) => {
-                let plan = plan_curve(c.len(), c.dim, &w.scheme, w.levels, w.boundary)?;
-                (
-                    curve_schedule(&plan, c.len(), &caps, &self.opts)?,
-                    narrow(&c.data),
-                )
-            }
-            Data::Grid(g) => {
-                let plan = plan_grid(g.rows, g.cols, g.dim, &w.scheme, w.levels, w.boundary)?;
-                let s = grid_schedule(&plan, g.rows, g.cols, &caps, &self.opts)?;
-                (s, narrow(&g.data))
-            }
-        })
+        let plan = Self::job_plan(w, input, &self.opts)?;
+        Ok((schedule(&plan, &caps)?, narrow(input.values())))
     }
 
     /// Whether `s` has a data buffer over [`RunOptions::max_tile_values`].
@@ -176,14 +187,8 @@ impl BenchBackend for GpuBench {
             let t = timed(|| {
                 // Into the previous run's output (as the CPU bench does),
                 // so the timing is not that of faulting in fresh pages.
-                match input {
-                    Data::Curve(c) => {
-                        *out = ctx.refine_curve_last_f32(c, &w.scheme, w.levels, w.boundary, o)?;
-                    }
-                    Data::Grid(g) => {
-                        ctx.refine_grid_last_f32_into(g, &w.scheme, w.levels, w.boundary, o, out)?;
-                    }
-                }
+                let plan = Self::job_plan(w, input, o)?;
+                ctx.last_into(&plan, &crate::gpu::narrow(input)?, o, out)?;
                 Ok(())
             })?;
             return Ok(RunTiming {
@@ -202,11 +207,11 @@ impl BenchBackend for GpuBench {
         let (ctx, out) = (&self.ctx, &mut self.out);
         let st = self.staged.insert(ctx.stage(&schedule, false)?);
         let setup = start.elapsed().as_secs_f64();
-        let up = timed(|| ctx.upload_input(st, &host_in))?;
-        let kernels = timed(|| ctx.run_passes(st))?;
+        let up = timed(|| st.upload_input(&host_in))?;
+        let kernels = timed(|| st.run_passes())?;
         // Into the previous run's vector: its pages are already mapped.
         let down = timed(|| {
-            ctx.download_last_with(st, |v| {
+            st.download_last_with(|v| {
                 out.clear();
                 out.extend_from_slice(v);
                 Ok(())

@@ -113,8 +113,15 @@ fn table5_jobs() -> Result<Vec<Job>> {
 /// Runs `jobs` on `input`, writing each result atomically; prints one line per file.
 fn run_jobs(input: &Data, label: &str, jobs: Vec<Job>, out: &Path, with: Backend) -> Result<()> {
     for job in jobs {
-        let (mut levels, used) =
-            run_refine(input, &job.scheme, job.levels, job.boundary, false, with)?;
+        let (mut levels, used) = run_refine(
+            input,
+            &job.scheme,
+            job.levels,
+            job.boundary,
+            false,
+            with,
+            &Default::default(),
+        )?;
         let result = levels.pop().unwrap_or_else(|| input.clone());
         let path = out.join(job.file);
         io::write(&path, &result)?;

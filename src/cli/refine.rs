@@ -3,10 +3,9 @@
 use clap::{Args, ValueEnum};
 use std::io::Write;
 use std::path::{Path, PathBuf};
-use subdiv::backend::{self, Backend, BackendUsed};
-use subdiv::gpu::RunOptions;
+use subdiv::backend::{Backend, BackendUsed};
 use subdiv::io::{self, Format, Staged};
-use subdiv::{Boundary, Data, Error, Result, Scheme};
+use subdiv::{Boundary, Data, Error, Job, Options, Output, Precision, Result, Scheme};
 
 /// Default P(m, n, μ) parameters: q_{1,0,1/10}, the scheme paper 000 uses on its examples.
 const DEFAULT_M: u32 = 1;
@@ -116,8 +115,8 @@ pub struct JobArgs {
     #[arg(long, value_name = "FILE")]
     pub input: PathBuf,
     /// Where to refine: gpu (f32, wgpu), cpu (fast multi-threaded f64), reference
-    /// (the plain f64 oracle), or auto (the GPU when an adapter opens, otherwise
-    /// the CPU with a notice). --all-levels on the CPU uses the reference.
+    /// (the plain f64 oracle), or auto (the GPU when an adapter opens and can do
+    /// the job, otherwise the CPU with a notice). The same in every command.
     #[arg(
         long,
         value_name = "BACKEND",
@@ -131,21 +130,22 @@ pub struct JobArgs {
     /// Use the general 2D kernel even for rank-1 (separable) masks (GPU and fast CPU)
     #[arg(long)]
     pub no_separable: bool,
-    /// At most this many bytes of buffers at once: GPU jobs run tile by tile; a grid
-    /// written to .npy whose output exceeds it is streamed to the file band by band
-    /// (on the GPU with --backend gpu, else on the CPU)
+    /// At most this many bytes of buffers at once: GPU jobs run tile by tile; a curve
+    /// or grid written to .npy whose output exceeds it is streamed to the file in
+    /// tiles or bands, on the backend --backend picks (every backend refuses a
+    /// budget below the input plus one output row)
     #[arg(long, value_name = "BYTES", value_parser = clap::value_parser!(u64).range(1..))]
     pub memory_budget: Option<u64>,
 }
 
 impl JobArgs {
-    /// The GPU options these flags ask for.
-    pub fn gpu_options(&self) -> RunOptions {
-        RunOptions {
+    /// The job options these flags ask for.
+    pub fn options(&self) -> Options {
+        Options {
             fuse: !self.no_fuse,
             separable: !self.no_separable,
             memory_budget: self.memory_budget,
-            ..RunOptions::default()
+            ..Options::default()
         }
     }
 }
@@ -206,8 +206,9 @@ pub fn build_scheme(a: &JobArgs) -> Result<Scheme> {
     }
 }
 
-/// The one place the command line refines. Returns levels `1..=levels` when
-/// `every_level`, else only the last level (the input itself for 0 levels).
+/// The one place the command line refines (through [`subdiv::refine`]).
+/// Returns levels `1..=levels` when `every_level`, else only the last level
+/// (the input itself for 0 levels).
 pub fn run_refine(
     data: &Data,
     scheme: &Scheme,
@@ -215,45 +216,21 @@ pub fn run_refine(
     boundary: Boundary,
     every_level: bool,
     with: Backend,
+    options: &Options,
 ) -> Result<(Vec<Data>, BackendUsed)> {
-    let gpu = RunOptions::default();
-    run_refine_with(data, scheme, levels, boundary, every_level, with, &gpu)
-}
-
-/// [`run_refine`] with the GPU's options (used for the last level only).
-pub fn run_refine_with(
-    data: &Data,
-    scheme: &Scheme,
-    levels: usize,
-    boundary: Boundary,
-    every_level: bool,
-    with: Backend,
-    gpu: &RunOptions,
-) -> Result<(Vec<Data>, BackendUsed)> {
-    Ok(match (data, every_level) {
-        (Data::Curve(c), true) => {
-            let (v, used) = backend::refine_curve_levels(c, scheme, levels, boundary, with)?;
-            (v.into_iter().map(Data::Curve).collect(), used)
-        }
-        (Data::Curve(c), false) => {
-            let (v, used) = backend::refine_curve_with(c, scheme, levels, boundary, with, gpu)?;
-            (vec![Data::Curve(v)], used)
-        }
-        (Data::Grid(g), true) => {
-            let (v, used) = backend::refine_grid_levels(g, scheme, levels, boundary, with)?;
-            (v.into_iter().map(Data::Grid).collect(), used)
-        }
-        (Data::Grid(g), false) => {
-            let (v, used) = backend::refine_grid_with(g, scheme, levels, boundary, with, gpu)?;
-            (vec![Data::Grid(v)], used)
-        }
-    })
+    let mut job =
+        Job::new(data.clone(), scheme.clone(), levels, boundary).with_options(options.clone());
+    if every_level {
+        job = job.every_level();
+    }
+    let r = subdiv::refine(&job, with)?;
+    let used = r.used.clone();
+    Ok((r.into_levels(), used))
 }
 
 /// Streams a curve or grid whose f64 output exceeds `budget` bytes straight
-/// to `path` (on the GPU with `--backend gpu`, else on the CPU); returns the
-/// output's shape and the backend in words, or `None` when the output fits
-/// and the normal path runs.
+/// to `path` on the backend asked for; returns the output's shape and the
+/// backend in words, or `None` when the output fits and the normal path runs.
 fn stream_if_over_budget(
     data: &Data,
     scheme: &Scheme,
@@ -263,97 +240,36 @@ fn stream_if_over_budget(
     job: &JobArgs,
     path: &Path,
 ) -> Result<Option<(String, String)>> {
-    use subdiv::plan::{plan_curve_within, plan_grid_within, MAX_STREAMED_VALUES};
-    use subdiv::stream::Precision;
-    let (values, shape) = match data {
-        Data::Curve(c) => {
-            let plan = plan_curve_within(
-                c.len(),
-                c.dim,
-                scheme,
-                levels,
-                boundary,
-                MAX_STREAMED_VALUES,
-            )?;
-            let n = plan.output_len(c.len());
-            (n * c.dim, super::curve_text(n, c.dim))
-        }
-        Data::Grid(g) => {
-            let plan = plan_grid_within(
-                g.rows,
-                g.cols,
-                g.dim,
-                scheme,
-                levels,
-                boundary,
-                MAX_STREAMED_VALUES,
-            )?;
-            let (r, c) = plan.output_shape(g.rows, g.cols);
-            (r * c * g.dim, super::grid_text(r, c, g.dim))
-        }
-    };
-    if (values as u64).saturating_mul(8) <= budget {
+    let j = Job::new(data.clone(), scheme.clone(), levels, boundary)
+        .with_options(job.options())
+        .stream_to(path, Precision::F64);
+    // The output's size, from the one plan (no budget: this only measures).
+    let mut measure = j.clone();
+    measure.options.memory_budget = None;
+    let plan = subdiv::Plan::new(&measure, subdiv::Target::Cpu)?;
+    if plan.output_values().saturating_mul(8) <= budget {
         return Ok(None);
     }
+    let shape = match plan.shape_out.as_slice() {
+        [n] => super::curve_text(*n, data.dim()),
+        s => super::grid_text(s[0], s[1], data.dim()),
+    };
+    let r = subdiv::refine(&j, job.backend)?;
     let pieces = if matches!(data, Data::Grid(_)) {
         "bands"
     } else {
         "tiles"
     };
-    if job.backend == Backend::Gpu {
-        let ctx = subdiv::gpu::GpuContext::shared()?;
-        let o = job.gpu_options();
-        match data {
-            Data::Curve(c) => {
-                ctx.refine_curve_to_npy(c, scheme, levels, boundary, &o, path, Precision::F64)?;
-            }
-            Data::Grid(g) => {
-                ctx.refine_grid_to_npy(g, scheme, levels, boundary, &o, path, Precision::F64)?;
-            }
+    let words = match &r.used {
+        BackendUsed::Gpu { adapter } => format!(
+            "on gpu ({adapter}, f32, streamed in {pieces} of GPU buffers under {budget} bytes)"
+        ),
+        BackendUsed::Cpu => format!("on cpu (fast f64, streamed in {pieces} under {budget} bytes)"),
+        BackendUsed::Reference => {
+            format!("on cpu (f64 reference, streamed in {pieces} under {budget} bytes)")
         }
-        let words = format!(
-            "on gpu ({}, f32, streamed in {pieces} of GPU buffers under {budget} bytes)",
-            ctx.adapter_info().name
-        );
-        return Ok(Some((shape, words)));
-    }
-    let opts = subdiv::cpu::CpuOptions {
-        fuse: !job.no_fuse,
-        separable: !job.no_separable,
-        ..subdiv::cpu::CpuOptions::default()
     };
-    match data {
-        Data::Curve(c) => {
-            subdiv::stream::refine_curve_to_npy(
-                c,
-                scheme,
-                levels,
-                boundary,
-                budget,
-                &opts,
-                path,
-                Precision::F64,
-            )?;
-        }
-        Data::Grid(g) => {
-            subdiv::stream::refine_grid_to_npy(
-                g,
-                scheme,
-                levels,
-                boundary,
-                budget,
-                &opts,
-                path,
-                Precision::F64,
-            )?;
-        }
-    }
-    let pieces = if matches!(data, Data::Grid(_)) {
-        "bands"
-    } else {
-        "tiles"
-    };
-    let words = format!("on cpu (fast f64, streamed in {pieces} under {budget} bytes)");
+    debug_assert!(matches!(j.output, Output::Stream { .. }));
     Ok(Some((shape, words)))
 }
 
@@ -429,15 +345,14 @@ pub fn run(a: RefineArgs) -> Result<()> {
             return Ok(());
         }
     }
-    let gpu = a.job.gpu_options();
-    let (mut levels, used) = run_refine_with(
+    let (mut levels, used) = run_refine(
         &data,
         &scheme,
         a.job.levels,
         boundary,
         every,
         a.job.backend,
-        &gpu,
+        &a.job.options(),
     )?;
     let last = levels.last().cloned().unwrap_or_else(|| data.clone());
     if !every {

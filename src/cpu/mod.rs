@@ -34,12 +34,15 @@ pub use grid::{STREAM_BYTES, TILE as GRID_TILE_VALUES};
 /// chunk seams.
 pub const CURVE_CHUNK_VALUES: usize = 16 * 1024;
 
+use crate::backend::{BackendUsed, Refiner, Report};
 use crate::boundary::Boundary;
-use crate::data::{Curve, Grid, MAX_DIM};
+use crate::data::{Curve, Data, Grid, MAX_DIM};
 use crate::error::{Error, Result};
 use crate::fuse::{fused_curve_passes, fused_grid_passes, scheme_factors, Pass1, Pass2, Stencil2};
-use crate::plan::{plan_curve, plan_grid, CurvePlan, GridPlan};
+use crate::job::{Job, Output};
+use crate::plan::{CurvePlan, GridPlan, Passes, Plan, Target};
 use crate::scheme::Scheme;
+use crate::sink::Sink;
 use grid::{GenPass, SepPass};
 use line::LineTable;
 use rayon::prelude::*;
@@ -383,6 +386,62 @@ impl Cpu {
         }
     }
 
+    /// The job options these engine options stand for.
+    pub fn job_options(&self) -> crate::job::Options {
+        crate::job::Options {
+            fuse: self.opts.fuse,
+            separable: self.opts.separable,
+            max_group: Some(self.opts.max_group),
+            threads: self.opts.threads,
+            ..crate::job::Options::default()
+        }
+    }
+
+    /// Plans `data` by `levels` levels for this engine.
+    fn plan(
+        &self,
+        data: Data,
+        scheme: &Scheme,
+        levels: usize,
+        boundary: Boundary,
+    ) -> Result<(Job, Plan)> {
+        let job = Job::new(data, scheme.clone(), levels, boundary).with_options(self.job_options());
+        let plan = Plan::new(&job, Target::Cpu)?;
+        Ok((job, plan))
+    }
+
+    /// Runs `plan`'s passes `range` on `input` (the plan's input, or the
+    /// previous passes' output) in precision `T`.
+    fn run_range<T: Float>(
+        &self,
+        plan: &Plan,
+        range: std::ops::Range<usize>,
+        input: &[T],
+    ) -> Result<Vec<T>> {
+        let mut out = Vec::new();
+        let mut scratch = Scratch::default();
+        match &plan.passes {
+            Passes::Curve(p) => {
+                let prog = CurveProgram::<T>::from_passes(plan.dim, &p[range])?;
+                self.install(|| prog.run(input, &mut out, &mut scratch))?;
+            }
+            Passes::Grid(p) => {
+                let prog = GridProgram::<T>::from_passes(plan.dim, &p[range])?;
+                self.install(|| prog.run(input, &mut out, &mut scratch))?;
+            }
+        }
+        Ok(out)
+    }
+
+    /// The last level of `plan` on `data`, in precision `T`, checked finite.
+    fn last<T: Float>(&self, job: &Job, plan: &Plan) -> Result<Vec<T>> {
+        let input: Vec<T> = job.data.values().iter().map(|&x| T::from_f64(x)).collect();
+        let out = self.run_range(plan, 0..plan.passes.len(), &input)?;
+        let hint = crate::sink::hint(job, Target::Cpu);
+        crate::sink::check_finite(job.levels, 0, &out, plan.dim, &hint)?;
+        Ok(out)
+    }
+
     /// Refines a curve by `levels` levels in precision `T`.
     pub fn refine_curve<T: Float>(
         &self,
@@ -391,15 +450,10 @@ impl Cpu {
         levels: usize,
         boundary: Boundary,
     ) -> Result<CurveOf<T>> {
-        let plan = plan_curve(curve.len(), curve.dim, scheme, levels, boundary)?;
-        let prog = CurveProgram::<T>::new(&plan, &self.opts)?;
-        let input: Vec<T> = curve.data.iter().map(|&x| T::from_f64(x)).collect();
-        let mut out = Vec::new();
-        self.install(|| prog.run(&input, &mut out, &mut Scratch::default()))?;
-        check_finite(scheme, levels, &out, curve.dim)?;
+        let (job, plan) = self.plan(Data::Curve(curve.clone()), scheme, levels, boundary)?;
         Ok(CurveOf {
             dim: curve.dim,
-            data: out,
+            data: self.last(&job, &plan)?,
         })
     }
 
@@ -411,99 +465,94 @@ impl Cpu {
         levels: usize,
         boundary: Boundary,
     ) -> Result<GridOf<T>> {
-        let plan = plan_grid(grid.rows, grid.cols, grid.dim, scheme, levels, boundary)?;
-        let prog = GridProgram::<T>::new(&plan, scheme, &self.opts)?;
-        let input: Vec<T> = grid.data.iter().map(|&x| T::from_f64(x)).collect();
-        let mut out = Vec::new();
-        self.install(|| prog.run(&input, &mut out, &mut Scratch::default()))?;
-        check_finite(scheme, levels, &out, grid.dim)?;
-        let (rows, cols) = if prog.passes() == 0 {
-            (grid.rows, grid.cols)
-        } else {
-            prog.output_shape()
-        };
+        let (job, plan) = self.plan(Data::Grid(grid.clone()), scheme, levels, boundary)?;
         Ok(GridOf {
-            rows,
-            cols,
+            rows: plan.shape_out[0],
+            cols: plan.shape_out[1],
             dim: grid.dim,
-            data: out,
+            data: self.last(&job, &plan)?,
         })
     }
 }
 
-/// The post-condition every backend checks: no NaN or infinity in the
-/// output (fused levels are not materialised, so the job's last level is
-/// named), else [`Error::NonFiniteOutput`] with the scheme's likely cause.
-pub(crate) fn check_finite<T: Float>(
-    scheme: &Scheme,
-    level: usize,
-    v: &[T],
-    dim: usize,
-) -> Result<()> {
-    // Branch-free over the data (it vectorises); the position only on failure.
-    if v.iter().fold(true, |ok, x| ok & x.to_f64().is_finite()) {
-        return Ok(());
+impl Refiner for Cpu {
+    fn target(&self) -> Target {
+        Target::Cpu
     }
-    let i = v.iter().position(|x| !x.to_f64().is_finite()).unwrap_or(0);
-    Err(crate::error::Error::NonFiniteOutput {
-        level,
-        point: i / dim.max(1),
-        component: i % dim.max(1),
-        value: v[i].to_f64().to_string(),
-        hint: scheme.overflow_hint(),
-    })
+    fn used(&self) -> BackendUsed {
+        BackendUsed::Cpu
+    }
+    /// Last level: all passes in one program. Every level: one pass per
+    /// level (the plan does not fuse them). A stream: [`crate::stream`].
+    fn run(&self, job: &Job, plan: &Plan, sink: &mut Sink) -> Result<Report> {
+        let passes = plan.passes.len();
+        if sink.streams() {
+            let tiles = crate::stream::run_plan(self, job, plan, sink)?;
+            return Ok(Report { passes, tiles });
+        }
+        if job.output != Output::Every {
+            sink.last_values(&self.run_range::<f64>(plan, 0..passes, job.data.values())?)?;
+            return Ok(Report { passes, tiles: 1 });
+        }
+        let mut cur = job.data.values().to_vec();
+        for k in 0..passes {
+            cur = self.run_range::<f64>(plan, k..k + 1, &cur)?;
+            sink.level(k + 1, plan.level_data(k + 1, cur.clone()))?;
+        }
+        Ok(Report { passes, tiles: 1 })
+    }
 }
 
 /// Refines a curve in f64 on the fast CPU backend.
 pub fn refine_curve_f64(
-    curve: &Curve,
-    scheme: &Scheme,
-    levels: usize,
-    boundary: Boundary,
-    opts: &CpuOptions,
+    c: &Curve,
+    s: &Scheme,
+    k: usize,
+    b: Boundary,
+    o: &CpuOptions,
 ) -> Result<Curve> {
-    let o = Cpu::new(opts.clone())?.refine_curve::<f64>(curve, scheme, levels, boundary)?;
+    let r = Cpu::new(o.clone())?.refine_curve::<f64>(c, s, k, b)?;
     Ok(Curve {
-        dim: o.dim,
-        data: o.data,
+        dim: r.dim,
+        data: r.data,
     })
 }
 
 /// Refines a curve in f32 on the fast CPU backend.
 pub fn refine_curve_f32(
-    curve: &Curve,
-    scheme: &Scheme,
-    levels: usize,
-    boundary: Boundary,
-    opts: &CpuOptions,
+    c: &Curve,
+    s: &Scheme,
+    k: usize,
+    b: Boundary,
+    o: &CpuOptions,
 ) -> Result<CurveOf<f32>> {
-    Cpu::new(opts.clone())?.refine_curve::<f32>(curve, scheme, levels, boundary)
+    Cpu::new(o.clone())?.refine_curve::<f32>(c, s, k, b)
 }
 
 /// Refines a grid in f64 on the fast CPU backend.
 pub fn refine_grid_f64(
-    grid: &Grid,
-    scheme: &Scheme,
-    levels: usize,
-    boundary: Boundary,
-    opts: &CpuOptions,
+    g: &Grid,
+    s: &Scheme,
+    k: usize,
+    b: Boundary,
+    o: &CpuOptions,
 ) -> Result<Grid> {
-    let o = Cpu::new(opts.clone())?.refine_grid::<f64>(grid, scheme, levels, boundary)?;
+    let r = Cpu::new(o.clone())?.refine_grid::<f64>(g, s, k, b)?;
     Ok(Grid {
-        rows: o.rows,
-        cols: o.cols,
-        dim: o.dim,
-        data: o.data,
+        rows: r.rows,
+        cols: r.cols,
+        dim: r.dim,
+        data: r.data,
     })
 }
 
 /// Refines a grid in f32 on the fast CPU backend.
 pub fn refine_grid_f32(
-    grid: &Grid,
-    scheme: &Scheme,
-    levels: usize,
-    boundary: Boundary,
-    opts: &CpuOptions,
+    g: &Grid,
+    s: &Scheme,
+    k: usize,
+    b: Boundary,
+    o: &CpuOptions,
 ) -> Result<GridOf<f32>> {
-    Cpu::new(opts.clone())?.refine_grid::<f32>(grid, scheme, levels, boundary)
+    Cpu::new(o.clone())?.refine_grid::<f32>(g, s, k, b)
 }

@@ -2,7 +2,9 @@
 
 use super::kernels::Kernels;
 use super::schedule::DeviceCaps;
+use super::GpuInfo;
 use crate::error::{Error, Result};
+use crate::plan::MAX_OUTPUT_VALUES;
 use std::future::Future;
 use std::pin::Pin;
 use std::sync::{Arc, Mutex, OnceLock};
@@ -23,7 +25,7 @@ pub struct GpuContext {
 struct Inner {
     // Kept alive for the device's sake.
     _instance: wgpu::Instance,
-    adapter: wgpu::Adapter,
+    _adapter: wgpu::Adapter,
     device: wgpu::Device,
     queue: wgpu::Queue,
     info: wgpu::AdapterInfo,
@@ -183,7 +185,7 @@ impl GpuContext {
     /// Without `WGPU_BACKEND`, the native APIs (Vulkan, Metal, DX12) are tried
     /// first and OpenGL only when they offer no adapter: probing GL on a
     /// headless machine is slow and prints display-server warnings.
-    pub async fn new_async() -> Result<GpuContext> {
+    async fn new_async() -> Result<GpuContext> {
         if std::env::var("WGPU_BACKEND").is_ok_and(|b| !b.trim().is_empty()) {
             return Self::open(None).await;
         }
@@ -284,7 +286,7 @@ impl GpuContext {
         Ok(GpuContext {
             inner: Arc::new(Inner {
                 _instance: instance,
-                adapter,
+                _adapter: adapter,
                 device,
                 queue,
                 info,
@@ -297,7 +299,9 @@ impl GpuContext {
         })
     }
 
-    /// Blocking [`GpuContext::new_async`].
+    /// Opens the adapter chosen by the environment (see the type's docs) and a
+    /// device on it. Without `WGPU_BACKEND`, the native APIs (Vulkan, Metal,
+    /// DX12) are tried first and OpenGL only when they offer no adapter.
     pub fn new() -> Result<GpuContext> {
         pollster::block_on(Self::new_async())
     }
@@ -322,11 +326,6 @@ impl GpuContext {
         &self.inner.info
     }
 
-    /// The adapter.
-    pub fn adapter(&self) -> &wgpu::Adapter {
-        &self.inner.adapter
-    }
-
     /// The device's limits (those of the adapter).
     pub fn limits(&self) -> &wgpu::Limits {
         &self.inner.limits
@@ -340,7 +339,7 @@ impl GpuContext {
     /// Whether the device shares memory with the host, so results are
     /// mapped straight out of the buffers the kernels wrote (no copy into a
     /// readback buffer); see [`super::StagedRun::set_direct_map`].
-    pub fn unified_memory(&self) -> bool {
+    pub(crate) fn unified_memory(&self) -> bool {
         self.inner.unified
     }
 
@@ -352,6 +351,28 @@ impl GpuContext {
     /// The device's queue.
     pub fn queue(&self) -> &wgpu::Queue {
         &self.inner.queue
+    }
+
+    /// The adapter and the limits that bound a job.
+    pub fn info(&self) -> GpuInfo {
+        let i = self.adapter_info();
+        let caps = self.caps();
+        let driver = match (i.driver.is_empty(), i.driver_info.is_empty()) {
+            (false, false) => format!("{} {}", i.driver, i.driver_info),
+            (false, true) => i.driver.clone(),
+            (true, false) => i.driver_info.clone(),
+            (true, true) => "unknown".into(),
+        };
+        GpuInfo {
+            name: i.name.clone(),
+            backend: format!("{:?}", i.backend),
+            device_type: format!("{:?}", i.device_type),
+            driver,
+            max_storage_binding: caps.max_storage_binding,
+            max_buffer: caps.max_buffer,
+            max_workgroups_per_dim: caps.max_workgroups_per_dim,
+            max_level_values: caps.max_values().min(MAX_OUTPUT_VALUES as u64),
+        }
     }
 
     pub(crate) fn kernels(&self) -> &Kernels {
@@ -491,18 +512,11 @@ mod send_tests {
 
     /// The async API can run on multi-threaded executors (compiles or fails; never runs).
     #[allow(dead_code)]
-    fn futures_are_send(
-        ctx: &GpuContext,
-        s: &Schedule,
-        o: &RunOptions,
-        c: &crate::Curve,
-        scheme: &crate::Scheme,
-    ) {
+    fn futures_are_send(ctx: &GpuContext, s: &Schedule, o: &RunOptions) {
         send_sync::<GpuContext>();
         send_sync::<crate::gpu::GpuBuffer>();
         send(&ctx.run_async(s, &[], o));
         send(&GpuContext::new_async());
-        send(&ctx.refine_curve_async(c, scheme, 1, crate::Boundary::Periodic, o));
     }
 }
 

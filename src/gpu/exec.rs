@@ -3,7 +3,7 @@
 use super::buffer::GpuBuffer;
 use super::context::{GpuContext, Scopes};
 use super::kernels::{Kernel, Spec};
-use super::schedule::{Schedule, Slot};
+use super::schedule::{DeviceCaps, Schedule, Slot};
 use super::TAP_BLOCK_VEC4;
 use crate::error::{Error, Result};
 
@@ -39,14 +39,43 @@ pub struct RunOptions {
     /// ([`crate::mask::Mask2::rank1_factors`]); `false`: the general 2D kernel.
     pub separable: bool,
     /// At most this many f32 values per GPU buffer: larger jobs are tiled
-    /// by the tiling methods ([`GpuContext::refine_grid_last`],
-    /// [`GpuContext::run_grid_tiled`], the `.npy` streams) and refused with
+    /// tile by tile by [`GpuContext::refine`] (last level and streams) and refused with
     /// [`Error::DeviceLimit`] by the untiled ones, as on a device with this
     /// binding limit. `None`: the device's limits.
     pub max_tile_values: Option<u64>,
     /// At most this many bytes of GPU buffers at once (all of a tile's
     /// buffers together); larger jobs are tiled. `None`: no budget.
     pub memory_budget: Option<u64>,
+}
+
+impl RunOptions {
+    /// The GPU options of a job's [`crate::job::Options`] (downloading the last level).
+    pub fn of(o: &crate::job::Options) -> RunOptions {
+        RunOptions {
+            download: Download::Last,
+            poison: o.poison,
+            max_workgroups_per_dim: o.max_workgroups_per_dim,
+            fuse: o.fuse,
+            separable: o.separable,
+            max_tile_values: o.max_tile_values,
+            memory_budget: o.memory_budget,
+        }
+    }
+
+    /// The device caps a run with these options is planned against:
+    /// `device`'s, lowered by [`RunOptions::max_workgroups_per_dim`] and
+    /// [`RunOptions::max_tile_values`] (a per-buffer binding limit, so an
+    /// untiled run over it is refused as on a smaller device).
+    pub fn caps(&self, device: DeviceCaps) -> DeviceCaps {
+        let mut caps = device;
+        if let Some(m) = self.max_workgroups_per_dim {
+            caps.max_workgroups_per_dim = caps.max_workgroups_per_dim.min(m.max(1));
+        }
+        if let Some(v) = self.max_tile_values {
+            caps.max_storage_binding = caps.max_storage_binding.min(v.saturating_mul(4));
+        }
+        caps
+    }
 }
 
 impl Default for RunOptions {
@@ -64,10 +93,11 @@ impl Default for RunOptions {
 }
 
 /// A [`Schedule`] with its GPU buffers and bind groups made: the pieces of
-/// [`GpuContext::run`] apart, so the upload, the kernels and the download can
-/// be run (and timed) separately ([`GpuContext::stage`]).
+/// a run apart, so the upload, the kernels and the download can be run (and
+/// timed) separately ([`GpuContext::stage`]).
 #[derive(Debug)]
 pub struct StagedRun {
+    ctx: GpuContext,
     schedule: Schedule,
     slots: [Option<wgpu::Buffer>; 4],
     groups: Vec<((Kernel, Slot, Slot), wgpu::BindGroup)>,
@@ -81,9 +111,34 @@ impl StagedRun {
         &self.schedule
     }
 
+    /// Copies `input` (level 0, f32, interleaved) to the GPU and waits.
+    pub fn upload_input(&self, input: &[f32]) -> Result<()> {
+        self.ctx.upload_input(self, input)
+    }
+
+    /// Runs every pass in one submission and waits for it to finish.
+    pub fn run_passes(&self) -> Result<()> {
+        self.ctx.run_passes(self)
+    }
+
+    /// Copies the last level back to the host (f32, interleaved).
+    pub fn download_last(&mut self) -> Result<Vec<f32>> {
+        let ctx = self.ctx.clone();
+        ctx.download_last_with(self, |v| Ok(v.to_vec()))
+    }
+
+    /// Hands the last level to `f` (f32, interleaved) straight from a
+    /// mapping, so a caller can copy it to where it belongs.
+    pub(crate) fn download_last_with<T>(
+        &mut self,
+        f: impl FnOnce(&[f32]) -> Result<T>,
+    ) -> Result<T> {
+        let ctx = self.ctx.clone();
+        ctx.download_last_with(self, f)
+    }
+
     /// Whether downloads map the last level's own buffer (the default on
-    /// devices that share memory with the host,
-    /// [`GpuContext::unified_memory`]); `false` copies it into a readback
+    /// devices that share memory with the host); `false` copies it into a readback
     /// buffer first, as on a discrete GPU. Ignored where the device cannot.
     pub fn set_direct_map(&mut self, on: bool) {
         self.direct_map = on && self.can_direct_map();
@@ -137,29 +192,6 @@ fn wanted_levels(d: &Download, k: usize) -> Result<Vec<usize>> {
     })
 }
 
-pub(crate) fn check_finite(level: usize, v: &[f32], dim: usize) -> Result<()> {
-    // Branch-free over chunks (it vectorises), the position only on failure.
-    const CHUNK: usize = 4096;
-    let bad = v
-        .chunks(CHUNK)
-        .position(|c| !c.iter().fold(true, |ok, x| ok & x.is_finite()));
-    if let Some(i) = bad.and_then(|k| {
-        let c = &v[k * CHUNK..];
-        c.iter().position(|x| !x.is_finite()).map(|j| k * CHUNK + j)
-    }) {
-        return Err(Error::NonFiniteOutput {
-            level,
-            point: i / dim,
-            component: i % dim,
-            value: v[i].to_string(),
-            hint: "an f32 overflow (|value| > 3.4e38) or an element the kernel did not write; \
-                   use --backend cpu"
-                .into(),
-        });
-    }
-    Ok(())
-}
-
 fn slot_index(s: Slot) -> usize {
     match s {
         Slot::Input => 0,
@@ -185,16 +217,11 @@ impl GpuContext {
     }
 
     /// Makes the buffers of `schedule` (input, ping-pong, intermediate,
-    /// taps, parameters) and its bind groups; `poison` fills the outputs
-    /// with NaN (see [`RunOptions::poison`]).
-    pub fn stage(&self, schedule: &Schedule, poison: bool) -> Result<StagedRun> {
-        self.restage(schedule, poison, None)
-    }
-
-    /// [`GpuContext::stage`], keeping the data buffers (and the readback
+    /// taps, parameters) and its bind groups (`poison` fills the outputs
+    /// with NaN, see [`RunOptions::poison`]), keeping the data buffers (and the readback
     /// buffer) of `old` that are large enough: tiles of one job reuse their
     /// buffers instead of allocating (and zeroing) new ones per tile.
-    pub fn restage(
+    pub(crate) fn restage(
         &self,
         schedule: &Schedule,
         poison: bool,
@@ -318,6 +345,7 @@ impl GpuContext {
         let last = schedule.values(schedule.levels()).max(1) * 4;
         readback = readback.filter(|b| b.size() >= last);
         Ok(StagedRun {
+            ctx: self.clone(),
             schedule: schedule.clone(),
             slots,
             groups,
@@ -399,7 +427,7 @@ impl GpuContext {
     }
 
     /// Copies `input` (level 0, f32, interleaved) to the GPU and waits.
-    pub fn upload_input(&self, st: &StagedRun, input: &[f32]) -> Result<()> {
+    pub(crate) fn upload_input(&self, st: &StagedRun, input: &[f32]) -> Result<()> {
         if input.len() as u64 != st.schedule.values(0) {
             return Err(Error::Shape(format!(
                 "the schedule expects {} input values, got {}",
@@ -416,7 +444,7 @@ impl GpuContext {
     }
 
     /// Runs every pass of `st` in one submission and waits for it to finish.
-    pub fn run_passes(&self, st: &StagedRun) -> Result<()> {
+    pub(crate) fn run_passes(&self, st: &StagedRun) -> Result<()> {
         let scopes = Scopes::push(self.device());
         let mut enc = self
             .device()
@@ -429,16 +457,11 @@ impl GpuContext {
         self.wait()
     }
 
-    /// Copies the last level of `st` back to the host (f32, interleaved).
-    pub fn download_last(&self, st: &mut StagedRun) -> Result<Vec<f32>> {
-        self.download_last_with(st, |v| Ok(v.to_vec()))
-    }
-
     /// Hands the last level of `st` to `f` (f32, interleaved) straight from
     /// a mapping, so a caller can copy it to where it belongs: the level's
     /// own buffer where the device shares the host's memory
     /// ([`StagedRun::set_direct_map`]), else a readback buffer it is copied into.
-    pub fn download_last_with<T>(
+    pub(crate) fn download_last_with<T>(
         &self,
         st: &mut StagedRun,
         f: impl FnOnce(&[f32]) -> Result<T>,
@@ -478,7 +501,7 @@ impl GpuContext {
 
     /// Runs every pass of `schedule` on `input` (level 0, f32, interleaved) in
     /// one submission; intermediate levels never leave the GPU.
-    pub async fn run_async(
+    pub(crate) async fn run_async(
         &self,
         schedule: &Schedule,
         input: &[f32],
@@ -494,7 +517,7 @@ impl GpuContext {
         }
         // A schedule planned for other caps must fit this run's limits
         // (`max_tile_values`); `stage` checks the device's own.
-        schedule.check(&self.caps_for(opts))?;
+        schedule.check(&opts.caps(self.caps()))?;
         let wanted = wanted_levels(&opts.download, k_last)?;
         let written = schedule.written_levels();
         if let Some(&l) = wanted.iter().find(|&&l| l != 0 && !written.contains(&l)) {
@@ -524,9 +547,8 @@ impl GpuContext {
         }
         let mut levels = Vec::with_capacity(readbacks.len());
         for (level, rb) in readbacks {
-            let v = self.read_f32(&rb, schedule.values(level)).await?;
-            check_finite(level, &v, schedule.dim)?;
-            levels.push((level, v));
+            // Checked for non-finite values by the sink that receives them.
+            levels.push((level, self.read_f32(&rb, schedule.values(level)).await?));
         }
         self.health()?;
         let last = st.slots[slot_index(schedule.last_slot())]
@@ -538,24 +560,13 @@ impl GpuContext {
         })
     }
 
-    /// Blocking [`GpuContext::run_async`].
-    pub fn run(&self, schedule: &Schedule, input: &[f32], opts: &RunOptions) -> Result<GpuRun> {
+    /// Blocking `run_async`.
+    pub(crate) fn run(
+        &self,
+        schedule: &Schedule,
+        input: &[f32],
+        opts: &RunOptions,
+    ) -> Result<GpuRun> {
         pollster::block_on(self.run_async(schedule, input, opts))
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::check_finite;
-
-    #[test]
-    fn check_finite_names_the_first_bad_value_past_the_first_chunk() {
-        let mut v = vec![1.0f32; 3 * 5000];
-        assert!(check_finite(2, &v, 3).is_ok());
-        v[3 * 4321 + 2] = f32::NAN;
-        v[3 * 4900] = f32::INFINITY;
-        let e = check_finite(2, &v, 3).unwrap_err().to_string();
-        assert!(e.contains("point 4321, component 2"), "{e}");
-        assert!(check_finite(1, &[], 1).is_ok());
     }
 }

@@ -33,7 +33,7 @@ impl GpuContext {
     /// Bytes per second the device writes when it fills a buffer of
     /// `bytes` (capped at the largest storage binding), median of `runs`
     /// fills after one warm-up; each fill is one submission, waited for.
-    pub fn fill_bandwidth(&self, bytes: u64, runs: usize) -> Result<f64> {
+    pub(crate) fn fill_rate(&self, bytes: u64, runs: usize) -> Result<f64> {
         let caps = self.caps();
         let max = caps.max_storage_binding.min(caps.max_buffer);
         let bytes = bytes.clamp(16, max) / 16 * 16;

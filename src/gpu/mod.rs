@@ -8,15 +8,19 @@
 //!   sizes, dispatch sizes — built from a [`crate::plan::CurvePlan`] or
 //!   [`crate::plan::GridPlan`] and checked against the device's limits before
 //!   any buffer is created ([`crate::Error::DeviceLimit`]).
-//! - [`GpuContext::run`] records all passes into one submission; levels ping-pong
-//!   between two buffers and stay on the GPU. [`RunOptions::download`] picks
-//!   the levels copied back; the last level is always returned as a
-//!   [`GpuBuffer`] for drawing.
-//! - Jobs over the device's limits or a memory budget run tile by tile
-//!   ([`GpuContext::refine_grid_last`], [`GpuContext::refine_curve_last`]),
-//!   or stream to `.npy` ([`GpuContext::refine_grid_to_npy`],
-//!   [`GpuContext::refine_curve_to_npy`]); [`GpuContext::fill_bandwidth`]
-//!   measures the device's write roofline for the benchmarks.
+//! - [`GpuContext::refine`] runs a [`crate::Job`] through the crate's one
+//!   door ([`crate::backend::refine_on`]): the job's [`crate::plan::Plan`]
+//!   becomes a [`Schedule`] whose passes are recorded into one submission;
+//!   levels ping-pong between two buffers and stay on the GPU. Jobs over the
+//!   device's limits or a memory budget run tile by tile, and streams go to
+//!   `.npy` band by band (both internal; the tile count is in the run's
+//!   [`crate::backend::Report`]). [`GpuContext::refine_on_gpu`] keeps the
+//!   last level on the GPU as a [`GpuBuffer`] for drawing;
+//!   [`GpuContext::stage`] and [`GpuContext::fill_bandwidth`] serve the
+//!   benchmarks.
+//! - The facade is small on purpose: twelve public methods, in `context.rs`
+//!   (open, shared, adapter info, limits, caps, info, device, queue) and
+//!   `refine.rs` (refine, refine_on_gpu, stage, fill_bandwidth).
 //! - Failures inside wgpu (validation, out of memory, device loss) are caught
 //!   with error scopes and a device-lost callback and returned as
 //!   [`crate::Error::Gpu`]; nothing here panics on a GPU error.
@@ -24,8 +28,7 @@
 //! The kernels (`shaders/stencil1d.wgsl`, `shaders/stencil2d.wgsl`) compute in
 //! f32 and apply the same index bookkeeping ([`crate::boundary::AxisStep`]) as
 //! [`crate::reference`]; they agree with it to f32 rounding (see the tests'
-//! tolerance). Every method has an `_async` core; the plain one blocks on it
-//! with `pollster`.
+//! tolerance). The methods block (with `pollster`) on async cores.
 
 mod buffer;
 mod context;
@@ -37,7 +40,6 @@ mod passes;
 pub mod prelude;
 mod refine;
 mod schedule;
-mod stream;
 mod tile;
 
 pub use buffer::GpuBuffer;
@@ -47,10 +49,10 @@ pub use fill::{FillParams, FILL_STORES, FILL_WGSL};
 pub use kernels::{Kernel, Spec, STENCIL1D_WGSL, STENCIL2D_WGSL};
 pub use params::{Stencil1Params, Stencil2Params};
 pub use passes::{taps_1d, taps_2d};
-pub use refine::{curve_schedule, grid_schedule, CurveRun, GridRun};
+pub(crate) use refine::narrow;
+pub use refine::schedule;
 pub use schedule::{DeviceCaps, Dispatch, Pass, PassParams, Run, Schedule, Shape, Slot};
 
-use crate::plan::MAX_OUTPUT_VALUES;
 use std::fmt;
 
 /// Invocations per workgroup of both kernels (twin of `WG` in the WGSL).
@@ -141,29 +143,5 @@ impl fmt::Display for GpuInfo {
             )?;
         }
         Ok(())
-    }
-}
-
-impl GpuContext {
-    /// The adapter and the limits that bound a job.
-    pub fn info(&self) -> GpuInfo {
-        let i = self.adapter_info();
-        let caps = self.caps();
-        let driver = match (i.driver.is_empty(), i.driver_info.is_empty()) {
-            (false, false) => format!("{} {}", i.driver, i.driver_info),
-            (false, true) => i.driver.clone(),
-            (true, false) => i.driver_info.clone(),
-            (true, true) => "unknown".into(),
-        };
-        GpuInfo {
-            name: i.name.clone(),
-            backend: format!("{:?}", i.backend),
-            device_type: format!("{:?}", i.device_type),
-            driver,
-            max_storage_binding: caps.max_storage_binding,
-            max_buffer: caps.max_buffer,
-            max_workgroups_per_dim: caps.max_workgroups_per_dim,
-            max_level_values: caps.max_values().min(MAX_OUTPUT_VALUES as u64),
-        }
     }
 }

@@ -209,9 +209,9 @@ pub fn render_data(
 ) -> Result<(Vec<PathBuf>, String)> {
     use super::limits::{check_picture, PictureKind, MAX_PICTURE_BYTES};
     use super::surface::GridBuffer;
-    use crate::backend::{self, Backend};
+    use crate::backend::{refine, Backend};
     use crate::data::Data;
-    use crate::gpu::{Download, RunOptions};
+    use crate::job::Job;
     args.validate()?;
     args.check_outputs()?;
     let kind = match data {
@@ -219,36 +219,52 @@ pub fn render_data(
         Data::Grid(_) => PictureKind::Surface,
     };
     check_picture(args.size(), kind, MAX_PICTURE_BYTES)?;
-    let (scheme, levels, boundary) = (how.scheme, how.levels, how.boundary);
+    let job = Job::new(data.clone(), how.scheme.clone(), how.levels, how.boundary);
     match data {
         Data::Curve(c) => {
-            let (refined, used) = backend::refine_curve(c, scheme, levels, boundary, backend)?;
-            Ok((render_curve(args, c, how, &refined)?, used.to_string()))
+            let r = refine(&job, backend)?;
+            let used = r.used.to_string();
+            let Data::Curve(refined) = r.into_last()? else {
+                return Err(Error::Shape("a curve job gave a grid".into()));
+            };
+            Ok((render_curve(args, c, how, &refined)?, used))
         }
         Data::Grid(g) => {
             let ctx = render_context()?;
             let renderer = SurfaceRenderer::new(ctx.device(), ctx.queue())?;
             renderer.check_size(args.size())?;
-            if matches!(backend, Backend::Cpu | Backend::Reference) {
-                // `--backend` means what it means for `refine`.
-                let (refined, used) = backend::refine_grid(g, scheme, levels, boundary, backend)?;
+            // `--backend` means what it means for `refine`, fallback included.
+            let on_cpu = |b: Backend| -> Result<(Vec<PathBuf>, String)> {
+                let r = refine(&job, b)?;
+                let used = r.used.to_string();
+                let Data::Grid(refined) = r.into_last()? else {
+                    return Err(Error::Shape("a grid job gave a curve".into()));
+                };
                 let files = render_surface(args, &renderer, g, how, SurfaceSource::Cpu(&refined))?;
-                return Ok((files, used.to_string()));
+                Ok((files, used))
+            };
+            if matches!(backend, Backend::Cpu | Backend::Reference) {
+                return on_cpu(backend);
             }
             // Refine on the GPU and keep the last level there: no round trip.
-            let opts = RunOptions {
-                download: Download::Nothing,
-                ..RunOptions::default()
+            let buffer = match ctx.refine_on_gpu(&job) {
+                Ok((buffer, _)) => buffer,
+                Err(e @ (Error::DeviceLimit { .. } | Error::Gpu(_)))
+                    if backend == Backend::Auto =>
+                {
+                    crate::backend::notice(&format!("{e}; running on the CPU instead"));
+                    return on_cpu(Backend::Cpu);
+                }
+                Err(e) => return Err(e),
             };
-            let run = ctx.refine_grid(g, scheme, levels, boundary, &opts)?;
-            let (rows, cols) = match run.buffer.shape() {
+            let (rows, cols) = match buffer.shape() {
                 crate::gpu::Shape::Grid(r, c) => (r, c),
                 crate::gpu::Shape::Curve(_) => {
                     return Err(Error::Shape("a grid job gave a curve".into()))
                 }
             };
             let src = SurfaceSource::Gpu(GridBuffer {
-                buffer: run.buffer.raw(),
+                buffer: buffer.raw(),
                 rows,
                 cols,
                 dim: g.dim,

@@ -10,14 +10,13 @@
 //! until the widest fits; if a one-point tile does not,
 //! [`Error::MemoryBudget`] names the budget and the least that would do.
 
-use super::{progress, Precision};
+use super::{progress, stream_plan, Precision};
 use crate::boundary::Boundary;
-use crate::cpu::{CpuOptions, CurveProgram, Float, Scratch};
-use crate::data::Curve;
+use crate::cpu::{Cpu, CpuOptions, CurveProgram, Float, Scratch};
+use crate::data::{Curve, Data};
 use crate::error::{Error, Result};
-use crate::fuse::{fused_curve_passes, Pass1};
-use crate::io::npy_stream::{npy_shape, NpyFloat, NpyStream};
-use crate::plan::{plan_curve_within, MAX_STREAMED_VALUES};
+use crate::fuse::Pass1;
+use crate::plan::{Passes, Plan};
 use crate::scheme::Scheme;
 use crate::tiling::{curve_axis, probe, probe_points, split, sub_step, windows, AxisPass, Win};
 
@@ -47,11 +46,36 @@ pub fn refine_curve_tiled<T: Float>(
     opts: &CpuOptions,
     sink: &mut dyn FnMut(usize, &[T]) -> Result<()>,
 ) -> Result<usize> {
+    let cpu = Cpu::new(opts.clone())?;
+    let data = Data::Curve(curve.clone());
+    let (_, plan) = stream_plan(
+        data,
+        scheme,
+        levels,
+        boundary,
+        &cpu,
+        std::mem::size_of::<T>(),
+    )?;
+    run_tiles(curve, &plan, budget_bytes, sink)?;
+    Ok(plan.shape_out[0])
+}
+
+/// The tiles of a CPU curve plan under `budget_bytes`, handed to `sink`
+/// in order; returns the number of tiles.
+pub(crate) fn run_tiles<T: Float>(
+    curve: &Curve,
+    plan: &Plan,
+    budget_bytes: u64,
+    sink: &mut dyn FnMut(usize, &[T]) -> Result<()>,
+) -> Result<usize> {
+    let Passes::Curve(groups) = &plan.passes else {
+        return Err(Error::Shape(
+            "a tiled curve stream needs a curve plan".into(),
+        ));
+    };
     let (n, dim) = (curve.len(), curve.dim);
-    let plan = plan_curve_within(n, dim, scheme, levels, boundary, MAX_STREAMED_VALUES)?;
-    let groups = fused_curve_passes(&plan, opts.group());
-    let axis = curve_axis(&groups);
-    let n_out = plan.output_len(n) as i64;
+    let axis = curve_axis(groups);
+    let n_out = plan.shape_out[0] as i64;
     let size = std::mem::size_of::<T>() as u64;
     let base = (n * dim) as u64 * size;
     let bytes = |tile: Win| base + tile_values(&axis, tile, dim) * size;
@@ -77,7 +101,8 @@ pub fn refine_curve_tiled<T: Float>(
     let input: Vec<T> = curve.data.iter().map(|&x| T::from_f64(x)).collect();
     let (mut tile_in, mut out, mut scratch) = (Vec::new(), Vec::new(), Scratch::default());
     let tiles = split(n_out, parts);
-    let bar = progress(tiles.len());
+    let count = tiles.len();
+    let bar = progress(count);
     for tile in tiles {
         let w = windows(&axis, tile);
         let sub: Vec<Pass1> = groups
@@ -100,13 +125,14 @@ pub fn refine_curve_tiled<T: Float>(
         bar.inc(1);
     }
     bar.finish_and_clear();
-    Ok(n_out as usize)
+    Ok(count)
 }
 
 /// Refines `curve` under `budget_bytes` and streams the result to the
 /// `.npy` file `path` (shape `(points,)` for D = 1, else `(points, D)`) in
-/// `precision`, atomically: on any error nothing is left at `path`.
-/// Returns the output's points.
+/// `precision`, atomically: on any error nothing is left at `path`. Every
+/// tile is checked for non-finite values ([`crate::sink`]). Returns the
+/// output's points.
 #[allow(clippy::too_many_arguments)]
 pub fn refine_curve_to_npy(
     curve: &Curve,
@@ -118,42 +144,16 @@ pub fn refine_curve_to_npy(
     path: &Path,
     precision: Precision,
 ) -> Result<usize> {
-    match precision {
-        Precision::F32 => to_npy::<f32>(curve, scheme, levels, boundary, budget_bytes, opts, path),
-        Precision::F64 => to_npy::<f64>(curve, scheme, levels, boundary, budget_bytes, opts, path),
-    }
-}
-
-fn to_npy<T: NpyFloat>(
-    curve: &Curve,
-    scheme: &Scheme,
-    levels: usize,
-    boundary: Boundary,
-    budget_bytes: u64,
-    opts: &CpuOptions,
-    path: &Path,
-) -> Result<usize> {
-    let plan = plan_curve_within(
-        curve.len(),
-        curve.dim,
-        scheme,
-        levels,
-        boundary,
-        MAX_STREAMED_VALUES,
-    )?;
-    let n_out = plan.output_len(curve.len());
-    let shape = npy_shape(&[n_out], curve.dim);
-    // A temporary file beside `path`: dropped (deleted) on any error.
-    let mut file = NpyStream::<T>::create(path, &shape)?;
-    refine_curve_tiled::<T>(
-        curve,
+    let data = Data::Curve(curve.clone());
+    let shape = super::to_npy(
+        data,
         scheme,
         levels,
         boundary,
         budget_bytes,
         opts,
-        &mut |_, v| file.push(v),
+        path,
+        precision,
     )?;
-    file.finish()?;
-    Ok(n_out)
+    Ok(shape[0])
 }

@@ -26,30 +26,75 @@
 //! trim) when only a smaller prefix does. If no split fits,
 //! [`Error::MemoryBudget`] names the budget and the least that would do.
 
+use crate::backend::refine_on;
 use crate::boundary::{AxisStep, Boundary, Extension, Land};
 use crate::cpu::{Cpu, CpuOptions, Float, GridProgram, Scratch};
-use crate::data::Grid;
+use crate::data::{Data, Grid};
 use crate::error::{Error, Result};
-use crate::fuse::{fused_grid_passes, grid_group, scheme_factors, Pass2, Stencil2};
-use crate::io::npy_stream::{npy_shape, NpyFloat, NpyStream};
-use crate::plan::{plan_grid_within, GridPlan, MAX_STREAMED_VALUES};
+use crate::fuse::{fused_grid_passes, grid_group, Pass2, Stencil2};
+use crate::job::{Job, Output};
+use crate::plan::{GridPlan, Plan, Steps, Target};
 use crate::scheme::Scheme;
+use crate::sink::{Produced, Sink};
 use std::path::Path;
 
 pub mod curve;
+pub use crate::job::Precision;
 pub use curve::{refine_curve_tiled, refine_curve_to_npy};
 
 /// Jobs with at least this many bands show a progress bar (on a terminal).
 const PROGRESS_MIN_BANDS: usize = 8;
 
-/// The element type of a streamed output.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-pub enum Precision {
-    /// 32-bit floats (`<f4`): half the size.
-    #[default]
-    F32,
-    /// 64-bit floats (`<f8`).
-    F64,
+/// The plan of a streamed CPU job without a budget of its own (the
+/// budget is the caller's argument, checked by the streamer's model).
+pub(crate) fn stream_plan(
+    data: Data,
+    scheme: &Scheme,
+    levels: usize,
+    boundary: Boundary,
+    opts: &Cpu,
+    elem: usize,
+) -> Result<(Job, Plan)> {
+    let precision = if elem == 4 {
+        Precision::F32
+    } else {
+        Precision::F64
+    };
+    let job = Job::new(data, scheme.clone(), levels, boundary)
+        .stream_to("", precision)
+        .with_options(opts.job_options());
+    let plan = Plan::new(&job, Target::Cpu)?;
+    Ok((job, plan))
+}
+
+/// Streams `plan` (a CPU plan of `job`, whose output is a stream) into
+/// `sink` under the job's budget; returns the number of bands or tiles.
+pub(crate) fn run_plan(cpu: &Cpu, job: &Job, plan: &Plan, sink: &mut Sink) -> Result<usize> {
+    let budget = job.options.memory_budget.unwrap_or(u64::MAX);
+    match &job.output {
+        Output::Stream {
+            precision: Precision::F32,
+            ..
+        } => run_in::<f32>(cpu, job, plan, budget, sink),
+        _ => run_in::<f64>(cpu, job, plan, budget, sink),
+    }
+}
+
+fn run_in<T: Float>(
+    cpu: &Cpu,
+    job: &Job,
+    plan: &Plan,
+    budget: u64,
+    sink: &mut Sink,
+) -> Result<usize> {
+    match &job.data {
+        Data::Curve(c) => curve::run_tiles::<T>(c, plan, budget, &mut |_, v| sink.band(v)),
+        Data::Grid(g) => {
+            let t = TiledJob::from_plan(plan, budget, std::mem::size_of::<T>(), cpu.options())?;
+            t.run::<T>(g, &mut |_, v| sink.band(v))?;
+            Ok(t.bands())
+        }
+    }
 }
 
 /// A grid refinement planned for a memory budget (see the module docs).
@@ -63,14 +108,6 @@ pub struct TiledJob {
     band_rows: usize,
     peak_bytes: u64,
     opts: CpuOptions,
-}
-
-fn group_of(opts: &CpuOptions) -> usize {
-    if opts.fuse {
-        opts.max_group.max(1)
-    } else {
-        1
-    }
 }
 
 fn vals(a: usize, b: usize, d: usize) -> u64 {
@@ -121,13 +158,44 @@ impl TiledJob {
         elem_bytes: usize,
         opts: &CpuOptions,
     ) -> Result<Self> {
-        let (rows, cols, d) = (grid.rows, grid.cols, grid.dim);
-        let plan = plan_grid_within(rows, cols, d, scheme, levels, boundary, MAX_STREAMED_VALUES)?;
+        let cpu = Cpu::new(opts.clone())?;
+        let (_, plan) = stream_plan(
+            Data::Grid(grid.clone()),
+            scheme,
+            levels,
+            boundary,
+            &cpu,
+            elem_bytes,
+        )?;
+        Self::from_plan(&plan, budget_bytes, elem_bytes, opts)
+    }
+
+    /// [`TiledJob::new`] from a CPU plan of a grid job: its level steps,
+    /// separable factors and group size.
+    pub(crate) fn from_plan(
+        plan: &Plan,
+        budget_bytes: u64,
+        elem_bytes: usize,
+        opts: &CpuOptions,
+    ) -> Result<Self> {
+        let Steps::Grid(plan_g) = &plan.steps else {
+            return Err(Error::Shape("a banded stream needs a grid plan".into()));
+        };
+        let (rows, cols) = (plan.shape_in[0], plan.shape_in[1]);
+        let (shape_out, factors, most, levels) = (
+            (plan.shape_out[0], plan.shape_out[1]),
+            &plan.factors,
+            plan.group,
+            plan.levels,
+        );
+        let plan = plan_g;
+        let d = plan.dim;
+        let boundary = plan.boundary;
         let sz = elem_bytes as u64;
         let mut job = TiledJob {
             dim: d,
             shape_in: (rows, cols),
-            shape_out: plan.output_shape(rows, cols),
+            shape_out,
             prefix: Vec::new(),
             last: None,
             band_rows: 0,
@@ -148,15 +216,9 @@ impl TiledJob {
             job.peak_bytes = vals(rows, cols, d) * sz + row * job.band_rows as u64;
             return Ok(job);
         }
-        let factors = if opts.separable {
-            scheme_factors(scheme, levels)
-        } else {
-            vec![None; levels]
-        };
-        let most = group_of(opts);
         let mut least: Option<(u64, String)> = None;
         for i in (levels.saturating_sub(most)..levels).rev() {
-            let Some(last) = grid_group(&plan, &factors, i..levels) else {
+            let Some(last) = grid_group(plan, factors, i..levels) else {
                 continue;
             };
             let sub = GridPlan {
@@ -380,15 +442,8 @@ pub fn refine_grid_tiled<T: Float>(
     opts: &CpuOptions,
     sink: &mut dyn FnMut(usize, &[T]) -> Result<()>,
 ) -> Result<(usize, usize)> {
-    let job = TiledJob::new(
-        grid,
-        scheme,
-        levels,
-        boundary,
-        budget_bytes,
-        std::mem::size_of::<T>(),
-        opts,
-    )?;
+    let size = std::mem::size_of::<T>();
+    let job = TiledJob::new(grid, scheme, levels, boundary, budget_bytes, size, opts)?;
     job.run(grid, sink)?;
     Ok(job.output_shape())
 }
@@ -396,7 +451,8 @@ pub fn refine_grid_tiled<T: Float>(
 /// Refines `grid` under `budget_bytes` and streams the result to the `.npy`
 /// file `path` (shape `(rows, cols)` for D = 1, else `(rows, cols, D)`) in
 /// `precision`, atomically: on any error nothing is left at `path`. The
-/// budget is checked before the file is started. Returns `(rows, cols)`.
+/// budget is checked before the file is started, and every band is checked
+/// for non-finite values ([`crate::sink`]). Returns `(rows, cols)`.
 #[allow(clippy::too_many_arguments)]
 pub fn refine_grid_to_npy(
     grid: &Grid,
@@ -408,34 +464,46 @@ pub fn refine_grid_to_npy(
     path: &Path,
     precision: Precision,
 ) -> Result<(usize, usize)> {
-    match precision {
-        Precision::F32 => to_npy::<f32>(grid, scheme, levels, boundary, budget_bytes, opts, path),
-        Precision::F64 => to_npy::<f64>(grid, scheme, levels, boundary, budget_bytes, opts, path),
-    }
+    let shape = to_npy(
+        Data::Grid(grid.clone()),
+        scheme,
+        levels,
+        boundary,
+        budget_bytes,
+        opts,
+        path,
+        precision,
+    )?;
+    Ok((shape[0], shape[1]))
 }
 
-fn to_npy<T: NpyFloat>(
-    grid: &Grid,
+/// Streams a CPU job to `path` through the door ([`refine_on`]); returns
+/// the output's points per axis.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn to_npy(
+    data: Data,
     scheme: &Scheme,
     levels: usize,
     boundary: Boundary,
     budget_bytes: u64,
     opts: &CpuOptions,
     path: &Path,
-) -> Result<(usize, usize)> {
-    let job = TiledJob::new(
-        grid,
-        scheme,
-        levels,
-        boundary,
-        budget_bytes,
-        std::mem::size_of::<T>(),
-        opts,
-    )?;
-    let (rows, cols) = job.output_shape();
-    let shape = npy_shape(&[rows, cols], grid.dim);
-    let mut file = NpyStream::<T>::create(path, &shape)?;
-    job.run::<T>(grid, &mut |_, band| file.push(band))?;
-    file.finish()?;
-    Ok((rows, cols))
+    precision: Precision,
+) -> Result<Vec<usize>> {
+    let cpu = Cpu::new(opts.clone())?;
+    let job = Job::new(data, scheme.clone(), levels, boundary)
+        .stream_to(path, precision)
+        .with_options(cpu.job_options())
+        .with_budget(budget_bytes);
+    match refine_on(&job, &cpu)?.output {
+        Produced::File { mut shape, .. } => {
+            shape.truncate(if matches!(job.data, Data::Curve(_)) {
+                1
+            } else {
+                2
+            });
+            Ok(shape)
+        }
+        Produced::Levels(_) => unreachable!("a stream job writes a file"),
+    }
 }

@@ -4,6 +4,10 @@
 #![allow(dead_code)]
 
 pub mod harness;
+#[path = "../common/via_door.rs"]
+pub mod via_door;
+#[allow(unused_imports)]
+pub use via_door::{curve_schedule, grid_schedule, job_of, ViaDoor};
 #[path = "../common/seeds.rs"]
 mod seeds;
 #[allow(unused_imports)] // each test binary uses its own subset

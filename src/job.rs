@@ -1,0 +1,155 @@
+//! What to refine and what to produce: a [`Job`], the one description every
+//! backend receives (through [`crate::refine`]).
+//!
+//! A job holds the data (a curve or a grid), the scheme, the number of
+//! levels, the boundary rule, the [`Options`] that shape the passes (fusion,
+//! separable passes, tile limits, a memory budget) and the [`Output`]: the
+//! last level, every level, or a stream of the last level to a `.npy` file.
+//! It is planned once ([`crate::plan::Plan::new`]) and the plan is what the
+//! backends run.
+
+use crate::boundary::Boundary;
+use crate::data::Data;
+use crate::scheme::Scheme;
+use std::path::PathBuf;
+
+/// The element type of a streamed output.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Precision {
+    /// 32-bit floats (`<f4`): half the size.
+    #[default]
+    F32,
+    /// 64-bit floats (`<f8`).
+    F64,
+}
+
+impl Precision {
+    /// Bytes per value.
+    pub fn bytes(self) -> u64 {
+        match self {
+            Precision::F32 => 4,
+            Precision::F64 => 8,
+        }
+    }
+}
+
+/// What a job produces.
+#[derive(Debug, Clone, PartialEq, Eq, Default)]
+pub enum Output {
+    /// The last level, in memory (the input itself for 0 levels).
+    #[default]
+    Last,
+    /// Every level `1..=K`, in memory (levels are never fused away).
+    Every,
+    /// The last level streamed to a `.npy` file (shape `(points[, D])` or
+    /// `(rows, cols[, D])`), atomically: on any error nothing is left at
+    /// `path`. The working memory is bounded by [`Options::memory_budget`].
+    Stream {
+        /// The file to write.
+        path: PathBuf,
+        /// The file's element type.
+        precision: Precision,
+    },
+}
+
+/// Switches that shape the passes of a job; the defaults suit every backend.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Options {
+    /// Fuse groups of levels into one pass where the boundary allows
+    /// (`--no-fuse` clears it). [`Output::Every`] never fuses.
+    pub fuse: bool,
+    /// Run rank-1 grid masks as a row pass and a column pass
+    /// (`--no-separable` clears it).
+    pub separable: bool,
+    /// Most levels one fused pass may cover; `None`: the target's own
+    /// choice (16 on the CPU, all levels on the GPU).
+    pub max_group: Option<usize>,
+    /// At most this many bytes of working buffers at once (see
+    /// [`crate::plan::Plan::new`] for what every backend checks, and the
+    /// backends' docs for how they tile under it). `None`: no budget.
+    pub memory_budget: Option<u64>,
+    /// GPU: at most this many f32 values per buffer, so that small jobs are
+    /// tiled as on a smaller device.
+    pub max_tile_values: Option<u64>,
+    /// GPU: at most this many workgroups per dispatch dimension, so that
+    /// small jobs split their dispatches.
+    pub max_workgroups_per_dim: Option<u32>,
+    /// GPU: fill output buffers with NaN first, so an element a kernel
+    /// fails to write shows up as [`crate::Error::NonFiniteOutput`].
+    pub poison: bool,
+    /// Fast CPU backend: worker threads (`None`: one per core).
+    pub threads: Option<usize>,
+}
+
+impl Default for Options {
+    fn default() -> Self {
+        Options {
+            fuse: true,
+            separable: true,
+            max_group: None,
+            memory_budget: None,
+            max_tile_values: None,
+            max_workgroups_per_dim: None,
+            poison: false,
+            threads: None,
+        }
+    }
+}
+
+/// One refinement: data, scheme, levels, boundary, options and output.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Job {
+    /// The curve or grid to refine.
+    pub data: Data,
+    /// The scheme (masks per level).
+    pub scheme: Scheme,
+    /// Refinement levels (0 copies the input).
+    pub levels: usize,
+    /// The boundary rule.
+    pub boundary: Boundary,
+    /// Pass and memory options.
+    pub options: Options,
+    /// What to produce.
+    pub output: Output,
+}
+
+impl Job {
+    /// A job producing the last level with default options.
+    pub fn new(data: impl Into<Data>, scheme: Scheme, levels: usize, boundary: Boundary) -> Job {
+        Job {
+            data: data.into(),
+            scheme,
+            levels,
+            boundary,
+            options: Options::default(),
+            output: Output::Last,
+        }
+    }
+
+    /// The same job producing every level.
+    pub fn every_level(mut self) -> Job {
+        self.output = Output::Every;
+        self
+    }
+
+    /// The same job streaming its last level to `path` in `precision`.
+    pub fn stream_to(mut self, path: impl Into<PathBuf>, precision: Precision) -> Job {
+        self.output = Output::Stream {
+            path: path.into(),
+            precision,
+        };
+        self
+    }
+
+    /// The same job with `options`.
+    pub fn with_options(mut self, options: Options) -> Job {
+        self.options = options;
+        self
+    }
+
+    /// The same job with at most `bytes` of working buffers.
+    pub fn with_budget(mut self, bytes: u64) -> Job {
+        self.options.memory_budget = Some(bytes);
+        self
+    }
+}
