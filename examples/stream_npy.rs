@@ -9,8 +9,8 @@
 use std::path::PathBuf;
 use std::time::Instant;
 use subdiv::cpu::CpuOptions;
-use subdiv::stream::{refine_grid_to_npy, Precision, TiledJob};
-use subdiv::{Boundary, Grid, Scheme};
+use subdiv::stream::{to_npy, Precision, TiledJob};
+use subdiv::{Boundary, Data, Grid, Scheme};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let a: Vec<String> = std::env::args().skip(1).collect();
@@ -53,8 +53,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         job.peak_bytes() >> 20
     );
     let t = Instant::now();
-    let shape = refine_grid_to_npy(
-        &grid,
+    let shape = to_npy(
+        Data::Grid(grid.clone()),
         &scheme,
         levels,
         Boundary::Periodic,

@@ -17,11 +17,12 @@ use crate::boundary::{Boundary, Extension};
 use crate::cpu::{Cpu, CpuOptions, CurveProgram, Float, GridProgram, Scratch};
 use crate::error::{Error, Result};
 use crate::fuse::{Pass1, Pass2};
+
 use crate::job::{Output, Precision};
 use crate::plan::{self, Plan, Target, What};
 use crate::scheme::Scheme;
 use crate::sink::check_finite;
-use crate::tiling::{curve_axis, grid_axes, sub_step, windows, AxisPass, Win};
+use crate::tiling::{curve_axis, grid_axes, tile_passes1, tile_passes2, windows, AxisPass, Win};
 
 /// The passes of a whole job, ready to be cut into blocks.
 #[derive(Debug, Clone)]
@@ -205,17 +206,7 @@ impl BlockPlan {
                 if groups.is_empty() {
                     return Ok(input.to_vec());
                 }
-                let w = windows(axis, out[0]);
-                let sub: Vec<Pass1> = groups
-                    .iter()
-                    .zip(axis)
-                    .enumerate()
-                    .map(|(k, (g, p))| Pass1 {
-                        levels: g.levels.clone(),
-                        mask: g.mask.clone(),
-                        step: sub_step(p, w[k], w[k + 1]),
-                    })
-                    .collect();
+                let sub = tile_passes1(groups, axis, &windows(axis, out[0]));
                 CurveProgram::<T>::from_passes(self.dim, &sub)?.run(
                     input,
                     &mut res,
@@ -227,15 +218,7 @@ impl BlockPlan {
                     return Ok(input.to_vec());
                 }
                 let w = [windows(&axes[0], out[0]), windows(&axes[1], out[1])];
-                let sub: Vec<Pass2> = groups
-                    .iter()
-                    .enumerate()
-                    .map(|(k, g)| Pass2 {
-                        levels: g.levels.clone(),
-                        stencil: g.stencil.clone(),
-                        steps: [0, 1].map(|a| sub_step(&axes[a][k], w[a][k], w[a][k + 1])),
-                    })
-                    .collect();
+                let sub = tile_passes2(groups, axes, &w);
                 GridProgram::<T>::from_passes(self.dim, &sub)?.run(
                     input,
                     &mut res,

@@ -146,3 +146,24 @@ pub(crate) fn probe_points(n: i64, max: usize) -> Vec<Win> {
         .map(|i| (i, i))
         .collect()
 }
+
+/// The passes of one curve tile: each group's pass over its windows `w`
+/// (from [`windows`]) instead of the whole level.
+pub(crate) fn tile_passes1(groups: &[Pass1], axis: &[AxisPass], w: &[Win]) -> Vec<Pass1> {
+    (groups.iter().enumerate())
+        .map(|(k, g)| Pass1 {
+            step: sub_step(&axis[k], w[k], w[k + 1]),
+            ..g.clone()
+        })
+        .collect()
+}
+
+/// The passes of one grid tile: [`tile_passes1`] along both axes.
+pub(crate) fn tile_passes2(groups: &[Pass2], axes: &[Vec<AxisPass>], w: &[Vec<Win>]) -> Vec<Pass2> {
+    (groups.iter().enumerate())
+        .map(|(k, g)| Pass2 {
+            steps: [0, 1].map(|a| sub_step(&axes[a][k], w[a][k], w[a][k + 1])),
+            ..g.clone()
+        })
+        .collect()
+}

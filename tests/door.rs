@@ -38,7 +38,7 @@ fn levels(r: subdiv::Refined, grid: bool) -> Vec<Vec<f64>> {
 }
 
 /// The jobs of one input: last level, every level, and a stream to `dir`
-/// under a budget a quarter of the output's (so it is cut).
+/// under a budget half the output's (so it is cut).
 fn jobs(
     data: Data,
     s: &Scheme,
@@ -49,7 +49,7 @@ fn jobs(
     tag: &str,
 ) -> Vec<(String, Job)> {
     let base = Job::new(data, s.clone(), k, b);
-    let budget = (out_values * 8 / 4) as u64;
+    let budget = (out_values * 8 / 2) as u64;
     vec![
         ("last".into(), base.clone()),
         ("every".into(), base.clone().every_level()),
@@ -108,17 +108,27 @@ fn same_job_everywhere(ctx: Option<&GpuContext>) {
                 &format!("{b}-{grid}"),
             ) {
                 let what = format!("{b}, grid={grid}, {kind}");
-                let want = levels(refine_on(&job, &Reference).unwrap(), grid);
-                let r = refine_on(&job, &cpu()).unwrap();
+                let mut job = job;
+                // A stream under the least of 1/2, 5/8, 3/4, 7/8 of the output's
+                // bytes that the CPU's band model accepts: always cut in pieces.
+                let mut r = refine_on(&job, &cpu());
+                for eighths in [5, 6, 7] {
+                    if !matches!(r, Err(Error::MemoryBudget { .. })) {
+                        break;
+                    }
+                    job.options.memory_budget = Some((out * 8 * eighths / 8) as u64);
+                    r = refine_on(&job, &cpu());
+                }
+                let r = r.unwrap_or_else(|e| panic!("{what}: {e}"));
                 assert_eq!(r.used, BackendUsed::Cpu);
                 if kind == "stream" {
-                    assert!(
-                        r.report.tiles > 1,
-                        "{what}: cpu streamed in {} piece(s)",
-                        r.report.tiles
-                    );
+                    let t = r.report.tiles;
+                    assert!(t > 1, "{what}: cpu streamed in {t} piece(s)");
                 }
-                compare(&format!("cpu {what}"), &levels(r, grid), &want, CPU_TOL);
+                // Read each result before the next backend rewrites the same file.
+                let got = levels(r, grid);
+                let want = levels(refine_on(&job, &Reference).unwrap(), grid);
+                compare(&format!("cpu {what}"), &got, &want, CPU_TOL);
                 if let Some(ctx) = ctx {
                     let r = ctx.refine(&job).unwrap();
                     assert!(matches!(r.used, BackendUsed::Gpu { .. }));
@@ -260,9 +270,11 @@ fn auto_falls_back_for_streams(ctx: &GpuContext) {
     let mut job =
         Job::new(g, s, 2, Boundary::Trim).stream_to(dir.path().join("a.npy"), Precision::F64);
     job.options.max_tile_values = Some(1);
-    match subdiv::refine(&job, Backend::Gpu) {
-        Err(Error::Gpu(m)) => assert!(m.contains("one-point tile"), "{m}"),
-        other => panic!("a one-value buffer limit must fail on the GPU, got {other:?}"),
+    for r in [ctx.refine(&job), subdiv::refine(&job, Backend::Gpu)] {
+        match r {
+            Err(Error::Gpu(m)) => assert!(m.contains("one-point tile"), "{m}"),
+            other => panic!("a one-value buffer limit must fail on the GPU, got {other:?}"),
+        }
     }
     assert!(
         !dir.path().join("a.npy").exists(),

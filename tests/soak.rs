@@ -98,30 +98,17 @@ fn run(job: &Job, dir: &Path) -> subdiv::Result<()> {
         Job::Stream(d, s, levels, b, budget) => {
             let o = subdiv::cpu::CpuOptions::default();
             let path = dir.join("stream.npy");
-            match d {
-                Data::Curve(c) => subdiv::stream::refine_curve_to_npy(
-                    c,
-                    s,
-                    *levels,
-                    *b,
-                    *budget,
-                    &o,
-                    &path,
-                    Precision::F64,
-                )
-                .map(drop),
-                Data::Grid(g) => subdiv::stream::refine_grid_to_npy(
-                    g,
-                    s,
-                    *levels,
-                    *b,
-                    *budget,
-                    &o,
-                    &path,
-                    Precision::F64,
-                )
-                .map(drop),
-            }
+            subdiv::stream::to_npy(
+                d.clone(),
+                s,
+                *levels,
+                *b,
+                *budget,
+                &o,
+                &path,
+                Precision::F64,
+            )
+            .map(drop)
         }
     }
 }

@@ -9,7 +9,7 @@ use std::path::Path;
 use subdiv::cpu::{CpuOptions, Float};
 use subdiv::io::npy_stream::NpyStream;
 use subdiv::reference;
-use subdiv::stream::{refine_grid_to_npy, Precision, TiledJob};
+use subdiv::stream::{to_npy, Precision, TiledJob};
 use subdiv::{Boundary, Data, Error, Grid, Scheme};
 
 /// The budget error's `needed`, for a job planned with `budget`.
@@ -277,8 +277,8 @@ fn refine_to_npy_matches_reference_and_fails_cleanly() {
         let want = reference::refine_grid(&g, &s, 2, b).unwrap();
         let min = min_budget(&g, &s, 2, b, 4);
         let p = dir.path().join(format!("{b}.npy"));
-        let shape = refine_grid_to_npy(
-            &g,
+        let shape = to_npy(
+            Data::Grid(g.clone()),
             &s,
             2,
             b,
@@ -288,15 +288,15 @@ fn refine_to_npy_matches_reference_and_fails_cleanly() {
             Precision::F32,
         )
         .unwrap();
-        assert_eq!(shape, (want.rows, want.cols));
+        assert_eq!(shape, vec![want.rows, want.cols]);
         let got = read_grid(&p);
         assert_eq!((got.rows, got.cols, got.dim), (want.rows, want.cols, 3));
         let e = rel_err(&got.data, &want.data);
         assert!(e < 2e-5, "{b}: f32 error {e}");
     }
     let p = dir.path().join("none.npy");
-    let e = refine_grid_to_npy(
-        &g,
+    let e = to_npy(
+        Data::Grid(g.clone()),
         &s,
         2,
         Boundary::Periodic,
@@ -358,7 +358,7 @@ fn npy_stream_gets_the_usual_file_mode() {
 /// budget error's `needed` is enough; a failed stream leaves no file.
 #[test]
 fn curves_stream_in_tiles_like_the_reference() {
-    use subdiv::stream::{refine_curve_tiled, refine_curve_to_npy};
+    use subdiv::stream::refine_curve_tiled;
     let mut rng = rng("curve_tiles");
     let dir = tempfile::tempdir().unwrap();
     let mut multi = 0;
@@ -411,8 +411,8 @@ fn curves_stream_in_tiles_like_the_reference() {
                 .path()
                 .join(format!("{name}-{b}.npy").replace([' ', '/'], "_"));
             let budget = needed.max(quarter_of(&want));
-            refine_curve_to_npy(
-                &c,
+            to_npy(
+                Data::Curve(c.clone()),
                 &s,
                 levels,
                 b,
@@ -438,8 +438,8 @@ fn curves_stream_in_tiles_like_the_reference() {
     let s = Scheme::binary(1, 0, 0.0625).unwrap();
     let p = dir.path().join("none.npy");
     let before = std::fs::read_dir(dir.path()).unwrap().count();
-    let e = refine_curve_to_npy(
-        &c,
+    let e = to_npy(
+        Data::Curve(c.clone()),
         &s,
         3,
         Boundary::Periodic,

@@ -25,10 +25,9 @@ pub(crate) fn narrow(data: &Data) -> Result<Vec<f32>> {
         let x = v as f32;
         if !x.is_finite() {
             let p = k / dim;
-            let place = if cols == 0 {
-                format!("point {p}")
-            } else {
-                format!("row {}, column {}", p / cols, p % cols)
+            let place = match p.checked_div(cols) {
+                None => format!("point {p}"),
+                Some(r) => format!("row {r}, column {}", p % cols),
             };
             return Err(Error::Shape(format!(
                 "{place}, component {}: {v} is outside the f32 range the GPU computes in; use --backend cpu",

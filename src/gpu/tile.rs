@@ -11,10 +11,11 @@ use super::context::GpuContext;
 use super::exec::{RunOptions, StagedRun};
 use super::schedule::{DeviceCaps, Schedule};
 use crate::error::{Error, Result};
-use crate::fuse::{Pass1, Pass2};
 use crate::plan::{Passes, Plan, Steps};
 pub(crate) use crate::tiling::Win;
-use crate::tiling::{curve_axis, grid_axes, probe, split, sub_step, windows, AxisPass};
+use crate::tiling::{
+    curve_axis, grid_axes, probe, split, tile_passes1, tile_passes2, windows, AxisPass,
+};
 
 /// Receives a tile's output window per axis (inclusive) and its values.
 pub(crate) type TileSink<'a> = dyn FnMut(&[Win], &[f32]) -> Result<()> + 'a;
@@ -117,24 +118,13 @@ impl GpuContext {
                 .map(|(ax, &t)| windows(ax, t))
                 .collect();
             let len = |a: usize| (w[a][0].1 - w[a][0].0 + 1) as usize;
-            let step = |a: usize, k: usize| sub_step(&axes[a][k], w[a][k], w[a][k + 1]);
             let s = match (&plan.steps, &plan.passes) {
                 (Steps::Curve(lv), Passes::Curve(g)) => {
-                    let sub: Vec<Pass1> = (g.iter().enumerate())
-                        .map(|(k, p)| Pass1 {
-                            step: step(0, k),
-                            ..p.clone()
-                        })
-                        .collect();
+                    let sub = tile_passes1(g, &axes[0], &w[0]);
                     Schedule::for_curve_passes(lv, &sub, len(0), &free)?
                 }
                 (Steps::Grid(lv), Passes::Grid(g)) => {
-                    let sub: Vec<Pass2> = (g.iter().enumerate())
-                        .map(|(k, p)| Pass2 {
-                            steps: [step(0, k), step(1, k)],
-                            ..p.clone()
-                        })
-                        .collect();
+                    let sub = tile_passes2(g, &axes, &w);
                     Schedule::for_grid_passes(lv, &sub, len(0), len(1), &free)?
                 }
                 _ => return Err(Error::Shape("a plan mixes curve and grid passes".into())),

@@ -10,19 +10,18 @@
 //! until the widest fits; if a one-point tile does not,
 //! [`Error::MemoryBudget`] names the budget and the least that would do.
 
-use super::{progress, stream_plan, Precision};
+use super::{progress, stream_plan};
 use crate::boundary::Boundary;
 use crate::cpu::{Cpu, CpuOptions, CurveProgram, Float, Scratch};
 use crate::data::{Curve, Data};
 use crate::error::{Error, Result};
-use crate::fuse::Pass1;
+
 use crate::plan::{Passes, Plan};
 use crate::scheme::Scheme;
-use crate::tiling::{curve_axis, probe, probe_points, split, sub_step, windows, AxisPass, Win};
+use crate::tiling::{curve_axis, probe, probe_points, split, tile_passes1, windows, AxisPass, Win};
 
 /// Tiles checked against the budget per tile count ([`probe`]).
 const PROBE: usize = 4096;
-use std::path::Path;
 
 /// Values one tile holds at its peak (see the module docs).
 fn tile_values(axis: &[AxisPass], tile: Win, dim: usize) -> u64 {
@@ -105,16 +104,7 @@ pub(crate) fn run_tiles<T: Float>(
     let bar = progress(count);
     for tile in tiles {
         let w = windows(&axis, tile);
-        let sub: Vec<Pass1> = groups
-            .iter()
-            .zip(&axis)
-            .enumerate()
-            .map(|(k, (g, p))| Pass1 {
-                levels: g.levels.clone(),
-                mask: g.mask.clone(),
-                step: sub_step(p, w[k], w[k + 1]),
-            })
-            .collect();
+        let sub = tile_passes1(groups, &axis, &w);
         tile_in.clear();
         for j in w[0].0..=w[0].1 {
             let j = j.rem_euclid(n as i64) as usize;
@@ -126,34 +116,4 @@ pub(crate) fn run_tiles<T: Float>(
     }
     bar.finish_and_clear();
     Ok(count)
-}
-
-/// Refines `curve` under `budget_bytes` and streams the result to the
-/// `.npy` file `path` (shape `(points,)` for D = 1, else `(points, D)`) in
-/// `precision`, atomically: on any error nothing is left at `path`. Every
-/// tile is checked for non-finite values ([`crate::sink`]). Returns the
-/// output's points.
-#[allow(clippy::too_many_arguments)]
-pub fn refine_curve_to_npy(
-    curve: &Curve,
-    scheme: &Scheme,
-    levels: usize,
-    boundary: Boundary,
-    budget_bytes: u64,
-    opts: &CpuOptions,
-    path: &Path,
-    precision: Precision,
-) -> Result<usize> {
-    let data = Data::Curve(curve.clone());
-    let shape = super::to_npy(
-        data,
-        scheme,
-        levels,
-        boundary,
-        budget_bytes,
-        opts,
-        path,
-        precision,
-    )?;
-    Ok(shape[0])
 }

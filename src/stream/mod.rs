@@ -40,7 +40,7 @@ use std::path::Path;
 
 pub mod curve;
 pub use crate::job::Precision;
-pub use curve::{refine_curve_tiled, refine_curve_to_npy};
+pub use curve::refine_curve_tiled;
 
 /// Jobs with at least this many bands show a progress bar (on a terminal).
 const PROGRESS_MIN_BANDS: usize = 8;
@@ -448,39 +448,15 @@ pub fn refine_grid_tiled<T: Float>(
     Ok(job.output_shape())
 }
 
-/// Refines `grid` under `budget_bytes` and streams the result to the `.npy`
-/// file `path` (shape `(rows, cols)` for D = 1, else `(rows, cols, D)`) in
-/// `precision`, atomically: on any error nothing is left at `path`. The
-/// budget is checked before the file is started, and every band is checked
-/// for non-finite values ([`crate::sink`]). Returns `(rows, cols)`.
+/// Refines `data` (a curve or a grid) under `budget_bytes` on the fast CPU
+/// backend and streams the result to the `.npy` file `path` (shape
+/// `(points[, D])` or `(rows, cols[, D])`) in `precision`, through the one
+/// door ([`refine_on`]): atomically (on any error nothing is left at
+/// `path`), the budget checked before the file is started, every band or
+/// tile checked for non-finite values ([`crate::sink`]). Returns the
+/// output's points per axis.
 #[allow(clippy::too_many_arguments)]
-pub fn refine_grid_to_npy(
-    grid: &Grid,
-    scheme: &Scheme,
-    levels: usize,
-    boundary: Boundary,
-    budget_bytes: u64,
-    opts: &CpuOptions,
-    path: &Path,
-    precision: Precision,
-) -> Result<(usize, usize)> {
-    let shape = to_npy(
-        Data::Grid(grid.clone()),
-        scheme,
-        levels,
-        boundary,
-        budget_bytes,
-        opts,
-        path,
-        precision,
-    )?;
-    Ok((shape[0], shape[1]))
-}
-
-/// Streams a CPU job to `path` through the door ([`refine_on`]); returns
-/// the output's points per axis.
-#[allow(clippy::too_many_arguments)]
-pub(crate) fn to_npy(
+pub fn to_npy(
     data: Data,
     scheme: &Scheme,
     levels: usize,
