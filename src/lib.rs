@@ -5,13 +5,47 @@
 //! non-stationary interpolating scheme and custom masks, with an f64 CPU
 //! reference that defines the right answer.
 //!
+//! ## Quick start
+//! Describe a [`Job`] — data, scheme, levels, boundary, and what to
+//! produce — and run it on a [`Backend`] through the one door, [`refine`]:
+//!
+//! ```
+//! use subdiv::{refine, Backend, Boundary, Curve, Job, Scheme};
+//!
+//! # fn main() -> subdiv::Result<()> {
+//! let square = Curve::new(2, vec![0.0, 0.0, 1.0, 0.0, 1.0, 1.0, 0.0, 1.0])?;
+//! let scheme = Scheme::binary(1, 0, 0.1)?; // P(1, 0, 1/10)
+//! let job = Job::new(square, scheme, 3, Boundary::Periodic);
+//! let out = refine(&job, Backend::Cpu)?; // or Gpu, Reference, Auto
+//! assert_eq!(out.levels()[0].values().len(), 4 * 8 * 2); // 4 points × 2³, D = 2
+//! // Every level, or a stream to .npy under a memory budget:
+//! let every = refine(&job.clone().every_level(), Backend::Reference)?;
+//! assert_eq!(every.levels().len(), 3);
+//! # Ok(())
+//! # }
+//! ```
+//!
+//! ## How a job flows
+//! [`Job`] → [`Plan::new`] (masks per level, index steps, separable
+//! factors, fused passes, output shape, and the checks every backend must
+//! pass: size limits, finite taps, the memory-budget floor) → one
+//! [`Refiner`] — [`backend::Reference`], [`cpu::Cpu`] or [`gpu::GpuContext`]
+//! — runs the plan into one [`sink::Sink`] (non-finite values refused per
+//! level, band or tile; streams written atomically) → [`Refined`] (the
+//! levels or the file, the backend that ran, a [`Report`] of passes and
+//! tiles). `Backend::Auto` falls back from the GPU to the CPU the same way
+//! for every output kind. The CLI, the renderer, the demo and the Python
+//! package all come through [`refine`].
+//!
 //! The module tree follows the architecture:
 //! [`mask`] (Laurent-polynomial algebra) → [`scheme`] and [`custom`] (masks
 //! per level) → [`boundary`] and [`plan`] (index bookkeeping, sizes) →
 //! [`fuse`] (levels composed into passes) and the tiling of passes (halos per
-//! tile) → the backends: [`mod@reference`] (the f64 oracle), [`cpu`] (fast,
-//! multi-threaded), [`gpu`] (WGSL through wgpu), chosen by [`backend`] →
-//! [`stream`] (refinement under a memory budget, to disk) → [`io`] (files)
+//! tile) → [`job`] and [`plan`] (a job planned once for its target) → the
+//! backends: [`mod@reference`] (the f64 oracle), [`cpu`] (fast,
+//! multi-threaded), [`gpu`] (WGSL through wgpu), behind one door,
+//! [`backend`], whose [`sink`] holds the post-conditions →
+//! [`stream`] (the CPU's refinement under a memory budget) → [`io`] (files)
 //! → [`render`], [`analyze`], [`mod@bench`] → the `subdiv` binary.
 //!
 //! ## Index convention

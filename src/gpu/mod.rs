@@ -85,7 +85,7 @@ pub struct GpuInfo {
     /// `max_compute_workgroups_per_dimension`.
     pub max_workgroups_per_dim: u32,
     /// The most f32 values one level may hold untiled (device limits and
-    /// [`MAX_OUTPUT_VALUES`] together).
+    /// [`crate::plan::MAX_OUTPUT_VALUES`] together).
     pub max_level_values: u64,
 }
 

@@ -21,7 +21,7 @@
 //! input copy, the two largest consecutive level buffers and the kernels'
 //! scratch; during the bands the prefix's output plus one band's window,
 //! scratch and output. The caller's f64 input grid and the sink's own
-//! buffers (1 MiB for [`NpyStream`]) are outside it. The last pass fuses
+//! buffers (1 MiB for [`crate::io::npy_stream::NpyStream`]) are outside it. The last pass fuses
 //! as few levels as fit: one level when its input fits, more (periodic and
 //! trim) when only a smaller prefix does. If no split fits,
 //! [`Error::MemoryBudget`] names the budget and the least that would do.
