@@ -214,6 +214,24 @@ fn cpu_fused_vs_level_by_level() {
     }
 }
 
+/// The fast CPU backend's program of a job, planned as every backend plans it.
+fn cpu_program(
+    rows: usize,
+    cols: usize,
+    s: &Scheme,
+    k: usize,
+    b: Boundary,
+    o: &CpuOptions,
+) -> GridProgram<f64> {
+    let g = subdiv::Grid::new(rows, cols, 1, vec![0.0; rows * cols]).unwrap();
+    let options = cpu::Cpu::new(o.clone()).unwrap().job_options();
+    let job = subdiv::Job::new(g, s.clone(), k, b).with_options(options);
+    match subdiv::Plan::new(&job, subdiv::Target::Cpu).unwrap().passes {
+        subdiv::plan::Passes::Grid(p) => GridProgram::<f64>::from_passes(1, &p).unwrap(),
+        subdiv::plan::Passes::Curve(_) => panic!("a grid job planned as a curve"),
+    }
+}
+
 #[test]
 fn cpu_separable_vs_general() {
     let mut rng = rng("cpu_separable_vs_general");
@@ -228,9 +246,8 @@ fn cpu_separable_vs_general() {
             let levels = 2;
             let (r0, c0) = min_grid(&s, levels, b);
             let (rows, cols) = (r0 + rng.gen_range(0..3), c0 + 1);
-            let plan = plan_grid(rows, cols, 1, &s, levels, b).unwrap();
-            let ps = GridProgram::<f64>::new(&plan, &s, &sep).unwrap();
-            let pg = GridProgram::<f64>::new(&plan, &s, &gen).unwrap();
+            let ps = cpu_program(rows, cols, &s, levels, b, &sep);
+            let pg = cpu_program(rows, cols, &s, levels, b, &gen);
             assert_eq!(
                 ps.separable_passes() > 0,
                 rank1,

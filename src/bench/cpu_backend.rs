@@ -4,7 +4,8 @@ use super::{BenchBackend, RunTiming, Workload};
 use crate::cpu::{Cpu, CpuOptions, CurveProgram, Float, GridProgram, Scratch};
 use crate::data::Data;
 use crate::error::{Error, Result};
-use crate::plan::{plan_curve, plan_grid};
+use crate::job::Output;
+use crate::plan::{Passes, Plan, Target, What};
 use std::time::Instant;
 
 enum Prepared<T> {
@@ -51,15 +52,27 @@ impl<T: Float> CpuBench<T> {
     /// Plans `w` and prepares its programs and converted input.
     fn setup(&mut self, w: &Workload, input: &Data) -> Result<()> {
         let conv = |v: &[f64]| v.iter().map(|&x| T::from_f64(x)).collect::<Vec<T>>();
-        let opts = self.cpu.options();
-        self.prepared = match input {
-            Data::Curve(c) => {
-                let plan = plan_curve(c.len(), c.dim, &w.scheme, w.levels, w.boundary)?;
-                Prepared::Curve(CurveProgram::new(&plan, opts)?, conv(&c.data))
+        // Planned through the same Plan every backend runs.
+        let shape = match input {
+            Data::Curve(c) => vec![c.len()],
+            Data::Grid(g) => vec![g.rows, g.cols],
+        };
+        let options = self.cpu.job_options();
+        let what = What {
+            scheme: &w.scheme,
+            levels: w.levels,
+            boundary: w.boundary,
+            options: &options,
+            output: &Output::Last,
+        };
+        let plan = Plan::for_shape(&shape, input.dim(), &what, Target::Cpu)?;
+        let d = input.dim();
+        self.prepared = match &plan.passes {
+            Passes::Curve(p) => {
+                Prepared::Curve(CurveProgram::from_passes(d, p)?, conv(input.values()))
             }
-            Data::Grid(g) => {
-                let plan = plan_grid(g.rows, g.cols, g.dim, &w.scheme, w.levels, w.boundary)?;
-                Prepared::Grid(GridProgram::new(&plan, &w.scheme, opts)?, conv(&g.data))
+            Passes::Grid(p) => {
+                Prepared::Grid(GridProgram::from_passes(d, p)?, conv(input.values()))
             }
         };
         Ok(())
@@ -136,16 +149,7 @@ impl<T: Float> BenchBackend for CpuBench<T> {
     }
 
     fn sample(&self, idx: &[usize]) -> Result<Vec<f64>> {
-        idx.iter()
-            .map(|&i| {
-                self.out.get(i).map(|x| x.to_f64()).ok_or_else(|| {
-                    Error::Shape(format!(
-                        "sample index {i} is outside the output ({} values)",
-                        self.out.len()
-                    ))
-                })
-            })
-            .collect()
+        super::sample_of(&self.out, idx)
     }
 
     fn release(&mut self) {

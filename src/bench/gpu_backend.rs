@@ -236,16 +236,7 @@ impl BenchBackend for GpuBench {
     }
 
     fn sample(&self, idx: &[usize]) -> Result<Vec<f64>> {
-        idx.iter()
-            .map(|&i| {
-                self.out.get(i).map(|&x| f64::from(x)).ok_or_else(|| {
-                    Error::Shape(format!(
-                        "sample index {i} is outside the output ({} values)",
-                        self.out.len()
-                    ))
-                })
-            })
-            .collect()
+        super::sample_of(&self.out, idx)
     }
 
     fn device_fill(&mut self, bytes: u64, runs: usize) -> Option<DeviceFill> {

@@ -26,7 +26,7 @@ pub use samples::{SampleCounts, SampleKind};
 use crate::boundary::Boundary;
 use crate::custom::parse_custom;
 use crate::data::{Curve, Data, Grid};
-use crate::error::Result;
+use crate::error::{Error, Result};
 use crate::scheme::Scheme;
 use std::path::Path;
 
@@ -309,4 +309,19 @@ pub struct DeviceFill {
     /// storage binding of the device cannot hold the output (lavapipe:
     /// 128 MiB), in which case it is the largest buffer one kernel can write.
     pub bytes: u64,
+}
+
+/// The values at `idx` of a backend's last output, widened to f64 (what
+/// [`BenchBackend::sample`] returns for every backend).
+pub(crate) fn sample_of<T: crate::cpu::Float>(out: &[T], idx: &[usize]) -> Result<Vec<f64>> {
+    idx.iter()
+        .map(|&i| {
+            out.get(i).map(|x| x.to_f64()).ok_or_else(|| {
+                Error::Shape(format!(
+                    "sample index {i} is outside the output ({} values)",
+                    out.len()
+                ))
+            })
+        })
+        .collect()
 }

@@ -1,11 +1,12 @@
 //! The fast CPU backend: the same plan as every backend, in f32 or f64, on
 //! all cores.
 //!
-//! A refinement is planned ([`crate::plan`]), split into passes
-//! ([`crate::fuse`]: fused groups of levels where the boundary allows, a
-//! separable row/column pass for rank-1 masks, a general 2D kernel
-//! otherwise), and each pass is prepared once as tap tables in the working
-//! precision ([`CurveProgram`], [`GridProgram`]). Running a program does no
+//! A refinement is planned once ([`crate::plan::Plan`] for
+//! [`crate::plan::Target::Cpu`]: fused groups of levels where the boundary
+//! allows, a separable row/column pass for rank-1 masks, a general 2D kernel
+//! otherwise); [`Cpu`] runs the plan's passes as the door's [`Refiner`],
+//! each prepared once as tap tables in the working precision
+//! ([`CurveProgram`], [`GridProgram`]). Running a program does no
 //! allocation once its buffers have grown, so it can be timed on warm memory.
 //!
 //! Precision: taps are composed in f64 and rounded once to the working type;
@@ -38,9 +39,9 @@ use crate::backend::{BackendUsed, Refiner, Report};
 use crate::boundary::Boundary;
 use crate::data::{Curve, Data, Grid, MAX_DIM};
 use crate::error::{Error, Result};
-use crate::fuse::{fused_curve_passes, fused_grid_passes, scheme_factors, Pass1, Pass2, Stencil2};
+use crate::fuse::{Pass1, Pass2, Stencil2};
 use crate::job::{Job, Output};
-use crate::plan::{CurvePlan, GridPlan, Passes, Plan, Target};
+use crate::plan::{Passes, Plan, Target};
 use crate::scheme::Scheme;
 use crate::sink::Sink;
 use grid::{GenPass, SepPass};
@@ -171,12 +172,7 @@ pub struct CurveProgram<T> {
 }
 
 impl<T: Float> CurveProgram<T> {
-    /// Prepares `plan` (passes chosen by `opts`).
-    pub fn new(plan: &CurvePlan, opts: &CpuOptions) -> Result<Self> {
-        Self::from_passes(plan.dim, &fused_curve_passes(plan, opts.group()))
-    }
-
-    /// Prepares explicit passes (e.g. from [`crate::fuse::curve_group`]) of
+    /// Prepares passes (a [`Plan`]'s, or explicit ones from [`crate::fuse::curve_group`]) of
     /// `dim`-component points; each pass must take the previous one's output.
     pub fn from_passes(dim: usize, passes: &[Pass1]) -> Result<Self> {
         check_dim(dim)?;
@@ -256,20 +252,7 @@ pub struct GridProgram<T> {
 }
 
 impl<T: Float> GridProgram<T> {
-    /// Prepares `plan`; `scheme` supplies the separable factors (used when
-    /// `opts.separable`, checked against the plan's masks).
-    pub fn new(plan: &GridPlan, scheme: &Scheme, opts: &CpuOptions) -> Result<Self> {
-        let k = plan.masks.len();
-        let factors = if opts.separable {
-            scheme_factors(scheme, k)
-        } else {
-            vec![None; k]
-        };
-        let passes = fused_grid_passes(plan, &factors, opts.group());
-        Self::from_passes(plan.dim, &passes)
-    }
-
-    /// Prepares explicit passes (e.g. from [`crate::fuse::grid_group`]) of
+    /// Prepares passes (a [`Plan`]'s, or explicit ones from [`crate::fuse::grid_group`]) of
     /// `dim`-component points; each pass must take the previous one's output.
     pub fn from_passes(dim: usize, passes: &[Pass2]) -> Result<Self> {
         check_dim(dim)?;
