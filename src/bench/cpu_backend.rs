@@ -4,8 +4,7 @@ use super::{BenchBackend, RunTiming, Workload};
 use crate::cpu::{Cpu, CpuOptions, CurveProgram, Float, GridProgram, Scratch};
 use crate::data::Data;
 use crate::error::{Error, Result};
-use crate::job::Output;
-use crate::plan::{Passes, Plan, Target, What};
+use crate::plan::{Passes, Target};
 use std::time::Instant;
 
 enum Prepared<T> {
@@ -53,19 +52,7 @@ impl<T: Float> CpuBench<T> {
     fn setup(&mut self, w: &Workload, input: &Data) -> Result<()> {
         let conv = |v: &[f64]| v.iter().map(|&x| T::from_f64(x)).collect::<Vec<T>>();
         // Planned through the same Plan every backend runs.
-        let shape = match input {
-            Data::Curve(c) => vec![c.len()],
-            Data::Grid(g) => vec![g.rows, g.cols],
-        };
-        let options = self.cpu.job_options();
-        let what = What {
-            scheme: &w.scheme,
-            levels: w.levels,
-            boundary: w.boundary,
-            options: &options,
-            output: &Output::Last,
-        };
-        let plan = Plan::for_shape(&shape, input.dim(), &what, Target::Cpu)?;
+        let plan = w.plan(input, &self.cpu.job_options(), Target::Cpu)?;
         let d = input.dim();
         self.prepared = match &plan.passes {
             Passes::Curve(p) => {

@@ -31,8 +31,8 @@ use super::{BenchBackend, DeviceFill, RunTiming, Workload};
 use crate::data::Data;
 use crate::error::{Error, Result};
 use crate::gpu::{schedule, GpuContext, RunOptions, Schedule, StagedRun};
-use crate::job::{Options, Output};
-use crate::plan::{Plan, Target, What};
+use crate::job::Options;
+use crate::plan::{Plan, Target};
 use std::time::Instant;
 
 /// The GPU backend (f32) on a [`GpuContext`], fused and separable as
@@ -71,24 +71,13 @@ impl GpuBench {
 
     /// The job's plan, through the same [`Plan`] every backend runs.
     fn job_plan(w: &Workload, input: &Data, o: &RunOptions) -> Result<Plan> {
-        let shape = match input {
-            Data::Curve(c) => vec![c.len()],
-            Data::Grid(g) => vec![g.rows, g.cols],
-        };
         let options = Options {
             fuse: o.fuse,
             separable: o.separable,
             max_tile_values: o.max_tile_values,
             ..Options::default()
         };
-        let what = What {
-            scheme: &w.scheme,
-            levels: w.levels,
-            boundary: w.boundary,
-            options: &options,
-            output: &Output::Last,
-        };
-        Plan::for_shape(&shape, input.dim(), &what, Target::Gpu)
+        w.plan(input, &options, Target::Gpu)
     }
 
     /// Plans `w` on `input` and converts the input: the schedule (planned

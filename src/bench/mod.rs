@@ -325,3 +325,27 @@ pub(crate) fn sample_of<T: crate::cpu::Float>(out: &[T], idx: &[usize]) -> Resul
         })
         .collect()
 }
+
+impl Workload {
+    /// This workload on `input`, planned for `target` under `options`
+    /// (last level in memory): the same [`crate::plan::Plan`] the door builds.
+    pub fn plan(
+        &self,
+        input: &Data,
+        options: &crate::job::Options,
+        target: crate::plan::Target,
+    ) -> Result<crate::plan::Plan> {
+        let shape = match input {
+            Data::Curve(c) => vec![c.len()],
+            Data::Grid(g) => vec![g.rows, g.cols],
+        };
+        let what = crate::plan::What {
+            scheme: &self.scheme,
+            levels: self.levels,
+            boundary: self.boundary,
+            options,
+            output: &crate::job::Output::Last,
+        };
+        crate::plan::Plan::for_shape(&shape, input.dim(), &what, target)
+    }
+}
