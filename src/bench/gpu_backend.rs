@@ -12,7 +12,8 @@
 //!   total is the sum of the four.
 //! - **tiled** (a workload whose buffers exceed the device's limits, W4 and
 //!   W5 on lavapipe, or [`RunOptions::max_tile_values`]): the same work
-//!   tile by tile ([`GpuContext::refine_grid_last_f32_into`]), each tile
+//!   tile by tile (the GPU backend's internal tiler, planned through the same
+//!   [`crate::plan::Plan`]), each tile
 //!   staged, uploaded, computed and downloaded in turn, so such a run
 //!   reports only its total (as the kernel time too) and no separate setup,
 //!   upload or download.
