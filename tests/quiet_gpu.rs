@@ -8,8 +8,10 @@
 
 #[path = "gpu_common/harness.rs"]
 mod harness;
-
+#[path = "common/via_door.rs"]
+mod via_door;
 use std::process::Command;
+use via_door::ViaDoor;
 
 const CHILD: &str = "SUBDIV_QUIET_GPU_CHILD";
 

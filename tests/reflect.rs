@@ -11,7 +11,9 @@
 
 mod gpu_common;
 
-use gpu_common::{curve_tolerance, grid_tolerance, harness, random_mask1, random_mask2};
+use gpu_common::{
+    curve_tolerance, grid_tolerance, harness, random_mask1, random_mask2, ViaDoor,
+};
 use rand::rngs::StdRng;
 use rand::Rng;
 use subdiv::cpu::{self, CpuOptions};

@@ -4,8 +4,9 @@
 //! −1), exponents beyond the 32-bit index range, inputs too short for the
 //! boundary, non-finite results. Values are never silently NaN.
 
-#[path = "gpu_common/harness.rs"]
-mod harness;
+mod gpu_common;
+
+use gpu_common::{harness, ViaDoor};
 
 use subdiv::cpu::{self, CpuOptions};
 use subdiv::custom::parse_custom;

@@ -18,7 +18,7 @@ use std::fs;
 use std::os::unix::fs::PermissionsExt;
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
-use subdiv::backend::{self, Backend};
+use subdiv::backend::Backend;
 use subdiv::io::{self, fault, Format, Staged};
 use subdiv::stream::Precision;
 use subdiv::{Boundary, Curve, Data, Grid, Scheme};
@@ -78,18 +78,8 @@ fn refine(
     b: Boundary,
     with: Backend,
 ) -> subdiv::Result<Vec<Data>> {
-    Ok(match input {
-        Data::Curve(c) => backend::refine_curve_levels(c, s, levels, b, with)?
-            .0
-            .into_iter()
-            .map(Data::Curve)
-            .collect(),
-        Data::Grid(g) => backend::refine_grid_levels(g, s, levels, b, with)?
-            .0
-            .into_iter()
-            .map(Data::Grid)
-            .collect(),
-    })
+    let job = subdiv::Job::new(input.clone(), s.clone(), levels, b).every_level();
+    Ok(subdiv::refine(&job, with)?.into_levels())
 }
 
 /// What a job writes: files of refined data, or one streamed `.npy`.
@@ -111,30 +101,17 @@ fn run(job: &Job, dir: &Path) -> subdiv::Result<()> {
         Job::Stream(d, s, levels, b, budget) => {
             let o = subdiv::cpu::CpuOptions::default();
             let path = dir.join("stream.npy");
-            match d {
-                Data::Curve(c) => subdiv::stream::refine_curve_to_npy(
-                    c,
-                    s,
-                    *levels,
-                    *b,
-                    *budget,
-                    &o,
-                    &path,
-                    Precision::F64,
-                )
-                .map(drop),
-                Data::Grid(g) => subdiv::stream::refine_grid_to_npy(
-                    g,
-                    s,
-                    *levels,
-                    *b,
-                    *budget,
-                    &o,
-                    &path,
-                    Precision::F64,
-                )
-                .map(drop),
-            }
+            subdiv::stream::to_npy(
+                d.clone(),
+                s,
+                *levels,
+                *b,
+                *budget,
+                &o,
+                &path,
+                Precision::F64,
+            )
+            .map(drop)
         }
     }
 }

@@ -12,7 +12,8 @@
 //!   total is the sum of the four.
 //! - **tiled** (a workload whose buffers exceed the device's limits, W4 and
 //!   W5 on lavapipe, or [`RunOptions::max_tile_values`]): the same work
-//!   tile by tile ([`GpuContext::refine_grid_last_f32_into`]), each tile
+//!   tile by tile (the GPU backend's internal tiler, planned through the same
+//!   [`crate::plan::Plan`]), each tile
 //!   staged, uploaded, computed and downloaded in turn, so such a run
 //!   reports only its total (as the kernel time too) and no separate setup,
 //!   upload or download.
@@ -30,8 +31,9 @@ use super::cli::{BackendChoice, BenchArgs};
 use super::{BenchBackend, DeviceFill, RunTiming, Workload};
 use crate::data::Data;
 use crate::error::{Error, Result};
-use crate::gpu::{curve_schedule, grid_schedule, GpuContext, RunOptions, Schedule, StagedRun};
-use crate::plan::{plan_curve, plan_grid};
+use crate::gpu::{schedule, GpuContext, RunOptions, Schedule, StagedRun};
+use crate::job::Options;
+use crate::plan::{Plan, Target};
 use std::time::Instant;
 
 /// The GPU backend (f32) on a [`GpuContext`], fused and separable as
@@ -68,6 +70,17 @@ impl GpuBench {
         &self.out
     }
 
+    /// The job's plan, through the same [`Plan`] every backend runs.
+    fn job_plan(w: &Workload, input: &Data, o: &RunOptions) -> Result<Plan> {
+        let options = Options {
+            fuse: o.fuse,
+            separable: o.separable,
+            max_tile_values: o.max_tile_values,
+            ..Options::default()
+        };
+        w.plan(input, &options, Target::Gpu)
+    }
+
     /// Plans `w` on `input` and converts the input: the schedule (planned
     /// without size limits) and the f32 input.
     fn plan(&self, w: &Workload, input: &Data) -> Result<(Schedule, Vec<f32>)> {
@@ -75,22 +88,10 @@ impl GpuBench {
             // Planned without size limits: too large a job is tiled, not refused.
             max_storage_binding: u64::MAX / 8,
             max_buffer: u64::MAX / 8,
-            ..self.ctx.caps_for(&self.opts)
+            ..self.opts.caps(self.ctx.caps())
         };
-        Ok(match input {
-            Data::Curve(c) => {
-                let plan = plan_curve(c.len(), c.dim, &w.scheme, w.levels, w.boundary)?;
-                (
-                    curve_schedule(&plan, c.len(), &caps, &self.opts)?,
-                    narrow(&c.data),
-                )
-            }
-            Data::Grid(g) => {
-                let plan = plan_grid(g.rows, g.cols, g.dim, &w.scheme, w.levels, w.boundary)?;
-                let s = grid_schedule(&plan, g.rows, g.cols, &caps, &self.opts)?;
-                (s, narrow(&g.data))
-            }
-        })
+        let plan = Self::job_plan(w, input, &self.opts)?;
+        Ok((schedule(&plan, &caps)?, narrow(input.values())))
     }
 
     /// Whether `s` has a data buffer over [`RunOptions::max_tile_values`].
@@ -176,14 +177,8 @@ impl BenchBackend for GpuBench {
             let t = timed(|| {
                 // Into the previous run's output (as the CPU bench does),
                 // so the timing is not that of faulting in fresh pages.
-                match input {
-                    Data::Curve(c) => {
-                        *out = ctx.refine_curve_last_f32(c, &w.scheme, w.levels, w.boundary, o)?;
-                    }
-                    Data::Grid(g) => {
-                        ctx.refine_grid_last_f32_into(g, &w.scheme, w.levels, w.boundary, o, out)?;
-                    }
-                }
+                let plan = Self::job_plan(w, input, o)?;
+                ctx.last_into(&plan, &crate::gpu::narrow(input)?, o, out)?;
                 Ok(())
             })?;
             return Ok(RunTiming {
@@ -202,11 +197,11 @@ impl BenchBackend for GpuBench {
         let (ctx, out) = (&self.ctx, &mut self.out);
         let st = self.staged.insert(ctx.stage(&schedule, false)?);
         let setup = start.elapsed().as_secs_f64();
-        let up = timed(|| ctx.upload_input(st, &host_in))?;
-        let kernels = timed(|| ctx.run_passes(st))?;
+        let up = timed(|| st.upload_input(&host_in))?;
+        let kernels = timed(|| st.run_passes())?;
         // Into the previous run's vector: its pages are already mapped.
         let down = timed(|| {
-            ctx.download_last_with(st, |v| {
+            st.download_last_with(|v| {
                 out.clear();
                 out.extend_from_slice(v);
                 Ok(())
@@ -231,16 +226,7 @@ impl BenchBackend for GpuBench {
     }
 
     fn sample(&self, idx: &[usize]) -> Result<Vec<f64>> {
-        idx.iter()
-            .map(|&i| {
-                self.out.get(i).map(|&x| f64::from(x)).ok_or_else(|| {
-                    Error::Shape(format!(
-                        "sample index {i} is outside the output ({} values)",
-                        self.out.len()
-                    ))
-                })
-            })
-            .collect()
+        super::sample_of(&self.out, idx)
     }
 
     fn device_fill(&mut self, bytes: u64, runs: usize) -> Option<DeviceFill> {

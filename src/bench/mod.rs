@@ -26,7 +26,7 @@ pub use samples::{SampleCounts, SampleKind};
 use crate::boundary::Boundary;
 use crate::custom::parse_custom;
 use crate::data::{Curve, Data, Grid};
-use crate::error::Result;
+use crate::error::{Error, Result};
 use crate::scheme::Scheme;
 use std::path::Path;
 
@@ -314,4 +314,43 @@ pub struct DeviceFill {
     /// storage binding of the device cannot hold the output (lavapipe:
     /// 128 MiB), in which case it is the largest buffer one kernel can write.
     pub bytes: u64,
+}
+
+/// The values at `idx` of a backend's last output, widened to f64 (what
+/// [`BenchBackend::sample`] returns for every backend).
+pub(crate) fn sample_of<T: crate::cpu::Float>(out: &[T], idx: &[usize]) -> Result<Vec<f64>> {
+    idx.iter()
+        .map(|&i| {
+            out.get(i).map(|x| x.to_f64()).ok_or_else(|| {
+                Error::Shape(format!(
+                    "sample index {i} is outside the output ({} values)",
+                    out.len()
+                ))
+            })
+        })
+        .collect()
+}
+
+impl Workload {
+    /// This workload on `input`, planned for `target` under `options`
+    /// (last level in memory): the same [`crate::plan::Plan`] the door builds.
+    pub fn plan(
+        &self,
+        input: &Data,
+        options: &crate::job::Options,
+        target: crate::plan::Target,
+    ) -> Result<crate::plan::Plan> {
+        let shape = match input {
+            Data::Curve(c) => vec![c.len()],
+            Data::Grid(g) => vec![g.rows, g.cols],
+        };
+        let what = crate::plan::What {
+            scheme: &self.scheme,
+            levels: self.levels,
+            boundary: self.boundary,
+            options,
+            output: &crate::job::Output::Last,
+        };
+        crate::plan::Plan::for_shape(&shape, input.dim(), &what, target)
+    }
 }
