@@ -13,7 +13,9 @@
 # installed system-wide. What `run` measures: `subdiv info`, every workload on
 # every backend (`bench --backend all --runs 5 --json`), W4 alone on the GPU
 # (untiled where the card's storage bindings hold its 1 GiB output: the JSON
-# says whether it tiled), and an 8192×8192 surface render.
+# says whether it tiled), and an 8192×8192 render of a 9-level surface (the
+# grid is drawn from the GPU buffer, so it must fit one storage binding:
+# lavapipe holds 128 MiB).
 set -euo pipefail
 root=$(git rev-parse --show-toplevel)
 cd "$root"
@@ -62,7 +64,7 @@ run() {
     "$bin" info 2>&1 | tee "$out/info.txt"
     "$bin" bench --backend all --runs 5 --json "$out/bench.json" 2>&1 | tee "$out/bench.txt"
     "$bin" bench --workload W4 --backend gpu --runs 5 --json "$out/w4.json" 2>&1 | tee "$out/w4.txt"
-    "$bin" render --grid --input assets/table5.csv --levels 10 --size 8192x8192 \
+    "$bin" render --grid --input assets/table5.csv --levels 9 --size 8192x8192 \
         --backend gpu --output "$out/surface.png" 2>&1 | tee "$out/render.txt"
     echo "results in $out: info.txt bench.{txt,json} w4.{txt,json} render.txt surface.png"
 }
