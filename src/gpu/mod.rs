@@ -8,6 +8,10 @@
 //!   sizes, dispatch sizes — built from a [`crate::plan::CurvePlan`] or
 //!   [`crate::plan::GridPlan`] and checked against the device's limits before
 //!   any buffer is created ([`crate::Error::DeviceLimit`]).
+//! - [`emulate`] runs a [`Schedule`] on the CPU exactly as the kernels
+//!   would (every dispatch, its decoded parameter bytes, f32 arithmetic), so
+//!   schedules are tested against the reference without an adapter
+//!   (`tests/schedule_emulate.rs`).
 //! - [`GpuContext::run`] records all passes into one submission; levels ping-pong
 //!   between two buffers and stay on the GPU. [`RunOptions::download`] picks
 //!   the levels copied back; the last level is always returned as a
@@ -29,6 +33,7 @@
 
 mod buffer;
 mod context;
+mod emulate;
 mod exec;
 mod fill;
 mod kernels;
@@ -42,6 +47,7 @@ mod tile;
 
 pub use buffer::GpuBuffer;
 pub use context::{ensure_runtime_dir, GpuContext};
+pub use emulate::{emulate, Emulated};
 pub use exec::{Download, GpuRun, RunOptions, StagedRun};
 pub use fill::{FillParams, FILL_STORES, FILL_WGSL};
 pub use kernels::{Kernel, Spec, STENCIL1D_WGSL, STENCIL2D_WGSL};
