@@ -26,6 +26,7 @@
 #import constants
 #import boundary
 #import taps
+#import dispatch
 
 // Twin: `Stencil1Params` in src/gpu/params.rs (80 bytes).
 //
@@ -159,22 +160,18 @@ fn run_cell(line: u32, run: u32) {
     }
 }
 
-@compute @workgroup_size(WG)
-fn main(
-    @builtin(workgroup_id) wid: vec3<u32>,
-    @builtin(local_invocation_index) lid: u32,
-) {
-    // x runs the fast index (cells, or lines when lines_fast), y the slow
-    // one. Jobs over the per-dimension workgroup limit are split into
-    // dispatches, each with its own bases: a loop here would cost more than
-    // the extra dispatches (it keeps llvmpipe from optimising the cell).
-    Q = P;
-    let f = Q.fast_base + wid.x * WG + lid;
-    let s = Q.slow_base + wid.y;
+// The hooks of the entry point (`#import dispatch`): x runs the fast
+// index (cells, or lines when lines_fast), y the slow one.
+fn first_item() -> vec2<u32> {
+    return vec2<u32>(Q.fast_base, Q.slow_base);
+}
+
+fn run_item(f: u32, s: u32) {
     let fast_lines = Q.lines_fast != 0u;
-    if (f >= select(Q.n_run, Q.n_batch, fast_lines)) {
-        return;
-    }
     // select, not if: lanes do not diverge on a uniform choice.
     run_cell(select(s, f, fast_lines), select(f, s, fast_lines));
+}
+
+fn fast_items() -> u32 {
+    return select(Q.n_run, Q.n_batch, Q.lines_fast != 0u);
 }

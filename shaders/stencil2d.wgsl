@@ -21,6 +21,7 @@
 #import constants
 #import boundary
 #import taps
+#import dispatch
 
 // Twin: `Stencil2Params` in src/gpu/params.rs (96 bytes).
 //
@@ -144,17 +145,16 @@ fn run_cell(run_r: u32, run_c: u32) {
     }
 }
 
-@compute @workgroup_size(WG)
-fn main(
-    @builtin(workgroup_id) wid: vec3<u32>,
-    @builtin(local_invocation_index) lid: u32,
-) {
-    // x runs cell columns, y cell rows. Jobs over the per-dimension
-    // workgroup limit are split into dispatches, each with its own bases.
-    Q = P;
-    let f = Q.base_x + wid.x * WG + lid;
-    if (f >= Q.run_c) {
-        return;
-    }
-    run_cell(Q.base_y + wid.y, f);
+// The hooks of the entry point (`#import dispatch`): x runs cell
+// columns, y cell rows.
+fn fast_items() -> u32 {
+    return Q.run_c;
+}
+
+fn first_item() -> vec2<u32> {
+    return vec2<u32>(Q.base_x, Q.base_y);
+}
+
+fn run_item(col: u32, row: u32) {
+    run_cell(row, col);
 }

@@ -81,7 +81,7 @@ fn the_kernels_compile_what_is_on_disk_assembled() {
         let disk = std::fs::read_to_string(shaders().join(k.file())).unwrap();
         assert_eq!(k.source(), disk, "{}: stale embedded source", k.file());
         assert_eq!(k.wgsl(), assemble(&disk).unwrap(), "{}", k.file());
-        for module in ["constants", "boundary", "taps"] {
+        for module in ["constants", "boundary", "taps", "dispatch"] {
             assert!(
                 k.source().contains(&format!("#import {module}")),
                 "{} must import {module}",

@@ -15,7 +15,8 @@
 //!   offset; the tap block is the 64 KiB window at [`Pass::tap_offset`];
 //!   the pipeline overrides come from the [`Pass`] and the run's border
 //!   flag, as `Spec` does; and every invocation `(wid.x, wid.y, lid)` of
-//!   `x × y × WORKGROUP_SIZE` runs the kernel's `main`.
+//!   `x × y × WORKGROUP_SIZE` runs the entry point (`main` of
+//!   `shaders/shared/dispatch.wgsl` with the kernel's hooks).
 //! - **Each invocation** follows `shaders/stencil1d.wgsl` /
 //!   `shaders/stencil2d.wgsl` and `shaders/shared/boundary.wgsl` line by
 //!   line (the functions here carry the WGSL names): u32/i32 wrapping

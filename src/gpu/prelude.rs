@@ -21,6 +21,10 @@ pub const SHARED: &[(&str, &str)] = &[
     ),
     ("taps", include_str!("../../shaders/shared/taps.wgsl")),
     (
+        "dispatch",
+        include_str!("../../shaders/shared/dispatch.wgsl"),
+    ),
+    (
         "grid_common",
         include_str!("../../shaders/shared/grid_common.wgsl"),
     ),
