@@ -195,6 +195,58 @@ fn packed(l: Lines) -> Lines {
     }
 }
 
+/// Appends the dispatches of one range of cells (`(cells, border)`: the
+/// interior or the border) over `fast × slow` items: [`Dispatch::split`]
+/// under the device's per-dimension limit, each dispatch's first fast and
+/// slow item written into its parameters by `with_bases`.
+fn push_runs(
+    runs: &mut Vec<Run>,
+    (fast, slow): (u64, u64),
+    (cells, border): (u64, bool),
+    caps: &DeviceCaps,
+    with_bases: impl Fn(u32, u32) -> PassParams,
+) -> Result<()> {
+    for d in Dispatch::split(fast, slow, caps.max_workgroups_per_dim) {
+        let params = with_bases(
+            small_u(d.fast_base, "first fast item")?,
+            small_u(d.slow_base, "first slow item")?,
+        );
+        runs.push(Run {
+            params,
+            dispatch: d,
+            border,
+            cells,
+        });
+    }
+    Ok(())
+}
+
+/// The fields every pass of `kernel` fills alike; the caller sets its
+/// taps, components, runs, cells and output size.
+fn new_pass(
+    kernel: Kernel,
+    arity: usize,
+    levels: std::ops::Range<usize>,
+    (src, dst): (Slot, Slot),
+    tap_offset: u64,
+) -> Pass {
+    Pass {
+        kernel,
+        level: levels.end,
+        levels,
+        arity: arity as u32,
+        n_t: [1, 1],
+        dim: 1,
+        vec: false,
+        runs: Vec::new(),
+        cells: 0,
+        tap_offset,
+        src,
+        dst,
+        out_values: 0,
+    }
+}
+
 /// One [`Kernel::Stencil1`] pass of `mask` along `step` over `lines`.
 pub(super) fn line_pass(
     mask: &Mask1,
@@ -249,34 +301,29 @@ pub(super) fn line_pass(
         } else {
             (run.count, lines.n_batch)
         };
-        for d in Dispatch::split(fast, slow, caps.max_workgroups_per_dim) {
-            let params = Stencil1Params {
-                fast_base: small_u(d.fast_base, "first item")?,
-                slow_base: small_u(d.slow_base, "first item")?,
-                ..params
-            };
-            runs.push(Run {
-                params: PassParams::Curve(params),
-                dispatch: d,
-                border: is_border,
-                cells: run.count * lines.n_batch,
-            });
-        }
+        let range = (run.count * lines.n_batch, is_border);
+        push_runs(
+            &mut runs,
+            (fast, slow),
+            range,
+            caps,
+            |fast_base, slow_base| {
+                PassParams::Curve(Stencil1Params {
+                    fast_base,
+                    slow_base,
+                    ..params
+                })
+            },
+        )?;
     }
     Ok(Pass {
-        kernel: Kernel::Stencil1,
-        level: levels.end,
-        levels,
-        arity: mask.arity as u32,
         n_t: [small_u(n_t as u64, "taps per phase")?, 1],
         dim: lines.dim as u32,
         vec: whole_vec4(&lines),
         runs,
         cells: total,
-        tap_offset,
-        src,
-        dst,
         out_values,
+        ..new_pass(Kernel::Stencil1, mask.arity, levels, (src, dst), tap_offset)
     })
 }
 
@@ -335,36 +382,30 @@ pub(super) fn grid_pass(
             base_x: 0,
             base_y: 0,
         };
-        for d in Dispatch::split(rc.count, rr.count, caps.max_workgroups_per_dim) {
-            let params = Stencil2Params {
-                base_x: small_u(d.fast_base, "first cell column")?,
-                base_y: small_u(d.slow_base, "first cell row")?,
-                ..params
-            };
-            runs.push(Run {
-                params: PassParams::Grid(params),
-                dispatch: d,
-                border: is_border,
-                cells: rr.count * rc.count,
-            });
-        }
+        let range = (rr.count * rc.count, is_border);
+        push_runs(
+            &mut runs,
+            (rc.count, rr.count),
+            range,
+            caps,
+            |base_x, base_y| {
+                PassParams::Grid(Stencil2Params {
+                    base_x,
+                    base_y,
+                    ..params
+                })
+            },
+        )?;
     }
     Ok(Pass {
-        kernel: Kernel::Stencil2,
-        level: levels.end,
-        levels,
-        arity: mask.arity as u32,
         n_t: [
             small_u(nr as u64, "row taps")?,
             small_u(nc as u64, "column taps")?,
         ],
         dim: dim as u32,
-        vec: false,
         runs,
         cells,
-        tap_offset,
-        src,
-        dst,
         out_values: (sr.n_out * sc.n_out) as u64 * dim,
+        ..new_pass(Kernel::Stencil2, mask.arity, levels, (src, dst), tap_offset)
     })
 }
