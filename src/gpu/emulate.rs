@@ -34,6 +34,7 @@
 //! a dropped or duplicated dispatch, or a wrong base, is an error naming
 //! the pass and the value, not a silently wrong number.
 
+use super::exec::slot_index;
 use super::kernels::Kernel;
 use super::params::{Stencil1Params, Stencil2Params};
 use super::schedule::{DeviceCaps, Pass, PassParams, Run, Schedule, Slot};
@@ -452,15 +453,6 @@ impl Stencil2<'_> {
         }
         self.run_cell(dst, self.q.base_y.wrapping_add(wid[1]), f)?;
         Ok(true)
-    }
-}
-
-fn slot_index(s: Slot) -> usize {
-    match s {
-        Slot::Input => 0,
-        Slot::A => 1,
-        Slot::B => 2,
-        Slot::Mid => 3,
     }
 }
 

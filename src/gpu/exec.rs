@@ -160,7 +160,8 @@ pub(crate) fn check_finite(level: usize, v: &[f32], dim: usize) -> Result<()> {
     Ok(())
 }
 
-fn slot_index(s: Slot) -> usize {
+/// The buffer index of a slot (the emulator lays its buffers out the same way).
+pub(super) fn slot_index(s: Slot) -> usize {
     match s {
         Slot::Input => 0,
         Slot::A => 1,
