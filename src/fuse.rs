@@ -25,11 +25,28 @@
 //!   differ from any single composite stencil on non-linear data
 //!   (tests/fuse.rs shows the difference), so extrapolate plans keep one pass
 //!   per level.
-//! - **reflect** does not fuse either: each level mirrors *that level's*
-//!   end samples. (For symmetric masks with integer τ the kept outputs are
-//!   themselves whole-sample symmetric, so a composite would agree; for
-//!   half-integer τ, e.g. `m = 0`, they are half-sample symmetric and it
-//!   would not, so no reflect plan fuses.)
+//! - **reflect** fuses exactly when every level of the group but the last
+//!   has a **whole-sample symmetric** mask: coefficients palindromic,
+//!   `a_{lo+k} = a_{hi−k}` (per axis on grids: the box reversed along each
+//!   axis alone), about an integer centre `τ = (lo + hi)/2`. Why: let `E`
+//!   be the whole-sample mirror of an `N`-point level (period `2(N − 1)`,
+//!   symmetric about `0` and `N − 1`) and `S` a step, `(Sf)_i = Σ_j
+//!   a_{i−rj} f_j`. If `a_{2τ−l} = a_l` then `(S Ef)_{2τ−i} = Σ_j
+//!   a_{i+rj} (Ef)_j = (S Ef)_i`: the refined extended sequence is itself
+//!   symmetric about `τ` and `τ + r(N − 1)`, with period `2r(N − 1)`. For
+//!   integer `τ` those are the kept ends `i = τ ..= τ + r(N − 1)`, so the
+//!   next level's mirror of its own end samples reproduces `S Ef` exactly:
+//!   mirroring once, before a composite stencil, is the same refinement.
+//!   The last level is not re-mirrored, so its mask is free; its kept
+//!   range, `(i − τ_C)/R ∈ [0, N − 1]` with the composite's centre `τ_C =
+//!   τ_K + r·τ_{K−1} + …`, is the level-by-level one (centres add under
+//!   composition). For a half-integer `τ` (e.g. `q_{0,0,μ}`, `τ = 5/2`)
+//!   `S Ef` is *half*-sample symmetric about the kept ends (`g_{τ−½} =
+//!   g_{τ+½}`), while the next level mirrors whole-sample (`h_{−1} = h_1`):
+//!   a composite would read `h_0` where the levels read `h_1`, so those
+//!   groups stay level by level, as do asymmetric custom masks
+//!   (tests/fuse.rs shows both differences). [`reflect_fuses`] and
+//!   [`reflect_fuses_2d`] are the rule; [`mirrored_step`] the group's step.
 //!
 //! ## Cost model (how the group size is picked)
 //! The unit is one multiply-add on one component. A pass that computes
@@ -52,7 +69,7 @@
 //! the memory saved outweighs the extra taps (for a 7×7 binary mask they do
 //! not).
 
-use crate::boundary::{AxisStep, Boundary};
+use crate::boundary::{one_step, AxisMask, AxisStep, Boundary};
 use crate::mask::{Mask1, Mask2, SUM_RULE_TOL};
 use crate::plan::{CurvePlan, GridPlan};
 use crate::scheme::Scheme;
@@ -106,11 +123,95 @@ impl FuseLimits {
     }
 }
 
-/// Whether levels under `boundary` may be fused (periodic and trim; see the
-/// module docs). Extrapolate and reflect re-extend every level's ends, so
-/// their levels run one by one.
+/// Whether every group of levels under `boundary` may be fused (periodic and
+/// trim; see the module docs). Extrapolate re-extends every level's ends, so
+/// its levels run one by one; reflect fuses only the groups that
+/// [`reflect_fuses`] / [`reflect_fuses_2d`] accept.
 pub fn fusable(boundary: Boundary) -> bool {
     !matches!(boundary, Boundary::Extrapolate | Boundary::Reflect)
+}
+
+/// Whether some groups of levels under `boundary` may be fused.
+fn may_fuse(boundary: Boundary) -> bool {
+    fusable(boundary) || boundary == Boundary::Reflect
+}
+
+/// How far a mask may be from symmetric and still count as symmetric,
+/// relative to its largest coefficient: rounding only. The scheme masks are
+/// products of symmetric polynomials computed in f64, whose mirrored
+/// coefficients can differ in the last bits; an asymmetry this small changes
+/// a fused result by about as much, far below the 1e-12 the CPU tests ask.
+pub const SYMMETRY_TOL: f64 = 1e-14;
+
+/// A `rows × cols` coefficient box (row-major, exponents from `lo`) is the
+/// same reversed along each axis alone (within [`SYMMETRY_TOL`]) about
+/// integer centres, its zero border rows and columns dropped. A 1D mask is
+/// one row, with any even `lo[0]`.
+fn whole_sample_symmetric(lo: [i64; 2], rows: usize, cols: usize, c: &[f64]) -> bool {
+    let at = |i: usize, j: usize| c[i * cols + j];
+    let nz = |i: usize, j: usize| at(i, j) != 0.0;
+    let Some(r0) = (0..rows).find(|&i| (0..cols).any(|j| nz(i, j))) else {
+        return true;
+    };
+    let r1 = (0..rows)
+        .rfind(|&i| (0..cols).any(|j| nz(i, j)))
+        .unwrap_or(r0);
+    let c0 = (0..cols)
+        .find(|&j| (0..rows).any(|i| nz(i, j)))
+        .unwrap_or(0);
+    let c1 = (0..cols)
+        .rfind(|&j| (0..rows).any(|i| nz(i, j)))
+        .unwrap_or(c0);
+    let tol = SYMMETRY_TOL * c.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+    let even = |lo: i64, a: usize, b: usize| (2 * lo + (a + b) as i64) % 2 == 0;
+    even(lo[0], r0, r1)
+        && even(lo[1], c0, c1)
+        && (r0..=r1).all(|i| {
+            (c0..=c1).all(|j| {
+                let x = at(i, j);
+                (x - at(r0 + r1 - i, j)).abs() <= tol && (x - at(i, c0 + c1 - j)).abs() <= tol
+            })
+        })
+}
+
+/// Whether curve levels with these masks, in order, fuse under reflect:
+/// every mask but the last whole-sample symmetric (module docs).
+pub fn reflect_fuses(masks: &[Mask1]) -> bool {
+    let inner = &masks[..masks.len().saturating_sub(1)];
+    inner
+        .iter()
+        .all(|m| whole_sample_symmetric([0, m.lo], 1, m.coeffs.len(), &m.coeffs))
+}
+
+/// [`reflect_fuses`] for grid levels: every mask but the last symmetric
+/// along each axis alone (the box reversed along rows, or along columns,
+/// is the same box) about integer centres.
+pub fn reflect_fuses_2d(masks: &[Mask2]) -> bool {
+    let inner = &masks[..masks.len().saturating_sub(1)];
+    inner
+        .iter()
+        .all(|m| whole_sample_symmetric(m.lo, m.rows, m.cols, &m.coeffs))
+}
+
+/// The step of a fused reflect group along one axis: the first level's
+/// input mirrored once for the composite (arity `arity`, exponents
+/// `lo..=hi`, centre `centre`), or `None` when its kept range is not the
+/// last level's (which the module docs' rule excludes; checked, not
+/// assumed).
+pub fn mirrored_step(
+    first: &AxisStep,
+    last: &AxisStep,
+    arity: usize,
+    (lo, hi): (i64, i64),
+    centre: f64,
+) -> Option<AxisStep> {
+    let m = AxisMask {
+        arity,
+        lo,
+        hi,
+        centre,
+    };
+    one_step(Boundary::Reflect, first.n_in, m).filter(|s| s.n_out == last.n_out)
 }
 
 /// The window of a mask along one axis, shared by all phases: output
@@ -252,6 +353,14 @@ impl Stencil2 {
         }
     }
 
+    /// The centre `τ` along each axis ([`Mask1::centre`], [`Mask2::centre`]).
+    pub fn centre(&self) -> [f64; 2] {
+        match self {
+            Stencil2::Separable { rows, cols } => [rows.centre(), cols.centre()],
+            Stencil2::General(m) => m.centre(),
+        }
+    }
+
     /// The windows along each axis.
     pub fn windows(&self) -> [Window; 2] {
         let r = self.arity();
@@ -354,7 +463,8 @@ pub fn curve_group_within(
             step: plan.steps[i],
         });
     }
-    if !fusable(plan.boundary) {
+    let reflect = plan.boundary == Boundary::Reflect;
+    if !fusable(plan.boundary) && !(reflect && reflect_fuses(&plan.masks[i..j])) {
         return None;
     }
     let mask = plan.masks[i + 1..j]
@@ -363,13 +473,12 @@ pub fn curve_group_within(
     if !limits.window_ok(&Window::of(&mask)) {
         return None;
     }
-    let step = fused_step(
-        &plan.steps[i],
-        &plan.steps[j - 1],
-        mask.arity,
-        mask.lo,
-        mask.hi(),
-    );
+    let (first, last) = (&plan.steps[i], &plan.steps[j - 1]);
+    let step = if reflect {
+        mirrored_step(first, last, mask.arity, (mask.lo, mask.hi()), mask.centre())?
+    } else {
+        fused_step(first, last, mask.arity, mask.lo, mask.hi())
+    };
     Some(Pass1 { levels, mask, step })
 }
 
@@ -386,7 +495,7 @@ pub fn fused_curve_passes_within(
     max_group: usize,
     limits: &FuseLimits,
 ) -> Vec<Pass1> {
-    let max_group = if fusable(plan.boundary) {
+    let max_group = if may_fuse(plan.boundary) {
         max_group.max(1)
     } else {
         1
@@ -458,7 +567,12 @@ pub fn grid_group_within(
     limits: &FuseLimits,
 ) -> Option<Pass2> {
     let (i, j) = (levels.start, levels.end);
-    if i >= j || j > plan.masks.len() || (j > i + 1 && !fusable(plan.boundary)) {
+    if i >= j || j > plan.masks.len() {
+        return None;
+    }
+    let reflect = plan.boundary == Boundary::Reflect;
+    let fuses = fusable(plan.boundary) || (reflect && reflect_fuses_2d(&plan.masks[i..j]));
+    if j > i + 1 && !fuses {
         return None;
     }
     let fac: Option<Vec<&(Mask1, Mask1)>> = (i..j)
@@ -503,10 +617,19 @@ pub fn grid_group_within(
     }
     let [(lo1, hi1), (lo2, hi2)] = stencil.extents();
     let r = stencil.arity();
-    let steps = [
-        fused_step(&plan.steps[i][0], &plan.steps[j - 1][0], r, lo1, hi1),
-        fused_step(&plan.steps[i][1], &plan.steps[j - 1][1], r, lo2, hi2),
-    ];
+    let (first, last) = (&plan.steps[i], &plan.steps[j - 1]);
+    let steps = if reflect {
+        let [c1, c2] = stencil.centre();
+        [
+            mirrored_step(&first[0], &last[0], r, (lo1, hi1), c1)?,
+            mirrored_step(&first[1], &last[1], r, (lo2, hi2), c2)?,
+        ]
+    } else {
+        [
+            fused_step(&first[0], &last[0], r, lo1, hi1),
+            fused_step(&first[1], &last[1], r, lo2, hi2),
+        ]
+    };
     Some(Pass2 {
         levels,
         stencil,
@@ -535,7 +658,7 @@ pub fn fused_grid_passes_within(
     max_group: usize,
     limits: &FuseLimits,
 ) -> Vec<Pass2> {
-    let max_group = if fusable(plan.boundary) {
+    let max_group = if may_fuse(plan.boundary) {
         max_group.max(1)
     } else {
         1

@@ -513,3 +513,42 @@ fn broken_schedules_are_caught() {
         assert!(job.check(&bad, &caps).is_err(), "a wrong grid base");
     }
 }
+
+/// Fused reflect groups (whole-sample symmetric masks, src/fuse.rs) as the
+/// GPU schedules them: one pass with mirrored ghosts, against the
+/// reference level by level.
+#[test]
+fn fused_reflect_schedules_match_the_reference() {
+    cases("emulate_fused_reflect", 2, |mut rng| {
+        let b = Boundary::Reflect;
+        let curve = [
+            Scheme::binary(1, 0, rng.gen_range(0.0..0.08)).unwrap(),
+            Scheme::ternary(rng.gen_range(1.5..8.0)).unwrap(),
+        ];
+        for s in &curve {
+            let n = min_curve(s, 2, b) + rng.gen_range(0..80);
+            let dim = rng.gen_range(1..=4);
+            let job = curve_job(&mut rng, s, 2, b, n, dim);
+            let caps = tiny_caps(1);
+            let sched = job.schedule(2, &caps);
+            assert_eq!(sched.passes.len(), 1, "not fused: {s:?}");
+            job.check(&sched, &caps)
+                .unwrap_or_else(|e| panic!("{s:?}, n={n}: {e}"));
+        }
+        let s = Scheme::binary(1, 1, rng.gen_range(0.0..0.08)).unwrap();
+        let (r0, c0) = min_grid(&s, 2, b);
+        let job = grid_job(&mut rng, &s, 2, b, (r0 + 1, c0 + 3), 2);
+        for separable in [true, false] {
+            let caps = tiny_caps(2);
+            let sched = job.schedule(2, separable, &caps);
+            // General 2D composites fuse only where the cost model and the
+            // GPU's table limits allow; separable ones always do.
+            if separable {
+                let fused = sched.passes.iter().all(|p| p.levels.len() == 2);
+                assert!(fused, "not fused");
+            }
+            job.check(&sched, &caps)
+                .unwrap_or_else(|e| panic!("grid, separable {separable}: {e}"));
+        }
+    });
+}
