@@ -25,11 +25,14 @@
 //!   differ from any single composite stencil on non-linear data
 //!   (tests/fuse.rs shows the difference), so extrapolate plans keep one pass
 //!   per level.
-//! - **reflect** does not fuse either: each level mirrors *that level's*
-//!   end samples. (For symmetric masks with integer τ the kept outputs are
-//!   themselves whole-sample symmetric, so a composite would agree; for
-//!   half-integer τ, e.g. `m = 0`, they are half-sample symmetric and it
-//!   would not, so no reflect plan fuses.)
+//! - **reflect** fuses exactly when every level of the group but the last
+//!   has a whole-sample symmetric mask (palindromic about an integer
+//!   centre, per axis on grids): each level's mirror of its own ends then
+//!   reproduces the refined mirrored sequence. Half-integer centres (e.g.
+//!   `q_{0,0,μ}`) and asymmetric masks do not fuse. The proof, the rule
+//!   ([`reflect_fuses`], [`reflect_fuses_2d`]) and the group's step
+//!   ([`mirrored_step`]) are in [`reflect`]; tests/fuse_reflect.rs checks
+//!   fused against level by level and shows both counterexamples.
 //!
 //! ## Cost model (how the group size is picked)
 //! The unit is one multiply-add on one component. A pass that computes
@@ -57,6 +60,9 @@ use crate::mask::{Mask1, Mask2, SUM_RULE_TOL};
 use crate::plan::{CurvePlan, GridPlan};
 use crate::scheme::Scheme;
 use std::ops::Range;
+
+pub mod reflect;
+pub use reflect::{mirrored_step, reflect_fuses, reflect_fuses_2d, SYMMETRY_TOL};
 
 /// Cost of moving one value through memory, in multiply-adds (see the module docs).
 pub const MEM_WEIGHT: f64 = 8.0;
@@ -106,11 +112,17 @@ impl FuseLimits {
     }
 }
 
-/// Whether levels under `boundary` may be fused (periodic and trim; see the
-/// module docs). Extrapolate and reflect re-extend every level's ends, so
-/// their levels run one by one.
+/// Whether every group of levels under `boundary` may be fused (periodic and
+/// trim; see the module docs). Extrapolate re-extends every level's ends, so
+/// its levels run one by one; reflect fuses only the groups that
+/// [`reflect_fuses`] / [`reflect_fuses_2d`] accept.
 pub fn fusable(boundary: Boundary) -> bool {
     !matches!(boundary, Boundary::Extrapolate | Boundary::Reflect)
+}
+
+/// Whether some groups of levels under `boundary` may be fused.
+fn may_fuse(boundary: Boundary) -> bool {
+    fusable(boundary) || boundary == Boundary::Reflect
 }
 
 /// The window of a mask along one axis, shared by all phases: output
@@ -252,6 +264,14 @@ impl Stencil2 {
         }
     }
 
+    /// The centre `τ` along each axis ([`Mask1::centre`], [`Mask2::centre`]).
+    pub fn centre(&self) -> [f64; 2] {
+        match self {
+            Stencil2::Separable { rows, cols } => [rows.centre(), cols.centre()],
+            Stencil2::General(m) => m.centre(),
+        }
+    }
+
     /// The windows along each axis.
     pub fn windows(&self) -> [Window; 2] {
         let r = self.arity();
@@ -354,7 +374,9 @@ pub fn curve_group_within(
             step: plan.steps[i],
         });
     }
-    if !fusable(plan.boundary) {
+    let reflect = plan.boundary == Boundary::Reflect;
+    let fuses = fusable(plan.boundary) || (reflect && reflect_fuses(&plan.masks[i..j]));
+    if !fuses {
         return None;
     }
     let mask = plan.masks[i + 1..j]
@@ -363,13 +385,12 @@ pub fn curve_group_within(
     if !limits.window_ok(&Window::of(&mask)) {
         return None;
     }
-    let step = fused_step(
-        &plan.steps[i],
-        &plan.steps[j - 1],
-        mask.arity,
-        mask.lo,
-        mask.hi(),
-    );
+    let (first, last) = (&plan.steps[i], &plan.steps[j - 1]);
+    let step = if reflect {
+        mirrored_step(first, last, mask.arity, (mask.lo, mask.hi()), mask.centre())?
+    } else {
+        fused_step(first, last, mask.arity, mask.lo, mask.hi())
+    };
     Some(Pass1 { levels, mask, step })
 }
 
@@ -386,7 +407,7 @@ pub fn fused_curve_passes_within(
     max_group: usize,
     limits: &FuseLimits,
 ) -> Vec<Pass1> {
-    let max_group = if fusable(plan.boundary) {
+    let max_group = if may_fuse(plan.boundary) {
         max_group.max(1)
     } else {
         1
@@ -458,7 +479,12 @@ pub fn grid_group_within(
     limits: &FuseLimits,
 ) -> Option<Pass2> {
     let (i, j) = (levels.start, levels.end);
-    if i >= j || j > plan.masks.len() || (j > i + 1 && !fusable(plan.boundary)) {
+    if i >= j || j > plan.masks.len() {
+        return None;
+    }
+    let reflect = plan.boundary == Boundary::Reflect;
+    let fuses = fusable(plan.boundary) || (reflect && reflect_fuses_2d(&plan.masks[i..j]));
+    if j > i + 1 && !fuses {
         return None;
     }
     let fac: Option<Vec<&(Mask1, Mask1)>> = (i..j)
@@ -503,10 +529,19 @@ pub fn grid_group_within(
     }
     let [(lo1, hi1), (lo2, hi2)] = stencil.extents();
     let r = stencil.arity();
-    let steps = [
-        fused_step(&plan.steps[i][0], &plan.steps[j - 1][0], r, lo1, hi1),
-        fused_step(&plan.steps[i][1], &plan.steps[j - 1][1], r, lo2, hi2),
-    ];
+    let (first, last) = (&plan.steps[i], &plan.steps[j - 1]);
+    let steps = if reflect {
+        let [c1, c2] = stencil.centre();
+        [
+            mirrored_step(&first[0], &last[0], r, (lo1, hi1), c1)?,
+            mirrored_step(&first[1], &last[1], r, (lo2, hi2), c2)?,
+        ]
+    } else {
+        [
+            fused_step(&first[0], &last[0], r, lo1, hi1),
+            fused_step(&first[1], &last[1], r, lo2, hi2),
+        ]
+    };
     Some(Pass2 {
         levels,
         stencil,
@@ -535,7 +570,7 @@ pub fn fused_grid_passes_within(
     max_group: usize,
     limits: &FuseLimits,
 ) -> Vec<Pass2> {
-    let max_group = if fusable(plan.boundary) {
+    let max_group = if may_fuse(plan.boundary) {
         max_group.max(1)
     } else {
         1

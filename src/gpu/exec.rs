@@ -192,7 +192,8 @@ fn wanted_levels(d: &Download, k: usize) -> Result<Vec<usize>> {
     })
 }
 
-fn slot_index(s: Slot) -> usize {
+/// The buffer index of a slot (the emulator lays its buffers out the same way).
+pub(super) fn slot_index(s: Slot) -> usize {
     match s {
         Slot::Input => 0,
         Slot::A => 1,
