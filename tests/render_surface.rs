@@ -123,6 +123,34 @@ fn golden_height_field() {
     check_golden("height_field.png", &out.image);
 }
 
+/// Caption, ticks on all three axes and the named colour bar over Table 5
+/// refined by P(1,0,0.1): detects changes in the decorations, which the two
+/// undecorated goldens cannot see (what they must show is checked without
+/// pixels in tests/render_layout.rs).
+#[test]
+fn golden_decorated_table5() {
+    let Some(h) = gpu("golden_decorated_table5") else {
+        return;
+    };
+    let r = SurfaceRenderer::new(&h.device, &h.queue).unwrap();
+    let net = figures::table5();
+    let s = Scheme::binary(1, 0, 0.1).unwrap();
+    let fine = reference::refine_grid(&net, &s, 2, Boundary::Extrapolate).unwrap();
+    let opts = SurfaceOptions {
+        size: (320, 240),
+        aspect: Some(Aspect::Box([1.0, 1.0, 0.7])),
+        colormap: Colormap::Viridis,
+        decorations: Decorations {
+            caption: vec!["Table 5, P(1,0,0.1), 2 levels".into()],
+            axes: Some(["x".into(), "y".into(), "f(x, y)".into()]),
+            colorbar: true,
+        },
+        ..Default::default()
+    };
+    let out = r.render(SurfaceSource::Cpu(&fine), &opts).unwrap();
+    check_golden("decorated_table5.png", &out.image);
+}
+
 #[test]
 fn golden_points_viridis_net() {
     let Some(h) = gpu("golden_points_viridis_net") else {

@@ -10,13 +10,42 @@ use glam::{Vec2, Vec3};
 use plotters::prelude::*;
 use std::sync::Once;
 
-/// A text to draw once the lines are done.
-struct Label {
-    text: String,
-    at: (f32, f32),
-    px: f32,
-    align: (HAlign, VAlign),
+/// A text drawn over a picture (returned by [`decorate`], so that what was
+/// written can be checked without reading pixels).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Label {
+    /// The text.
+    pub text: String,
+    /// Its anchor in pixels.
+    pub at: (f32, f32),
+    /// Its size in pixels.
+    pub px: f32,
+    /// How it hangs from the anchor.
+    pub align: (HAlign, VAlign),
+    /// What it labels.
+    pub role: LabelRole,
 }
+
+/// What a [`Label`] is for.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum LabelRole {
+    /// A caption line.
+    Caption,
+    /// A tick value on data axis 0, 1 or 2 (x, y, height).
+    Tick(usize),
+    /// The name of data axis 0, 1 or 2.
+    AxisName(usize),
+    /// A tick value of the colour bar.
+    ColorbarTick,
+    /// The colour bar's name (what its colours stand for).
+    ColorbarName,
+}
+
+/// Tick labels on decorated surfaces are this many times the caption size.
+pub const TICK_SCALE: f64 = 0.95;
+
+/// The fewest ticks on the height axis and the colour bar.
+pub const MIN_HEIGHT_TICKS: usize = 5;
 
 /// Draws `labels` in black over an RGB buffer of `w × h`.
 fn draw_labels(rgb: Vec<u8>, w: u32, h: u32, labels: &[Label]) -> Result<image::RgbImage> {
@@ -36,6 +65,7 @@ fn caption_labels(caption: &[String], f: f64, out: &mut Vec<Label>) {
             at: ((0.6 * f) as f32, (0.4 * f + i as f64 * 1.3 * f) as f32),
             px: f as f32,
             align: (HAlign::Left, VAlign::Top),
+            role: LabelRole::Caption,
         });
     }
 }
@@ -76,10 +106,25 @@ pub fn nice_ticks(lo: f64, hi: f64, target: usize) -> Vec<f64> {
     (first..=last).map(|k| k as f64 * step).collect()
 }
 
-/// A tick label: few digits, no trailing zeros, no "-0".
+/// At least `min` round ticks covering `[lo, hi]` (1-2-5 steps, as few
+/// more as it takes), so that a short axis still reads.
+pub fn enough_ticks(lo: f64, hi: f64, min: usize) -> Vec<f64> {
+    let mut t = nice_ticks(lo, hi, min.saturating_sub(1).max(1));
+    for target in min..min + 8 {
+        if t.len() >= min {
+            break;
+        }
+        t = nice_ticks(lo, hi, target);
+    }
+    t
+}
+
+/// A tick label: integers as integers, else few digits, no trailing zeros,
+/// no "-0".
 pub fn tick_label(v: f64) -> String {
-    if v == 0.0 {
-        return "0".into();
+    if v == v.trunc() && v.abs() < 1e9 {
+        // `as i64` also turns -0.0 into 0.
+        return format!("{}", v as i64);
     }
     let a = v.abs();
     let s = if !(1e-3..1e5).contains(&a) {
@@ -142,16 +187,17 @@ impl Decorations {
 }
 
 /// Draws `deco` onto `img`, using `cam` to place ticks along `bounds`, and a
-/// colour bar for the height range `colorbar` if given.
+/// colour bar for the height range `colorbar` if given (named after the
+/// height axis, "height" without axis names). Returns the texts drawn.
 pub fn decorate(
     img: &mut image::RgbaImage,
     cam: &Camera,
     bounds: &Bounds,
     deco: &Decorations,
     colorbar: Option<(f64, f64)>,
-) -> Result<()> {
+) -> Result<Vec<Label>> {
     if deco.caption.is_empty() && deco.axes.is_none() && colorbar.is_none() {
-        return Ok(());
+        return Ok(Vec::new());
     }
     let (w, h) = img.dimensions();
     let mut rgb: Vec<u8> = img.pixels().flat_map(|p| [p[0], p[1], p[2]]).collect();
@@ -164,7 +210,8 @@ pub fn decorate(
             draw_axes(&area, cam, bounds, names, f, &mut labels)?;
         }
         if let Some((lo, hi)) = colorbar {
-            draw_colorbar(&area, w, h, lo, hi, f, &mut labels)?;
+            let name = deco.axes.as_ref().map_or("height", |a| a[2].as_str());
+            draw_colorbar(&area, (w, h), lo, hi, name, f, &mut labels)?;
         }
         area.present().map_err(plot_err)?;
     }
@@ -172,7 +219,7 @@ pub fn decorate(
     for (p, c) in img.pixels_mut().zip(done.pixels()) {
         *p = image::Rgba([c[0], c[1], c[2], 255]);
     }
-    Ok(())
+    Ok(labels)
 }
 
 type Area<'a> = DrawingArea<BitMapBackend<'a>, plotters::coord::Shift>;
@@ -231,8 +278,28 @@ fn draw_axes(
             continue;
         };
         let mid = (ps + pe) * 0.5;
+        // No more ticks than fit the edge's length on screen with a line
+        // of text between them (a flat box would pile them into a blot).
+        let room = ((pe - ps).length() as f64 / (1.4 * f)).floor() as usize + 1;
         let out = (mid - centre).normalize_or_zero();
-        let ticks = nice_ticks(lo[axis] as f64, hi[axis] as f64, 4);
+        // Height gets more ticks: it is the axis the figures are read by.
+        let ticks = if axis == 2 {
+            enough_ticks(lo[axis] as f64, hi[axis] as f64, MIN_HEIGHT_TICKS)
+        } else {
+            nice_ticks(lo[axis] as f64, hi[axis] as f64, 4)
+        };
+        let ticks = if ticks.len() > room {
+            nice_ticks(
+                lo[axis] as f64,
+                hi[axis] as f64,
+                room.saturating_sub(1).max(1),
+            )
+            .into_iter()
+            .take(room.max(1))
+            .collect()
+        } else {
+            ticks
+        };
         for t in &ticks {
             let mut p = s;
             p[axis] = *t as f32;
@@ -260,27 +327,38 @@ fn draw_axes(
             labels.push(Label {
                 text: tick_label(*t),
                 at: (at.x, at.y),
-                px: (f * 0.85) as f32,
+                px: (f * TICK_SCALE) as f32,
                 align,
+                role: LabelRole::Tick(axis),
             });
         }
-        let at = mid + out * (2.9 * f as f32);
+        // The height's name goes above its edge: beside it, it would run
+        // into the tick labels, which are longer there.
+        let at = if axis == 2 {
+            let top = if ps.y < pe.y { ps } else { pe };
+            top + Vec2::new(0.0, -1.4 * f as f32)
+        } else {
+            mid + out * (2.9 * f as f32)
+        };
         labels.push(Label {
             text: names[axis].clone(),
             at: (at.x, at.y),
             px: f as f32,
             align: (HAlign::Center, VAlign::Center),
+            role: LabelRole::AxisName(axis),
         });
     }
     Ok(())
 }
 
+/// The colour bar, its ticks and its name (`name`: what the colours stand for).
+#[allow(clippy::too_many_arguments)]
 fn draw_colorbar(
     area: &Area<'_>,
-    w: u32,
-    h: u32,
+    (w, h): (u32, u32),
     lo: f64,
     hi: f64,
+    name: &str,
     f: f64,
     labels: &mut Vec<Label>,
 ) -> Result<()> {
@@ -298,8 +376,15 @@ fn draw_colorbar(
     }
     area.draw(&Rectangle::new([(x0, y0), (x1, y1 + 1)], BLACK))
         .map_err(plot_err)?;
+    labels.push(Label {
+        text: name.to_string(),
+        at: (((x0 + x1) / 2) as f32, (y0 as f64 - 0.7 * f) as f32),
+        px: f as f32,
+        align: (HAlign::Center, VAlign::Bottom),
+        role: LabelRole::ColorbarName,
+    });
     let ticks = if hi > lo {
-        nice_ticks(lo, hi, 4)
+        enough_ticks(lo, hi, MIN_HEIGHT_TICKS)
     } else {
         vec![lo]
     };
@@ -314,8 +399,9 @@ fn draw_colorbar(
         labels.push(Label {
             text: tick_label(t),
             at: ((x1 as f64 + 0.45 * f) as f32, y as f32),
-            px: (f * 0.85) as f32,
+            px: (f * TICK_SCALE) as f32,
             align: (HAlign::Left, VAlign::Center),
+            role: LabelRole::ColorbarTick,
         });
     }
     Ok(())

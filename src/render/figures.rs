@@ -8,15 +8,13 @@
 
 use super::annotate::{compose_panels, Decorations};
 use super::camera::{Aspect, ViewAngles};
-use super::colormap::Colormap;
+use super::colormap::{Colormap, SERIES};
 use super::output::{check_writable, save_png};
-use super::placement::{refined_curve_axis, Axis, Spacing};
+use super::placement::{Axis, Spacing};
 use super::plot::{curve_xy, plot_image, PlotSpec, Series, Stroke};
-use super::shape;
 use super::surface::{SurfaceOptions, SurfaceRenderer, SurfaceSource};
 use crate::data::{Curve, Grid};
 use crate::error::{Error, Result};
-use crate::plan::plan_curve;
 use crate::reference::{refine_curve, refine_grid_levels};
 use crate::{Boundary, Scheme};
 use std::path::{Path, PathBuf};
@@ -75,56 +73,128 @@ fn write(out_dir: &Path, name: &str, img: &image::RgbaImage, caption: &[String])
     })
 }
 
-fn rgba(img: image::RgbImage) -> image::RgbaImage {
+pub(crate) fn rgba(img: image::RgbImage) -> image::RgbaImage {
     image::DynamicImage::ImageRgb8(img).to_rgba8()
 }
 
 /// Fails before any work unless files can be created in `out_dir`.
-fn check_dir(out_dir: &Path) -> Result<()> {
+pub(crate) fn check_dir(out_dir: &Path) -> Result<()> {
     check_writable(&out_dir.join(".subdiv-figure-check.png"))
 }
 
-/// Paper 000 Fig. 1: Table 3 refined by P(1, n, μ), n = 0..3, overlaid.
+/// `y` of the polyline `pts` (sorted by x) at `x`, linear between its
+/// points; `None` outside its x range.
+pub fn y_at(pts: &[(f64, f64)], x: f64) -> Option<f64> {
+    let i = pts.partition_point(|p| p.0 < x);
+    let b = *pts.get(i)?;
+    if b.0 == x {
+        return Some(b.1);
+    }
+    let a = *pts.get(i.checked_sub(1)?)?;
+    Some(a.1 + (x - a.0) / (b.0 - a.0) * (b.1 - a.1))
+}
+
+/// The vertical gap of `curve` to `reference` at each of `curve`'s x:
+/// `(x, y − y_ref(x))`, with `reference` sorted by x and interpolated
+/// linearly; points outside its x range are left out.
+pub fn vertical_gap(curve: &[(f64, f64)], reference: &[(f64, f64)]) -> Vec<(f64, f64)> {
+    let mut r = reference.to_vec();
+    r.sort_by(|a, b| a.0.total_cmp(&b.0));
+    curve
+        .iter()
+        .filter_map(|&(x, y)| y_at(&r, x).map(|y0| (x, y - y0)))
+        .collect()
+}
+
+/// The largest |gap| of [`vertical_gap`] (0 when there is none).
+pub fn max_gap(gap: &[(f64, f64)]) -> f64 {
+    gap.iter().map(|p| p.1.abs()).fold(0.0, f64::max)
+}
+
+/// Paper 000 Fig. 1: Table 3 refined by P(1, n, μ), n = 0..3. At full scale
+/// the four curves lie within a line width of each other, so panel (a)
+/// draws them as nested bands (n = 0 widest, n = 3 on top) and panel (b)
+/// plots what the figure exists for: each curve's vertical gap to P(1,0,μ).
 pub fn fig1(out_dir: &Path, mu: f64, levels: usize) -> Result<Figure> {
     check_dir(out_dir)?;
     let data = table3();
     let b = Boundary::Extrapolate;
+    // The gaps are measured against P(1,0,μ) refined two levels further, so
+    // that interpolating it linearly adds 1/16 of the error it would at `levels`.
+    let reference = curve_xy(
+        &refine_curve(&data, &Scheme::binary(1, 0, mu)?, levels + 2, b)?,
+        Axis::INDEX,
+    )?;
     let mut series = vec![Series::control_polygon(
         format!("Table 3 data ({} points)", data.len()),
         curve_xy(&data, Axis::INDEX)?,
     )];
-    for n in 0..=3 {
+    let mut gaps = vec![Series {
+        label: format!("P(1,0,{mu}) (reference, 0)"),
+        points: vec![(0.0, 0.0), (70.0, 0.0)],
+        stroke: Stroke::Solid(1),
+        marker: 0,
+        color: Some(SERIES[0]),
+    }];
+    let mut widest = 0.0f64;
+    for n in 0..=3u32 {
         let s = Scheme::binary(1, n, mu)?;
-        let fine = refine_curve(&data, &s, levels, b)?;
-        series.push(Series::refined(
-            format!("P(1,{n},{mu}): {} points", fine.len()),
-            curve_xy(&fine, Axis::INDEX)?,
-        ));
+        let fine = curve_xy(&refine_curve(&data, &s, levels, b)?, Axis::INDEX)?;
+        let gap = vertical_gap(&fine, &reference);
+        let g = max_gap(&gap);
+        widest = widest.max(g);
+        series.push(Series {
+            label: format!("P(1,{n},{mu}): {} points", fine.len()),
+            points: fine,
+            stroke: Stroke::Solid(8 - 2 * n),
+            marker: 0,
+            color: Some(SERIES[n as usize]),
+        });
+        if n > 0 {
+            gaps.push(Series {
+                label: format!("P(1,{n},{mu}) − P(1,0,{mu}): max |Δy| = {g:.3}"),
+                points: gap,
+                stroke: Stroke::Solid(2),
+                marker: 0,
+                color: Some(SERIES[n as usize]),
+            });
+        }
     }
     let caption = vec![
         format!("Paper 000, Fig. 1: monotone data of Table 3 refined by P(1,n,μ), n = 0..3, μ = {mu}"),
         format!("binary schemes, {levels} levels, boundary {b} (linear ghost points; extent kept up to half-integer centres)"),
     ];
+    let mut head = caption.clone();
+    head.push(format!(
+        "(a) the curves differ by at most {widest:.3} in y and coincide at this scale (nested bands); (b) shows the differences"
+    ));
     let spec = PlotSpec {
-        caption: caption.clone(),
+        caption: head,
         x_label: "x".into(),
         y_label: "y".into(),
         series,
         ..Default::default()
     };
-    // The schemes differ by little at full scale: the right panel zooms on
-    // the steep end, where the polygon turns hardest.
-    let zoom = PlotSpec {
+    let diff = PlotSpec {
         caption: vec![
-            "zoom on the steep end, x ∈ [56, 67]".into(),
-            "same curves".into(),
+            format!("(b) vertical gap of each curve to P(1,0,{mu}) at the same x"),
+            format!(
+                "P(1,0,{mu}) refined {} levels, interpolated linearly in x",
+                levels + 2
+            ),
+            String::new(),
         ],
-        x_range: Some((56.0, 67.0)),
-        y_range: Some((10.5, 20.5)),
-        ..spec.clone()
+        x_label: "x".into(),
+        y_label: format!("y − y of P(1,0,{mu})"),
+        series: gaps,
+        x_range: Some((
+            reference.first().map_or(0.0, |p| p.0) - 2.0,
+            reference.last().map_or(70.0, |p| p.0) + 2.0,
+        )),
+        ..Default::default()
     };
     let img = compose_panels(
-        &[rgba(plot_image(&spec)?), rgba(plot_image(&zoom)?)],
+        &[rgba(plot_image(&spec)?), rgba(plot_image(&diff)?)],
         2,
         &[],
     )?;
@@ -158,8 +228,63 @@ fn z_range(g: &Grid) -> (f32, f32) {
     (lo as f32, hi as f32)
 }
 
+/// How far a grid of (x, y, f) points is from monotone in f along each grid
+/// axis (axis 0: rows, x in Table 5; axis 1: columns, y).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct GridMonotonicity {
+    /// Steps between neighbours along each axis where f decreases.
+    pub decreasing: [usize; 2],
+    /// The smallest step of f along each axis (negative: a decrease).
+    pub min_step: [f64; 2],
+}
+
+impl GridMonotonicity {
+    /// Of the last component of every point of `g`.
+    pub fn of(g: &Grid) -> GridMonotonicity {
+        let at = |i: usize, j: usize| g.data[(i * g.cols + j) * g.dim + g.dim - 1];
+        let mut m = GridMonotonicity {
+            decreasing: [0, 0],
+            min_step: [f64::INFINITY; 2],
+        };
+        for i in 0..g.rows {
+            for j in 0..g.cols {
+                for (axis, next) in [(0, (i + 1, j)), (1, (i, j + 1))] {
+                    if next.0 < g.rows && next.1 < g.cols {
+                        let d = at(next.0, next.1) - at(i, j);
+                        m.decreasing[axis] += usize::from(d < 0.0);
+                        m.min_step[axis] = m.min_step[axis].min(d);
+                    }
+                }
+            }
+        }
+        m
+    }
+
+    /// Whether f never decreases along either axis.
+    pub fn is_monotone(&self) -> bool {
+        self.decreasing == [0, 0]
+    }
+
+    /// One caption line: monotone, or where and by how much it is not.
+    pub fn note(&self, what: &str) -> String {
+        if self.is_monotone() {
+            return format!("{what} is monotone: f never decreases along x or y");
+        }
+        let part = |axis: usize, name: &str| {
+            format!(
+                "{} decreasing steps along {name} (min Δf = {:.3})",
+                self.decreasing[axis], self.min_step[axis]
+            )
+        };
+        format!("{what} is NOT monotone: {}, {}", part(0, "x"), part(1, "y"))
+    }
+}
+
 /// The Table 5 net and the surface after each of `levels` levels of
-/// P(1, n, μ) with boundary `extrapolate`, as panels of one picture.
+/// P(1, n, μ) with boundary `extrapolate`, as panels of one picture. The
+/// caption says whether the finest surface is monotone; `claim`, if given,
+/// is what the paper says of it, quoted beside that finding.
+#[allow(clippy::too_many_arguments)]
 pub fn table5_figure(
     r: &SurfaceRenderer<'_>,
     out_dir: &Path,
@@ -168,6 +293,7 @@ pub fn table5_figure(
     n: u32,
     mu: f64,
     levels: &[usize],
+    claim: Option<&str>,
 ) -> Result<Figure> {
     check_dir(out_dir)?;
     r.check_size(PANEL)?;
@@ -209,6 +335,20 @@ pub fn table5_figure(
         ),
         "(x, y, f) points refined together; colour by f on the control net's range; red: control net".into(),
     ];
+    let finest = match top {
+        0 => &net,
+        _ => &fine[top - 1],
+    };
+    let mono = GridMonotonicity::of(finest);
+    let mut caption = caption;
+    caption.push(mono.note(&format!("level {top}")));
+    if let Some(c) = claim {
+        caption.push(if mono.is_monotone() {
+            format!("as {c}")
+        } else {
+            format!("although {c}: the claim is contradicted (`subdiv analyze --paper 000`)")
+        });
+    }
     let cols = if panels.len() == 2 {
         2
     } else {
@@ -228,6 +368,7 @@ pub fn fig6(r: &SurfaceRenderer<'_>, out_dir: &Path) -> Result<Figure> {
         0,
         0.5,
         &[3],
+        Some("paper 000 presents it as monotonicity preserving"),
     )
 }
 
@@ -241,6 +382,7 @@ pub fn fig7(r: &SurfaceRenderer<'_>, out_dir: &Path) -> Result<Figure> {
         0,
         0.1,
         &[1, 2, 3],
+        None,
     )
 }
 
@@ -254,192 +396,11 @@ pub fn fig8(r: &SurfaceRenderer<'_>, out_dir: &Path) -> Result<Figure> {
         1,
         0.15,
         &[1, 2, 3],
+        None,
     )
 }
 
-/// Which shape property of paper 002 an example is about.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Property {
-    /// `f_i > 0`, condition `P < λ_n`.
-    Positivity,
-    /// `f_{i+1} > f_i`, condition `Q < 9/2`.
-    Monotonicity,
-    /// `d_i > 0`, condition `R < ν_n`.
-    Convexity,
-}
-
-/// The outcome of one shape example.
-#[derive(Debug, Clone, PartialEq)]
-pub struct ShapeCheck {
-    /// The paper's ratio of the data (`P`, `Q` or `R`), `None` if the data
-    /// lacks the property altogether.
-    pub ratio: Option<f64>,
-    /// The bound it is compared with (`λ_0`, `9/2` or `ν_0`).
-    pub bound: f64,
-    /// Indices of the one-level refined polygon where the property fails.
-    pub failures: Vec<usize>,
-    /// The one-level refined polygon.
-    pub refined: Vec<f64>,
-}
-
-impl ShapeCheck {
-    /// Whether the paper's sufficient condition holds.
-    pub fn condition_met(&self) -> bool {
-        self.ratio.is_some_and(|r| r < self.bound)
-    }
-}
-
-/// The ternary scheme's boundary in the shape examples: `trim`, so that every
-/// refined value depends on the data alone (linear ghost points would bend
-/// convex data at the ends and say nothing about the paper's conditions).
-pub const SHAPE_BOUNDARY: Boundary = Boundary::Trim;
-
-/// One ternary level from β0 on `data`, checked for `prop`.
-pub fn shape_check(prop: Property, beta0: f64, data: &[f64]) -> Result<ShapeCheck> {
-    let s = Scheme::ternary(beta0)?;
-    let fine = refine_curve(&Curve::scalar(data.to_vec())?, &s, 1, SHAPE_BOUNDARY)?.data;
-    let (ratio, bound, failures) = match prop {
-        Property::Positivity => (
-            shape::positivity_ratio(data),
-            shape::lambda(beta0, 0),
-            shape::nonpositive(&fine),
-        ),
-        Property::Monotonicity => (
-            shape::monotonicity_ratio(data),
-            shape::MONOTONE_BOUND,
-            shape::nonincreasing(&fine),
-        ),
-        Property::Convexity => (
-            shape::convexity_ratio(data),
-            shape::nu(beta0, 0),
-            shape::nonconvex(&fine),
-        ),
-    };
-    Ok(ShapeCheck {
-        ratio,
-        bound,
-        failures,
-        refined: fine,
-    })
-}
-
-/// The example data: (meets the condition, breaks it) for each property.
-pub fn shape_data(prop: Property) -> (Vec<f64>, Vec<f64>) {
-    match prop {
-        Property::Positivity => (
-            vec![2.0, 1.0, 0.5, 0.3, 1.5, 4.0, 3.0, 1.0, 2.0],
-            vec![1.0, 1.2, 0.9, 0.02, 0.02, 0.8, 1.1, 1.0],
-        ),
-        Property::Monotonicity => (
-            vec![0.0, 0.5, 1.2, 2.0, 3.5, 5.0, 7.5, 9.0, 10.0],
-            vec![0.0, 1.0, 1.02, 1.04, 5.0, 9.0, 9.02, 9.04, 10.0],
-        ),
-        Property::Convexity => (
-            vec![4.0, 2.2, 1.0, 0.3, 0.0, 0.2, 0.9, 2.1, 4.0],
-            vec![4.0, 2.0, 0.01, 0.0, 0.01, 2.0, 4.0],
-        ),
-    }
-}
-
-fn shape_panel(
-    prop: Property,
-    beta0: f64,
-    data: &[f64],
-    tag: &str,
-) -> Result<(image::RgbaImage, String)> {
-    let c = shape_check(prop, beta0, data)?;
-    let s = Scheme::ternary(beta0)?;
-    let input = Curve::scalar(data.to_vec())?;
-    let plan1 = plan_curve(data.len(), 1, &s, 1, SHAPE_BOUNDARY)?;
-    let ax1 = refined_curve_axis(Axis::INDEX, &plan1);
-    let limit_levels = 4;
-    let planl = plan_curve(data.len(), 1, &s, limit_levels, SHAPE_BOUNDARY)?;
-    let limit = refine_curve(&input, &s, limit_levels, SHAPE_BOUNDARY)?;
-    let (name, sym, bname, holds) = match prop {
-        Property::Positivity => ("positivity", "P", "λ₀", "positive"),
-        Property::Monotonicity => ("monotonicity", "Q", "9/2", "increasing"),
-        Property::Convexity => ("convexity", "R", "ν₀", "strictly convex"),
-    };
-    let g1 = shape::gamma_for_level(beta0, 0);
-    let cond = match c.ratio {
-        Some(r) => format!(
-            "{sym}⁰ = {r:.4} {} {bname} = {:.4} (γ₁ = {g1:.6}): condition {}",
-            if r < c.bound { "<" } else { "≥" },
-            c.bound,
-            if r < c.bound { "met" } else { "not met" }
-        ),
-        None => format!("the data is not {holds}: {sym}⁰ undefined"),
-    };
-    let found = if c.failures.is_empty() {
-        format!("after 1 level: all {} points {holds}", c.refined.len())
-    } else {
-        format!(
-            "after 1 level: not {holds} at the {} ringed point(s)",
-            c.failures.len()
-        )
-    };
-    let caption = vec![
-        format!("{tag}: {name}, ternary 4-point, β0 = {beta0}, boundary {SHAPE_BOUNDARY}"),
-        cond,
-        found,
-    ];
-    let pts1 = curve_xy(&Curve::scalar(c.refined.clone())?, ax1)?;
-    let spec = PlotSpec {
-        caption: caption.clone(),
-        x_label: "parameter (data index)".into(),
-        y_label: "f".into(),
-        size: (760, 560),
-        series: vec![
-            Series {
-                label: format!("{limit_levels} levels (≈ limit)"),
-                points: curve_xy(&limit, refined_curve_axis(Axis::INDEX, &planl))?,
-                stroke: Stroke::Solid(1),
-                marker: 0,
-                color: Some([150, 150, 150]),
-            },
-            Series::control_polygon(
-                format!("initial data ({} points)", data.len()),
-                curve_xy(&input, Axis::INDEX)?,
-            ),
-            Series {
-                label: format!("1 level ({} points)", c.refined.len()),
-                points: pts1.clone(),
-                stroke: Stroke::Solid(2),
-                marker: 3,
-                color: Some([31, 119, 180]),
-            },
-        ],
-        highlight: c.failures.iter().map(|&i| pts1[i]).collect(),
-        highlight_label: if c.failures.is_empty() {
-            String::new()
-        } else {
-            format!("not {holds}")
-        },
-        ..Default::default()
-    };
-    Ok((rgba(plot_image(&spec)?), caption.join("; ")))
-}
-
-/// Paper 002's example for `prop` at β0: data that meets the condition and
-/// data that breaks it, side by side.
-pub fn shape_figure(out_dir: &Path, prop: Property, beta0: f64) -> Result<Figure> {
-    check_dir(out_dir)?;
-    let (good, bad) = shape_data(prop);
-    let (a, ca) = shape_panel(prop, beta0, &good, "(a)")?;
-    let (b, cb) = shape_panel(prop, beta0, &bad, "(b)")?;
-    let name = match prop {
-        Property::Positivity => "positivity",
-        Property::Monotonicity => "monotonicity",
-        Property::Convexity => "convexity",
-    };
-    let img = compose_panels(&[a, b], 2, &[])?;
-    let path = out_dir.join(format!("paper002_{name}_beta0_{beta0}.png"));
-    save_png(&path, &img)?;
-    Ok(Figure {
-        path,
-        caption: format!("Paper 002, {name}: {ca} | {cb}"),
-    })
-}
+pub use super::figures_shape::*;
 
 /// Every figure: the curve figures always, the surface figures when a
 /// renderer is given (they need a GPU adapter). Fails before any work unless

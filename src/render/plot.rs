@@ -8,13 +8,18 @@
 //! control values they came from. Curves with other x positions per point are
 //! refined as 2D curves (x, y), which is what the papers do.
 
-use super::annotate::{font_px, plot_err, register_font};
+use super::annotate::{font_px, plot_err, register_font, tick_label};
 use super::colormap::{BACKGROUND, SERIES};
 use super::output::{check_writable, save_png_rgb};
 use super::placement::Axis;
+pub use super::plot_layout::{clip_polyline, PlotMap};
+use super::plot_layout::{inside, place_inside, polyline_marks, range, Mark, PixelRect};
+use super::plot_legend::{draw_legend, legend_entries, LegendMetrics, Text};
 use super::text::{draw_text, HAlign, VAlign};
 use crate::data::Curve;
 use crate::error::{Error, Result};
+use plotters::coord::types::RangedCoordf64;
+use plotters::coord::Shift;
 use plotters::prelude::*;
 use std::path::Path;
 
@@ -105,6 +110,21 @@ pub struct PlotSpec {
     pub x_range: Option<(f64, f64)>,
     /// Shown y range; `None`: all points with a margin.
     pub y_range: Option<(f64, f64)>,
+    /// A zoom on part of the data, drawn in a box of its own (its range is
+    /// outlined in the plot).
+    pub inset: Option<Inset>,
+}
+
+/// A zoomed view of part of a plot: the same series and rings, drawn in
+/// a box placed where it covers no data.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Inset {
+    /// The x range shown.
+    pub x_range: (f64, f64),
+    /// The y range shown.
+    pub y_range: (f64, f64),
+    /// A line of text at the box's top (what is zoomed, by how much).
+    pub label: String,
 }
 
 impl Default for PlotSpec {
@@ -119,152 +139,237 @@ impl Default for PlotSpec {
             highlight_label: String::new(),
             x_range: None,
             y_range: None,
+            inset: None,
         }
     }
 }
 
 /// Supersampling factor of plots.
-const SS: u32 = 2;
-/// Length of a legend's line sample at SS×.
-const LEGEND: i32 = 20 * SS as i32;
+pub(crate) const SS: u32 = 2;
 
 /// The largest plot side accepted, in pixels.
 pub const MAX_PLOT_SIDE: u32 = 16384;
 
-fn range(pts: impl Iterator<Item = f64>) -> (f64, f64) {
-    let (lo, hi) = pts.fold((f64::MAX, f64::MIN), |(a, b), v| (a.min(v), b.max(v)));
-    if lo > hi {
-        return (0.0, 1.0);
+/// Tick label size in pixels on a plot `h` pixels tall: large enough to
+/// read when the figure is shown at its own size.
+pub fn tick_px(h: u32) -> f64 {
+    font_px(h) * 0.95
+}
+
+type Chart<'a, 'b> =
+    ChartContext<'a, BitMapBackend<'b>, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
+pub(crate) type Area<'b> = DrawingArea<BitMapBackend<'b>, Shift>;
+
+/// The colour of each series (the palette fills in those without one).
+fn series_colors(spec: &PlotSpec) -> Vec<RGBColor> {
+    let mut palette = SERIES.iter().cycle();
+    spec.series
+        .iter()
+        .map(|s| {
+            let [r, g, b] = s.color.unwrap_or_else(|| *palette.next().expect("cycle"));
+            RGBColor(r, g, b)
+        })
+        .collect()
+}
+
+pub(crate) const RED: RGBColor = RGBColor(214, 39, 40);
+
+/// Radius in pixels (1×) of the rings around highlighted points.
+pub(crate) fn ring_radius(f1: f64) -> f64 {
+    0.55 * f1
+}
+
+/// The discs (1× pixels) covered by everything plotted in `xr × yr`.
+fn data_marks(
+    spec: &PlotSpec,
+    xr: (f64, f64),
+    yr: (f64, f64),
+    map: &PlotMap,
+    f1: f64,
+) -> Vec<Mark> {
+    let mut marks = Vec::new();
+    for s in &spec.series {
+        let width = match s.stroke {
+            Stroke::Solid(w) => w.max(1) as f64,
+            Stroke::Dashed => 1.0,
+            Stroke::None => 0.0,
+        };
+        if s.stroke != Stroke::None {
+            for run in clip_polyline(&s.points, xr, yr) {
+                let px: Vec<_> = run.iter().map(|&p| map.to_pixel(p)).collect();
+                polyline_marks(&px, width, &mut marks);
+            }
+        }
+        for p in s.points.iter().filter(|p| inside(**p, xr, yr)) {
+            marks.push((map.to_pixel(*p), s.marker as f64 + 0.5));
+        }
     }
-    let pad = if hi > lo {
-        (hi - lo) * 0.05
-    } else {
-        lo.abs().max(1.0) * 0.05
-    };
-    (lo - pad, hi + pad)
+    for p in spec.highlight.iter().filter(|p| inside(**p, xr, yr)) {
+        marks.push((map.to_pixel(*p), ring_radius(f1) + 1.5));
+    }
+    if let Some(z) = &spec.inset {
+        let (a, b) = (z.x_range, z.y_range);
+        let corners = [(a.0, b.0), (a.1, b.0), (a.1, b.1), (a.0, b.1), (a.0, b.0)];
+        let px: Vec<_> = corners.iter().map(|&p| map.to_pixel(p)).collect();
+        polyline_marks(&px, 1.0, &mut marks);
+    }
+    marks
 }
 
-fn inside(p: (f64, f64), xr: (f64, f64), yr: (f64, f64)) -> bool {
-    (xr.0..=xr.1).contains(&p.0) && (yr.0..=yr.1).contains(&p.1)
-}
-
-/// The parts of a polyline inside the rectangle `xr × yr`, each segment cut
-/// at the border (Liang–Barsky), so zoomed plots show no clamped lines.
-pub fn clip_polyline(pts: &[(f64, f64)], xr: (f64, f64), yr: (f64, f64)) -> Vec<Vec<(f64, f64)>> {
-    let mut runs: Vec<Vec<(f64, f64)>> = Vec::new();
-    let mut cur: Vec<(f64, f64)> = Vec::new();
-    for w in pts.windows(2) {
-        let (a, b) = (w[0], w[1]);
-        let (dx, dy) = (b.0 - a.0, b.1 - a.1);
-        let (mut t0, mut t1) = (0.0f64, 1.0f64);
-        let mut visible = true;
-        for (p, q) in [
-            (-dx, a.0 - xr.0),
-            (dx, xr.1 - a.0),
-            (-dy, a.1 - yr.0),
-            (dy, yr.1 - a.1),
-        ] {
-            if p == 0.0 {
-                if q < 0.0 {
-                    visible = false;
+/// Draws the series and rings (radius `ring`, SS× pixels) of `spec` in
+/// `chart`, clipped to `xr × yr`.
+fn draw_data(
+    chart: &mut Chart<'_, '_>,
+    spec: &PlotSpec,
+    colors: &[RGBColor],
+    (xr, yr): ((f64, f64), (f64, f64)),
+    ring: u32,
+) -> Result<()> {
+    for (s, &c) in spec.series.iter().zip(colors) {
+        let lw = match s.stroke {
+            Stroke::Solid(w) => w.max(1) * SS,
+            _ => SS,
+        };
+        for run in clip_polyline(&s.points, xr, yr) {
+            match s.stroke {
+                Stroke::Solid(_) => {
+                    chart
+                        .draw_series(LineSeries::new(run, c.stroke_width(lw)))
+                        .map_err(plot_err)?;
                 }
+                Stroke::Dashed => {
+                    chart
+                        .draw_series(DashedLineSeries::new(
+                            run,
+                            6 * SS,
+                            4 * SS,
+                            c.stroke_width(lw),
+                        ))
+                        .map_err(plot_err)?;
+                }
+                Stroke::None => {}
+            }
+        }
+        let m = s.marker * SS;
+        if m > 0 {
+            let pts = s.points.iter().copied().filter(|p| inside(*p, xr, yr));
+            chart
+                .draw_series(pts.map(|p| Circle::new(p, m, c.filled())))
+                .map_err(plot_err)?;
+        }
+    }
+    let rings = spec
+        .highlight
+        .iter()
+        .copied()
+        .filter(|p| inside(*p, xr, yr));
+    chart
+        .draw_series(rings.map(|p| Circle::new(p, ring, RED.stroke_width(2 * SS))))
+        .map_err(plot_err)?;
+    Ok(())
+}
+
+/// Grid, axes and tick labels (integers printed as integers).
+fn draw_mesh(
+    chart: &mut Chart<'_, '_>,
+    spec: Option<&PlotSpec>,
+    tick: f64,
+    labels: usize,
+) -> Result<()> {
+    // A tick a rounding error away from 0 (plotters' steps accumulate) is 0.
+    let near0 = |r: std::ops::Range<f64>| {
+        move |v: &f64| {
+            tick_label(if v.abs() < 1e-9 * (r.end - r.start) {
+                0.0
             } else {
-                let t = q / p;
-                if p < 0.0 {
-                    t0 = t0.max(t);
-                } else {
-                    t1 = t1.min(t);
-                }
-            }
-        }
-        if !visible || t0 > t1 {
-            if !cur.is_empty() {
-                runs.push(std::mem::take(&mut cur));
-            }
-            continue;
-        }
-        let at = |t: f64| (a.0 + t * dx, a.1 + t * dy);
-        if cur.is_empty() || t0 > 0.0 {
-            if !cur.is_empty() {
-                runs.push(std::mem::take(&mut cur));
-            }
-            cur.push(at(t0));
-        }
-        cur.push(at(t1));
-        if t1 < 1.0 {
-            runs.push(std::mem::take(&mut cur));
-        }
-    }
-    if pts.len() == 1 && inside(pts[0], xr, yr) {
-        cur.push(pts[0]);
-    }
-    if !cur.is_empty() {
-        runs.push(cur);
-    }
-    runs
-}
-
-/// The corner of the plot with the fewest points under where a legend
-/// would go (a third of the width, a quarter of the height).
-fn legend_corner(spec: &PlotSpec, xr: (f64, f64), yr: (f64, f64)) -> SeriesLabelPosition {
-    let (w, h) = (xr.1 - xr.0, yr.1 - yr.0);
-    let count = |left: bool, upper: bool| {
-        spec.series
-            .iter()
-            .flat_map(|s| s.points.iter())
-            .filter(|p| {
-                let fx = (p.0 - xr.0) / w;
-                let fy = (p.1 - yr.0) / h;
-                (if left { fx < 0.36 } else { fx > 0.64 })
-                    && (if upper { fy > 0.72 } else { fy < 0.28 })
+                *v
             })
-            .count()
+        }
     };
-    [
-        (SeriesLabelPosition::UpperLeft, true, true),
-        (SeriesLabelPosition::UpperRight, false, true),
-        (SeriesLabelPosition::LowerRight, false, false),
-        (SeriesLabelPosition::LowerLeft, true, false),
-    ]
-    .into_iter()
-    .min_by_key(|(_, l, u)| count(*l, *u))
-    .map_or(SeriesLabelPosition::UpperLeft, |c| c.0)
-}
-
-/// Where data coordinates land in a plot image.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct PlotMap {
-    /// Data (x, y) of the plot area's lower-left corner.
-    pub data_lo: (f64, f64),
-    /// Data (x, y) of its upper-right corner.
-    pub data_hi: (f64, f64),
-    /// Pixel (x, y) of the lower-left corner (y down).
-    pub px_lo: (f64, f64),
-    /// Pixel (x, y) of the upper-right corner.
-    pub px_hi: (f64, f64),
-}
-
-impl PlotMap {
-    /// The pixel (x right, y down) of data point `p`.
-    pub fn to_pixel(&self, p: (f64, f64)) -> (f64, f64) {
-        let f = |v: f64, lo: f64, hi: f64, a: f64, b: f64| a + (v - lo) / (hi - lo) * (b - a);
-        (
-            f(
-                p.0,
-                self.data_lo.0,
-                self.data_hi.0,
-                self.px_lo.0,
-                self.px_hi.0,
-            ),
-            f(
-                p.1,
-                self.data_lo.1,
-                self.data_hi.1,
-                self.px_lo.1,
-                self.px_hi.1,
-            ),
-        )
+    let (xs, ys) = (chart.x_range(), chart.y_range());
+    let (fx, fy) = (near0(xs), near0(ys));
+    let mut mesh = chart.configure_mesh();
+    mesh.light_line_style(RGBColor(235, 235, 235))
+        .bold_line_style(RGBColor(215, 215, 215).stroke_width(SS))
+        .axis_style(BLACK.stroke_width(SS))
+        .set_all_tick_mark_size(4 * SS)
+        .label_style(("sans-serif", tick).into_font())
+        .x_label_formatter(&fx)
+        .y_label_formatter(&fy)
+        .x_labels(labels)
+        .y_labels(labels);
+    if let Some(spec) = spec {
+        mesh.x_desc(spec.x_label.as_str())
+            .y_desc(spec.y_label.as_str())
+            .axis_desc_style(("sans-serif", tick * 1.1).into_font());
     }
+    mesh.draw().map_err(plot_err)
+}
+
+/// The zoom inset: the same data in `inset`'s ranges, in box `r`.
+#[allow(clippy::too_many_arguments)]
+fn draw_inset(
+    root: &Area<'_>,
+    r: &PixelRect,
+    spec: &PlotSpec,
+    inset: &Inset,
+    colors: &[RGBColor],
+    f1: f64,
+    texts: &mut Vec<Text>,
+) -> Result<()> {
+    let k = SS as f64;
+    let sub = root.clone().shrink(
+        ((r.x0 * k) as u32, (r.y0 * k) as u32),
+        ((r.width() * k) as u32, (r.height() * k) as u32),
+    );
+    sub.fill(&WHITE).map_err(plot_err)?;
+    let (w, h) = sub.dim_in_pixel();
+    sub.draw(&Rectangle::new(
+        [(0, 0), (w as i32 - 1, h as i32 - 1)],
+        RGBColor(90, 90, 90).stroke_width(SS),
+    ))
+    .map_err(plot_err)?;
+    let f = f1 * k;
+    let tick = 0.8 * f;
+    let mut chart = ChartBuilder::on(&sub)
+        .margin_top((1.6 * f) as u32)
+        .margin_right((0.8 * f) as u32)
+        .margin_left((0.3 * f) as u32)
+        .x_label_area_size((1.6 * f) as u32)
+        .y_label_area_size((3.4 * f) as u32)
+        .build_cartesian_2d(
+            inset.x_range.0..inset.x_range.1,
+            inset.y_range.0..inset.y_range.1,
+        )
+        .map_err(plot_err)?;
+    draw_mesh(&mut chart, None, tick, 4)?;
+    draw_data(
+        &mut chart,
+        spec,
+        colors,
+        (inset.x_range, inset.y_range),
+        (ring_radius(f1) * k) as u32,
+    )?;
+    texts.push(Text {
+        text: inset.label.clone(),
+        at: ((r.x0 + 0.5 * f1) as f32, (r.y0 + 0.8 * f1) as f32),
+        px: (0.85 * f1) as f32,
+    });
+    Ok(())
+}
+
+fn build_chart<'a, 'b>(
+    area: &'a Area<'b>,
+    f: f64,
+    xr: (f64, f64),
+    yr: (f64, f64),
+) -> Result<Chart<'a, 'b>> {
+    ChartBuilder::on(area)
+        .margin((0.8 * f) as u32)
+        .x_label_area_size((2.8 * f) as u32)
+        .y_label_area_size((4.4 * f) as u32)
+        .build_cartesian_2d(xr.0..xr.1, yr.0..yr.1)
+        .map_err(plot_err)
 }
 
 /// Draws `spec` into an RGB image.
@@ -272,7 +377,12 @@ pub fn plot_image(spec: &PlotSpec) -> Result<image::RgbImage> {
     plot_image_mapped(spec).map(|(img, _)| img)
 }
 
-/// Draws `spec` into an RGB image and says where data points landed.
+/// Draws `spec` into an RGB image and says where data points, the legend
+/// and the inset landed.
+///
+/// The legend (and the zoom inset, if any) go on spots of the plot area that
+/// no plotted line, marker or ring touches, found from their pixels; when
+/// the data leave no such spot they go in a column right of the plot.
 pub fn plot_image_mapped(spec: &PlotSpec) -> Result<(image::RgbImage, PlotMap)> {
     let (w, h) = spec.size;
     if w < 64 || h < 64 || w > MAX_PLOT_SIDE || h > MAX_PLOT_SIDE {
@@ -289,179 +399,148 @@ pub fn plot_image_mapped(spec: &PlotSpec) -> Result<(image::RgbImage, PlotMap)> 
             value: format!("({}, {})", p.0, p.1),
         });
     }
+    let xr = spec.x_range.unwrap_or_else(|| range(all().map(|p| p.0)));
+    let yr = spec.y_range.unwrap_or_else(|| range(all().map(|p| p.1)));
+    let ok = |r: (f64, f64)| r.0 < r.1 && r.0.is_finite() && r.1.is_finite();
+    if !(ok(xr) && ok(yr)) {
+        return Err(Error::param(
+            "range",
+            format!("{xr:?} × {yr:?}"),
+            "plot ranges must be finite with lo < hi",
+        ));
+    }
+    if let Some(z) = &spec.inset {
+        if !(ok(z.x_range) && ok(z.y_range)) {
+            return Err(Error::param(
+                "inset",
+                format!("{:?} × {:?}", z.x_range, z.y_range),
+                "inset ranges must be finite with lo < hi",
+            ));
+        }
+    }
     register_font();
     // plotters draws aliased lines: draw at SS× and filter down.
     let (sw, sh) = (w * SS, h * SS);
     let mut buf = vec![255u8; sw as usize * sh as usize * 3];
+    let f1 = font_px(h);
+    let f = f1 * SS as f64;
+    let tick = tick_px(h) * SS as f64;
+    let colors = series_colors(spec);
+    let entries = legend_entries(spec, &colors);
+    let lm = LegendMetrics::new(f1);
+    let legend_size = (!entries.is_empty()).then(|| lm.size(&entries));
+    let gap = 0.4 * f1;
+    let mut texts = Vec::new();
     let map;
     {
         let root = BitMapBackend::with_buffer(&mut buf, (sw, sh)).into_drawing_area();
         let [r, g, b] = BACKGROUND;
         root.fill(&RGBColor(r, g, b)).map_err(plot_err)?;
-        let f = font_px(h) * SS as f64;
         let head = (spec.caption.len() as f64 * 1.3 * f + 0.6 * f) as u32;
         let (_, body) = root.split_vertically(head);
-        let xr = spec.x_range.unwrap_or_else(|| range(all().map(|p| p.0)));
-        let yr = spec.y_range.unwrap_or_else(|| range(all().map(|p| p.1)));
-        if !(xr.0 < xr.1
-            && yr.0 < yr.1
-            && xr.0.is_finite()
-            && xr.1.is_finite()
-            && yr.0.is_finite()
-            && yr.1.is_finite())
-        {
-            return Err(Error::param(
-                "range",
-                format!("{xr:?} × {yr:?}"),
-                "plot ranges must be finite with lo < hi",
-            ));
-        }
-        let mut chart = ChartBuilder::on(&body)
-            .margin((0.8 * f) as u32)
-            .x_label_area_size((2.6 * f) as u32)
-            .y_label_area_size((4.2 * f) as u32)
-            .build_cartesian_2d(xr.0..xr.1, yr.0..yr.1)
-            .map_err(plot_err)?;
-        let px = |p: (f64, f64)| {
-            let (x, y) = chart.backend_coord(&p);
-            let k = SS as f64;
-            ((x as f64 + 0.5) / k - 0.5, (y as f64 + 0.5) / k - 0.5)
-        };
-        map = PlotMap {
-            data_lo: (xr.0, yr.0),
-            data_hi: (xr.1, yr.1),
-            px_lo: px((xr.0, yr.0)),
-            px_hi: px((xr.1, yr.1)),
-        };
-        let label_font = ("sans-serif", f * 0.85).into_font();
-        chart
-            .configure_mesh()
-            .light_line_style(RGBColor(235, 235, 235))
-            .bold_line_style(RGBColor(215, 215, 215).stroke_width(SS))
-            .axis_style(BLACK.stroke_width(SS))
-            .set_all_tick_mark_size(4 * SS)
-            .x_desc(spec.x_label.as_str())
-            .y_desc(spec.y_label.as_str())
-            .label_style(label_font.clone())
-            .axis_desc_style(("sans-serif", f).into_font())
-            .x_labels(8)
-            .y_labels(8)
-            .draw()
-            .map_err(plot_err)?;
-        let mut palette = SERIES.iter().cycle();
-        let mut any_label = false;
-        for s in &spec.series {
-            let [r, g, b] = s.color.unwrap_or_else(|| *palette.next().expect("cycle"));
-            let c = RGBColor(r, g, b);
-            let mut runs = clip_polyline(&s.points, xr, yr);
-            if runs.is_empty() {
-                runs.push(Vec::new()); // keeps the legend entry of a series outside a zoom
-            }
-            let pts: Vec<(f64, f64)> = s
-                .points
-                .iter()
-                .copied()
-                .filter(|p| inside(*p, xr, yr))
-                .collect();
-            let lw = match s.stroke {
-                Stroke::Solid(w) => w.max(1) * SS,
-                _ => SS,
+        let mapping = |chart: &Chart<'_, '_>| {
+            let px = |p: (f64, f64)| {
+                let (x, y) = chart.backend_coord(&p);
+                let k = SS as f64;
+                ((x as f64 + 0.5) / k - 0.5, (y as f64 + 0.5) / k - 0.5)
             };
-            let labelled = !s.label.is_empty();
-            any_label |= labelled;
-            match s.stroke {
-                Stroke::Solid(_) => {
-                    for (k, run) in runs.into_iter().enumerate() {
-                        let a = chart
-                            .draw_series(LineSeries::new(run, c.stroke_width(lw)))
-                            .map_err(plot_err)?;
-                        if labelled && k == 0 {
-                            a.label(s.label.as_str()).legend(move |(x, y)| {
-                                PathElement::new(vec![(x, y), (x + LEGEND, y)], c.stroke_width(lw))
-                            });
-                        }
-                    }
-                }
-                Stroke::Dashed => {
-                    for (k, run) in runs.into_iter().enumerate() {
-                        let a = chart
-                            .draw_series(DashedLineSeries::new(
-                                run,
-                                6 * SS,
-                                4 * SS,
-                                c.stroke_width(lw),
-                            ))
-                            .map_err(plot_err)?;
-                        if labelled && k == 0 {
-                            a.label(s.label.as_str()).legend(move |(x, y)| {
-                                plotters::element::DashedPathElement::new(
-                                    vec![(x, y), (x + LEGEND, y)],
-                                    5 * SS,
-                                    3 * SS,
-                                    c.stroke_width(lw),
-                                )
-                            });
-                        }
-                    }
-                }
-                Stroke::None => {}
+            PlotMap {
+                data_lo: (xr.0, yr.0),
+                data_hi: (xr.1, yr.1),
+                px_lo: px((xr.0, yr.0)),
+                px_hi: px((xr.1, yr.1)),
+                legend: None,
+                inset: None,
             }
-            let m = s.marker * SS;
-            if m > 0 {
-                let a = chart
-                    .draw_series(pts.iter().map(|&p| Circle::new(p, m, c.filled())))
-                    .map_err(plot_err)?;
-                if labelled && s.stroke == Stroke::None {
-                    a.label(s.label.as_str())
-                        .legend(move |(x, y)| Circle::new((x + LEGEND / 2, y), m, c.filled()));
-                }
+        };
+        let main;
+        let mut chart = build_chart(&body, f, xr, yr)?;
+        let mut m = mapping(&chart);
+        let inset_size = |a: &PixelRect| (0.42 * a.width(), 0.46 * a.height());
+        let area = m.area();
+        let marks = data_marks(spec, xr, yr, &m, f1);
+        let placed = place_inside(
+            &area,
+            legend_size,
+            spec.inset.as_ref().map(|_| inset_size(&area)),
+            &marks,
+            gap,
+        );
+        let (legend, inset) = match placed {
+            Some(p) => p,
+            None => {
+                // No free spot: a column right of the plot for both.
+                let inset_w = spec.inset.as_ref().map_or(0.0, |_| 0.34 * w as f64);
+                let col = legend_size.map_or(0.0, |s| s.0).max(inset_w) + 2.0 * gap;
+                let (bw, _) = body.dim_in_pixel();
+                main = body
+                    .split_horizontally(bw.saturating_sub((col * SS as f64) as u32))
+                    .0;
+                chart = build_chart(&main, f, xr, yr)?;
+                m = mapping(&chart);
+                let a = m.area();
+                let x = a.x1 + 0.8 * f1 + gap;
+                let legend = legend_size.map(|s| PixelRect::at((x, a.y0), s));
+                let top = legend.map_or(a.y0, |l| l.y1 + 2.0 * gap);
+                let ih = (0.5 * a.height()).min(a.y1 - top);
+                let inset = spec
+                    .inset
+                    .as_ref()
+                    .map(|_| PixelRect::at((x, top), (w as f64 - x - gap, ih)));
+                (legend, inset)
             }
-        }
-        if !spec.highlight.is_empty() {
-            let red = RGBColor(214, 39, 40);
-            let rad = (0.55 * f) as u32;
-            let a = chart
-                .draw_series(
-                    spec.highlight
-                        .iter()
-                        .map(|&p| Circle::new(p, rad, red.stroke_width(2 * SS))),
-                )
-                .map_err(plot_err)?;
-            if !spec.highlight_label.is_empty() {
-                any_label = true;
-                a.label(spec.highlight_label.as_str())
-                    .legend(move |(x, y)| {
-                        Circle::new((x + LEGEND / 2, y), rad, red.stroke_width(2 * SS))
-                    });
-            }
-        }
-        if any_label {
+        };
+        m.legend = legend;
+        m.inset = inset;
+        map = m;
+        draw_mesh(&mut chart, Some(spec), tick, 8)?;
+        draw_data(
+            &mut chart,
+            spec,
+            &colors,
+            (xr, yr),
+            (ring_radius(f1) * SS as f64) as u32,
+        )?;
+        if let Some(z) = &spec.inset {
+            let (a, b) = (z.x_range, z.y_range);
             chart
-                .configure_series_labels()
-                .position(legend_corner(spec, xr, yr))
-                .legend_area_size(LEGEND + 8 * SS as i32)
-                .margin(8 * SS)
-                .background_style(WHITE.mix(0.85))
-                .border_style(RGBColor(180, 180, 180))
-                .label_font(label_font)
-                .draw()
+                .draw_series(std::iter::once(Rectangle::new(
+                    [(a.0, b.0), (a.1, b.1)],
+                    RGBColor(90, 90, 90).stroke_width(SS),
+                )))
                 .map_err(plot_err)?;
+        }
+        if let Some(r) = &legend {
+            draw_legend(&root, r, &entries, &lm, f1, &mut texts)?;
+        }
+        if let (Some(r), Some(z)) = (&inset, &spec.inset) {
+            draw_inset(&root, r, spec, z, &colors, f1, &mut texts)?;
         }
         root.present().map_err(plot_err)?;
     }
     let big = image::RgbImage::from_raw(sw, sh, buf)
         .ok_or_else(|| Error::Plot("plot buffer has the wrong size".into()))?;
     let mut img = image::imageops::resize(&big, w, h, image::imageops::FilterType::Triangle);
-    let f = font_px(h) as f32;
+    let fc = f1 as f32;
     for (i, line) in spec.caption.iter().enumerate() {
-        let y = 0.4 * f + i as f32 * 1.3 * f;
+        let y = 0.4 * fc + i as f32 * 1.3 * fc;
         draw_text(
             &mut img,
             line,
-            (0.6 * f, y),
-            f,
+            (0.6 * fc, y),
+            fc,
             [0, 0, 0],
             (HAlign::Left, VAlign::Top),
+        );
+    }
+    for t in &texts {
+        draw_text(
+            &mut img,
+            &t.text,
+            t.at,
+            t.px,
+            [0, 0, 0],
+            (HAlign::Left, VAlign::Center),
         );
     }
     Ok((img, map))
