@@ -125,6 +125,9 @@ fn paper000_verdicts_known_independently() {
         fig6["decreasing_steps_axis1"].as_u64().unwrap() > 0,
         "{fig6}"
     );
+    // The headline says so too, not only the witness.
+    let computed = verdicts("000")["fig-6"].1["computed"].as_str().unwrap();
+    assert!(computed.contains("own data") && computed.contains("not monotone"), "{computed}");
 }
 
 #[test]

@@ -113,15 +113,29 @@ pub fn monotone(
     } else {
         Verdict::Confirmed
     };
-    Ok(Outcome {
-        computed: match &fail {
+    // The figure's own data, said in the headline: a reader of the claim
+    // about a figure wants to know what the figure's surface does.
+    let shown_note = shown.as_ref().filter(|_| shown_bad).map(|s| {
+        format!(
+            "; the paper's own data refined as shown are not monotone: {} decreasing steps along axis 0, {} along axis 1 (min Δf = {:.3})",
+            s["decreasing_steps_axis0"], s["decreasing_steps_axis1"],
+            s["min_step_axis0"].as_f64().unwrap_or(f64::NAN).min(s["min_step_axis1"].as_f64().unwrap_or(f64::NAN))
+        )
+    });
+    let computed = match &fail {
             Some(f) => format!(
                 "not monotonicity preserving at μ = {}: the difference rule of the {} mask has a negative coefficient {:.4}",
                 f["mu"].as_str().unwrap_or(""), f["factor"].as_str().unwrap_or(""), f["min_difference_coeff"].as_f64().unwrap_or(f64::NAN)
             ),
             None if shown_bad => "the paper's own data lose monotonicity".into(),
             None => format!("the difference rule is non-negative at all {} sampled μ: every monotone input stays monotone", all.len()),
-        },
+        };
+    let computed = match shown_note {
+        Some(n) if fail.is_some() => computed + &n,
+        _ => computed,
+    };
+    Ok(Outcome {
+        computed,
         verdict,
         method: "invariance: the difference rule a/(1+z) (per factor on grids) keeps every positive difference sequence positive iff its coefficients are ≥ 0; adversarial data: unit differences with one spike of 1000 under the negative tap, refined once by the engine (trim)".into(),
         detail: format!("{} of {} sampled μ keep monotonicity; {}", kept, all.len(), notes.join("; ")),

@@ -27,6 +27,7 @@
 
 pub mod claims;
 pub mod claims_binary;
+pub mod claims_format;
 pub mod claims_monotone;
 pub mod claims_ternary;
 pub mod cli;
