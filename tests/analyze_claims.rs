@@ -127,7 +127,10 @@ fn paper000_verdicts_known_independently() {
     );
     // The headline says so too, not only the witness.
     let computed = verdicts("000")["fig-6"].1["computed"].as_str().unwrap();
-    assert!(computed.contains("own data") && computed.contains("not monotone"), "{computed}");
+    assert!(
+        computed.contains("own data") && computed.contains("not monotone"),
+        "{computed}"
+    );
 }
 
 #[test]
