@@ -76,13 +76,20 @@ pub fn eigenvalues(m: &Mat) -> Option<Vec<(f64, f64)>> {
     if m.a.iter().any(|x| !x.is_finite()) {
         return None;
     }
-    let a = nalgebra::DMatrix::from_row_slice(n, n, &m.a);
+    let big = m.a.iter().fold(0.0f64, |b, x| b.max(x.abs()));
+    if big == 0.0 {
+        // nalgebra's Schur gives up on the zero matrix (it scales by its norm).
+        return Some(vec![(0.0, 0.0); n]);
+    }
+    // Scaling by a power of two is exact and keeps the iteration in range.
+    let scale = 2f64.powi(-(big.log2().ceil() as i32));
+    let a = nalgebra::DMatrix::from_row_slice(n, n, &m.a) * scale;
     let schur = nalgebra::Schur::try_new(a, f64::EPSILON, SWEEPS_PER_EIGENVALUE * n)?;
     let ev = schur.complex_eigenvalues();
     if ev.iter().any(|z| !(z.re.is_finite() && z.im.is_finite())) {
         return None;
     }
-    Some(ev.iter().map(|z| (z.re, z.im)).collect())
+    Some(ev.iter().map(|z| (z.re / scale, z.im / scale)).collect())
 }
 
 #[cfg(test)]
