@@ -121,6 +121,30 @@ fn golden_height_field(h: &Headless) {
     check_golden("height_field.png", &out.image);
 }
 
+/// Caption, ticks on all three axes and the named colour bar over Table 5
+/// refined by P(1,0,0.1): detects changes in the decorations, which the two
+/// undecorated goldens cannot see (what they must show is checked without
+/// pixels in tests/render_layout.rs).
+fn golden_decorated_table5(h: &Headless) {
+    let r = SurfaceRenderer::new(&h.device, &h.queue).unwrap();
+    let net = figures::table5();
+    let s = Scheme::binary(1, 0, 0.1).unwrap();
+    let fine = reference::refine_grid(&net, &s, 2, Boundary::Extrapolate).unwrap();
+    let opts = SurfaceOptions {
+        size: (320, 240),
+        aspect: Some(Aspect::Box([1.0, 1.0, 0.7])),
+        colormap: Colormap::Viridis,
+        decorations: Decorations {
+            caption: vec!["Table 5, P(1,0,0.1), 2 levels".into()],
+            axes: Some(["x".into(), "y".into(), "f(x, y)".into()]),
+            colorbar: true,
+        },
+        ..Default::default()
+    };
+    let out = r.render(SurfaceSource::Cpu(&fine), &opts).unwrap();
+    check_golden("decorated_table5.png", &out.image);
+}
+
 fn golden_points_viridis_net(h: &Headless) {
     let r = SurfaceRenderer::new(&h.device, &h.queue).unwrap();
     let net = saddle();
@@ -491,6 +515,7 @@ fn silhouette_matches_the_cameras_projection_of_the_data(h: &Headless) {
 fn main() -> std::process::ExitCode {
     harness::main(vec![
         harness::render("golden_height_field", golden_height_field),
+        harness::render("golden_decorated_table5", golden_decorated_table5),
         harness::render("golden_points_viridis_net", golden_points_viridis_net),
         harness::render(
             "coverage_is_partial_and_corners_are_background",
