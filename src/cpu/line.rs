@@ -105,6 +105,9 @@ pub(crate) struct LineTable<T> {
     pub w: Vec<T>,
     /// The same taps transposed (`taps × arity`), for [`simd::poly_d1`].
     wt: Vec<T>,
+    /// The taps expanded to lanes for `dim` components ([`simd::lane_table`]),
+    /// built on first use by a pass of that `dim` that [`simd::lanes`] runs.
+    lane: std::sync::OnceLock<(usize, Vec<T>)>,
     /// The padding.
     pub pad: Pad,
 }
@@ -120,6 +123,7 @@ impl<T: Float> LineTable<T> {
             win,
             w,
             wt,
+            lane: std::sync::OnceLock::new(),
             pad: Pad::new(&win, step),
         }
     }
@@ -127,6 +131,21 @@ impl<T: Float> LineTable<T> {
     /// The step.
     pub fn step(&self) -> &AxisStep {
         &self.pad.step
+    }
+
+    /// The lane table for `dim` components when [`simd::lanes`] runs this
+    /// pass: on CPUs with AVX2 and FMA, windows of at most
+    /// [`simd::LANE_TAPS`] taps and at least 16 values per `q` (fewer leave
+    /// most of each vector's tiled windows unused).
+    fn lane_table(&self, dim: usize) -> Option<&[T]> {
+        let (r, t) = (self.win.arity, self.win.taps);
+        if !simd::has_lanes() || t > simd::LANE_TAPS || r * dim < 16 || !(1..=4).contains(&dim) {
+            return None;
+        }
+        let (d, e) = self
+            .lane
+            .get_or_init(|| (dim, simd::lane_table(&self.w, r, t, dim)));
+        (*d == dim).then_some(e.as_slice())
     }
 
     /// Outputs `k0 .. k0 + out.len()/dim` of the pass, from a padded line.
@@ -142,6 +161,18 @@ impl<T: Float> LineTable<T> {
             base,
             i0,
         };
+        if let Some(e) = self.lane_table(dim) {
+            let l = simd::Lanes {
+                x: pad,
+                e,
+                r: self.win.arity,
+                t: self.win.taps,
+                d: dim,
+                base,
+                i0,
+            };
+            return simd::lanes(&l, out);
+        }
         match (dim, self.win.arity) {
             // Scalars with a common phase count: one vector per q (see `poly_d1_body`).
             (1, 4) => simd::poly_d1::<T, 4>(&a, &self.wt, out),

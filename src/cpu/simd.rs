@@ -120,3 +120,257 @@ pub(crate) fn rows<T: Float>(out: &mut [T], rows: &[&[T]], w: &[T], stream: bool
     let _ = stream;
     rows_body::<T, Plain>(out, rows, w)
 }
+
+/// Most taps [`lanes`] keeps in registers (longer windows use [`poly`]).
+pub(crate) const LANE_TAPS: usize = 16;
+
+/// Whether the CPU runs [`lanes`]' explicit AVX2 + FMA kernel.
+pub(crate) fn has_lanes() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        use std::sync::OnceLock;
+        static HAS: OnceLock<bool> = OnceLock::new();
+        *HAS.get_or_init(|| has_avx2() && std::is_x86_feature_detected!("fma"))
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    false
+}
+
+/// The arguments of [`lanes`]: a 1D pass seen as contiguous output lanes.
+///
+/// The `R` outputs of one coarse index `q` are `R·D` contiguous values;
+/// value `u = p·D + c` of them is `Σ_m e[m·R·D + u] · x[(q − base + m)·D + c]`,
+/// with `e` the tap table expanded to one entry per lane
+/// ([`lane_table`]). So a vector of lanes from `u` on multiplies one
+/// contiguous row of `e` by the point window `q − base + m` *tiled* across
+/// the lanes with component pattern `(u + l) mod D`; the `D` patterns of every
+/// tap are built once per `q` and reused by all `R·D / L` vectors of it. No
+/// lane is wasted and no value is loaded with a stride.
+pub(crate) struct Lanes<'a, T> {
+    /// The padded line.
+    pub x: &'a [T],
+    /// The expanded taps, `taps × R·D`.
+    pub e: &'a [T],
+    /// Arity.
+    pub r: usize,
+    /// Taps (at most [`LANE_TAPS`]).
+    pub t: usize,
+    /// Components (1 to 4).
+    pub d: usize,
+    /// `t_hi + j_min` (see [`Poly::base`]).
+    pub base: i64,
+    /// Fine index of the first output.
+    pub i0: i64,
+}
+
+/// `e[m·R·D + p·D + c] = w[p·taps + m]`: the phase table expanded to lanes.
+pub(crate) fn lane_table<T: Float>(w: &[T], r: usize, t: usize, d: usize) -> Vec<T> {
+    let rd = r * d;
+    (0..t * rd).map(|k| w[(k % rd) / d * t + k / rd]).collect()
+}
+
+/// Scalar outputs `u` in `ua..ub` of one `q` (window starting at point `s`).
+#[inline(always)]
+fn lanes_scalar<T: Float>(a: &Lanes<'_, T>, s: usize, ua: usize, ub: usize, out: &mut [T]) {
+    let rd = a.r * a.d;
+    for (o, u) in out.iter_mut().zip(ua..ub) {
+        let c = u % a.d;
+        let mut acc = T::ZERO;
+        for m in 0..a.t {
+            acc = acc + a.e[m * rd + u] * a.x[(s + m) * a.d + c];
+        }
+        *o = acc;
+    }
+}
+
+/// Calls `f(s, ua, ub, out)` for each `q` the outputs touch: window start
+/// `s`, lane range `ua..ub` of that `q` and its slice of `out`.
+#[inline(always)]
+fn lanes_walk<T: Float>(
+    a: &Lanes<'_, T>,
+    out: &mut [T],
+    mut f: impl FnMut(usize, usize, usize, &mut [T]),
+) {
+    let (rd, ri) = (a.r * a.d, a.r as i64);
+    let q0 = a.i0.div_euclid(ri);
+    let mut ua = (a.i0 - q0 * ri) as usize * a.d;
+    let mut rest = out;
+    let mut s = (q0 - a.base) as usize;
+    while !rest.is_empty() {
+        let ub = rd.min(ua + rest.len());
+        let (o, r) = rest.split_at_mut(ub - ua);
+        f(s, ua, ub, o);
+        rest = r;
+        ua = 0;
+        s += 1;
+    }
+}
+
+/// [`lanes`] without vector instructions (separate multiply and add).
+fn lanes_plain<T: Float>(a: &Lanes<'_, T>, out: &mut [T]) {
+    lanes_walk(a, out, |s, ua, ub, o| lanes_scalar(a, s, ua, ub, o));
+}
+
+#[cfg(target_arch = "x86_64")]
+mod avx {
+    //! The explicit AVX2 + FMA copies of [`super::lanes`], one per float type.
+    use super::{lanes_scalar, lanes_walk, Lanes, LANE_TAPS};
+    use std::arch::x86_64::*;
+
+    macro_rules! lanes_kernel {
+        ($name:ident, $t:ty, $v:ty, $l:expr, $zero:ident, $load:ident, $fma:ident, $store:ident) => {
+            /// One `q` at a time: the tiled windows of every tap and pattern
+            /// are built first (`D·taps` vectors, through a small stack
+            /// buffer), then each group of four output vectors takes `taps`
+            /// fused multiply-adds with four independent accumulators.
+            #[target_feature(enable = "avx2,fma")]
+            pub(crate) fn $name(a: &Lanes<'_, $t>, out: &mut [$t]) {
+                const L: usize = $l;
+                let (rd, d, t) = (a.r * a.d, a.d, a.t);
+                assert!(t <= LANE_TAPS && (1..=4).contains(&d));
+                assert!(a.e.len() >= t * rd);
+                let mut tiled: [[$v; LANE_TAPS]; 4] = [[$zero(); LANE_TAPS]; 4];
+                lanes_walk(a, out, |s, ua, ub, o| {
+                    let x = &a.x[s * d..(s + t) * d];
+                    for (k, tk) in tiled.iter_mut().enumerate().take(d) {
+                        for (m, tm) in tk.iter_mut().enumerate().take(t) {
+                            let mut buf = [0.0 as $t; L];
+                            for (l, b) in buf.iter_mut().enumerate() {
+                                *b = x[m * d + (k + l) % d];
+                            }
+                            // SAFETY: `buf` holds L values.
+                            *tm = unsafe { $load(buf.as_ptr()) };
+                        }
+                    }
+                    let nv = (ub - ua) / L;
+                    let e = a.e.as_ptr();
+                    let op = o.as_mut_ptr();
+                    let vec_at = |u: usize| -> $v {
+                        let tk = &tiled[u % d];
+                        let mut acc = $zero();
+                        for (m, &tv) in tk.iter().enumerate().take(t) {
+                            // SAFETY: `m·rd + u + L ≤ t·rd` (u + L ≤ ub ≤ rd), asserted above.
+                            acc = $fma(unsafe { $load(e.add(m * rd + u)) }, tv, acc);
+                        }
+                        acc
+                    };
+                    let mut j = 0;
+                    while j + 4 <= nv {
+                        let u = ua + j * L;
+                        let (t0, t1, t2, t3) = (
+                            &tiled[u % d],
+                            &tiled[(u + L) % d],
+                            &tiled[(u + 2 * L) % d],
+                            &tiled[(u + 3 * L) % d],
+                        );
+                        let (mut a0, mut a1, mut a2, mut a3) = ($zero(), $zero(), $zero(), $zero());
+                        for m in 0..t {
+                            // SAFETY: as in `vec_at`, for u + 4L ≤ ub.
+                            unsafe {
+                                let p = e.add(m * rd + u);
+                                a0 = $fma($load(p), t0[m], a0);
+                                a1 = $fma($load(p.add(L)), t1[m], a1);
+                                a2 = $fma($load(p.add(2 * L)), t2[m], a2);
+                                a3 = $fma($load(p.add(3 * L)), t3[m], a3);
+                            }
+                        }
+                        // SAFETY: `o` holds `ub − ua ≥ (j + 4)·L` values.
+                        unsafe {
+                            let q = op.add(j * L);
+                            $store(q, a0);
+                            $store(q.add(L), a1);
+                            $store(q.add(2 * L), a2);
+                            $store(q.add(3 * L), a3);
+                        }
+                        j += 4;
+                    }
+                    while j < nv {
+                        let v = vec_at(ua + j * L);
+                        // SAFETY: `o` holds at least `(j + 1)·L` values.
+                        unsafe { $store(op.add(j * L), v) };
+                        j += 1;
+                    }
+                    let done = nv * L;
+                    lanes_scalar(a, s, ua + done, ub, &mut o[done..]);
+                });
+            }
+        };
+    }
+
+    lanes_kernel!(
+        lanes_f32,
+        f32,
+        __m256,
+        8,
+        _mm256_setzero_ps,
+        _mm256_loadu_ps,
+        _mm256_fmadd_ps,
+        _mm256_storeu_ps
+    );
+    lanes_kernel!(
+        lanes_f64,
+        f64,
+        __m256d,
+        4,
+        _mm256_setzero_pd,
+        _mm256_loadu_pd,
+        _mm256_fmadd_pd,
+        _mm256_storeu_pd
+    );
+}
+
+/// Reinterprets `x` as `[U]` when `T` is `U`.
+fn same<T: 'static, U: 'static>(x: &[T]) -> Option<&[U]> {
+    (std::any::TypeId::of::<T>() == std::any::TypeId::of::<U>())
+        // SAFETY: T and U are the same type.
+        .then(|| unsafe { std::slice::from_raw_parts(x.as_ptr() as *const U, x.len()) })
+}
+
+/// [`same`] for a mutable slice.
+fn same_mut<T: 'static, U: 'static>(x: &mut [T]) -> Option<&mut [U]> {
+    (std::any::TypeId::of::<T>() == std::any::TypeId::of::<U>())
+        // SAFETY: T and U are the same type.
+        .then(|| unsafe { std::slice::from_raw_parts_mut(x.as_mut_ptr() as *mut U, x.len()) })
+}
+
+/// The 1D pass of [`Lanes`], on the explicit AVX2 + FMA kernel when the CPU
+/// has both ([`has_lanes`]), else as plain scalar code.
+///
+/// Rounding: the AVX2 copy rounds each multiply-add once (FMA), the plain copy
+/// twice, so the two differ by at most one rounding of each product, about
+/// `taps · ε · Σ|w·x|` per value, far inside the backend's tolerance.
+pub(crate) fn lanes<T: Float>(a: &Lanes<'_, T>, out: &mut [T]) {
+    #[cfg(target_arch = "x86_64")]
+    if has_lanes() && a.t <= LANE_TAPS && (1..=4).contains(&a.d) {
+        let (r, t, d, base, i0) = (a.r, a.t, a.d, a.base, a.i0);
+        if let (Some(x), Some(e)) = (same::<T, f32>(a.x), same::<T, f32>(a.e)) {
+            let o = same_mut::<T, f32>(out).expect("same type");
+            let b = Lanes {
+                x,
+                e,
+                r,
+                t,
+                d,
+                base,
+                i0,
+            };
+            // SAFETY: the CPU has AVX2 and FMA (checked at run time).
+            return unsafe { avx::lanes_f32(&b, o) };
+        }
+        if let (Some(x), Some(e)) = (same::<T, f64>(a.x), same::<T, f64>(a.e)) {
+            let o = same_mut::<T, f64>(out).expect("same type");
+            let b = Lanes {
+                x,
+                e,
+                r,
+                t,
+                d,
+                base,
+                i0,
+            };
+            // SAFETY: as above.
+            return unsafe { avx::lanes_f64(&b, o) };
+        }
+    }
+    lanes_plain(a, out)
+}
