@@ -374,3 +374,86 @@ pub(crate) fn lanes<T: Float>(a: &Lanes<'_, T>, out: &mut [T]) {
     }
     lanes_plain(a, out)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{Rng, SeedableRng};
+
+    /// Output `i` straight from the phase table `w` (`r × t`), in f64.
+    fn direct(w: &[f64], x: &[f64], r: usize, t: usize, d: usize, base: i64, i: i64) -> Vec<f64> {
+        let q = i.div_euclid(r as i64);
+        let p = (i - q * r as i64) as usize;
+        let s = (q - base) as usize;
+        (0..d)
+            .map(|c| (0..t).map(|m| w[p * t + m] * x[(s + m) * d + c]).sum())
+            .collect()
+    }
+
+    /// The dispatched kernel (AVX2 + FMA here when the CPU has it) and the
+    /// plain copy both match the f64 sum at awkward arities, tap counts,
+    /// component counts, start phases and lengths.
+    fn agree<T: Float>(eps: f64) {
+        let mut rng = rand::rngs::StdRng::seed_from_u64(14);
+        for &(r, t, d) in &[
+            (2, 15, 2),
+            (3, 6, 2),
+            (1024, 6, 3),
+            (7, 1, 4),
+            (33, 16, 1),
+            (5, 9, 3),
+        ] {
+            let w: Vec<f64> = (0..r * t).map(|_| rng.gen_range(-1.0..1.0)).collect();
+            let base = 3i64;
+            let i0: i64 = rng.gen_range(3 * r as i64..5 * r as i64);
+            let n = rng.gen_range(1..6 * r) + 5;
+            let npts = ((i0 + n as i64) / r as i64 - base) as usize + t + 1;
+            let x: Vec<f64> = (0..npts * d).map(|_| rng.gen_range(-1.0..1.0)).collect();
+            let wt: Vec<T> = w.iter().map(|&v| T::from_f64(v)).collect();
+            let xt: Vec<T> = x.iter().map(|&v| T::from_f64(v)).collect();
+            let e = lane_table(&wt, r, t, d);
+            let a = Lanes {
+                x: &xt,
+                e: &e,
+                r,
+                t,
+                d,
+                base,
+                i0,
+            };
+            let nan = T::from_f64(f64::NAN);
+            let (mut fast, mut plain) = (vec![nan; n * d], vec![nan; n * d]);
+            lanes(&a, &mut fast);
+            lanes_plain(&a, &mut plain);
+            for k in 0..n {
+                let want = direct(&w, &x, r, t, d, base, i0 + k as i64);
+                for c in 0..d {
+                    let (f, p) = (fast[k * d + c].to_f64(), plain[k * d + c].to_f64());
+                    let tol = eps * t as f64;
+                    assert!(
+                        (f - want[c]).abs() <= tol,
+                        "{} fast r={r} t={t} d={d} k={k}: {f} vs {}",
+                        T::NAME,
+                        want[c]
+                    );
+                    assert!(
+                        (p - want[c]).abs() <= tol,
+                        "{} plain r={r} t={t} d={d} k={k}: {p} vs {}",
+                        T::NAME,
+                        want[c]
+                    );
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn lanes_match_the_direct_sum_f32() {
+        agree::<f32>(1e-6);
+    }
+
+    #[test]
+    fn lanes_match_the_direct_sum_f64() {
+        agree::<f64>(1e-15);
+    }
+}
