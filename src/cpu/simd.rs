@@ -3,8 +3,11 @@
 //! The loop bodies ([`super::poly`]) are plain Rust written so the compiler
 //! vectorises them; each is compiled twice, for the baseline target and with
 //! AVX2 enabled (the default x86-64 target only has SSE2), and the AVX2 copy
-//! is used when the CPU has it. No fused multiply-add is used, so both copies
-//! round alike. Outputs larger than the caches are written with
+//! is used when the CPU has it; these use no fused multiply-add, so both
+//! copies round alike. The 1D passes instead run [`lanes`], written with
+//! explicit AVX2 + FMA intrinsics (used when the CPU has both) over a plain
+//! scalar copy; its FMA rounds each multiply-add once where the plain copy
+//! rounds twice (see [`lanes`] for the bound). Outputs larger than the caches are written with
 //! non-temporal stores ([`rows`] with `stream`): a plain store first reads
 //! the line it overwrites, which halves the write bandwidth.
 
