@@ -11,9 +11,7 @@
 
 mod gpu_common;
 
-use gpu_common::{
-    curve_tolerance, grid_tolerance, harness, random_mask1, random_mask2, ViaDoor,
-};
+use gpu_common::{curve_tolerance, grid_tolerance, harness, random_mask1, random_mask2, ViaDoor};
 use rand::rngs::StdRng;
 use rand::Rng;
 use subdiv::cpu::{self, CpuOptions};
