@@ -131,23 +131,36 @@ fn check_dim(dim: usize) -> Result<()> {
     Ok(())
 }
 
-/// Runs `passes` passes ping-ponging so that the last one writes `out`.
-fn ping_pong<T: Float>(
-    n: usize,
+/// Runs `passes` over `input` ping-ponging so that the last one writes
+/// `out`, after refusing an input that is not the `want` values the first
+/// pass reads (`what` names them in the error). Without passes the input is
+/// copied whatever its length.
+fn run_passes<P, T: Float>(
+    passes: &[P],
+    want: usize,
+    what: impl FnOnce() -> String,
     input: &[T],
     out: &mut Vec<T>,
     scratch: &mut Scratch<T>,
-    mut pass: impl FnMut(usize, &[T], &mut Vec<T>, &mut Vec<T>),
-) {
+    mut pass: impl FnMut(&P, &[T], &mut Vec<T>, &mut Vec<T>),
+) -> Result<()> {
+    let n = passes.len();
     if n == 0 {
         out.clear();
         out.extend_from_slice(input);
-        return;
+        return Ok(());
+    }
+    if input.len() != want {
+        return Err(Error::Shape(format!(
+            "the plan is for {}, got {} values",
+            what(),
+            input.len()
+        )));
     }
     let Scratch { a, mid } = scratch;
     let mut bufs = [std::mem::take(out), std::mem::take(a)];
     // Pass k writes bufs[(n − 1 − k) % 2], so the last pass writes bufs[0] = out.
-    for k in 0..n {
+    for (k, p) in passes.iter().enumerate() {
         let dst = (n - 1 - k) % 2;
         let [x, y] = &mut bufs;
         let (src, dstbuf): (&[T], &mut Vec<T>) = match (k, dst) {
@@ -156,11 +169,12 @@ fn ping_pong<T: Float>(
             (_, 0) => (y.as_slice(), x),
             (_, _) => (x.as_slice(), y),
         };
-        pass(k, src, dstbuf, mid);
+        pass(p, src, dstbuf, mid);
     }
     let [x, y] = bufs;
     *out = x;
     *a = y;
+    Ok(())
 }
 
 /// A curve plan prepared for the CPU in precision `T`.
@@ -208,20 +222,14 @@ impl<T: Float> CurveProgram<T> {
     /// Refines `input` (interleaved, the plan's length) into `out`.
     pub fn run(&self, input: &[T], out: &mut Vec<T>, scratch: &mut Scratch<T>) -> Result<()> {
         let d = self.dim;
-        if !self.passes.is_empty() && input.len() != self.n_in * d {
-            return Err(Error::Shape(format!(
-                "the plan is for {} points of {d} components, got {} values",
-                self.n_in,
-                input.len()
-            )));
-        }
-        ping_pong(
-            self.passes.len(),
+        run_passes(
+            &self.passes,
+            self.n_in * d,
+            || format!("{} points of {d} components", self.n_in),
             input,
             out,
             scratch,
-            |k, src, dst, pad| {
-                let p = &self.passes[k];
+            |p, src, dst, pad| {
                 p.pad.pad(src, d, pad);
                 let pad: &[T] = pad;
                 dst.resize(p.step().n_out * d, T::ZERO);
@@ -231,8 +239,7 @@ impl<T: Float> CurveProgram<T> {
                     .enumerate()
                     .for_each(|(c, o)| p.run(pad, d, c * chunk, o));
             },
-        );
-        Ok(())
+        )
     }
 }
 
@@ -311,23 +318,18 @@ impl<T: Float> GridProgram<T> {
     pub fn run(&self, input: &[T], out: &mut Vec<T>, scratch: &mut Scratch<T>) -> Result<()> {
         let d = self.dim;
         let (r, c) = self.shape_in;
-        if !self.passes.is_empty() && input.len() != r * c * d {
-            return Err(Error::Shape(format!(
-                "the plan is for a {r}×{c} grid of {d} components, got {} values",
-                input.len()
-            )));
-        }
-        ping_pong(
-            self.passes.len(),
+        run_passes(
+            &self.passes,
+            r * c * d,
+            || format!("a {r}×{c} grid of {d} components"),
             input,
             out,
             scratch,
-            |k, src, dst, mid| match &self.passes[k] {
+            |pass, src, dst, mid| match pass {
                 GridPass::Sep(p) => p.run(src, d, mid, dst),
                 GridPass::Gen(p) => p.run(src, d, mid, dst),
             },
-        );
-        Ok(())
+        )
     }
 }
 
@@ -486,56 +488,57 @@ impl Refiner for Cpu {
     }
 }
 
-/// Refines a curve in f64 on the fast CPU backend.
-pub fn refine_curve_f64(
-    c: &Curve,
-    s: &Scheme,
-    k: usize,
-    b: Boundary,
-    o: &CpuOptions,
-) -> Result<Curve> {
-    let r = Cpu::new(o.clone())?.refine_curve::<f64>(c, s, k, b)?;
-    Ok(Curve {
-        dim: r.dim,
-        data: r.data,
-    })
+impl From<CurveOf<f64>> for Curve {
+    fn from(r: CurveOf<f64>) -> Curve {
+        Curve {
+            dim: r.dim,
+            data: r.data,
+        }
+    }
 }
 
-/// Refines a curve in f32 on the fast CPU backend.
-pub fn refine_curve_f32(
-    c: &Curve,
-    s: &Scheme,
-    k: usize,
-    b: Boundary,
-    o: &CpuOptions,
-) -> Result<CurveOf<f32>> {
-    Cpu::new(o.clone())?.refine_curve::<f32>(c, s, k, b)
+impl From<GridOf<f64>> for Grid {
+    fn from(r: GridOf<f64>) -> Grid {
+        Grid {
+            rows: r.rows,
+            cols: r.cols,
+            dim: r.dim,
+            data: r.data,
+        }
+    }
 }
 
-/// Refines a grid in f64 on the fast CPU backend.
-pub fn refine_grid_f64(
-    g: &Grid,
-    s: &Scheme,
-    k: usize,
-    b: Boundary,
-    o: &CpuOptions,
-) -> Result<Grid> {
-    let r = Cpu::new(o.clone())?.refine_grid::<f64>(g, s, k, b)?;
-    Ok(Grid {
-        rows: r.rows,
-        cols: r.cols,
-        dim: r.dim,
-        data: r.data,
-    })
+/// The one-shot functions: a [`Cpu`] built from the options, one refinement
+/// by its method in precision `$t`, f64 results as the crate's plain
+/// [`Curve`] and [`Grid`]. One rule for all four, so they cannot drift.
+macro_rules! one_shot {
+    ($(#[$doc:meta])* $name:ident, $method:ident, $input:ty, $t:ty, $out:ty) => {
+        $(#[$doc])*
+        pub fn $name(
+            input: &$input,
+            s: &Scheme,
+            k: usize,
+            b: Boundary,
+            o: &CpuOptions,
+        ) -> Result<$out> {
+            Ok(Cpu::new(o.clone())?.$method::<$t>(input, s, k, b)?.into())
+        }
+    };
 }
 
-/// Refines a grid in f32 on the fast CPU backend.
-pub fn refine_grid_f32(
-    g: &Grid,
-    s: &Scheme,
-    k: usize,
-    b: Boundary,
-    o: &CpuOptions,
-) -> Result<GridOf<f32>> {
-    Cpu::new(o.clone())?.refine_grid::<f32>(g, s, k, b)
-}
+one_shot!(
+    /// Refines a curve in f64 on the fast CPU backend.
+    refine_curve_f64, refine_curve, Curve, f64, Curve
+);
+one_shot!(
+    /// Refines a curve in f32 on the fast CPU backend.
+    refine_curve_f32, refine_curve, Curve, f32, CurveOf<f32>
+);
+one_shot!(
+    /// Refines a grid in f64 on the fast CPU backend.
+    refine_grid_f64, refine_grid, Grid, f64, Grid
+);
+one_shot!(
+    /// Refines a grid in f32 on the fast CPU backend.
+    refine_grid_f32, refine_grid, Grid, f32, GridOf<f32>
+);
