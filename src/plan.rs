@@ -92,7 +92,32 @@ fn check_taps<'a>(scheme: &Scheme, masks: impl Iterator<Item = &'a [f64]>) -> Re
     Ok(())
 }
 
-fn check_size(levels: usize, values: u128, limit: u128) -> Result<()> {
+/// Refuses a job of `levels` levels cheaply, before any mask is built: each
+/// level multiplies the `values` by at most `grow` (`arity`, or `arity²` for a
+/// grid), counted over at most `cap` levels (past it the power overflows
+/// anyway), and a bound over four times `limit` cannot come back under it.
+/// The reference shares it, so it refuses exactly the jobs the backends do.
+pub(crate) fn check_growth(
+    levels: usize,
+    cap: usize,
+    grow: u128,
+    values: u128,
+    limit: u128,
+) -> Result<()> {
+    let bound = grow.checked_pow(levels.min(cap) as u32);
+    if bound.is_none_or(|g| g.saturating_mul(values) > limit.saturating_mul(4)) {
+        return Err(Error::TooLarge {
+            levels,
+            values: bound.map_or(u128::MAX, |g| g.saturating_mul(values)),
+            limit,
+        });
+    }
+    Ok(())
+}
+
+/// Refuses a job of `levels` levels whose last level holds more than `limit`
+/// values (the reference shares it too).
+pub(crate) fn check_size(levels: usize, values: u128, limit: u128) -> Result<()> {
     if values > limit {
         return Err(Error::TooLarge {
             levels,
@@ -126,14 +151,8 @@ pub fn plan_curve_within(
     limit: u128,
 ) -> Result<CurvePlan> {
     // Refuse absurd level counts before building masks: arity^levels overflows fast.
-    let grow = (scheme.arity() as u128).checked_pow(levels.min(200) as u32);
-    if grow.is_none_or(|g| g.saturating_mul(n as u128 * dim as u128) > limit.saturating_mul(4)) {
-        return Err(Error::TooLarge {
-            levels,
-            values: grow.map_or(u128::MAX, |g| g.saturating_mul(n as u128 * dim as u128)),
-            limit,
-        });
-    }
+    let values = n as u128 * dim as u128;
+    check_growth(levels, 200, scheme.arity() as u128, values, limit)?;
     let masks = scheme.curve_masks(levels)?;
     check_taps(scheme, masks.iter().map(|m| m.coeffs.as_slice()))?;
     let shapes: Vec<AxisMask> = masks.iter().map(AxisMask::from).collect();
@@ -173,15 +192,8 @@ pub fn plan_grid_within(
     limit: u128,
 ) -> Result<GridPlan> {
     let r2 = (scheme.arity() as u128).pow(2);
-    let grow = r2.checked_pow(levels.min(100) as u32);
     let cells = rows as u128 * cols as u128 * dim as u128;
-    if grow.is_none_or(|g| g.saturating_mul(cells) > limit.saturating_mul(4)) {
-        return Err(Error::TooLarge {
-            levels,
-            values: grow.map_or(u128::MAX, |g| g.saturating_mul(cells)),
-            limit,
-        });
-    }
+    check_growth(levels, 100, r2, cells, limit)?;
     let masks = scheme.grid_masks(levels)?;
     check_taps(scheme, masks.iter().map(|m| m.coeffs.as_slice()))?;
     let (s0, s1): (Vec<AxisMask>, Vec<AxisMask>) = masks
