@@ -80,14 +80,8 @@ pub fn largest_fitting(size: (u32, u32), kind: PictureKind, budget: u64) -> (u32
 /// fits `budget` bytes (see the module docs); an empty size is an invalid
 /// parameter. Cheap: call it before reading or refining anything.
 pub fn check_picture(size: (u32, u32), kind: PictureKind, budget: u64) -> Result<()> {
+    check_not_empty(size)?;
     let (w, h) = size;
-    if w == 0 || h == 0 {
-        return Err(Error::param(
-            "size",
-            format!("{w}x{h}"),
-            "width and height must be at least 1",
-        ));
-    }
     let needed = picture_bytes(size, kind);
     if needed > budget {
         let fits = largest_fitting(size, kind, budget);
@@ -99,6 +93,20 @@ pub fn check_picture(size: (u32, u32), kind: PictureKind, budget: u64) -> Result
             limit: budget,
             fits,
         });
+    }
+    Ok(())
+}
+
+/// Refuses a `size` with no pixels as an invalid parameter: the one rule for
+/// pictures ([`check_picture`]) and GPU images
+/// ([`crate::render::surface::check_image_size`]).
+pub(crate) fn check_not_empty((w, h): (u32, u32)) -> Result<()> {
+    if w == 0 || h == 0 {
+        return Err(Error::param(
+            "size",
+            format!("{w}x{h}"),
+            "width and height must be at least 1",
+        ));
     }
     Ok(())
 }

@@ -453,14 +453,8 @@ fn strip_matrix(y0: u32, rows: u32, height: u32) -> Mat4 {
 
 /// [`Error::TextureTooLarge`] unless `device` can hold an image of `size`.
 pub fn check_image_size(device: &wgpu::Device, size: (u32, u32)) -> Result<()> {
+    limits::check_not_empty(size)?;
     let (w, h) = size;
-    if w == 0 || h == 0 {
-        return Err(Error::param(
-            "size",
-            format!("{w}x{h}"),
-            "width and height must be at least 1",
-        ));
-    }
     let limit = device.limits().max_texture_dimension_2d;
     if w > limit || h > limit {
         return Err(Error::TextureTooLarge {
