@@ -292,82 +292,85 @@ pub struct Guarantee {
     pub limit_guaranteed: bool,
 }
 
+impl Guarantee {
+    /// `property`'s guarantee from what the conditions say: whatever they
+    /// say, nothing is guaranteed unless β0 is in the paper's range.
+    fn new(
+        property: &'static str,
+        applies: bool,
+        value: Option<f64>,
+        in_paper_range: bool,
+        condition_levels: usize,
+        limit_condition: bool,
+    ) -> Guarantee {
+        Guarantee {
+            property,
+            applies,
+            value,
+            in_paper_range,
+            condition_levels,
+            guaranteed_levels: if in_paper_range { condition_levels } else { 0 },
+            limit_condition,
+            limit_guaranteed: limit_condition && in_paper_range,
+        }
+    }
+}
+
+/// Leading levels for which `ok(level, bound)` holds, where `bound` is the
+/// least `level_bound` so far: the data's value must stay below every bound
+/// met on the way, not only the current one.
+fn leading(
+    levels: &[ShapeLevel],
+    level_bound: impl Fn(&ShapeLevel) -> f64,
+    ok: impl Fn(&ShapeLevel, f64) -> bool,
+) -> usize {
+    let mut bound = f64::INFINITY;
+    let mut count = 0;
+    for lv in levels {
+        bound = bound.min(level_bound(lv));
+        if !ok(lv, bound) {
+            break;
+        }
+        count += 1;
+    }
+    count
+}
+
 /// The conditions of paper 002 for data shape `d` under the parameters `s`.
 pub fn guarantees(s: &TernaryShape, d: &DataShape) -> Vec<Guarantee> {
-    let lead = |ok: &dyn Fn(&ShapeLevel, f64) -> bool| -> usize {
-        let mut bound = f64::INFINITY;
-        let mut count = 0;
-        for lv in &s.levels {
-            bound = bound.min(lv.lambda);
-            if !ok(lv, bound) {
-                break;
-            }
-            count += 1;
-        }
-        count
-    };
-    let mut out = Vec::new();
     let pos_range = s.in_positivity_range();
     let p = d.p.filter(|_| d.positive);
     let cl = p.map_or(0, |p| {
-        lead(&|lv: &ShapeLevel, min_lambda: f64| lv.positivity_gamma_ok && p < min_lambda)
+        leading(
+            &s.levels,
+            |lv| lv.lambda,
+            |lv, min_lambda| lv.positivity_gamma_ok && p < min_lambda,
+        )
     });
     let plim = p.is_some_and(|p| p < s.lambda_limit.to_f64());
-    out.push(Guarantee {
-        property: "positivity",
-        applies: d.positive,
-        value: p,
-        in_paper_range: pos_range,
-        condition_levels: cl,
-        guaranteed_levels: if pos_range { cl } else { 0 },
-        limit_condition: plim,
-        limit_guaranteed: plim && pos_range,
-    });
+    let positivity = Guarantee::new("positivity", d.positive, p, pos_range, cl, plim);
     let q = d.q.filter(|_| d.monotone != 0);
     let qok = q.is_some_and(|q| q < MONOTONICITY_BOUND);
+    // Monotonicity has no per-level bound on Q: only γ must stay in range.
     let cl = if qok {
-        s.levels
-            .iter()
-            .take_while(|lv| lv.positivity_gamma_ok)
-            .count()
+        leading(&s.levels, |_| f64::INFINITY, |lv, _| lv.positivity_gamma_ok)
     } else {
         0
     };
-    out.push(Guarantee {
-        property: "monotonicity",
-        applies: d.monotone != 0,
-        value: q,
-        in_paper_range: pos_range,
-        condition_levels: cl,
-        guaranteed_levels: if pos_range { cl } else { 0 },
-        limit_condition: qok,
-        limit_guaranteed: qok && pos_range,
-    });
+    let monotonicity = Guarantee::new("monotonicity", d.monotone != 0, q, pos_range, cl, qok);
     let conv_range = s.in_convexity_range();
     let r = d.r.filter(|_| d.convex != 0);
-    let mut bound = f64::INFINITY;
-    let mut cl = 0;
-    if let Some(r) = r {
-        for lv in &s.levels {
-            bound = bound.min(lv.nu.unwrap_or(f64::NEG_INFINITY));
-            if !(lv.convexity_gamma_ok && r < bound) {
-                break;
-            }
-            cl += 1;
-        }
-    }
-    let rlim = r.is_some_and(|r| r < s.nu_limit.to_f64());
-    out.push(Guarantee {
-        property: "convexity",
-        applies: d.convex != 0,
-        value: r,
-        in_paper_range: conv_range,
-        condition_levels: cl,
-        guaranteed_levels: if conv_range { cl } else { 0 },
-        limit_condition: rlim,
-        limit_guaranteed: rlim && conv_range,
+    // An undefined ν bounds nothing from below: the condition fails there.
+    let cl = r.map_or(0, |r| {
+        leading(
+            &s.levels,
+            |lv| lv.nu.unwrap_or(f64::NEG_INFINITY),
+            |lv, bound| lv.convexity_gamma_ok && r < bound,
+        )
     });
-    out
+    let rlim = r.is_some_and(|r| r < s.nu_limit.to_f64());
+    let convexity = Guarantee::new("convexity", d.convex != 0, r, conv_range, cl, rlim);
+    vec![positivity, monotonicity, convexity]
 }
 
 /// The outcome of one property at one level.
