@@ -80,102 +80,64 @@ pub struct Workload {
 /// The workload ids, in BENCH.md order.
 pub const IDS: [&str; 7] = ["W1", "W2", "W3", "W4", "W5", "W6", "W7"];
 
+/// The binary scheme of W1, W2 and W4 (the four-point scheme, w = 1/16).
+fn four_point() -> Result<Scheme> {
+    Scheme::binary(1, 0, 1.0 / 16.0)
+}
+
+fn curve(n: usize) -> Shape {
+    Shape::Curve { n }
+}
+
+fn square(n: usize) -> Shape {
+    Shape::Grid { rows: n, cols: n }
+}
+
+/// A row of BENCH.md's table: what it stands for, its scheme, its input (a
+/// curve or a square grid) of so many points per axis (full, quick),
+/// components per point, levels and boundary.
+type Row = (
+    &'static str,
+    fn() -> Result<Scheme>,
+    fn(usize) -> Shape,
+    (usize, usize),
+    usize,
+    usize,
+    Boundary,
+);
+
+/// The workloads, in [`IDS`] order: the one place their parameters live.
+#[rustfmt::skip]
+const TABLE: [Row; 7] = [
+    ("curve, 3D points", four_point, curve, (1024, 256), 3, 10, Boundary::Periodic),
+    ("height field", four_point, square, (512, 256), 1, 3, Boundary::Periodic),
+    ("curve, 2D points", || Scheme::ternary(6.0), curve, (1024, 256), 2, 6, Boundary::Periodic),
+    ("large height field", four_point, square, (2048, 1024), 1, 3, Boundary::Periodic),
+    ("surface net, 3D points", || Scheme::ternary(2.26), square, (256, 128), 3, 3, Boundary::Periodic),
+    ("general 2D mask", w6_scheme, square, (512, 256), 1, 3, Boundary::Periodic),
+    ("curve, higher order", || Scheme::binary(1, 3, 0.04), curve, (4096, 1024), 2, 8, Boundary::Trim),
+];
+
 /// Workload `id` (case-insensitive); `quick` gives the smoke-test variant
 /// (a quarter of the input points, so about a quarter of the output).
 pub fn workload(id: &str, quick: bool) -> Result<Workload> {
-    let q = |full: usize, small: usize| if quick { small } else { full };
-    let bin = Scheme::binary(1, 0, 1.0 / 16.0)?;
-    let w = match id.to_ascii_uppercase().as_str() {
-        "W1" => (
-            "curve, 3D points",
-            bin,
-            Shape::Curve { n: q(1024, 256) },
-            3,
-            10,
-            Boundary::Periodic,
-        ),
-        "W2" => {
-            let n = q(512, 256);
-            (
-                "height field",
-                bin,
-                Shape::Grid { rows: n, cols: n },
-                1,
-                3,
-                Boundary::Periodic,
-            )
-        }
-        "W3" => (
-            "curve, 2D points",
-            Scheme::ternary(6.0)?,
-            Shape::Curve { n: q(1024, 256) },
-            2,
-            6,
-            Boundary::Periodic,
-        ),
-        "W4" => {
-            let n = q(2048, 1024);
-            (
-                "large height field",
-                bin,
-                Shape::Grid { rows: n, cols: n },
-                1,
-                3,
-                Boundary::Periodic,
-            )
-        }
-        "W5" => {
-            let n = q(256, 128);
-            (
-                "surface net, 3D points",
-                Scheme::ternary(2.26)?,
-                Shape::Grid { rows: n, cols: n },
-                3,
-                3,
-                Boundary::Periodic,
-            )
-        }
-        "W6" => {
-            let n = q(512, 256);
-            (
-                "general 2D mask",
-                w6_scheme()?,
-                Shape::Grid { rows: n, cols: n },
-                1,
-                3,
-                Boundary::Periodic,
-            )
-        }
-        "W7" => (
-            "curve, higher order",
-            Scheme::binary(1, 3, 0.04)?,
-            Shape::Curve { n: q(4096, 1024) },
-            2,
-            8,
-            Boundary::Trim,
-        ),
-        _ => {
-            return Err(crate::Error::param(
-                "workload",
-                id,
-                format!("use one of {}", IDS.join(", ")),
-            ))
-        }
+    let Some(k) = IDS.iter().position(|x| x.eq_ignore_ascii_case(id)) else {
+        return Err(crate::Error::param(
+            "workload",
+            id,
+            format!("use one of {}", IDS.join(", ")),
+        ));
     };
-    let id = IDS
-        .iter()
-        .copied()
-        .find(|x| x.eq_ignore_ascii_case(id))
-        .unwrap_or("W?");
+    let (what, scheme, shape, (full, small), dim, levels, boundary) = TABLE[k];
     Ok(Workload {
-        id,
-        what: w.0,
+        id: IDS[k],
+        what,
         quick,
-        scheme: w.1,
-        shape: w.2,
-        dim: w.3,
-        levels: w.4,
-        boundary: w.5,
+        scheme: scheme()?,
+        shape: shape(if quick { small } else { full }),
+        dim,
+        levels,
+        boundary,
     })
 }
 
