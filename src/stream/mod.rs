@@ -430,24 +430,6 @@ pub(crate) fn progress(bands: usize) -> indicatif::ProgressBar {
     bar
 }
 
-/// Refines `grid` under `budget_bytes` (see the module docs), calling
-/// `sink(first_row, values)` with each band of output rows in order;
-/// returns the output's `(rows, cols)`.
-pub fn refine_grid_tiled<T: Float>(
-    grid: &Grid,
-    scheme: &Scheme,
-    levels: usize,
-    boundary: Boundary,
-    budget_bytes: u64,
-    opts: &CpuOptions,
-    sink: &mut dyn FnMut(usize, &[T]) -> Result<()>,
-) -> Result<(usize, usize)> {
-    let size = std::mem::size_of::<T>();
-    let job = TiledJob::new(grid, scheme, levels, boundary, budget_bytes, size, opts)?;
-    job.run(grid, sink)?;
-    Ok(job.output_shape())
-}
-
 /// Refines `data` (a curve or a grid) under `budget_bytes` on the fast CPU
 /// backend and streams the result to the `.npy` file `path` (shape
 /// `(points[, D])` or `(rows, cols[, D])`) in `precision`, through the one
