@@ -43,35 +43,12 @@ pub struct BlockPlan {
 }
 
 impl BlockPlan {
-    /// Plans `levels` levels of a curve of `n` points of `dim` components.
-    /// The whole output may be as large as a streamed one
-    /// ([`crate::plan::MAX_STREAMED_VALUES`]); each block must fit in memory.
-    pub fn curve(
-        n: usize,
-        dim: usize,
-        scheme: &Scheme,
-        levels: usize,
-        boundary: Boundary,
-        opts: &CpuOptions,
-    ) -> Result<Self> {
-        Self::planned(&[n], dim, scheme, levels, boundary, opts)
-    }
-
-    /// Plans `levels` levels of a `rows × cols` grid of `dim` components.
-    pub fn grid(
-        rows: usize,
-        cols: usize,
-        dim: usize,
-        scheme: &Scheme,
-        levels: usize,
-        boundary: Boundary,
-        opts: &CpuOptions,
-    ) -> Result<Self> {
-        Self::planned(&[rows, cols], dim, scheme, levels, boundary, opts)
-    }
-
-    /// The job's [`Plan`] for the CPU, as large as a stream may be.
-    fn planned(
+    /// Plans `levels` levels of data of `shape` (`[n]` for a curve of `n`
+    /// points, `[rows, cols]` for a grid) of `dim` components, planned as the
+    /// job's [`Plan`] for the CPU. The whole output may be as large as a
+    /// streamed one ([`crate::plan::MAX_STREAMED_VALUES`]); each block must
+    /// fit in memory.
+    pub fn new(
         shape: &[usize],
         dim: usize,
         scheme: &Scheme,

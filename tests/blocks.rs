@@ -49,7 +49,7 @@ fn curve_blocks_reassemble() {
                 let curve = Curve::new(dim, data.clone()).unwrap();
                 let want = reference::refine_curve(&curve, &scheme, levels, b).unwrap();
                 let plan =
-                    BlockPlan::curve(n, dim, &scheme, levels, b, &CpuOptions::default()).unwrap();
+                    BlockPlan::new(&[n], dim, &scheme, levels, b, &CpuOptions::default()).unwrap();
                 assert_eq!(plan.output_shape(), &[want.len()]);
                 let mut got = Vec::new();
                 for c in cuts(&mut rng, want.len()) {
@@ -81,9 +81,15 @@ fn grid_blocks_reassemble() {
                     .collect();
                 let grid = Grid::new(rows, cols, dim, data.clone()).unwrap();
                 let want = reference::refine_grid(&grid, &scheme, levels, b).unwrap();
-                let plan =
-                    BlockPlan::grid(rows, cols, dim, &scheme, levels, b, &CpuOptions::default())
-                        .unwrap();
+                let plan = BlockPlan::new(
+                    &[rows, cols],
+                    dim,
+                    &scheme,
+                    levels,
+                    b,
+                    &CpuOptions::default(),
+                )
+                .unwrap();
                 assert_eq!(plan.output_shape(), &[want.rows, want.cols]);
                 let mut got = vec![f64::NAN; want.data.len()];
                 for cr in cuts(&mut rng, want.rows) {
@@ -113,12 +119,12 @@ fn windows_are_the_stencils_reach() {
     // i = 10..=19 read inputs j with 0 ≤ i − 2j ≤ 6: j = 2..=9; outputs
     // 0..=9 read j = −3..=4 (wrapping below 0).
     let s = Scheme::binary(1, 0, 0.1).unwrap();
-    let plan = BlockPlan::curve(20, 1, &s, 1, Boundary::Periodic, &CpuOptions::default()).unwrap();
+    let plan = BlockPlan::new(&[20], 1, &s, 1, Boundary::Periodic, &CpuOptions::default()).unwrap();
     assert_eq!(plan.input_window(&[(10, 19)]).unwrap(), vec![(2, 9)]);
     assert_eq!(plan.input_window(&[(0, 9)]).unwrap(), vec![(-3, 4)]);
     assert!(plan.wraps());
     // Trim: windows never leave the data.
-    let t = BlockPlan::curve(20, 1, &s, 1, Boundary::Trim, &CpuOptions::default()).unwrap();
+    let t = BlockPlan::new(&[20], 1, &s, 1, Boundary::Trim, &CpuOptions::default()).unwrap();
     let w = t.input_window(&[(0, 0)]).unwrap()[0];
     assert!(w.0 >= 0 && w.1 < 20);
 }
@@ -126,7 +132,7 @@ fn windows_are_the_stencils_reach() {
 #[test]
 fn bad_boxes_are_errors() {
     let s = Scheme::binary(1, 0, 0.1).unwrap();
-    let plan = BlockPlan::curve(20, 2, &s, 1, Boundary::Periodic, &CpuOptions::default()).unwrap();
+    let plan = BlockPlan::new(&[20], 2, &s, 1, Boundary::Periodic, &CpuOptions::default()).unwrap();
     assert!(plan.input_window(&[(0, 40)]).is_err());
     assert!(plan.input_window(&[(5, 4)]).is_err());
     assert!(plan.input_window(&[(0, 1), (0, 1)]).is_err());
@@ -137,7 +143,7 @@ fn bad_boxes_are_errors() {
 #[test]
 fn non_finite_input_and_output_are_errors() {
     let s = Scheme::binary(1, 0, 0.1).unwrap();
-    let plan = BlockPlan::curve(8, 1, &s, 1, Boundary::Periodic, &CpuOptions::default()).unwrap();
+    let plan = BlockPlan::new(&[8], 1, &s, 1, Boundary::Periodic, &CpuOptions::default()).unwrap();
     let mut whole = vec![1.0f64; 8];
     whole[3] = f64::NAN;
     let e = plan.refine_block_from(&[(4, 9)], &whole).unwrap_err();
@@ -145,7 +151,7 @@ fn non_finite_input_and_output_are_errors() {
     // Finite input whose refinement overflows f32: the ternary weights'
     // |w| sum to about 1.075 at β0 = 6, so −M, M, M, −M reaches 1.075·M.
     let t = Scheme::ternary(6.0).unwrap();
-    let plan = BlockPlan::curve(8, 1, &t, 1, Boundary::Periodic, &CpuOptions::default()).unwrap();
+    let plan = BlockPlan::new(&[8], 1, &t, 1, Boundary::Periodic, &CpuOptions::default()).unwrap();
     let m = 3.3e38f32;
     let big = [-m, m, m, -m, -m, m, m, -m];
     let e = plan.refine_block_from(&[(0, 23)], &big).unwrap_err();

@@ -199,16 +199,13 @@ impl Plan {
         let scheme = scheme_from(&spec)?;
         let boundary = boundary_of(boundary)?;
         let opts = CpuOptions::default();
-        let inner = match shape.as_slice() {
-            [n] => BlockPlan::curve(*n, dim, &scheme, levels, boundary, &opts),
-            [r, c] => BlockPlan::grid(*r, *c, dim, &scheme, levels, boundary, &opts),
-            s => {
-                return Err(value_err(format!(
-                    "a plan is for a curve or a grid, got shape {s:?}"
-                )))
-            }
+        if !matches!(shape.len(), 1 | 2) {
+            return Err(value_err(format!(
+                "a plan is for a curve or a grid, got shape {shape:?}"
+            )));
         }
-        .map_err(py_err)?;
+        let inner =
+            BlockPlan::new(&shape, dim, &scheme, levels, boundary, &opts).map_err(py_err)?;
         Ok(Plan { inner })
     }
 
