@@ -26,7 +26,7 @@ use crate::scheme::Scheme;
 pub const MAX_OUTPUT_VALUES: u128 = 1 << 29;
 
 /// The most values a refinement streamed to disk may produce
-/// ([`plan_curve_within`], [`plan_grid_within`]): 2^38, so 2 TiB of the
+/// ([`Plan::new`] of a job whose output is a stream): 2^38, so 2 TiB of the
 /// float64 `.npy` that `subdiv refine` streams (1 TiB as f32). The
 /// streamed paths hold one band or tile at a time, so only the file grows.
 pub const MAX_STREAMED_VALUES: u128 = 1 << 38;
@@ -128,6 +128,29 @@ pub(crate) fn check_size(levels: usize, values: u128, limit: u128) -> Result<()>
     Ok(())
 }
 
+/// What the level planners read besides the data's shape: `levels` levels
+/// of `scheme` under `boundary`, refused past `limit` values at the last
+/// level.
+#[derive(Debug, Clone, Copy)]
+struct Levels<'a> {
+    scheme: &'a Scheme,
+    levels: usize,
+    boundary: Boundary,
+    limit: u128,
+}
+
+impl<'a> Levels<'a> {
+    /// A job whose output is held in memory: at most [`MAX_OUTPUT_VALUES`].
+    fn in_memory(scheme: &'a Scheme, levels: usize, boundary: Boundary) -> Self {
+        Levels {
+            scheme,
+            levels,
+            boundary,
+            limit: MAX_OUTPUT_VALUES,
+        }
+    }
+}
+
 /// Plans `levels` steps of a curve of `n` points, at most
 /// [`MAX_OUTPUT_VALUES`] values at the last level.
 pub fn plan_curve(
@@ -137,19 +160,13 @@ pub fn plan_curve(
     levels: usize,
     boundary: Boundary,
 ) -> Result<CurvePlan> {
-    plan_curve_within(n, dim, scheme, levels, boundary, MAX_OUTPUT_VALUES)
+    curve_levels(n, dim, Levels::in_memory(scheme, levels, boundary))
 }
 
-/// [`plan_curve`] with at most `limit` values at the last level (the
-/// streamed paths use [`MAX_STREAMED_VALUES`]).
-pub fn plan_curve_within(
-    n: usize,
-    dim: usize,
-    scheme: &Scheme,
-    levels: usize,
-    boundary: Boundary,
-    limit: u128,
-) -> Result<CurvePlan> {
+/// [`plan_curve`] under `job`'s limit (the streamed paths use
+/// [`MAX_STREAMED_VALUES`]).
+fn curve_levels(n: usize, dim: usize, job: Levels<'_>) -> Result<CurvePlan> {
+    let (scheme, levels, boundary, limit) = (job.scheme, job.levels, job.boundary, job.limit);
     // Refuse absurd level counts before building masks: arity^levels overflows fast.
     let values = n as u128 * dim as u128;
     check_growth(levels, 200, scheme.arity() as u128, values, limit)?;
@@ -177,20 +194,13 @@ pub fn plan_grid(
     levels: usize,
     boundary: Boundary,
 ) -> Result<GridPlan> {
-    plan_grid_within(rows, cols, dim, scheme, levels, boundary, MAX_OUTPUT_VALUES)
+    grid_levels(rows, cols, dim, Levels::in_memory(scheme, levels, boundary))
 }
 
-/// [`plan_grid`] with at most `limit` values at the last level (the
-/// streamed paths use [`MAX_STREAMED_VALUES`]).
-pub fn plan_grid_within(
-    rows: usize,
-    cols: usize,
-    dim: usize,
-    scheme: &Scheme,
-    levels: usize,
-    boundary: Boundary,
-    limit: u128,
-) -> Result<GridPlan> {
+/// [`plan_grid`] under `job`'s limit (the streamed paths use
+/// [`MAX_STREAMED_VALUES`]).
+fn grid_levels(rows: usize, cols: usize, dim: usize, job: Levels<'_>) -> Result<GridPlan> {
+    let (scheme, levels, boundary, limit) = (job.scheme, job.levels, job.boundary, job.limit);
     let r2 = (scheme.arity() as u128).pow(2);
     let cells = rows as u128 * cols as u128 * dim as u128;
     check_growth(levels, 100, r2, cells, limit)?;
@@ -338,9 +348,15 @@ impl Plan {
             o.max_group.unwrap_or(own).max(1)
         };
         let limits = target.fuse_limits();
+        let per = Levels {
+            scheme: s,
+            levels: k,
+            boundary: b,
+            limit,
+        };
         let plan = match *shape {
             [n] => {
-                let lv = plan_curve_within(n, dim, s, k, b, limit)?;
+                let lv = curve_levels(n, dim, per)?;
                 Plan {
                     target,
                     levels: k,
@@ -354,7 +370,7 @@ impl Plan {
                 }
             }
             [rows, cols] => {
-                let lv = plan_grid_within(rows, cols, dim, s, k, b, limit)?;
+                let lv = grid_levels(rows, cols, dim, per)?;
                 let factors = if o.separable {
                     fuse::scheme_factors(s, k)
                 } else {
