@@ -3,6 +3,7 @@
 
 mod cli_support;
 use cli_support::*;
+use std::path::Path;
 
 fn max_rel(a: &[Vec<f64>], b: &[Vec<f64>]) -> f64 {
     assert_eq!(a.len(), b.len());
@@ -17,6 +18,60 @@ fn max_rel(a: &[Vec<f64>], b: &[Vec<f64>]) -> f64 {
         .map(|(x, y)| (x - y).abs())
         .fold(0.0, f64::max)
         / scale
+}
+
+/// Runs the `refine` command line `base` on the reference in memory and on
+/// the CPU streamed to .npy under `budget` bytes: the stream must say it
+/// went in `how` ("bands" or "tiles") and its file must equal the
+/// reference's to round-off (`what` names the case).
+fn streamed_matches_reference(dir: &Path, base: &[&str], budget: &str, how: &str, what: &str) {
+    let mut a = base.to_vec();
+    a.extend(["--output", "want.npy", "--backend", "reference"]);
+    ok(dir, &a);
+    let mut a = base.to_vec();
+    a.extend([
+        "--output",
+        "got.npy",
+        "--memory-budget",
+        budget,
+        "--backend",
+        "cpu",
+    ]);
+    let r = ok(dir, &a);
+    assert!(
+        r.stderr.contains(&format!("streamed in {how}")),
+        "{}",
+        r.stderr
+    );
+    let (ws, want) = get_npy(&dir.join("want.npy"));
+    let (gs, got) = get_npy(&dir.join("got.npy"));
+    assert_eq!(ws, gs, "{what}");
+    let scale = want.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+    let err = got
+        .iter()
+        .zip(&want)
+        .map(|(x, y)| (x - y).abs())
+        .fold(0.0, f64::max);
+    assert!(err <= 1e-13 * scale, "{what}: {err}");
+}
+
+/// `base` streamed to .npy on the CPU under `budget` bytes, too few for one
+/// band or tile: an error naming the budget and the least that would do,
+/// and no file.
+fn budget_too_small(dir: &Path, base: &[&str], budget: &str) {
+    let mut a = base.to_vec();
+    a.extend([
+        "--output",
+        "small.npy",
+        "--memory-budget",
+        budget,
+        "--backend",
+        "cpu",
+    ]);
+    let bytes = format!("{budget} bytes");
+    let line = fails(dir, &a, &[&bytes, "at least"]);
+    assert!(line.contains("--memory-budget"), "{line}");
+    assert!(!dir.join("small.npy").exists());
 }
 
 #[test]
@@ -78,43 +133,7 @@ fn fast_cpu_matches_reference() {
 fn memory_budget_streams_grids_to_npy() {
     let d = tempdir();
     let grid = put(d.path(), "g.csv", &grid_csv(13, 17));
-    for boundary in ["periodic", "trim", "extrapolate"] {
-        let base = [
-            "refine",
-            "--grid",
-            "--input",
-            grid.as_str(),
-            "--levels",
-            "2",
-            "--boundary",
-            boundary,
-        ];
-        let mut a = base.to_vec();
-        a.extend(["--output", "want.npy", "--backend", "reference"]);
-        ok(d.path(), &a);
-        let mut a = base.to_vec();
-        a.extend([
-            "--output",
-            "got.npy",
-            "--memory-budget",
-            "12000",
-            "--backend",
-            "cpu",
-        ]);
-        let r = ok(d.path(), &a);
-        assert!(r.stderr.contains("streamed in bands"), "{}", r.stderr);
-        let (ws, want) = get_npy(&d.path().join("want.npy"));
-        let (gs, got) = get_npy(&d.path().join("got.npy"));
-        assert_eq!(ws, gs, "{boundary}");
-        let scale = want.iter().fold(0.0f64, |m, x| m.max(x.abs()));
-        let err = got
-            .iter()
-            .zip(&want)
-            .map(|(x, y)| (x - y).abs())
-            .fold(0.0, f64::max);
-        assert!(err <= 1e-13 * scale, "{boundary}: {err}");
-    }
-    let mut a = vec![
+    let base = [
         "refine",
         "--grid",
         "--input",
@@ -122,16 +141,11 @@ fn memory_budget_streams_grids_to_npy() {
         "--levels",
         "2",
     ];
-    a.extend([
-        "--output",
-        "small.npy",
-        "--memory-budget",
-        "1000",
-        "--backend",
-        "cpu",
-    ]);
-    let line = fails(d.path(), &a, &["1000 bytes", "at least"]);
-    assert!(line.contains("--memory-budget"), "{line}");
+    for boundary in ["periodic", "trim", "extrapolate"] {
+        let a = [&base[..], &["--boundary", boundary]].concat();
+        streamed_matches_reference(d.path(), &a, "12000", "bands", boundary);
+    }
+    budget_too_small(d.path(), &base, "1000");
 }
 
 /// A curve over `--memory-budget` written to .npy streams tile by tile on
@@ -141,55 +155,10 @@ fn memory_budget_streams_grids_to_npy() {
 fn memory_budget_streams_curves_to_npy() {
     let d = tempdir();
     let curve = put(d.path(), "c.csv", &curve_csv(29));
+    let base = ["refine", "--input", curve.as_str(), "--levels", "5"];
     for boundary in ["periodic", "trim", "extrapolate"] {
-        let base = [
-            "refine",
-            "--input",
-            curve.as_str(),
-            "--levels",
-            "5",
-            "--boundary",
-            boundary,
-        ];
-        let mut a = base.to_vec();
-        a.extend(["--output", "want.npy", "--backend", "reference"]);
-        ok(d.path(), &a);
-        let mut a = base.to_vec();
-        a.extend([
-            "--output",
-            "got.npy",
-            "--memory-budget",
-            "9000",
-            "--backend",
-            "cpu",
-        ]);
-        let r = ok(d.path(), &a);
-        assert!(r.stderr.contains("streamed in tiles"), "{}", r.stderr);
-        let (ws, want) = get_npy(&d.path().join("want.npy"));
-        let (gs, got) = get_npy(&d.path().join("got.npy"));
-        assert_eq!(ws, gs, "{boundary}");
-        let scale = want.iter().fold(0.0f64, |m, x| m.max(x.abs()));
-        let err = got
-            .iter()
-            .zip(&want)
-            .map(|(x, y)| (x - y).abs())
-            .fold(0.0, f64::max);
-        assert!(err <= 1e-13 * scale, "{boundary}: {err}");
+        let a = [&base[..], &["--boundary", boundary]].concat();
+        streamed_matches_reference(d.path(), &a, "9000", "tiles", boundary);
     }
-    let a = [
-        "refine",
-        "--input",
-        curve.as_str(),
-        "--levels",
-        "5",
-        "--output",
-        "small.npy",
-        "--memory-budget",
-        "100",
-        "--backend",
-        "cpu",
-    ];
-    let line = fails(d.path(), &a, &["100 bytes", "at least"]);
-    assert!(line.contains("--memory-budget"), "{line}");
-    assert!(!d.path().join("small.npy").exists());
+    budget_too_small(d.path(), &base, "100");
 }
