@@ -20,6 +20,37 @@ fn table3_points() -> usize {
     fs::read_to_string(table3()).unwrap().lines().count() - 1
 }
 
+/// `refine` of table3 by `levels` levels on `backend`, every level into
+/// `lv/` and the last into `o.csv`.
+fn all_levels<'a>(t3: &'a str, levels: &'a str, backend: &'a str) -> [&'a str; 11] {
+    [
+        "refine",
+        "--input",
+        t3,
+        "--levels",
+        levels,
+        "--all-levels",
+        "lv",
+        "--output",
+        "o.csv",
+        "--backend",
+        backend,
+    ]
+}
+
+/// The files `names` in `d`, each to hold `NEW <name>`, staged for one commit.
+fn staged(d: &Path, names: &[&'static str]) -> Staged {
+    let mut s = Staged::new();
+    for &n in names {
+        s.add(&d.join(n), |w: &mut dyn std::io::Write| {
+            w.write_all(format!("NEW {n}\n").as_bytes())
+                .map_err(|e| subdiv::Error::io("write", n, e))
+        })
+        .unwrap();
+    }
+    s
+}
+
 /// Files other than the ones a test made: temporaries or backups left behind.
 fn strays(dir: &Path) -> Vec<String> {
     tree(dir)
@@ -37,19 +68,7 @@ fn all_levels_with_a_directory_in_the_way_keeps_every_old_level() {
     fs::write(d.join("lv/level_1.csv"), "PRE1\n").unwrap();
     fs::write(d.join("lv/level_2.csv"), "PRE2\n").unwrap();
     let t3 = table3();
-    let a = [
-        "refine",
-        "--input",
-        &t3,
-        "--levels",
-        "3",
-        "--all-levels",
-        "lv",
-        "--output",
-        "o.csv",
-        "--backend",
-        "cpu",
-    ];
+    let a = all_levels(&t3, "3", "cpu");
     // `fails` checks that every file is byte-for-byte as before and nothing was added.
     fails(d, &a, &["level_3.csv", "directory"]);
     assert_eq!(
@@ -71,19 +90,7 @@ fn an_output_that_is_a_directory_keeps_the_old_levels() {
     fs::write(d.join("lv/level_1.csv"), "PRE1\n").unwrap();
     fs::write(d.join("lv/level_2.csv"), "PRE2\n").unwrap();
     let t3 = table3();
-    let a = [
-        "refine",
-        "--input",
-        &t3,
-        "--levels",
-        "3",
-        "--all-levels",
-        "lv",
-        "--output",
-        "o.csv",
-        "--backend",
-        "cpu",
-    ];
+    let a = all_levels(&t3, "3", "cpu");
     fails(d, &a, &["o.csv", "directory"]);
     assert_eq!(
         fs::read_to_string(d.join("lv/level_1.csv")).unwrap(),
@@ -98,22 +105,7 @@ fn all_levels_replaces_every_file_when_it_succeeds() {
     fs::create_dir_all(d.join("lv")).unwrap();
     fs::write(d.join("lv/level_1.csv"), "PRE1\n").unwrap();
     let t3 = table3();
-    ok(
-        d,
-        &[
-            "refine",
-            "--input",
-            &t3,
-            "--levels",
-            "2",
-            "--all-levels",
-            "lv",
-            "--output",
-            "o.csv",
-            "--backend",
-            "reference",
-        ],
-    );
+    ok(d, &all_levels(&t3, "2", "reference"));
     // A periodic binary level doubles the points.
     let n = table3_points();
     assert_eq!(get_csv(&d.join("lv/level_1.csv")).len(), 2 * n);
@@ -189,14 +181,7 @@ fn a_failed_rename_restores_the_files_already_replaced() {
     // Steps: 4 creates, 4 writes, then per file a backup (existing ones) and a rename.
     for fail_at in 9..=14 {
         fault::arm(Some(fail_at));
-        let mut s = Staged::new();
-        for n in names {
-            s.add(&d.join(n), |w: &mut dyn std::io::Write| {
-                w.write_all(format!("NEW {n}\n").as_bytes())
-                    .map_err(|e| subdiv::Error::io("write", n, e))
-            })
-            .unwrap();
-        }
+        let s = staged(d, &names);
         let e = s.commit().unwrap_err();
         fault::arm(None);
         assert!(e.to_string().contains("injected"), "{e}");
@@ -207,14 +192,7 @@ fn a_failed_rename_restores_the_files_already_replaced() {
         assert_eq!(m, 0o600);
     }
     // Unarmed, the same set goes in whole.
-    let mut s = Staged::new();
-    for n in names {
-        s.add(&d.join(n), |w: &mut dyn std::io::Write| {
-            w.write_all(format!("NEW {n}\n").as_bytes())
-                .map_err(|e| subdiv::Error::io("write", n, e))
-        })
-        .unwrap();
-    }
+    let s = staged(d, &names);
     s.commit().unwrap();
     for n in names {
         assert_eq!(fs::read_to_string(d.join(n)).unwrap(), format!("NEW {n}\n"));
