@@ -15,7 +15,10 @@
 # (untiled where the card's storage bindings hold its 1 GiB output: the JSON
 # says whether it tiled), and an 8192×8192 render of a 9-level surface (the
 # grid is drawn from the GPU buffer, so it must fit one storage binding:
-# lavapipe holds 128 MiB).
+# lavapipe holds 128 MiB). Kernel times come from GPU timestamp queries where
+# the card offers them (`kernel timer:` in info.txt, `kernel_timer` per row of
+# the JSON; `kernel_host_s` is the host's clock for the same runs); set
+# SUBDIV_GPU_TIMESTAMPS=off to time by the host's clock instead.
 set -euo pipefail
 root=$(git rev-parse --show-toplevel)
 cd "$root"
@@ -66,6 +69,7 @@ run() {
     "$bin" bench --workload W4 --backend gpu --runs 5 --json "$out/w4.json" 2>&1 | tee "$out/w4.txt"
     "$bin" render --grid --input assets/table5.csv --levels 9 --size 8192x8192 \
         --backend gpu --output "$out/surface.png" 2>&1 | tee "$out/render.txt"
+    echo "kernel timers in bench.json:" $(grep -o '"kernel_timer": "[a-z]*"' "$out/bench.json" | sort | uniq -c)
     echo "results in $out: info.txt bench.{txt,json} w4.{txt,json} render.txt surface.png"
 }
 

@@ -7,7 +7,7 @@ mod harness;
 
 use bench_support::*;
 use subdiv::bench::{run_workload, workload, BenchBackend, Shape, Workload};
-use subdiv::gpu::GpuContext;
+use subdiv::gpu::{ContextOptions, GpuContext};
 
 /// Tiny workloads of the same kinds as BENCH.md's (a trimmed curve, a
 /// periodic ternary surface), small enough for lavapipe in a test.
@@ -77,9 +77,150 @@ fn gpu_bench_backend_checks_every_run_tiled_or_not(ctx: &GpuContext) {
     }
 }
 
+/// Whether the adapter `ctx` runs on offers `TIMESTAMP_QUERY`, asked of
+/// wgpu directly (not of the context, whose answer is under test).
+fn adapter_offers_timestamps(ctx: &GpuContext) -> bool {
+    subdiv::gpu::ensure_runtime_dir();
+    let info = ctx.adapter_info();
+    let instance =
+        wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle_from_env());
+    let adapters = pollster::block_on(instance.enumerate_adapters(wgpu::Backends::all()));
+    let a = adapters
+        .iter()
+        .find(|a| {
+            let i = a.get_info();
+            i.name == info.name && i.backend == info.backend && i.device == info.device
+        })
+        .expect("the context's adapter is among wgpu's");
+    a.features().contains(wgpu::Features::TIMESTAMP_QUERY)
+}
+
+/// A context opened with timestamp queries turned off.
+fn host_timed_context() -> GpuContext {
+    let ctx = GpuContext::with_options(ContextOptions { timestamps: false })
+        .expect("a second context on the same adapter");
+    assert!(!ctx.timestamps());
+    assert_eq!(ctx.info().kernel_timer, "host");
+    ctx
+}
+
+fn contexts_use_timestamps_exactly_where_offered(ctx: &GpuContext) {
+    let offered = adapter_offers_timestamps(ctx);
+    assert_eq!(ctx.timestamps(), offered, "{}", ctx.adapter_info().name);
+    let want = if offered { "timestamp" } else { "host" };
+    assert_eq!(ctx.info().kernel_timer, want);
+    assert!(ctx
+        .info()
+        .to_string()
+        .contains(&format!("kernel timer: {want}")));
+    host_timed_context();
+}
+
+/// Runs the passes of each tiny workload three times through
+/// `time_passes` on poisoned buffers: the output matches the f64 reference
+/// (the timed recording runs every pass), and the device's time, where the
+/// context has one, is positive and inside the host's wait for it.
+fn time_passes(ctx: &GpuContext) {
+    use subdiv::bench::OutputCheck;
+    use subdiv::gpu::{schedule, RunOptions};
+    for w in tiny_workloads() {
+        let input = w.input().unwrap();
+        let check = OutputCheck::new(&w, &input, subdiv::bench::MIN_RANDOM_SAMPLES).unwrap();
+        let plan = w
+            .plan(&input, &Default::default(), subdiv::plan::Target::Gpu)
+            .unwrap();
+        let s = schedule(&plan, &RunOptions::default().caps(ctx.caps())).unwrap();
+        let host_in: Vec<f32> = input.values().iter().map(|&x| x as f32).collect();
+        for run in 0..3 {
+            let mut st = ctx.stage(&s, true).unwrap();
+            st.upload_input(&host_in).unwrap();
+            let t = st.time_passes().unwrap();
+            let what = format!("{} run {run}: {t:?}", w.id);
+            assert!(t.host_s > 0.0, "{what}");
+            match t.device_s {
+                Some(d) => {
+                    assert!(ctx.timestamps(), "{what}");
+                    assert!(d > 0.0 && d <= t.host_s, "{what}");
+                    assert_eq!((t.kernel_s(), t.timer()), (d, "timestamp"));
+                }
+                None => {
+                    assert!(!ctx.timestamps(), "{what}");
+                    assert_eq!((t.kernel_s(), t.timer()), (t.host_s, "host"));
+                }
+            }
+            let out = st.download_last().unwrap();
+            let got: Vec<f64> = check.indices().iter().map(|&i| f64::from(out[i])).collect();
+            let v = check.judge(&got);
+            assert!(v.passes(1e-5 * w.levels as f64), "{what}: {}", v.describe());
+        }
+    }
+}
+
+fn time_passes_agree_with_the_host_clock(ctx: &GpuContext) {
+    time_passes(ctx);
+    time_passes(&host_timed_context());
+}
+
+/// The bench says which clock timed the kernels: the device's where the
+/// context has timestamps and the run is untiled, the host's otherwise.
+fn bench_reports_its_kernel_timer(ctx: &GpuContext) {
+    use subdiv::bench::GpuBench;
+    use subdiv::gpu::RunOptions;
+    let host_ctx = host_timed_context();
+    for w in tiny_workloads() {
+        for (c, tile) in [(ctx, None), (ctx, Some(1024)), (&host_ctx, None)] {
+            let o = RunOptions {
+                max_tile_values: tile,
+                ..RunOptions::default()
+            };
+            let mut b: Vec<Box<dyn BenchBackend>> = vec![Box::new(GpuBench::new(c.clone(), o))];
+            let r = run_workload(&w, &mut b, &opts(3)).unwrap();
+            let r = &r[0];
+            let what = format!(
+                "{} tile {tile:?} timestamps {}: {r:?}",
+                w.id,
+                c.timestamps()
+            );
+            assert!(r.checked, "{what}");
+            let fill = r
+                .device_fill_bytes_per_s
+                .expect("the GPU measures its fill");
+            assert!(fill > 0.0, "{what}");
+            if c.timestamps() && tile.is_none() {
+                assert_eq!(r.kernel_timer, "timestamp", "{what}");
+                assert!(r.kernel_s > 0.0 && r.kernel_s <= r.kernel_host_s, "{what}");
+            } else {
+                assert_eq!(r.kernel_timer, "host", "{what}");
+                assert_eq!(r.kernel_s, r.kernel_host_s, "{what}");
+            }
+            assert!(r.kernel_host_s <= r.median_s, "{what}");
+            let rate = r.plan_bytes as f64 / r.kernel_s;
+            assert!((r.plan_bytes_per_s / rate - 1.0).abs() < 1e-9, "{what}");
+            assert!(
+                (r.ratio_plan_fill * fill / rate - 1.0).abs() < 1e-9,
+                "{what}"
+            );
+        }
+    }
+}
+
 fn main() -> std::process::ExitCode {
-    harness::main(vec![harness::gpu(
-        "gpu_bench_backend_checks_every_run_tiled_or_not",
-        gpu_bench_backend_checks_every_run_tiled_or_not,
-    )])
+    harness::main(vec![
+        harness::gpu(
+            "gpu_bench_backend_checks_every_run_tiled_or_not",
+            gpu_bench_backend_checks_every_run_tiled_or_not,
+        ),
+        harness::gpu(
+            "contexts_use_timestamps_exactly_where_offered",
+            contexts_use_timestamps_exactly_where_offered,
+        ),
+        harness::gpu(
+            "time_passes_agree_with_the_host_clock",
+            time_passes_agree_with_the_host_clock,
+        ),
+        harness::gpu(
+            "bench_reports_its_kernel_timer",
+            bench_reports_its_kernel_timer,
+        ),
+    ])
 }

@@ -121,6 +121,7 @@ impl<T: Float> BenchBackend for CpuBench<T> {
             setup_s: Some(setup_s),
             upload_s: None,
             kernel_s,
+            device_kernel_s: None,
             download_s: None,
         })
     }

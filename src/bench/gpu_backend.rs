@@ -9,14 +9,17 @@
 //!   apart, each waiting for the device to go idle: the upload of the
 //!   input, the kernels (one submission of every pass, then a blocking
 //!   poll; nothing is downloaded) and the download of the last level. The
-//!   total is the sum of the four.
+//!   total is the sum of the four. The kernels are timed by the host's
+//!   clock and, where the context has timestamp queries
+//!   ([`GpuContext::timestamps`]), by the device's too
+//!   ([`StagedRun::time_passes`]), which the runner then reports.
 //! - **tiled** (a workload whose buffers exceed the device's limits, W4 and
 //!   W5 on lavapipe, or [`RunOptions::max_tile_values`]): the same work
 //!   tile by tile (the GPU backend's internal tiler, planned through the same
 //!   [`crate::plan::Plan`]), each tile
 //!   staged, uploaded, computed and downloaded in turn, so such a run
-//!   reports only its total (as the kernel time too) and no separate setup,
-//!   upload or download.
+//!   reports only its total (as the kernel time too, by the host's clock)
+//!   and no separate setup, upload or download.
 //!
 //! Both kinds copy the output into the previous run's host vector, whose
 //! pages are already mapped; [`BenchBackend::poison`] fills it with NaN
@@ -25,7 +28,9 @@
 //! [`BenchBackend::device_fill`] measures the device's own write bandwidth
 //! with `shaders/fill.wgsl`, the GPU-side roofline of the table, on a buffer
 //! of the output's size or of the largest storage binding where that is
-//! smaller (one kernel cannot write more; lavapipe: 128 MiB).
+//! smaller (one kernel cannot write more; lavapipe: 128 MiB), by both clocks
+//! where the device has timestamps, so it is divided by the same clock as
+//! the kernels.
 
 use super::cli::{BackendChoice, BenchArgs};
 use super::{BenchBackend, DeviceFill, RunTiming, Workload};
@@ -111,7 +116,15 @@ pub fn gpu_backends(args: &BenchArgs) -> Vec<Box<dyn BenchBackend>> {
     }
     match GpuContext::shared() {
         Ok(ctx) => {
-            eprintln!("gpu: {}", ctx.adapter_info().name);
+            eprintln!(
+                "gpu: {} (kernel ms: {})",
+                ctx.adapter_info().name,
+                if ctx.timestamps() {
+                    "GPU timestamp queries, where a run is untiled"
+                } else {
+                    "the host's clock"
+                }
+            );
             let opts = RunOptions {
                 fuse: !args.no_fuse,
                 separable: !args.no_separable,
@@ -186,6 +199,7 @@ impl BenchBackend for GpuBench {
                 setup_s: None,
                 upload_s: None,
                 kernel_s: t,
+                device_kernel_s: None,
                 download_s: None,
             });
         }
@@ -198,7 +212,7 @@ impl BenchBackend for GpuBench {
         let st = self.staged.insert(ctx.stage(&schedule, false)?);
         let setup = start.elapsed().as_secs_f64();
         let up = timed(|| st.upload_input(&host_in))?;
-        let kernels = timed(|| st.run_passes())?;
+        let kernels = st.time_passes()?;
         // Into the previous run's vector: its pages are already mapped.
         let down = timed(|| {
             st.download_last_with(|v| {
@@ -208,10 +222,11 @@ impl BenchBackend for GpuBench {
             })
         })?;
         Ok(RunTiming {
-            total_s: setup + up + kernels + down,
+            total_s: setup + up + kernels.host_s + down,
             setup_s: Some(setup),
             upload_s: Some(up),
-            kernel_s: kernels,
+            kernel_s: kernels.host_s,
+            device_kernel_s: kernels.device_s,
             download_s: Some(down),
         })
     }
@@ -234,9 +249,10 @@ impl BenchBackend for GpuBench {
         let caps = self.ctx.caps();
         let max = caps.max_storage_binding.min(caps.max_buffer);
         let filled = bytes.clamp(16, max) / 16 * 16;
-        let bytes_per_s = self.ctx.fill_bandwidth(bytes, runs).ok()?;
+        let rate = self.ctx.fill_rate(bytes, runs).ok()?;
         Some(DeviceFill {
-            bytes_per_s,
+            bytes_per_s: rate.host,
+            timestamp_bytes_per_s: rate.device,
             bytes: filled,
         })
     }

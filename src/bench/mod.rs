@@ -261,8 +261,12 @@ pub struct RunTiming {
     pub setup_s: Option<f64>,
     /// Host → device copies, where the backend has them.
     pub upload_s: Option<f64>,
-    /// The refinement passes.
+    /// The refinement passes, by the host's clock.
     pub kernel_s: f64,
+    /// The refinement passes by the device's timestamp queries, where the
+    /// backend has them (the GPU's untiled runs on an adapter with
+    /// `TIMESTAMP_QUERY`); the runner then reports these as `kernel_s`.
+    pub device_kernel_s: Option<f64>,
     /// Device → host copies, where the backend has them.
     pub download_s: Option<f64>,
 }
@@ -290,11 +294,6 @@ pub trait BenchBackend {
     fn output_values(&self) -> usize;
     /// Values of the last run's output at flat value indices, widened to f64.
     fn sample(&self, idx: &[usize]) -> Result<Vec<f64>>;
-    /// How the last run's `kernel_s` was measured: `"timestamp"` (device
-    /// timestamp queries) or `"host"` (the host clock, the default).
-    fn kernel_timer(&self) -> &'static str {
-        "host"
-    }
     /// Frees what `prepare` and `run` allocated.
     fn release(&mut self) {}
     /// The device's own write bandwidth for an output of `bytes`, median of
@@ -308,8 +307,12 @@ pub trait BenchBackend {
 /// A measured device fill ([`BenchBackend::device_fill`]).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct DeviceFill {
-    /// Bytes written per second.
+    /// Bytes written per second, by the host's clock around each fill.
     pub bytes_per_s: f64,
+    /// Bytes written per second by the device's timestamp queries, where
+    /// it has them: the rate the runner divides by when it reports
+    /// timestamp-timed kernels, so both come from the same clock.
+    pub timestamp_bytes_per_s: Option<f64>,
     /// Size of the buffer filled: the output's size, or less where one
     /// storage binding of the device cannot hold the output (lavapipe:
     /// 128 MiB), in which case it is the largest buffer one kernel can write.

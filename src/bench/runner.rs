@@ -55,8 +55,11 @@ pub struct BenchResult {
     /// Median setup time (part of `median_s`), where the backend times it
     /// apart; `None` where setup is interleaved with the work (GPU tiles).
     pub setup_s: Option<f64>,
-    /// Median time of the kernels alone.
+    /// Median time of the kernels alone, by the clock `kernel_timer` names.
     pub kernel_s: f64,
+    /// Median time of the kernels alone by the host's clock (the same runs
+    /// as `kernel_s`; equal to it where `kernel_timer` is `"host"`).
+    pub kernel_host_s: f64,
     /// Median upload time, where the backend has one.
     pub upload_s: Option<f64>,
     /// Median download time, where the backend has one.
@@ -74,7 +77,8 @@ pub struct BenchResult {
     /// `bytes_per_s / memcpy_bytes_per_s`.
     pub ratio_memcpy: f64,
     /// The device's own write bandwidth for the output's size (the GPU's
-    /// fill kernel, this run; bytes/s); `None` for host backends.
+    /// fill kernel, this run; bytes/s), timed by the same clock as
+    /// `kernel_s` (`kernel_timer`); `None` for host backends.
     pub device_fill_bytes_per_s: Option<f64>,
     /// Size of the buffer that fill wrote: the output's size, or the largest
     /// one storage binding of the device holds when that is smaller.
@@ -90,8 +94,10 @@ pub struct BenchResult {
     /// (`device_fill_bytes_per_s`), or over this run's memset where the
     /// backend has no device apart from the host's memory.
     pub ratio_plan_fill: f64,
-    /// How `kernel_s` was measured: `"timestamp"` (GPU timestamp queries
-    /// around the passes) or `"host"` (the host's clock around the work).
+    /// How `kernel_s` (and the device fill) was measured: `"timestamp"`
+    /// (GPU timestamp queries from the beginning of the first pass to the
+    /// end of the last, in every timed run, and around every fill) or
+    /// `"host"` (the host's clock around the submission and the wait).
     pub kernel_timer: String,
     /// Output bandwidth of the kernels alone (output bytes / `kernel_s`)
     /// over `device_fill_bytes_per_s`: how close the kernels come to what
@@ -289,6 +295,7 @@ pub fn run_workload(
             output_bytes: bytes,
             median_s: 0.0,
             kernel_s: 0.0,
+            kernel_host_s: 0.0,
             upload_s: None,
             download_s: None,
             points_per_s: 0.0,
@@ -298,6 +305,7 @@ pub fn run_workload(
             ratio_memset: 0.0,
             ratio_memcpy: 0.0,
             setup_s: None,
+            // Host-timed until the runs say which clock the kernels had.
             device_fill_bytes_per_s: fill.map(|f| f.bytes_per_s),
             device_fill_bytes: fill.map(|f| f.bytes),
             ratio_device_fill: None,
@@ -321,7 +329,18 @@ pub fn run_workload(
                     median(&mut t.iter().map(f).collect::<Vec<_>>())
                 };
                 r.median_s = med(&|x| x.total_s);
-                r.kernel_s = med(&|x| x.kernel_s);
+                r.kernel_host_s = med(&|x| x.kernel_s);
+                r.kernel_s = r.kernel_host_s;
+                r.kernel_timer = "host".into();
+                // The device's clock only where every timed run and the fill
+                // have it: one median, and one ratio, never mixes clocks.
+                let device: Option<Vec<f64>> = t.iter().map(|x| x.device_kernel_s).collect();
+                let device_fill = fill.map(|f| f.timestamp_bytes_per_s);
+                if let (Some(mut d), None | Some(Some(_))) = (device, device_fill) {
+                    r.kernel_s = median(&mut d);
+                    r.kernel_timer = "timestamp".into();
+                    r.device_fill_bytes_per_s = device_fill.flatten();
+                }
                 r.setup_s = t[0].setup_s.map(|_| med(&|x| x.setup_s.unwrap_or(0.0)));
                 r.upload_s = t[0].upload_s.map(|_| med(&|x| x.upload_s.unwrap_or(0.0)));
                 r.download_s = t[0]
@@ -337,7 +356,6 @@ pub fn run_workload(
                 r.plan_bytes_per_s = plan_bytes as f64 / r.kernel_s;
                 r.ratio_plan_fill =
                     r.plan_bytes_per_s / r.device_fill_bytes_per_s.unwrap_or(memset);
-                r.kernel_timer = b.kernel_timer().to_string();
                 r.runs_checked = m.runs_checked;
                 r.failed_run = m.failed_run;
                 r.checked = m.failed_run.is_none();

@@ -2,6 +2,7 @@
 
 use super::kernels::Kernels;
 use super::schedule::DeviceCaps;
+use super::timing::ContextOptions;
 use super::GpuInfo;
 use crate::error::{Error, Result};
 use crate::plan::MAX_OUTPUT_VALUES;
@@ -34,6 +35,8 @@ struct Inner {
     // The device shares memory with the host and buffers may be mapped
     // whatever their other usages (MAPPABLE_PRIMARY_BUFFERS).
     unified: bool,
+    // TIMESTAMP_QUERY is on and the queue's clock ticks ([`super::timing`]).
+    timestamps: bool,
     lost: Arc<Mutex<Option<String>>>,
     uncaptured: Arc<Mutex<Vec<String>>>,
 }
@@ -185,17 +188,17 @@ impl GpuContext {
     /// Without `WGPU_BACKEND`, the native APIs (Vulkan, Metal, DX12) are tried
     /// first and OpenGL only when they offer no adapter: probing GL on a
     /// headless machine is slow and prints display-server warnings.
-    async fn new_async() -> Result<GpuContext> {
+    async fn new_async(opts: ContextOptions) -> Result<GpuContext> {
         if std::env::var("WGPU_BACKEND").is_ok_and(|b| !b.trim().is_empty()) {
-            return Self::open(None).await;
+            return Self::open(None, opts).await;
         }
-        match Self::open(Some(wgpu::Backends::PRIMARY)).await {
-            Err(Error::NoAdapter(_)) => Self::open(Some(wgpu::Backends::all())).await,
+        match Self::open(Some(wgpu::Backends::PRIMARY), opts).await {
+            Err(Error::NoAdapter(_)) => Self::open(Some(wgpu::Backends::all()), opts).await,
             r => r,
         }
     }
 
-    async fn open(backends: Option<wgpu::Backends>) -> Result<GpuContext> {
+    async fn open(backends: Option<wgpu::Backends>, opts: ContextOptions) -> Result<GpuContext> {
         ensure_runtime_dir();
         let mut desc = wgpu::InstanceDescriptor::new_without_display_handle_from_env();
         if let Some(b) = backends {
@@ -252,11 +255,12 @@ impl GpuContext {
         let (device, queue) = adapter
             .request_device(&wgpu::DeviceDescriptor {
                 label: Some("subdiv device"),
-                required_features: if unified {
-                    wgpu::Features::MAPPABLE_PRIMARY_BUFFERS
-                } else {
-                    wgpu::Features::empty()
-                },
+                required_features: opts.features(adapter.features())
+                    | if unified {
+                        wgpu::Features::MAPPABLE_PRIMARY_BUFFERS
+                    } else {
+                        wgpu::Features::empty()
+                    },
                 // The adapter's own limits: the big buffers need its maxima, not WebGPU's defaults.
                 required_limits: wanted,
                 experimental_features: wgpu::ExperimentalFeatures::disabled(),
@@ -283,6 +287,8 @@ impl GpuContext {
         let kernels = Kernels::new(&device);
         scopes.pop("compiling the kernels").await?;
         let limits = device.limits();
+        let timestamps = device.features().contains(wgpu::Features::TIMESTAMP_QUERY)
+            && queue.get_timestamp_period() > 0.0;
         Ok(GpuContext {
             inner: Arc::new(Inner {
                 _instance: instance,
@@ -293,6 +299,7 @@ impl GpuContext {
                 limits,
                 kernels,
                 unified,
+                timestamps,
                 lost,
                 uncaptured,
             }),
@@ -302,8 +309,25 @@ impl GpuContext {
     /// Opens the adapter chosen by the environment (see the type's docs) and a
     /// device on it. Without `WGPU_BACKEND`, the native APIs (Vulkan, Metal,
     /// DX12) are tried first and OpenGL only when they offer no adapter.
+    ///
+    /// Timestamp queries are asked for unless [`super::TIMESTAMPS_ENV`] turns
+    /// them off ([`ContextOptions::from_env`]).
     pub fn new() -> Result<GpuContext> {
-        pollster::block_on(Self::new_async())
+        Self::with_options(ContextOptions::from_env())
+    }
+
+    /// [`GpuContext::new`] with explicit options (the environment's
+    /// [`super::TIMESTAMPS_ENV`] is not read).
+    pub fn with_options(opts: ContextOptions) -> Result<GpuContext> {
+        pollster::block_on(Self::new_async(opts))
+    }
+
+    /// Whether kernels are timed by the device's timestamp queries: the
+    /// adapter offers [`wgpu::Features::TIMESTAMP_QUERY`], the context
+    /// asked for it ([`ContextOptions::timestamps`]) and the queue's
+    /// timestamp period is positive.
+    pub fn timestamps(&self) -> bool {
+        self.inner.timestamps
     }
 
     /// One context per process, opened on first use. Later calls return the
@@ -372,6 +396,12 @@ impl GpuContext {
             max_buffer: caps.max_buffer,
             max_workgroups_per_dim: caps.max_workgroups_per_dim,
             max_level_values: caps.max_values().min(MAX_OUTPUT_VALUES as u64),
+            kernel_timer: if self.timestamps() {
+                "timestamp"
+            } else {
+                "host"
+            }
+            .into(),
         }
     }
 
@@ -516,7 +546,7 @@ mod send_tests {
         send_sync::<GpuContext>();
         send_sync::<crate::gpu::GpuBuffer>();
         send(&ctx.run_async(s, &[], o));
-        send(&GpuContext::new_async());
+        send(&GpuContext::new_async(ContextOptions::default()));
     }
 }
 

@@ -4,6 +4,7 @@ use super::buffer::GpuBuffer;
 use super::context::{GpuContext, Scopes};
 use super::kernels::{Kernel, Spec};
 use super::schedule::{DeviceCaps, Schedule, Slot};
+use super::timing::{PassTime, PassTimer};
 use super::TAP_BLOCK_VEC4;
 use crate::error::{Error, Result};
 
@@ -119,6 +120,13 @@ impl StagedRun {
     /// Runs every pass in one submission and waits for it to finish.
     pub fn run_passes(&self) -> Result<()> {
         self.ctx.run_passes(self)
+    }
+
+    /// Runs every pass in one submission, waits for it, and says how long
+    /// it took by the host's clock and, where the context has timestamp
+    /// queries ([`GpuContext::timestamps`]), by the device's.
+    pub fn time_passes(&self) -> Result<PassTime> {
+        self.ctx.time_passes(self)
     }
 
     /// Copies the last level back to the host (f32, interleaved).
@@ -356,12 +364,14 @@ impl GpuContext {
     }
 
     /// Records the passes of `st`, copying each level in `wanted` into a
-    /// new readback buffer right after the pass that writes it.
-    fn encode(
+    /// new readback buffer right after the pass that writes it; `timer`
+    /// stamps the first pass's beginning and the last one's end.
+    pub(super) fn encode(
         &self,
         st: &StagedRun,
         enc: &mut wgpu::CommandEncoder,
         wanted: &[usize],
+        timer: Option<&PassTimer>,
     ) -> Vec<(usize, wgpu::Buffer)> {
         let device = self.device();
         let schedule = &st.schedule;
@@ -382,7 +392,7 @@ impl GpuContext {
         }
         let stride = schedule.params_stride as usize;
         let mut block = 0;
-        for p in &schedule.passes {
+        for (i, p) in schedule.passes.iter().enumerate() {
             let bg = &st
                 .groups
                 .iter()
@@ -392,7 +402,7 @@ impl GpuContext {
             {
                 let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
                     label: Some(&format!("subdiv level {}", p.level)),
-                    timestamp_writes: None,
+                    timestamp_writes: timer.and_then(|t| t.writes(i)),
                 });
                 for r in &p.runs {
                     let spec = Spec {
@@ -416,7 +426,7 @@ impl GpuContext {
         readbacks
     }
 
-    fn after_submit(&self, scopes: Scopes, what: &str) -> Result<()> {
+    pub(super) fn after_submit(&self, scopes: Scopes, what: &str) -> Result<()> {
         if let Err(e) = pollster::block_on(scopes.pop(what)) {
             // A failed pipeline must not stay cached.
             self.kernels().clear();
@@ -452,7 +462,7 @@ impl GpuContext {
             .create_command_encoder(&wgpu::CommandEncoderDescriptor {
                 label: Some("subdiv refinement"),
             });
-        self.encode(st, &mut enc, &[]);
+        self.encode(st, &mut enc, &[], None);
         self.queue().submit([enc.finish()]);
         self.after_submit(scopes, "running the refinement")?;
         self.wait()
@@ -539,7 +549,7 @@ impl GpuContext {
         let mut enc = device.create_command_encoder(&wgpu::CommandEncoderDescriptor {
             label: Some("subdiv refinement"),
         });
-        let readbacks = self.encode(&st, &mut enc, &wanted);
+        let readbacks = self.encode(&st, &mut enc, &wanted, None);
         self.queue().submit([enc.finish()]);
         if let Err(e) = scopes.pop("running the refinement").await {
             self.kernels().clear();

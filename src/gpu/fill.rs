@@ -29,11 +29,21 @@ pub struct FillParams {
 
 const _: () = assert!(std::mem::size_of::<FillParams>() == 16);
 
+/// A measured fill rate, by both clocks ([`super::timing`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct FillRate {
+    /// Bytes per second by the host's clock around each submission and its wait.
+    pub(crate) host: f64,
+    /// Bytes per second by the device's timestamps around the fill pass,
+    /// where the context has them (and every run's timestamps advanced).
+    pub(crate) device: Option<f64>,
+}
+
 impl GpuContext {
     /// Bytes per second the device writes when it fills a buffer of
     /// `bytes` (capped at the largest storage binding), median of `runs`
     /// fills after one warm-up; each fill is one submission, waited for.
-    pub(crate) fn fill_rate(&self, bytes: u64, runs: usize) -> Result<f64> {
+    pub(crate) fn fill_rate(&self, bytes: u64, runs: usize) -> Result<FillRate> {
         let caps = self.caps();
         let max = caps.max_storage_binding.min(caps.max_buffer);
         let bytes = bytes.clamp(16, max) / 16 * 16;
@@ -91,7 +101,9 @@ impl GpuContext {
             ],
         });
         pollster::block_on(scopes.pop("preparing the fill kernel"))?;
+        let timer = super::timing::PassTimer::new(self, 1);
         let mut times = Vec::with_capacity(runs.max(1));
+        let mut device_times = Vec::with_capacity(runs.max(1));
         for i in 0..=runs.max(1) {
             let scopes = Scopes::push(device);
             let mut enc = device.create_command_encoder(&wgpu::CommandEncoderDescriptor {
@@ -100,21 +112,36 @@ impl GpuContext {
             {
                 let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
                     label: Some("subdiv fill"),
-                    timestamp_writes: None,
+                    timestamp_writes: timer.as_ref().and_then(|t| t.writes(0)),
                 });
                 pass.set_pipeline(&pipeline);
                 pass.set_bind_group(0, &group, &[]);
                 pass.dispatch_workgroups(x as u32, y as u32, 1);
+            }
+            if let Some(t) = &timer {
+                t.resolve(&mut enc);
             }
             let t = Instant::now();
             self.queue().submit([enc.finish()]);
             self.wait()?;
             let dt = t.elapsed().as_secs_f64();
             pollster::block_on(scopes.pop("filling a buffer"))?;
+            let device_dt = match &timer {
+                Some(t) => t.seconds(self)?,
+                None => None,
+            };
             if i > 0 {
                 times.push(dt);
+                device_times.push(device_dt);
             }
         }
-        Ok(bytes as f64 / crate::bench::median(&mut times))
+        let device = device_times
+            .into_iter()
+            .collect::<Option<Vec<f64>>>()
+            .map(|mut v| bytes as f64 / crate::bench::median(&mut v));
+        Ok(FillRate {
+            host: bytes as f64 / crate::bench::median(&mut times),
+            device,
+        })
     }
 }

@@ -22,9 +22,13 @@
 //!   last level on the GPU as a [`GpuBuffer`] for drawing;
 //!   [`GpuContext::stage`] and [`GpuContext::fill_bandwidth`] serve the
 //!   benchmarks.
-//! - The facade is small on purpose: twelve public methods, in `context.rs`
-//!   (open, shared, adapter info, limits, caps, info, device, queue) and
-//!   `refine.rs` (refine, refine_on_gpu, stage, fill_bandwidth).
+//! - The facade is small on purpose: fourteen public methods, in `context.rs`
+//!   (open, open with options, shared, adapter info, limits, caps, info,
+//!   timestamps, device, queue) and `refine.rs` (refine, refine_on_gpu,
+//!   stage, fill_bandwidth).
+//! - Kernels are timed by the device's timestamp queries where the adapter
+//!   has them (`timing.rs`, [`StagedRun::time_passes`]), else by the host's
+//!   clock; [`TIMESTAMPS_ENV`] or [`ContextOptions::timestamps`] turns them off.
 //! - Failures inside wgpu (validation, out of memory, device loss) are caught
 //!   with error scopes and a device-lost callback and returned as
 //!   [`crate::Error::Gpu`]; nothing here panics on a GPU error.
@@ -46,6 +50,7 @@ pub mod prelude;
 mod refine;
 mod schedule;
 mod tile;
+mod timing;
 
 pub use buffer::GpuBuffer;
 pub(crate) use context::pick_adapter;
@@ -59,6 +64,7 @@ pub use passes::{taps_1d, taps_2d};
 pub(crate) use refine::narrow;
 pub use refine::schedule;
 pub use schedule::{DeviceCaps, Dispatch, Pass, PassParams, Run, Schedule, Shape, Slot};
+pub use timing::{ContextOptions, PassTime, TIMESTAMPS_ENV};
 
 use std::fmt;
 
@@ -94,6 +100,9 @@ pub struct GpuInfo {
     /// The most f32 values one level may hold untiled (device limits and
     /// [`crate::plan::MAX_OUTPUT_VALUES`] together).
     pub max_level_values: u64,
+    /// How the benchmarks time kernels on this context: `"timestamp"`
+    /// (device timestamp queries, [`GpuContext::timestamps`]) or `"host"`.
+    pub kernel_timer: String,
 }
 
 impl GpuInfo {
@@ -139,6 +148,15 @@ impl fmt::Display for GpuInfo {
             f,
             "max workgroups per dimension: {}",
             self.max_workgroups_per_dim
+        )?;
+        writeln!(
+            f,
+            "kernel timer: {}",
+            if self.kernel_timer == "timestamp" {
+                "timestamp (device timestamp queries)"
+            } else {
+                "host (no timestamp queries on this adapter, or turned off by SUBDIV_GPU_TIMESTAMPS)"
+            }
         )?;
         write!(f, "largest untiled output (f32):")?;
         for d in 1..=4 {

@@ -88,9 +88,11 @@ impl GpuContext {
     }
 
     /// Measures the device's write bandwidth (bytes per second) over
-    /// `runs` fills of a `bytes`-byte buffer: the benchmarks' roofline.
+    /// `runs` fills of a `bytes`-byte buffer: the benchmarks' roofline, by
+    /// the host's clock around each fill and its wait (the benchmarks also
+    /// read the device's timestamps where it has them, `timing.rs`).
     pub fn fill_bandwidth(&self, bytes: u64, runs: usize) -> Result<f64> {
-        self.fill_rate(bytes, runs)
+        Ok(self.fill_rate(bytes, runs)?.host)
     }
 
     /// The last level of `plan` on `input` into `out` (its memory reused

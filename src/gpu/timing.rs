@@ -1,0 +1,222 @@
+//! Kernel time from GPU timestamp queries, where the device has them.
+//!
+//! The host's clock around a submission and the wait for it measures more
+//! than the kernels: recording and submitting the commands, the driver's
+//! scheduling, and the wake-up of the waiting thread. Where the adapter
+//! offers [`wgpu::Features::TIMESTAMP_QUERY`] (and [`ContextOptions::timestamps`]
+//! is on), the device writes a timestamp at the beginning of the first
+//! compute pass of a run and one at the end of its last pass; their
+//! difference times [`wgpu::Queue::get_timestamp_period`] is the kernels'
+//! time on the device. The barriers between passes are inside that span, as
+//! they are part of running the schedule; the submission and the wait are
+//! not. Both clocks are read on every timed run ([`PassTime`]), so a caller
+//! can compare them.
+
+use super::context::{GpuContext, Scopes};
+use super::exec::StagedRun;
+use crate::error::{Error, Result};
+use std::sync::{Arc, Mutex};
+use std::time::Instant;
+
+/// The environment variable that turns timestamp queries off for contexts
+/// opened by [`GpuContext::new`] and [`GpuContext::shared`] (hence by the
+/// CLI): `0`, `off`, `false` or `no` times kernels by the host's clock even
+/// where the adapter has timestamp queries.
+pub const TIMESTAMPS_ENV: &str = "SUBDIV_GPU_TIMESTAMPS";
+
+/// How a [`GpuContext`] is opened ([`GpuContext::with_options`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct ContextOptions {
+    /// Ask for [`wgpu::Features::TIMESTAMP_QUERY`] where the adapter offers
+    /// it, so kernels are timed on the device ([`GpuContext::timestamps`]);
+    /// `false`: never ask for it, and time kernels by the host's clock.
+    pub timestamps: bool,
+}
+
+impl Default for ContextOptions {
+    fn default() -> Self {
+        ContextOptions { timestamps: true }
+    }
+}
+
+impl ContextOptions {
+    /// The default options, with timestamp queries off where
+    /// [`TIMESTAMPS_ENV`] says so.
+    pub fn from_env() -> ContextOptions {
+        let off = std::env::var(TIMESTAMPS_ENV).is_ok_and(|v| {
+            matches!(
+                v.trim().to_ascii_lowercase().as_str(),
+                "0" | "off" | "false" | "no"
+            )
+        });
+        ContextOptions { timestamps: !off }
+    }
+
+    /// The features to ask of an adapter that offers `offered`: timestamp
+    /// queries only where offered and wanted (asking for a feature the
+    /// adapter lacks fails the device).
+    pub(super) fn features(&self, offered: wgpu::Features) -> wgpu::Features {
+        if self.timestamps && offered.contains(wgpu::Features::TIMESTAMP_QUERY) {
+            wgpu::Features::TIMESTAMP_QUERY
+        } else {
+            wgpu::Features::empty()
+        }
+    }
+}
+
+/// How long one run of a schedule's passes took, by both clocks.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PassTime {
+    /// The host's clock, from just before the submission to the end of the
+    /// wait for it, in seconds.
+    pub host_s: f64,
+    /// The device's timestamps, from the beginning of the first pass to the
+    /// end of the last one, in seconds; `None` where the context has no
+    /// timestamp queries, the schedule has no pass, or the device wrote
+    /// timestamps that do not increase.
+    pub device_s: Option<f64>,
+}
+
+impl PassTime {
+    /// The device's time where there is one, else the host's.
+    pub fn kernel_s(&self) -> f64 {
+        self.device_s.unwrap_or(self.host_s)
+    }
+
+    /// How [`PassTime::kernel_s`] was measured: `"timestamp"` or `"host"`.
+    pub fn timer(&self) -> &'static str {
+        if self.device_s.is_some() {
+            "timestamp"
+        } else {
+            "host"
+        }
+    }
+}
+
+/// Two timestamps (the beginning of the first of `passes` compute passes and
+/// the end of the last) and the buffers that bring them back.
+pub(super) struct PassTimer {
+    set: wgpu::QuerySet,
+    resolve: wgpu::Buffer,
+    read: wgpu::Buffer,
+    passes: usize,
+}
+
+/// Bytes of the two resolved timestamps (`wgpu::QUERY_SIZE` each).
+const TIMESTAMP_BYTES: u64 = 2 * wgpu::QUERY_SIZE as u64;
+
+impl PassTimer {
+    /// A timer for `passes` compute passes recorded in order, where `ctx`
+    /// has timestamp queries and there is a pass to time.
+    pub(super) fn new(ctx: &GpuContext, passes: usize) -> Option<PassTimer> {
+        if !ctx.timestamps() || passes == 0 {
+            return None;
+        }
+        let device = ctx.device();
+        let set = device.create_query_set(&wgpu::QuerySetDescriptor {
+            label: Some("subdiv pass timestamps"),
+            ty: wgpu::QueryType::Timestamp,
+            count: 2,
+        });
+        let buffer = |label, usage| {
+            device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some(label),
+                size: TIMESTAMP_BYTES,
+                usage,
+                mapped_at_creation: false,
+            })
+        };
+        Some(PassTimer {
+            set,
+            resolve: buffer(
+                "subdiv timestamps (resolved)",
+                wgpu::BufferUsages::QUERY_RESOLVE | wgpu::BufferUsages::COPY_SRC,
+            ),
+            read: buffer(
+                "subdiv timestamps (readback)",
+                wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+            ),
+            passes,
+        })
+    }
+
+    /// The timestamp writes of pass `i` (0-based, in recording order): the
+    /// first pass writes the start, the last one the end.
+    pub(super) fn writes(&self, i: usize) -> Option<wgpu::ComputePassTimestampWrites<'_>> {
+        let begin = (i == 0).then_some(0);
+        let end = (i + 1 == self.passes).then_some(1);
+        (begin.is_some() || end.is_some()).then_some(wgpu::ComputePassTimestampWrites {
+            query_set: &self.set,
+            beginning_of_pass_write_index: begin,
+            end_of_pass_write_index: end,
+        })
+    }
+
+    /// Records the copy of the timestamps to the host-readable buffer,
+    /// after every pass.
+    pub(super) fn resolve(&self, enc: &mut wgpu::CommandEncoder) {
+        enc.resolve_query_set(&self.set, 0..2, &self.resolve, 0);
+        enc.copy_buffer_to_buffer(&self.resolve, 0, &self.read, 0, TIMESTAMP_BYTES);
+    }
+
+    /// The span between the two timestamps in seconds, once the submission
+    /// that wrote them has finished; `None` where it is not positive (a
+    /// device whose clock did not advance says nothing about the kernels).
+    pub(super) fn seconds(&self, ctx: &GpuContext) -> Result<Option<f64>> {
+        let done: Arc<Mutex<Option<std::result::Result<(), wgpu::BufferAsyncError>>>> =
+            Arc::default();
+        let d = done.clone();
+        let slice = self.read.slice(..);
+        slice.map_async(wgpu::MapMode::Read, move |r| {
+            *d.lock().unwrap_or_else(|p| p.into_inner()) = Some(r);
+        });
+        // Native backends call back inside poll; the wait polls until idle.
+        ctx.wait()?;
+        let mapped = done.lock().unwrap_or_else(|p| p.into_inner()).take();
+        match mapped {
+            Some(Ok(())) => {}
+            Some(Err(e)) => return Err(Error::Gpu(format!("mapping the timestamps failed: {e}"))),
+            None => return Err(Error::Gpu("the timestamps were never mapped".into())),
+        }
+        let ticks = {
+            let view = slice
+                .get_mapped_range()
+                .map_err(|e| Error::Gpu(format!("reading the timestamps failed: {e}")))?;
+            let t: Vec<u64> = bytemuck::pod_collect_to_vec(&view);
+            t[1].checked_sub(t[0]).filter(|&d| d > 0)
+        };
+        self.read.unmap();
+        let ns_per_tick = f64::from(ctx.queue().get_timestamp_period());
+        Ok(ticks.map(|t| t as f64 * ns_per_tick * 1e-9))
+    }
+}
+
+impl GpuContext {
+    /// Runs every pass of `st` in one submission, waits for it, and returns
+    /// how long that took by the host's clock and, where the context has
+    /// timestamp queries, by the device's.
+    pub(crate) fn time_passes(&self, st: &StagedRun) -> Result<PassTime> {
+        let timer = PassTimer::new(self, st.schedule().passes.len());
+        let scopes = Scopes::push(self.device());
+        let mut enc = self
+            .device()
+            .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                label: Some("subdiv refinement (timed)"),
+            });
+        self.encode(st, &mut enc, &[], timer.as_ref());
+        if let Some(t) = &timer {
+            t.resolve(&mut enc);
+        }
+        let cmd = enc.finish();
+        let start = Instant::now();
+        self.queue().submit([cmd]);
+        self.after_submit(scopes, "running the refinement")?;
+        self.wait()?;
+        let host_s = start.elapsed().as_secs_f64();
+        let device_s = match &timer {
+            Some(t) => t.seconds(self)?,
+            None => None,
+        };
+        Ok(PassTime { host_s, device_s })
+    }
+}
