@@ -6,7 +6,7 @@ mod bench_support;
 mod harness;
 
 use bench_support::*;
-use subdiv::bench::{run_workload, workload, BenchBackend, Shape, Workload};
+use subdiv::bench::{run_workload, workload, BenchBackend, BenchResult, Shape, Workload};
 use subdiv::gpu::{ContextOptions, GpuContext};
 
 /// Tiny workloads of the same kinds as BENCH.md's (a trimmed curve, a
@@ -28,19 +28,25 @@ fn tiny_workloads() -> Vec<Workload> {
     ]
 }
 
+/// `w` through the runner on the GPU bench backend of `ctx`, tiled by
+/// `tile` values per buffer where given, with `runs` timed runs.
+fn bench_on(ctx: &GpuContext, w: &Workload, tile: Option<u64>, runs: usize) -> BenchResult {
+    let o = subdiv::gpu::RunOptions {
+        max_tile_values: tile,
+        ..Default::default()
+    };
+    let g = subdiv::bench::GpuBench::new(ctx.clone(), o);
+    let mut b: Vec<Box<dyn BenchBackend>> = vec![Box::new(g)];
+    run_workload(w, &mut b, &opts(runs)).unwrap().remove(0)
+}
+
 fn gpu_bench_backend_checks_every_run_tiled_or_not(ctx: &GpuContext) {
     use subdiv::bench::GpuBench;
     use subdiv::gpu::RunOptions;
     for w in tiny_workloads() {
         // Whole, and tiled by a small tile limit (the path W4 and W5 take on lavapipe).
         for tile in [None, Some(1024)] {
-            let o = RunOptions {
-                max_tile_values: tile,
-                ..RunOptions::default()
-            };
-            let mut b: Vec<Box<dyn BenchBackend>> = vec![Box::new(GpuBench::new(ctx.clone(), o))];
-            let r = run_workload(&w, &mut b, &opts(2)).unwrap();
-            let r = &r[0];
+            let r = &bench_on(ctx, &w, tile, 2);
             let what = format!("{} tile {tile:?}", w.id);
             assert!(r.checked, "{what}: {r:?}");
             assert_eq!(r.runs_checked, 3, "{what}");
@@ -164,18 +170,10 @@ fn time_passes_agree_with_the_host_clock(ctx: &GpuContext) {
 /// The bench says which clock timed the kernels: the device's where the
 /// context has timestamps and the run is untiled, the host's otherwise.
 fn bench_reports_its_kernel_timer(ctx: &GpuContext) {
-    use subdiv::bench::GpuBench;
-    use subdiv::gpu::RunOptions;
     let host_ctx = host_timed_context();
     for w in tiny_workloads() {
         for (c, tile) in [(ctx, None), (ctx, Some(1024)), (&host_ctx, None)] {
-            let o = RunOptions {
-                max_tile_values: tile,
-                ..RunOptions::default()
-            };
-            let mut b: Vec<Box<dyn BenchBackend>> = vec![Box::new(GpuBench::new(c.clone(), o))];
-            let r = run_workload(&w, &mut b, &opts(3)).unwrap();
-            let r = &r[0];
+            let r = &bench_on(c, &w, tile, 3);
             let what = format!(
                 "{} tile {tile:?} timestamps {}: {r:?}",
                 w.id,
