@@ -6,7 +6,9 @@
 //! bivariate family, the ternary tensor product, custom non-separable 2D
 //! masks (arity 2, 3 non-stationary, and 5 to exercise phase groups), all
 //! three boundaries, D = 1..=4, 4 levels, sizes at the minimum, minimum + 1
-//! and odd non-square sizes. Outputs are NaN-poisoned before every run.
+//! and odd non-square sizes, and rows of cells wider than a workgroup (2
+//! levels, dispatches whole and split along x). Outputs are NaN-poisoned
+//! before every run.
 
 mod gpu_common;
 
@@ -289,6 +291,63 @@ fn split_dispatches_match_reference(ctx: &GpuContext) {
     }
 }
 
+/// Rows of cells wider than a workgroup from the first level on, so the
+/// general kernel's interior workgroups start at cell columns other than the
+/// first (what a kernel that stages each workgroup's window in workgroup
+/// memory gets wrong first), also behind dispatches split along x; masks
+/// with narrow and wide windows (8 taps per axis and phase, 8 · (64 + 7) · 4
+/// values per workgroup window at D = 4). Odd widths leave a part-filled last
+/// workgroup in every row.
+fn wide_rows_span_several_workgroups(ctx: &GpuContext) {
+    let mut r = rng("wide_rows (masks)");
+    let narrow = random_mask2(&mut r, 2, [-2, -3], 5, 6);
+    let wide = random_mask2(&mut r, 2, [-7, -8], 15, 16);
+    let three = random_mask2(&mut r, 3, [-3, -2], 7, 6);
+    let cases = [
+        (
+            "arity 2",
+            Scheme::Custom(CustomMasks::Grid(vec![narrow])),
+            (5, 157),
+        ),
+        (
+            "arity 2, wide window",
+            Scheme::Custom(CustomMasks::Grid(vec![wide])),
+            (9, 151),
+        ),
+        (
+            "arity 3",
+            Scheme::Custom(CustomMasks::Grid(vec![three])),
+            (4, 203),
+        ),
+    ];
+    for (ci, (name, scheme, shape)) in cases.iter().enumerate() {
+        for (bi, b) in BOUNDARIES.into_iter().enumerate() {
+            for (split, max_wg) in [(false, None), (true, Some(2))] {
+                let dim = 1 + (ci + 2 * bi + usize::from(split)) % 4;
+                let dim = if ci == 1 { 4 } else { dim };
+                let opts = RunOptions {
+                    max_workgroups_per_dim: max_wg,
+                    ..Path::General.options()
+                };
+                let what = format!("{name}, x split {split}");
+                // Rows: as few as the boundary allows (the columns are what matters).
+                let rows = shape.0.max(min_grid(scheme, 2, b).0);
+                check(
+                    ctx,
+                    &mut r,
+                    &what,
+                    scheme,
+                    2,
+                    b,
+                    (rows, shape.1),
+                    dim,
+                    &opts,
+                );
+            }
+        }
+    }
+}
+
 fn main() -> std::process::ExitCode {
     harness::main(vec![
         harness::gpu(
@@ -322,6 +381,10 @@ fn main() -> std::process::ExitCode {
         harness::gpu(
             "split_dispatches_match_reference",
             split_dispatches_match_reference,
+        ),
+        harness::gpu(
+            "wide_rows_span_several_workgroups",
+            wide_rows_span_several_workgroups,
         ),
     ])
 }
