@@ -27,7 +27,9 @@ pub struct BenchArgs {
     /// Workloads to run (W1 … W7, comma-separated or repeated); all when absent.
     #[arg(long, value_delimiter = ',')]
     pub workload: Vec<String>,
-    /// Backends to time.
+    /// Backends to time. The GPU's kernels are timed by its timestamp
+    /// queries where the adapter has them (`kernel_timer` in the JSON);
+    /// SUBDIV_GPU_TIMESTAMPS=off times them by the host's clock.
     #[arg(long, value_enum, default_value = "all")]
     pub backend: BackendChoice,
     /// The smoke-test variants (a quarter of the input points).

@@ -188,7 +188,7 @@ impl GpuContext {
     /// Without `WGPU_BACKEND`, the native APIs (Vulkan, Metal, DX12) are tried
     /// first and OpenGL only when they offer no adapter: probing GL on a
     /// headless machine is slow and prints display-server warnings.
-    async fn new_async(opts: ContextOptions) -> Result<GpuContext> {
+    pub(super) async fn new_async(opts: ContextOptions) -> Result<GpuContext> {
         if std::env::var("WGPU_BACKEND").is_ok_and(|b| !b.trim().is_empty()) {
             return Self::open(None, opts).await;
         }
@@ -316,12 +316,6 @@ impl GpuContext {
         Self::with_options(ContextOptions::from_env())
     }
 
-    /// [`GpuContext::new`] with explicit options (the environment's
-    /// [`super::TIMESTAMPS_ENV`] is not read).
-    pub fn with_options(opts: ContextOptions) -> Result<GpuContext> {
-        pollster::block_on(Self::new_async(opts))
-    }
-
     /// Whether kernels are timed by the device's timestamp queries: the
     /// adapter offers [`wgpu::Features::TIMESTAMP_QUERY`], the context
     /// asked for it ([`ContextOptions::timestamps`]) and the queue's
@@ -396,12 +390,7 @@ impl GpuContext {
             max_buffer: caps.max_buffer,
             max_workgroups_per_dim: caps.max_workgroups_per_dim,
             max_level_values: caps.max_values().min(MAX_OUTPUT_VALUES as u64),
-            kernel_timer: if self.timestamps() {
-                "timestamp"
-            } else {
-                "host"
-            }
-            .into(),
+            kernel_timer: self.kernel_timer().into(),
         }
     }
 

@@ -23,9 +23,9 @@
 //!   [`GpuContext::stage`] and [`GpuContext::fill_bandwidth`] serve the
 //!   benchmarks.
 //! - The facade is small on purpose: fourteen public methods, in `context.rs`
-//!   (open, open with options, shared, adapter info, limits, caps, info,
-//!   timestamps, device, queue) and `refine.rs` (refine, refine_on_gpu,
-//!   stage, fill_bandwidth).
+//!   (open, shared, adapter info, limits, caps, info, timestamps, device,
+//!   queue), `timing.rs` (open with options) and `refine.rs` (refine,
+//!   refine_on_gpu, stage, fill_bandwidth).
 //! - Kernels are timed by the device's timestamp queries where the adapter
 //!   has them (`timing.rs`, [`StagedRun::time_passes`]), else by the host's
 //!   clock; [`TIMESTAMPS_ENV`] or [`ContextOptions::timestamps`] turns them off.

@@ -192,6 +192,21 @@ impl PassTimer {
 }
 
 impl GpuContext {
+    /// [`GpuContext::new`] with explicit options (the environment's
+    /// [`TIMESTAMPS_ENV`] is not read).
+    pub fn with_options(opts: ContextOptions) -> Result<GpuContext> {
+        pollster::block_on(Self::new_async(opts))
+    }
+
+    /// How this context's kernels are timed: `"timestamp"` or `"host"`.
+    pub(crate) fn kernel_timer(&self) -> &'static str {
+        if self.timestamps() {
+            "timestamp"
+        } else {
+            "host"
+        }
+    }
+
     /// Runs every pass of `st` in one submission, waits for it, and returns
     /// how long that took by the host's clock and, where the context has
     /// timestamp queries, by the device's.
