@@ -168,11 +168,18 @@ fn time_passes_agree_with_the_host_clock(ctx: &GpuContext) {
 }
 
 /// The bench says which clock timed the kernels: the device's where the
-/// context has timestamps and the run is untiled, the host's otherwise.
+/// context has timestamps (untiled, and tiled: every tile's passes summed),
+/// the host's otherwise.
 fn bench_reports_its_kernel_timer(ctx: &GpuContext) {
     let host_ctx = host_timed_context();
     for w in tiny_workloads() {
-        for (c, tile) in [(ctx, None), (ctx, Some(1024)), (&host_ctx, None)] {
+        let cases = [
+            (ctx, None),
+            (ctx, Some(1024)),
+            (&host_ctx, None),
+            (&host_ctx, Some(1024)),
+        ];
+        for (c, tile) in cases {
             let r = &bench_on(c, &w, tile, 3);
             let what = format!(
                 "{} tile {tile:?} timestamps {}: {r:?}",
@@ -184,7 +191,7 @@ fn bench_reports_its_kernel_timer(ctx: &GpuContext) {
                 .device_fill_bytes_per_s
                 .expect("the GPU measures its fill");
             assert!(fill > 0.0, "{what}");
-            if c.timestamps() && tile.is_none() {
+            if c.timestamps() {
                 assert_eq!(r.kernel_timer, "timestamp", "{what}");
                 assert!(r.kernel_s > 0.0 && r.kernel_s <= r.kernel_host_s, "{what}");
             } else {

@@ -18,8 +18,10 @@
 //!   tile by tile (the GPU backend's internal tiler, planned through the same
 //!   [`crate::plan::Plan`]), each tile
 //!   staged, uploaded, computed and downloaded in turn, so such a run
-//!   reports only its total (as the kernel time too, by the host's clock)
-//!   and no separate setup, upload or download.
+//!   reports only its total (as the host-timed kernel time too) and no
+//!   separate setup, upload or download; where the context has timestamp
+//!   queries, the device's time of every tile's passes, summed, is its
+//!   kernel time.
 //!
 //! Both kinds copy the output into the previous run's host vector, whose
 //! pages are already mapped; [`BenchBackend::poison`] fills it with NaN
@@ -187,11 +189,14 @@ impl BenchBackend for GpuBench {
             .ok_or_else(|| Error::Shape("no workload prepared".into()))?;
         if self.tiled {
             let (ctx, o, out) = (&self.ctx, &self.opts, &mut self.out);
+            let mut device_kernel_s = None;
             let t = timed(|| {
                 // Into the previous run's output (as the CPU bench does),
                 // so the timing is not that of faulting in fresh pages.
                 let plan = Self::job_plan(w, input, o)?;
-                ctx.last_into(&plan, &crate::gpu::narrow(input)?, o, out)?;
+                device_kernel_s = ctx
+                    .last_into(&plan, &crate::gpu::narrow(input)?, o, out)?
+                    .device_s;
                 Ok(())
             })?;
             return Ok(RunTiming {
@@ -199,7 +204,7 @@ impl BenchBackend for GpuBench {
                 setup_s: None,
                 upload_s: None,
                 kernel_s: t,
-                device_kernel_s: None,
+                device_kernel_s,
                 download_s: None,
             });
         }

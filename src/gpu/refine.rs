@@ -7,6 +7,7 @@ use super::buffer::{widen, GpuBuffer};
 use super::context::GpuContext;
 use super::exec::{Download, RunOptions, StagedRun};
 use super::schedule::{DeviceCaps, Schedule};
+use super::tile::TiledRun;
 use crate::backend::{refine_on, BackendUsed, Refined, Refiner, Report};
 use crate::data::Data;
 use crate::error::{Error, Result};
@@ -96,14 +97,15 @@ impl GpuContext {
     }
 
     /// The last level of `plan` on `input` into `out` (its memory reused
-    /// when it already has the output's length); returns the tiles run.
+    /// when it already has the output's length); returns the tiles run and,
+    /// when tiled, their kernels' time on the device.
     pub(crate) fn last_into(
         &self,
         plan: &Plan,
         input: &[f32],
         o: &RunOptions,
         out: &mut Vec<f32>,
-    ) -> Result<usize> {
+    ) -> Result<TiledRun> {
         let caps = o.caps(self.caps());
         let whole = schedule(plan, &super::tile::unlimited(&caps))?;
         if super::tile::fits(&whole, &caps, o) {
@@ -113,7 +115,10 @@ impl GpuContext {
             };
             let run = self.run(&whole, input, &last)?;
             *out = run.levels.into_iter().next_back().expect("last level").1;
-            return Ok(1);
+            return Ok(TiledRun {
+                tiles: 1,
+                device_s: None,
+            });
         }
         let n = plan.output_values() as usize;
         if out.len() != n {
@@ -163,7 +168,7 @@ impl Refiner for GpuContext {
         let input = narrow(&job.data)?;
         let passes = plan.passes.len();
         if sink.streams() {
-            let tiles = self.run_tiles(plan, &input, &o, true, &mut |_, v| sink.band(v))?;
+            let tiles = (self.run_tiles(plan, &input, &o, true, &mut |_, v| sink.band(v))?).tiles;
             return Ok(Report { passes, tiles });
         }
         if job.output == Output::Every {
@@ -178,7 +183,7 @@ impl Refiner for GpuContext {
             return Ok(Report { passes, tiles: 1 });
         }
         let mut out = Vec::new();
-        let tiles = self.last_into(plan, &input, &o, &mut out)?;
+        let tiles = self.last_into(plan, &input, &o, &mut out)?.tiles;
         sink.last_values(&out)?;
         Ok(Report { passes, tiles })
     }

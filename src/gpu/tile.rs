@@ -20,6 +20,17 @@ use crate::tiling::{
 /// Receives a tile's output window per axis (inclusive) and its values.
 pub(crate) type TileSink<'a> = dyn FnMut(&[Win], &[f32]) -> Result<()> + 'a;
 
+/// What a tiled run did.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct TiledRun {
+    /// Tiles run.
+    pub(crate) tiles: usize,
+    /// The tiles' passes by the device's timestamps, summed over the tiles,
+    /// where every tile's came back ([`super::timing`]); uploads, downloads
+    /// and the host's work between tiles are not in it.
+    pub(crate) device_s: Option<f64>,
+}
+
 /// The most bytes one data buffer (input, level, intermediate) of a tile may
 /// hold: the device's storage limits, capped by [`RunOptions::max_tile_values`].
 fn buffer_limit(caps: &DeviceCaps, opts: &RunOptions) -> u64 {
@@ -72,7 +83,8 @@ fn too_large(what: &str, s: &Schedule, caps: &DeviceCaps, opts: &RunOptions) -> 
 impl GpuContext {
     /// Runs one tile's schedule on `input` and hands its last level to
     /// `place` (straight from the mapped readback buffer), reusing the
-    /// buffers of the previous tile (`staged`).
+    /// buffers of the previous tile (`staged`); returns the passes' time on
+    /// the device, where it has timestamps.
     fn run_tile(
         &self,
         staged: &mut Option<StagedRun>,
@@ -80,12 +92,13 @@ impl GpuContext {
         input: &[f32],
         poison: bool,
         place: impl FnOnce(&[f32]) -> Result<()>,
-    ) -> Result<()> {
+    ) -> Result<Option<f64>> {
         let old = staged.take();
         let st = staged.insert(self.restage(s, poison, old)?);
         self.upload_input(st, input)?;
-        self.run_passes(st)?;
-        self.download_last_with(st, place)
+        let t = self.time_passes(st)?;
+        self.download_last_with(st, place)?;
+        Ok(t.device_s)
     }
 
     /// Runs the tiles of `plan` on `input` (f32, interleaved, row-major)
@@ -93,7 +106,7 @@ impl GpuContext {
     /// row-major tile order; with `bands`, every grid tile spans all
     /// columns, so the sink sees whole rows in order. Tiles halve along
     /// their widest axis until every probed tile fits. Returns the number
-    /// of tiles.
+    /// of tiles and their kernels' time on the device.
     pub(crate) fn run_tiles(
         &self,
         plan: &Plan,
@@ -101,7 +114,7 @@ impl GpuContext {
         opts: &RunOptions,
         bands: bool,
         sink: &mut TileSink<'_>,
-    ) -> Result<usize> {
+    ) -> Result<TiledRun> {
         let dim = plan.dim;
         let axes: Vec<Vec<AxisPass>> = match &plan.passes {
             Passes::Curve(g) => vec![curve_axis(g)],
@@ -165,15 +178,20 @@ impl GpuContext {
         let all = boxes(&tiles);
         let (mut staged, mut tile_in) = (None, Vec::new());
         let bar = crate::stream::progress(all.len());
+        let mut device_s = Some(0.0);
         for tile in &all {
             let (w, s) = schedule_of(tile)?;
             let first: Vec<Win> = w.iter().map(|wa| wa[0]).collect();
             gather(input, &n_in, &first, dim, &mut tile_in);
-            self.run_tile(&mut staged, &s, &tile_in, opts.poison, |v| sink(tile, v))?;
+            let t = self.run_tile(&mut staged, &s, &tile_in, opts.poison, |v| sink(tile, v))?;
+            device_s = device_s.zip(t).map(|(a, b)| a + b);
             bar.inc(1);
         }
         bar.finish_and_clear();
-        Ok(all.len())
+        Ok(TiledRun {
+            tiles: all.len(),
+            device_s,
+        })
     }
 }
 
