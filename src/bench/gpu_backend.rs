@@ -122,7 +122,7 @@ pub fn gpu_backends(args: &BenchArgs) -> Vec<Box<dyn BenchBackend>> {
                 "gpu: {} (kernel ms: {})",
                 ctx.adapter_info().name,
                 if ctx.timestamps() {
-                    "GPU timestamp queries, where a run is untiled"
+                    "GPU timestamp queries"
                 } else {
                     "the host's clock"
                 }
