@@ -150,8 +150,21 @@ pub fn assert_close(what: &str, gpu: &[f64], reference: &[f64], tol: f64) {
 }
 
 /// A random 1D mask of `arity` with `len` coefficients from exponent `lo`,
-/// every phase summing to 1, some coefficients negative.
+/// every phase summing to 1, some coefficients negative, its centre
+/// `a'(1)/a(1)` inside its support (extrapolate and reflect refuse masks
+/// centred outside it, and a clock-seeded draw must not make a test flaky).
 pub fn random_mask1(rng: &mut StdRng, arity: usize, lo: i64, len: usize) -> Mask1 {
+    for _ in 0..1000 {
+        let m = random_mask1_once(rng, arity, lo, len);
+        let c = m.centre();
+        if c >= lo as f64 && c <= m.hi() as f64 {
+            return m;
+        }
+    }
+    panic!("no random mask of {len} taps from {lo} centred inside its support in 1000 draws")
+}
+
+fn random_mask1_once(rng: &mut StdRng, arity: usize, lo: i64, len: usize) -> Mask1 {
     let mut c: Vec<f64> = (0..len).map(|_| rng.gen_range(-0.15..1.0)).collect();
     for p in 0..arity {
         let idx: Vec<usize> = (0..len)
@@ -171,8 +184,26 @@ pub fn random_mask1(rng: &mut StdRng, arity: usize, lo: i64, len: usize) -> Mask
     m
 }
 
-/// A random non-separable 2D mask, every phase pair summing to 1.
+/// A random non-separable 2D mask, every phase pair summing to 1, centred
+/// inside its support along both axes (see [`random_mask1`]).
 pub fn random_mask2(
+    rng: &mut StdRng,
+    arity: usize,
+    lo: [i64; 2],
+    rows: usize,
+    cols: usize,
+) -> Mask2 {
+    for _ in 0..1000 {
+        let m = random_mask2_once(rng, arity, lo, rows, cols);
+        let (c, hi) = (m.centre(), m.hi());
+        if (0..2).all(|a| c[a] >= lo[a] as f64 && c[a] <= hi[a] as f64) {
+            return m;
+        }
+    }
+    panic!("no random {rows}×{cols} mask centred inside its support in 1000 draws")
+}
+
+fn random_mask2_once(
     rng: &mut StdRng,
     arity: usize,
     lo: [i64; 2],
