@@ -7,9 +7,10 @@
 //! | a μ list | reals separated by commas | `0,1/20,0.2` |
 //! | a scheme | `P(m,n,mu)` or `binary(m,n,mu)`; `T(beta0)` or `ternary(beta0)` | `P(1,0,1/10)`, `T(6)` |
 //!
-//! A real keeps both its f64 value and, when it is a rational that fits
-//! `i128` numerator and denominator, its exact value ([`Real::exact`]), which
-//! the analysis uses for exact sum rules. The f64 value is the decimal's
+//! A real keeps both its f64 value and its exact value ([`Real::exact`], a
+//! [`BigRational`] read by [`crate::analyze::rational::parse`], absent past
+//! its size bound of [`crate::analyze::rational::MAX_PARSED_BITS`] bits),
+//! which the analysis uses for exact sum rules. The f64 value is the decimal's
 //! correctly rounded value, and for `p/q` the f64 quotient of the two (so
 //! `1/10` is the same f64 as `0.1`). Non-finite values (`nan`, `inf`) parse,
 //! so that the scheme's own check ([`crate::scheme::check_binary`],
@@ -19,9 +20,10 @@
 //! before they are looked at, and every message quotes the argument through
 //! [`crate::error::quote`] (a short excerpt, control characters escaped).
 
-use crate::analyze::rational::Ratio;
+use crate::analyze::rational;
 use crate::error::{quote, Error, Result};
 use crate::scheme::Scheme;
+use num_rational::BigRational;
 use std::str::FromStr;
 
 /// The longest scheme argument read, in bytes (a μ list of a few hundred
@@ -29,12 +31,15 @@ use std::str::FromStr;
 pub const MAX_ARG_LEN: usize = 4096;
 
 /// A real number from the command line or a mask file.
-#[derive(Debug, Clone, Copy, PartialEq)]
+///
+/// Not `Copy`: the exact value is a heap-allocated big rational.
+#[derive(Debug, Clone, PartialEq)]
 pub struct Real {
     /// Its value as f64.
     pub value: f64,
-    /// Its exact value, when it is a rational with `i128` numerator and denominator.
-    pub exact: Option<Ratio>,
+    /// Its exact value, unless the numerator or denominator in lowest terms
+    /// has more than [`rational::MAX_PARSED_BITS`] bits.
+    pub exact: Option<BigRational>,
 }
 
 impl Real {
@@ -58,14 +63,14 @@ impl Real {
         };
         Some(Real {
             value,
-            exact: Ratio::parse(s),
+            exact: rational::parse(s),
         })
     }
 }
 
 impl std::fmt::Display for Real {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        match self.exact {
+        match &self.exact {
             Some(r) => write!(f, "{r}"),
             None => write!(f, "{}", self.value),
         }
@@ -125,7 +130,7 @@ pub fn parse_real_list(name: &str, s: &str) -> Result<Vec<Real>> {
 
 /// A scheme written as in the papers: `P(m,n,mu)` (also `binary(m,n,mu)`)
 /// or `T(beta0)` (also `ternary(beta0)`); names are case-insensitive.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
 pub enum SchemeArg {
     /// The binary family P(m, n, μ).
     Binary {
@@ -191,8 +196,8 @@ impl SchemeArg {
 
     /// The scheme, validated ([`Scheme::binary`], [`Scheme::ternary`]).
     pub fn scheme(&self) -> Result<Scheme> {
-        match *self {
-            SchemeArg::Binary { m, n, mu } => Scheme::binary(m, n, mu.value),
+        match self {
+            SchemeArg::Binary { m, n, mu } => Scheme::binary(*m, *n, mu.value),
             SchemeArg::Ternary { beta0 } => Scheme::ternary(beta0.value),
         }
     }
@@ -225,16 +230,23 @@ mod tests {
     fn reals_decimal_and_rational() {
         let r = Real::parse("1/10").unwrap();
         assert_eq!(r.value, 0.1);
-        assert_eq!(r.exact, Ratio::new(1, 10));
+        assert_eq!(r.exact, Some(rational::frac(1, 10)));
         let r = Real::parse(" -1/16 ").unwrap();
         assert_eq!(r.value, -0.0625);
-        assert_eq!(r.exact, Ratio::new(-1, 16));
+        assert_eq!(r.exact, Some(rational::frac(-1, 16)));
         let r = Real::parse("0.1").unwrap();
         assert_eq!(r.value, 0.1);
-        assert_eq!(r.exact, Ratio::new(1, 10));
-        // too large for i128: the f64 stays, the exact value is absent
-        let r = Real::parse("1e300").unwrap();
-        assert_eq!((r.value, r.exact), (1e300, None));
+        assert_eq!(r.exact, Some(rational::frac(1, 10)));
+        // far beyond i128, still exact
+        let r = Real::parse("-1e300").unwrap();
+        assert_eq!(r.value, -1e300);
+        assert_eq!(r.exact.as_ref().map(rational::to_f64), Some(-1e300));
+        assert_eq!(r.to_string(), format!("-1{}", "0".repeat(300)));
+        // past the size bound: the f64 stays, the exact value is absent
+        let r = Real::parse("1e400").unwrap();
+        assert_eq!((r.value, r.exact), (f64::INFINITY, None));
+        let r = Real::parse("1e-400").unwrap();
+        assert_eq!((r.value, r.exact), (0.0, None));
         assert!(Real::parse("nan").unwrap().value.is_nan());
         for bad in ["", "abc", "1/0", "1/", "/2", "1/2/3", "0x10", "1,2"] {
             assert!(Real::parse(bad).is_none(), "{bad:?}");

@@ -7,7 +7,7 @@
 mod common;
 
 use rand::Rng;
-use subdiv::analyze::rational::Ratio;
+use subdiv::analyze::rational::{frac, int, to_f64};
 use subdiv::analyze::{self, shape, symbol, Limits, MaskAnalysis};
 use subdiv::mask::{Mask1, Mask2};
 use subdiv::scheme::{self, CustomMasks, Scheme};
@@ -159,7 +159,7 @@ fn bspline_masks_are_c_d_minus_1_with_holder_exactly_d() {
         let a = analyze::analyze_mask(&m, None, &Limits::max_l(5));
         assert!(a.facts.exact, "B-spline masks are dyadic rationals");
         assert_bspline(&a, d, &format!("B-spline degree {d} (exact)"));
-        assert_eq!(a.facts.tau_exact, Ratio::new(d as i128 + 1, 2));
+        assert_eq!(a.facts.tau_exact, Some(frac(d as i64 + 1, 2)));
         if d >= 1 {
             assert_eq!(a.continuity.l, Some(1), "(1+z)/2 contracts at once");
         }
@@ -181,12 +181,11 @@ fn binary_family_contains_the_bsplines() {
         for (x, y) in q.coeffs[1..q.len() - 1].iter().zip(&b.coeffs) {
             assert!(near(*x, *y, 1e-15), "m={m}");
         }
-        let ex = symbol::binary_mask_exact(m, 0, Ratio::ZERO).unwrap();
+        let ex = symbol::binary_mask_exact(m, 0, &int(0));
         let a = analyze::analyze_mask(&q, Some(&ex), &Limits::max_l(4));
         assert_bspline(&a, m + 2, &format!("q_({m},0,0)"));
         // At μ = 1/16 the quadratic factor is (1+z)²/2: the B-spline of degree m+4.
-        let mu = Ratio::new(1, 16).unwrap();
-        let ex = symbol::binary_mask_exact(m, 0, mu).unwrap();
+        let ex = symbol::binary_mask_exact(m, 0, &frac(1, 16));
         let q = scheme::binary_mask(m, 0, 1.0 / 16.0);
         for (x, y) in q.coeffs.iter().zip(&bspline(m + 4).coeffs) {
             assert!(near(*x, *y, 1e-15), "m={m}");
@@ -321,8 +320,8 @@ fn lambda_and_nu_match_paper_002_tables() {
         assert!(lv.convexity_gamma_ok);
     }
     // Limits (SPEC §4), computed exactly at γ = 1/27.
-    assert_eq!(s.lambda_limit, Ratio::new(61, 7).unwrap());
-    assert_eq!(s.nu_limit, Ratio::new(19, 14).unwrap());
+    assert_eq!(s.lambda_limit, frac(61, 7));
+    assert_eq!(s.nu_limit, frac(19, 14));
     let far = shape::ternary_shape(6.0, 40).unwrap();
     assert!(near(far.levels[39].lambda, 61.0 / 7.0, 1e-9));
     assert!(near(far.levels[39].nu.unwrap(), 19.0 / 14.0, 1e-9));
@@ -347,29 +346,25 @@ fn lambda_and_nu_match_paper_002_tables() {
 fn generation_and_reproduction_of_the_binary_family() {
     for m in 0..=3u32 {
         for n in 0..=2u32 {
-            let special = Ratio::new(-(3 + m as i128), 32).unwrap();
+            let special = frac(-(3 + m as i64), 32);
             for mu in [
-                Ratio::ZERO,
-                Ratio::new(1, 10).unwrap(),
-                Ratio::new(-1, 20).unwrap(),
-                Ratio::new(1, 16).unwrap(),
-                Ratio::new(3, 10).unwrap(),
-                special,
+                int(0),
+                frac(1, 10),
+                frac(-1, 20),
+                frac(1, 16),
+                frac(3, 10),
+                special.clone(),
             ] {
                 let what = format!("P({m},{n},{mu})");
-                let ex = symbol::binary_mask_exact(m, n, mu).unwrap();
+                let ex = symbol::binary_mask_exact(m, n, &mu);
                 let a = analyze::analyze_mask(
-                    &scheme::binary_mask(m, n, mu.to_f64()),
+                    &scheme::binary_mask(m, n, to_f64(&mu)),
                     Some(&ex),
                     &Limits::max_l(1),
                 );
                 assert!(a.facts.exact && a.facts.sum_rules, "{what}");
                 // Paper 000 Theorem 2.3: Π_{m+n+2}, and Π_{m+n+4} at μ = 1/16.
-                let extra = if mu == Ratio::new(1, 16).unwrap() {
-                    2
-                } else {
-                    0
-                };
+                let extra = if mu == frac(1, 16) { 2 } else { 0 };
                 assert_eq!(
                     a.facts.generation_degree,
                     (m + n + 2 + extra) as i64,
@@ -378,7 +373,7 @@ fn generation_and_reproduction_of_the_binary_family() {
                 // Theorem 2.4: linears with τ = (5+m+3n)/2; cubics at μ = −(3+m)/32.
                 assert_eq!(
                     a.facts.tau_exact,
-                    Ratio::new(5 + m as i128 + 3 * n as i128, 2),
+                    Some(frac(5 + m as i64 + 3 * n as i64, 2)),
                     "{what}"
                 );
                 assert!(a.facts.reproduction_degree >= 1, "{what}");
@@ -399,9 +394,9 @@ fn exact_and_f64_paths_agree() {
     let mut rng = common::rng("exact_and_f64_paths_agree");
     for _ in 0..12 {
         let (m, n) = (rng.gen_range(0..3), rng.gen_range(0..3));
-        let mu = Ratio::new(rng.gen_range(-8..24), 128).unwrap();
-        let mask = scheme::binary_mask(m, n, mu.to_f64());
-        let ex = symbol::binary_mask_exact(m, n, mu).unwrap();
+        let mu = frac(rng.gen_range(-8..24), 128);
+        let mask = scheme::binary_mask(m, n, to_f64(&mu));
+        let ex = symbol::binary_mask_exact(m, n, &mu);
         let e = analyze::analyze_mask(&mask, Some(&ex), &Limits::max_l(5));
         let f = analyze::analyze_mask_f64(&mask, &Limits::max_l(5));
         let what = format!("P({m},{n},{mu})");
@@ -501,7 +496,7 @@ fn masks_without_sum_rules_are_flagged() {
 
 #[test]
 fn bivariate_masks_sum_rules_separability_and_factors() {
-    let mu = Ratio::new(1, 10).unwrap();
+    let mu = frac(1, 10);
     let q = scheme::bivariate_mask(1, 0, 0.1);
     let a = analyze::analyze_mask2(&q, None, &Limits::max_l(3));
     assert!(a.sum_rules && a.separable);
@@ -517,7 +512,7 @@ fn bivariate_masks_sum_rules_separability_and_factors() {
     }
     let direct = analyze::analyze_mask(
         &scheme::binary_mask(1, 0, 0.1),
-        symbol::binary_mask_exact(1, 0, mu).as_ref(),
+        Some(&symbol::binary_mask_exact(1, 0, &mu)),
         &Limits::max_l(3),
     );
     assert_eq!(f[0].facts.generation_degree, direct.facts.generation_degree);

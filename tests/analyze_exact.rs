@@ -5,7 +5,8 @@
 //! point equals the single-point run.
 
 use clap::Parser;
-use subdiv::analyze::rational::Ratio;
+use num_rational::BigRational;
+use subdiv::analyze::rational::{frac, int};
 use subdiv::analyze::symbol::binary_mask_exact;
 use subdiv::analyze::{self, cli, Limits};
 
@@ -21,8 +22,8 @@ fn render(args: &[&str]) -> subdiv::Result<cli::Rendered> {
     cli::render(&c.a)
 }
 
-fn q(p: i128, d: i128) -> Ratio {
-    Ratio::new(p, d).unwrap()
+fn q(p: i64, d: i64) -> BigRational {
+    frac(p, d)
 }
 
 #[test]
@@ -32,8 +33,8 @@ fn bspline_members_are_exact() {
     // m+4 (8z²/16 + z + 1/2 = (1+z)²/2). A degree-d B-spline has Hölder
     // exponent exactly d and is C^{d−1}, not C^d.
     for m in 0..=3u32 {
-        for (mu, d) in [(Ratio::ZERO, m + 2), (q(1, 16), m + 4)] {
-            let e = binary_mask_exact(m, 0, mu).unwrap();
+        for (mu, d) in [(int(0), m + 2), (q(1, 16), m + 4)] {
+            let e = binary_mask_exact(m, 0, &mu);
             let a = analyze::analyze_mask(&e.to_mask(), Some(&e), &Limits::max_l(64));
             let h = &a.holder;
             assert_eq!(
@@ -65,10 +66,7 @@ fn bspline_members_are_exact() {
     // The linear B-spline {lo −1: 1/2, 1, 1/2}: exponent 1 exactly.
     let hat = subdiv::mask::Mask1::new(2, -1, vec![0.5, 1.0, 0.5]).unwrap();
     let a = analyze::analyze_mask(&hat, None, &Limits::max_l(64));
-    assert_eq!(
-        a.holder.exact,
-        Some(num_rational::BigRational::from_integer(1.into()))
-    );
+    assert_eq!(a.holder.exact, Some(int(1)));
 }
 
 #[test]
@@ -81,10 +79,10 @@ fn lower_never_exceeds_upper_on_a_dense_grid() {
         for m in 0..=1u32 {
             // μ = j/40 for j = −48..=64, i.e. −1.2 ..= 1.6, every exact point 1/16-free
             // and 1/8 = 5/40 on it; plus 1/16 itself.
-            let mut mus: Vec<Ratio> = (-48..=64).map(|j| q(j, 40)).collect();
+            let mut mus: Vec<BigRational> = (-48..=64).map(|j| q(j, 40)).collect();
             mus.push(q(1, 16));
             for mu in mus {
-                let e = binary_mask_exact(m, n, mu).unwrap();
+                let e = binary_mask_exact(m, n, &mu);
                 let a = analyze::analyze_mask(&e.to_mask(), Some(&e), &lim);
                 if let (Some(lo), Some(up)) = (a.holder.lower, a.holder.upper) {
                     assert!(lo <= up, "P({m},{n},{mu}): {lo} > {up}");

@@ -67,11 +67,15 @@ fn analyze_reads_mu_exactly() {
 #[test]
 fn the_library_parser() {
     let a = SchemeArg::parse("overlay", "P(1,0,1/10)").unwrap();
-    let SchemeArg::Binary { m, n, mu } = a else {
+    let SchemeArg::Binary { m, n, mu } = &a else {
         panic!("{a:?}")
     };
-    assert_eq!((m, n, mu.value), (1, 0, 0.1));
-    assert_eq!(mu.exact.map(|r| (r.num(), r.den())), Some((1, 10)));
+    assert_eq!((*m, *n, mu.value), (1, 0, 0.1));
+    let exact = mu
+        .exact
+        .as_ref()
+        .map(|r| (r.numer().to_string(), r.denom().to_string()));
+    assert_eq!(exact, Some(("1".into(), "10".into())));
     assert_eq!(a.scheme().unwrap(), Scheme::binary(1, 0, 0.1).unwrap());
     assert_eq!(
         parse_scheme("overlay", "T(6)").unwrap(),

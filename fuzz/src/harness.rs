@@ -76,14 +76,11 @@ pub fn scheme_args(data: &[u8]) {
     }
     match sa::parse_real("mu", text) {
         Ok(r) => {
-            if let (Some(x), false) = (r.exact, text.contains('/')) {
-                // An exact decimal and its f64 agree to rounding.
-                let v = x.to_f64();
-                assert!(
-                    (v - r.value).abs() <= 1e-12 * r.value.abs().max(1.0),
-                    "{text:?}: {v} vs {}",
-                    r.value
-                );
+            if let (Some(x), false) = (&r.exact, text.contains('/')) {
+                // An exact decimal and its f64 are the same double: both are
+                // the decimal correctly rounded.
+                let v = subdiv::analyze::rational::to_f64(x);
+                assert!(v == r.value, "{text:?}: {v} vs {}", r.value);
             }
         }
         Err(e) => check_message(&e, data.len()),

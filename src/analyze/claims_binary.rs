@@ -5,11 +5,13 @@
 //! mask and the fixed limits [`claim_limits`], so the verdicts repeat exactly.
 
 use super::claims::{Lin, MuSet, Outcome, Verdict};
-use super::rational::Ratio;
+use super::rational::{frac, int, to_f64};
 use super::symbol::{binary_mask_exact, ExactMask};
 use super::{analyze_mask, Limits, MaskAnalysis};
 use crate::error::{Error, Result};
 use crate::scheme;
+use num_rational::BigRational;
+use num_traits::ToPrimitive;
 use serde_json::{json, Value};
 
 /// The limits of every analysis behind a claim (work-counted: deterministic).
@@ -21,28 +23,27 @@ pub fn claim_limits() -> Limits {
 }
 
 /// The analysis of q_{m,n,μ}.
-pub fn analyse(m: u32, n: u32, mu: Ratio) -> Result<MaskAnalysis> {
-    scheme::check_binary(m, n, mu.to_f64())?;
-    let e = binary_mask_exact(m, n, mu)
-        .ok_or_else(|| Error::Shape(format!("μ = {mu}: the exact mask overflows")))?;
+pub fn analyse(m: u32, n: u32, mu: &BigRational) -> Result<MaskAnalysis> {
+    scheme::check_binary(m, n, to_f64(mu))?;
+    let e = binary_mask_exact(m, n, mu);
     Ok(analyze_mask(&e.to_mask(), Some(&e), &claim_limits()))
 }
 
 /// The analyses of the bivariate mask's factors q_{m,0,μ}(z1), q_{0,n,μ}(z2).
-fn analyse_grid(m: u32, n: u32, mu: Ratio) -> Result<[MaskAnalysis; 2]> {
+fn analyse_grid(m: u32, n: u32, mu: &BigRational) -> Result<[MaskAnalysis; 2]> {
     Ok([analyse(m, 0, mu)?, analyse(0, n, mu)?])
 }
 
-fn int_of(r: Ratio, what: &str) -> Result<usize> {
-    if r.den() != 1 || r.num() < 0 {
-        return Err(Error::Shape(format!(
+fn int_of(r: BigRational, what: &str) -> Result<usize> {
+    match r.numer().to_usize() {
+        Some(k) if r.is_integer() => Ok(k),
+        _ => Err(Error::Shape(format!(
             "{what} must be a non-negative integer, got {r}"
-        )));
+        ))),
     }
-    Ok(r.num() as usize)
 }
 
-fn cases(m: &[u32], n: &[u32], mu: &MuSet) -> Result<Vec<(u32, u32, Ratio)>> {
+fn cases(m: &[u32], n: &[u32], mu: &MuSet) -> Result<Vec<(u32, u32, BigRational)>> {
     let mut v = Vec::new();
     for &mm in m {
         for &nn in n {
@@ -92,7 +93,7 @@ pub fn continuity(grid: bool, m: &[u32], n: &[u32], mu: &MuSet, k: &Lin) -> Resu
     let mut fail: Option<Value> = None;
     let mut open = Vec::new();
     let all = cases(m, n, mu)?;
-    for &(mm, nn, x) in &all {
+    for &(mm, nn, ref x) in &all {
         let kk = int_of(k.at(mm, nn)?, "k")?;
         let an = if grid {
             analyse_grid(mm, nn, x)?.to_vec()
@@ -119,15 +120,9 @@ pub fn continuity(grid: bool, m: &[u32], n: &[u32], mu: &MuSet, k: &Lin) -> Resu
     // Outside a stated range: is C^k proved there too (the range understated)?
     let mut beyond = Vec::new();
     if let (Some((lo, hi)), Some(&mm), Some(&nn)) = (mu.range(), m.first(), n.first()) {
-        let w = hi.checked_sub(lo).unwrap_or(Ratio::ZERO);
-        let eighth = w
-            .checked_mul(Ratio::new(1, 8).expect("1/8"))
-            .unwrap_or(Ratio::ZERO);
+        let eighth = (&hi - &lo) * frac(1, 8);
         let kk = int_of(k.at(mm, nn)?, "k")?;
-        for x in [lo.checked_sub(eighth), hi.checked_add(eighth)]
-            .into_iter()
-            .flatten()
-        {
+        for x in [&lo - &eighth, &hi + &eighth].iter() {
             let an = if grid {
                 analyse_grid(mm, nn, x)?.to_vec()
             } else {
@@ -214,7 +209,7 @@ pub fn holder(
     let mut open = Vec::new();
     let mut computed = Vec::new();
     for (mm, nn, x) in cases(m, n, mu)? {
-        let a = analyse(mm, nn, x)?;
+        let a = analyse(mm, nn, &x)?;
         let (lo, up) = (
             a.holder.lower.unwrap_or(f64::NEG_INFINITY),
             a.holder.upper.unwrap_or(f64::INFINITY),
@@ -236,7 +231,7 @@ pub fn holder(
             }
         }
         if let Some(l) = lower {
-            let v = l.at(mm, nn)?.to_f64();
+            let v = to_f64(&l.at(mm, nn)?);
             let t = l.tolerance();
             if up < v - t {
                 bad.push(format!(
@@ -249,7 +244,7 @@ pub fn holder(
             }
         }
         if let Some(u) = upper {
-            let v = u.at(mm, nn)?.to_f64();
+            let v = to_f64(&u.at(mm, nn)?);
             let t = u.tolerance();
             if lo > v + t {
                 bad.push(format!(
@@ -283,8 +278,8 @@ pub fn generation(grid: bool, m: &[u32], n: &[u32], mu: &MuSet, degree: &Lin) ->
     let mut bad = Vec::new();
     let mut more = Vec::new();
     let all = cases(m, n, mu)?;
-    for &(mm, nn, x) in &all {
-        let d = degree.at(mm, nn)?.to_f64() as i64;
+    for &(mm, nn, ref x) in &all {
+        let d = to_f64(&degree.at(mm, nn)?) as i64;
         let got = if grid {
             let [u, v] = analyse_grid(mm, nn, x)?;
             u.facts.generation_degree.min(v.facts.generation_degree)
@@ -325,7 +320,7 @@ pub fn reproduction(
 ) -> Result<Outcome> {
     let mut bad = Vec::new();
     let all = cases(m, n, mu)?;
-    for &(mm, nn, x) in &all {
+    for &(mm, nn, ref x) in &all {
         let an = if grid {
             analyse_grid(mm, nn, x)?.to_vec()
         } else {
@@ -336,6 +331,7 @@ pub fn reproduction(
             let t = a
                 .facts
                 .tau_exact
+                .as_ref()
                 .map_or(a.facts.tau.to_string(), |t| t.to_string());
             if d < degree as i64 {
                 bad.push(json!({"m": mm, "n": nn, "mu": x.to_string(), "axis": axis, "reproduction_degree": d, "tau": t}));
@@ -343,7 +339,7 @@ pub fn reproduction(
             }
             if let Some(l) = tau.get(axis) {
                 let want = l.at(mm, nn)?;
-                if a.facts.tau_exact.is_some_and(|t| t != want) {
+                if a.facts.tau_exact.as_ref().is_some_and(|t| *t != want) {
                     bad.push(json!({"m": mm, "n": nn, "mu": x.to_string(), "axis": axis, "claimed_tau": want.to_string(), "tau": t}));
                 }
             }
@@ -362,14 +358,11 @@ pub fn reproduction(
     })
 }
 
-fn exact(lo: i64, c: &[(i128, i128)]) -> ExactMask {
+fn exact(lo: i64, c: &[(i64, i64)]) -> ExactMask {
     ExactMask {
         arity: 2,
         lo,
-        coeffs: c
-            .iter()
-            .map(|&(p, q)| Ratio::new(p, q).expect("nonzero"))
-            .collect(),
+        coeffs: c.iter().map(|&(p, q)| frac(p, q)).collect(),
     }
 }
 
@@ -377,25 +370,18 @@ fn exact(lo: i64, c: &[(i128, i128)]) -> ExactMask {
 pub fn mask_product(m: &[u32], n: &[u32], mu: &MuSet) -> Result<Outcome> {
     let mut bad = Vec::new();
     let all = cases(m, n, mu)?;
-    for &(mm, nn, x) in &all {
-        let overflow = || Error::Shape("exact mask overflows".into());
+    for &(mm, nn, ref x) in &all {
         let half = exact(0, &[(1, 2), (1, 2)]);
         let quad = exact(0, &[(-1, 8), (10, 8), (-1, 8)]);
-        let e8 = Ratio::int(8).checked_mul(x).ok_or_else(overflow)?;
-        let mid = Ratio::int(2)
-            .checked_sub(Ratio::int(16).checked_mul(x).ok_or_else(overflow)?)
-            .ok_or_else(overflow)?;
+        let e8 = int(8) * x;
+        let mid = int(2) - int(16) * x;
         let tail = ExactMask {
             arity: 2,
             lo: 0,
-            coeffs: vec![e8, mid, e8],
+            coeffs: vec![e8.clone(), mid, e8],
         };
-        let eq5 = half
-            .pow(mm + nn + 3)
-            .and_then(|p| p.mul(&quad.pow(nn)?))
-            .and_then(|p| p.mul(&tail))
-            .ok_or_else(overflow)?;
-        let prod = binary_mask_exact(mm, nn, x).ok_or_else(overflow)?;
+        let eq5 = half.pow(mm + nn + 3).mul(&quad.pow(nn)).mul(&tail);
+        let prod = binary_mask_exact(mm, nn, x);
         if eq5 != prod {
             bad.push(json!({"m": mm, "n": nn, "mu": x.to_string()}));
         }
@@ -413,14 +399,13 @@ pub fn mask_product(m: &[u32], n: &[u32], mu: &MuSet) -> Result<Outcome> {
 // Entry (i, j) pairs the printed table with two factor lists: indices read clearest.
 #[allow(clippy::needless_range_loop)]
 pub fn mask_printed(m: u32, n: u32, rows: &[Vec<[String; 3]>]) -> Result<Outcome> {
-    let overflow = || Error::Shape("exact mask overflows".into());
     // Entries are quadratics in μ: recover them from μ = 0, 1, 2.
-    let at = |x: i128| -> Result<(Vec<Ratio>, Vec<Ratio>)> {
-        let u = binary_mask_exact(m, 0, Ratio::int(x)).ok_or_else(overflow)?;
-        let v = binary_mask_exact(0, n, Ratio::int(x)).ok_or_else(overflow)?;
-        Ok((u.coeffs, v.coeffs))
+    let at = |x: i64| {
+        let u = binary_mask_exact(m, 0, &int(x));
+        let v = binary_mask_exact(0, n, &int(x));
+        (u.coeffs, v.coeffs)
     };
-    let (s0, s1, s2) = (at(0)?, at(1)?, at(2)?);
+    let (s0, s1, s2) = (at(0), at(1), at(2));
     let (nr, nc) = (s0.0.len(), s0.1.len());
     if rows.len() != nr || rows.iter().any(|r| r.len() != nc) {
         return Ok(Outcome {
@@ -431,25 +416,14 @@ pub fn mask_printed(m: u32, n: u32, rows: &[Vec<[String; 3]>]) -> Result<Outcome
             witness: Value::Null,
         });
     }
-    let show = |c: &[Ratio; 3]| format!("{}μ² + {}μ + {}", c[2], c[1], c[0]);
+    let show = |c: &[BigRational; 3]| format!("{}μ² + {}μ + {}", c[2], c[1], c[0]);
     let mut bad = Vec::new();
     for i in 0..nr {
         for j in 0..nc {
-            let y = |s: &(Vec<Ratio>, Vec<Ratio>)| s.0[i].checked_mul(s.1[j]);
-            let (y0, y1, y2) = (
-                y(&s0).ok_or_else(overflow)?,
-                y(&s1).ok_or_else(overflow)?,
-                y(&s2).ok_or_else(overflow)?,
-            );
-            let c2 = y2
-                .checked_sub(y1.checked_mul(Ratio::int(2)).ok_or_else(overflow)?)
-                .and_then(|d| d.checked_add(y0))
-                .and_then(|d| d.checked_div(Ratio::int(2)))
-                .ok_or_else(overflow)?;
-            let c1 = y1
-                .checked_sub(y0)
-                .and_then(|d| d.checked_sub(c2))
-                .ok_or_else(overflow)?;
+            let y = |s: &(Vec<BigRational>, Vec<BigRational>)| &s.0[i] * &s.1[j];
+            let (y0, y1, y2) = (y(&s0), y(&s1), y(&s2));
+            let c2 = (&y2 - &y1 * int(2) + &y0) / int(2);
+            let c1 = &y1 - &y0 - &c2;
             let got = [y0, c1, c2];
             let printed = [
                 super::claims::num(&rows[i][j][0])?,
@@ -483,8 +457,8 @@ pub fn mask_printed(m: u32, n: u32, rows: &[Vec<[String; 3]>]) -> Result<Outcome
 pub fn separable(m: &[u32], n: &[u32], mu: &MuSet, claimed: bool) -> Result<Outcome> {
     let mut rank1 = 0;
     let all = cases(m, n, mu)?;
-    for &(mm, nn, x) in &all {
-        if scheme::bivariate_mask(mm, nn, x.to_f64())
+    for &(mm, nn, ref x) in &all {
+        if scheme::bivariate_mask(mm, nn, to_f64(x))
             .rank1_factors()
             .is_some()
         {
@@ -519,7 +493,7 @@ pub fn holder_increases(m: &[u32], n: &[u32], mu: &MuSet) -> Result<Outcome> {
         for x in mu.sample(mm, 0)? {
             let an = n
                 .iter()
-                .map(|&nn| analyse(mm, nn, x))
+                .map(|&nn| analyse(mm, nn, &x))
                 .collect::<Result<Vec<_>>>()?;
             rows.push(format!(
                 "m = {mm}, μ = {x}: {}",

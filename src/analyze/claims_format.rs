@@ -16,8 +16,9 @@
 //! `const + m·m + n·n`.
 
 use super::claims_ternary as ter;
-use super::rational::Ratio;
+use super::rational::{self, frac, int};
 use crate::error::{Error, Result};
+use num_rational::BigRational;
 use serde::Deserialize;
 
 /// A claims file.
@@ -69,18 +70,8 @@ fn zero() -> String {
 
 impl Lin {
     /// The value at (m, n), exactly.
-    pub fn at(&self, m: u32, n: u32) -> Result<Ratio> {
-        let over = || Error::Shape(format!("\"{}\" overflows", self.c));
-        let cm = num(&self.m)?
-            .checked_mul(Ratio::int(m as i128))
-            .ok_or_else(over)?;
-        let cn = num(&self.n)?
-            .checked_mul(Ratio::int(n as i128))
-            .ok_or_else(over)?;
-        num(&self.c)?
-            .checked_add(cm)
-            .and_then(|x| x.checked_add(cn))
-            .ok_or_else(over)
+    pub fn at(&self, m: u32, n: u32) -> Result<BigRational> {
+        Ok(num(&self.c)? + num(&self.m)? * int(m.into()) + num(&self.n)? * int(n.into()))
     }
 
     /// Half a unit of the constant's last printed digit (0 for `p/q` and integers).
@@ -109,10 +100,11 @@ pub enum MuSet {
 }
 
 /// Reads a decimal or `p/q` exactly.
-pub fn num(s: &str) -> Result<Ratio> {
-    Ratio::parse(s).ok_or_else(|| {
+pub fn num(s: &str) -> Result<BigRational> {
+    rational::parse(s).ok_or_else(|| {
         Error::Shape(format!(
-            "claims file: \"{s}\" is not a decimal or p/q (numbers are strings, e.g. \"0.125\")"
+            "claims file: \"{s}\" is not a decimal or p/q of at most {} bits (numbers are strings, e.g. \"0.125\")",
+            rational::MAX_PARSED_BITS
         ))
     })
 }
@@ -122,23 +114,16 @@ pub const ANY_MU: [&str; 8] = ["-1/2", "-1/8", "0", "1/16", "1/10", "1/4", "1/2"
 
 impl MuSet {
     /// The sampled μ at (m, n), exactly.
-    pub fn sample(&self, m: u32, n: u32) -> Result<Vec<Ratio>> {
-        let between = |lo: &str, hi: &str, closed: bool| -> Result<Vec<Ratio>> {
+    pub fn sample(&self, m: u32, n: u32) -> Result<Vec<BigRational>> {
+        let between = |lo: &str, hi: &str, closed: bool| -> Result<Vec<BigRational>> {
             let (a, b) = (num(lo)?, num(hi)?);
-            let w = b
-                .checked_sub(a)
-                .ok_or_else(|| Error::Shape("range overflows".into()))?;
-            let at = |p: i128, q: i128| {
-                Ratio::new(p, q)
-                    .and_then(|t| t.checked_mul(w))
-                    .and_then(|x| x.checked_add(a))
-                    .ok_or_else(|| Error::Shape("range overflows".into()))
-            };
-            let mut v = vec![at(1, 256)?];
+            let w = &b - &a;
+            let at = |p: i64, q: i64| frac(p, q) * &w + &a;
+            let mut v = vec![at(1, 256)];
             for j in 1..16 {
-                v.push(at(j, 16)?);
+                v.push(at(j, 16));
             }
-            v.push(at(255, 256)?);
+            v.push(at(255, 256));
             if closed {
                 v.insert(0, a);
                 v.push(b);
@@ -155,7 +140,7 @@ impl MuSet {
     }
 
     /// Whether this is a range (for "outside the range" notes).
-    pub fn range(&self) -> Option<(Ratio, Ratio)> {
+    pub fn range(&self) -> Option<(BigRational, BigRational)> {
         match self {
             MuSet::Open([a, b]) | MuSet::Closed([a, b]) => Some((num(a).ok()?, num(b).ok()?)),
             _ => None,

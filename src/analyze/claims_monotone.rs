@@ -4,6 +4,7 @@
 
 use super::claims::{MuSet, Outcome, ShownData, Verdict};
 use super::invariance::Rule;
+use super::rational::to_f64;
 use crate::error::{Error, Result};
 use crate::mask::Mask1;
 use crate::scheme;
@@ -43,12 +44,12 @@ pub fn monotone(
     let mut fail: Option<Value> = None;
     let mut kept = 0;
     let all = mu.sample(m, n)?;
-    for &x in &all {
+    for x in &all {
         let masks: Vec<(Mask1, &str)> = if grid {
-            let (u, v) = scheme::bivariate_factors(m, n, x.to_f64());
+            let (u, v) = scheme::bivariate_factors(m, n, to_f64(x));
             vec![(u, "axis 0 (z1)"), (v, "axis 1 (z2)")]
         } else {
-            vec![(scheme::binary_mask(m, n, x.to_f64()), "curve")]
+            vec![(scheme::binary_mask(m, n, to_f64(x)), "curve")]
         };
         let mut ok = true;
         for (mask, axis) in &masks {
@@ -72,7 +73,7 @@ pub fn monotone(
     }
     let mut shown = None;
     if let Some(d) = data {
-        let x = super::claims::num(&d.mu)?.to_f64();
+        let x = to_f64(&super::claims::num(&d.mu)?);
         let b: crate::Boundary = d.boundary.parse()?;
         let sch = scheme::Scheme::binary(m, n, x)?;
         let (rows, cols) = (d.values.len(), d.values.first().map_or(0, |r| r.len()));

@@ -6,11 +6,13 @@
 use super::claims::{num, Outcome, Verdict};
 use super::claims_binary::claim_limits;
 use super::invariance::{self, Rule};
-use super::rational::Ratio;
+use super::rational::{int, to_f64};
 use super::shape;
 use super::symbol::ternary_mask_exact;
 use crate::error::{Error, Result};
 use crate::scheme;
+use num_rational::BigRational;
+use num_traits::One;
 use serde::Deserialize;
 use serde_json::{json, Value};
 
@@ -36,7 +38,7 @@ fn digits_tol(s: &str) -> f64 {
 }
 
 fn beta0_of(s: &str) -> Result<f64> {
-    let b = num(s)?.to_f64();
+    let b = to_f64(&num(s)?);
     scheme::check_beta0(b)?;
     Ok(b)
 }
@@ -59,7 +61,7 @@ pub fn table(
     let mut cmp = |name: &str, printed: &[String], f: &dyn Fn(usize) -> f64| -> Result<()> {
         for (i, p) in printed.iter().enumerate() {
             let v = f(i);
-            let want = num(p)?.to_f64();
+            let want = to_f64(&num(p)?);
             // Half a unit of the last digit, and a little for the paper's own rounding.
             if (v - want).abs() > digits_tol(p) * 1.01 {
                 bad.push(json!({"quantity": name, "n": i, "printed": p, "computed": v}));
@@ -92,8 +94,9 @@ pub fn table(
 /// `ternary-limits`: lim λ_n and lim ν_n, exactly at γ = 1/27.
 pub fn limits(lambda: &str, nu: &str) -> Result<Outcome> {
     let g = super::ternary_limit_gamma();
-    let l = shape::lambda_exact(g).ok_or_else(|| Error::Shape("λ overflows".into()))?;
-    let n = shape::nu_exact(g).ok_or_else(|| Error::Shape("ν is irrational".into()))?;
+    let l =
+        shape::lambda_exact(&g).ok_or_else(|| Error::Shape("λ has a zero denominator".into()))?;
+    let n = shape::nu_exact(&g).ok_or_else(|| Error::Shape("ν is irrational".into()))?;
     let ok = l == num(lambda)? && n == num(nu)?;
     Ok(Outcome {
         computed: format!("λ → {l}, ν → {n}"),
@@ -108,8 +111,8 @@ pub fn limits(lambda: &str, nu: &str) -> Result<Outcome> {
 pub fn beta0_ranges(positivity: &str, convexity: &str) -> Result<Outcome> {
     let p = shape::beta0_range(1.0 / 90.0).1;
     let c = shape::beta0_range(3.0 / 90.0).1;
-    let pv = num(positivity)?.to_f64();
-    let cv = num(convexity)?.to_f64();
+    let pv = to_f64(&num(positivity)?);
+    let cv = to_f64(&num(convexity)?);
     let ok = (p - pv).abs() <= digits_tol(positivity) * 1.01
         && (c - cv).abs() <= digits_tol(convexity) * 1.01;
     Ok(Outcome {
@@ -125,11 +128,8 @@ pub fn beta0_ranges(positivity: &str, convexity: &str) -> Result<Outcome> {
 pub fn weights_sum() -> Result<Outcome> {
     // Each phase sum is affine in γ: equal to 1 at two values means always.
     let mut ok = true;
-    for g in [Ratio::ZERO, Ratio::ONE] {
-        let m = ternary_mask_exact(g).ok_or_else(|| Error::Shape("overflow".into()))?;
-        ok &= m
-            .phase_sums()
-            .is_some_and(|s| s.iter().all(|x| *x == Ratio::ONE));
+    for g in [int(0), int(1)] {
+        ok &= ternary_mask_exact(&g).phase_sums().iter().all(One::is_one);
     }
     Ok(Outcome {
         computed: if ok {
@@ -153,24 +153,16 @@ pub fn weights_sum() -> Result<Outcome> {
 pub fn hids(mu: &str, weights: &[(String, String)]) -> Result<Outcome> {
     let m = num(mu)?;
     let g = super::ternary_limit_gamma();
-    let e = ternary_mask_exact(g).ok_or_else(|| Error::Shape("overflow".into()))?;
+    let e = ternary_mask_exact(&g);
     // α0..α3 sit at exponents 4, 1, −2, −5 (SPEC §2.3: g_{3i+1} reads f_{i−1} … f_{i+2}).
-    let coeff = |l: i64| e.coeffs[(l - e.lo) as usize];
+    let coeff = |l: i64| e.coeffs[(l - e.lo) as usize].clone();
     let ours = [coeff(4), coeff(1), coeff(-2), coeff(-5)];
     let mut theirs = Vec::new();
     for (c0, c1) in weights {
-        theirs.push(
-            num(c0)?
-                .checked_add(
-                    num(c1)?
-                        .checked_mul(m)
-                        .ok_or_else(|| Error::Shape("overflow".into()))?,
-                )
-                .ok_or_else(|| Error::Shape("overflow".into()))?,
-        );
+        theirs.push(num(c0)? + num(c1)? * &m);
     }
     let ok = theirs.len() == 4 && theirs.iter().zip(&ours).all(|(a, b)| a == b);
-    let show = |v: &[Ratio]| {
+    let show = |v: &[BigRational]| {
         v.iter()
             .map(|x| x.to_string())
             .collect::<Vec<_>>()
@@ -188,9 +180,9 @@ pub fn hids(mu: &str, weights: &[(String, String)]) -> Result<Outcome> {
 /// `ternary-holder`: the stationary limit's Hölder exponent and C^k.
 pub fn holder(value: &str, k: usize) -> Result<Outcome> {
     let g = super::ternary_limit_gamma();
-    let e = ternary_mask_exact(g).ok_or_else(|| Error::Shape("overflow".into()))?;
+    let e = ternary_mask_exact(&g);
     let a = super::analyze_mask(&e.to_mask(), Some(&e), &claim_limits());
-    let v = num(value)?.to_f64();
+    let v = to_f64(&num(value)?);
     let t = digits_tol(value);
     let (lo, up) = (
         a.holder.lower.unwrap_or(f64::NEG_INFINITY),
@@ -228,8 +220,8 @@ fn interval(s: &str) -> Result<(f64, f64, bool, bool)> {
     let inner = t.get(1..t.len().saturating_sub(1)).ok_or_else(bad)?;
     let (a, b) = inner.split_once(',').ok_or_else(bad)?;
     Ok((
-        num(a.trim())?.to_f64(),
-        num(b.trim())?.to_f64(),
+        to_f64(&num(a.trim())?),
+        to_f64(&num(b.trim())?),
         lo_closed,
         hi_closed,
     ))
@@ -241,7 +233,7 @@ pub fn inequalities(bound: &str, items: &[Inequality]) -> Result<Outcome> {
         Ok(match bound {
             "lambda" => shape::lambda(g),
             "nu" => shape::nu(g).unwrap_or(f64::NAN),
-            other => num(other)?.to_f64(),
+            other => to_f64(&num(other)?),
         })
     };
     let mut bad = Vec::new();
@@ -258,7 +250,7 @@ pub fn inequalities(bound: &str, items: &[Inequality]) -> Result<Outcome> {
         let terms = it
             .terms
             .iter()
-            .map(|(c, a, b)| Ok((num(c)?.to_f64(), *a, *b)))
+            .map(|(c, a, b)| Ok((to_f64(&num(c)?), *a, *b)))
             .collect::<Result<Vec<_>>>()?;
         for g in pts {
             let b = b_of(g)?;

@@ -18,7 +18,7 @@
 //! - `--paper 000|002`, `--claims FILE`: check a paper's claims ([`super::claims`]).
 //! - `--json`: JSON with the keys documented in [`super::report`].
 
-use super::rational::Ratio;
+use super::rational;
 use super::shape::{self, DataShape};
 use super::symbol::{binary_mask_exact, ternary_mask_exact, ExactMask};
 use super::{
@@ -27,6 +27,7 @@ use super::{
 use crate::data::Curve;
 use crate::error::{Error, Result};
 use crate::scheme::{self, CustomMasks, Scheme};
+use num_rational::BigRational;
 use serde_json::{json, Map, Value};
 use std::path::{Path, PathBuf};
 
@@ -129,15 +130,17 @@ fn limits(args: &AnalyzeArgs) -> Result<Limits> {
     })
 }
 
-/// Reads μ exactly; a value that does not fit `i128` rationals is used as f64.
-fn parse_mu(s: &str) -> Result<(f64, Option<Ratio>)> {
+/// Reads μ exactly; a value past the parser's size bound
+/// ([`rational::MAX_PARSED_BITS`]) is used as f64, read back as a short
+/// rational where it has one.
+fn parse_mu(s: &str) -> Result<(f64, Option<BigRational>)> {
     let crate::scheme_args::Real { value: x, exact } = crate::scheme_args::parse_real("mu", s)?;
     if let Some(r) = exact {
-        return Ok((r.to_f64(), Some(r)));
+        return Ok((rational::to_f64(&r), Some(r)));
     }
     Ok((
         x,
-        Ratio::from_f64_simple(x, super::symbol::MAX_RECOVERED_DEN),
+        rational::from_f64_simple(x, super::symbol::MAX_RECOVERED_DEN),
     ))
 }
 
@@ -393,14 +396,14 @@ fn run_binary(args: &AnalyzeArgs) -> Result<Rendered> {
     let sch = Scheme::binary(m, n, mu)?;
     let name = format!(
         "binary P({m},{n},{})",
-        mu_exact.map_or(mu.to_string(), |r| r.to_string())
+        mu_exact.as_ref().map_or(mu.to_string(), |r| r.to_string())
     );
     let lim = limits(args)?;
     let (mut obj, mut table) = if args.grid {
         let (u, v) = scheme::bivariate_factors(m, n, mu);
         let ex = |a: u32, b: u32| -> Option<ExactMask> {
             // α^a β^b γ_μ exactly: q_{a,b,μ}.
-            binary_mask_exact(a, b, mu_exact?)
+            Some(binary_mask_exact(a, b, mu_exact.as_ref()?))
         };
         let known = [(u, ex(m, 0)), (v, ex(0, n))];
         let a = analyze_mask2(&scheme::bivariate_mask(m, n, mu), Some(known), &lim);
@@ -410,7 +413,7 @@ fn run_binary(args: &AnalyzeArgs) -> Result<Rendered> {
             table::mask2_table(&title, &a),
         )
     } else {
-        let exact = mu_exact.and_then(|r| binary_mask_exact(m, n, r));
+        let exact = mu_exact.as_ref().map(|r| binary_mask_exact(m, n, r));
         let a = analyze_mask(&scheme::binary_mask(m, n, mu), exact.as_ref(), &lim);
         (
             with_scheme(&name, report::mask_json(&a)),
@@ -428,8 +431,8 @@ fn run_ternary(args: &AnalyzeArgs) -> Result<Rendered> {
     let name = sch.describe();
     let (mut obj, mut table) = if args.grid {
         let g = super::ternary_limit_gamma();
-        let u = scheme::ternary_mask(g.to_f64());
-        let e = ternary_mask_exact(g);
+        let u = scheme::ternary_mask(rational::to_f64(&g));
+        let e = Some(ternary_mask_exact(&g));
         let a = analyze_mask2(
             &crate::mask::Mask2::outer(&u, &u),
             Some([(u.clone(), e.clone()), (u, e)]),

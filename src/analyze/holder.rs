@@ -207,10 +207,7 @@ fn lower_from_norm(n: &super::norms::PowerNorm, r: usize) -> Bound {
 fn exact_b(f: &Factored) -> Vec<Q> {
     let n = f.factors();
     match &f.exact {
-        Some(v) => v[n]
-            .iter()
-            .map(|c| Q::new(c.num().into(), c.den().into()))
-            .collect(),
+        Some(v) => v[n].clone(),
         None => f.quotients[n].iter().map(|&c| rigor::q_of(c)).collect(),
     }
 }

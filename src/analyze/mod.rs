@@ -47,7 +47,7 @@ pub mod table;
 use crate::mask::{Mask1, Mask2};
 use crate::scheme;
 use holder::HolderBounds;
-use rational::Ratio;
+use num_rational::BigRational;
 use smoothness::Continuity;
 use symbol::{ExactMask, Factored, SymbolFacts};
 
@@ -252,18 +252,11 @@ pub fn analyze_mask2(
 }
 
 /// The exact γ of the ternary scheme's stationary limit, 1/27 (β = 2).
-pub fn ternary_limit_gamma() -> Ratio {
+pub fn ternary_limit_gamma() -> BigRational {
     // γ(β) = −1/(3(1 − β²)(1 + β)) at β = 2, in exact arithmetic.
-    let b = Ratio::int(2);
-    let one = Ratio::ONE;
-    let den = Ratio::int(3)
-        .checked_mul(
-            one.checked_sub(b.checked_mul(b).expect("small"))
-                .expect("small"),
-        )
-        .and_then(|x| x.checked_mul(one.checked_add(b)?))
-        .expect("small");
-    Ratio::int(-1).checked_div(den).expect("nonzero")
+    let b = rational::int(2);
+    let one = rational::int(1);
+    rational::int(-1) / (rational::int(3) * (&one - &b * &b) * (one + b))
 }
 
 /// The ternary scheme from β0: the stationary limit (γ = 1/27, exact) and each
@@ -288,8 +281,12 @@ pub fn analyze_ternary(
     scheme::check_beta0(beta0)?;
     let each = limits.share(1.0 / (levels + 1) as f64);
     let g = ternary_limit_gamma();
-    let exact = symbol::ternary_mask_exact(g).expect("1/27 is small");
-    let limit = analyze_mask(&scheme::ternary_mask(g.to_f64()), Some(&exact), &each);
+    let exact = symbol::ternary_mask_exact(&g);
+    let limit = analyze_mask(
+        &scheme::ternary_mask(rational::to_f64(&g)),
+        Some(&exact),
+        &each,
+    );
     let lv = scheme::ternary_levels(beta0, levels)
         .into_iter()
         .map(|p| {

@@ -8,13 +8,20 @@
 //! matrices. [`PowerNorms`] yields these for `L = 1, 2, …`.
 //!
 //! While the symbol has an exact rational form and nothing overflows `i128`,
-//! the norm is exact. Otherwise it is computed in f64 together with the
+//! the norm is exact. The exact products stay in `i128` on purpose, not in
+//! [`num_bigint::BigInt`]: they run over up to 2^18 coefficients per power,
+//! and the work budget ([`super::Limits`]) counts multiply-adds as if each
+//! cost the same, which holds for `i128` but not for numbers that grow with
+//! L. Past `i128` the rigorous f64 bound below takes over, as before. Otherwise it is computed in f64 together with the
 //! product of `|d|`, and the bound
 //! `‖·‖ ≤ N̂(1+γ_k) + θ(1+θ)·Â`, `θ = (1+γ_ℓ)^L(1+γ_k) − 1`, `γ_n = nu/(1−nu)`
 //! (`ℓ` terms per convolution, `k` per phase sum, `u = 2^−53`) covers every
 //! rounding error of the computation.
 
-use super::rational::{gcd, Ratio};
+use super::rational::to_f64;
+use num_integer::Integer;
+use num_rational::BigRational;
+use num_traits::ToPrimitive;
 
 /// Largest number of coefficients a power's symbol may have (memory cap).
 pub const MAX_POWER_COEFFS: usize = 1 << 21;
@@ -36,20 +43,25 @@ struct IPoly {
 }
 
 impl IPoly {
-    fn from_ratios(c: &[Ratio]) -> Option<IPoly> {
-        let mut den: i128 = 1;
-        for x in c {
-            den = (den / gcd(den, x.den())).checked_mul(x.den())?;
-        }
-        let num = c
+    /// `None` when the common denominator or a numerator leaves `i128`.
+    fn from_ratios(c: &[BigRational]) -> Option<IPoly> {
+        let parts = c
             .iter()
-            .map(|x| x.num().checked_mul(den / x.den()))
+            .map(|x| Some((x.numer().to_i128()?, x.denom().to_i128()?)))
+            .collect::<Option<Vec<_>>>()?;
+        let mut den: i128 = 1;
+        for &(_, d) in &parts {
+            den = (den / den.gcd(&d)).checked_mul(d)?;
+        }
+        let num = parts
+            .iter()
+            .map(|&(n, d)| n.checked_mul(den / d))
             .collect::<Option<Vec<_>>>()?;
         Some(IPoly { num, den })
     }
 
     fn reduce(&mut self) {
-        let g = self.num.iter().fold(self.den, |g, &x| gcd(g, x));
+        let g = self.num.iter().fold(self.den, |g, x| g.gcd(x));
         if g > 1 {
             self.num.iter_mut().for_each(|x| *x /= g);
             self.den /= g;
@@ -104,7 +116,7 @@ pub struct PowerNorms {
 impl PowerNorms {
     /// For the symbol `d` (coefficients from the lowest exponent; the offset
     /// does not change norms) of arity `arity`, with its exact form if known.
-    pub fn new(arity: usize, d: &[f64], exact: Option<&[Ratio]>) -> PowerNorms {
+    pub fn new(arity: usize, d: &[f64], exact: Option<&[BigRational]>) -> PowerNorms {
         let d_exact = exact.and_then(IPoly::from_ratios);
         PowerNorms {
             arity,
@@ -200,8 +212,7 @@ impl PowerNorms {
         let upper = (best * (1.0 + gk) + theta * (1.0 + theta) * best_abs) * (1.0 + 4.0 * U);
         if let Some(e) = &self.cur_exact {
             if let Some((num_max, den)) = exact_norm(e, rl) {
-                let v =
-                    Ratio::new(num_max, den).map_or(num_max as f64 / den as f64, |q| q.to_f64());
+                let v = to_f64(&BigRational::new(num_max.into(), den.into()));
                 return PowerNorm {
                     l: self.l,
                     value: v,
@@ -266,8 +277,8 @@ mod tests {
     #[test]
     fn half_hat_norms_are_powers_of_one_half() {
         // d(z) = (1+z)/2: S_d^L has one coefficient 2^-L per phase.
-        let h = Ratio::new(1, 2).unwrap();
-        let mut pn = PowerNorms::new(2, &[0.5, 0.5], Some(&[h, h]));
+        let h = super::super::rational::frac(1, 2);
+        let mut pn = PowerNorms::new(2, &[0.5, 0.5], Some(&[h.clone(), h]));
         for l in 1..=10 {
             let n = pn.next_norm().unwrap();
             assert_eq!(n.l, l);

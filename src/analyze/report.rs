@@ -36,6 +36,7 @@
 //! Non-finite floats are written as `null`.
 
 use super::holder::HolderBounds;
+use super::rational::to_f64;
 use super::shape::{Check, DataShape, Guarantee, LevelCheck, TernaryShape};
 use super::smoothness::Continuity;
 use super::sweep::Sweep;
@@ -127,7 +128,7 @@ pub fn mask_json(a: &MaskAnalysis) -> Map<String, Value> {
         "generation_degree": f.generation_degree,
         "reproduction_degree": f.reproduction_degree,
         "tau": fnum(f.tau),
-        "tau_exact": f.tau_exact.map(|t| t.to_string()),
+        "tau_exact": f.tau_exact.as_ref().map(|t| t.to_string()),
         "continuity": continuity_json(&a.continuity),
         "holder": holder_json(&a.holder),
     });
@@ -254,9 +255,9 @@ pub fn ternary_json(s: &TernaryShape, t: Option<&TernaryAnalysis>) -> Value {
     json!({
         "beta0": s.beta0,
         "levels": levels,
-        "lambda_limit": s.lambda_limit.to_f64(),
+        "lambda_limit": to_f64(&s.lambda_limit),
         "lambda_limit_exact": s.lambda_limit.to_string(),
-        "nu_limit": s.nu_limit.to_f64(),
+        "nu_limit": to_f64(&s.nu_limit),
         "nu_limit_exact": s.nu_limit.to_string(),
         "monotonicity_bound": super::shape::MONOTONICITY_BOUND,
         "positivity_beta0_range": [s.positivity_range.0, s.positivity_range.1],
@@ -275,7 +276,7 @@ pub fn sweep_json(s: &Sweep) -> Value {
         "points": s.points.iter().map(|p| {
             let mut m = mask_json(&p.analysis);
             m.insert("mu".into(), fnum(p.mu));
-            m.insert("mu_exact".into(), json!(p.mu_exact.map(|e| e.to_string())));
+            m.insert("mu_exact".into(), json!(p.mu_exact.to_string()));
             Value::Object(m)
         }).collect::<Vec<_>>(),
         "intervals": s.by_k.iter().map(|k| json!({"k": k.k, "proved": iv(&k.proved),

@@ -29,11 +29,13 @@
 //! each level's array when one fails. For 2-component data (x, y) the properties are those
 //! of y, and x is checked to stay strictly increasing (the curve stays a graph).
 
-use super::rational::Ratio;
+use super::rational::{int, sqrt_exact, to_f64};
 use crate::data::Curve;
 use crate::error::Result;
 use crate::scheme::{self, Scheme};
 use crate::Boundary;
+use num_rational::BigRational;
+use num_traits::Zero;
 
 /// The monotonicity bound 9/2 of paper 002, Lemma 4.2 (the same at every level).
 pub const MONOTONICITY_BOUND: f64 = 4.5;
@@ -53,30 +55,28 @@ pub fn nu(g: f64) -> Option<f64> {
     (disc >= 0.0 && den != 0.0).then(|| (21.0 - 270.0 * g + disc.sqrt()) / den)
 }
 
-/// `λ(γ)` exactly, for rational γ.
-pub fn lambda_exact(g: Ratio) -> Option<Ratio> {
-    let n90 = Ratio::int(90).checked_mul(g)?;
-    let a = Ratio::int(43)
-        .checked_sub(n90)?
-        .checked_div(n90.checked_add(Ratio::ONE)?)?;
-    let b = n90
-        .checked_add(Ratio::int(17))?
-        .checked_div(n90.checked_sub(Ratio::ONE)?)?;
+/// `λ(γ)` exactly, for rational γ; `None` where a denominator vanishes
+/// (γ = ±1/90).
+pub fn lambda_exact(g: &BigRational) -> Option<BigRational> {
+    let n90 = int(90) * g;
+    let (da, db) = (&n90 + int(1), &n90 - int(1));
+    if da.is_zero() || db.is_zero() {
+        return None;
+    }
+    let a = (int(43) - &n90) / da;
+    let b = (n90 + int(17)) / db;
     Some(a.min(b))
 }
 
-/// `ν(γ)` exactly, when γ is rational and the square root is too.
-pub fn nu_exact(g: Ratio) -> Option<Ratio> {
-    let i = Ratio::int;
-    let disc = i(15).checked_mul(
-        i(31)
-            .checked_sub(i(852).checked_mul(g)?)?
-            .checked_add(i(540).checked_mul(g)?.checked_mul(g)?)?,
-    )?;
-    let num = i(21)
-        .checked_sub(i(270).checked_mul(g)?)?
-        .checked_add(disc.sqrt_exact()?)?;
-    num.checked_div(i(4).checked_mul(i(90).checked_mul(g)?.checked_sub(Ratio::ONE)?)?)
+/// `ν(γ)` exactly, when γ is rational and the square root is too; `None`
+/// where the root is irrational or imaginary or the denominator vanishes.
+pub fn nu_exact(g: &BigRational) -> Option<BigRational> {
+    let disc = int(15) * (int(31) - int(852) * g + int(540) * g * g);
+    let den = int(4) * (int(90) * g - int(1));
+    if den.is_zero() {
+        return None;
+    }
+    Some((int(21) - int(270) * g + sqrt_exact(&disc)?) / den)
 }
 
 /// The β0 interval in which every `γ_k` stays in `[1/27, γ_max]` — i.e.
@@ -134,9 +134,9 @@ pub struct TernaryShape {
     /// Steps n = 0..levels.
     pub levels: Vec<ShapeLevel>,
     /// lim λ_n, exactly (λ at γ = 1/27).
-    pub lambda_limit: Ratio,
+    pub lambda_limit: BigRational,
     /// lim ν_n, exactly (ν at γ = 1/27).
-    pub nu_limit: Ratio,
+    pub nu_limit: BigRational,
     /// The β0 range of the positivity/monotonicity results, `[2, b)`.
     pub positivity_range: (f64, f64),
     /// The β0 range of the convexity results, `[2, b]`.
@@ -175,8 +175,8 @@ pub fn ternary_shape(beta0: f64, levels: usize) -> Result<TernaryShape> {
     Ok(TernaryShape {
         beta0,
         levels,
-        lambda_limit: lambda_exact(g).expect("small rationals"),
-        nu_limit: nu_exact(g).expect("the root is rational at γ = 1/27"),
+        lambda_limit: lambda_exact(&g).expect("90γ ± 1 ≠ 0 at γ = 1/27"),
+        nu_limit: nu_exact(&g).expect("the root is rational at γ = 1/27"),
         positivity_range: beta0_range(1.0 / 90.0),
         convexity_range: beta0_range(3.0 / 90.0),
     })
@@ -312,7 +312,7 @@ pub fn guarantees(s: &TernaryShape, d: &DataShape) -> Vec<Guarantee> {
     let cl = p.map_or(0, |p| {
         lead(&|lv: &ShapeLevel, min_lambda: f64| lv.positivity_gamma_ok && p < min_lambda)
     });
-    let plim = p.is_some_and(|p| p < s.lambda_limit.to_f64());
+    let plim = p.is_some_and(|p| p < to_f64(&s.lambda_limit));
     out.push(Guarantee {
         property: "positivity",
         applies: d.positive,
@@ -356,7 +356,7 @@ pub fn guarantees(s: &TernaryShape, d: &DataShape) -> Vec<Guarantee> {
             cl += 1;
         }
     }
-    let rlim = r.is_some_and(|r| r < s.nu_limit.to_f64());
+    let rlim = r.is_some_and(|r| r < to_f64(&s.nu_limit));
     out.push(Guarantee {
         property: "convexity",
         applies: d.convex != 0,

@@ -14,9 +14,11 @@
 
 use super::holder::{matrix_order, transition_matrices, MAX_MATRIX_ORDER};
 use super::norms::PowerNorms;
-use super::rational::Ratio;
 use super::symbol::Factored;
 use super::Clock;
+use num_bigint::BigInt;
+use num_rational::BigRational;
+use num_traits::Pow;
 
 /// The outcome of the test for one k.
 #[derive(Debug, Clone, PartialEq)]
@@ -120,18 +122,14 @@ impl Continuity {
 /// `r^k · q` for a coefficient list (exact when given).
 fn scaled(
     q: &[f64],
-    qe: Option<&Vec<Ratio>>,
+    qe: Option<&Vec<BigRational>>,
     r: usize,
     k: usize,
-) -> (Vec<f64>, Option<Vec<Ratio>>) {
+) -> (Vec<f64>, Option<Vec<BigRational>>) {
     let s = (r as f64).powi(k as i32);
     let f = q.iter().map(|x| x * s).collect();
-    let e = qe.and_then(|v| {
-        let rk = Ratio::int((r as i128).checked_pow(k as u32)?);
-        v.iter()
-            .map(|x| x.checked_mul(rk))
-            .collect::<Option<Vec<_>>>()
-    });
+    let rk = BigRational::from_integer(Pow::pow(BigInt::from(r), k));
+    let e = qe.map(|v| v.iter().map(|x| x * &rk).collect());
     (f, e)
 }
 
@@ -173,7 +171,13 @@ pub fn continuity(f: &Factored, sum_rules: bool, clock: &Clock) -> Continuity {
     }
 }
 
-fn test_one(k: usize, r: usize, d: &[f64], de: Option<&[Ratio]>, clock: &Clock) -> ContinuityTest {
+fn test_one(
+    k: usize,
+    r: usize,
+    d: &[f64],
+    de: Option<&[BigRational]>,
+    clock: &Clock,
+) -> ContinuityTest {
     let small = matrix_order(d.len(), r) <= MAX_MATRIX_ORDER;
     let hopeless = (if small {
         transition_matrices(d, r)

@@ -13,11 +13,13 @@
 //! Intervals are closed ranges of grid points: nothing is claimed between or
 //! beyond them.
 
-use super::rational::Ratio;
+use super::rational::{self, to_f64};
 use super::symbol::binary_mask_exact;
 use super::{analyze_mask, Limits, MaskAnalysis};
 use crate::error::{Error, Result};
 use crate::scheme;
+use num_rational::BigRational;
+use num_traits::Zero;
 
 /// Largest number of grid points in one sweep.
 pub const MAX_SWEEP_POINTS: usize = 100_000;
@@ -25,8 +27,8 @@ pub const MAX_SWEEP_POINTS: usize = 100_000;
 /// One μ of a sweep.
 #[derive(Debug, Clone)]
 pub struct SweepPoint {
-    /// μ as an exact rational, when it fits in `i128`.
-    pub mu_exact: Option<Ratio>,
+    /// μ as an exact rational.
+    pub mu_exact: BigRational,
     /// μ as a double.
     pub mu: f64,
     /// The analysis of q_{m,n,μ}.
@@ -54,7 +56,7 @@ pub struct Sweep {
     /// n.
     pub n: u32,
     /// `(LO, HI, STEP)` as given.
-    pub range: (Ratio, Ratio, Ratio),
+    pub range: (BigRational, BigRational, BigRational),
     /// Every grid point, in order.
     pub points: Vec<SweepPoint>,
     /// Intervals for k = 0 ..= the largest k that any bound reaches.
@@ -62,16 +64,17 @@ pub struct Sweep {
 }
 
 /// Parses `LO:HI:STEP` (each a decimal or `p/q`), with `STEP > 0` and `LO ≤ HI`.
-pub fn parse_range(s: &str) -> Result<(Ratio, Ratio, Ratio)> {
+pub fn parse_range(s: &str) -> Result<(BigRational, BigRational, BigRational)> {
     let bad = |why: &str| Error::param("sweep-mu", s, why.to_string());
     let parts: Vec<&str> = s.split(':').collect();
     if parts.len() != 3 {
         return Err(bad("expected LO:HI:STEP, e.g. 0:0.1:0.005"));
     }
-    let p =
-        |x: &str| Ratio::parse(x).ok_or_else(|| bad(&format!("\"{x}\" is not a decimal or p/q")));
+    let p = |x: &str| {
+        rational::parse(x).ok_or_else(|| bad(&format!("\"{x}\" is not a decimal or p/q")))
+    };
     let (lo, hi, step) = (p(parts[0])?, p(parts[1])?, p(parts[2])?);
-    if step <= Ratio::ZERO {
+    if step <= BigRational::zero() {
         return Err(bad("STEP must be positive"));
     }
     if lo > hi {
@@ -80,9 +83,15 @@ pub fn parse_range(s: &str) -> Result<(Ratio, Ratio, Ratio)> {
     Ok((lo, hi, step))
 }
 
-/// The grid points of a range.
-pub fn grid(lo: Ratio, hi: Ratio, step: Ratio) -> Result<Vec<(Option<Ratio>, f64)>> {
-    let count_f = ((hi.to_f64() - lo.to_f64()) / step.to_f64()).floor() + 1.0;
+/// The grid points of a range, exactly and as doubles.
+pub fn grid(
+    lo: &BigRational,
+    hi: &BigRational,
+    step: &BigRational,
+) -> Result<Vec<(BigRational, f64)>> {
+    // The count is bounded in f64 first, so that a huge count is refused
+    // before any point is built.
+    let count_f = ((to_f64(hi) - to_f64(lo)) / to_f64(step)).floor() + 1.0;
     if !(count_f.is_finite() && count_f <= MAX_SWEEP_POINTS as f64) {
         return Err(Error::param(
             "sweep-mu",
@@ -92,16 +101,12 @@ pub fn grid(lo: Ratio, hi: Ratio, step: Ratio) -> Result<Vec<(Option<Ratio>, f64
     }
     let mut out = Vec::new();
     for j in 0..(count_f as usize + 1) {
-        let e = Ratio::int(j as i128)
-            .checked_mul(step)
-            .and_then(|x| x.checked_add(lo));
-        let f = lo.to_f64() + j as f64 * step.to_f64();
-        match e {
-            Some(e) if e > hi => break,
-            Some(e) => out.push((Some(e), e.to_f64())),
-            None if f > hi.to_f64() * (1.0 + 1e-12) => break,
-            None => out.push((None, f)),
+        let e = rational::int(j as i64) * step + lo;
+        if e > *hi {
+            break;
         }
+        let f = to_f64(&e);
+        out.push((e, f));
     }
     Ok(out)
 }
@@ -111,12 +116,12 @@ pub fn grid(lo: Ratio, hi: Ratio, step: Ratio) -> Result<Vec<(Option<Ratio>, f64
 pub fn sweep_mu(
     m: u32,
     n: u32,
-    range: (Ratio, Ratio, Ratio),
+    range: (BigRational, BigRational, BigRational),
     limits: &Limits,
     progress: bool,
 ) -> Result<Sweep> {
     scheme::check_binary(m, n, 0.0)?;
-    let pts = grid(range.0, range.1, range.2)?;
+    let pts = grid(&range.0, &range.1, &range.2)?;
     let bar = if progress {
         let b = indicatif::ProgressBar::new(pts.len() as u64);
         if let Ok(style) = indicatif::ProgressStyle::with_template(
@@ -132,8 +137,8 @@ pub fn sweep_mu(
     for (e, mu) in pts {
         scheme::check_binary(m, n, mu)?;
         let mask = scheme::binary_mask(m, n, mu);
-        let exact = e.and_then(|e| binary_mask_exact(m, n, e));
-        let analysis = analyze_mask(&mask, exact.as_ref(), limits);
+        let exact = binary_mask_exact(m, n, &e);
+        let analysis = analyze_mask(&mask, Some(&exact), limits);
         points.push(SweepPoint {
             mu_exact: e,
             mu,

@@ -9,7 +9,7 @@
 //!   generates `Π_d` and `D^j a(1) = r·τ(τ−1)…(τ−j+1)` for `j = 0..=d`; fine
 //!   index `i` then sits at coarse parameter `(i − τ)/r`.
 //!
-//! Everything is computed exactly in [`Ratio`] arithmetic when the mask has an
+//! Everything is computed exactly in [`BigRational`] arithmetic when the mask has an
 //! exact rational form ([`ExactMask`]), else in f64 with the relative tolerance
 //! [`crate::mask::SUM_RULE_TOL`] (documented in each result's `exact` flag).
 //! On the f64 path a factor σ_r is accepted when the division leaves a
@@ -17,8 +17,11 @@
 //! built on the quotients) are those of the mask with exactly those factors,
 //! within `1e-9` of the one given.
 
-use super::rational::Ratio;
+use super::rational::{self, frac, int, to_f64};
 use crate::mask::{Mask1, SUM_RULE_TOL};
+use num_integer::Integer;
+use num_rational::BigRational;
+use num_traits::{One, Zero};
 
 /// A univariate mask with exact rational coefficients.
 #[derive(Debug, Clone, PartialEq)]
@@ -28,11 +31,11 @@ pub struct ExactMask {
     /// Exponent of `coeffs[0]`.
     pub lo: i64,
     /// Coefficients `a_lo ..= a_hi`.
-    pub coeffs: Vec<Ratio>,
+    pub coeffs: Vec<BigRational>,
 }
 
 /// Largest denominator accepted when reading a double as a rational
-/// ([`Ratio::from_f64_simple`]).
+/// ([`rational::from_f64_simple`]).
 pub const MAX_RECOVERED_DEN: i128 = 1 << 20;
 
 impl ExactMask {
@@ -41,7 +44,7 @@ impl ExactMask {
         Mask1 {
             arity: self.arity,
             lo: self.lo,
-            coeffs: self.coeffs.iter().map(|c| c.to_f64()).collect(),
+            coeffs: self.coeffs.iter().map(to_f64).collect(),
         }
     }
 
@@ -53,130 +56,130 @@ impl ExactMask {
         let coeffs = m
             .coeffs
             .iter()
-            .map(|&c| Ratio::from_f64_simple(c, MAX_RECOVERED_DEN))
+            .map(|&c| rational::from_f64_simple(c, MAX_RECOVERED_DEN))
             .collect::<Option<Vec<_>>>()?;
         let e = ExactMask {
             arity: m.arity,
             lo: m.lo,
             coeffs,
         };
-        if m.check_sum_rules().is_ok() && e.phase_sums()?.iter().any(|s| *s != Ratio::ONE) {
+        if m.check_sum_rules().is_ok() && e.phase_sums().iter().any(|s| !s.is_one()) {
             return None;
         }
         Some(e)
     }
 
     /// The product of two exact masks (arity of `self`).
-    pub fn mul(&self, o: &ExactMask) -> Option<ExactMask> {
-        Some(ExactMask {
+    pub fn mul(&self, o: &ExactMask) -> ExactMask {
+        ExactMask {
             arity: self.arity,
             lo: self.lo + o.lo,
-            coeffs: poly_mul_exact(&self.coeffs, &o.coeffs)?,
-        })
+            coeffs: poly_mul_exact(&self.coeffs, &o.coeffs),
+        }
     }
 
     /// `self^k`.
-    pub fn pow(&self, k: u32) -> Option<ExactMask> {
+    pub fn pow(&self, k: u32) -> ExactMask {
         let mut out = ExactMask {
             arity: self.arity,
             lo: 0,
-            coeffs: vec![Ratio::ONE],
+            coeffs: vec![BigRational::one()],
         };
         for _ in 0..k {
-            out = out.mul(self)?;
+            out = out.mul(self);
         }
-        Some(out)
+        out
     }
 
     /// Phase sums `Σ_t a_{p + r t}`.
-    pub fn phase_sums(&self) -> Option<Vec<Ratio>> {
+    pub fn phase_sums(&self) -> Vec<BigRational> {
         let r = self.arity as i64;
-        let mut s = vec![Ratio::ZERO; self.arity];
+        let mut s = vec![BigRational::zero(); self.arity];
         for (k, c) in self.coeffs.iter().enumerate() {
             let p = (self.lo + k as i64).rem_euclid(r) as usize;
-            s[p] = s[p].checked_add(*c)?;
+            s[p] += c;
         }
-        Some(s)
+        s
     }
 }
 
 /// The exact binary mask q_{m,n,μ}(z) = α^m β^n γ_μ of SPEC §2.1.
-pub fn binary_mask_exact(m: u32, n: u32, mu: Ratio) -> Option<ExactMask> {
-    let q = |v: &[(i128, i128)]| -> Option<ExactMask> {
-        Some(ExactMask {
-            arity: 2,
-            lo: 0,
-            coeffs: v
-                .iter()
-                .map(|&(p, d)| Ratio::new(p, d))
-                .collect::<Option<Vec<_>>>()?,
-        })
+pub fn binary_mask_exact(m: u32, n: u32, mu: &BigRational) -> ExactMask {
+    let q = |v: &[(i64, i64)]| ExactMask {
+        arity: 2,
+        lo: 0,
+        coeffs: v.iter().map(|&(p, d)| frac(p, d)).collect(),
     };
-    let alpha = q(&[(1, 2), (1, 2)])?;
-    let beta = alpha.mul(&q(&[(-1, 8), (10, 8), (-1, 8)])?)?;
-    let eight_mu = Ratio::int(8).checked_mul(mu)?;
-    let mid = Ratio::int(2).checked_sub(Ratio::int(16).checked_mul(mu)?)?;
+    let alpha = q(&[(1, 2), (1, 2)]);
+    let beta = alpha.mul(&q(&[(-1, 8), (10, 8), (-1, 8)]));
+    let eight_mu = int(8) * mu;
+    let mid = int(2) - int(16) * mu;
     let tail = ExactMask {
         arity: 2,
         lo: 0,
-        coeffs: vec![eight_mu, mid, eight_mu],
+        coeffs: vec![eight_mu.clone(), mid, eight_mu],
     };
-    let gamma = alpha.pow(3)?.mul(&tail)?;
-    alpha.pow(m)?.mul(&beta.pow(n)?)?.mul(&gamma)
+    let gamma = alpha.pow(3).mul(&tail);
+    alpha.pow(m).mul(&beta.pow(n)).mul(&gamma)
 }
 
 /// The exact ternary mask of SPEC §2.3 for a rational γ.
-pub fn ternary_mask_exact(gamma: Ratio) -> Option<ExactMask> {
-    let w = |c: i128, s: i128| -> Option<Ratio> {
-        Ratio::int(c)
-            .checked_mul(gamma)?
-            .checked_add(Ratio::int(s))?
-            .checked_div(Ratio::int(60))
-    };
-    let (a0, a1, a2, a3) = (w(-90, -1)?, w(90, 43)?, w(90, 17)?, w(-90, 1)?);
-    let z = Ratio::ZERO;
-    Some(ExactMask {
+pub fn ternary_mask_exact(gamma: &BigRational) -> ExactMask {
+    let w = |c: i64, s: i64| (int(c) * gamma + int(s)) / int(60);
+    let (a0, a1, a2, a3) = (w(-90, -1), w(90, 43), w(90, 17), w(-90, 1));
+    let z = BigRational::zero();
+    ExactMask {
         arity: 3,
         lo: -5,
-        coeffs: vec![a3, a0, z, a2, a1, Ratio::ONE, a1, a2, z, a0, a3],
-    })
+        coeffs: vec![
+            a3.clone(),
+            a0.clone(),
+            z.clone(),
+            a2.clone(),
+            a1.clone(),
+            BigRational::one(),
+            a1,
+            a2,
+            z,
+            a0,
+            a3,
+        ],
+    }
 }
 
-pub(crate) fn poly_mul_exact(a: &[Ratio], b: &[Ratio]) -> Option<Vec<Ratio>> {
-    let mut c = vec![Ratio::ZERO; a.len() + b.len() - 1];
+pub(crate) fn poly_mul_exact(a: &[BigRational], b: &[BigRational]) -> Vec<BigRational> {
+    let mut c = vec![BigRational::zero(); a.len() + b.len() - 1];
     for (i, x) in a.iter().enumerate() {
         if x.is_zero() {
             continue;
         }
         for (j, y) in b.iter().enumerate() {
-            c[i + j] = c[i + j].checked_add(x.checked_mul(*y)?)?;
+            c[i + j] += x * y;
         }
     }
-    Some(c)
+    c
 }
 
 /// `p/σ_r` by `p(z)(1 − z) = (1 − z^r) q(z)`; `None` if σ_r does not divide `p`.
-fn divide_sigma_exact(p: &[Ratio], r: usize) -> Option<Option<Vec<Ratio>>> {
+fn divide_sigma_exact(p: &[BigRational], r: usize) -> Option<Vec<BigRational>> {
     if p.len() < r {
-        return Some(None);
+        return None;
     }
     let n = p.len() - 1;
     let deg_q = n + 1 - r;
-    let w = |k: usize| -> Option<Ratio> {
-        let ck = if k <= n { p[k] } else { Ratio::ZERO };
-        let ck1 = if k >= 1 { p[k - 1] } else { Ratio::ZERO };
-        ck.checked_sub(ck1)
-    };
-    let mut q = vec![Ratio::ZERO; n + 2];
+    let zero = BigRational::zero();
+    let mut q = vec![BigRational::zero(); n + 2];
     for k in 0..=n + 1 {
-        let prev = if k >= r { q[k - r] } else { Ratio::ZERO };
-        q[k] = w(k)?.checked_add(prev)?;
+        let ck = p.get(k).unwrap_or(&zero);
+        let ck1 = k.checked_sub(1).map_or(&zero, |j| &p[j]);
+        let prev = k.checked_sub(r).map_or(&zero, |j| &q[j]);
+        q[k] = ck - ck1 + prev;
     }
     if q[deg_q + 1..].iter().any(|x| !x.is_zero()) {
-        return Some(None);
+        return None;
     }
     q.truncate(deg_q + 1);
-    Some(Some(q))
+    Some(q)
 }
 
 /// `p/σ_r` in f64; `None` when the remainder exceeds `SUM_RULE_TOL·Σ|p|`.
@@ -218,8 +221,8 @@ pub struct Factored {
     pub lo: i64,
     /// `a/σ^j` in f64 for `j = 0..=N`.
     pub quotients: Vec<Vec<f64>>,
-    /// The same exactly, when the mask is rational and nothing overflowed.
-    pub exact: Option<Vec<Vec<Ratio>>>,
+    /// The same exactly, when the mask is rational.
+    pub exact: Option<Vec<Vec<BigRational>>>,
 }
 
 impl Factored {
@@ -228,28 +231,15 @@ impl Factored {
         let r = mask.arity;
         if let Some(e) = exact {
             let mut qs = vec![e.coeffs.clone()];
-            let mut ok = true;
-            loop {
-                match divide_sigma_exact(qs.last().expect("nonempty"), r) {
-                    Some(Some(q)) => qs.push(q),
-                    Some(None) => break,
-                    None => {
-                        ok = false;
-                        break;
-                    }
-                }
+            while let Some(q) = divide_sigma_exact(qs.last().expect("nonempty"), r) {
+                qs.push(q);
             }
-            if ok {
-                return Factored {
-                    arity: r,
-                    lo: e.lo,
-                    quotients: qs
-                        .iter()
-                        .map(|q| q.iter().map(|c| c.to_f64()).collect())
-                        .collect(),
-                    exact: Some(qs),
-                };
-            }
+            return Factored {
+                arity: r,
+                lo: e.lo,
+                quotients: qs.iter().map(|q| q.iter().map(to_f64).collect()).collect(),
+                exact: Some(qs),
+            };
         }
         let mut qs = vec![mask.coeffs.clone()];
         while let Some(q) = divide_sigma_f64(qs.last().expect("nonempty"), r) {
@@ -292,18 +282,15 @@ pub struct SymbolFacts {
     /// The parameter shift τ = a'(1)/a(1).
     pub tau: f64,
     /// τ as an exact rational, when exact.
-    pub tau_exact: Option<Ratio>,
+    pub tau_exact: Option<BigRational>,
 }
 
 /// Computes [`SymbolFacts`] of `mask`, given its factorisation.
 pub fn symbol_facts(mask: &Mask1, exact: Option<&ExactMask>, f: &Factored) -> SymbolFacts {
     let r = mask.arity;
-    let exact_sums = exact.and_then(|e| e.phase_sums());
+    let exact_sums = exact.map(|e| e.phase_sums());
     let (phase_sums, sum_rules) = match &exact_sums {
-        Some(s) => (
-            s.iter().map(|x| x.to_f64()).collect(),
-            s.iter().all(|x| *x == Ratio::ONE),
-        ),
+        Some(s) => (s.iter().map(to_f64).collect(), s.iter().all(One::is_one)),
         None => (mask.phase_sums(), mask.check_sum_rules().is_ok()),
     };
     let n = f.factors();
@@ -311,9 +298,9 @@ pub fn symbol_facts(mask: &Mask1, exact: Option<&ExactMask>, f: &Factored) -> Sy
     // still be scaled wrongly, and then it generates nothing.
     let generation_degree = if sum_rules { n as i64 - 1 } else { -1 };
     let tau = mask.centre();
-    let exact_rep = exact.filter(|_| exact_sums.is_some()).and_then(|e| {
+    let exact_rep = exact.and_then(|e| {
         let t = exact_tau(e)?;
-        let d = exact_reproduction(e, t, generation_degree)?;
+        let d = exact_reproduction(e, &t, generation_degree);
         Some((t, d))
     });
     let (tau_exact, reproduction_degree) = match exact_rep {
@@ -328,52 +315,49 @@ pub fn symbol_facts(mask: &Mask1, exact: Option<&ExactMask>, f: &Factored) -> Sy
         sigma_factors: n,
         generation_degree,
         reproduction_degree,
-        tau: tau_exact.map_or(tau, |t| t.to_f64()),
+        tau: tau_exact.as_ref().map_or(tau, to_f64),
         tau_exact,
     }
 }
 
-fn exact_tau(e: &ExactMask) -> Option<Ratio> {
-    let mut s0 = Ratio::ZERO;
-    let mut s1 = Ratio::ZERO;
+/// `a'(1)/a(1)`; `None` when `a(1) = 0`.
+fn exact_tau(e: &ExactMask) -> Option<BigRational> {
+    let mut s0 = BigRational::zero();
+    let mut s1 = BigRational::zero();
     for (k, c) in e.coeffs.iter().enumerate() {
-        s0 = s0.checked_add(*c)?;
-        s1 = s1.checked_add(c.checked_mul(Ratio::int((e.lo + k as i128 as i64) as i128))?)?;
+        s0 += c;
+        s1 += c * int(e.lo + k as i64);
     }
-    s1.checked_div(s0)
+    (!s0.is_zero()).then(|| s1 / s0)
 }
 
 /// Largest `d ≤ gen` with `D^j a(1) = r (τ)_j` for `j ≤ d`, exponents shifted
 /// by ⌊τ⌋ to keep the falling factorials small (the conditions are shift-invariant).
-fn exact_reproduction(e: &ExactMask, tau: Ratio, gen: i64) -> Option<i64> {
+fn exact_reproduction(e: &ExactMask, tau: &BigRational, gen: i64) -> i64 {
     if gen < 0 {
-        return Some(-1);
+        return -1;
     }
-    let shift = (tau.num().div_euclid(tau.den())) as i64;
-    let t = tau.checked_sub(Ratio::int(shift as i128))?;
-    let r = Ratio::int(e.arity as i128);
+    let shift = BigRational::from_integer(tau.numer().div_floor(tau.denom()));
+    let t = tau - &shift;
+    let r = int(e.arity as i64);
     let mut d = -1;
     for j in 0..=gen as u32 {
-        let mut lhs = Ratio::ZERO;
+        let mut lhs = BigRational::zero();
         for (k, c) in e.coeffs.iter().enumerate() {
-            let l = e.lo + k as i64 - shift;
-            lhs = lhs.checked_add(c.checked_mul(falling_exact(Ratio::int(l as i128), j)?)?)?;
+            let l = int(e.lo + k as i64) - &shift;
+            lhs += c * falling_exact(&l, j);
         }
-        let rhs = r.checked_mul(falling_exact(t, j)?)?;
+        let rhs = &r * falling_exact(&t, j);
         if lhs != rhs {
             break;
         }
         d = j as i64;
     }
-    Some(d)
+    d
 }
 
-fn falling_exact(x: Ratio, j: u32) -> Option<Ratio> {
-    let mut p = Ratio::ONE;
-    for h in 0..j {
-        p = p.checked_mul(x.checked_sub(Ratio::int(h as i128))?)?;
-    }
-    Some(p)
+fn falling_exact(x: &BigRational, j: u32) -> BigRational {
+    (0..j).fold(BigRational::one(), |p, h| p * (x - int(h as i64)))
 }
 
 fn falling(x: f64, j: u32) -> f64 {

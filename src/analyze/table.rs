@@ -4,6 +4,7 @@
 //! same data in machine form is in [`super::report`].
 
 use super::holder::HolderBounds;
+use super::rational::to_f64;
 use super::report::tensor_summary;
 use super::shape::{Check, DataShape, Guarantee, LevelCheck, TernaryShape};
 use super::smoothness::Continuity;
@@ -85,7 +86,10 @@ pub fn mask_table(title: &str, a: &MaskAnalysis) -> String {
             ", f64 within 1e-9"
         }
     );
-    let tau = f.tau_exact.map_or(format!("{}", f.tau), |t| t.to_string());
+    let tau = f
+        .tau_exact
+        .as_ref()
+        .map_or(format!("{}", f.tau), |t| t.to_string());
     let _ = writeln!(
         s,
         "  reproduction  degree {}, τ = {tau}",
@@ -279,9 +283,9 @@ pub fn ternary_table(sh: &TernaryShape) -> String {
         s,
         "  limits: λ → {} = {:.6}, ν → {} = {:.6} (exact, at γ = 1/27); monotonicity bound 9/2 at every level",
         sh.lambda_limit,
-        sh.lambda_limit.to_f64(),
+        to_f64(&sh.lambda_limit),
         sh.nu_limit,
-        sh.nu_limit.to_f64()
+        to_f64(&sh.nu_limit)
     );
     let _ = writeln!(
         s,
@@ -386,7 +390,7 @@ pub fn sweep_table(sw: &Sweep) -> String {
     );
     for p in &sw.points {
         let a = &p.analysis;
-        let mu = p.mu_exact.map_or(format!("{}", p.mu), |e| e.to_string());
+        let mu = p.mu_exact.to_string();
         let ck = match (a.continuity.k, a.continuity.l) {
             (Some(k), Some(l)) => format!("C^{k} ({l})"),
             _ => "-".into(),
