@@ -206,3 +206,42 @@ fn ternary_out_of_range_levels_print_no_lambda() {
     assert!(l0["lambda"].is_null() && l0["lambda_formula"].as_f64().unwrap() < 0.0);
     assert!(r.table.contains("n/a (γ out)"));
 }
+
+#[test]
+fn huge_rationals_are_read_exactly_but_analysed_in_f64() {
+    // A μ with two ~200-bit parts is within the parser's bound, so the header
+    // names it exactly, but its mask's coefficients exceed
+    // `symbol::MAX_EXACT_BITS`: the analysis must be the f64 one (rigorous
+    // bounds, no exact certificates whose cost the work budget ignores).
+    let big = format!("{}/{}", "9".repeat(60), "7".repeat(61));
+    let mu = subdiv::analyze::rational::parse(&big).expect("within the parser's bound");
+    let mu_f = subdiv::analyze::rational::to_f64(&mu);
+    let j = render(&[
+        "--m", "1", "--n", "0", "--mu", &big, "--max-l", "3", "--json",
+    ])
+    .unwrap()
+    .json;
+    assert!(j["scheme"].as_str().unwrap().contains(&mu.to_string()));
+    assert_eq!(j["exact"], false);
+    assert!(j["mask"]["rational"].is_null());
+    let f = analyze::analyze_mask_f64(&subdiv::scheme::binary_mask(1, 0, mu_f), &Limits::max_l(3));
+    assert_eq!(j["holder"]["lower"].as_f64(), f.holder.lower);
+    assert_eq!(j["holder"]["upper"].as_f64(), f.holder.upper);
+    // The same mask built exactly is over the bound; 27 decimal digits are not.
+    assert!(!binary_mask_exact(1, 0, &mu).within_size_bound());
+    let j = render(&[
+        "--m",
+        "1",
+        "--n",
+        "0",
+        "--mu",
+        "0.123456789012345678901234567",
+        "--max-l",
+        "3",
+        "--json",
+    ])
+    .unwrap()
+    .json;
+    assert_eq!(j["exact"], true);
+    assert!(j["mask"]["rational"].is_array());
+}

@@ -6,8 +6,9 @@
 //!
 //! - [`symbol`]: sum rules, the degree of polynomial generation (number of
 //!   factors `σ_r(z) = 1 + z + … + z^{r−1}` minus one) and of polynomial
-//!   reproduction, and the parameter shift τ — exactly, in rational
-//!   arithmetic, whenever the mask has a short rational form;
+//!   reproduction, and the parameter shift τ — exactly, in arbitrary-precision
+//!   rational arithmetic ([`num_rational::BigRational`]), whenever the mask
+//!   has a rational form of at most [`symbol::MAX_EXACT_BITS`]-bit parts;
 //! - [`smoothness`]: C^k by the difference-scheme test, with the L that proved it;
 //! - [`holder`]: lower and upper bounds on the Hölder exponent, from norms of
 //!   L-fold products and from spectral radii of products of transition matrices.
@@ -195,6 +196,9 @@ pub fn analyze_mask_f64(mask: &Mask1, limits: &Limits) -> MaskAnalysis {
 }
 
 fn analyze_with(mask: &Mask1, exact: Option<&ExactMask>, limits: &Limits) -> MaskAnalysis {
+    // Hostile sizes (a μ of hundreds of digits) are analysed in f64: see
+    // `symbol::MAX_EXACT_BITS` for why and what it costs otherwise.
+    let exact = exact.filter(|e| e.within_size_bound());
     let f = Factored::new(mask, exact);
     let facts = symbol::symbol_facts(mask, exact, &f);
     let continuity = smoothness::continuity(&f, facts.sum_rules, &limits.clock(0.4));

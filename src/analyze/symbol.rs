@@ -38,7 +38,29 @@ pub struct ExactMask {
 /// ([`rational::from_f64_simple`]).
 pub const MAX_RECOVERED_DEN: i128 = 1 << 20;
 
+/// The most bits of a numerator or denominator of an [`ExactMask`]
+/// coefficient that the analysis works with exactly (the size of the `i128`
+/// parts it was limited to before it used arbitrary precision).
+///
+/// The exact certificates of the Hölder bounds multiply products of L
+/// transition matrices built from these coefficients; their cost grows with
+/// the coefficients' size, and the work budget ([`super::Limits`]) does not
+/// count it. Past this bound a mask is analysed in f64, with rigorous error
+/// bounds, as masks whose `i128` arithmetic overflowed were before: measured
+/// on a debug build, `--m 32 --n 16` with a μ of two 124-bit parts took 88 s
+/// exactly and 0.3 s this way, and `--mu 1/10` (coefficients within the
+/// bound) takes 3.3 s either way.
+pub const MAX_EXACT_BITS: u64 = 127;
+
 impl ExactMask {
+    /// Whether every coefficient's numerator and denominator (in lowest
+    /// terms) has at most [`MAX_EXACT_BITS`] bits.
+    pub fn within_size_bound(&self) -> bool {
+        self.coeffs
+            .iter()
+            .all(|c| c.numer().bits() <= MAX_EXACT_BITS && c.denom().bits() <= MAX_EXACT_BITS)
+    }
+
     /// The f64 mask with the nearest doubles.
     pub fn to_mask(&self) -> Mask1 {
         Mask1 {
