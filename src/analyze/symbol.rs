@@ -46,10 +46,10 @@ pub const MAX_RECOVERED_DEN: i128 = 1 << 20;
 /// transition matrices built from these coefficients; their cost grows with
 /// the coefficients' size, and the work budget ([`super::Limits`]) does not
 /// count it. Past this bound a mask is analysed in f64, with rigorous error
-/// bounds, as masks whose `i128` arithmetic overflowed were before: measured
-/// on a debug build, `--m 32 --n 16` with a μ of two 124-bit parts took 88 s
-/// exactly and 0.3 s this way, and `--mu 1/10` (coefficients within the
-/// bound) takes 3.3 s either way.
+/// bounds, as masks whose `i128` arithmetic overflowed were before. Measured
+/// (opt-level 2, a shared machine): `--m 32 --n 16` with a μ of two 124-bit
+/// parts took 88 s exactly and takes 0.1 s this way; `--mu 1/10`, within the
+/// bound, takes the 3–7 s it took with `i128`.
 pub const MAX_EXACT_BITS: u64 = 127;
 
 impl ExactMask {
