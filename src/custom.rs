@@ -44,9 +44,9 @@ fn number(v: &Value, what: &str) -> std::result::Result<f64, String> {
     Ok(x)
 }
 
-/// Parses `"3.5"`, `"-1/16"` or `"1e-3"` ([`crate::scheme_args::Real::parse`]).
+/// Parses `"3.5"`, `"-1/16"` or `"1e-3"` ([`crate::scheme_args::Real::parse_value`]).
 pub fn parse_rational(s: &str) -> Option<f64> {
-    crate::scheme_args::Real::parse(s).map(|r| r.value)
+    crate::scheme_args::Real::parse_value(s)
 }
 
 fn int(v: &Value, what: &str) -> std::result::Result<i64, String> {

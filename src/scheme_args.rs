@@ -46,11 +46,21 @@ impl Real {
     /// Parses `"3.5"`, `"-1/16"`, `"1e-3"` (surrounding spaces allowed), or
     /// `None` when the text is neither a decimal nor `p/q` with `q ≠ 0`.
     pub fn parse(s: &str) -> Option<Real> {
+        Some(Real {
+            value: Real::parse_value(s)?,
+            exact: rational::parse(s),
+        })
+    }
+
+    /// The f64 value that [`Real::parse`] reads, without building the exact
+    /// value: for callers that keep only the double (each coefficient of a
+    /// mask file, `subdiv refine`'s parameters).
+    pub fn parse_value(s: &str) -> Option<f64> {
         let s = s.trim();
         if s.len() > MAX_ARG_LEN {
             return None;
         }
-        let value = match s.split_once('/') {
+        Some(match s.split_once('/') {
             Some((p, q)) => {
                 let p: f64 = p.trim().parse().ok()?;
                 let q: f64 = q.trim().parse().ok()?;
@@ -60,10 +70,6 @@ impl Real {
                 p / q
             }
             None => s.parse().ok()?,
-        };
-        Some(Real {
-            value,
-            exact: rational::parse(s),
         })
     }
 }

@@ -52,14 +52,12 @@ impl From<BoundaryArg> for Boundary {
 /// ([`subdiv::scheme_args`]). Non-finite values are let through so that the
 /// scheme's own check names them.
 fn parse_real(s: &str) -> std::result::Result<f64, String> {
-    subdiv::scheme_args::Real::parse(s)
-        .map(|r| r.value)
-        .ok_or_else(|| {
-            format!(
-                "{} is neither a number nor a rational p/q",
-                subdiv::error::quote(s)
-            )
-        })
+    subdiv::scheme_args::Real::parse_value(s).ok_or_else(|| {
+        format!(
+            "{} is neither a number nor a rational p/q",
+            subdiv::error::quote(s)
+        )
+    })
 }
 
 const REFINE_HELP: &str = "\
