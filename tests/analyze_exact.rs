@@ -5,7 +5,8 @@
 //! point equals the single-point run.
 
 use clap::Parser;
-use subdiv::analyze::rational::Ratio;
+use num_rational::BigRational;
+use subdiv::analyze::rational::{frac, int};
 use subdiv::analyze::symbol::binary_mask_exact;
 use subdiv::analyze::{self, cli, Limits};
 
@@ -21,8 +22,8 @@ fn render(args: &[&str]) -> subdiv::Result<cli::Rendered> {
     cli::render(&c.a)
 }
 
-fn q(p: i128, d: i128) -> Ratio {
-    Ratio::new(p, d).unwrap()
+fn q(p: i64, d: i64) -> BigRational {
+    frac(p, d)
 }
 
 #[test]
@@ -32,8 +33,8 @@ fn bspline_members_are_exact() {
     // m+4 (8z²/16 + z + 1/2 = (1+z)²/2). A degree-d B-spline has Hölder
     // exponent exactly d and is C^{d−1}, not C^d.
     for m in 0..=3u32 {
-        for (mu, d) in [(Ratio::ZERO, m + 2), (q(1, 16), m + 4)] {
-            let e = binary_mask_exact(m, 0, mu).unwrap();
+        for (mu, d) in [(int(0), m + 2), (q(1, 16), m + 4)] {
+            let e = binary_mask_exact(m, 0, &mu);
             let a = analyze::analyze_mask(&e.to_mask(), Some(&e), &Limits::max_l(64));
             let h = &a.holder;
             assert_eq!(
@@ -65,10 +66,7 @@ fn bspline_members_are_exact() {
     // The linear B-spline {lo −1: 1/2, 1, 1/2}: exponent 1 exactly.
     let hat = subdiv::mask::Mask1::new(2, -1, vec![0.5, 1.0, 0.5]).unwrap();
     let a = analyze::analyze_mask(&hat, None, &Limits::max_l(64));
-    assert_eq!(
-        a.holder.exact,
-        Some(num_rational::BigRational::from_integer(1.into()))
-    );
+    assert_eq!(a.holder.exact, Some(int(1)));
 }
 
 #[test]
@@ -81,10 +79,10 @@ fn lower_never_exceeds_upper_on_a_dense_grid() {
         for m in 0..=1u32 {
             // μ = j/40 for j = −48..=64, i.e. −1.2 ..= 1.6, every exact point 1/16-free
             // and 1/8 = 5/40 on it; plus 1/16 itself.
-            let mut mus: Vec<Ratio> = (-48..=64).map(|j| q(j, 40)).collect();
+            let mut mus: Vec<BigRational> = (-48..=64).map(|j| q(j, 40)).collect();
             mus.push(q(1, 16));
             for mu in mus {
-                let e = binary_mask_exact(m, n, mu).unwrap();
+                let e = binary_mask_exact(m, n, &mu);
                 let a = analyze::analyze_mask(&e.to_mask(), Some(&e), &lim);
                 if let (Some(lo), Some(up)) = (a.holder.lower, a.holder.upper) {
                     assert!(lo <= up, "P({m},{n},{mu}): {lo} > {up}");
@@ -207,4 +205,43 @@ fn ternary_out_of_range_levels_print_no_lambda() {
     let l0 = &r.json["ternary"]["levels"][0];
     assert!(l0["lambda"].is_null() && l0["lambda_formula"].as_f64().unwrap() < 0.0);
     assert!(r.table.contains("n/a (γ out)"));
+}
+
+#[test]
+fn huge_rationals_are_read_exactly_but_analysed_in_f64() {
+    // A μ with two ~200-bit parts is within the parser's bound, so the header
+    // names it exactly, but its mask's coefficients exceed
+    // `symbol::MAX_EXACT_BITS`: the analysis must be the f64 one (rigorous
+    // bounds, no exact certificates whose cost the work budget ignores).
+    let big = format!("{}/{}", "9".repeat(60), "7".repeat(61));
+    let mu = subdiv::analyze::rational::parse(&big).expect("within the parser's bound");
+    let mu_f = subdiv::analyze::rational::to_f64(&mu);
+    let j = render(&[
+        "--m", "1", "--n", "0", "--mu", &big, "--max-l", "3", "--json",
+    ])
+    .unwrap()
+    .json;
+    assert!(j["scheme"].as_str().unwrap().contains(&mu.to_string()));
+    assert_eq!(j["exact"], false);
+    assert!(j["mask"]["rational"].is_null());
+    let f = analyze::analyze_mask_f64(&subdiv::scheme::binary_mask(1, 0, mu_f), &Limits::max_l(3));
+    assert_eq!(j["holder"]["lower"].as_f64(), f.holder.lower);
+    assert_eq!(j["holder"]["upper"].as_f64(), f.holder.upper);
+    // The same mask built exactly is over the bound; 27 decimal digits are not.
+    assert!(!binary_mask_exact(1, 0, &mu).within_size_bound());
+    let j = render(&[
+        "--m",
+        "1",
+        "--n",
+        "0",
+        "--mu",
+        "0.123456789012345678901234567",
+        "--max-l",
+        "3",
+        "--json",
+    ])
+    .unwrap()
+    .json;
+    assert_eq!(j["exact"], true);
+    assert!(j["mask"]["rational"].is_array());
 }

@@ -6,8 +6,9 @@
 //!
 //! - [`symbol`]: sum rules, the degree of polynomial generation (number of
 //!   factors `σ_r(z) = 1 + z + … + z^{r−1}` minus one) and of polynomial
-//!   reproduction, and the parameter shift τ — exactly, in rational
-//!   arithmetic, whenever the mask has a short rational form;
+//!   reproduction, and the parameter shift τ — exactly, in arbitrary-precision
+//!   rational arithmetic ([`num_rational::BigRational`]), whenever the mask
+//!   has a rational form of at most [`symbol::MAX_EXACT_BITS`]-bit parts;
 //! - [`smoothness`]: C^k by the difference-scheme test, with the L that proved it;
 //! - [`holder`]: lower and upper bounds on the Hölder exponent, from norms of
 //!   L-fold products and from spectral radii of products of transition matrices.
@@ -47,7 +48,7 @@ pub mod table;
 use crate::mask::{Mask1, Mask2};
 use crate::scheme;
 use holder::HolderBounds;
-use rational::Ratio;
+use num_rational::BigRational;
 use smoothness::Continuity;
 use symbol::{ExactMask, Factored, SymbolFacts};
 
@@ -195,6 +196,9 @@ pub fn analyze_mask_f64(mask: &Mask1, limits: &Limits) -> MaskAnalysis {
 }
 
 fn analyze_with(mask: &Mask1, exact: Option<&ExactMask>, limits: &Limits) -> MaskAnalysis {
+    // Hostile sizes (a μ of hundreds of digits) are analysed in f64: see
+    // `symbol::MAX_EXACT_BITS` for why and what it costs otherwise.
+    let exact = exact.filter(|e| e.within_size_bound());
     let f = Factored::new(mask, exact);
     let facts = symbol::symbol_facts(mask, exact, &f);
     let continuity = smoothness::continuity(&f, facts.sum_rules, &limits.clock(0.4));
@@ -252,18 +256,11 @@ pub fn analyze_mask2(
 }
 
 /// The exact γ of the ternary scheme's stationary limit, 1/27 (β = 2).
-pub fn ternary_limit_gamma() -> Ratio {
+pub fn ternary_limit_gamma() -> BigRational {
     // γ(β) = −1/(3(1 − β²)(1 + β)) at β = 2, in exact arithmetic.
-    let b = Ratio::int(2);
-    let one = Ratio::ONE;
-    let den = Ratio::int(3)
-        .checked_mul(
-            one.checked_sub(b.checked_mul(b).expect("small"))
-                .expect("small"),
-        )
-        .and_then(|x| x.checked_mul(one.checked_add(b)?))
-        .expect("small");
-    Ratio::int(-1).checked_div(den).expect("nonzero")
+    let b = rational::int(2);
+    let one = rational::int(1);
+    rational::int(-1) / (rational::int(3) * (&one - &b * &b) * (one + b))
 }
 
 /// The ternary scheme from β0: the stationary limit (γ = 1/27, exact) and each
@@ -288,8 +285,12 @@ pub fn analyze_ternary(
     scheme::check_beta0(beta0)?;
     let each = limits.share(1.0 / (levels + 1) as f64);
     let g = ternary_limit_gamma();
-    let exact = symbol::ternary_mask_exact(g).expect("1/27 is small");
-    let limit = analyze_mask(&scheme::ternary_mask(g.to_f64()), Some(&exact), &each);
+    let exact = symbol::ternary_mask_exact(&g);
+    let limit = analyze_mask(
+        &scheme::ternary_mask(rational::to_f64(&g)),
+        Some(&exact),
+        &each,
+    );
     let lv = scheme::ternary_levels(beta0, levels)
         .into_iter()
         .map(|p| {
