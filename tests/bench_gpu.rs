@@ -85,6 +85,11 @@ fn gpu_bench_backend_checks_every_run_tiled_or_not(ctx: &GpuContext) {
 
 /// Whether the adapter `ctx` runs on offers `TIMESTAMP_QUERY`, asked of
 /// wgpu directly (not of the context, whose answer is under test).
+/// Whether the context times kernels by timestamp queries (as its info says).
+fn timestamps(ctx: &GpuContext) -> bool {
+    ctx.info().kernel_timer == "timestamp"
+}
+
 fn adapter_offers_timestamps(ctx: &GpuContext) -> bool {
     subdiv::gpu::ensure_runtime_dir();
     let info = ctx.adapter_info();
@@ -105,14 +110,14 @@ fn adapter_offers_timestamps(ctx: &GpuContext) -> bool {
 fn host_timed_context() -> GpuContext {
     let ctx = GpuContext::with_options(ContextOptions { timestamps: false })
         .expect("a second context on the same adapter");
-    assert!(!ctx.timestamps());
+    assert!(!timestamps(&ctx));
     assert_eq!(ctx.info().kernel_timer, "host");
     ctx
 }
 
 fn contexts_use_timestamps_exactly_where_offered(ctx: &GpuContext) {
     let offered = adapter_offers_timestamps(ctx);
-    assert_eq!(ctx.timestamps(), offered, "{}", ctx.adapter_info().name);
+    assert_eq!(timestamps(&ctx), offered, "{}", ctx.adapter_info().name);
     let want = if offered { "timestamp" } else { "host" };
     assert_eq!(ctx.info().kernel_timer, want);
     assert!(ctx
@@ -145,12 +150,12 @@ fn time_passes(ctx: &GpuContext) {
             assert!(t.host_s > 0.0, "{what}");
             match t.device_s {
                 Some(d) => {
-                    assert!(ctx.timestamps(), "{what}");
+                    assert!(timestamps(&ctx), "{what}");
                     assert!(d > 0.0 && d <= t.host_s, "{what}");
                     assert_eq!((t.kernel_s(), t.timer()), (d, "timestamp"));
                 }
                 None => {
-                    assert!(!ctx.timestamps(), "{what}");
+                    assert!(!timestamps(&ctx), "{what}");
                     assert_eq!((t.kernel_s(), t.timer()), (t.host_s, "host"));
                 }
             }
@@ -181,17 +186,13 @@ fn bench_reports_its_kernel_timer(ctx: &GpuContext) {
         ];
         for (c, tile) in cases {
             let r = &bench_on(c, &w, tile, 3);
-            let what = format!(
-                "{} tile {tile:?} timestamps {}: {r:?}",
-                w.id,
-                c.timestamps()
-            );
+            let what = format!("{} tile {tile:?} timestamps {}: {r:?}", w.id, timestamps(c));
             assert!(r.checked, "{what}");
             let fill = r
                 .device_fill_bytes_per_s
                 .expect("the GPU measures its fill");
             assert!(fill > 0.0, "{what}");
-            if c.timestamps() {
+            if timestamps(c) {
                 assert_eq!(r.kernel_timer, "timestamp", "{what}");
                 assert!(r.kernel_s > 0.0 && r.kernel_s <= r.kernel_host_s, "{what}");
             } else {

@@ -316,11 +316,17 @@ impl GpuContext {
         Self::with_options(ContextOptions::from_env())
     }
 
+    /// [`GpuContext::new`] with explicit options (the environment's
+    /// [`super::TIMESTAMPS_ENV`] is not read).
+    pub fn with_options(opts: ContextOptions) -> Result<GpuContext> {
+        pollster::block_on(Self::new_async(opts))
+    }
+
     /// Whether kernels are timed by the device's timestamp queries: the
     /// adapter offers [`wgpu::Features::TIMESTAMP_QUERY`], the context
     /// asked for it ([`ContextOptions::timestamps`]) and the queue's
     /// timestamp period is positive.
-    pub fn timestamps(&self) -> bool {
+    pub(crate) fn timestamps(&self) -> bool {
         self.inner.timestamps
     }
 
@@ -342,11 +348,6 @@ impl GpuContext {
     /// The adapter's name, backend, driver.
     pub fn adapter_info(&self) -> &wgpu::AdapterInfo {
         &self.inner.info
-    }
-
-    /// The device's limits (those of the adapter).
-    pub fn limits(&self) -> &wgpu::Limits {
-        &self.inner.limits
     }
 
     /// The limits a job is planned against.

@@ -124,7 +124,7 @@ impl StagedRun {
 
     /// Runs every pass in one submission, waits for it, and says how long
     /// it took by the host's clock and, where the context has timestamp
-    /// queries ([`GpuContext::timestamps`]), by the device's.
+    /// queries ([`super::ContextOptions::timestamps`]), by the device's.
     pub fn time_passes(&self) -> Result<PassTime> {
         self.ctx.time_passes(self)
     }

@@ -22,10 +22,10 @@
 //!   last level on the GPU as a [`GpuBuffer`] for drawing;
 //!   [`GpuContext::stage`] and [`GpuContext::fill_bandwidth`] serve the
 //!   benchmarks.
-//! - The facade is small on purpose: fourteen public methods, in `context.rs`
-//!   (open, shared, adapter info, limits, caps, info, timestamps, device,
-//!   queue), `timing.rs` (open with options) and `refine.rs` (refine,
-//!   refine_on_gpu, stage, fill_bandwidth).
+//! - The facade is small on purpose: twelve public methods in two files,
+//!   `context.rs` (open, open with options, shared, adapter info, caps,
+//!   info — which names the kernel timer —, device, queue) and `refine.rs`
+//!   (refine, refine_on_gpu, stage, fill_bandwidth).
 //! - Kernels are timed by the device's timestamp queries where the adapter
 //!   has them (`timing.rs`, [`StagedRun::time_passes`]), else by the host's
 //!   clock; [`TIMESTAMPS_ENV`] or [`ContextOptions::timestamps`] turns them off.
@@ -101,7 +101,8 @@ pub struct GpuInfo {
     /// [`crate::plan::MAX_OUTPUT_VALUES`] together).
     pub max_level_values: u64,
     /// How the benchmarks time kernels on this context: `"timestamp"`
-    /// (device timestamp queries, [`GpuContext::timestamps`]) or `"host"`.
+    /// (device timestamp queries where the adapter offers them and
+    /// [`ContextOptions::timestamps`] asks for them) or `"host"`.
     pub kernel_timer: String,
 }
 

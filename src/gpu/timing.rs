@@ -192,12 +192,6 @@ impl PassTimer {
 }
 
 impl GpuContext {
-    /// [`GpuContext::new`] with explicit options (the environment's
-    /// [`TIMESTAMPS_ENV`] is not read).
-    pub fn with_options(opts: ContextOptions) -> Result<GpuContext> {
-        pollster::block_on(Self::new_async(opts))
-    }
-
     /// How this context's kernels are timed: `"timestamp"` or `"host"`.
     pub(crate) fn kernel_timer(&self) -> &'static str {
         if self.timestamps() {
