@@ -87,6 +87,7 @@ pub mod fuse;
 pub mod gpu;
 pub mod io;
 pub mod job;
+pub mod lowrank;
 pub mod mask;
 pub mod plan;
 pub mod reference;

@@ -1,0 +1,253 @@
+//! Low-rank 2D masks: a non-separable mask written as a short sum of
+//! separable terms `a(z1, z2) = Σ_k u_k(z1)·v_k(z2)`.
+//!
+//! The coefficient matrix of a mask (rows: exponents of `z1`, columns: of
+//! `z2`) has rank k exactly when the mask is a sum of k outer products and
+//! no fewer, so a rank-revealing factorisation of that matrix gives the
+//! terms. We use the SVD (nalgebra's `DMatrix::svd`): the singular values
+//! above [`RANK_TOL`] times the largest are kept, and term k is
+//! `√σ_k·U_k ⊗ √σ_k·V_k` (the square root on both sides keeps the two
+//! factors of one term the same size, so neither is rounded to f32 at a
+//! magnitude far from the mask's). The SVD is only a proposal: the sum of
+//! the kept terms is then checked entry by entry against the mask with the
+//! tolerance the separable path uses for rank-1 factors
+//! ([`terms_match`]: [`SUM_RULE_TOL`] times `max(1, max |a|)`); a mask it
+//! does not reproduce is reported high-rank, never approximated.
+//!
+//! Every term spans the mask's whole box (`lo`, rows × cols), so all terms of
+//! one mask share one window per axis and the backends run them with one
+//! padding and one index bookkeeping ([`crate::fuse::Stencil2::LowRank`]).
+
+use crate::mask::{Mask1, Mask2, SUM_RULE_TOL};
+
+/// Singular values at or below `RANK_TOL · σ_max` are dropped. Chosen near
+/// f64 rounding (an SVD of an exactly rank-k matrix of side ≤ ~1000 leaves
+/// its zero singular values around `1e-16·σ_max`), so a kept term is a real
+/// part of the mask and the f64 backends stay within their `1e-12` bound of
+/// the reference; what is dropped must still pass [`terms_match`].
+pub const RANK_TOL: f64 = 1e-12;
+
+/// Most terms a low-rank pass may have: beyond this the k row-and-column
+/// passes cost more than the general 2D kernel on any mask the planner meets.
+pub const MAX_TERMS: usize = 8;
+
+/// Largest side (rows or columns) of a mask whose rank is computed: the SVD
+/// is cubic in the side, and the planner tries it on fused composites, so a
+/// bigger mask is treated as high-rank (it would not fit the separable
+/// windows' limits of the fast backends anyway).
+pub const MAX_SIDE: usize = 256;
+
+/// The separable terms `(u_k, v_k)` of a low-rank mask.
+pub type Terms = Vec<(Mask1, Mask1)>;
+
+/// Whether `Σ_k u_k ⊗ v_k` reproduces `mask`: same arity and box for every
+/// term, every entry within `SUM_RULE_TOL · max(1, max |a|)` (the tolerance
+/// of the separable path's rank-1 check). An empty sum matches nothing.
+pub fn terms_match(mask: &Mask2, terms: &[(Mask1, Mask1)]) -> bool {
+    let same_box = |u: &Mask1, v: &Mask1| {
+        u.arity == mask.arity
+            && v.arity == mask.arity
+            && u.coeffs.len() == mask.rows
+            && v.coeffs.len() == mask.cols
+            && [u.lo, v.lo] == mask.lo
+    };
+    if terms.is_empty() || !terms.iter().all(|(u, v)| same_box(u, v)) {
+        return false;
+    }
+    // Once, not per entry (see `fuse::factors_match`).
+    let tol = SUM_RULE_TOL * mask.max_abs().max(1.0);
+    mask.coeffs
+        .chunks(mask.cols.max(1))
+        .enumerate()
+        .all(|(i, row)| {
+            row.iter().enumerate().all(|(j, a)| {
+                let s: f64 = terms.iter().map(|(u, v)| u.coeffs[i] * v.coeffs[j]).sum();
+                (a - s).abs() <= tol
+            })
+        })
+}
+
+/// The numerical rank of `mask`'s coefficient matrix: singular values above
+/// [`RANK_TOL`] times the largest (0 for the zero mask). `None` for a mask
+/// over [`MAX_SIDE`] on a side.
+pub fn numerical_rank(mask: &Mask2) -> Option<usize> {
+    singular(mask).map(|(s, _, _)| s.len())
+}
+
+/// Singular values with their left and right singular vectors.
+type Triples = (Vec<f64>, Vec<Vec<f64>>, Vec<Vec<f64>>);
+
+/// The kept singular triples of `mask`, largest first: `(σ, U columns, V rows)`.
+fn singular(mask: &Mask2) -> Option<Triples> {
+    if mask.rows > MAX_SIDE || mask.cols > MAX_SIDE || mask.rows == 0 || mask.cols == 0 {
+        return None;
+    }
+    let m = nalgebra::DMatrix::from_row_slice(mask.rows, mask.cols, &mask.coeffs);
+    let svd = m.svd(true, true);
+    let (u, vt) = (svd.u?, svd.v_t?);
+    let mut order: Vec<usize> = (0..svd.singular_values.len()).collect();
+    order.sort_by(|&a, &b| svd.singular_values[b].total_cmp(&svd.singular_values[a]));
+    let top = order.first().map_or(0.0, |&i| svd.singular_values[i]);
+    if !top.is_finite() || top == 0.0 {
+        return Some((Vec::new(), Vec::new(), Vec::new()));
+    }
+    let kept: Vec<usize> = order
+        .into_iter()
+        .filter(|&i| svd.singular_values[i] > RANK_TOL * top)
+        .collect();
+    Some((
+        kept.iter().map(|&i| svd.singular_values[i]).collect(),
+        kept.iter()
+            .map(|&i| u.column(i).iter().copied().collect())
+            .collect(),
+        kept.iter()
+            .map(|&i| vt.row(i).iter().copied().collect())
+            .collect(),
+    ))
+}
+
+/// The separable terms of `mask` when its rank is at most `max_terms`: at
+/// most `max_terms` pairs `(u_k, v_k)` (axis 0, axis 1), each spanning the
+/// mask's box, whose sum reproduces the mask ([`terms_match`]). `None` when
+/// the mask is high-rank (more terms, full rank — `min(rows, cols)` terms,
+/// a reconstruction that fails the check, or a side over [`MAX_SIDE`]) or
+/// zero.
+///
+/// Terms come largest first with `u_k`'s largest-magnitude coefficient
+/// positive, so the same mask always gives the same terms.
+pub fn low_rank_terms(mask: &Mask2, max_terms: usize) -> Option<Terms> {
+    let (s, us, vs) = singular(mask)?;
+    // Full rank is not low rank: its terms would just be its rows (or
+    // columns) as outer products, for which the general kernel is made.
+    if s.is_empty() || s.len() > max_terms || s.len() >= mask.rows.min(mask.cols) {
+        return None;
+    }
+    let terms: Terms = s
+        .iter()
+        .zip(us.iter().zip(&vs))
+        .map(|(&sigma, (u, v))| {
+            let big = u
+                .iter()
+                .copied()
+                .fold(0.0f64, |a, x| if x.abs() > a.abs() { x } else { a });
+            let k = sigma.sqrt().copysign(big);
+            let line = |lo, c: &[f64]| Mask1 {
+                arity: mask.arity,
+                lo,
+                coeffs: c.iter().map(|x| x * k).collect(),
+            };
+            // `k` on both sides: the signs cancel, the sizes balance.
+            (line(mask.lo[0], u), line(mask.lo[1], v))
+        })
+        .collect();
+    terms_match(mask, &terms).then_some(terms)
+}
+
+/// `Σ_k u_k ⊗ v_k` as one mask (the terms must share arity and box, as
+/// [`low_rank_terms`] gives them).
+pub fn compose_terms(terms: &[(Mask1, Mask1)]) -> Mask2 {
+    let (u0, v0) = &terms[0];
+    let mut m = Mask2::outer(u0, v0);
+    for (u, v) in &terms[1..] {
+        for (i, row) in m.coeffs.chunks_mut(v0.coeffs.len().max(1)).enumerate() {
+            for (a, vj) in row.iter_mut().zip(&v.coeffs) {
+                *a += u.coeffs[i] * vj;
+            }
+        }
+    }
+    m
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::rngs::StdRng;
+    use rand::{Rng, SeedableRng};
+
+    fn random1(rng: &mut StdRng, arity: usize, lo: i64, n: usize) -> Mask1 {
+        Mask1 {
+            arity,
+            lo,
+            coeffs: (0..n).map(|_| rng.gen_range(-1.0..1.0)).collect(),
+        }
+    }
+
+    fn w6() -> Mask2 {
+        match crate::bench::w6_scheme().unwrap() {
+            crate::scheme::Scheme::Custom(crate::scheme::CustomMasks::Grid(m)) => m[0].clone(),
+            _ => unreachable!("W6 is a custom grid scheme"),
+        }
+    }
+
+    #[test]
+    fn w6_has_rank_two_and_reconstructs() {
+        let m = w6();
+        assert_eq!(numerical_rank(&m), Some(2));
+        let t = low_rank_terms(&m, MAX_TERMS).expect("W6 is low-rank");
+        assert_eq!(t.len(), 2);
+        assert!(terms_match(&m, &t));
+        let back = compose_terms(&t);
+        for (a, b) in m.coeffs.iter().zip(&back.coeffs) {
+            assert!((a - b).abs() < 1e-14, "{a} vs {b}");
+        }
+        assert!(low_rank_terms(&m, 1).is_none(), "rank 2 is not rank 1");
+    }
+
+    #[test]
+    fn random_rank_three_is_recovered() {
+        let mut rng = StdRng::seed_from_u64(0x10e_3a4c);
+        for (arity, rows, cols) in [(2, 7, 5), (3, 9, 11), (2, 4, 13)] {
+            let terms: Terms = (0..3)
+                .map(|_| {
+                    (
+                        random1(&mut rng, arity, -2, rows),
+                        random1(&mut rng, arity, 1, cols),
+                    )
+                })
+                .collect();
+            let m = compose_terms(&terms);
+            assert_eq!(numerical_rank(&m), Some(3), "{rows}×{cols}");
+            let t = low_rank_terms(&m, MAX_TERMS).expect("rank 3");
+            assert_eq!(t.len(), 3);
+            assert_eq!([t[0].0.lo, t[0].1.lo], [-2, 1]);
+            let back = compose_terms(&t);
+            for (a, b) in m.coeffs.iter().zip(&back.coeffs) {
+                assert!((a - b).abs() < 1e-13, "{a} vs {b}");
+            }
+            assert!(low_rank_terms(&m, 2).is_none(), "rank 3 within 2 terms");
+        }
+    }
+
+    #[test]
+    fn full_rank_random_mask_is_high_rank() {
+        let mut rng = StdRng::seed_from_u64(0xf011);
+        let coeffs: Vec<f64> = (0..81).map(|_| rng.gen_range(-1.0..1.0)).collect();
+        let m = Mask2::new(2, [0, 0], 9, 9, coeffs).unwrap();
+        assert_eq!(numerical_rank(&m), Some(9));
+        assert!(low_rank_terms(&m, MAX_TERMS).is_none());
+        assert!(
+            low_rank_terms(&m, 9).is_none(),
+            "full rank is never low rank"
+        );
+    }
+
+    #[test]
+    fn a_wrong_term_does_not_match() {
+        let t = low_rank_terms(&w6(), MAX_TERMS).unwrap();
+        let mut bad = t.clone();
+        bad[1].1.coeffs[3] += 1e-6;
+        assert!(!terms_match(&w6(), &bad));
+        assert!(!terms_match(&w6(), &t[..1]));
+        assert!(!terms_match(&w6(), &[]));
+    }
+
+    #[test]
+    fn zero_and_oversized_masks_are_not_low_rank() {
+        let z = Mask2::new(2, [0, 0], 3, 3, vec![0.0; 9]).unwrap();
+        assert_eq!(numerical_rank(&z), Some(0));
+        assert!(low_rank_terms(&z, MAX_TERMS).is_none());
+        let n = MAX_SIDE + 1;
+        let big = Mask2::new(2, [0, 0], n, 1, vec![1.0; n]).unwrap();
+        assert_eq!(numerical_rank(&big), None);
+    }
+}
