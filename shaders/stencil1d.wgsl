@@ -59,7 +59,7 @@ struct Params {
     out_batch: u32,
     fast_base: u32,  // first fast / slow index of this dispatch
     slow_base: u32,
-    _pad0: u32,
+    term_stride: u32, // values between the terms' copies of the lines (TERMS > 1)
 }
 
 override ARITY: u32 = 2u;
@@ -73,6 +73,13 @@ override BORDER: bool = true;
 // 4), moved as a whole — llvmpipe's vec4 accesses cost about what a scalar
 // does. Four one-component lines side by side run this way too.
 override VEC: bool = false;
+// Terms of a low-rank pass: the taps hold TERMS tables of ARITY·N_T, term
+// after term. SUM (the row pass): term s reads its own lines, `s·term_stride`
+// values on, and all terms add into one output. Not SUM (the column pass):
+// every term reads the same lines and writes its own copy, `s·term_stride`
+// values on. TERMS = 1 is the plain stencil either way.
+override TERMS: u32 = 1u;
+override SUM: bool = false;
 // MAX_PHASES (constants): accumulators per invocation; arities above it run
 // in groups of phases (each group re-reads the window).
 // Phases per group: a constant, so the phase loops unroll.
@@ -137,24 +144,30 @@ fn store(o: u32, v: vec4<f32>) {
 }
 
 fn run_cell(line: u32, run: u32) {
-    line_in = line * Q.in_batch;
-    line_out = line * Q.out_batch;
     let cell = Q.cell_base + run + select(0u, Q.jump, run >= Q.split);
     let q = Q.q0 + i32(cell);
     for (var g = 0u; g < ARITY; g += NP) {
         var acc: array<vec4<f32>, MAX_PHASES>;
-        for (var k = 0u; k < N_T; k++) {
-            let f = load(q - (Q.t_min + i32(k)));
-            for (var p = 0u; p < NP; p++) {
-                if (g + p < ARITY) {
-                    acc[p] += tap((g + p) * N_T + k) * f;
+        for (var s = 0u; s < TERMS; s++) {
+            line_in = line * Q.in_batch + select(0u, s * Q.term_stride, SUM);
+            line_out = line * Q.out_batch + select(s * Q.term_stride, 0u, SUM);
+            for (var k = 0u; k < N_T; k++) {
+                let f = load(q - (Q.t_min + i32(k)));
+                for (var p = 0u; p < NP; p++) {
+                    if (g + p < ARITY) {
+                        acc[p] += tap((s * ARITY + g + p) * N_T + k) * f;
+                    }
                 }
             }
-        }
-        for (var p = 0u; p < NP; p++) {
-            let o = i32(ARITY) * q + i32(g + p) - Q.first;
-            if (g + p < ARITY && o >= 0 && o < i32(Q.n_out)) {
-                store(u32(o), acc[p]);
+            if (SUM && s + 1u < TERMS) {
+                continue;
+            }
+            for (var p = 0u; p < NP; p++) {
+                let o = i32(ARITY) * q + i32(g + p) - Q.first;
+                if (g + p < ARITY && o >= 0 && o < i32(Q.n_out)) {
+                    store(u32(o), acc[p]);
+                }
+                acc[p] = vec4<f32>(0.0);
             }
         }
     }

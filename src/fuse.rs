@@ -39,7 +39,15 @@
 //! `P` output points from `Q` input points with a `T`-tap window costs
 //! `P·T` taps plus [`MEM_WEIGHT`]` · (P + Q)` for moving its input and output
 //! through memory (all times the components D). A separable pass costs its
-//! row pass plus its column pass and the memory of the intermediate. Grouping
+//! row pass plus its column pass and the memory of the intermediate; a
+//! low-rank pass of k terms ([`Stencil2::LowRank`], [`lowrank`]) costs k
+//! column passes (each reading the input and writing its intermediate) and
+//! one row pass over the k intermediates' rows (`k · taps` per output,
+//! written once). A tap of the general 2D kernel counts
+//! [`GENERAL_TAP_WEIGHT`] multiply-adds: its polyphase gather runs several
+//! times slower per tap than the row pass's streaming loop over whole rows
+//! (measured on W6 against W2, whose per-level masks have the same 7×7
+//! box). Grouping
 //! is a shortest path over the level boundaries (dynamic programming), so the
 //! plan is the cheapest split into groups of at most `max_group` levels
 //! whose tables stay small ([`MAX_FUSED_ARITY`], [`MAX_WINDOW_TAPS`],
@@ -53,19 +61,25 @@
 //! composite costs `~((L − 1)/(r − 1))²` taps per output against
 //! `(L/r)² · r²/(r² − 1)` level by level, so general 2D masks fuse only when
 //! the memory saved outweighs the extra taps (for a 7×7 binary mask they do
-//! not).
+//! not). A low-rank group of g levels has up to `Π k_l` terms (W6: 2, 4, 8
+//! for 1, 2, 3 levels), so its fused row pass's `k · taps` grow with g, and
+//! the k intermediates' memory with k.
 
 use crate::boundary::{AxisStep, Boundary};
-use crate::mask::{Mask1, Mask2, SUM_RULE_TOL};
+use crate::mask::{Mask1, Mask2};
 use crate::plan::{CurvePlan, GridPlan};
-use crate::scheme::Scheme;
 use std::ops::Range;
 
+pub mod lowrank;
 pub mod reflect;
+pub use lowrank::{rank1_levels, scheme_factors};
 pub use reflect::{mirrored_step, reflect_fuses, reflect_fuses_2d, SYMMETRY_TOL};
 
 /// Cost of moving one value through memory, in multiply-adds (see the module docs).
 pub const MEM_WEIGHT: f64 = 8.0;
+/// Cost of one tap of the general 2D kernel relative to one of the
+/// row/column passes (see the module docs).
+pub const GENERAL_TAP_WEIGHT: f64 = 4.0;
 /// Largest composite arity (phases per axis) a fused pass may have.
 pub const MAX_FUSED_ARITY: usize = 4096;
 /// Largest window (taps per phase) along one axis, and of a general 2D pass
@@ -87,6 +101,9 @@ pub struct FuseLimits {
     pub max_window: usize,
     /// Largest tap table (phases × window).
     pub max_table: usize,
+    /// What one tap of a low-rank pass (more than one term) costs in the
+    /// model, in percent of a multiply-add (see the module docs).
+    pub low_rank_tap_pct: u32,
 }
 
 impl FuseLimits {
@@ -96,6 +113,10 @@ impl FuseLimits {
         max_phases_2d: MAX_FUSED_ARITY * MAX_FUSED_ARITY,
         max_window: MAX_WINDOW_TAPS,
         max_table: MAX_TABLE,
+        // The row pass sums the k·taps rows in one streaming vector loop:
+        // W6 measured 107 ms fused (8 terms) against 136 ms level by level
+        // (2 terms), which the model reproduces from 25 % on.
+        low_rank_tap_pct: 25,
     };
     /// The GPU kernels' limits: one group of phase accumulators
     /// (`MAX_PHASES` = 16) and tables that unroll into a few thousand
@@ -105,6 +126,9 @@ impl FuseLimits {
         max_phases_2d: 16,
         max_window: 64,
         max_table: 2048,
+        // Every tap is a lane-by-lane load on lavapipe: W6 measured 548 ms
+        // level by level against 713 ms fused, as the plain model says.
+        low_rank_tap_pct: 100,
     };
 
     fn window_ok(&self, w: &Window) -> bool {
@@ -240,6 +264,14 @@ pub enum Stencil2 {
         /// The factor along axis 1 (`z2`).
         cols: Mask1,
     },
+    /// `Σ_k u_k(z1)·v_k(z2)`, a low-rank mask ([`crate::lowrank`]): each
+    /// term `(u_k, v_k)` runs as a [`Stencil2::Separable`] column pass, and
+    /// one row pass sums the terms. All terms share one box (arity, `lo`,
+    /// length per axis), so they share windows, padding and steps.
+    LowRank {
+        /// The terms `(u_k, v_k)`, at most [`crate::lowrank::MAX_TERMS`].
+        terms: Vec<(Mask1, Mask1)>,
+    },
     /// A general 2D mask.
     General(Mask2),
 }
@@ -249,6 +281,7 @@ impl Stencil2 {
     pub fn arity(&self) -> usize {
         match self {
             Stencil2::Separable { rows, .. } => rows.arity,
+            Stencil2::LowRank { terms } => terms[0].0.arity,
             Stencil2::General(m) => m.arity,
         }
     }
@@ -257,6 +290,10 @@ impl Stencil2 {
     pub fn extents(&self) -> [(i64, i64); 2] {
         match self {
             Stencil2::Separable { rows, cols } => [(rows.lo, rows.hi()), (cols.lo, cols.hi())],
+            Stencil2::LowRank { terms } => {
+                let (u, v) = &terms[0];
+                [(u.lo, u.hi()), (v.lo, v.hi())]
+            }
             Stencil2::General(m) => {
                 let hi = m.hi();
                 [(m.lo[0], hi[0]), (m.lo[1], hi[1])]
@@ -268,7 +305,17 @@ impl Stencil2 {
     pub fn centre(&self) -> [f64; 2] {
         match self {
             Stencil2::Separable { rows, cols } => [rows.centre(), cols.centre()],
-            Stencil2::General(m) => m.centre(),
+            Stencil2::LowRank { .. } | Stencil2::General(_) => self.composite().centre(),
+        }
+    }
+
+    /// The whole 2D mask the pass applies (the outer product, or the sum of
+    /// the terms, for the factored stencils).
+    pub fn composite(&self) -> Mask2 {
+        match self {
+            Stencil2::Separable { rows, cols } => Mask2::outer(rows, cols),
+            Stencil2::LowRank { terms } => crate::lowrank::compose_terms(terms),
+            Stencil2::General(m) => m.clone(),
         }
     }
 
@@ -298,18 +345,35 @@ pub fn curve_pass_cost(pass: &Pass1) -> f64 {
     p * w.taps as f64 + MEM_WEIGHT * (p + q)
 }
 
-/// Estimated cost of a grid pass, in multiply-adds per component (module docs).
+/// Estimated cost of a grid pass, in multiply-adds per component (module
+/// docs), for the CPU ([`grid_pass_cost_within`] with [`FuseLimits::CPU`]).
 pub fn grid_pass_cost(pass: &Pass2) -> f64 {
+    grid_pass_cost_within(pass, &FuseLimits::CPU)
+}
+
+/// [`grid_pass_cost`] on the target of `limits`
+/// ([`FuseLimits::low_rank_tap_pct`]).
+pub fn grid_pass_cost_within(pass: &Pass2, limits: &FuseLimits) -> f64 {
     let [sr, sc] = &pass.steps;
     let [w1, w2] = pass.stencil.windows();
     let out = sr.n_out as f64 * sc.n_out as f64;
     let input = sr.n_ext() as f64 * sc.n_ext() as f64;
-    match pass.stencil {
-        Stencil2::Separable { .. } => {
-            let mid = sr.n_in as f64 * sc.n_out as f64;
-            mid * w2.taps as f64 + out * w1.taps as f64 + MEM_WEIGHT * (input + 2.0 * mid + out)
+    let mid = sr.n_in as f64 * sc.n_out as f64;
+    // k column passes (each reading the input and writing its intermediate)
+    // and one row pass reading the k intermediates and writing the output once.
+    let factored = |k: f64, tap: f64| {
+        tap * k * (mid * w2.taps as f64 + out * w1.taps as f64)
+            + MEM_WEIGHT * (k * input + 2.0 * k * mid + out)
+    };
+    match &pass.stencil {
+        Stencil2::Separable { .. } => factored(1.0, 1.0),
+        Stencil2::LowRank { terms } => factored(
+            terms.len() as f64,
+            f64::from(limits.low_rank_tap_pct) / 100.0,
+        ),
+        Stencil2::General(_) => {
+            GENERAL_TAP_WEIGHT * out * (w1.taps * w2.taps) as f64 + MEM_WEIGHT * (input + out)
         }
-        Stencil2::General(_) => out * (w1.taps * w2.taps) as f64 + MEM_WEIGHT * (input + out),
     }
 }
 
@@ -425,40 +489,6 @@ pub fn level_curve_passes(plan: &CurvePlan) -> Vec<Pass1> {
     fused_curve_passes(plan, 1)
 }
 
-/// The separable factors of each level's mask by rank-1 detection
-/// ([`Mask2::rank1_factors`]).
-pub fn rank1_levels(plan: &GridPlan) -> Vec<Option<(Mask1, Mask1)>> {
-    plan.masks.iter().map(Mask2::rank1_factors).collect()
-}
-
-/// The separable factors the scheme itself knows ([`Scheme::grid_factors`]),
-/// exact for the bivariate and tensor-product schemes.
-pub fn scheme_factors(scheme: &Scheme, levels: usize) -> Vec<Option<(Mask1, Mask1)>> {
-    scheme.grid_factors_all(levels)
-}
-
-/// Whether `u ⊗ v` reproduces `mask` (same box, entries within tolerance).
-fn factors_match(mask: &Mask2, u: &Mask1, v: &Mask1) -> bool {
-    if u.arity != mask.arity || v.arity != mask.arity {
-        return false;
-    }
-    if u.coeffs.len() != mask.rows || v.coeffs.len() != mask.cols || [u.lo, v.lo] != mask.lo {
-        return false;
-    }
-    // The tolerance is computed once: taking `max_abs()` per tap made this
-    // quartic in the side of a square mask (a 501×501 mask took ~50 s).
-    // Compare row by row against `u_i · v` without building the outer product.
-    let tol = SUM_RULE_TOL * mask.max_abs().max(1.0);
-    mask.coeffs
-        .chunks(mask.cols.max(1))
-        .zip(&u.coeffs)
-        .all(|(row, ui)| {
-            row.iter()
-                .zip(&v.coeffs)
-                .all(|(a, vj)| (a - ui * vj).abs() <= tol)
-        })
-}
-
 /// The pass for levels `levels` of a grid plan as one composite stencil
 /// (separable when every level has factors in `factors`, which must
 /// reproduce the level masks; general otherwise), or `None` when they may
@@ -478,6 +508,18 @@ pub fn grid_group_within(
     levels: Range<usize>,
     limits: &FuseLimits,
 ) -> Option<Pass2> {
+    group_with(plan, factors, levels, limits, false)
+}
+
+/// [`grid_group_within`], trying a [`Stencil2::LowRank`] stencil for
+/// groups without factors when `low_rank` ([`lowrank::low_rank_stencil`]).
+fn group_with(
+    plan: &GridPlan,
+    factors: &[Option<(Mask1, Mask1)>],
+    levels: Range<usize>,
+    limits: &FuseLimits,
+    low_rank: bool,
+) -> Option<Pass2> {
     let (i, j) = (levels.start, levels.end);
     if i >= j || j > plan.masks.len() {
         return None;
@@ -492,7 +534,7 @@ pub fn grid_group_within(
             factors
                 .get(l)
                 .and_then(Option::as_ref)
-                .filter(|(u, v)| factors_match(&plan.masks[l], u, v))
+                .filter(|f| crate::lowrank::terms_match(&plan.masks[l], std::slice::from_ref(*f)))
         })
         .collect();
     let stencil = if let Some(fs) = fac {
@@ -501,11 +543,11 @@ pub fn grid_group_within(
             .fold(fs[0].clone(), |(a, b), (u, v)| (a.then(u), b.then(v)));
         Stencil2::Separable { rows: u, cols: v }
     } else {
-        Stencil2::General(
-            plan.masks[i + 1..j]
-                .iter()
-                .fold(plan.masks[i].clone(), |acc, m| acc.then(m)),
-        )
+        let m = plan.masks[i + 1..j]
+            .iter()
+            .fold(plan.masks[i].clone(), |acc, m| acc.then(m));
+        let low = low_rank.then(|| lowrank::low_rank_stencil(&plan.masks[i..j], &m, limits));
+        low.flatten().unwrap_or(Stencil2::General(m))
     };
     if j == i + 1 {
         return Some(Pass2 {
@@ -516,6 +558,8 @@ pub fn grid_group_within(
     }
     let [w1, w2] = stencil.windows();
     let ok = match stencil {
+        // Low-rank stencils were checked by `low_rank_stencil`.
+        Stencil2::LowRank { .. } => true,
         Stencil2::Separable { .. } => limits.window_ok(&w1) && limits.window_ok(&w2),
         Stencil2::General(_) => {
             w1.arity <= limits.max_arity
@@ -563,22 +607,13 @@ pub fn fused_grid_passes(
     fused_grid_passes_within(plan, factors, max_group, &FuseLimits::CPU)
 }
 
-/// [`fused_grid_passes`] under `limits`.
+/// [`fused_grid_passes`] under `limits` (no low-rank stencils: see
+/// [`lowrank::grid_passes`]).
 pub fn fused_grid_passes_within(
     plan: &GridPlan,
     factors: &[Option<(Mask1, Mask1)>],
     max_group: usize,
     limits: &FuseLimits,
 ) -> Vec<Pass2> {
-    let max_group = if may_fuse(plan.boundary) {
-        max_group.max(1)
-    } else {
-        1
-    };
-    best_split(plan.masks.len(), max_group, |i, j| {
-        grid_group_within(plan, factors, i..j, limits).map(|p| {
-            let c = grid_pass_cost(&p);
-            (p, c)
-        })
-    })
+    lowrank::grid_passes(plan, factors, false, max_group, limits)
 }

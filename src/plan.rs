@@ -348,7 +348,9 @@ impl Plan {
                 } else {
                     vec![None; k]
                 };
-                let passes = fuse::fused_grid_passes_within(&lv, &factors, group, &limits);
+                // Low-rank stencils go with the separable ones (`--no-separable`
+                // turns off both).
+                let passes = fuse::lowrank::grid_passes(&lv, &factors, o.separable, group, &limits);
                 let (ro, co) = lv.output_shape(rows, cols);
                 Plan {
                     target,

@@ -61,10 +61,7 @@ fn fused_curve_passes_equal_level_by_level() {
 }
 
 fn as_mask2(s: &Stencil2) -> Mask2 {
-    match s {
-        Stencil2::Separable { rows, cols } => Mask2::outer(rows, cols),
-        Stencil2::General(m) => m.clone(),
-    }
+    s.composite()
 }
 
 #[test]

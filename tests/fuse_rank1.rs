@@ -56,7 +56,7 @@ fn a_501_by_501_rank1_mask_is_separable() {
                 }
             }
         }
-        Stencil2::General(_) => panic!("a rank-1 mask was not recognised"),
+        _ => panic!("a rank-1 mask was not recognised"),
     }
 }
 

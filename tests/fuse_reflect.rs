@@ -111,12 +111,7 @@ fn symmetric_reflect_grid_levels_fuse_and_equal_level_by_level() {
             // General composites are forced: the cost model may prefer levels.
             for factors in [factors, vec![None; levels]] {
                 let p = &grid_group(&plan, &factors, 0..levels).expect("a fused group");
-                let mask = match &p.stencil {
-                    subdiv::fuse::Stencil2::Separable { rows, cols } => {
-                        subdiv::mask::Mask2::outer(rows, cols)
-                    }
-                    subdiv::fuse::Stencil2::General(m) => m.clone(),
-                };
+                let mask = p.stencil.composite();
                 let got = step_grid(&g.data, cols, 1, &mask, &p.steps);
                 let e = rel_err(&got, &want.data);
                 assert!(e <= TOL, "one composite pass: {e:e}, {what}");

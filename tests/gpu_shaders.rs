@@ -139,7 +139,8 @@ fn params_match_their_rust_twins() {
 
 /// A spread of the specialisations the pipelines build: arities 2, 3, 5, 16
 /// and 17 (phase groups in 2D, and in 1D past 16), several tap windows
-/// (unequal in 2D), D = 1..=4, border and interior, vec4 moves on and off.
+/// (unequal in 2D), D = 1..=4, border and interior, vec4 moves on and off,
+/// one term or several (summed or not).
 fn specs() -> Vec<Spec> {
     let mut v = Vec::new();
     for (i, arity) in [2u32, 3, 5, 16, 17].into_iter().enumerate() {
@@ -147,6 +148,8 @@ fn specs() -> Vec<Spec> {
             for (j, n_t) in [1u32, 3, 7].into_iter().enumerate() {
                 let dim = 1 + ((i + j) % 4) as u32;
                 for vec in [false, true] {
+                    // Low-rank terms: plain, summed (row pass), split (column pass).
+                    let (terms, sum) = [(1, false), (3, true), (2, false)][(i + j) % 3];
                     v.push(Spec {
                         kernel: Kernel::Stencil1,
                         arity,
@@ -154,6 +157,8 @@ fn specs() -> Vec<Spec> {
                         dim,
                         border,
                         vec,
+                        terms,
+                        sum,
                     });
                 }
                 v.push(Spec {
@@ -163,6 +168,8 @@ fn specs() -> Vec<Spec> {
                     dim: 5 - dim,
                     border,
                     vec: false,
+                    terms: 1,
+                    sum: false,
                 });
             }
         }

@@ -36,63 +36,107 @@ pub const STREAM_BYTES: usize = 8 << 20;
 /// the seams.
 pub const TILE: usize = 512;
 
-/// A prepared separable pass.
+/// A prepared separable or low-rank pass: `k` terms `u_k ⊗ v_k`, each a
+/// column pass into its own intermediate, then one axis-0 pass that sums all
+/// `k` terms' rows (`k = 1`: separable).
+///
+/// Why one summing row pass rather than `k` row passes accumulating into the
+/// output: the row pass is bound by writing the output (see the module
+/// docs), so writing it once and reading `k` intermediates (each `1/R` of
+/// the output) costs far less than writing and re-reading the output `k`
+/// times. All terms share one box, so one task's rows of every term sit at
+/// the same padded indices and the `k · taps` weighted rows go to the same
+/// streaming kernel as one longer window.
 #[derive(Debug, Clone)]
 pub(crate) struct SepPass<T> {
-    /// Along axis 0 (combines intermediate rows).
-    pub rows: LineTable<T>,
-    /// Along axis 1 (within each input row).
-    pub cols: LineTable<T>,
+    /// Along axis 0, one per term (combines intermediate rows).
+    pub rows: Vec<LineTable<T>>,
+    /// Along axis 1, one per term (within each input row).
+    pub cols: Vec<LineTable<T>>,
+    /// Per phase, the `k · taps` row weights of all terms, term-major.
+    w: Vec<T>,
 }
 
 impl<T: Float> SepPass<T> {
-    pub fn new(u: &Mask1, v: &Mask1, steps: &[AxisStep; 2]) -> Self {
-        let rows = LineTable::new(u, &steps[0]);
-        let cols = LineTable::new(v, &steps[1]);
-        SepPass { rows, cols }
+    pub fn new(terms: &[(Mask1, Mask1)], steps: &[AxisStep; 2]) -> Self {
+        let rows: Vec<LineTable<T>> = terms
+            .iter()
+            .map(|(u, _)| LineTable::new(u, &steps[0]))
+            .collect();
+        let cols = terms
+            .iter()
+            .map(|(_, v)| LineTable::new(v, &steps[1]))
+            .collect();
+        let (r, taps) = (rows[0].win.arity, rows[0].win.taps);
+        assert!(
+            rows.iter().all(|t| t.win == rows[0].win),
+            "the terms of a low-rank pass share one window"
+        );
+        let w = (0..r)
+            .flat_map(|p| {
+                rows.iter()
+                    .flat_map(move |t| t.w[p * taps..(p + 1) * taps].iter().copied())
+            })
+            .collect();
+        SepPass { rows, cols, w }
     }
 
     /// Runs the pass on a `rows_in × cols_in` grid of `dim` components.
     pub fn run(&self, src: &[T], dim: usize, mid: &mut Vec<T>, out: &mut Vec<T>) {
-        let (sr, sc) = (self.rows.step(), self.cols.step());
+        let (sr, sc) = (self.rows[0].step(), self.cols[0].step());
         let w_in = sc.n_in * dim;
         let w_mid = sc.n_out * dim;
-        mid.resize(sr.n_in * w_mid, T::ZERO);
-        mid.par_chunks_mut(w_mid)
-            .zip(src.par_chunks(w_in))
-            .with_min_len(4)
-            .for_each_init(Vec::new, |pad, (m, s)| {
-                self.cols.pad.pad(s, dim, pad);
-                self.cols.run(pad, dim, 0, m);
-            });
+        let per_term = sr.n_in * w_mid;
+        mid.resize(self.cols.len() * per_term, T::ZERO);
+        for (cols, mid) in self.cols.iter().zip(mid.chunks_mut(per_term.max(1))) {
+            mid.par_chunks_mut(w_mid)
+                .zip(src.par_chunks(w_in))
+                .with_min_len(4)
+                .for_each_init(Vec::new, |pad, (m, s)| {
+                    cols.pad.pad(s, dim, pad);
+                    cols.run(pad, dim, 0, m);
+                });
+        }
         let mid: &[T] = mid;
 
-        // Ghost rows of the intermediate, then one row reference per padded index.
-        let srcs = &self.rows.pad.srcs;
-        let extra: Vec<Vec<T>> = srcs
-            .iter()
-            .filter(|s| !matches!(s, Src::Real(_)))
-            .map(|&s| {
-                let mut g = vec![T::ZERO; w_mid];
-                fill(s, mid, w_mid, &mut g);
-                g
+        // Ghost rows of each intermediate, then one row reference per padded
+        // index, term after term (every term has the same padding).
+        let srcs = &self.rows[0].pad.srcs;
+        let extra: Vec<Vec<T>> = mid
+            .chunks(per_term.max(1))
+            .take(self.cols.len())
+            .flat_map(|m| {
+                srcs.iter()
+                    .filter(|s| !matches!(s, Src::Real(_)))
+                    .map(move |&s| {
+                        let mut g = vec![T::ZERO; w_mid];
+                        fill(s, m, w_mid, &mut g);
+                        g
+                    })
             })
             .collect();
         let mut extra_it = extra.iter();
-        let refs: Vec<&[T]> = srcs
-            .iter()
-            .map(|s| match s {
-                Src::Real(j) => &mid[j * w_mid..(j + 1) * w_mid],
-                _ => extra_it
-                    .next()
-                    .expect("one extra row per non-real source")
-                    .as_slice(),
+        let refs: Vec<Vec<&[T]>> = mid
+            .chunks(per_term.max(1))
+            .take(self.cols.len())
+            .map(|m| {
+                srcs.iter()
+                    .map(|s| match s {
+                        Src::Real(j) => &m[j * w_mid..(j + 1) * w_mid],
+                        _ => extra_it
+                            .next()
+                            .expect("one extra row per non-real source")
+                            .as_slice(),
+                    })
+                    .collect()
             })
             .collect();
 
-        let r = self.rows.win.arity as i64;
-        let base = self.rows.win.t_hi + self.rows.pad.j_min;
-        let taps = self.rows.win.taps;
+        let rows = &self.rows[0];
+        let r = rows.win.arity as i64;
+        let base = rows.win.t_hi + rows.pad.j_min;
+        let taps = rows.win.taps;
+        let kt = taps * self.rows.len();
         out.resize(sr.n_out * w_mid, T::ZERO);
         let stream = std::mem::size_of_val(out.as_slice()) > STREAM_BYTES;
         // Tasks: the output rows of one q (they read the same input rows).
@@ -117,8 +161,7 @@ impl<T: Float> SepPass<T> {
             let q = i.div_euclid(r);
             let p0 = (i - q * r) as usize;
             let start = (q - base) as usize;
-            let src = &refs[start..start + taps];
-            let mut ins: Vec<&[T]> = Vec::with_capacity(taps);
+            let mut ins: Vec<&[T]> = Vec::with_capacity(kt);
             // Tiles small enough that the input rows' tiles stay in L1 while
             // every phase of this q reads them, cut at 32-byte boundaries of
             // the first output row.
@@ -143,15 +186,12 @@ impl<T: Float> SepPass<T> {
                     continue;
                 }
                 ins.clear();
-                ins.extend(src.iter().map(|row| &row[x0..x1]));
+                for term in &refs {
+                    ins.extend(term[start..start + taps].iter().map(|row| &row[x0..x1]));
+                }
                 for (dp, o) in c.chunks_mut(w_mid).enumerate() {
                     let p = p0 + dp;
-                    simd::rows(
-                        &mut o[x0..x1],
-                        &ins,
-                        &self.rows.w[p * taps..(p + 1) * taps],
-                        stream,
-                    );
+                    simd::rows(&mut o[x0..x1], &ins, &self.w[p * kt..(p + 1) * kt], stream);
                 }
             }
             if stream {

@@ -239,7 +239,8 @@ impl<T: Float> CurveProgram<T> {
 #[derive(Debug, Clone)]
 enum GridPass<T> {
     Sep(SepPass<T>),
-    Gen(GenPass<T>),
+    // Boxed: a general pass holds its windows and pads inline.
+    Gen(Box<GenPass<T>>),
 }
 
 /// A grid plan prepared for the CPU in precision `T`.
@@ -280,9 +281,10 @@ impl<T: Float> GridProgram<T> {
                 .iter()
                 .map(|p| match &p.stencil {
                     Stencil2::Separable { rows, cols } => {
-                        GridPass::Sep(SepPass::new(rows, cols, &p.steps))
+                        GridPass::Sep(SepPass::new(&[(rows.clone(), cols.clone())], &p.steps))
                     }
-                    Stencil2::General(m) => GridPass::Gen(GenPass::new(m, &p.steps)),
+                    Stencil2::LowRank { terms } => GridPass::Sep(SepPass::new(terms, &p.steps)),
+                    Stencil2::General(m) => GridPass::Gen(Box::new(GenPass::new(m, &p.steps))),
                 })
                 .collect(),
         })
@@ -293,11 +295,20 @@ impl<T: Float> GridProgram<T> {
         self.passes.len()
     }
 
-    /// How many passes run separably.
+    /// How many passes run separably (one term).
     pub fn separable_passes(&self) -> usize {
+        self.factored_passes(|k| k == 1)
+    }
+
+    /// How many passes run as low-rank passes (more than one term).
+    pub fn low_rank_passes(&self) -> usize {
+        self.factored_passes(|k| k > 1)
+    }
+
+    fn factored_passes(&self, terms: impl Fn(usize) -> bool) -> usize {
         self.passes
             .iter()
-            .filter(|p| matches!(p, GridPass::Sep(_)))
+            .filter(|p| matches!(p, GridPass::Sep(s) if terms(s.rows.len())))
             .count()
     }
 

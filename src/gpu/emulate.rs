@@ -113,6 +113,8 @@ fn run_dispatch(
         dim: pass.dim,
         border: run.border,
         vec: pass.vec,
+        terms: pass.terms,
+        sum: pass.sum,
     };
     let mut ran = 0;
     let d = run.dispatch;

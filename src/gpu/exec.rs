@@ -402,6 +402,8 @@ impl GpuContext {
                         dim: p.dim,
                         border: r.border,
                         vec: p.vec,
+                        terms: p.terms,
+                        sum: p.sum,
                     };
                     pass.set_pipeline(&self.kernels().pipeline(device, spec));
                     pass.set_bind_group(0, bg, &[(block * stride) as u32, p.tap_offset as u32]);

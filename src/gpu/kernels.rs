@@ -88,6 +88,10 @@ pub struct Spec {
     pub border: bool,
     /// `VEC` (1D kernel only: points are whole aligned vec4s).
     pub vec: bool,
+    /// `TERMS` (1D kernel only: the terms of a low-rank pass; 1 otherwise).
+    pub terms: u32,
+    /// `SUM` (1D kernel only: the terms add into one output).
+    pub sum: bool,
 }
 
 impl Spec {
@@ -102,6 +106,8 @@ impl Spec {
             Kernel::Stencil1 => {
                 c.push(("N_T", f64::from(self.n_t[0])));
                 c.push(("VEC", if self.vec { 1.0 } else { 0.0 }));
+                c.push(("TERMS", f64::from(self.terms)));
+                c.push(("SUM", if self.sum { 1.0 } else { 0.0 }));
             }
             Kernel::Stencil2 => {
                 c.push(("N_T_R", f64::from(self.n_t[0])));

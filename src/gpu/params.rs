@@ -56,8 +56,12 @@ pub struct Stencil1Params {
     pub fast_base: u32,
     /// First slow index (y) of this dispatch.
     pub slow_base: u32,
-    /// Padding to a multiple of 16 bytes.
-    pub _pad: u32,
+    /// Values between the copies of the lines that the terms of a
+    /// low-rank pass (`TERMS` > 1) keep on the intermediate's side: with
+    /// `SUM`, term `s` reads its lines from `s·term_stride` on (and all add
+    /// into one output); without, every term reads the same lines and term
+    /// `s` writes its own copy from `s·term_stride` on. 0 for one term.
+    pub term_stride: u32,
 }
 
 const _: () = assert!(std::mem::size_of::<Stencil1Params>() == 80);

@@ -221,23 +221,45 @@ fn push_runs(
     Ok(())
 }
 
+/// What a pass is built with besides its stencil: the levels it covers,
+/// the slots it reads and writes, the schedule's tap tables and the device.
+pub(super) struct PassIo<'a> {
+    pub(super) levels: std::ops::Range<usize>,
+    pub(super) slots: (Slot, Slot),
+    pub(super) taps: &'a mut TapTables,
+    pub(super) caps: &'a DeviceCaps,
+}
+
+impl<'a> PassIo<'a> {
+    pub(super) fn new(
+        levels: &std::ops::Range<usize>,
+        slots: (Slot, Slot),
+        taps: &'a mut TapTables,
+        caps: &'a DeviceCaps,
+    ) -> Self {
+        PassIo {
+            levels: levels.clone(),
+            slots,
+            taps,
+            caps,
+        }
+    }
+}
+
 /// The fields every pass of `kernel` fills alike; the caller sets its
 /// taps, components, runs, cells and output size.
-fn new_pass(
-    kernel: Kernel,
-    arity: usize,
-    levels: std::ops::Range<usize>,
-    (src, dst): (Slot, Slot),
-    tap_offset: u64,
-) -> Pass {
+fn new_pass(kernel: Kernel, arity: usize, io: PassIo<'_>, tap_offset: u64) -> Pass {
+    let (src, dst) = io.slots;
     Pass {
         kernel,
-        level: levels.end,
-        levels,
+        level: io.levels.end,
+        levels: io.levels,
         arity: arity as u32,
         n_t: [1, 1],
         dim: 1,
         vec: false,
+        terms: 1,
+        sum: false,
         runs: Vec::new(),
         cells: 0,
         tap_offset,
@@ -247,18 +269,49 @@ fn new_pass(
     }
 }
 
-/// One [`Kernel::Stencil1`] pass of `mask` along `step` over `lines`.
+/// The 1D masks one [`Kernel::Stencil1`] pass applies: one, or the terms
+/// of a low-rank pass (the `TERMS` and `SUM` overrides, see
+/// [`Stencil1Params::term_stride`]), which share one box.
+#[derive(Debug, Clone, Copy)]
+pub(super) struct LineTerms<'a> {
+    pub(super) masks: &'a [Mask1],
+    /// The terms add into one output (the row pass).
+    pub(super) sum: bool,
+    /// Values between the terms' copies of the lines.
+    pub(super) stride: u64,
+}
+
+impl<'a> LineTerms<'a> {
+    /// A plain pass of one mask.
+    pub(super) fn one(mask: &'a Mask1) -> Self {
+        LineTerms {
+            masks: std::slice::from_ref(mask),
+            sum: false,
+            stride: 0,
+        }
+    }
+}
+
+/// One [`Kernel::Stencil1`] pass of `terms` along `step` over `lines`.
 pub(super) fn line_pass(
-    mask: &Mask1,
+    terms: LineTerms<'_>,
     step: &AxisStep,
     lines: Lines,
-    levels: std::ops::Range<usize>,
-    (src, dst): (Slot, Slot),
-    taps: &mut TapTables,
-    caps: &DeviceCaps,
+    io: PassIo<'_>,
 ) -> Result<Pass> {
+    let mask = &terms.masks[0];
     let r = mask.arity as i64;
-    let (t_min, n_t, table) = taps_1d(mask);
+    let (t_min, n_t, mut table) = taps_1d(mask);
+    for m in &terms.masks[1..] {
+        let (t, n, more) = taps_1d(m);
+        if (t, n, m.arity) != (t_min, n_t, mask.arity) {
+            return Err(Error::Gpu(
+                "the terms of a low-rank pass differ in shape".into(),
+            ));
+        }
+        table.extend(more);
+    }
+    let k = terms.masks.len() as u64;
     let (q0, cells) = cells_of(step, r);
     let out_values = if lines.n_batch == 1 {
         step.n_out as u64 * lines.out_point
@@ -266,10 +319,15 @@ pub(super) fn line_pass(
         // Strided lines fill a dense block: lines × points × components.
         step.n_out as u64 * lines.n_batch * lines.out_point.min(lines.out_batch)
     };
+    // Without SUM every term writes its own copy of the output lines.
+    let out_values = if terms.sum {
+        out_values
+    } else {
+        out_values + (k - 1) * terms.stride
+    };
     let lines = packed(lines);
-    let total = cells * lines.n_batch;
-    small_u(total, "cells of all lines")?;
-    let tap_offset = taps.push(&table)?;
+    small_u(cells * lines.n_batch, "cells of all lines")?;
+    let tap_offset = io.taps.push(&table)?;
     let (interior, border) = axis_runs(step, q0, cells, t_min, n_t);
     let mut runs = Vec::new();
     for (run, is_border) in [(interior, false), (border, true)] {
@@ -294,7 +352,7 @@ pub(super) fn line_pass(
             out_batch: small_u(lines.out_batch, "output line stride")?,
             fast_base: 0,
             slow_base: 0,
-            _pad: 0,
+            term_stride: small_u(terms.stride, "term stride")?,
         };
         let (fast, slow) = if lines.lines_fast {
             (lines.n_batch, run.count)
@@ -306,7 +364,7 @@ pub(super) fn line_pass(
             &mut runs,
             (fast, slow),
             range,
-            caps,
+            io.caps,
             |fast_base, slow_base| {
                 PassParams::Curve(Stencil1Params {
                     fast_base,
@@ -319,11 +377,13 @@ pub(super) fn line_pass(
     Ok(Pass {
         n_t: [small_u(n_t as u64, "taps per phase")?, 1],
         dim: lines.dim as u32,
-        vec: whole_vec4(&lines),
+        vec: whole_vec4(&lines) && terms.stride % 4 == 0,
+        terms: k as u32,
+        sum: terms.sum,
         runs,
-        cells: total,
+        cells: cells * lines.n_batch,
         out_values,
-        ..new_pass(Kernel::Stencil1, mask.arity, levels, (src, dst), tap_offset)
+        ..new_pass(Kernel::Stencil1, mask.arity, io, tap_offset)
     })
 }
 
@@ -332,10 +392,7 @@ pub(super) fn grid_pass(
     mask: &Mask2,
     dim: u64,
     [sr, sc]: [&AxisStep; 2],
-    levels: std::ops::Range<usize>,
-    (src, dst): (Slot, Slot),
-    taps: &mut TapTables,
-    caps: &DeviceCaps,
+    io: PassIo<'_>,
 ) -> Result<Pass> {
     let r = mask.arity as i64;
     let ([tr, tc], [nr, nc], table) = taps_2d(mask);
@@ -343,7 +400,7 @@ pub(super) fn grid_pass(
     let (q0c, cc) = cells_of(sc, r);
     let cells = cr * cc;
     small_u(cells, "cells")?;
-    let tap_offset = taps.push(&table)?;
+    let tap_offset = io.taps.push(&table)?;
     let (in_r, border_r) = axis_runs(sr, q0r, cr, tr, nr);
     let (in_c, border_c) = axis_runs(sc, q0c, cc, tc, nc);
     // The interior block, the border rows (all columns), and the border
@@ -387,7 +444,7 @@ pub(super) fn grid_pass(
             &mut runs,
             (rc.count, rr.count),
             range,
-            caps,
+            io.caps,
             |base_x, base_y| {
                 PassParams::Grid(Stencil2Params {
                     base_x,
@@ -406,6 +463,6 @@ pub(super) fn grid_pass(
         runs,
         cells,
         out_values: (sr.n_out * sc.n_out) as u64 * dim,
-        ..new_pass(Kernel::Stencil2, mask.arity, levels, (src, dst), tap_offset)
+        ..new_pass(Kernel::Stencil2, mask.arity, io, tap_offset)
     })
 }

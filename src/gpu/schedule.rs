@@ -14,11 +14,12 @@
 
 use super::kernels::Kernel;
 use super::params::{Stencil1Params, Stencil2Params};
-use super::passes::{grid_pass, line_pass, Lines, TapTables};
+use super::passes::{grid_pass, line_pass, LineTerms, Lines, PassIo, TapTables};
 use super::{TAP_BLOCK_VEC4, WORKGROUP_SIZE};
 use crate::data::MAX_DIM;
 use crate::error::{Error, Result};
 use crate::fuse::{self, Pass1, Pass2, Stencil2};
+use crate::mask::Mask1;
 use crate::plan::{CurvePlan, GridPlan};
 
 /// The device limits a plan must respect.
@@ -193,6 +194,12 @@ pub struct Pass {
     pub dim: u32,
     /// Points are whole aligned vec4s (the 1D kernel's `VEC` override).
     pub vec: bool,
+    /// Terms of a low-rank pass (the 1D kernel's `TERMS` override; 1 otherwise).
+    pub terms: u32,
+    /// The terms add into one output (the 1D kernel's `SUM` override: the
+    /// row pass of a low-rank group; its column pass writes one intermediate
+    /// per term into [`Slot::Mid`]).
+    pub sum: bool,
     /// The dispatches: interior cells first, then the border.
     pub runs: Vec<Run>,
     /// Coarse cells of all runs.
@@ -384,14 +391,12 @@ impl Schedule {
                 out_point: d,
                 out_batch: 0,
             };
+            let io = PassIo::new(&group.levels, (src, dst), &mut taps, caps);
             passes.push(line_pass(
-                &group.mask,
+                LineTerms::one(&group.mask),
                 &group.step,
                 lines,
-                group.levels.clone(),
-                (src, dst),
-                &mut taps,
-                caps,
+                io,
             )?);
             src = dst;
         }
@@ -417,7 +422,9 @@ impl Schedule {
 
     /// The schedule of `plan` on a `rows × cols` grid running `groups` (from
     /// [`fuse::fused_grid_passes`]): general groups as one 2D pass, separable
-    /// ones as a column pass into [`Slot::Mid`] and a row pass out of it.
+    /// ones as a column pass into [`Slot::Mid`] and a row pass out of it,
+    /// low-rank ones likewise with one intermediate per term in [`Slot::Mid`]
+    /// (one column pass writes them all, one row pass sums them).
     pub fn for_grid_passes(
         plan: &GridPlan,
         groups: &[Pass2],
@@ -445,60 +452,70 @@ impl Schedule {
         for (g, group) in groups.iter().enumerate() {
             let dst = Slot::of_group(g);
             let [sr, sc] = &group.steps;
-            match &group.stencil {
-                Stencil2::General(mask) => passes.push(grid_pass(
-                    mask,
-                    d,
-                    [sr, sc],
-                    group.levels.clone(),
-                    (src, dst),
-                    &mut taps,
-                    caps,
-                )?),
-                Stencil2::Separable { rows: u, cols: v } => {
-                    let (n_in, mid_cols) = (sr.n_in as u64, sc.n_out as u64);
-                    // Along axis 1: every input row is a line of contiguous points.
-                    let along_cols = Lines {
-                        dim: d,
-                        n_batch: n_in,
-                        lines_fast: false,
-                        in_point: d,
-                        in_batch: sc.n_in as u64 * d,
-                        out_point: d,
-                        out_batch: mid_cols * d,
-                    };
-                    passes.push(line_pass(
-                        v,
-                        sc,
-                        along_cols,
-                        group.levels.clone(),
-                        (src, Slot::Mid),
-                        &mut taps,
-                        caps,
+            let lv = &group.levels;
+            let (us, vs): (Vec<Mask1>, Vec<Mask1>) = match &group.stencil {
+                Stencil2::General(mask) => {
+                    passes.push(grid_pass(
+                        mask,
+                        d,
+                        [sr, sc],
+                        PassIo::new(lv, (src, dst), &mut taps, caps),
                     )?);
-                    // Along axis 0: every column of the intermediate is a line
-                    // of points one row apart; neighbouring invocations take
-                    // neighbouring columns so their accesses are contiguous.
-                    let along_rows = Lines {
-                        dim: d,
-                        n_batch: mid_cols,
-                        lines_fast: true,
-                        in_point: mid_cols * d,
-                        in_batch: d,
-                        out_point: mid_cols * d,
-                        out_batch: d,
-                    };
-                    passes.push(line_pass(
-                        u,
-                        sr,
-                        along_rows,
-                        group.levels.clone(),
-                        (Slot::Mid, dst),
-                        &mut taps,
-                        caps,
-                    )?);
+                    src = dst;
+                    continue;
                 }
-            }
+                Stencil2::Separable { rows: u, cols: v } => (vec![u.clone()], vec![v.clone()]),
+                Stencil2::LowRank { terms } => terms.iter().cloned().unzip(),
+            };
+            // A separable pass is a low-rank one of one term: the column
+            // pass writes one intermediate per term into Mid, the row pass
+            // sums the terms' rows into the output (written once).
+            let (n_in, mid_cols) = (sr.n_in as u64, sc.n_out as u64);
+            let stride = if us.len() > 1 { n_in * mid_cols * d } else { 0 };
+            // Along axis 1: every input row is a line of contiguous points.
+            let along_cols = Lines {
+                dim: d,
+                n_batch: n_in,
+                lines_fast: false,
+                in_point: d,
+                in_batch: sc.n_in as u64 * d,
+                out_point: d,
+                out_batch: mid_cols * d,
+            };
+            let split = LineTerms {
+                masks: &vs,
+                sum: false,
+                stride,
+            };
+            passes.push(line_pass(
+                split,
+                sc,
+                along_cols,
+                PassIo::new(lv, (src, Slot::Mid), &mut taps, caps),
+            )?);
+            // Along axis 0: every column of the intermediate is a line
+            // of points one row apart; neighbouring invocations take
+            // neighbouring columns so their accesses are contiguous.
+            let along_rows = Lines {
+                dim: d,
+                n_batch: mid_cols,
+                lines_fast: true,
+                in_point: mid_cols * d,
+                in_batch: d,
+                out_point: mid_cols * d,
+                out_batch: d,
+            };
+            let sum = LineTerms {
+                masks: &us,
+                sum: true,
+                stride,
+            };
+            passes.push(line_pass(
+                sum,
+                sr,
+                along_rows,
+                PassIo::new(lv, (Slot::Mid, dst), &mut taps, caps),
+            )?);
             src = dst;
         }
         Self::finish(dim, shapes, passes, taps.values, caps)

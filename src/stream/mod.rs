@@ -123,8 +123,9 @@ fn prefix_peak(prefix: &[Pass2], rows: usize, cols: usize, d: usize) -> u64 {
         let [s0, s1] = &p.steps;
         let out = vals(s0.n_out, s1.n_out, d);
         let [w0, w1] = p.stencil.windows();
-        let mid = match p.stencil {
+        let mid = match &p.stencil {
             Stencil2::Separable { .. } => vals(s0.n_in, s1.n_out, d),
+            Stencil2::LowRank { terms } => terms.len() as u64 * vals(s0.n_in, s1.n_out, d),
             Stencil2::General(_) => 2 * vals(s0.n_ext() + w0.taps, s1.n_ext() + w1.taps, d),
         };
         worst = worst.max(prev_out + out + mid);
@@ -139,8 +140,9 @@ fn band_values(last: &Pass2, h: usize, d: usize) -> u64 {
     let [w0, w1] = last.stencil.windows();
     let wr = h.div_ceil(w0.arity) + w0.taps + 1;
     let window = vals(wr, s1.n_in, d);
-    let scratch = match last.stencil {
+    let scratch = match &last.stencil {
         Stencil2::Separable { .. } => vals(wr, s1.n_out, d),
+        Stencil2::LowRank { terms } => terms.len() as u64 * vals(wr, s1.n_out, d),
         Stencil2::General(_) => 2 * vals(wr + w0.taps, s1.n_ext() + w1.taps, d),
     };
     window + scratch + vals(h, s1.n_out, d)

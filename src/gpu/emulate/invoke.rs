@@ -163,6 +163,8 @@ pub(super) struct Overrides {
     pub(super) dim: u32,
     pub(super) border: bool,
     pub(super) vec: bool,
+    pub(super) terms: u32,
+    pub(super) sum: bool,
 }
 
 /// One invocation's view of a 1D dispatch (`stencil1d.wgsl`).
@@ -223,31 +225,44 @@ impl Stencil1<'_> {
 
     fn run_cell(&mut self, dst: &mut Dst, line: u32, run: u32) -> Result<()> {
         let q = self.q;
-        self.line_in = line.wrapping_mul(q.in_batch);
-        self.line_out = line.wrapping_mul(q.out_batch);
         let jump = if run >= q.split { q.jump } else { 0 };
         let cell = q.cell_base.wrapping_add(run).wrapping_add(jump);
         let qq = q.q0.wrapping_add(cell as i32);
         let (arity, n_t) = (self.o.arity, self.o.n_t[0]);
+        let (terms, sum) = (self.o.terms, self.o.sum);
         let np = arity.min(MAX_PHASES);
         let mut g = 0;
         while g < arity {
             let mut acc = [[0.0f32; 4]; MAX_PHASES as usize];
-            for k in 0..n_t {
-                let f = self.load(qq.wrapping_sub(q.t_min.wrapping_add(k as i32)))?;
-                for p in 0..np {
-                    if g + p < arity {
-                        axpy(&mut acc[p as usize], self.taps.tap((g + p) * n_t + k)?, &f);
+            for s in 0..terms {
+                let at = s.wrapping_mul(q.term_stride);
+                self.line_in = line
+                    .wrapping_mul(q.in_batch)
+                    .wrapping_add(if sum { at } else { 0 });
+                self.line_out =
+                    line.wrapping_mul(q.out_batch)
+                        .wrapping_add(if sum { 0 } else { at });
+                for k in 0..n_t {
+                    let f = self.load(qq.wrapping_sub(q.t_min.wrapping_add(k as i32)))?;
+                    for p in 0..np {
+                        if g + p < arity {
+                            let t = self.taps.tap(((s * arity) + g + p) * n_t + k)?;
+                            axpy(&mut acc[p as usize], t, &f);
+                        }
                     }
                 }
-            }
-            for p in 0..np {
-                let o = (arity as i32)
-                    .wrapping_mul(qq)
-                    .wrapping_add((g + p) as i32)
-                    .wrapping_sub(q.first);
-                if g + p < arity && o >= 0 && o < q.n_out as i32 {
-                    self.store(dst, o as u32, acc[p as usize])?;
+                if sum && s + 1 < terms {
+                    continue;
+                }
+                for p in 0..np {
+                    let o = (arity as i32)
+                        .wrapping_mul(qq)
+                        .wrapping_add((g + p) as i32)
+                        .wrapping_sub(q.first);
+                    if g + p < arity && o >= 0 && o < q.n_out as i32 {
+                        self.store(dst, o as u32, acc[p as usize])?;
+                    }
+                    acc[p as usize] = [0.0; 4];
                 }
             }
             g += np;
