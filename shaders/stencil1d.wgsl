@@ -73,11 +73,11 @@ override BORDER: bool = true;
 // 4), moved as a whole — llvmpipe's vec4 accesses cost about what a scalar
 // does. Four one-component lines side by side run this way too.
 override VEC: bool = false;
-// Terms of a low-rank pass: the taps hold TERMS tables of ARITY·N_T, term
-// after term. SUM (the row pass): term s reads its own lines, `s·term_stride`
-// values on, and all terms add into one output. Not SUM (the column pass):
-// every term reads the same lines and writes its own copy, `s·term_stride`
-// values on. TERMS = 1 is the plain stencil either way.
+// Terms of a low-rank pass (at most MAX_TERMS): the taps hold TERMS tables
+// of ARITY·N_T, term after term. SUM (the row pass): term s reads its own
+// lines, `s·term_stride` values on, and all terms add into one output. Not
+// SUM (the column pass): every term reads the same lines and writes its own
+// copy, `s·term_stride` values on. TERMS = 1 is the plain stencil either way.
 override TERMS: u32 = 1u;
 override SUM: bool = false;
 // MAX_PHASES (constants): accumulators per invocation; arities above it run
@@ -146,28 +146,61 @@ fn store(o: u32, v: vec4<f32>) {
 fn run_cell(line: u32, run: u32) {
     let cell = Q.cell_base + run + select(0u, Q.jump, run >= Q.split);
     let q = Q.q0 + i32(cell);
+    line_in = line * Q.in_batch;
+    line_out = line * Q.out_batch;
     for (var g = 0u; g < ARITY; g += NP) {
-        var acc: array<vec4<f32>, MAX_PHASES>;
-        for (var s = 0u; s < TERMS; s++) {
-            line_in = line * Q.in_batch + select(0u, s * Q.term_stride, SUM);
-            line_out = line * Q.out_batch + select(s * Q.term_stride, 0u, SUM);
-            for (var k = 0u; k < N_T; k++) {
-                let f = load(q - (Q.t_min + i32(k)));
-                for (var p = 0u; p < NP; p++) {
-                    if (g + p < ARITY) {
-                        acc[p] += tap((s * ARITY + g + p) * N_T + k) * f;
-                    }
-                }
-            }
-            if (SUM && s + 1u < TERMS) {
-                continue;
-            }
+        if (SUM || TERMS == 1u) {
+            sum_terms(line, q, g);
+        } else {
+            split_terms(line, q, g);
+        }
+    }
+}
+
+// Phases g ..< g + NP of cell q, the terms added into one output (one term:
+// the plain stencil). Term s reads its lines from s·term_stride on.
+fn sum_terms(line: u32, q: i32, g: u32) {
+    var acc: array<vec4<f32>, MAX_PHASES>;
+    for (var s = 0u; s < TERMS; s++) {
+        line_in = line * Q.in_batch + s * Q.term_stride;
+        for (var k = 0u; k < N_T; k++) {
+            let f = load(q - (Q.t_min + i32(k)));
             for (var p = 0u; p < NP; p++) {
-                let o = i32(ARITY) * q + i32(g + p) - Q.first;
-                if (g + p < ARITY && o >= 0 && o < i32(Q.n_out)) {
-                    store(u32(o), acc[p]);
+                if (g + p < ARITY) {
+                    acc[p] += tap((s * ARITY + g + p) * N_T + k) * f;
                 }
-                acc[p] = vec4<f32>(0.0);
+            }
+        }
+    }
+    for (var p = 0u; p < NP; p++) {
+        let o = i32(ARITY) * q + i32(g + p) - Q.first;
+        if (g + p < ARITY && o >= 0 && o < i32(Q.n_out)) {
+            store(u32(o), acc[p]);
+        }
+    }
+}
+
+// Phases g ..< g + NP of cell q for every term, each into its own copy of
+// the output lines (s·term_stride on): the terms read the same inputs, so
+// each is loaded once for all of them.
+fn split_terms(line: u32, q: i32, g: u32) {
+    var acc: array<vec4<f32>, MAX_TERMS * MAX_PHASES>;
+    for (var k = 0u; k < N_T; k++) {
+        let f = load(q - (Q.t_min + i32(k)));
+        for (var s = 0u; s < TERMS; s++) {
+            for (var p = 0u; p < NP; p++) {
+                if (g + p < ARITY) {
+                    acc[s * NP + p] += tap((s * ARITY + g + p) * N_T + k) * f;
+                }
+            }
+        }
+    }
+    for (var s = 0u; s < TERMS; s++) {
+        line_out = line * Q.out_batch + s * Q.term_stride;
+        for (var p = 0u; p < NP; p++) {
+            let o = i32(ARITY) * q + i32(g + p) - Q.first;
+            if (g + p < ARITY && o >= 0 && o < i32(Q.n_out)) {
+                store(u32(o), acc[s * NP + p]);
             }
         }
     }

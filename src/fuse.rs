@@ -149,6 +149,16 @@ fn may_fuse(boundary: Boundary) -> bool {
     fusable(boundary) || boundary == Boundary::Reflect
 }
 
+/// The most levels a group may cover under `boundary`: `max_group` (at
+/// least 1) where some groups fuse, else 1.
+fn group_limit(boundary: Boundary, max_group: usize) -> usize {
+    if may_fuse(boundary) {
+        max_group.max(1)
+    } else {
+        1
+    }
+}
+
 /// The window of a mask along one axis, shared by all phases: output
 /// `R·q + p` reads inputs `q − t_hi ..= q − t_hi + taps − 1`, and the tap for
 /// input `q − t_hi + m` is the coefficient of exponent `p + R·(t_hi − m)`
@@ -471,11 +481,7 @@ pub fn fused_curve_passes_within(
     max_group: usize,
     limits: &FuseLimits,
 ) -> Vec<Pass1> {
-    let max_group = if may_fuse(plan.boundary) {
-        max_group.max(1)
-    } else {
-        1
-    };
+    let max_group = group_limit(plan.boundary, max_group);
     best_split(plan.masks.len(), max_group, |i, j| {
         curve_group_within(plan, i..j, limits).map(|p| {
             let c = curve_pass_cost(&p);

@@ -259,6 +259,8 @@ fn specialised_kernels_validate_with_every_override_applied() {
             Kernel::Stencil1 => {
                 want.push(("N_T", f64::from(spec.n_t[0])));
                 want.push(("VEC", b(spec.vec)));
+                want.push(("TERMS", f64::from(spec.terms)));
+                want.push(("SUM", b(spec.sum)));
             }
             Kernel::Stencil2 => {
                 want.push(("N_T_R", f64::from(spec.n_t[0])));

@@ -29,12 +29,7 @@ use subdiv::reference;
 use subdiv::scheme::CustomMasks;
 use subdiv::{Boundary, Grid, Scheme};
 
-const BOUNDS: [Boundary; 4] = [
-    Boundary::Periodic,
-    Boundary::Trim,
-    Boundary::Extrapolate,
-    Boundary::Reflect,
-];
+const BOUNDS: [Boundary; 4] = EVERY_BOUNDARY;
 
 /// See `FUSED_SLACK` in tests/gpu_fuse.rs.
 const FUSED_SLACK: f64 = 8.0;
@@ -126,7 +121,7 @@ fn f32_tolerance(plan: &GridPlan, passes: &[Pass2]) -> f64 {
             let g = ((1 + 2 * sr.ghost_lo.max(sr.ghost_hi))
                 * (1 + 2 * sc.ghost_lo.max(sc.ghost_hi))) as f64;
             let (_, [nr, nc], _) = subdiv::gpu::taps_2d(m);
-            let plain = ((nr * nc) as f64, phase_norm(m));
+            let plain = ((nr * nc) as f64, norm2(m));
             let (t, s) = match low_rank_terms(m, MAX_TERMS) {
                 Some(terms) => {
                     let s: f64 = terms.iter().map(|(u, v)| norm1(u) * norm1(v)).sum();
@@ -139,25 +134,6 @@ fn f32_tolerance(plan: &GridPlan, passes: &[Pass2]) -> f64 {
         .collect();
     let fused = passes.iter().any(|p| p.levels.len() > 1);
     tolerance(&lv) * if fused { FUSED_SLACK } else { 1.0 }
-}
-
-fn norm1(m: &Mask1) -> f64 {
-    let mut s = vec![0.0; m.arity];
-    for (k, c) in m.coeffs.iter().enumerate() {
-        s[(m.lo + k as i64).rem_euclid(m.arity as i64) as usize] += c.abs();
-    }
-    s.into_iter().fold(0.0, f64::max)
-}
-
-fn phase_norm(m: &Mask2) -> f64 {
-    let r = m.arity as i64;
-    let mut s = vec![0.0; m.arity * m.arity];
-    for (k, c) in m.coeffs.iter().enumerate() {
-        let p1 = (m.lo[0] + (k / m.cols) as i64).rem_euclid(r) as usize;
-        let p2 = (m.lo[1] + (k % m.cols) as i64).rem_euclid(r) as usize;
-        s[p1 * m.arity + p2] += c.abs();
-    }
-    s.into_iter().fold(0.0, f64::max)
 }
 
 /// One random job: scheme, boundary, levels, an awkward grid just over the

@@ -15,7 +15,7 @@
 //! general groups by the same shortest path as every plan.
 
 use super::{
-    best_split, grid_pass_cost_within, group_with, may_fuse, FuseLimits, Pass2, Stencil2, Window,
+    best_split, grid_pass_cost_within, group_limit, group_with, FuseLimits, Pass2, Stencil2, Window,
 };
 use crate::lowrank::{low_rank_terms, MAX_TERMS};
 use crate::mask::{Mask1, Mask2};
@@ -87,15 +87,14 @@ pub fn grid_passes(
     max_group: usize,
     limits: &FuseLimits,
 ) -> Vec<Pass2> {
-    let max_group = if may_fuse(plan.boundary) {
-        max_group.max(1)
-    } else {
-        1
-    };
-    best_split(plan.masks.len(), max_group, |i, j| {
-        group_with(plan, factors, i..j, limits, low_rank).map(|p| {
-            let c = grid_pass_cost_within(&p, limits);
-            (p, c)
-        })
-    })
+    best_split(
+        plan.masks.len(),
+        group_limit(plan.boundary, max_group),
+        |i, j| {
+            group_with(plan, factors, i..j, limits, low_rank).map(|p| {
+                let c = grid_pass_cost_within(&p, limits);
+                (p, c)
+            })
+        },
+    )
 }

@@ -312,6 +312,11 @@ pub(super) fn line_pass(
         table.extend(more);
     }
     let k = terms.masks.len() as u64;
+    check(
+        "terms of a low-rank pass",
+        k,
+        crate::lowrank::MAX_TERMS as u64,
+    )?;
     let (q0, cells) = cells_of(step, r);
     let out_values = if lines.n_batch == 1 {
         step.n_out as u64 * lines.out_point

@@ -38,6 +38,7 @@ pub fn constants() -> String {
         ("WG", super::WORKGROUP_SIZE),
         ("TAP_BLOCK", super::TAP_BLOCK_VEC4),
         ("MAX_PHASES", super::MAX_PHASES),
+        ("MAX_TERMS", crate::lowrank::MAX_TERMS as u32),
     ];
     for (name, v) in u {
         let _ = writeln!(s, "const {name}: u32 = {v}u;");

@@ -22,6 +22,14 @@ use subdiv::mask::{Mask1, Mask2};
 use subdiv::plan::{plan_curve, plan_grid, CurvePlan, GridPlan};
 use subdiv::{Boundary, Scheme};
 
+/// Every boundary rule.
+pub const EVERY_BOUNDARY: [Boundary; 4] = [
+    Boundary::Periodic,
+    Boundary::Trim,
+    Boundary::Extrapolate,
+    Boundary::Reflect,
+];
+
 /// Uniform values in [−1, 1].
 pub fn random_values(rng: &mut StdRng, n: usize) -> Vec<f64> {
     (0..n).map(|_| rng.gen_range(-1.0..=1.0)).collect()
@@ -58,7 +66,7 @@ pub fn min_grid(scheme: &Scheme, levels: usize, b: Boundary) -> (usize, usize) {
 const U: f64 = f32::EPSILON as f64 / 2.0; // unit roundoff of f32, 2^-24
 
 /// `max_p Σ_t |a_{p + r·t}|`: the step's ∞-norm as an operator on sequences.
-fn norm1(m: &Mask1) -> f64 {
+pub fn norm1(m: &Mask1) -> f64 {
     let mut s = vec![0.0; m.arity];
     for (k, c) in m.coeffs.iter().enumerate() {
         s[(m.lo + k as i64).rem_euclid(m.arity as i64) as usize] += c.abs();
@@ -66,7 +74,8 @@ fn norm1(m: &Mask1) -> f64 {
     s.into_iter().fold(0.0, f64::max)
 }
 
-fn norm2(m: &Mask2) -> f64 {
+/// `max_{p1,p2} Σ |a|` of a 2D mask, over each phase pair.
+pub fn norm2(m: &Mask2) -> f64 {
     let r = m.arity as i64;
     let mut s = vec![0.0; m.arity * m.arity];
     for k1 in 0..m.rows {

@@ -9,6 +9,7 @@ use crate::boundary::Extension;
 use crate::error::Result;
 use crate::gpu::params::{Stencil1Params, Stencil2Params};
 use crate::gpu::{MAX_PHASES, TAP_BLOCK_VEC4, WORKGROUP_SIZE};
+use crate::lowrank::MAX_TERMS;
 
 /// One storage buffer, as f32 values (a vec4 array is four of them).
 pub(super) struct Buf {
@@ -228,44 +229,85 @@ impl Stencil1<'_> {
         let jump = if run >= q.split { q.jump } else { 0 };
         let cell = q.cell_base.wrapping_add(run).wrapping_add(jump);
         let qq = q.q0.wrapping_add(cell as i32);
-        let (arity, n_t) = (self.o.arity, self.o.n_t[0]);
-        let (terms, sum) = (self.o.terms, self.o.sum);
-        let np = arity.min(MAX_PHASES);
+        self.line_in = line.wrapping_mul(q.in_batch);
+        self.line_out = line.wrapping_mul(q.out_batch);
+        let (arity, np) = (self.o.arity, self.o.arity.min(MAX_PHASES));
         let mut g = 0;
         while g < arity {
-            let mut acc = [[0.0f32; 4]; MAX_PHASES as usize];
-            for s in 0..terms {
-                let at = s.wrapping_mul(q.term_stride);
-                self.line_in = line
-                    .wrapping_mul(q.in_batch)
-                    .wrapping_add(if sum { at } else { 0 });
-                self.line_out =
-                    line.wrapping_mul(q.out_batch)
-                        .wrapping_add(if sum { 0 } else { at });
-                for k in 0..n_t {
-                    let f = self.load(qq.wrapping_sub(q.t_min.wrapping_add(k as i32)))?;
-                    for p in 0..np {
-                        if g + p < arity {
-                            let t = self.taps.tap(((s * arity) + g + p) * n_t + k)?;
-                            axpy(&mut acc[p as usize], t, &f);
-                        }
-                    }
-                }
-                if sum && s + 1 < terms {
-                    continue;
-                }
-                for p in 0..np {
-                    let o = (arity as i32)
-                        .wrapping_mul(qq)
-                        .wrapping_add((g + p) as i32)
-                        .wrapping_sub(q.first);
-                    if g + p < arity && o >= 0 && o < q.n_out as i32 {
-                        self.store(dst, o as u32, acc[p as usize])?;
-                    }
-                    acc[p as usize] = [0.0; 4];
-                }
+            if self.o.sum || self.o.terms == 1 {
+                self.sum_terms(dst, line, qq, g)?;
+            } else {
+                self.split_terms(dst, line, qq, g)?;
             }
             g += np;
+        }
+        Ok(())
+    }
+
+    /// Output `g + p` of cell `qq` at offset `o`, if inside the line.
+    fn out_index(&self, qq: i32, g: u32, p: u32) -> Option<u32> {
+        let o = (self.o.arity as i32)
+            .wrapping_mul(qq)
+            .wrapping_add((g + p) as i32)
+            .wrapping_sub(self.q.first);
+        (g + p < self.o.arity && o >= 0 && o < self.q.n_out as i32).then_some(o as u32)
+    }
+
+    fn sum_terms(&mut self, dst: &mut Dst, line: u32, qq: i32, g: u32) -> Result<()> {
+        let q = self.q;
+        let (arity, n_t) = (self.o.arity, self.o.n_t[0]);
+        let np = arity.min(MAX_PHASES);
+        let mut acc = [[0.0f32; 4]; MAX_PHASES as usize];
+        for s in 0..self.o.terms {
+            self.line_in = line
+                .wrapping_mul(q.in_batch)
+                .wrapping_add(s.wrapping_mul(q.term_stride));
+            for k in 0..n_t {
+                let f = self.load(qq.wrapping_sub(q.t_min.wrapping_add(k as i32)))?;
+                for p in 0..np {
+                    if g + p < arity {
+                        let t = self.taps.tap((s * arity + g + p) * n_t + k)?;
+                        axpy(&mut acc[p as usize], t, &f);
+                    }
+                }
+            }
+        }
+        for p in 0..np {
+            if let Some(o) = self.out_index(qq, g, p) {
+                self.store(dst, o, acc[p as usize])?;
+            }
+        }
+        Ok(())
+    }
+
+    fn split_terms(&mut self, dst: &mut Dst, line: u32, qq: i32, g: u32) -> Result<()> {
+        let q = self.q;
+        let (arity, n_t, terms) = (self.o.arity, self.o.n_t[0], self.o.terms);
+        let np = arity.min(MAX_PHASES);
+        if terms as usize > MAX_TERMS {
+            return Err(fail(format!("{terms} terms, over MAX_TERMS = {MAX_TERMS}")));
+        }
+        let mut acc = [[0.0f32; 4]; MAX_TERMS * MAX_PHASES as usize];
+        for k in 0..n_t {
+            let f = self.load(qq.wrapping_sub(q.t_min.wrapping_add(k as i32)))?;
+            for s in 0..terms {
+                for p in 0..np {
+                    if g + p < arity {
+                        let t = self.taps.tap((s * arity + g + p) * n_t + k)?;
+                        axpy(&mut acc[(s * np + p) as usize], t, &f);
+                    }
+                }
+            }
+        }
+        for s in 0..terms {
+            self.line_out = line
+                .wrapping_mul(q.out_batch)
+                .wrapping_add(s.wrapping_mul(q.term_stride));
+            for p in 0..np {
+                if let Some(o) = self.out_index(qq, g, p) {
+                    self.store(dst, o, acc[(s * np + p) as usize])?;
+                }
+            }
         }
         Ok(())
     }
