@@ -46,8 +46,10 @@
 //! written once). A tap of the general 2D kernel counts
 //! [`GENERAL_TAP_WEIGHT`] multiply-adds: its polyphase gather runs several
 //! times slower per tap than the row pass's streaming loop over whole rows
-//! (measured on W6 against W2, whose per-level masks have the same 7×7
-//! box). Grouping
+//! (W6 on the general kernel, 63 ms for 572 M model units, against W2's
+//! separable pass, 8.7 ms for 283 M: 3.6× per unit; their per-level masks
+//! share the 7×7 box). Without it the model would keep W6 general. Low-rank
+//! taps are weighted per target ([`FuseLimits::low_rank_tap_pct`]). Grouping
 //! is a shortest path over the level boundaries (dynamic programming), so the
 //! plan is the cheapest split into groups of at most `max_group` levels
 //! whose tables stay small ([`MAX_FUSED_ARITY`], [`MAX_WINDOW_TAPS`],
@@ -72,8 +74,10 @@ use std::ops::Range;
 
 pub mod lowrank;
 pub mod reflect;
+mod window;
 pub use lowrank::{rank1_levels, scheme_factors};
 pub use reflect::{mirrored_step, reflect_fuses, reflect_fuses_2d, SYMMETRY_TOL};
+pub use window::{table2, Window};
 
 /// Cost of moving one value through memory, in multiply-adds (see the module docs).
 pub const MEM_WEIGHT: f64 = 8.0;
@@ -114,8 +118,8 @@ impl FuseLimits {
         max_window: MAX_WINDOW_TAPS,
         max_table: MAX_TABLE,
         // The row pass sums the k·taps rows in one streaming vector loop:
-        // W6 measured 107 ms fused (8 terms) against 136 ms level by level
-        // (2 terms), which the model reproduces from 25 % on.
+        // W6 measured 46–48 ms fused (8 terms) against 62–71 ms level by
+        // level (2 terms); at 25 % the model picks the fused plan too.
         low_rank_tap_pct: 25,
     };
     /// The GPU kernels' limits: one group of phase accumulators
@@ -127,7 +131,8 @@ impl FuseLimits {
         max_window: 64,
         max_table: 2048,
         // Every tap is a lane-by-lane load on lavapipe: W6 measured 548 ms
-        // level by level against 713 ms fused, as the plain model says.
+        // level by level against 713 ms fused (kernels, before the column
+        // pass loaded each input once for all terms), as the plain model says.
         low_rank_tap_pct: 100,
     };
 
@@ -157,69 +162,6 @@ fn group_limit(boundary: Boundary, max_group: usize) -> usize {
     } else {
         1
     }
-}
-
-/// The window of a mask along one axis, shared by all phases: output
-/// `R·q + p` reads inputs `q − t_hi ..= q − t_hi + taps − 1`, and the tap for
-/// input `q − t_hi + m` is the coefficient of exponent `p + R·(t_hi − m)`
-/// (zero where the phase has no such exponent).
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct Window {
-    /// Arity R.
-    pub arity: usize,
-    /// The largest `t` of any phase, `floor(hi/R)`.
-    pub t_hi: i64,
-    /// Window length: `t_hi − ceil((lo − R + 1)/R) + 1`.
-    pub taps: usize,
-}
-
-impl Window {
-    /// The window of a mask with exponents `lo..=hi` and arity `arity`.
-    pub fn new(arity: usize, lo: i64, hi: i64) -> Window {
-        let r = arity as i64;
-        let t_hi = hi.div_euclid(r);
-        let t_lo = -(-(lo - (r - 1))).div_euclid(r);
-        Window {
-            arity,
-            t_hi,
-            taps: (t_hi - t_lo + 1).max(1) as usize,
-        }
-    }
-
-    /// The window of a 1D mask.
-    pub fn of(mask: &Mask1) -> Window {
-        Window::new(mask.arity, mask.lo, mask.hi())
-    }
-
-    /// The tap table, `arity × taps`, row `p` for phase `p` (see the type docs).
-    pub fn table(&self, mask: &Mask1) -> Vec<f64> {
-        let r = self.arity as i64;
-        let mut t = Vec::with_capacity(self.arity * self.taps);
-        for p in 0..r {
-            for m in 0..self.taps as i64 {
-                t.push(mask.coeff(p + r * (self.t_hi - m)));
-            }
-        }
-        t
-    }
-}
-
-/// The tap table of a 2D mask: for each phase pair `(p1, p2)` (row-major,
-/// `p1·R + p2`) the `w1.taps × w2.taps` window taps, row-major, with
-/// the conventions of [`Window`] along each axis.
-pub fn table2(mask: &Mask2, w1: &Window, w2: &Window) -> Vec<f64> {
-    let r = mask.arity as i64;
-    let mut t = Vec::with_capacity(mask.arity * mask.arity * w1.taps * w2.taps);
-    for p1 in 0..r {
-        for p2 in 0..r {
-            for m1 in 0..w1.taps as i64 {
-                for m2 in 0..w2.taps as i64 {
-                    t.push(mask.coeff(p1 + r * (w1.t_hi - m1), p2 + r * (w2.t_hi - m2)));
-                }
-            }
-        }
-    }
-    t
 }
 
 /// The step of a fused group along one axis: from the first level's input

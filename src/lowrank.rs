@@ -179,6 +179,14 @@ mod tests {
         }
     }
 
+    /// Every entry of `Σ terms` within `tol` of `m`'s.
+    fn assert_reconstructs(m: &Mask2, terms: &[(Mask1, Mask1)], tol: f64) {
+        let back = compose_terms(terms);
+        for (a, b) in m.coeffs.iter().zip(&back.coeffs) {
+            assert!((a - b).abs() < tol, "{a} vs {b}");
+        }
+    }
+
     #[test]
     fn w6_has_rank_two_and_reconstructs() {
         let m = w6();
@@ -186,10 +194,7 @@ mod tests {
         let t = low_rank_terms(&m, MAX_TERMS).expect("W6 is low-rank");
         assert_eq!(t.len(), 2);
         assert!(terms_match(&m, &t));
-        let back = compose_terms(&t);
-        for (a, b) in m.coeffs.iter().zip(&back.coeffs) {
-            assert!((a - b).abs() < 1e-14, "{a} vs {b}");
-        }
+        assert_reconstructs(&m, &t, 1e-14);
         assert!(low_rank_terms(&m, 1).is_none(), "rank 2 is not rank 1");
     }
 
@@ -210,10 +215,7 @@ mod tests {
             let t = low_rank_terms(&m, MAX_TERMS).expect("rank 3");
             assert_eq!(t.len(), 3);
             assert_eq!([t[0].0.lo, t[0].1.lo], [-2, 1]);
-            let back = compose_terms(&t);
-            for (a, b) in m.coeffs.iter().zip(&back.coeffs) {
-                assert!((a - b).abs() < 1e-13, "{a} vs {b}");
-            }
+            assert_reconstructs(&m, &t, 1e-13);
             assert!(low_rank_terms(&m, 2).is_none(), "rank 3 within 2 terms");
         }
     }

@@ -141,6 +141,7 @@ fn f32_tolerance(plan: &GridPlan, passes: &[Pass2]) -> f64 {
 struct Case {
     what: String,
     scheme: Scheme,
+    b: Boundary,
     levels: usize,
     grid: Grid,
     want: Vec<f64>,
@@ -163,6 +164,7 @@ fn case(rng: &mut StdRng, arity: usize, b: Boundary) -> Case {
     Case {
         what: format!("{name}, {b}, {levels} levels, {rows}×{cols}, D={dim}"),
         scheme,
+        b,
         levels,
         grid,
         want,
@@ -250,27 +252,40 @@ fn w6_composite_terms_reproduce_the_fused_mask() {
     }
 }
 
-fn cpu_f64_and_f32_match_reference() {
-    let mut seen = [0usize; 2];
-    cases("lowrank_cpu", 3, |mut rng| {
+/// Runs `f` on fresh cases (arity 2 and 3, every boundary, fused and level
+/// by level) with the plan for `target`: `f(case, fuse, levels, passes, rng)`.
+fn each_case(
+    test: &str,
+    n: usize,
+    target: Target,
+    mut f: impl FnMut(&Case, bool, &GridPlan, &[Pass2], &mut StdRng),
+) {
+    cases(test, n, |mut rng| {
         for arity in [2, 3] {
             for b in BOUNDS {
                 let c = case(&mut rng, arity, b);
                 for fuse in [true, false] {
                     let o = options(fuse, true);
-                    let plan = plan_of(&c.grid, &c.scheme, c.levels, b, o, Target::Cpu);
+                    let plan = plan_of(&c.grid, &c.scheme, c.levels, b, o, target);
                     let (lv, p) = grid_passes(&plan);
-                    seen[0] += low_rank_count(p);
-                    seen[1] += p.iter().filter(|p| p.levels.len() > 1).count();
-                    let w = format!("{}, fuse {fuse}", c.what);
-                    let f64s = cpu_run::<f64>(c.grid.dim, p, &c.grid.data);
-                    let e = rel_err(&f64s, &c.want);
-                    assert!(e <= 1e-11, "f64: {e:e}: {w}");
-                    let f32s = cpu_run::<f32>(c.grid.dim, p, &c.grid.data);
-                    assert_close(&format!("f32: {w}"), &f32s, &c.want, f32_tolerance(lv, p));
+                    f(&c, fuse, lv, p, &mut rng);
                 }
             }
         }
+    });
+}
+
+fn cpu_f64_and_f32_match_reference() {
+    let mut seen = [0usize; 2];
+    each_case("lowrank_cpu", 3, Target::Cpu, |c, fuse, lv, p, _| {
+        seen[0] += low_rank_count(p);
+        seen[1] += p.iter().filter(|p| p.levels.len() > 1).count();
+        let w = format!("{}, fuse {fuse}", c.what);
+        let f64s = cpu_run::<f64>(c.grid.dim, p, &c.grid.data);
+        let e = rel_err(&f64s, &c.want);
+        assert!(e <= 1e-11, "f64: {e:e}: {w}");
+        let f32s = cpu_run::<f32>(c.grid.dim, p, &c.grid.data);
+        assert_close(&format!("f32: {w}"), &f32s, &c.want, f32_tolerance(lv, p));
     });
     assert!(
         seen[0] > 0 && seen[1] > 0,
@@ -307,74 +322,47 @@ fn caps(max: u32, align: u32) -> DeviceCaps {
 
 fn emulated_schedule_matches_reference() {
     let mut seen = 0;
-    cases("lowrank_emulate", 2, |mut rng| {
-        for arity in [2, 3] {
-            for b in BOUNDS {
-                let c = case(&mut rng, arity, b);
-                for fuse in [true, false] {
-                    let o = options(fuse, true);
-                    let plan = plan_of(&c.grid, &c.scheme, c.levels, b, o, Target::Gpu);
-                    let (lv, p) = grid_passes(&plan);
-                    let caps = if rng.gen_bool(0.5) {
-                        caps(65_535, 256)
-                    } else {
-                        caps(rng.gen_range(1..=3), 64)
-                    };
-                    let (r, cl) = (c.grid.rows, c.grid.cols);
-                    let sched = Schedule::for_grid_passes(lv, p, r, cl, &caps).expect("schedule");
-                    seen += sched.passes.iter().filter(|p| p.terms > 1).count();
-                    let x: Vec<f32> = c.grid.data.iter().map(|&v| v as f32).collect();
-                    let run = emulate(&sched, &caps, &x).expect("emulation");
-                    let got: Vec<f64> = run
-                        .last()
-                        .expect("a level")
-                        .iter()
-                        .map(|&v| v as f64)
-                        .collect();
-                    let w = format!("emulated {}, fuse {fuse}", c.what);
-                    assert_close(&w, &got, &c.want, f32_tolerance(lv, p));
-                }
-            }
-        }
+    each_case("lowrank_emulate", 2, Target::Gpu, |c, fuse, lv, p, rng| {
+        let caps = if rng.gen_bool(0.5) {
+            caps(65_535, 256)
+        } else {
+            caps(rng.gen_range(1..=3), 64)
+        };
+        let (r, cl) = (c.grid.rows, c.grid.cols);
+        let sched = Schedule::for_grid_passes(lv, p, r, cl, &caps).expect("schedule");
+        seen += sched.passes.iter().filter(|p| p.terms > 1).count();
+        let x: Vec<f32> = c.grid.data.iter().map(|&v| v as f32).collect();
+        let run = emulate(&sched, &caps, &x).expect("emulation");
+        let got: Vec<f64> = run
+            .last()
+            .expect("a level")
+            .iter()
+            .map(|&v| v as f64)
+            .collect();
+        let w = format!("emulated {}, fuse {fuse}", c.what);
+        assert_close(&w, &got, &c.want, f32_tolerance(lv, p));
     });
     assert!(seen > 0, "the schedules had low-rank passes");
 }
 
 fn gpu_matches_reference(ctx: &GpuContext) {
     let mut seen = 0;
-    cases("lowrank_gpu", 1, |mut rng| {
-        for arity in [2, 3] {
-            for b in BOUNDS {
-                let c = case(&mut rng, arity, b);
-                for fuse in [true, false] {
-                    let o = subdiv::gpu::RunOptions {
-                        download: Download::Last,
-                        poison: true,
-                        fuse,
-                        separable: true,
-                        ..subdiv::gpu::RunOptions::default()
-                    };
-                    let plan = plan_of(
-                        &c.grid,
-                        &c.scheme,
-                        c.levels,
-                        b,
-                        options(fuse, true),
-                        Target::Gpu,
-                    );
-                    let (lv, p) = grid_passes(&plan);
-                    let sched =
-                        grid_schedule(lv, c.grid.rows, c.grid.cols, &ctx.caps(), &o).unwrap();
-                    seen += sched.passes.iter().filter(|p| p.terms > 1).count();
-                    let run = ctx
-                        .refine_grid(&c.grid, &c.scheme, c.levels, b, &o)
-                        .expect("gpu");
-                    let got = &run.levels.last().expect("last level").1.data;
-                    let w = format!("gpu {}, fuse {fuse}", c.what);
-                    assert_close(&w, got, &c.want, f32_tolerance(lv, p));
-                }
-            }
-        }
+    each_case("lowrank_gpu", 1, Target::Gpu, |c, fuse, lv, p, _| {
+        let o = subdiv::gpu::RunOptions {
+            download: Download::Last,
+            poison: true,
+            fuse,
+            separable: true,
+            ..subdiv::gpu::RunOptions::default()
+        };
+        let sched = grid_schedule(lv, c.grid.rows, c.grid.cols, &ctx.caps(), &o).unwrap();
+        seen += sched.passes.iter().filter(|p| p.terms > 1).count();
+        let run = ctx
+            .refine_grid(&c.grid, &c.scheme, c.levels, c.b, &o)
+            .expect("gpu");
+        let got = &run.levels.last().expect("last level").1.data;
+        let w = format!("gpu {}, fuse {fuse}", c.what);
+        assert_close(&w, got, &c.want, f32_tolerance(lv, p));
     });
     assert!(seen > 0, "the GPU schedules had low-rank passes");
 }
