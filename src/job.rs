@@ -58,8 +58,9 @@ pub struct Options {
     /// Fuse groups of levels into one pass where the boundary allows
     /// (`--no-fuse` clears it). [`Output::Every`] never fuses.
     pub fuse: bool,
-    /// Run rank-1 grid masks as a row pass and a column pass
-    /// (`--no-separable` clears it).
+    /// Run rank-1 grid masks as a row pass and a column pass, and low-rank
+    /// ones as k of them ([`crate::lowrank`]) (`--no-separable` clears it:
+    /// every grid pass then runs the general 2D kernel).
     pub separable: bool,
     /// Most levels one fused pass may cover; `None`: the target's own
     /// choice (16 on the CPU, all levels on the GPU).

@@ -49,7 +49,7 @@ pub struct BenchArgs {
     /// Run every level as its own pass (no fused groups).
     #[arg(long)]
     pub no_fuse: bool,
-    /// Use the general 2D kernel even for rank-1 masks.
+    /// Use the general 2D kernel even for rank-1 and low-rank masks.
     #[arg(long)]
     pub no_separable: bool,
 }

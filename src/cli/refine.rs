@@ -127,7 +127,7 @@ pub struct JobArgs {
     /// Run every level as its own pass (no fused groups), on the GPU and the fast CPU backend
     #[arg(long)]
     pub no_fuse: bool,
-    /// Use the general 2D kernel even for rank-1 (separable) masks (GPU and fast CPU)
+    /// Use the general 2D kernel even for rank-1 (separable) and low-rank masks (GPU and fast CPU)
     #[arg(long)]
     pub no_separable: bool,
     /// At most this many bytes of buffers at once: GPU jobs run tile by tile; a curve

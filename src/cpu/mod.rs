@@ -53,7 +53,7 @@ use rayon::prelude::*;
 pub struct CpuOptions {
     /// Fuse groups of levels into one pass where the boundary allows (`--no-fuse` clears it).
     pub fuse: bool,
-    /// Use the row/column pass for rank-1 grid masks (`--no-separable` clears it).
+    /// Use the row/column passes for rank-1 and low-rank grid masks (`--no-separable` clears it).
     pub separable: bool,
     /// Worker threads; `None` uses rayon's global pool (one per core).
     pub threads: Option<usize>,

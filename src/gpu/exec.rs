@@ -35,7 +35,8 @@ pub struct RunOptions {
     /// Fuse groups of levels into one pass ([`crate::fuse`]) when only the
     /// input and the last level are downloaded; `false`: one pass per level.
     pub fuse: bool,
-    /// Run rank-1 grid masks as a column pass and a row pass
+    /// Run rank-1 grid masks as a column pass and a row pass (low-rank ones
+    /// as a k-term column pass and a summing row pass)
     /// ([`crate::mask::Mask2::rank1_factors`]); `false`: the general 2D kernel.
     pub separable: bool,
     /// At most this many f32 values per GPU buffer: larger jobs are tiled
