@@ -424,6 +424,27 @@ impl GpuContext {
         self.health()
     }
 
+    /// Maps `slice` for reading and waits until the mapping is done. The
+    /// callback may run in another thread's poll of the shared device (tests
+    /// and the benches share one context), so the wait for the device is
+    /// followed by a wait for the callback itself.
+    pub(crate) async fn map_read(&self, slice: &wgpu::BufferSlice<'_>, what: &str) -> Result<()> {
+        let state: MapState = Arc::new(Mutex::new((None, None)));
+        let s = state.clone();
+        slice.map_async(wgpu::MapMode::Read, move |r| {
+            let mut g = lock(&s);
+            g.0 = Some(r);
+            if let Some(w) = g.1.take() {
+                w.wake();
+            }
+        });
+        // Native backends run callbacks only inside poll.
+        self.wait()?;
+        MapFuture { state }
+            .await
+            .map_err(|e| Error::Gpu(format!("mapping {what} failed: {e}")))
+    }
+
     /// Reads the first `values` f32 of a `MAP_READ` buffer.
     pub(crate) async fn read_f32(&self, buffer: &wgpu::Buffer, values: u64) -> Result<Vec<f32>> {
         self.read_f32_with(buffer, values, |v| Ok(v.to_vec())).await
@@ -437,21 +458,8 @@ impl GpuContext {
         values: u64,
         f: impl FnOnce(&[f32]) -> Result<T>,
     ) -> Result<T> {
-        let state: MapState = Arc::new(Mutex::new((None, None)));
-        let s = state.clone();
         let slice = buffer.slice(0..values * 4);
-        slice.map_async(wgpu::MapMode::Read, move |r| {
-            let mut g = lock(&s);
-            g.0 = Some(r);
-            if let Some(w) = g.1.take() {
-                w.wake();
-            }
-        });
-        // Native backends run callbacks only inside poll.
-        self.wait()?;
-        MapFuture { state }
-            .await
-            .map_err(|e| Error::Gpu(format!("mapping a result buffer failed: {e}")))?;
+        self.map_read(&slice, "a result buffer").await?;
         let out = {
             let view = slice
                 .get_mapped_range()

@@ -15,7 +15,6 @@
 use super::context::{GpuContext, Scopes};
 use super::exec::StagedRun;
 use crate::error::{Error, Result};
-use std::sync::{Arc, Mutex};
 use std::time::Instant;
 
 /// The environment variable that turns timestamp queries off for contexts
@@ -163,21 +162,8 @@ impl PassTimer {
     /// that wrote them has finished; `None` where it is not positive (a
     /// device whose clock did not advance says nothing about the kernels).
     pub(super) fn seconds(&self, ctx: &GpuContext) -> Result<Option<f64>> {
-        let done: Arc<Mutex<Option<std::result::Result<(), wgpu::BufferAsyncError>>>> =
-            Arc::default();
-        let d = done.clone();
         let slice = self.read.slice(..);
-        slice.map_async(wgpu::MapMode::Read, move |r| {
-            *d.lock().unwrap_or_else(|p| p.into_inner()) = Some(r);
-        });
-        // Native backends call back inside poll; the wait polls until idle.
-        ctx.wait()?;
-        let mapped = done.lock().unwrap_or_else(|p| p.into_inner()).take();
-        match mapped {
-            Some(Ok(())) => {}
-            Some(Err(e)) => return Err(Error::Gpu(format!("mapping the timestamps failed: {e}"))),
-            None => return Err(Error::Gpu("the timestamps were never mapped".into())),
-        }
+        pollster::block_on(ctx.map_read(&slice, "the timestamps"))?;
         let ticks = {
             let view = slice
                 .get_mapped_range()
