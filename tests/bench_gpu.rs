@@ -110,14 +110,14 @@ fn adapter_offers_timestamps(ctx: &GpuContext) -> bool {
 fn host_timed_context() -> GpuContext {
     let ctx = GpuContext::with_options(ContextOptions { timestamps: false })
         .expect("a second context on the same adapter");
-    assert!(!timestamps(&ctx));
+    assert!(!timestamps(ctx));
     assert_eq!(ctx.info().kernel_timer, "host");
     ctx
 }
 
 fn contexts_use_timestamps_exactly_where_offered(ctx: &GpuContext) {
     let offered = adapter_offers_timestamps(ctx);
-    assert_eq!(timestamps(&ctx), offered, "{}", ctx.adapter_info().name);
+    assert_eq!(timestamps(ctx), offered, "{}", ctx.adapter_info().name);
     let want = if offered { "timestamp" } else { "host" };
     assert_eq!(ctx.info().kernel_timer, want);
     assert!(ctx
@@ -150,12 +150,12 @@ fn time_passes(ctx: &GpuContext) {
             assert!(t.host_s > 0.0, "{what}");
             match t.device_s {
                 Some(d) => {
-                    assert!(timestamps(&ctx), "{what}");
+                    assert!(timestamps(ctx), "{what}");
                     assert!(d > 0.0 && d <= t.host_s, "{what}");
                     assert_eq!((t.kernel_s(), t.timer()), (d, "timestamp"));
                 }
                 None => {
-                    assert!(!timestamps(&ctx), "{what}");
+                    assert!(!timestamps(ctx), "{what}");
                     assert_eq!((t.kernel_s(), t.timer()), (t.host_s, "host"));
                 }
             }

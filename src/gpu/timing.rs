@@ -27,7 +27,7 @@ pub const TIMESTAMPS_ENV: &str = "SUBDIV_GPU_TIMESTAMPS";
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct ContextOptions {
     /// Ask for [`wgpu::Features::TIMESTAMP_QUERY`] where the adapter offers
-    /// it, so kernels are timed on the device ([`GpuContext::timestamps`]);
+    /// it, so kernels are timed on the device ([`GpuContext::info`] names the timer);
     /// `false`: never ask for it, and time kernels by the host's clock.
     pub timestamps: bool,
 }
