@@ -110,7 +110,7 @@ fn adapter_offers_timestamps(ctx: &GpuContext) -> bool {
 fn host_timed_context() -> GpuContext {
     let ctx = GpuContext::with_options(ContextOptions { timestamps: false })
         .expect("a second context on the same adapter");
-    assert!(!timestamps(ctx));
+    assert!(!timestamps(&ctx));
     assert_eq!(ctx.info().kernel_timer, "host");
     ctx
 }
