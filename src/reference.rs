@@ -27,7 +27,6 @@ use crate::boundary::{AxisStep, Extension};
 use crate::data::{Curve, Grid};
 use crate::error::{Error, Result};
 use crate::mask::{Mask1, Mask2};
-use crate::plan;
 use crate::scheme::Scheme;
 use crate::Boundary;
 
@@ -375,10 +374,19 @@ fn axes(boundary: Boundary, n: usize, shapes: &[Shape], what: &str) -> Result<Ve
 
 /// Refuses jobs over [`crate::MAX_OUTPUT_VALUES`]: first a quick bound from
 /// the arity (before any mask is built), then the exact count
-/// ([`check_out`]). The rules are the plan's, so the oracle refuses exactly
-/// the jobs every backend refuses.
+/// ([`check_out`]). Written here again on purpose, not taken from the plan
+/// (module docs); tests/properties.rs checks its refusals.
 fn too_large(levels: usize, cap: usize, grow: u128, values: u128) -> Result<()> {
-    plan::check_growth(levels, cap, grow, values, crate::MAX_OUTPUT_VALUES)
+    let limit = crate::MAX_OUTPUT_VALUES;
+    let bound = grow.checked_pow(levels.min(cap) as u32);
+    match bound {
+        Some(g) if g.saturating_mul(values) <= limit.saturating_mul(4) => Ok(()),
+        _ => Err(Error::TooLarge {
+            levels,
+            values: bound.map_or(u128::MAX, |g| g.saturating_mul(values)),
+            limit,
+        }),
+    }
 }
 
 /// Refuses taps beyond f32's range (what the GPU can compute with), so the
@@ -412,7 +420,15 @@ fn check_finite(scheme: &Scheme, level: usize, v: &[f64], dim: usize) -> Result<
 
 /// The exact count of [`too_large`].
 fn check_out(levels: usize, values: u128) -> Result<()> {
-    plan::check_size(levels, values, crate::MAX_OUTPUT_VALUES)
+    let limit = crate::MAX_OUTPUT_VALUES;
+    if values > limit {
+        return Err(Error::TooLarge {
+            levels,
+            values,
+            limit,
+        });
+    }
+    Ok(())
 }
 
 /// The steps of a curve refinement, checked.
