@@ -180,25 +180,29 @@ pub struct GpuRun {
     pub buffer: GpuBuffer,
 }
 
-fn wanted_levels(d: &Download, k: usize) -> Result<Vec<usize>> {
-    Ok(match d {
-        Download::Last => vec![k],
-        Download::All => (1..=k).collect(),
-        Download::Nothing => vec![],
-        Download::Levels(v) => {
-            if let Some(&bad) = v.iter().find(|&&l| l > k) {
-                return Err(Error::param(
-                    "download level",
-                    bad,
-                    format!("the run has levels 0..={k}"),
-                ));
+impl Download {
+    /// The levels (0 = the input) that come back from a run of `k` levels,
+    /// increasing and without repeats; a level past `k` is an error.
+    pub fn levels(&self, k: usize) -> Result<Vec<usize>> {
+        Ok(match self {
+            Download::Last => vec![k],
+            Download::All => (1..=k).collect(),
+            Download::Nothing => vec![],
+            Download::Levels(v) => {
+                if let Some(&bad) = v.iter().find(|&&l| l > k) {
+                    return Err(Error::param(
+                        "download level",
+                        bad,
+                        format!("the run has levels 0..={k}"),
+                    ));
+                }
+                let mut v = v.clone();
+                v.sort_unstable();
+                v.dedup();
+                v
             }
-            let mut v = v.clone();
-            v.sort_unstable();
-            v.dedup();
-            v
-        }
-    })
+        })
+    }
 }
 
 /// The buffer index of a slot (the emulator lays its buffers out the same way).
@@ -532,7 +536,7 @@ impl GpuContext {
         // A schedule planned for other caps must fit this run's limits
         // (`max_tile_values`); `stage` checks the device's own.
         schedule.check(&opts.caps(self.caps()))?;
-        let wanted = wanted_levels(&opts.download, k_last)?;
+        let wanted = opts.download.levels(k_last)?;
         let written = schedule.written_levels();
         if let Some(&l) = wanted.iter().find(|&&l| l != 0 && !written.contains(&l)) {
             return Err(Error::param(

@@ -121,24 +121,7 @@ fn levels_of(
     o: &RunOptions,
 ) -> Result<(Vec<(usize, Data)>, GpuBuffer)> {
     let k = job.levels;
-    let wanted: Vec<usize> = match &o.download {
-        Download::Last => vec![k],
-        Download::All => (1..=k).collect(),
-        Download::Nothing => vec![],
-        Download::Levels(v) => {
-            if let Some(&bad) = v.iter().find(|&&l| l > k) {
-                return Err(Error::param(
-                    "download level",
-                    bad,
-                    format!("the run has levels 0..={k}"),
-                ));
-            }
-            let mut v = v.clone();
-            v.sort_unstable();
-            v.dedup();
-            v
-        }
-    };
+    let wanted = o.download.levels(k)?;
     let mut levels = Vec::new();
     if wanted.iter().any(|&l| l > 0 && l < k) || (wanted.len() > 1 && k > 0) {
         let all = ctx.refine(&job.clone().every_level())?.into_levels();
