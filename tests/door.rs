@@ -167,18 +167,6 @@ fn refusals(job: &Job, ctx: Option<&GpuContext>) -> Vec<(String, Error)> {
     v
 }
 
-fn all_same(what: &str, errs: &[(String, Error)], want: impl Fn(&Error) -> bool) {
-    let first = errs[0].1.to_string();
-    for (backend, e) in errs {
-        assert!(want(e), "{what}: {backend} gave {e:?}");
-        assert_eq!(
-            e.to_string(),
-            first,
-            "{what}: {backend} differs from the reference"
-        );
-    }
-}
-
 /// A budget below the input plus one output row is refused by every
 /// backend with the same message, for every output kind: a 146×562×4 grid
 /// (2.6 MB as f64) under 961651 bytes was accepted by the GPU alone.

@@ -6,7 +6,7 @@
 
 mod gpu_common;
 
-use gpu_common::{harness, ViaDoor};
+use gpu_common::{all_same, harness, ViaDoor};
 
 use subdiv::cpu::{self, CpuOptions};
 use subdiv::custom::parse_custom;
@@ -85,18 +85,6 @@ fn grid_errors(
         .expect_err("gpu accepted a bad job");
     v.push(("gpu".to_string(), e));
     v
-}
-
-fn all_same(what: &str, errs: &[(String, Error)], want: impl Fn(&Error) -> bool) {
-    let first = errs[0].1.to_string();
-    for (backend, e) in errs {
-        assert!(want(e), "{what}: {backend} gave {e:?}");
-        assert_eq!(
-            e.to_string(),
-            first,
-            "{what}: {backend} differs from reference"
-        );
-    }
 }
 
 fn huge_tension_is_refused_everywhere_alike(ctx: &GpuContext) {

@@ -246,3 +246,17 @@ fn random_mask2_once(
     );
     m
 }
+
+/// Asserts that every backend's refusal in `errs` (the reference first)
+/// is the kind `want` accepts and reads exactly as the reference's.
+pub fn all_same(what: &str, errs: &[(String, Error)], want: impl Fn(&Error) -> bool) {
+    let first = errs[0].1.to_string();
+    for (backend, e) in errs {
+        assert!(want(e), "{what}: {backend} gave {e:?}");
+        assert_eq!(
+            e.to_string(),
+            first,
+            "{what}: {backend} differs from the reference"
+        );
+    }
+}
