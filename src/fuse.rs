@@ -41,9 +41,11 @@
 //! through memory (all times the components D). A separable pass costs its
 //! row pass plus its column pass and the memory of the intermediate; a
 //! low-rank pass of k terms ([`Stencil2::LowRank`], [`lowrank`]) costs k
-//! column passes (each reading the input and writing its intermediate) and
-//! one row pass over the k intermediates' rows (`k · taps` per output,
-//! written once). A tap of the general 2D kernel counts
+//! column passes and one row pass over the k intermediates' rows
+//! (`k · taps` per output, written once); on the GPU each column pass reads
+//! the input and writes its intermediate, while the CPU's banded pass keeps
+//! the intermediates in the cache ([`FuseLimits::banded`]), so only its
+//! input and output move. A tap of the general 2D kernel counts
 //! [`GENERAL_TAP_WEIGHT`] multiply-adds: its polyphase gather runs several
 //! times slower per tap than the row pass's streaming loop over whole rows
 //! (W6 on the general kernel, 63 ms for 572 M model units, against W2's
@@ -108,6 +110,10 @@ pub struct FuseLimits {
     /// What one tap of a low-rank pass (more than one term) costs in the
     /// model, in percent of a multiply-add (see the module docs).
     pub low_rank_tap_pct: u32,
+    /// Whether a row/column pass keeps its intermediate rows in the cache
+    /// (the CPU's banded pass), so they cost no memory traffic in the model
+    /// and the terms' column passes read each input row once.
+    pub banded: bool,
 }
 
 impl FuseLimits {
@@ -117,10 +123,11 @@ impl FuseLimits {
         max_phases_2d: MAX_FUSED_ARITY * MAX_FUSED_ARITY,
         max_window: MAX_WINDOW_TAPS,
         max_table: MAX_TABLE,
-        // The row pass sums the k·taps rows in one streaming vector loop:
-        // W6 measured 46–48 ms fused (8 terms) against 62–71 ms level by
-        // level (2 terms); at 25 % the model picks the fused plan too.
-        low_rank_tap_pct: 25,
+        // Banded passes (intermediates in the cache) make every tap count
+        // as one: W6 measured 15–17 ms level by level (2 terms) against
+        // 19–32 ms fused (8 terms), as the plain model says.
+        low_rank_tap_pct: 100,
+        banded: true,
     };
     /// The GPU kernels' limits: one group of phase accumulators
     /// (`MAX_PHASES` = 16) and tables that unroll into a few thousand
@@ -134,6 +141,7 @@ impl FuseLimits {
         // level by level against 713 ms fused (kernels, before the column
         // pass loaded each input once for all terms), as the plain model says.
         low_rank_tap_pct: 100,
+        banded: false,
     };
 
     fn window_ok(&self, w: &Window) -> bool {
@@ -313,9 +321,15 @@ pub fn grid_pass_cost_within(pass: &Pass2, limits: &FuseLimits) -> f64 {
     let mid = sr.n_in as f64 * sc.n_out as f64;
     // k column passes (each reading the input and writing its intermediate)
     // and one row pass reading the k intermediates and writing the output once.
+    // Banded (the CPU): the intermediates stay in the cache and the terms
+    // share each input row, so only the input and the output move.
     let factored = |k: f64, tap: f64| {
-        tap * k * (mid * w2.taps as f64 + out * w1.taps as f64)
-            + MEM_WEIGHT * (k * input + 2.0 * k * mid + out)
+        let moved = if limits.banded {
+            input + out
+        } else {
+            k * input + 2.0 * k * mid + out
+        };
+        tap * k * (mid * w2.taps as f64 + out * w1.taps as f64) + MEM_WEIGHT * moved
     };
     match &pass.stencil {
         Stencil2::Separable { .. } => factored(1.0, 1.0),

@@ -342,3 +342,51 @@ fn non_temporal_stores_at_the_threshold_full_density() {
         }
     }
 }
+
+/// The banded row/column pass splits each output into runs of coarse rows,
+/// one per task, each re-computing its first window of intermediate rows;
+/// the run length depends on the pool size. Grids from the smallest to
+/// over a hundred rows, under 1, 2, 3 and 5 threads, for separable (binary
+/// and ternary: the two- and three-phase scalar column kernels) and
+/// low-rank masks (W6, ternary 2D), every boundary, and output rows on
+/// either side of the scalar kernel's 16-`q` blocks; every value compared
+/// with the reference.
+#[test]
+fn banded_runs_at_every_seam() {
+    let mut rng = rng("banded_runs_at_every_seam");
+    let schemes = [
+        (
+            "bivariate P(1,0,1/16)",
+            Scheme::binary(1, 0, 1.0 / 16.0).unwrap(),
+        ),
+        ("ternary β0=6", Scheme::ternary(6.0).unwrap()),
+        ("custom W6 (non-separable)", w6_scheme()),
+        ("custom ternary 2D (non-separable)", ternary_2d()),
+    ];
+    for (name, s) in &schemes {
+        for b in BOUNDARIES {
+            let (r0, c0) = min_grid(s, 1, b);
+            for (rows, dc) in [(r0, 0), (r0 + 1, 15), (37, 16), (67, 17), (130, 33)] {
+                let rows = rows.max(r0);
+                let cols = c0 + dc;
+                let dim = 1 + rows % 2;
+                let g = rand_grid(&mut rng, rows, cols, dim);
+                let want = reference::refine_grid(&g, s, 1, b).unwrap();
+                for threads in [1, 2, 3, 5] {
+                    let opts = CpuOptions {
+                        threads: Some(threads),
+                        ..CpuOptions::default()
+                    };
+                    let ctx = format!("{name}, {b}, {rows}×{cols}, D={dim}, {threads} threads");
+                    let got = cpu::refine_grid_f64(&g, s, 1, b, &opts).unwrap();
+                    let e = rel_err(&got.data, &want.data);
+                    assert!(e <= F64_TOL, "f64 error {e:e}: {ctx}");
+                    let got = cpu::refine_grid_f32(&g, s, 1, b, &opts).unwrap();
+                    let v: Vec<f64> = got.data.iter().map(|&x| x as f64).collect();
+                    let e = rel_err(&v, &want.data);
+                    assert!(e <= f32_tol(1), "f32 error {e:e}: {ctx}");
+                }
+            }
+        }
+    }
+}

@@ -1,23 +1,26 @@
-//! Grid passes: separable (a pass along every input row, then an
-//! axis-0 pass that combines whole rows) and general 2D.
+//! Grid passes: separable or low-rank (a pass along every input row, then
+//! an axis-0 pass that combines whole rows) and general 2D.
 //!
 //! The separable order keeps the big pass simple: the column pass produces
-//! `rows_in × cols_out` (1/R of the output), and every output row is then a
-//! weighted sum of `taps` whole intermediate rows, a streaming loop over
-//! contiguous memory that the compiler vectorises and that writes the output
-//! exactly once. One task computes the `R` output rows of one `q` (they read
-//! the same intermediate rows) tile by tile, so the `taps` input tiles are
-//! loaded from L2 once and then served from L1 to every phase; outputs larger
-//! than [`STREAM_BYTES`] are written with non-temporal stores.
+//! rows of `cols_out` values (1/R of the output per term), and every output
+//! row is then a weighted sum of `taps` whole intermediate rows per term, a
+//! streaming loop over contiguous memory that the compiler vectorises and
+//! that writes the output exactly once. The pass is banded: one task walks a
+//! run of consecutive coarse rows `q` and keeps only the window of
+//! intermediate rows they read, so intermediates never go to memory. The
+//! `R` output rows of one `q` read the same intermediate rows, and are
+//! computed tile by tile, so the window's tiles are served from L1 to every
+//! phase; outputs larger than [`STREAM_BYTES`] are written with
+//! non-temporal stores.
 //!
-//! Measured on the 2-core development machine (W2, 512² → 4096², f32): the
-//! axis-0 pass is about two thirds of the time and runs near the store
-//! bandwidth; the column pass (a polyphase filter whose outputs are
-//! scattered phase by phase) and the padding copies are the rest.
+//! Measured on the 2-core development machine (W6 level by level, 512² →
+//! 4096², f32): the axis-0 pass is about two thirds of the time and runs
+//! near the store bandwidth; the column passes are the rest.
 
 use super::float::Float;
 use super::line::{fill, LineTable, Pad, Src};
 use super::poly::Poly;
+use super::prefix;
 use super::simd;
 use crate::boundary::AxisStep;
 use crate::fuse::{table2, Window};
@@ -35,6 +38,9 @@ pub const STREAM_BYTES: usize = 8 << 20;
 /// multiple of this. Public so that tests and the bench check can sample
 /// the seams.
 pub const TILE: usize = 512;
+
+/// The output rows of one `q`: first row (from the pass's first), count.
+type Group = (usize, usize);
 
 /// A prepared separable or low-rank pass: `k` terms `u_k ⊗ v_k`, each a
 /// column pass into its own intermediate, then one axis-0 pass that sums all
@@ -82,122 +88,128 @@ impl<T: Float> SepPass<T> {
     }
 
     /// Runs the pass on a `rows_in × cols_in` grid of `dim` components.
-    pub fn run(&self, src: &[T], dim: usize, mid: &mut Vec<T>, out: &mut Vec<T>) {
+    ///
+    /// Banded: one task walks a run of consecutive `q`s and keeps, per term,
+    /// a ring of the `taps` intermediate rows its window reads; stepping to
+    /// the next `q` computes one new row per term (its column pass) and
+    /// drops the oldest. The intermediates never leave the cache (W6's last
+    /// level: 2 terms × 4 rows × 16 KiB), so the pass moves its input and
+    /// output through memory and nothing else; a task's first `taps − 1`
+    /// rows are the only column passes computed twice.
+    pub fn run(&self, src: &[T], dim: usize, out: &mut Vec<T>) -> usize {
         let (sr, sc) = (self.rows[0].step(), self.cols[0].step());
         let w_in = sc.n_in * dim;
         let w_mid = sc.n_out * dim;
-        let per_term = sr.n_in * w_mid;
-        mid.resize(self.cols.len() * per_term, T::ZERO);
-        for (cols, mid) in self.cols.iter().zip(mid.chunks_mut(per_term.max(1))) {
-            mid.par_chunks_mut(w_mid)
-                .zip(src.par_chunks(w_in))
-                .with_min_len(4)
-                .for_each_init(Vec::new, |pad, (m, s)| {
-                    cols.pad.pad(s, dim, pad);
-                    cols.run(pad, dim, 0, m);
-                });
-        }
-        let mid: &[T] = mid;
-
-        // Ghost rows of each intermediate, then one row reference per padded
-        // index, term after term (every term has the same padding).
-        let srcs = &self.rows[0].pad.srcs;
-        let extra: Vec<Vec<T>> = mid
-            .chunks(per_term.max(1))
-            .take(self.cols.len())
-            .flat_map(|m| {
-                srcs.iter()
-                    .filter(|s| !matches!(s, Src::Real(_)))
-                    .map(move |&s| {
-                        let mut g = vec![T::ZERO; w_mid];
-                        fill(s, m, w_mid, &mut g);
-                        g
-                    })
-            })
-            .collect();
-        let mut extra_it = extra.iter();
-        let refs: Vec<Vec<&[T]>> = mid
-            .chunks(per_term.max(1))
-            .take(self.cols.len())
-            .map(|m| {
-                srcs.iter()
-                    .map(|s| match s {
-                        Src::Real(j) => &m[j * w_mid..(j + 1) * w_mid],
-                        _ => extra_it
-                            .next()
-                            .expect("one extra row per non-real source")
-                            .as_slice(),
-                    })
-                    .collect()
-            })
-            .collect();
-
         let rows = &self.rows[0];
         let r = rows.win.arity as i64;
         let base = rows.win.t_hi + rows.pad.j_min;
         let taps = rows.win.taps;
-        let kt = taps * self.rows.len();
-        out.resize(sr.n_out * w_mid, T::ZERO);
-        let stream = std::mem::size_of_val(out.as_slice()) > STREAM_BYTES;
-        // Tasks: the output rows of one q (they read the same input rows).
-        let mut groups: Vec<usize> = Vec::new();
+        let nterms = self.cols.len();
+        let kt = taps * nterms;
+        let len = sr.n_out * w_mid;
+        let out = prefix(out, len);
+        let stream = std::mem::size_of_val(out) > STREAM_BYTES;
+        // The output rows of one q read the same intermediate rows.
+        let mut groups: Vec<Group> = Vec::new();
         let mut k = 0;
         while k < sr.n_out {
             let i = sr.first + k as i64;
             let np = ((r - i.rem_euclid(r)) as usize).min(sr.n_out - k);
-            groups.push(np);
+            groups.push((k, np));
             k += np;
         }
-        let mut tasks: Vec<(&mut [T], usize)> = Vec::with_capacity(groups.len());
-        let (mut rest, mut k): (&mut [T], usize) = (out, 0);
-        for np in groups {
-            let (c, tail) = std::mem::take(&mut rest).split_at_mut(np * w_mid);
-            tasks.push((c, k));
+        // Runs of consecutive q's: enough per pool thread to balance, long
+        // enough that the re-computed window start stays a small share.
+        let per = groups
+            .len()
+            .div_ceil(8 * rayon::current_num_threads())
+            .max(2 * taps);
+        let mut tasks: Vec<(&mut [T], &[Group])> = Vec::new();
+        let mut rest: &mut [T] = out;
+        for run in groups.chunks(per) {
+            let n: usize = run.iter().map(|g| g.1).sum();
+            let (c, tail) = std::mem::take(&mut rest).split_at_mut(n * w_mid);
+            tasks.push((c, run));
             rest = tail;
-            k += np;
         }
-        tasks.into_par_iter().for_each(|(c, k1)| {
-            let i = sr.first + k1 as i64;
-            let q = i.div_euclid(r);
-            let p0 = (i - q * r) as usize;
-            let start = (q - base) as usize;
-            let mut ins: Vec<&[T]> = Vec::with_capacity(kt);
-            // Tiles small enough that the input rows' tiles stay in L1 while
-            // every phase of this q reads them, cut at 32-byte boundaries of
-            // the first output row.
-            let sz = std::mem::size_of::<T>();
-            let a = c.as_ptr() as usize;
-            let lead = if a % sz == 0 {
-                (32 - a % 32) % 32 / sz
-            } else {
-                0
+        let srcs = &rows.pad.srcs;
+        let share_pad = self.cols.iter().all(|c| c.win == self.cols[0].win);
+        tasks.into_par_iter().for_each(|(c, run)| {
+            let mut ring = vec![T::ZERO; nterms * taps * w_mid];
+            let (mut ghost, mut pad) = (Vec::new(), Vec::new());
+            // Padded row `x` of every term into its ring slot `x % taps`.
+            let mut intermediate = |x: usize, ring: &mut [T]| {
+                let line: &[T] = match srcs[x] {
+                    Src::Real(j) => &src[j * w_in..(j + 1) * w_in],
+                    s => {
+                        ghost.resize(w_in, T::ZERO);
+                        fill(s, src, w_in, &mut ghost);
+                        &ghost
+                    }
+                };
+                for (t, cols) in self.cols.iter().enumerate() {
+                    if t == 0 || !share_pad {
+                        cols.pad.pad(line, dim, &mut pad);
+                    }
+                    let slot = (t * taps + x % taps) * w_mid;
+                    cols.run(&pad, dim, 0, &mut ring[slot..slot + w_mid]);
+                }
             };
-            let cuts = std::iter::once(0)
-                .chain(
-                    (lead.min(w_mid)..w_mid)
-                        .step_by(TILE)
-                        .skip(usize::from(lead == 0)),
-                )
-                .chain(std::iter::once(w_mid));
-            let cuts: Vec<usize> = cuts.collect();
-            for win in cuts.windows(2) {
-                let (x0, x1) = (win[0], win[1]);
-                if x0 == x1 {
-                    continue;
+            let mut next = None;
+            let mut c = c;
+            for &(k1, np) in run {
+                let i = sr.first + k1 as i64;
+                let q = i.div_euclid(r);
+                let p0 = (i - q * r) as usize;
+                let start = (q - base) as usize;
+                let from = next.map_or(start, |n: usize| n.max(start));
+                for x in from..start + taps {
+                    intermediate(x, &mut ring);
                 }
-                ins.clear();
-                for term in &refs {
-                    ins.extend(term[start..start + taps].iter().map(|row| &row[x0..x1]));
-                }
-                for (dp, o) in c.chunks_mut(w_mid).enumerate() {
-                    let p = p0 + dp;
-                    simd::rows(&mut o[x0..x1], &ins, &self.w[p * kt..(p + 1) * kt], stream);
+                next = Some(start + taps);
+                let (o, tail) = std::mem::take(&mut c).split_at_mut(np * w_mid);
+                c = tail;
+                // Tiles small enough that the window's tiles stay in L1 while
+                // every phase of this q reads them, cut at 32-byte boundaries
+                // of the first output row.
+                let sz = std::mem::size_of::<T>();
+                let a = o.as_ptr() as usize;
+                let lead = if a % sz == 0 {
+                    (32 - a % 32) % 32 / sz
+                } else {
+                    0
+                };
+                let cuts: Vec<usize> = std::iter::once(0)
+                    .chain(
+                        (lead.min(w_mid)..w_mid)
+                            .step_by(TILE)
+                            .skip(usize::from(lead == 0)),
+                    )
+                    .chain(std::iter::once(w_mid))
+                    .collect();
+                for win in cuts.windows(2) {
+                    let (x0, x1) = (win[0], win[1]);
+                    if x0 == x1 {
+                        continue;
+                    }
+                    let mut ins: Vec<&[T]> = Vec::with_capacity(kt);
+                    for t in 0..nterms {
+                        ins.extend((start..start + taps).map(|x| {
+                            let slot = (t * taps + x % taps) * w_mid;
+                            &ring[slot + x0..slot + x1]
+                        }));
+                    }
+                    for (dp, o) in o.chunks_mut(w_mid).enumerate() {
+                        let p = p0 + dp;
+                        simd::rows(&mut o[x0..x1], &ins, &self.w[p * kt..(p + 1) * kt], stream);
+                    }
                 }
             }
             if stream {
                 simd::stream_fence();
             }
         });
+        len
     }
 }
 
@@ -227,7 +239,7 @@ impl<T: Float> GenPass<T> {
     }
 
     /// Runs the pass on a grid of `dim` components; `padbuf` is scratch.
-    pub fn run(&self, src: &[T], dim: usize, padbuf: &mut Vec<T>, out: &mut Vec<T>) {
+    pub fn run(&self, src: &[T], dim: usize, padbuf: &mut Vec<T>, out: &mut Vec<T>) -> usize {
         let [p1, p2] = &self.pads;
         let [w1, w2] = &self.wins;
         let (s1, s2) = (&p1.step, &p2.step);
@@ -249,10 +261,11 @@ impl<T: Float> GenPass<T> {
         let base1 = w1.t_hi + p1.j_min;
         let base2 = w2.t_hi + p2.j_min;
         let w_out = s2.n_out * dim;
-        out.resize(s1.n_out * w_out, T::ZERO);
-        out.par_chunks_mut(w_out).enumerate().for_each_init(
-            Vec::new,
-            |rows: &mut Vec<&[T]>, (k1, o)| {
+        let len = s1.n_out * w_out;
+        prefix(out, len)
+            .par_chunks_mut(w_out)
+            .enumerate()
+            .for_each_init(Vec::new, |rows: &mut Vec<&[T]>, (k1, o)| {
                 let i = s1.first + k1 as i64;
                 let q = i.div_euclid(r as i64);
                 let p = (i - q * r as i64) as usize;
@@ -275,7 +288,7 @@ impl<T: Float> GenPass<T> {
                     3 => simd::poly::<T, 3>(&a, o),
                     _ => simd::poly::<T, 4>(&a, o),
                 }
-            },
-        );
+            });
+        len
     }
 }

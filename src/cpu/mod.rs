@@ -3,11 +3,13 @@
 //!
 //! A refinement is planned once ([`crate::plan::Plan`] for
 //! [`crate::plan::Target::Cpu`]: fused groups of levels where the boundary
-//! allows, a separable row/column pass for rank-1 masks, a general 2D kernel
-//! otherwise); [`Cpu`] runs the plan's passes as the door's [`Refiner`],
-//! each prepared once as tap tables in the working precision
-//! ([`CurveProgram`], [`GridProgram`]). Running a program does no
-//! allocation once its buffers have grown, so it can be timed on warm memory.
+//! allows, a separable row/column pass for rank-1 masks, a banded low-rank
+//! pass for masks of a few separable terms, a general 2D kernel otherwise);
+//! [`Cpu`] runs the plan's passes as the door's [`Refiner`], each prepared
+//! once as tap tables in the working precision ([`CurveProgram`],
+//! [`GridProgram`]). Once its buffers have grown, running a program
+//! allocates only each task's window of intermediate rows (a few hundred
+//! KiB at most per task), so it can be timed on warm memory.
 //!
 //! Precision: taps are composed in f64 and rounded once to the working type;
 //! the f32 path's error against the f64 reference is a few ulps of the output's
@@ -122,6 +124,17 @@ impl<T: Float> Scratch<T> {
     }
 }
 
+/// The first `n` values of `v`, growing it (zero-filled) only when it is
+/// shorter. Why not `resize`: the ping-pong buffers alternate between levels
+/// of different sizes, and shrinking then growing one zero-filled the whole
+/// last level on every run (W6 level by level: 16 % of the instructions).
+pub(crate) fn prefix<T: Float>(v: &mut Vec<T>, n: usize) -> &mut [T] {
+    if v.len() < n {
+        v.resize(n, T::ZERO);
+    }
+    &mut v[..n]
+}
+
 fn check_dim(dim: usize) -> Result<()> {
     if dim == 0 || dim > MAX_DIM {
         return Err(Error::Shape(format!(
@@ -142,7 +155,7 @@ fn run_passes<P, T: Float>(
     input: &[T],
     out: &mut Vec<T>,
     scratch: &mut Scratch<T>,
-    mut pass: impl FnMut(&P, &[T], &mut Vec<T>, &mut Vec<T>),
+    mut pass: impl FnMut(&P, &[T], &mut Vec<T>, &mut Vec<T>) -> usize,
 ) -> Result<()> {
     let n = passes.len();
     if n == 0 {
@@ -159,19 +172,22 @@ fn run_passes<P, T: Float>(
     }
     let Scratch { a, mid } = scratch;
     let mut bufs = [std::mem::take(out), std::mem::take(a)];
-    // Pass k writes bufs[(n − 1 − k) % 2], so the last pass writes bufs[0] = out.
+    // Pass k writes bufs[(n − 1 − k) % 2], so the last pass writes bufs[0] =
+    // out; each writes a prefix of its buffer ([`prefix`]) and says how long.
+    let mut len = input.len();
     for (k, p) in passes.iter().enumerate() {
         let dst = (n - 1 - k) % 2;
         let [x, y] = &mut bufs;
         let (src, dstbuf): (&[T], &mut Vec<T>) = match (k, dst) {
             (0, 0) => (input, x),
             (0, _) => (input, y),
-            (_, 0) => (y.as_slice(), x),
-            (_, _) => (x.as_slice(), y),
+            (_, 0) => (&y[..len], x),
+            (_, _) => (&x[..len], y),
         };
-        pass(p, src, dstbuf, mid);
+        len = pass(p, src, dstbuf, mid);
     }
-    let [x, y] = bufs;
+    let [mut x, y] = bufs;
+    x.truncate(len);
     *out = x;
     *a = y;
     Ok(())
@@ -232,12 +248,14 @@ impl<T: Float> CurveProgram<T> {
             |p, src, dst, pad| {
                 p.pad.pad(src, d, pad);
                 let pad: &[T] = pad;
-                dst.resize(p.step().n_out * d, T::ZERO);
+                let n = p.step().n_out * d;
                 // Chunks of whole points, large enough to amortise the task.
                 let chunk = (CURVE_CHUNK_VALUES / d).max(p.win.arity);
-                dst.par_chunks_mut(chunk * d)
+                prefix(dst, n)
+                    .par_chunks_mut(chunk * d)
                     .enumerate()
                     .for_each(|(c, o)| p.run(pad, d, c * chunk, o));
+                n
             },
         )
     }
@@ -337,7 +355,7 @@ impl<T: Float> GridProgram<T> {
             out,
             scratch,
             |pass, src, dst, mid| match pass {
-                GridPass::Sep(p) => p.run(src, d, mid, dst),
+                GridPass::Sep(p) => p.run(src, d, dst),
                 GridPass::Gen(p) => p.run(src, d, mid, dst),
             },
         )

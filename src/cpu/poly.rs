@@ -172,6 +172,51 @@ pub(crate) fn poly_body<T: Float, const D: usize>(a: &Poly<'_, T>, out: &mut [T]
     poly_scalar::<T, D>(a, i1 + (nq * r) as i64, tail);
 }
 
+/// `q`s per block of [`poly_q_body`]: two f32 vectors (four f64) per phase.
+const QB: usize = 16;
+
+/// The polyphase filter for scalars (D = 1, one row) with few phases
+/// (`R` = 2, 3), vectorised across `q`: each phase of a block of [`QB`]
+/// consecutive `q`s is `Σ_m w[p][m] · x[q − base + m ..][..QB]`, fixed-length
+/// contiguous loads into register accumulators, then the `R` phase vectors
+/// are interleaved into the `R·QB` outputs. [`poly_body`]'s blocks have a
+/// run-time length and scatter one value per store; for a binary grid's
+/// column pass (W6 level by level) that loop cost 27 instructions per output.
+#[inline(always)]
+pub(crate) fn poly_q_body<T: Float, const R: usize>(a: &Poly<'_, T>, out: &mut [T]) {
+    let n = out.len();
+    let t2 = a.t2;
+    let ri = R as i64;
+    let head = (((ri - a.i0.rem_euclid(ri)) % ri) as usize).min(n);
+    let (h, rest) = out.split_at_mut(head);
+    poly_scalar::<T, 1>(a, a.i0, h);
+    let i1 = a.i0 + head as i64;
+    let nb = (n - head) / (R * QB);
+    let (body, tail) = rest.split_at_mut(nb * R * QB);
+    let x = a.rows[0];
+    let s0 = (i1.div_euclid(ri) - a.base) as usize;
+    let w: &[T] = &a.w[..R * t2];
+    for (b, ob) in body.chunks_exact_mut(R * QB).enumerate() {
+        let s = s0 + b * QB;
+        let mut acc = [[T::ZERO; QB]; R];
+        for m in 0..t2 {
+            let xs: &[T; QB] = x[s + m..s + m + QB].try_into().expect("block");
+            for (p, acc) in acc.iter_mut().enumerate() {
+                let wm = w[p * t2 + m];
+                for l in 0..QB {
+                    acc[l] = acc[l] + wm * xs[l];
+                }
+            }
+        }
+        for (l, o) in ob.chunks_exact_mut(R).enumerate() {
+            for p in 0..R {
+                o[p] = acc[p][l];
+            }
+        }
+    }
+    poly_scalar::<T, 1>(a, i1 + (nb * R * QB) as i64, tail);
+}
+
 /// How [`rows_body`] writes a finished block.
 pub(crate) trait BlockStore<T> {
     /// Byte alignment the store needs (1 for none).

@@ -12,7 +12,7 @@
 //! the line it overwrites, which halves the write bandwidth.
 
 use super::float::Float;
-use super::poly::{poly_body, poly_d1_body, rows_body, Plain, Poly};
+use super::poly::{poly_body, poly_d1_body, poly_q_body, rows_body, Plain, Poly};
 
 #[cfg(target_arch = "x86_64")]
 fn has_avx2() -> bool {
@@ -51,6 +51,22 @@ pub(crate) fn poly_d1<T: Float, const R: usize>(a: &Poly<'_, T>, wt: &[T], out: 
         return unsafe { poly_d1_avx2::<T, R>(a, wt, out) };
     }
     poly_d1_body::<T, R>(a, wt, out)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn poly_q_avx2<T: Float, const R: usize>(a: &Poly<'_, T>, out: &mut [T]) {
+    poly_q_body::<T, R>(a, out)
+}
+
+/// [`poly_q_body`] for `R` phases, on the best instruction set available.
+pub(crate) fn poly_q<T: Float, const R: usize>(a: &Poly<'_, T>, out: &mut [T]) {
+    #[cfg(target_arch = "x86_64")]
+    if has_avx2() {
+        // SAFETY: the CPU supports AVX2 (checked at run time).
+        return unsafe { poly_q_avx2::<T, R>(a, out) };
+    }
+    poly_q_body::<T, R>(a, out)
 }
 
 #[cfg(target_arch = "x86_64")]
