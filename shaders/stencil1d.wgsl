@@ -148,34 +148,34 @@ fn run_cell(line: u32, run: u32) {
     let q = Q.q0 + i32(cell);
     line_in = line * Q.in_batch;
     line_out = line * Q.out_batch;
-    for (var g = 0u; g < ARITY; g += NP) {
-        if (SUM || TERMS == 1u) {
-            sum_terms(line, q, g);
-        } else {
+    // The plain stencil and the summing row pass stay inline here: with
+    // that loop in a function of its own, llvmpipe ran W7's kernels about
+    // 25 % slower (12 alternated rounds, kernel medians 16.7 against
+    // 13.1 ms), presumably keeping the accumulators out of registers.
+    if (!SUM && TERMS > 1u) {
+        for (var g = 0u; g < ARITY; g += NP) {
             split_terms(line, q, g);
         }
+        return;
     }
-}
-
-// Phases g ..< g + NP of cell q, the terms added into one output (one term:
-// the plain stencil). Term s reads its lines from s·term_stride on.
-fn sum_terms(line: u32, q: i32, g: u32) {
-    var acc: array<vec4<f32>, MAX_PHASES>;
-    for (var s = 0u; s < TERMS; s++) {
-        line_in = line * Q.in_batch + s * Q.term_stride;
-        for (var k = 0u; k < N_T; k++) {
-            let f = load(q - (Q.t_min + i32(k)));
-            for (var p = 0u; p < NP; p++) {
-                if (g + p < ARITY) {
-                    acc[p] += tap((s * ARITY + g + p) * N_T + k) * f;
+    for (var g = 0u; g < ARITY; g += NP) {
+        var acc: array<vec4<f32>, MAX_PHASES>;
+        for (var s = 0u; s < TERMS; s++) {
+            line_in = line * Q.in_batch + select(0u, s * Q.term_stride, SUM);
+            for (var k = 0u; k < N_T; k++) {
+                let f = load(q - (Q.t_min + i32(k)));
+                for (var p = 0u; p < NP; p++) {
+                    if (g + p < ARITY) {
+                        acc[p] += tap((s * ARITY + g + p) * N_T + k) * f;
+                    }
                 }
             }
         }
-    }
-    for (var p = 0u; p < NP; p++) {
-        let o = i32(ARITY) * q + i32(g + p) - Q.first;
-        if (g + p < ARITY && o >= 0 && o < i32(Q.n_out)) {
-            store(u32(o), acc[p]);
+        for (var p = 0u; p < NP; p++) {
+            let o = i32(ARITY) * q + i32(g + p) - Q.first;
+            if (g + p < ARITY && o >= 0 && o < i32(Q.n_out)) {
+                store(u32(o), acc[p]);
+            }
         }
     }
 }
