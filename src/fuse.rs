@@ -124,8 +124,9 @@ impl FuseLimits {
         max_window: MAX_WINDOW_TAPS,
         max_table: MAX_TABLE,
         // Banded passes (intermediates in the cache) make every tap count
-        // as one: W6 measured 15–17 ms level by level (2 terms) against
-        // 19–32 ms fused (8 terms), as the plain model says.
+        // as one: W6 measured 19–20 ms level by level (2 terms) against
+        // 25–29 ms fused (8 terms), as the plain model says (before the
+        // levels were chained, which made level by level 10 ms).
         low_rank_tap_pct: 100,
         banded: true,
     };

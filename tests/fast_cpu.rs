@@ -390,3 +390,56 @@ fn banded_runs_at_every_seam() {
         }
     }
 }
+
+/// Levels that are not fused run as one chain of banded passes, each task
+/// computing the rows of the levels between that its window reads (wrapped,
+/// mirrored and ghost rows included). Two and three levels, not fused and
+/// fused, separable and low-rank masks, every boundary, sizes from the
+/// smallest to over a hundred rows, 1 and 3 threads; every value compared
+/// with the reference.
+#[test]
+fn chained_levels_match_reference() {
+    let mut rng = rng("chained_levels_match_reference");
+    let schemes = [
+        (
+            "bivariate P(1,0,1/16)",
+            Scheme::binary(1, 0, 1.0 / 16.0).unwrap(),
+        ),
+        ("ternary β0=6", Scheme::ternary(6.0).unwrap()),
+        ("custom W6 (non-separable)", w6_scheme()),
+        ("custom ternary 2D (non-separable)", ternary_2d()),
+    ];
+    for (name, s) in &schemes {
+        for b in BOUNDARIES {
+            for levels in [2, 3] {
+                if levels == 3 && name.contains("ternary") {
+                    continue; // 27× per axis: large outputs, same code paths
+                }
+                let (r0, c0) = min_grid(s, levels, b);
+                for (rows, cols) in [(r0, c0), (r0 + 1, c0 + 2), (r0.max(60) + 3, c0 + 1)] {
+                    let dim = 1 + (rows + levels) % 3;
+                    let g = rand_grid(&mut rng, rows, cols, dim);
+                    let want = reference::refine_grid(&g, s, levels, b).unwrap();
+                    for (fuse, threads) in [(false, 1), (false, 3), (true, 3)] {
+                        let opts = CpuOptions {
+                            fuse,
+                            threads: Some(threads),
+                            ..CpuOptions::default()
+                        };
+                        let ctx = format!(
+                            "{name}, {b}, {levels} levels, {rows}×{cols}, D={dim}, fuse={fuse}, {threads} threads"
+                        );
+                        let got = cpu::refine_grid_f64(&g, s, levels, b, &opts).unwrap();
+                        assert_eq!((got.rows, got.cols), (want.rows, want.cols), "{ctx}");
+                        let e = rel_err(&got.data, &want.data);
+                        assert!(e <= F64_TOL, "f64 error {e:e}: {ctx}");
+                        let got = cpu::refine_grid_f32(&g, s, levels, b, &opts).unwrap();
+                        let v: Vec<f64> = got.data.iter().map(|&x| x as f64).collect();
+                        let e = rel_err(&v, &want.data);
+                        assert!(e <= f32_tol(levels), "f32 error {e:e}: {ctx}");
+                    }
+                }
+            }
+        }
+    }
+}

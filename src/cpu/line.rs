@@ -175,8 +175,8 @@ impl<T: Float> LineTable<T> {
         }
         match (dim, self.win.arity) {
             // Scalars with a common phase count: one vector per q (see `poly_d1_body`).
-            // Scalars with two or three phases: vectors across q (`poly_q_body`).
-            (1, 2) => simd::poly_q::<T, 2>(&a, out),
+            // Scalars with two or three phases: vectors across q.
+            (1, 2) => super::pairs::pairs(&a, out),
             (1, 3) => simd::poly_q::<T, 3>(&a, out),
             (1, 4) => simd::poly_d1::<T, 4>(&a, &self.wt, out),
             (1, 8) => simd::poly_d1::<T, 8>(&a, &self.wt, out),

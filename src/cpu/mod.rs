@@ -8,8 +8,9 @@
 //! [`Cpu`] runs the plan's passes as the door's [`Refiner`], each prepared
 //! once as tap tables in the working precision ([`CurveProgram`],
 //! [`GridProgram`]). Once its buffers have grown, running a program
-//! allocates only each task's window of intermediate rows (a few hundred
-//! KiB at most per task), so it can be timed on warm memory.
+//! allocates only each task's window of intermediate rows and, when levels
+//! are chained, its bands of the levels between (about 1 MiB at most per
+//! task), so it can be timed on warm memory.
 //!
 //! Precision: taps are composed in f64 and rounded once to the working type;
 //! the f32 path's error against the f64 reference is a few ulps of the output's
@@ -22,14 +23,16 @@
 //! pool of [`CpuOptions::threads`]). Limits on the development machine are
 //! in the `grid` module's docs and the crate README.
 
+mod banded;
 mod float;
 mod grid;
 mod line;
+mod pairs;
 mod poly;
 mod simd;
 
+pub use banded::{STREAM_BYTES, TILE as GRID_TILE_VALUES};
 pub use float::Float;
-pub use grid::{STREAM_BYTES, TILE as GRID_TILE_VALUES};
 
 /// Values per task of a curve pass (whole points: `CURVE_CHUNK_VALUES / D`
 /// points, at least one arity): outputs longer than that are computed in
@@ -46,7 +49,8 @@ use crate::job::{Job, Output};
 use crate::plan::{Passes, Plan, Target};
 use crate::scheme::Scheme;
 use crate::sink::Sink;
-use grid::{GenPass, SepPass};
+use banded::{run_chain, SepPass};
+use grid::GenPass;
 use line::LineTable;
 use rayon::prelude::*;
 
@@ -144,6 +148,18 @@ fn check_dim(dim: usize) -> Result<()> {
     Ok(())
 }
 
+/// Refuses an input that is not the `want` values a plan reads.
+fn check_input<T>(want: usize, what: impl FnOnce() -> String, input: &[T]) -> Result<()> {
+    if input.len() != want {
+        return Err(Error::Shape(format!(
+            "the plan is for {}, got {} values",
+            what(),
+            input.len()
+        )));
+    }
+    Ok(())
+}
+
 /// Runs `passes` over `input` ping-ponging so that the last one writes
 /// `out`, after refusing an input that is not the `want` values the first
 /// pass reads (`what` names them in the error). Without passes the input is
@@ -163,13 +179,7 @@ fn run_passes<P, T: Float>(
         out.extend_from_slice(input);
         return Ok(());
     }
-    if input.len() != want {
-        return Err(Error::Shape(format!(
-            "the plan is for {}, got {} values",
-            what(),
-            input.len()
-        )));
-    }
+    check_input(want, what, input)?;
     let Scratch { a, mid } = scratch;
     let mut bufs = [std::mem::take(out), std::mem::take(a)];
     // Pass k writes bufs[(n − 1 − k) % 2], so the last pass writes bufs[0] =
@@ -347,15 +357,32 @@ impl<T: Float> GridProgram<T> {
     pub fn run(&self, input: &[T], out: &mut Vec<T>, scratch: &mut Scratch<T>) -> Result<()> {
         let d = self.dim;
         let (r, c) = self.shape_in;
+        // Only separable and low-rank passes: one chain, so the levels
+        // between never go to memory (see `banded`).
+        let chain: Option<Vec<&SepPass<T>>> = self
+            .passes
+            .iter()
+            .map(|p| match p {
+                GridPass::Sep(s) => Some(s),
+                GridPass::Gen(_) => None,
+            })
+            .collect();
+        let what = || format!("a {r}×{c} grid of {d} components");
+        if let Some(chain) = chain.filter(|c| c.len() > 1) {
+            check_input(r * c * d, what, input)?;
+            let n = run_chain(&chain, input, d, out);
+            out.truncate(n);
+            return Ok(());
+        }
         run_passes(
             &self.passes,
             r * c * d,
-            || format!("a {r}×{c} grid of {d} components"),
+            what,
             input,
             out,
             scratch,
             |pass, src, dst, mid| match pass {
-                GridPass::Sep(p) => p.run(src, d, dst),
+                GridPass::Sep(p) => run_chain(&[p], src, d, dst),
                 GridPass::Gen(p) => p.run(src, d, mid, dst),
             },
         )

@@ -339,14 +339,14 @@ mod avx {
 }
 
 /// Reinterprets `x` as `[U]` when `T` is `U`.
-fn same<T: 'static, U: 'static>(x: &[T]) -> Option<&[U]> {
+pub(crate) fn same<T: 'static, U: 'static>(x: &[T]) -> Option<&[U]> {
     (std::any::TypeId::of::<T>() == std::any::TypeId::of::<U>())
         // SAFETY: T and U are the same type.
         .then(|| unsafe { std::slice::from_raw_parts(x.as_ptr() as *const U, x.len()) })
 }
 
 /// [`same`] for a mutable slice.
-fn same_mut<T: 'static, U: 'static>(x: &mut [T]) -> Option<&mut [U]> {
+pub(crate) fn same_mut<T: 'static, U: 'static>(x: &mut [T]) -> Option<&mut [U]> {
     (std::any::TypeId::of::<T>() == std::any::TypeId::of::<U>())
         // SAFETY: T and U are the same type.
         .then(|| unsafe { std::slice::from_raw_parts_mut(x.as_mut_ptr() as *mut U, x.len()) })
