@@ -1,4 +1,4 @@
-//! Criterion benches of BENCH.md's workloads W1–W7 on the fast CPU backend
+//! Criterion benches of docs/benchmarks.md's workloads W1–W7 on the fast CPU backend
 //! (f32, default options: fused, separable). `SUBDIV_BENCH_QUICK=1` runs the
 //! `--quick` variants. Samples are few so `cargo bench` ends in minutes on
 //! two cores; `subdiv bench` adds the memset/memcpy baselines.

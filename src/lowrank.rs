@@ -14,6 +14,14 @@
 //! ([`terms_match`]: [`SUM_RULE_TOL`] times `max(1, max |a|)`); a mask it
 //! does not reproduce is reported high-rank, never approximated.
 //!
+//! The terms are not unique: any basis of the matrix's column space will do.
+//! For ranks up to 3 a short search looks for a basis with more zero
+//! coefficients on axis 0 (each is a multiply-add per output that the fast
+//! CPU backend's output pass skips) whose rounding is not much worse than
+//! the SVD's, and uses it where it finds one (W6: 4 and 6 weighted rows per
+//! output of its two phases instead of the SVD's 8 and 6; see
+//! `sparse_terms`).
+//!
 //! Every term spans the mask's whole box (`lo`, rows × cols), so all terms of
 //! one mask share one window per axis and the backends run them with one
 //! padding and one index bookkeeping ([`crate::fuse::Stencil2::LowRank`]).
@@ -113,8 +121,10 @@ fn singular(mask: &Mask2) -> Option<Triples> {
 /// a reconstruction that fails the check, or a side over [`MAX_SIDE`]) or
 /// zero.
 ///
-/// Terms come largest first with `u_k`'s largest-magnitude coefficient
-/// positive, so the same mask always gives the same terms.
+/// The terms are the SVD's, largest first, unless a basis with more zero
+/// axis-0 coefficients is found ([`sparse_terms`]: W6's); either way each
+/// `u_k`'s largest-magnitude coefficient is positive and the same mask always
+/// gives the same terms.
 pub fn low_rank_terms(mask: &Mask2, max_terms: usize) -> Option<Terms> {
     let (s, us, vs) = singular(mask)?;
     // Full rank is not low rank: its terms would just be its rows (or
@@ -122,25 +132,197 @@ pub fn low_rank_terms(mask: &Mask2, max_terms: usize) -> Option<Terms> {
     if s.is_empty() || s.len() > max_terms || s.len() >= mask.rows.min(mask.cols) {
         return None;
     }
-    let terms: Terms = s
+    let svd_terms: Terms = s
         .iter()
         .zip(us.iter().zip(&vs))
         .map(|(&sigma, (u, v))| {
-            let big = u
-                .iter()
-                .copied()
-                .fold(0.0f64, |a, x| if x.abs() > a.abs() { x } else { a });
-            let k = sigma.sqrt().copysign(big);
-            let line = |lo, c: &[f64]| Mask1 {
-                arity: mask.arity,
-                lo,
-                coeffs: c.iter().map(|x| x * k).collect(),
-            };
+            let k = sigma.sqrt().copysign(largest(u));
             // `k` on both sides: the signs cancel, the sizes balance.
-            (line(mask.lo[0], u), line(mask.lo[1], v))
+            term(mask, u.iter().map(|x| x * k), v.iter().map(|x| x * k))
         })
         .collect();
-    terms_match(mask, &terms).then_some(terms)
+    // A sparse basis may cancel where the SVD's does not; rounding grows
+    // with the terms' absolute mass, so it must not be much larger.
+    let max_mass = MAX_MASS_GROWTH * abs_mass(&svd_terms);
+    let sparse = sparse_terms(mask, &us, max_mass).filter(|t| terms_match(mask, t));
+    if let Some(t) = sparse {
+        return Some(t);
+    }
+    terms_match(mask, &svd_terms).then_some(svd_terms)
+}
+
+/// How much larger than the SVD terms' [`abs_mass`] a sparse basis's may
+/// be: the f32 rounding of a pass grows with it (the SVD's orthogonal basis
+/// is the best conditioned there is).
+const MAX_MASS_GROWTH: f64 = 1.5;
+
+/// `Σ_k ‖u_k‖₁·‖v_k‖₁`: what bounds the rounding of running the terms, as
+/// `Σ|a|` does for the mask itself.
+fn abs_mass(terms: &[(Mask1, Mask1)]) -> f64 {
+    let l1 = |m: &Mask1| m.coeffs.iter().map(|x| x.abs()).sum::<f64>();
+    terms.iter().map(|(u, v)| l1(u) * l1(v)).sum()
+}
+
+/// The coefficient of largest magnitude (0 for none).
+fn largest(x: &[f64]) -> f64 {
+    x.iter()
+        .copied()
+        .fold(0.0f64, |a, x| if x.abs() > a.abs() { x } else { a })
+}
+
+/// One term on `mask`'s box.
+fn term(
+    mask: &Mask2,
+    u: impl Iterator<Item = f64>,
+    v: impl Iterator<Item = f64>,
+) -> (Mask1, Mask1) {
+    let line = |lo, c: Vec<f64>| Mask1 {
+        arity: mask.arity,
+        lo,
+        coeffs: c,
+    };
+    (line(mask.lo[0], u.collect()), line(mask.lo[1], v.collect()))
+}
+
+/// Axis-0 sides (rows) up to which [`sparse_terms`] searches: it runs in
+/// every plan, on fused composites too (up to `C(32, 2)` patterns).
+const SPARSE_MAX_ROWS: usize = 32;
+/// Ranks up to which [`sparse_terms`] searches (its null vectors are
+/// closed-form cross products up to 3).
+const SPARSE_MAX_RANK: usize = 3;
+/// The sparsest distinct candidates [`sparse_terms`] combines, k at a time
+/// (at most `C(12, 3) = 220` least-squares solves).
+const SPARSE_CANDIDATES: usize = 12;
+/// An entry at or below this times a candidate's largest is an exact zero.
+const ZERO_TOL: f64 = 1e-13;
+
+/// The same mask as terms whose axis-0 factors have as many zero
+/// coefficients as a short search finds, or `None` where it finds none
+/// sparser than the SVD's.
+///
+/// Why: the terms of a rank-k mask are not unique — any basis of the
+/// column space of its coefficient matrix will do, the axis-1 factors
+/// following from it — and the SVD's basis is dense, while a zero in an
+/// axis-0 factor is a multiply-add per output the fast CPU backend's output
+/// pass skips ([`crate::cpu`]). W6, `(p(z1)p(z2) + s(z1)s(z2))/2` with `s`
+/// two zeros shorter than `p`: the SVD gives two dense 7-tap factors (8
+/// weighted rows per output of the even phase, 6 of the odd); this gives `s`
+/// and `p` minus the multiple of `s` that vanishes at the third and fifth
+/// coefficients (4 weighted rows per output of the even phase, 6 of the
+/// odd).
+///
+/// How: every vector of the k-dimensional column space that vanishes at a
+/// chosen k − 1 positions (the null vector of those rows of the basis; every
+/// choice of positions) is a candidate, its
+/// near-zero entries ([`ZERO_TOL`]) made exact zeros; of every k of the
+/// [`SPARSE_CANDIDATES`] sparsest that are independent, with the axis-1
+/// factors the least-squares solution of `U·W = M`, the one with the fewest
+/// nonzeros wins (then the least [`abs_mass`]), among those whose mass is at
+/// most `max_mass`. The caller checks the result entry by entry
+/// ([`terms_match`]), as it does the SVD's.
+fn sparse_terms(mask: &Mask2, us: &[Vec<f64>], max_mass: f64) -> Option<Terms> {
+    use nalgebra::DMatrix;
+    let (n, k) = (mask.rows, us.len());
+    if k < 2 || k > SPARSE_MAX_RANK || n > SPARSE_MAX_ROWS {
+        return None;
+    }
+    let basis = DMatrix::from_fn(n, k, |i, j| us[j][i]);
+    let nnz = |x: &[f64]| x.iter().filter(|&&v| v != 0.0).count();
+    let cleaned = |x: Vec<f64>| -> Vec<f64> {
+        let top = largest(&x).abs();
+        x.into_iter()
+            .map(|v| if v.abs() <= ZERO_TOL * top { 0.0 } else { v })
+            .collect()
+    };
+    let mut cands: Vec<Vec<f64>> = us.iter().map(|u| cleaned(u.clone())).collect();
+    let mut pos: Vec<usize> = (0..k - 1).collect();
+    loop {
+        // The null vector of the rows `pos` of the basis, by cofactors
+        // (`k − 1 ≤ 2` rows: the cross product's 2D and 3D forms).
+        let e = |i: usize, j: usize| basis[(pos[i], j)];
+        let c: Vec<f64> = if k == 2 {
+            vec![e(0, 1), -e(0, 0)]
+        } else {
+            vec![
+                e(0, 1) * e(1, 2) - e(0, 2) * e(1, 1),
+                e(0, 2) * e(1, 0) - e(0, 0) * e(1, 2),
+                e(0, 0) * e(1, 1) - e(0, 1) * e(1, 0),
+            ]
+        };
+        let x = &basis * nalgebra::DVector::from_vec(c);
+        cands.push(cleaned(x.iter().copied().collect()));
+        // The next k − 1 positions in lexicographic order.
+        let Some(i) = (0..k - 1).rev().find(|&i| pos[i] < n - (k - 1) + i) else {
+            break;
+        };
+        pos[i] += 1;
+        for j in i + 1..k - 1 {
+            pos[j] = pos[j - 1] + 1;
+        }
+    }
+    // Distinct directions only (scaled to a largest coefficient of 1), the
+    // sparsest first; ties keep the order found, so the result is
+    // deterministic.
+    let mut dirs: Vec<Vec<f64>> = Vec::new();
+    for x in cands {
+        let top = largest(&x);
+        if top == 0.0 {
+            continue;
+        }
+        let x: Vec<f64> = x.iter().map(|v| v / top).collect();
+        let same = |y: &Vec<f64>| y.iter().zip(&x).all(|(a, b)| (a - b).abs() <= 1e-12);
+        if !dirs.iter().any(same) {
+            dirs.push(x);
+        }
+    }
+    dirs.sort_by_key(|x| nnz(x));
+    dirs.truncate(SPARSE_CANDIDATES);
+    let dense: usize = us.iter().map(|u| nnz(&cleaned(u.clone()))).sum();
+    let m = DMatrix::from_row_slice(mask.rows, mask.cols, &mask.coeffs);
+    // Every k of the sparsest candidates: the fewest nonzeros within the
+    // mass bound, then the least mass.
+    let mut best: Option<(usize, f64, Terms)> = None;
+    let mut pick: Vec<usize> = (0..k).collect();
+    while k <= dirs.len() {
+        let z: usize = pick.iter().map(|&i| nnz(&dirs[i])).sum();
+        if z < dense && best.as_ref().is_none_or(|b| z <= b.0) {
+            let u = DMatrix::from_fn(n, k, |i, j| dirs[pick[j]][i]);
+            let sv = u.singular_values();
+            if sv.min() > 1e-8 * sv.max() {
+                if let Ok(w) = u.clone().svd(true, true).solve(&m, 0.0) {
+                    let t = balanced(mask, &u, &w);
+                    let mass = abs_mass(&t);
+                    let better = best.as_ref().is_none_or(|b| z < b.0 || mass < b.1);
+                    if mass <= max_mass && better {
+                        best = Some((z, mass, t));
+                    }
+                }
+            }
+        }
+        let Some(i) = (0..k).rev().find(|&i| pick[i] < dirs.len() - k + i) else {
+            break;
+        };
+        pick[i] += 1;
+        for j in i + 1..k {
+            pick[j] = pick[j - 1] + 1;
+        }
+    }
+    best.map(|b| b.2)
+}
+
+/// The terms `u_j ⊗ w_j` (columns of `u`, rows of `w`), each with its two
+/// factors' sizes balanced and the axis-0 one's largest coefficient positive
+/// (as the SVD's terms).
+fn balanced(mask: &Mask2, u: &nalgebra::DMatrix<f64>, w: &nalgebra::DMatrix<f64>) -> Terms {
+    (0..u.ncols())
+        .map(|j| {
+            let uj: Vec<f64> = u.column(j).iter().copied().collect();
+            let wj: Vec<f64> = w.row(j).iter().copied().collect();
+            let (a, b) = (largest(&uj), largest(&wj).abs());
+            let c = if b > 0.0 { (b / a.abs()).sqrt() } else { 1.0 }.copysign(a);
+            term(mask, uj.iter().map(|x| x * c), wj.iter().map(|x| x / c))
+        })
+        .collect()
 }
 
 /// `Σ_k u_k ⊗ v_k` as one mask (the terms must share arity and box, as
@@ -196,6 +378,30 @@ mod tests {
         assert!(terms_match(&m, &t));
         assert_reconstructs(&m, &t, 1e-14);
         assert!(low_rank_terms(&m, 1).is_none(), "rank 2 is not rank 1");
+    }
+
+    /// W6 is `(p⊗p + s⊗s)/2` with `s` zero at both ends of the box: the
+    /// terms' axis-0 factors are `s` (two zeros) and a combination with two
+    /// more zeros, not the SVD's dense pair; still exact.
+    #[test]
+    fn w6_terms_are_sparse_on_axis_0() {
+        let m = w6();
+        let t = low_rank_terms(&m, MAX_TERMS).unwrap();
+        let zeros: Vec<Vec<usize>> = t
+            .iter()
+            .map(|(u, _)| {
+                (0..u.coeffs.len())
+                    .filter(|&i| u.coeffs[i] == 0.0)
+                    .collect()
+            })
+            .collect();
+        assert_eq!(zeros, [vec![0, 6], vec![2, 4]], "{t:?}");
+        let s = [0.0, 1.0, 4.0, 6.0, 4.0, 1.0, 0.0];
+        let u0 = &t[0].0.coeffs;
+        for (a, b) in u0.iter().zip(s) {
+            assert!((a / u0[3] - b / 6.0).abs() < 1e-15, "{u0:?} is not s");
+        }
+        assert_reconstructs(&m, &t, 1e-15);
     }
 
     #[test]

@@ -1,5 +1,5 @@
 //! The benchmark module: the pointwise reference equals the full reference,
-//! the workloads are BENCH.md's, the W6 mask is what it claims, and the
+//! the workloads are docs/benchmarks.md's, the W6 mask is what it claims, and the
 //! runner reports, checks (and can fail) as documented.
 
 mod bench_support;

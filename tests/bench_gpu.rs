@@ -9,7 +9,7 @@ use bench_support::*;
 use subdiv::bench::{run_workload, workload, BenchBackend, BenchResult, Shape, Workload};
 use subdiv::gpu::{ContextOptions, GpuContext};
 
-/// Tiny workloads of the same kinds as BENCH.md's (a trimmed curve, a
+/// Tiny workloads of the same kinds as docs/benchmarks.md's (a trimmed curve, a
 /// periodic ternary surface), small enough for lavapipe in a test.
 fn tiny_workloads() -> Vec<Workload> {
     let w7 = workload("W7", true).unwrap();

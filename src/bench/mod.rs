@@ -1,4 +1,4 @@
-//! Benchmarks: the workloads W1–W7 of `BENCH.md` as data, a pluggable
+//! Benchmarks: the workloads W1–W7 of `docs/benchmarks.md` as data, a pluggable
 //! backend trait, and a runner that times each workload against the same
 //! run's memset and memcpy of the output's size and checks the output of
 //! every run (poisoned before it) against the f64 reference at sampled
@@ -56,7 +56,7 @@ pub enum Shape {
     },
 }
 
-/// One benchmark workload (a row of BENCH.md's table).
+/// One benchmark workload (a row of docs/benchmarks.md's table).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Workload {
     /// `W1` … `W7`.
@@ -77,7 +77,7 @@ pub struct Workload {
     pub boundary: Boundary,
 }
 
-/// The workload ids, in BENCH.md order.
+/// The workload ids, in docs/benchmarks.md order.
 pub const IDS: [&str; 7] = ["W1", "W2", "W3", "W4", "W5", "W6", "W7"];
 
 /// The binary scheme of W1, W2 and W4 (the four-point scheme, w = 1/16).
@@ -93,7 +93,7 @@ fn square(n: usize) -> Shape {
     Shape::Grid { rows: n, cols: n }
 }
 
-/// A row of BENCH.md's table: what it stands for, its scheme, its input (a
+/// A row of docs/benchmarks.md's table: what it stands for, its scheme, its input (a
 /// curve or a square grid) of so many points per axis (full, quick),
 /// components per point, levels and boundary.
 type Row = (

@@ -37,7 +37,7 @@ enum Command {
     Demo(demo::DemoArgs),
     /// Refine, then draw the result to PNG (surfaces offscreen on the GPU, curves as plots).
     Render(render::RenderCmd),
-    /// Benchmark the workloads of BENCH.md against same-run memset/memcpy bandwidth.
+    /// Benchmark the workloads of docs/benchmarks.md against same-run memset/memcpy bandwidth.
     Bench(subdiv::bench::cli::BenchArgs),
     /// Print the GPU adapter, the limits that bound a job and the largest untiled sizes.
     Info,

@@ -64,8 +64,11 @@ pub(crate) struct SepPass<T> {
     pub rows: Vec<LineTable<T>>,
     /// Along axis 1, one per term (within each input row).
     pub cols: Vec<LineTable<T>>,
-    /// Per phase, the `k · taps` row weights of all terms, term-major.
-    w: Vec<T>,
+    /// Per phase, the nonzero ones of the `k · taps` row weights of all
+    /// terms (term-major), with their positions in that list: zero weights
+    /// (a phase's padding to the window, and a sparse term's zeros) cost a
+    /// multiply-add per output otherwise.
+    live: Vec<(Vec<usize>, Vec<T>)>,
 }
 
 /// The rows of one level a task holds: sorted row indices and their values.
@@ -100,13 +103,16 @@ impl<T: Float> SepPass<T> {
             rows.iter().all(|t| t.win == rows[0].win),
             "the terms of a low-rank pass share one window"
         );
-        let w = (0..r)
-            .flat_map(|p| {
+        let live = (0..r)
+            .map(|p| {
                 rows.iter()
-                    .flat_map(move |t| t.w[p * taps..(p + 1) * taps].iter().copied())
+                    .flat_map(|t| t.w[p * taps..(p + 1) * taps].iter().copied())
+                    .enumerate()
+                    .filter(|&(_, w)| w != T::ZERO)
+                    .unzip()
             })
             .collect();
-        SepPass { rows, cols, w }
+        SepPass { rows, cols, live }
     }
 
     fn steps(&self) -> (&AxisStep, &AxisStep) {
@@ -234,6 +240,7 @@ impl<T: Float> SepPass<T> {
                     continue;
                 }
                 let mut ins: Vec<&[T]> = Vec::with_capacity(kt);
+                let mut sel: Vec<&[T]> = Vec::with_capacity(kt);
                 for t in 0..nterms {
                     ins.extend((start..start + taps).map(|x| {
                         let slot = (t * taps + x % taps) * w_mid;
@@ -241,8 +248,10 @@ impl<T: Float> SepPass<T> {
                     }));
                 }
                 for (kk, o) in (k..e).zip(o.chunks_mut(w_mid)) {
-                    let p = self.window(outs[kk]).1;
-                    simd::rows(&mut o[x0..x1], &ins, &self.w[p * kt..(p + 1) * kt], stream);
+                    let (at, w) = &self.live[self.window(outs[kk]).1];
+                    sel.clear();
+                    sel.extend(at.iter().map(|&i| ins[i]));
+                    simd::rows(&mut o[x0..x1], &sel, w, stream);
                 }
             }
             k = e;

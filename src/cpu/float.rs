@@ -24,6 +24,9 @@ pub trait Float:
     fn from_f64(x: f64) -> Self;
     /// Widens to f64.
     fn to_f64(self) -> f64;
+    /// `self·a + b`, rounded once (a library call unless the caller is
+    /// compiled with FMA enabled: only used there).
+    fn mul_add(self, a: Self, b: Self) -> Self;
 }
 
 impl Float for f32 {
@@ -37,6 +40,10 @@ impl Float for f32 {
     fn to_f64(self) -> f64 {
         self as f64
     }
+    #[inline(always)]
+    fn mul_add(self, a: Self, b: Self) -> Self {
+        f32::mul_add(self, a, b)
+    }
 }
 
 impl Float for f64 {
@@ -49,5 +56,9 @@ impl Float for f64 {
     #[inline(always)]
     fn to_f64(self) -> f64 {
         self
+    }
+    #[inline(always)]
+    fn mul_add(self, a: Self, b: Self) -> Self {
+        f64::mul_add(self, a, b)
     }
 }

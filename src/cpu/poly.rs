@@ -237,9 +237,22 @@ impl<T: Float> BlockStore<T> for Plain {
     }
 }
 
-/// `out[x] = Σ_m w[m]·rows[m][x]` (every row at least `out.len()` long).
+/// `out[x] = Σ_m w[m]·rows[m][x]` (every row at least `out.len()` long);
+/// `FMA` rounds each multiply-add once (only for callers compiled with FMA
+/// enabled, where it is one instruction instead of two).
 #[inline(always)]
-pub(crate) fn rows_body<T: Float, S: BlockStore<T>>(out: &mut [T], rows: &[&[T]], w: &[T]) {
+pub(crate) fn rows_body<T: Float, S: BlockStore<T>, const FMA: bool>(
+    out: &mut [T],
+    rows: &[&[T]],
+    w: &[T],
+) {
+    let madd = |acc: T, wm: T, x: T| {
+        if FMA {
+            wm.mul_add(x, acc)
+        } else {
+            acc + wm * x
+        }
+    };
     let sz = std::mem::size_of::<T>();
     let addr = out.as_ptr() as usize;
     let head = if S::ALIGN <= 1 || addr % sz != 0 {
@@ -252,7 +265,7 @@ pub(crate) fn rows_body<T: Float, S: BlockStore<T>>(out: &mut [T], rows: &[&[T]]
     let one = |x: usize| {
         let mut a = T::ZERO;
         for (row, &wm) in rows.iter().zip(w) {
-            a = a + wm * row[x];
+            a = madd(a, wm, row[x]);
         }
         a
     };
@@ -267,7 +280,7 @@ pub(crate) fn rows_body<T: Float, S: BlockStore<T>>(out: &mut [T], rows: &[&[T]]
         for (row, &wm) in rows.iter().zip(w) {
             let s: &[T; BLOCK] = row[x0..x0 + BLOCK].try_into().expect("block");
             for b in 0..BLOCK {
-                acc[b] = acc[b] + wm * s[b];
+                acc[b] = madd(acc[b], wm, s[b]);
             }
         }
         S::store(ob, &acc);
@@ -281,7 +294,7 @@ pub(crate) fn rows_body<T: Float, S: BlockStore<T>>(out: &mut [T], rows: &[&[T]]
         for (row, &wm) in rows.iter().zip(w) {
             let s: &[T; 8] = row[x0..x0 + 8].try_into().expect("block");
             for b in 0..8 {
-                acc[b] = acc[b] + wm * s[b];
+                acc[b] = madd(acc[b], wm, s[b]);
             }
         }
         S::store(ob, &acc);

@@ -4,7 +4,10 @@
 //! vectorises them; each is compiled twice, for the baseline target and with
 //! AVX2 enabled (the default x86-64 target only has SSE2), and the AVX2 copy
 //! is used when the CPU has it; these use no fused multiply-add, so both
-//! copies round alike. The 1D passes instead run [`lanes`], written with
+//! copies round alike, except [`rows`], whose third copy (AVX2 + FMA, used
+//! when the CPU has both) rounds each multiply-add once: it is the grids'
+//! output pass, where a multiply and an add per tap were half its
+//! instructions. The 1D passes instead run [`lanes`], written with
 //! explicit AVX2 + FMA intrinsics (used when the CPU has both) over a plain
 //! scalar copy; its FMA rounds each multiply-add once where the plain copy
 //! rounds twice (see [`lanes`] for the bound). Outputs larger than the caches are written with
@@ -98,7 +101,12 @@ mod stream {
 
     #[target_feature(enable = "avx2")]
     pub(super) fn rows_stream_avx2<T: Float>(out: &mut [T], rows: &[&[T]], w: &[T]) {
-        rows_body::<T, Stream>(out, rows, w);
+        rows_body::<T, Stream, false>(out, rows, w);
+    }
+
+    #[target_feature(enable = "avx2,fma")]
+    pub(super) fn rows_stream_fma<T: Float>(out: &mut [T], rows: &[&[T]], w: &[T]) {
+        rows_body::<T, Stream, true>(out, rows, w);
     }
 
     /// Orders this thread's non-temporal stores before its later stores.
@@ -111,7 +119,13 @@ mod stream {
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
 fn rows_avx2<T: Float>(out: &mut [T], rows: &[&[T]], w: &[T]) {
-    rows_body::<T, Plain>(out, rows, w)
+    rows_body::<T, Plain, false>(out, rows, w)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+fn rows_fma<T: Float>(out: &mut [T], rows: &[&[T]], w: &[T]) {
+    rows_body::<T, Plain, true>(out, rows, w)
 }
 
 /// Non-temporal stores are weakly ordered: a task that streamed calls this
@@ -121,23 +135,28 @@ pub(crate) fn stream_fence() {
     stream::fence();
 }
 
-/// [`rows_body`], on the best instruction set available; `stream` asks for
-/// non-temporal stores (used when the CPU has AVX2; call [`stream_fence`]
-/// after the last one of a task).
+/// [`rows_body`], on the best instruction set available: with FMA where the
+/// CPU has AVX2 and FMA (each multiply-add rounded once, as in [`lanes`]),
+/// else AVX2, else the baseline. `stream` asks for non-temporal stores (used
+/// when the CPU has AVX2; call [`stream_fence`] after the last one of a
+/// task).
 pub(crate) fn rows<T: Float>(out: &mut [T], rows: &[&[T]], w: &[T], stream: bool) {
     #[cfg(target_arch = "x86_64")]
     if has_avx2() {
-        // SAFETY: the CPU supports AVX2 (checked at run time).
+        let fma = has_lanes();
+        // SAFETY: the CPU supports AVX2, and FMA where `fma` (checked at run
+        // time).
         return unsafe {
-            if stream {
-                stream::rows_stream_avx2(out, rows, w)
-            } else {
-                rows_avx2(out, rows, w)
+            match (stream, fma) {
+                (true, true) => stream::rows_stream_fma(out, rows, w),
+                (true, false) => stream::rows_stream_avx2(out, rows, w),
+                (false, true) => rows_fma(out, rows, w),
+                (false, false) => rows_avx2(out, rows, w),
             }
         };
     }
     let _ = stream;
-    rows_body::<T, Plain>(out, rows, w)
+    rows_body::<T, Plain, false>(out, rows, w)
 }
 
 /// Most taps [`lanes`] keeps in registers (longer windows use [`poly`]).
