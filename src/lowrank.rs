@@ -122,7 +122,8 @@ fn singular(mask: &Mask2) -> Option<Triples> {
 /// zero.
 ///
 /// The terms are the SVD's, largest first, unless a basis with more zero
-/// axis-0 coefficients is found ([`sparse_terms`]: W6's); either way each
+/// axis-0 coefficients is found (ranks up to 3, see the module's
+/// documentation; W6's are); either way each
 /// `u_k`'s largest-magnitude coefficient is positive and the same mask always
 /// gives the same terms.
 pub fn low_rank_terms(mask: &Mask2, max_terms: usize) -> Option<Terms> {
@@ -223,7 +224,7 @@ const ZERO_TOL: f64 = 1e-13;
 fn sparse_terms(mask: &Mask2, us: &[Vec<f64>], max_mass: f64) -> Option<Terms> {
     use nalgebra::DMatrix;
     let (n, k) = (mask.rows, us.len());
-    if k < 2 || k > SPARSE_MAX_RANK || n > SPARSE_MAX_ROWS {
+    if !(2..=SPARSE_MAX_RANK).contains(&k) || n > SPARSE_MAX_ROWS {
         return None;
     }
     let basis = DMatrix::from_fn(n, k, |i, j| us[j][i]);
