@@ -343,6 +343,20 @@ fn non_temporal_stores_at_the_threshold_full_density() {
     }
 }
 
+/// Separable (binary and ternary: the two- and three-phase column kernels)
+/// and low-rank (W6, ternary 2D) grid schemes, for the banded-pass tests.
+fn banded_schemes() -> [(&'static str, Scheme); 4] {
+    [
+        (
+            "bivariate P(1,0,1/16)",
+            Scheme::binary(1, 0, 1.0 / 16.0).unwrap(),
+        ),
+        ("ternary β0=6", Scheme::ternary(6.0).unwrap()),
+        ("custom W6 (non-separable)", w6_scheme()),
+        ("custom ternary 2D (non-separable)", ternary_2d()),
+    ]
+}
+
 /// The banded row/column pass splits each output into runs of coarse rows,
 /// one per task, each re-computing its first window of intermediate rows;
 /// the run length depends on the pool size. Grids from the smallest to
@@ -354,15 +368,7 @@ fn non_temporal_stores_at_the_threshold_full_density() {
 #[test]
 fn banded_runs_at_every_seam() {
     let mut rng = rng("banded_runs_at_every_seam");
-    let schemes = [
-        (
-            "bivariate P(1,0,1/16)",
-            Scheme::binary(1, 0, 1.0 / 16.0).unwrap(),
-        ),
-        ("ternary β0=6", Scheme::ternary(6.0).unwrap()),
-        ("custom W6 (non-separable)", w6_scheme()),
-        ("custom ternary 2D (non-separable)", ternary_2d()),
-    ];
+    let schemes = banded_schemes();
     for (name, s) in &schemes {
         for b in BOUNDARIES {
             let (r0, c0) = min_grid(s, 1, b);
@@ -400,15 +406,7 @@ fn banded_runs_at_every_seam() {
 #[test]
 fn chained_levels_match_reference() {
     let mut rng = rng("chained_levels_match_reference");
-    let schemes = [
-        (
-            "bivariate P(1,0,1/16)",
-            Scheme::binary(1, 0, 1.0 / 16.0).unwrap(),
-        ),
-        ("ternary β0=6", Scheme::ternary(6.0).unwrap()),
-        ("custom W6 (non-separable)", w6_scheme()),
-        ("custom ternary 2D (non-separable)", ternary_2d()),
-    ];
+    let schemes = banded_schemes();
     for (name, s) in &schemes {
         for b in BOUNDARIES {
             for levels in [2, 3] {

@@ -97,14 +97,10 @@ fn poly_wide<T: Float, const D: usize>(a: &Poly<'_, T>, out: &mut [T]) {
 /// (`taps × R`), one broadcast multiply-add of an `R`-vector per tap.
 #[inline(always)]
 pub(crate) fn poly_d1_body<T: Float, const R: usize>(a: &Poly<'_, T>, wt: &[T], out: &mut [T]) {
-    let n = out.len();
     let t2 = a.t2;
     let ri = R as i64;
-    let head = (((ri - a.i0.rem_euclid(ri)) % ri) as usize).min(n);
-    let (h, rest) = out.split_at_mut(head);
-    poly_scalar::<T, 1>(a, a.i0, h);
-    let i1 = a.i0 + head as i64;
-    let nq = (n - head) / R;
+    let (i1, rest) = phase_head::<T, R>(a, out);
+    let nq = rest.len() / R;
     let (body, tail) = rest.split_at_mut(nq * R);
     let q0 = i1.div_euclid(ri);
     let x = a.rows[0];
@@ -124,6 +120,20 @@ pub(crate) fn poly_d1_body<T: Float, const R: usize>(a: &Poly<'_, T>, wt: &[T], 
         ob.copy_from_slice(&acc);
     }
     poly_scalar::<T, 1>(a, i1 + (nq * R) as i64, tail);
+}
+
+/// The outputs of `out` before its first phase-0 index, by the scalar loop
+/// (the vector bodies start there); returns that index and the rest.
+#[inline(always)]
+fn phase_head<'o, T: Float, const R: usize>(
+    a: &Poly<'_, T>,
+    out: &'o mut [T],
+) -> (i64, &'o mut [T]) {
+    let ri = R as i64;
+    let head = (((ri - a.i0.rem_euclid(ri)) % ri) as usize).min(out.len());
+    let (h, rest) = out.split_at_mut(head);
+    poly_scalar::<T, 1>(a, a.i0, h);
+    (a.i0 + head as i64, rest)
 }
 
 /// The polyphase filter (see the module docs).
@@ -184,14 +194,10 @@ const QB: usize = 16;
 /// column pass (W6 level by level) that loop cost 27 instructions per output.
 #[inline(always)]
 pub(crate) fn poly_q_body<T: Float, const R: usize>(a: &Poly<'_, T>, out: &mut [T]) {
-    let n = out.len();
     let t2 = a.t2;
     let ri = R as i64;
-    let head = (((ri - a.i0.rem_euclid(ri)) % ri) as usize).min(n);
-    let (h, rest) = out.split_at_mut(head);
-    poly_scalar::<T, 1>(a, a.i0, h);
-    let i1 = a.i0 + head as i64;
-    let nb = (n - head) / (R * QB);
+    let (i1, rest) = phase_head::<T, R>(a, out);
+    let nb = rest.len() / (R * QB);
     let (body, tail) = rest.split_at_mut(nb * R * QB);
     let x = a.rows[0];
     let s0 = (i1.div_euclid(ri) - a.base) as usize;
