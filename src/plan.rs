@@ -116,7 +116,8 @@ pub(crate) fn check_growth(
 }
 
 /// Refuses a job of `levels` levels whose last level holds more than `limit`
-/// values (the reference shares it too).
+/// values (the reference keeps its own copy of this check, so that the
+/// oracle shares nothing with the code it checks but mask coefficients).
 pub(crate) fn check_size(levels: usize, values: u128, limit: u128) -> Result<()> {
     if values > limit {
         return Err(Error::TooLarge {

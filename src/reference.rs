@@ -418,7 +418,9 @@ fn check_finite(scheme: &Scheme, level: usize, v: &[f64], dim: usize) -> Result<
     }
 }
 
-/// The exact count of [`too_large`].
+/// The exact count of [`too_large`]. The same rule as the plan's
+/// `check_size`, written again on purpose: the oracle shares only mask
+/// coefficients with the code it checks.
 fn check_out(levels: usize, values: u128) -> Result<()> {
     let limit = crate::MAX_OUTPUT_VALUES;
     if values > limit {
