@@ -28,6 +28,7 @@
 
 use super::float::Float;
 use super::line::{LineTable, Src};
+use super::poly::Rows;
 use super::prefix;
 use super::simd;
 use crate::boundary::AxisStep;
@@ -72,19 +73,87 @@ pub(crate) struct SepPass<T> {
 }
 
 /// The rows of one level a task holds: sorted row indices and their values.
-struct Band<T> {
-    idx: Vec<usize>,
-    vals: Vec<T>,
+struct Band<'a, T> {
+    idx: &'a [usize],
+    vals: &'a [T],
     width: usize,
 }
 
-impl<T: Float> Band<T> {
-    fn row(&self, j: usize) -> &[T] {
+impl<'a, T: Float> Band<'a, T> {
+    fn row(&self, j: usize) -> &'a [T] {
         let k = self
             .idx
             .binary_search(&j)
             .expect("the band holds every row it is asked for");
         &self.vals[k * self.width..(k + 1) * self.width]
+    }
+}
+
+/// The buffers of one call of [`SepPass::rows_of`]: the ring, a ghost row
+/// and a padded row. Grown, never cleared: every value is written before it
+/// is read.
+#[derive(Debug, Default)]
+struct Work<T> {
+    ring: Vec<T>,
+    ghost: Vec<T>,
+    pad: Vec<T>,
+}
+
+/// One task's buffers: its [`Work`] and a band per earlier pass of a chain.
+#[derive(Debug, Default)]
+struct TaskBufs<T> {
+    work: Work<T>,
+    bands: Vec<Vec<T>>,
+}
+
+/// Task buffers kept from task to task and run to run, one set per pool
+/// thread (a program's [`super::Scratch`] holds one).
+///
+/// Why: a chain's tasks allocated and zero-filled their bands and rings
+/// afresh — as many bytes as the earlier levels hold, a third of W6's
+/// output again, and page faults on the first touch — where reused buffers
+/// are written once per run.
+#[derive(Debug, Default)]
+pub(crate) struct TaskPool<T> {
+    slots: Vec<std::sync::Mutex<TaskBufs<T>>>,
+}
+
+impl<T> Clone for TaskPool<T> {
+    /// A clone starts empty: the buffers hold no state between runs.
+    fn clone(&self) -> Self {
+        TaskPool { slots: Vec::new() }
+    }
+}
+
+impl<T: Float> TaskPool<T> {
+    /// Overwrites every value the buffers hold (see [`super::Scratch::poison`]).
+    pub fn poison(&mut self, value: T) {
+        for slot in &mut self.slots {
+            let b = slot.get_mut().unwrap_or_else(|e| e.into_inner());
+            for v in [&mut b.work.ring, &mut b.work.ghost, &mut b.work.pad] {
+                v.fill(value);
+            }
+            b.bands.iter_mut().for_each(|v| v.fill(value));
+        }
+    }
+
+    /// One slot per thread of the current pool.
+    fn ensure(&mut self) {
+        let n = rayon::current_num_threads().max(1);
+        if self.slots.len() < n {
+            self.slots.resize_with(n, Default::default);
+        }
+    }
+
+    /// Runs `f` on the calling pool thread's buffers, or on fresh ones if
+    /// they are taken (a task run nested inside another, which a chain's
+    /// tasks never do).
+    fn with<R>(&self, f: impl FnOnce(&mut TaskBufs<T>) -> R) -> R {
+        let slot = rayon::current_thread_index().and_then(|i| self.slots.get(i));
+        match slot.and_then(|s| s.try_lock().ok()) {
+            Some(mut b) => f(&mut b),
+            None => f(&mut TaskBufs::default()),
+        }
     }
 }
 
@@ -165,6 +234,7 @@ impl<T: Float> SepPass<T> {
         src: impl Fn(usize) -> &'s [T],
         dst: &mut [T],
         stream: bool,
+        work: &mut Work<T>,
     ) where
         T: 's,
     {
@@ -175,8 +245,9 @@ impl<T: Float> SepPass<T> {
         let kt = taps * nterms;
         let srcs = &self.rows[0].pad.srcs;
         let share_pad = self.cols.iter().all(|c| c.win == self.cols[0].win);
-        let mut ring = vec![T::ZERO; nterms * taps * w_mid];
-        let (mut ghost, mut pad) = (vec![T::ZERO; w_in], Vec::new());
+        let Work { ring, ghost, pad } = work;
+        let ring = prefix(ring, nterms * taps * w_mid);
+        let ghost = prefix(ghost, w_in);
         // Padded row `x` of every term into its ring slot `x % taps`; ghost
         // rows are extended before the column pass (it is linear).
         let mut intermediate = |x: usize, ring: &mut [T]| {
@@ -184,24 +255,28 @@ impl<T: Float> SepPass<T> {
                 Src::Real(j) => src(j),
                 Src::Zero => {
                     ghost.fill(T::ZERO);
-                    &ghost
+                    &*ghost
                 }
                 Src::Ghost { near, far, k } => {
                     let k = T::from_f64(k);
                     for ((g, &a), &b) in ghost.iter_mut().zip(src(near)).zip(src(far)) {
                         *g = a + k * (a - b);
                     }
-                    &ghost
+                    &*ghost
                 }
             };
             for (t, cols) in self.cols.iter().enumerate() {
                 if t == 0 || !share_pad {
-                    cols.pad.pad(line, dim, &mut pad);
+                    cols.pad.pad(line, dim, pad);
                 }
                 let slot = (t * taps + x % taps) * w_mid;
-                cols.run(&pad, dim, 0, &mut ring[slot..slot + w_mid]);
+                cols.run(pad, dim, 0, &mut ring[slot..slot + w_mid]);
             }
         };
+        // Per phase, the ring offsets of its live rows in the current window
+        // (reused from window to window: no allocation per tile).
+        let mut offs: Vec<Vec<usize>> = vec![Vec::with_capacity(kt); self.live.len()];
+        let sz = std::mem::size_of::<T>();
         let mut next: Option<usize> = None;
         let mut k = 0;
         while k < outs.len() {
@@ -212,47 +287,39 @@ impl<T: Float> SepPass<T> {
             }
             // Rows before `next` are in the ring from the previous window.
             for x in next.map_or(start, |n| n.max(start))..start + taps {
-                intermediate(x, &mut ring);
+                intermediate(x, ring);
             }
             next = Some(start + taps);
+            // The window's `k · taps` rows, term-major, as `live` numbers them.
+            let slot = |i: usize| (i / taps * taps + (start + i % taps) % taps) * w_mid;
+            for (o, (at, _)) in offs.iter_mut().zip(&self.live) {
+                o.clear();
+                o.extend(at.iter().map(|&i| slot(i)));
+            }
             let o = &mut dst[k * w_mid..e * w_mid];
             // Tiles small enough that the window's tiles stay in L1 while
             // every phase of this q reads them, cut at 32-byte boundaries
-            // of the first output row.
-            let sz = std::mem::size_of::<T>();
+            // of the first output row: the first ends at `lead` (when not
+            // 0), the others are `TILE` long.
             let a = o.as_ptr() as usize;
             let lead = if a % sz == 0 {
                 (32 - a % 32) % 32 / sz
             } else {
                 0
             };
-            let cuts: Vec<usize> = std::iter::once(0)
-                .chain(
-                    (lead.min(w_mid)..w_mid)
-                        .step_by(TILE)
-                        .skip(usize::from(lead == 0)),
-                )
-                .chain(std::iter::once(w_mid))
-                .collect();
-            for win in cuts.windows(2) {
-                let (x0, x1) = (win[0], win[1]);
-                if x0 == x1 {
-                    continue;
-                }
-                let mut ins: Vec<&[T]> = Vec::with_capacity(kt);
-                let mut sel: Vec<&[T]> = Vec::with_capacity(kt);
-                for t in 0..nterms {
-                    ins.extend((start..start + taps).map(|x| {
-                        let slot = (t * taps + x % taps) * w_mid;
-                        &ring[slot + x0..slot + x1]
-                    }));
-                }
+            let mut x0 = 0;
+            while x0 < w_mid {
+                let x1 = if x0 == 0 && lead > 0 { lead } else { x0 + TILE }.min(w_mid);
                 for (kk, o) in (k..e).zip(o.chunks_mut(w_mid)) {
-                    let (at, w) = &self.live[self.window(outs[kk]).1];
-                    sel.clear();
-                    sel.extend(at.iter().map(|&i| ins[i]));
-                    simd::rows(&mut o[x0..x1], &sel, w, stream);
+                    let p = self.window(outs[kk]).1;
+                    let rows = Rows {
+                        base: ring,
+                        offs: &offs[p],
+                        at: x0,
+                    };
+                    simd::rows(&mut o[x0..x1], &rows, &self.live[p].1, stream);
                 }
+                x0 = x1;
             }
             k = e;
         }
@@ -270,7 +337,10 @@ pub(crate) fn run_chain<T: Float>(
     src: &[T],
     dim: usize,
     out: &mut Vec<T>,
+    pool: &mut TaskPool<T>,
 ) -> usize {
+    pool.ensure();
+    let pool = &*pool;
     let last = chain.last().expect("a chain has a pass");
     let (sr, sc) = last.steps();
     let w_out = sc.n_out * dim;
@@ -313,41 +383,56 @@ pub(crate) fn run_chain<T: Float>(
         k = e;
     }
     tasks.into_par_iter().for_each(|(rows, dst)| {
-        let outs: Vec<usize> = rows.collect();
-        // Which rows of each earlier output the task needs, top down; then
-        // those bands, bottom up.
-        let mut need: Vec<Vec<usize>> = vec![Vec::new(); chain.len()];
-        need[chain.len() - 1] = outs;
-        for p in (1..chain.len()).rev() {
-            need[p - 1] = chain[p].inputs_for(&need[p]);
-        }
-        let mut below: Option<Band<T>> = None;
-        for (p, pass) in chain.iter().enumerate().take(chain.len() - 1) {
-            let width = pass.steps().1.n_out * dim;
-            let mut vals = vec![T::ZERO; need[p].len() * width];
-            match &below {
-                None => {
-                    let w_in = pass.steps().1.n_in * dim;
-                    let f = |j: usize| &src[j * w_in..(j + 1) * w_in];
-                    pass.rows_of(dim, &need[p], f, &mut vals, false);
+        pool.with(|bufs| {
+            let TaskBufs { work, bands } = bufs;
+            if bands.len() < chain.len() {
+                bands.resize_with(chain.len(), Vec::new);
+            }
+            let outs: Vec<usize> = rows.collect();
+            // Which rows of each earlier output the task needs, top down;
+            // then those bands, bottom up.
+            let mut need: Vec<Vec<usize>> = vec![Vec::new(); chain.len()];
+            need[chain.len() - 1] = outs;
+            for p in (1..chain.len()).rev() {
+                need[p - 1] = chain[p].inputs_for(&need[p]);
+            }
+            for (p, pass) in chain.iter().enumerate().take(chain.len() - 1) {
+                let width = pass.steps().1.n_out * dim;
+                let (done, rest) = bands.split_at_mut(p);
+                let vals = prefix(&mut rest[0], need[p].len() * width);
+                match p.checked_sub(1) {
+                    None => {
+                        let w_in = pass.steps().1.n_in * dim;
+                        let f = |j: usize| &src[j * w_in..(j + 1) * w_in];
+                        pass.rows_of(dim, &need[p], f, vals, false, work);
+                    }
+                    Some(b) => {
+                        let below = Band {
+                            idx: &need[b],
+                            vals: &done[b],
+                            width: chain[b].steps().1.n_out * dim,
+                        };
+                        pass.rows_of(dim, &need[p], |j| below.row(j), vals, false, work);
+                    }
                 }
-                Some(b) => pass.rows_of(dim, &need[p], |j| b.row(j), &mut vals, false),
             }
-            below = Some(Band {
-                idx: std::mem::take(&mut need[p]),
-                vals,
-                width,
-            });
-        }
-        let outs = &need[chain.len() - 1];
-        match &below {
-            None => {
-                let w_in = sc.n_in * dim;
-                let f = |j: usize| &src[j * w_in..(j + 1) * w_in];
-                last.rows_of(dim, outs, f, dst, stream);
+            let outs = &need[chain.len() - 1];
+            match chain.len().checked_sub(2) {
+                None => {
+                    let w_in = sc.n_in * dim;
+                    let f = |j: usize| &src[j * w_in..(j + 1) * w_in];
+                    last.rows_of(dim, outs, f, dst, stream, work);
+                }
+                Some(b) => {
+                    let below = Band {
+                        idx: &need[b],
+                        vals: &bands[b],
+                        width: chain[b].steps().1.n_out * dim,
+                    };
+                    last.rows_of(dim, outs, |j| below.row(j), dst, stream, work);
+                }
             }
-            Some(b) => last.rows_of(dim, outs, |j| b.row(j), dst, stream),
-        }
+        })
     });
     len
 }

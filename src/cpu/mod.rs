@@ -49,7 +49,7 @@ use crate::job::{Job, Output};
 use crate::plan::{Passes, Plan, Target};
 use crate::scheme::Scheme;
 use crate::sink::Sink;
-use banded::{run_chain, SepPass};
+use banded::{run_chain, SepPass, TaskPool};
 use grid::GenPass;
 use line::LineTable;
 use rayon::prelude::*;
@@ -116,6 +116,7 @@ pub struct GridOf<T> {
 pub struct Scratch<T> {
     a: Vec<T>,
     mid: Vec<T>,
+    tasks: TaskPool<T>,
 }
 
 impl<T: Float> Scratch<T> {
@@ -125,6 +126,7 @@ impl<T: Float> Scratch<T> {
     pub fn poison(&mut self, value: T) {
         self.a.fill(value);
         self.mid.fill(value);
+        self.tasks.poison(value);
     }
 }
 
@@ -180,7 +182,7 @@ fn run_passes<P, T: Float>(
         return Ok(());
     }
     check_input(want, what, input)?;
-    let Scratch { a, mid } = scratch;
+    let Scratch { a, mid, .. } = scratch;
     let mut bufs = [std::mem::take(out), std::mem::take(a)];
     // Pass k writes bufs[(n − 1 − k) % 2], so the last pass writes bufs[0] =
     // out; each writes a prefix of its buffer ([`prefix`]) and says how long.
@@ -370,11 +372,12 @@ impl<T: Float> GridProgram<T> {
         let what = || format!("a {r}×{c} grid of {d} components");
         if let Some(chain) = chain.filter(|c| c.len() > 1) {
             check_input(r * c * d, what, input)?;
-            let n = run_chain(&chain, input, d, out);
+            let n = run_chain(&chain, input, d, out, &mut scratch.tasks);
             out.truncate(n);
             return Ok(());
         }
-        run_passes(
+        let mut pool = std::mem::take(&mut scratch.tasks);
+        let done = run_passes(
             &self.passes,
             r * c * d,
             what,
@@ -382,10 +385,12 @@ impl<T: Float> GridProgram<T> {
             out,
             scratch,
             |pass, src, dst, mid| match pass {
-                GridPass::Sep(p) => run_chain(&[p], src, d, dst),
+                GridPass::Sep(p) => run_chain(&[p], src, d, dst, &mut pool),
                 GridPass::Gen(p) => p.run(src, d, mid, dst),
             },
-        )
+        );
+        scratch.tasks = pool;
+        done
     }
 }
 

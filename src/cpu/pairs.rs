@@ -78,18 +78,56 @@ mod avx {
     use std::arch::x86_64::*;
 
     macro_rules! pairs_kernel {
-        ($name:ident, $rest:ident, $t:ty, $l:expr, $zero:ident, $set1:ident, $load:ident,
-         $fma:ident, $store:ident, $lo:ident, $hi:ident, $swap:ident) => {
+        ($name:ident, $fixed:ident, $rest:ident, $t:ty, $l:expr, $zero:ident, $set1:ident,
+         $load:ident, $fma:ident, $store:ident, $lo:ident, $hi:ident, $swap:ident) => {
             /// # Safety
             /// The CPU must have AVX2 and FMA.
             #[target_feature(enable = "avx2,fma")]
             pub(crate) unsafe fn $name(x: &[$t], w: &[$t], t: usize, s0: usize, o: &mut [$t]) {
-                const L: usize = $l;
                 assert!(t <= PAIR_TAPS && w.len() >= 2 * t);
                 let nq = o.len() / 2;
                 assert!(nq == 0 || s0 + nq + t - 1 <= x.len());
-                let mut w0 = [$zero(); PAIR_TAPS];
-                let mut w1 = [$zero(); PAIR_TAPS];
+                // SAFETY (every arm): as this function's, with `T = t`.
+                let l = unsafe {
+                    match t {
+                        1 => $fixed::<1>(x, w, t, s0, o),
+                        2 => $fixed::<2>(x, w, t, s0, o),
+                        3 => $fixed::<3>(x, w, t, s0, o),
+                        4 => $fixed::<4>(x, w, t, s0, o),
+                        5 => $fixed::<5>(x, w, t, s0, o),
+                        6 => $fixed::<6>(x, w, t, s0, o),
+                        7 => $fixed::<7>(x, w, t, s0, o),
+                        8 => $fixed::<8>(x, w, t, s0, o),
+                        _ => $fixed::<PAIR_TAPS>(x, w, t, s0, o),
+                    }
+                };
+                $rest(x, w, t, s0, l, nq, o);
+            }
+
+            /// The whole vectors of `q`s for `t = T` taps (or, for `T =`
+            /// [`PAIR_TAPS`], any `t` up to it, the count read at run time);
+            /// returns the first `q` left. With the count fixed the
+            /// `2·T` broadcast taps stay in registers (up to 6 taps) and the
+            /// tap loop unrolls: with a run-time count each multiply-add
+            /// also loaded its tap from the stack, three loads per two FMAs.
+            ///
+            /// # Safety
+            /// The CPU must have AVX2 and FMA; `x` holds the window (asserted
+            /// by the caller).
+            #[target_feature(enable = "avx2,fma")]
+            unsafe fn $fixed<const T: usize>(
+                x: &[$t],
+                w: &[$t],
+                t: usize,
+                s0: usize,
+                o: &mut [$t],
+            ) -> usize {
+                const L: usize = $l;
+                debug_assert!(t == T || T == PAIR_TAPS);
+                let t = if T == PAIR_TAPS { t } else { T };
+                let nq = o.len() / 2;
+                let mut w0 = [$zero(); T];
+                let mut w1 = [$zero(); T];
                 for m in 0..t {
                     w0[m] = $set1(w[m]);
                     w1[m] = $set1(w[t + m]);
@@ -99,7 +137,8 @@ mod avx {
                 while l + L <= nq {
                     let (mut a0, mut a1) = ($zero(), $zero());
                     for m in 0..t {
-                        // SAFETY: s0 + l + m + L ≤ s0 + nq + t − 1 ≤ x.len() (asserted).
+                        // SAFETY: s0 + l + m + L ≤ s0 + nq + t − 1 ≤ x.len()
+                        // (asserted by the caller).
                         let v = unsafe { $load(xp.add(s0 + l + m)) };
                         a0 = $fma(w0[m], v, a0);
                         a1 = $fma(w1[m], v, a1);
@@ -112,7 +151,7 @@ mod avx {
                     }
                     l += L;
                 }
-                $rest(x, w, t, s0, l, nq, o);
+                l
             }
 
             /// The last `q`s (fewer than a vector), with the same rounding.
@@ -133,6 +172,7 @@ mod avx {
 
     pairs_kernel!(
         pairs_f32,
+        fixed_f32,
         rest_f32,
         f32,
         8,
@@ -147,6 +187,7 @@ mod avx {
     );
     pairs_kernel!(
         pairs_f64,
+        fixed_f64,
         rest_f64,
         f64,
         4,

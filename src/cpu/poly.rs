@@ -10,7 +10,7 @@
 //!   phases (long fused curves, `R·D > 2·BLOCK`) that scatter would spread
 //!   over a wide span, so the outputs are computed in order instead, all
 //!   phases of one `q` sharing its window.
-//! - [`rows_body`]: `out[x] = Σ_m w[m]·rows[m][x]`, the axis-0 half of a
+//! - [`rows_body`]: `out[x] = Σ_m w[m]·row_m[x]`, the axis-0 half of a
 //!   separable pass, with a pluggable store so large outputs can bypass the
 //!   cache ([`BlockStore`]).
 
@@ -243,15 +243,70 @@ impl<T: Float> BlockStore<T> for Plain {
     }
 }
 
-/// `out[x] = Σ_m w[m]·rows[m][x]` (every row at least `out.len()` long);
-/// `FMA` rounds each multiply-add once (only for callers compiled with FMA
-/// enabled, where it is one instruction instead of two).
+/// The input rows of [`rows_body`]: row `m` is `base[offs[m] + at ..]`.
+///
+/// Why offsets into one slice rather than a list of row slices: the banded
+/// pass calls the kernel once per tile and phase, and a list of borrowed
+/// tiles had to be built (allocated, filled, freed) for every call — a tenth
+/// of W6's time; the offsets of a window are computed once per window into a
+/// reused buffer, and only `at` moves from tile to tile.
+#[derive(Clone, Copy)]
+pub(crate) struct Rows<'a, T> {
+    /// The values every row lies in (the banded pass's ring).
+    pub base: &'a [T],
+    /// Where each row starts in `base`.
+    pub offs: &'a [usize],
+    /// The column of `out[0]` within every row.
+    pub at: usize,
+}
+
+/// `out[x] = Σ_m w[m]·row_m[x]` for the rows of `rows` (each at least
+/// `out.len()` long past `at`); `FMA` rounds each multiply-add once (only
+/// for callers compiled with FMA enabled, where it is one instruction
+/// instead of two).
 #[inline(always)]
 pub(crate) fn rows_body<T: Float, S: BlockStore<T>, const FMA: bool>(
     out: &mut [T],
-    rows: &[&[T]],
+    rows: &Rows<'_, T>,
     w: &[T],
 ) {
+    match rows.offs.len().min(w.len()) {
+        1 => rows_k::<T, S, FMA, 1>(out, rows, w),
+        2 => rows_k::<T, S, FMA, 2>(out, rows, w),
+        3 => rows_k::<T, S, FMA, 3>(out, rows, w),
+        4 => rows_k::<T, S, FMA, 4>(out, rows, w),
+        5 => rows_k::<T, S, FMA, 5>(out, rows, w),
+        6 => rows_k::<T, S, FMA, 6>(out, rows, w),
+        7 => rows_k::<T, S, FMA, 7>(out, rows, w),
+        8 => rows_k::<T, S, FMA, 8>(out, rows, w),
+        _ => rows_k::<T, S, FMA, 0>(out, rows, w),
+    }
+}
+
+/// [`rows_body`] for `K` rows (0: any number): with the count fixed the
+/// weights stay in registers across blocks and the row loop unrolls, where
+/// a run-time count reloaded every weight and row offset per block.
+#[inline(always)]
+fn rows_k<T: Float, S: BlockStore<T>, const FMA: bool, const K: usize>(
+    out: &mut [T],
+    rows: &Rows<'_, T>,
+    w: &[T],
+) {
+    let k = if K == 0 {
+        rows.offs.len().min(w.len())
+    } else {
+        K
+    };
+    // Fixed counts copy their offsets and weights into locals, which the
+    // stores cannot alias, so both stay in registers across blocks.
+    let (mut ob, mut wb) = ([0usize; 8], [T::ZERO; 8]);
+    let (offs, w): (&[usize], &[T]) = if K > 0 && K <= 8 {
+        ob[..K].copy_from_slice(&rows.offs[..K]);
+        wb[..K].copy_from_slice(&w[..K]);
+        (&ob[..K], &wb[..K])
+    } else {
+        (&rows.offs[..k], &w[..k])
+    };
     let madd = |acc: T, wm: T, x: T| {
         if FMA {
             wm.mul_add(x, acc)
@@ -259,6 +314,12 @@ pub(crate) fn rows_body<T: Float, S: BlockStore<T>, const FMA: bool>(
             acc + wm * x
         }
     };
+    let base = rows.base;
+    let n = out.len();
+    assert!(
+        offs.iter().all(|&o| o + rows.at + n <= base.len()),
+        "every row holds the outputs' columns"
+    );
     let sz = std::mem::size_of::<T>();
     let addr = out.as_ptr() as usize;
     let head = if S::ALIGN <= 1 || addr % sz != 0 {
@@ -266,12 +327,12 @@ pub(crate) fn rows_body<T: Float, S: BlockStore<T>, const FMA: bool>(
     } else {
         ((S::ALIGN - addr % S::ALIGN) % S::ALIGN) / sz
     };
-    let head = head.min(out.len());
-    let full = (out.len() - head) / BLOCK * BLOCK;
+    let head = head.min(n);
+    let full = (n - head) / BLOCK * BLOCK;
     let one = |x: usize| {
         let mut a = T::ZERO;
-        for (row, &wm) in rows.iter().zip(w) {
-            a = madd(a, wm, row[x]);
+        for (&o, &wm) in offs.iter().zip(w) {
+            a = madd(a, wm, base[o + rows.at + x]);
         }
         a
     };
@@ -281,10 +342,12 @@ pub(crate) fn rows_body<T: Float, S: BlockStore<T>, const FMA: bool>(
     }
     let (body, rest) = rest.split_at_mut(full);
     for (bi, ob) in body.chunks_exact_mut(BLOCK).enumerate() {
-        let x0 = head + bi * BLOCK;
+        let x0 = rows.at + head + bi * BLOCK;
         let mut acc = [T::ZERO; BLOCK];
-        for (row, &wm) in rows.iter().zip(w) {
-            let s: &[T; BLOCK] = row[x0..x0 + BLOCK].try_into().expect("block");
+        for (&o, &wm) in offs.iter().zip(w) {
+            // SAFETY: o + x0 + BLOCK ≤ o + at + n ≤ base.len() (asserted
+            // above): the block lies in `base`.
+            let s = unsafe { &*(base.as_ptr().add(o + x0) as *const [T; BLOCK]) };
             for b in 0..BLOCK {
                 acc[b] = madd(acc[b], wm, s[b]);
             }
@@ -295,10 +358,11 @@ pub(crate) fn rows_body<T: Float, S: BlockStore<T>, const FMA: bool>(
     let small = rest.len() / 8 * 8;
     let (body, tail) = rest.split_at_mut(small);
     for (bi, ob) in body.chunks_exact_mut(8).enumerate() {
-        let x0 = head + full + bi * 8;
+        let x0 = rows.at + head + full + bi * 8;
         let mut acc = [T::ZERO; 8];
-        for (row, &wm) in rows.iter().zip(w) {
-            let s: &[T; 8] = row[x0..x0 + 8].try_into().expect("block");
+        for (&o, &wm) in offs.iter().zip(w) {
+            // SAFETY: as for the blocks above.
+            let s = unsafe { &*(base.as_ptr().add(o + x0) as *const [T; 8]) };
             for b in 0..8 {
                 acc[b] = madd(acc[b], wm, s[b]);
             }

@@ -15,7 +15,7 @@
 //! the line it overwrites, which halves the write bandwidth.
 
 use super::float::Float;
-use super::poly::{poly_body, poly_d1_body, poly_q_body, rows_body, Plain, Poly};
+use super::poly::{poly_body, poly_d1_body, poly_q_body, rows_body, Plain, Poly, Rows};
 
 #[cfg(target_arch = "x86_64")]
 fn has_avx2() -> bool {
@@ -74,7 +74,7 @@ pub(crate) fn poly_q<T: Float, const R: usize>(a: &Poly<'_, T>, out: &mut [T]) {
 
 #[cfg(target_arch = "x86_64")]
 mod stream {
-    use super::super::poly::{rows_body, BlockStore};
+    use super::super::poly::{rows_body, BlockStore, Rows};
     use super::Float;
     use std::arch::x86_64::{__m256i, _mm256_loadu_si256, _mm256_stream_si256, _mm_sfence};
 
@@ -100,12 +100,12 @@ mod stream {
     }
 
     #[target_feature(enable = "avx2")]
-    pub(super) fn rows_stream_avx2<T: Float>(out: &mut [T], rows: &[&[T]], w: &[T]) {
+    pub(super) fn rows_stream_avx2<T: Float>(out: &mut [T], rows: &Rows<'_, T>, w: &[T]) {
         rows_body::<T, Stream, false>(out, rows, w);
     }
 
     #[target_feature(enable = "avx2,fma")]
-    pub(super) fn rows_stream_fma<T: Float>(out: &mut [T], rows: &[&[T]], w: &[T]) {
+    pub(super) fn rows_stream_fma<T: Float>(out: &mut [T], rows: &Rows<'_, T>, w: &[T]) {
         rows_body::<T, Stream, true>(out, rows, w);
     }
 
@@ -118,13 +118,13 @@ mod stream {
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
-fn rows_avx2<T: Float>(out: &mut [T], rows: &[&[T]], w: &[T]) {
+fn rows_avx2<T: Float>(out: &mut [T], rows: &Rows<'_, T>, w: &[T]) {
     rows_body::<T, Plain, false>(out, rows, w)
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
-fn rows_fma<T: Float>(out: &mut [T], rows: &[&[T]], w: &[T]) {
+fn rows_fma<T: Float>(out: &mut [T], rows: &Rows<'_, T>, w: &[T]) {
     rows_body::<T, Plain, true>(out, rows, w)
 }
 
@@ -140,7 +140,7 @@ pub(crate) fn stream_fence() {
 /// else AVX2, else the baseline. `stream` asks for non-temporal stores (used
 /// when the CPU has AVX2; call [`stream_fence`] after the last one of a
 /// task).
-pub(crate) fn rows<T: Float>(out: &mut [T], rows: &[&[T]], w: &[T], stream: bool) {
+pub(crate) fn rows<T: Float>(out: &mut [T], rows: &Rows<'_, T>, w: &[T], stream: bool) {
     #[cfg(target_arch = "x86_64")]
     if has_avx2() {
         let fma = has_lanes();
@@ -493,5 +493,57 @@ mod tests {
     #[test]
     fn lanes_match_the_direct_sum_f64() {
         agree::<f64>(1e-15);
+    }
+
+    /// [`rows`] (every row count up to 12: each fixed-count copy and the
+    /// run-time one; plain and streaming stores) against the f64 sum, for
+    /// outputs at every offset of a 32-byte line and lengths around the
+    /// block and vector sizes, into poisoned outputs.
+    fn rows_agree<T: Float>(eps: f64) {
+        let mut rng = rand::rngs::StdRng::seed_from_u64(9);
+        let width = 300;
+        for k in 1..=12 {
+            let base: Vec<f64> = (0..k * width + 7)
+                .map(|_| rng.gen_range(-1.0..1.0))
+                .collect();
+            let bt: Vec<T> = base.iter().map(|&v| T::from_f64(v)).collect();
+            let w: Vec<f64> = (0..k).map(|_| rng.gen_range(-1.0..1.0)).collect();
+            let wt: Vec<T> = w.iter().map(|&v| T::from_f64(v)).collect();
+            let offs: Vec<usize> = (0..k).map(|m| ((m * 5) % k) * width).collect();
+            for n in [0, 1, 7, 8, 9, 63, 64, 65, 130, 200] {
+                for shift in 0..8 {
+                    for stream in [false, true] {
+                        let at = rng.gen_range(0..width - n);
+                        let mut out = vec![T::from_f64(f64::NAN); n + shift];
+                        let rows_at = super::Rows {
+                            base: &bt,
+                            offs: &offs,
+                            at,
+                        };
+                        rows(&mut out[shift..], &rows_at, &wt, stream);
+                        stream_fence();
+                        for (x, o) in out[shift..].iter().enumerate() {
+                            let want: f64 = (0..k).map(|m| w[m] * base[offs[m] + at + x]).sum();
+                            assert!(
+                                (o.to_f64() - want).abs() <= eps * k as f64,
+                                "{} k={k} n={n} shift={shift} stream={stream} x={x}: {} vs {want}",
+                                T::NAME,
+                                o.to_f64()
+                            );
+                        }
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn rows_match_the_direct_sum_f32() {
+        rows_agree::<f32>(1e-6);
+    }
+
+    #[test]
+    fn rows_match_the_direct_sum_f64() {
+        rows_agree::<f64>(1e-15);
     }
 }
