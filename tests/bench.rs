@@ -131,7 +131,7 @@ fn runner_reports_and_checks() {
         runs: 1,
         samples: 64,
     };
-    // W2 quick writes 16 MiB: the non-temporal store path.
+    // W2 quick writes 16 MiB, more than the CPU's L2 caches.
     for id in ["W2", "W7", "W5"] {
         let w = workload(id, true).unwrap();
         let mut b: Vec<Box<dyn BenchBackend>> = vec![

@@ -295,13 +295,13 @@ fn grid_column_tiles_at_every_threshold_full_density() {
     }
 }
 
-/// Separable outputs just under, exactly at and one row over
-/// `STREAM_BYTES` (8 MiB), above which the axis-0 pass writes with
-/// non-temporal stores: in f32 (2^21 values) and in f64 (2^20 values);
-/// every value compared with the reference.
+/// Separable outputs of just under, exactly and one row over 8 MiB (where
+/// the axis-0 pass once switched to non-temporal stores): in f32 (2^21
+/// values) and in f64 (2^20 values); every value compared with the
+/// reference.
 #[test]
-fn non_temporal_stores_at_the_threshold_full_density() {
-    let mut rng = rng("non_temporal_stores_at_the_threshold_full_density");
+fn eight_mib_outputs_full_density() {
+    let mut rng = rng("eight_mib_outputs_full_density");
     let s = Scheme::binary(1, 0, 1.0 / 16.0).unwrap();
     // Rows keep 2N − 5 under trim (7 taps), columns 2N − 4 (6 taps).
     for (cols_in, bytes) in [(1026usize, 4usize), (514, 8)] {
@@ -319,7 +319,7 @@ fn non_temporal_stores_at_the_threshold_full_density() {
             let p = subdiv::plan::plan_grid(rows_in, cols_in, 1, &s, 1, b).unwrap();
             let (r, c) = p.output_shape(rows_in, cols_in);
             assert_eq!(
-                (r * c * bytes).cmp(&cpu::STREAM_BYTES),
+                (r * c * bytes).cmp(&(8 << 20)),
                 rel,
                 "{r}×{c} of {bytes}-byte values against the threshold"
             );

@@ -19,12 +19,13 @@
 //! computes the rows of the earlier passes' outputs its window reads (a band
 //! per level, in the cache), so the intermediate levels are never written to
 //! memory either; the price is a few rows of each band computed by two
-//! tasks. Outputs larger than [`STREAM_BYTES`] are written with non-temporal
-//! stores.
+//! tasks.
 //!
-//! Measured on the 2-core development machine (W6, 512² → 4096², f32): the
-//! axis-0 pass runs near the store bandwidth of one core and is about two
-//! thirds of the time; the column passes are the rest.
+//! Stores are plain: non-temporal stores for outputs over 8 MiB (which skip
+//! reading the lines they overwrite) were measured against them on the
+//! 2-core development machine, alternated release builds, and lost or tied
+//! on every grid workload (W6 18.2 → 14.4 ms with plain stores, W2 11.3 →
+//! 10.4, W4's 1 GiB 145 → 139, W5 tied), so they were removed.
 
 use super::float::Float;
 use super::line::{LineTable, Src};
@@ -34,11 +35,6 @@ use super::simd;
 use crate::boundary::AxisStep;
 use crate::mask::Mask1;
 use rayon::prelude::*;
-
-/// Outputs of a separable pass larger than this many bytes are written with
-/// non-temporal stores (they would not stay in the last-level cache anyway).
-/// Public so that tests can size outputs on either side of it.
-pub const STREAM_BYTES: usize = 8 << 20;
 
 /// Values per tile of the axis-0 pass: `taps` input tiles of this many f32
 /// values fit in a 32 KiB L1 cache. Tiles are cut at 32-byte boundaries of
@@ -57,7 +53,7 @@ const BAND_BYTES: usize = 512 << 10;
 /// output: the row pass is bound by writing the output, so writing it once
 /// costs far less than writing and re-reading it `k` times. All terms share
 /// one box, so one task's rows of every term sit at the same padded indices
-/// and the `k · taps` weighted rows go to the same streaming kernel as one
+/// and the `k · taps` weighted rows go to the same output kernel as one
 /// longer window.
 #[derive(Debug, Clone)]
 pub(crate) struct SepPass<T> {
@@ -233,7 +229,6 @@ impl<T: Float> SepPass<T> {
         outs: &[usize],
         src: impl Fn(usize) -> &'s [T],
         dst: &mut [T],
-        stream: bool,
         work: &mut Work<T>,
     ) where
         T: 's,
@@ -317,14 +312,11 @@ impl<T: Float> SepPass<T> {
                         offs: &offs[p],
                         at: x0,
                     };
-                    simd::rows(&mut o[x0..x1], &rows, &self.live[p].1, stream);
+                    simd::rows(&mut o[x0..x1], &rows, &self.live[p].1);
                 }
                 x0 = x1;
             }
             k = e;
-        }
-        if stream {
-            simd::stream_fence();
         }
     }
 }
@@ -346,7 +338,6 @@ pub(crate) fn run_chain<T: Float>(
     let w_out = sc.n_out * dim;
     let len = sr.n_out * w_out;
     let out = prefix(out, len);
-    let stream = std::mem::size_of_val(out) > STREAM_BYTES;
     // Tasks: runs of whole q's of the last pass. Enough per pool thread to
     // balance, long enough that the re-computed window starts stay a small
     // share, short enough that the earlier levels' bands stay in L2.
@@ -404,7 +395,7 @@ pub(crate) fn run_chain<T: Float>(
                     None => {
                         let w_in = pass.steps().1.n_in * dim;
                         let f = |j: usize| &src[j * w_in..(j + 1) * w_in];
-                        pass.rows_of(dim, &need[p], f, vals, false, work);
+                        pass.rows_of(dim, &need[p], f, vals, work);
                     }
                     Some(b) => {
                         let below = Band {
@@ -412,7 +403,7 @@ pub(crate) fn run_chain<T: Float>(
                             vals: &done[b],
                             width: chain[b].steps().1.n_out * dim,
                         };
-                        pass.rows_of(dim, &need[p], |j| below.row(j), vals, false, work);
+                        pass.rows_of(dim, &need[p], |j| below.row(j), vals, work);
                     }
                 }
             }
@@ -421,7 +412,7 @@ pub(crate) fn run_chain<T: Float>(
                 None => {
                     let w_in = sc.n_in * dim;
                     let f = |j: usize| &src[j * w_in..(j + 1) * w_in];
-                    last.rows_of(dim, outs, f, dst, stream, work);
+                    last.rows_of(dim, outs, f, dst, work);
                 }
                 Some(b) => {
                     let below = Band {
@@ -429,7 +420,7 @@ pub(crate) fn run_chain<T: Float>(
                         vals: &bands[b],
                         width: chain[b].steps().1.n_out * dim,
                     };
-                    last.rows_of(dim, outs, |j| below.row(j), dst, stream, work);
+                    last.rows_of(dim, outs, |j| below.row(j), dst, work);
                 }
             }
         })

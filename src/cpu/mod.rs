@@ -31,7 +31,7 @@ mod pairs;
 mod poly;
 mod simd;
 
-pub use banded::{STREAM_BYTES, TILE as GRID_TILE_VALUES};
+pub use banded::TILE as GRID_TILE_VALUES;
 pub use float::Float;
 
 /// Values per task of a curve pass (whole points: `CURVE_CHUNK_VALUES / D`

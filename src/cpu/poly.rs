@@ -11,8 +11,7 @@
 //!   over a wide span, so the outputs are computed in order instead, all
 //!   phases of one `q` sharing its window.
 //! - [`rows_body`]: `out[x] = Σ_m w[m]·row_m[x]`, the axis-0 half of a
-//!   separable pass, with a pluggable store so large outputs can bypass the
-//!   cache ([`BlockStore`]).
+//!   separable pass.
 
 use super::float::Float;
 
@@ -223,26 +222,6 @@ pub(crate) fn poly_q_body<T: Float, const R: usize>(a: &Poly<'_, T>, out: &mut [
     poly_scalar::<T, 1>(a, i1 + (nb * R * QB) as i64, tail);
 }
 
-/// How [`rows_body`] writes a finished block.
-pub(crate) trait BlockStore<T> {
-    /// Byte alignment the store needs (1 for none).
-    const ALIGN: usize;
-    /// Writes `src` to `dst` (same length, a multiple of 32 bytes; `dst`
-    /// aligned to `ALIGN`).
-    fn store(dst: &mut [T], src: &[T]);
-}
-
-/// Ordinary stores.
-pub(crate) struct Plain;
-
-impl<T: Float> BlockStore<T> for Plain {
-    const ALIGN: usize = 1;
-    #[inline(always)]
-    fn store(dst: &mut [T], src: &[T]) {
-        dst.copy_from_slice(src);
-    }
-}
-
 /// The input rows of [`rows_body`]: row `m` is `base[offs[m] + at ..]`.
 ///
 /// Why offsets into one slice rather than a list of row slices: the banded
@@ -265,21 +244,17 @@ pub(crate) struct Rows<'a, T> {
 /// for callers compiled with FMA enabled, where it is one instruction
 /// instead of two).
 #[inline(always)]
-pub(crate) fn rows_body<T: Float, S: BlockStore<T>, const FMA: bool>(
-    out: &mut [T],
-    rows: &Rows<'_, T>,
-    w: &[T],
-) {
+pub(crate) fn rows_body<T: Float, const FMA: bool>(out: &mut [T], rows: &Rows<'_, T>, w: &[T]) {
     match rows.offs.len().min(w.len()) {
-        1 => rows_k::<T, S, FMA, 1>(out, rows, w),
-        2 => rows_k::<T, S, FMA, 2>(out, rows, w),
-        3 => rows_k::<T, S, FMA, 3>(out, rows, w),
-        4 => rows_k::<T, S, FMA, 4>(out, rows, w),
-        5 => rows_k::<T, S, FMA, 5>(out, rows, w),
-        6 => rows_k::<T, S, FMA, 6>(out, rows, w),
-        7 => rows_k::<T, S, FMA, 7>(out, rows, w),
-        8 => rows_k::<T, S, FMA, 8>(out, rows, w),
-        _ => rows_k::<T, S, FMA, 0>(out, rows, w),
+        1 => rows_k::<T, FMA, 1>(out, rows, w),
+        2 => rows_k::<T, FMA, 2>(out, rows, w),
+        3 => rows_k::<T, FMA, 3>(out, rows, w),
+        4 => rows_k::<T, FMA, 4>(out, rows, w),
+        5 => rows_k::<T, FMA, 5>(out, rows, w),
+        6 => rows_k::<T, FMA, 6>(out, rows, w),
+        7 => rows_k::<T, FMA, 7>(out, rows, w),
+        8 => rows_k::<T, FMA, 8>(out, rows, w),
+        _ => rows_k::<T, FMA, 0>(out, rows, w),
     }
 }
 
@@ -287,11 +262,7 @@ pub(crate) fn rows_body<T: Float, S: BlockStore<T>, const FMA: bool>(
 /// weights stay in registers across blocks and the row loop unrolls, where
 /// a run-time count reloaded every weight and row offset per block.
 #[inline(always)]
-fn rows_k<T: Float, S: BlockStore<T>, const FMA: bool, const K: usize>(
-    out: &mut [T],
-    rows: &Rows<'_, T>,
-    w: &[T],
-) {
+fn rows_k<T: Float, const FMA: bool, const K: usize>(out: &mut [T], rows: &Rows<'_, T>, w: &[T]) {
     let k = if K == 0 {
         rows.offs.len().min(w.len())
     } else {
@@ -299,11 +270,11 @@ fn rows_k<T: Float, S: BlockStore<T>, const FMA: bool, const K: usize>(
     };
     // Fixed counts copy their offsets and weights into locals, which the
     // stores cannot alias, so both stay in registers across blocks.
-    let (mut ob, mut wb) = ([0usize; 8], [T::ZERO; 8]);
+    let (mut offs_k, mut w_k) = ([0usize; 8], [T::ZERO; 8]);
     let (offs, w): (&[usize], &[T]) = if K > 0 && K <= 8 {
-        ob[..K].copy_from_slice(&rows.offs[..K]);
-        wb[..K].copy_from_slice(&w[..K]);
-        (&ob[..K], &wb[..K])
+        offs_k[..K].copy_from_slice(&rows.offs[..K]);
+        w_k[..K].copy_from_slice(&w[..K]);
+        (&offs_k[..K], &w_k[..K])
     } else {
         (&rows.offs[..k], &w[..k])
     };
@@ -320,15 +291,7 @@ fn rows_k<T: Float, S: BlockStore<T>, const FMA: bool, const K: usize>(
         offs.iter().all(|&o| o + rows.at + n <= base.len()),
         "every row holds the outputs' columns"
     );
-    let sz = std::mem::size_of::<T>();
-    let addr = out.as_ptr() as usize;
-    let head = if S::ALIGN <= 1 || addr % sz != 0 {
-        0
-    } else {
-        ((S::ALIGN - addr % S::ALIGN) % S::ALIGN) / sz
-    };
-    let head = head.min(n);
-    let full = (n - head) / BLOCK * BLOCK;
+    let full = n / BLOCK * BLOCK;
     let one = |x: usize| {
         let mut a = T::ZERO;
         for (&o, &wm) in offs.iter().zip(w) {
@@ -336,13 +299,9 @@ fn rows_k<T: Float, S: BlockStore<T>, const FMA: bool, const K: usize>(
         }
         a
     };
-    let (h, rest) = out.split_at_mut(head);
-    for (x, o) in h.iter_mut().enumerate() {
-        *o = one(x);
-    }
-    let (body, rest) = rest.split_at_mut(full);
+    let (body, rest) = out.split_at_mut(full);
     for (bi, ob) in body.chunks_exact_mut(BLOCK).enumerate() {
-        let x0 = rows.at + head + bi * BLOCK;
+        let x0 = rows.at + bi * BLOCK;
         let mut acc = [T::ZERO; BLOCK];
         for (&o, &wm) in offs.iter().zip(w) {
             // SAFETY: o + x0 + BLOCK ≤ o + at + n ≤ base.len() (asserted
@@ -352,13 +311,13 @@ fn rows_k<T: Float, S: BlockStore<T>, const FMA: bool, const K: usize>(
                 acc[b] = madd(acc[b], wm, s[b]);
             }
         }
-        S::store(ob, &acc);
+        ob.copy_from_slice(&acc);
     }
     // Then vectors of 8 (32 bytes of f32), then single values.
     let small = rest.len() / 8 * 8;
     let (body, tail) = rest.split_at_mut(small);
     for (bi, ob) in body.chunks_exact_mut(8).enumerate() {
-        let x0 = rows.at + head + full + bi * 8;
+        let x0 = rows.at + full + bi * 8;
         let mut acc = [T::ZERO; 8];
         for (&o, &wm) in offs.iter().zip(w) {
             // SAFETY: as for the blocks above.
@@ -367,9 +326,9 @@ fn rows_k<T: Float, S: BlockStore<T>, const FMA: bool, const K: usize>(
                 acc[b] = madd(acc[b], wm, s[b]);
             }
         }
-        S::store(ob, &acc);
+        ob.copy_from_slice(&acc);
     }
     for (k, o) in tail.iter_mut().enumerate() {
-        *o = one(head + full + small + k);
+        *o = one(full + small + k);
     }
 }

@@ -10,12 +10,10 @@
 //! instructions. The 1D passes instead run [`lanes`], written with
 //! explicit AVX2 + FMA intrinsics (used when the CPU has both) over a plain
 //! scalar copy; its FMA rounds each multiply-add once where the plain copy
-//! rounds twice (see [`lanes`] for the bound). Outputs larger than the caches are written with
-//! non-temporal stores ([`rows`] with `stream`): a plain store first reads
-//! the line it overwrites, which halves the write bandwidth.
+//! rounds twice (see [`lanes`] for the bound).
 
 use super::float::Float;
-use super::poly::{poly_body, poly_d1_body, poly_q_body, rows_body, Plain, Poly, Rows};
+use super::poly::{poly_body, poly_d1_body, poly_q_body, rows_body, Poly, Rows};
 
 #[cfg(target_arch = "x86_64")]
 fn has_avx2() -> bool {
@@ -73,90 +71,34 @@ pub(crate) fn poly_q<T: Float, const R: usize>(a: &Poly<'_, T>, out: &mut [T]) {
 }
 
 #[cfg(target_arch = "x86_64")]
-mod stream {
-    use super::super::poly::{rows_body, BlockStore, Rows};
-    use super::Float;
-    use std::arch::x86_64::{__m256i, _mm256_loadu_si256, _mm256_stream_si256, _mm_sfence};
-
-    /// Non-temporal 32-byte stores. Only used inside [`rows_stream_avx2`].
-    pub(super) struct Stream;
-
-    impl<T: Float> BlockStore<T> for Stream {
-        const ALIGN: usize = 32;
-        #[inline(always)]
-        fn store(dst: &mut [T], src: &[T]) {
-            let n = std::mem::size_of_val(src) / 32;
-            assert!(dst.len() == src.len() && dst.as_ptr() as usize % 32 == 0);
-            assert!(std::mem::size_of_val(src) % 32 == 0);
-            let d = dst.as_mut_ptr() as *mut __m256i;
-            let s = src.as_ptr() as *const __m256i;
-            for k in 0..n {
-                // SAFETY: `dst` and `src` hold the same multiple of 32 bytes and
-                // `dst` is 32-byte aligned (asserted); this is only inlined into
-                // `rows_stream_avx2`, which runs on AVX2 CPUs.
-                unsafe { _mm256_stream_si256(d.add(k), _mm256_loadu_si256(s.add(k))) };
-            }
-        }
-    }
-
-    #[target_feature(enable = "avx2")]
-    pub(super) fn rows_stream_avx2<T: Float>(out: &mut [T], rows: &Rows<'_, T>, w: &[T]) {
-        rows_body::<T, Stream, false>(out, rows, w);
-    }
-
-    #[target_feature(enable = "avx2,fma")]
-    pub(super) fn rows_stream_fma<T: Float>(out: &mut [T], rows: &Rows<'_, T>, w: &[T]) {
-        rows_body::<T, Stream, true>(out, rows, w);
-    }
-
-    /// Orders this thread's non-temporal stores before its later stores.
-    pub(super) fn fence() {
-        // SAFETY: SSE is part of the x86-64 baseline.
-        unsafe { _mm_sfence() };
-    }
-}
-
-#[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
 fn rows_avx2<T: Float>(out: &mut [T], rows: &Rows<'_, T>, w: &[T]) {
-    rows_body::<T, Plain, false>(out, rows, w)
+    rows_body::<T, false>(out, rows, w)
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
 fn rows_fma<T: Float>(out: &mut [T], rows: &Rows<'_, T>, w: &[T]) {
-    rows_body::<T, Plain, true>(out, rows, w)
-}
-
-/// Non-temporal stores are weakly ordered: a task that streamed calls this
-/// before it ends, so the results are visible to whoever joins it.
-pub(crate) fn stream_fence() {
-    #[cfg(target_arch = "x86_64")]
-    stream::fence();
+    rows_body::<T, true>(out, rows, w)
 }
 
 /// [`rows_body`], on the best instruction set available: with FMA where the
 /// CPU has AVX2 and FMA (each multiply-add rounded once, as in [`lanes`]),
-/// else AVX2, else the baseline. `stream` asks for non-temporal stores (used
-/// when the CPU has AVX2; call [`stream_fence`] after the last one of a
-/// task).
-pub(crate) fn rows<T: Float>(out: &mut [T], rows: &Rows<'_, T>, w: &[T], stream: bool) {
+/// else AVX2, else the baseline.
+pub(crate) fn rows<T: Float>(out: &mut [T], rows: &Rows<'_, T>, w: &[T]) {
     #[cfg(target_arch = "x86_64")]
     if has_avx2() {
-        let fma = has_lanes();
-        // SAFETY: the CPU supports AVX2, and FMA where `fma` (checked at run
-        // time).
+        // SAFETY: the CPU supports AVX2, and FMA where `has_lanes` (checked
+        // at run time).
         return unsafe {
-            match (stream, fma) {
-                (true, true) => stream::rows_stream_fma(out, rows, w),
-                (true, false) => stream::rows_stream_avx2(out, rows, w),
-                (false, true) => rows_fma(out, rows, w),
-                (false, false) => rows_avx2(out, rows, w),
+            if has_lanes() {
+                rows_fma(out, rows, w)
+            } else {
+                rows_avx2(out, rows, w)
             }
         };
     }
-    let _ = stream;
-    rows_body::<T, Plain, false>(out, rows, w)
+    rows_body::<T, false>(out, rows, w)
 }
 
 /// Most taps [`lanes`] keeps in registers (longer windows use [`poly`]).
@@ -496,9 +438,9 @@ mod tests {
     }
 
     /// [`rows`] (every row count up to 12: each fixed-count copy and the
-    /// run-time one; plain and streaming stores) against the f64 sum, for
-    /// outputs at every offset of a 32-byte line and lengths around the
-    /// block and vector sizes, into poisoned outputs.
+    /// run-time one) against the f64 sum, for outputs at every offset of a
+    /// 32-byte line and lengths around the block and vector sizes, into
+    /// poisoned outputs.
     fn rows_agree<T: Float>(eps: f64) {
         let mut rng = rand::rngs::StdRng::seed_from_u64(9);
         let width = 300;
@@ -512,25 +454,22 @@ mod tests {
             let offs: Vec<usize> = (0..k).map(|m| ((m * 5) % k) * width).collect();
             for n in [0, 1, 7, 8, 9, 63, 64, 65, 130, 200] {
                 for shift in 0..8 {
-                    for stream in [false, true] {
-                        let at = rng.gen_range(0..width - n);
-                        let mut out = vec![T::from_f64(f64::NAN); n + shift];
-                        let rows_at = super::Rows {
-                            base: &bt,
-                            offs: &offs,
-                            at,
-                        };
-                        rows(&mut out[shift..], &rows_at, &wt, stream);
-                        stream_fence();
-                        for (x, o) in out[shift..].iter().enumerate() {
-                            let want: f64 = (0..k).map(|m| w[m] * base[offs[m] + at + x]).sum();
-                            assert!(
-                                (o.to_f64() - want).abs() <= eps * k as f64,
-                                "{} k={k} n={n} shift={shift} stream={stream} x={x}: {} vs {want}",
-                                T::NAME,
-                                o.to_f64()
-                            );
-                        }
+                    let at = rng.gen_range(0..width - n);
+                    let mut out = vec![T::from_f64(f64::NAN); n + shift];
+                    let rows_at = super::Rows {
+                        base: &bt,
+                        offs: &offs,
+                        at,
+                    };
+                    rows(&mut out[shift..], &rows_at, &wt);
+                    for (x, o) in out[shift..].iter().enumerate() {
+                        let want: f64 = (0..k).map(|m| w[m] * base[offs[m] + at + x]).sum();
+                        assert!(
+                            (o.to_f64() - want).abs() <= eps * k as f64,
+                            "{} k={k} n={n} shift={shift} x={x}: {} vs {want}",
+                            T::NAME,
+                            o.to_f64()
+                        );
                     }
                 }
             }
