@@ -1,4 +1,4 @@
-//! Building the passes of a [`Schedule`]: tap tables, the interior and
+//! Building the passes of a [`Schedule`](super::schedule::Schedule): tap tables, the interior and
 //! border ranges of cells, packed lines, and each pass's dispatches.
 
 use super::kernels::Kernel;
