@@ -226,9 +226,9 @@ pub(crate) fn poly_q_body<T: Float, const R: usize>(a: &Poly<'_, T>, out: &mut [
 ///
 /// Why offsets into one slice rather than a list of row slices: the banded
 /// pass calls the kernel once per tile and phase, and a list of borrowed
-/// tiles had to be built (allocated, filled, freed) for every call — a tenth
-/// of W6's time; the offsets of a window are computed once per window into a
-/// reused buffer, and only `at` moves from tile to tile.
+/// tiles had to be built (allocated, filled, freed) for every call — 6 % of
+/// W6's instructions (callgrind); the offsets of a window are computed once
+/// per window into a reused buffer, and only `at` moves from tile to tile.
 #[derive(Clone, Copy)]
 pub(crate) struct Rows<'a, T> {
     /// The values every row lies in (the banded pass's ring).
