@@ -35,7 +35,7 @@
 //! the pass and the value, not a silently wrong number.
 
 use super::exec::slot_index;
-use super::kernels::Kernel;
+use super::kernels::{Kernel, Spec};
 use super::params::{Stencil1Params, Stencil2Params};
 use super::schedule::{DeviceCaps, Pass, PassParams, Run, Schedule, Slot};
 use super::WORKGROUP_SIZE;
@@ -107,15 +107,7 @@ fn run_dispatch(
     taps: Taps,
     dst: &mut Dst,
 ) -> Result<u64> {
-    let o = Overrides {
-        arity: pass.arity,
-        n_t: pass.n_t,
-        dim: pass.dim,
-        border: run.border,
-        vec: pass.vec,
-        terms: pass.terms,
-        sum: pass.sum,
-    };
+    let o = Overrides::from(Spec::of(pass, run));
     let mut ran = 0;
     let d = run.dispatch;
     match params {

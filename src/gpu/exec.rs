@@ -410,16 +410,7 @@ impl GpuContext {
                     timestamp_writes: timer.and_then(|t| t.writes(i)),
                 });
                 for r in &p.runs {
-                    let spec = Spec {
-                        kernel: p.kernel,
-                        arity: p.arity,
-                        n_t: p.n_t,
-                        dim: p.dim,
-                        border: r.border,
-                        vec: p.vec,
-                        terms: p.terms,
-                        sum: p.sum,
-                    };
+                    let spec = Spec::of(p, r);
                     pass.set_pipeline(&self.kernels().pipeline(device, spec));
                     pass.set_bind_group(0, bg, &[(block * stride) as u32, p.tap_offset as u32]);
                     pass.dispatch_workgroups(r.dispatch.x, r.dispatch.y, 1);

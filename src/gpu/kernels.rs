@@ -7,6 +7,7 @@
 //! of the context.
 
 use super::params::{Stencil1Params, Stencil2Params};
+use super::schedule::{Pass, Run};
 use std::collections::HashMap;
 use std::num::NonZeroU64;
 use std::sync::{Mutex, OnceLock};
@@ -95,6 +96,21 @@ pub struct Spec {
 }
 
 impl Spec {
+    /// The specialisation `run` of `pass` needs: every backend that runs a
+    /// schedule (the device and the emulator) takes it from here.
+    pub fn of(pass: &Pass, run: &Run) -> Spec {
+        Spec {
+            kernel: pass.kernel,
+            arity: pass.arity,
+            n_t: pass.n_t,
+            dim: pass.dim,
+            border: run.border,
+            vec: pass.vec,
+            terms: pass.terms,
+            sum: pass.sum,
+        }
+    }
+
     /// The override values, by WGSL name.
     pub fn constants(&self) -> Vec<(&'static str, f64)> {
         let mut c = vec![

@@ -7,6 +7,7 @@
 use super::fail;
 use crate::boundary::Extension;
 use crate::error::Result;
+use crate::gpu::kernels::Spec;
 use crate::gpu::params::{Stencil1Params, Stencil2Params};
 use crate::gpu::{MAX_PHASES, TAP_BLOCK_VEC4, WORKGROUP_SIZE};
 use crate::lowrank::MAX_TERMS;
@@ -166,6 +167,20 @@ pub(super) struct Overrides {
     pub(super) vec: bool,
     pub(super) terms: u32,
     pub(super) sum: bool,
+}
+
+impl From<Spec> for Overrides {
+    fn from(s: Spec) -> Self {
+        Overrides {
+            arity: s.arity,
+            n_t: s.n_t,
+            dim: s.dim,
+            border: s.border,
+            vec: s.vec,
+            terms: s.terms,
+            sum: s.sum,
+        }
+    }
 }
 
 /// One invocation's view of a 1D dispatch (`stencil1d.wgsl`).
