@@ -43,7 +43,7 @@ use crate::error::{Error, Result};
 
 mod invoke;
 
-use invoke::{Buf, Dst, Overrides, Stencil1, Stencil2, Taps};
+use invoke::{Buf, Dst, Stencil1, Stencil2, Taps};
 
 /// What an emulated run leaves behind.
 #[derive(Debug, Clone, PartialEq)]
@@ -107,7 +107,7 @@ fn run_dispatch(
     taps: Taps,
     dst: &mut Dst,
 ) -> Result<u64> {
-    let o = Overrides::from(Spec::of(pass, run));
+    let o = Spec::of(pass, run);
     let mut ran = 0;
     let d = run.dispatch;
     match params {

@@ -157,35 +157,9 @@ fn ghost(x: V4, y: V4, k: f32) -> V4 {
     std::array::from_fn(|c| x[c] - k * (y[c] - x[c]))
 }
 
-/// The pipeline overrides of one run (`Spec`).
-#[derive(Debug, Clone, Copy)]
-pub(super) struct Overrides {
-    pub(super) arity: u32,
-    pub(super) n_t: [u32; 2],
-    pub(super) dim: u32,
-    pub(super) border: bool,
-    pub(super) vec: bool,
-    pub(super) terms: u32,
-    pub(super) sum: bool,
-}
-
-impl From<Spec> for Overrides {
-    fn from(s: Spec) -> Self {
-        Overrides {
-            arity: s.arity,
-            n_t: s.n_t,
-            dim: s.dim,
-            border: s.border,
-            vec: s.vec,
-            terms: s.terms,
-            sum: s.sum,
-        }
-    }
-}
-
 /// One invocation's view of a 1D dispatch (`stencil1d.wgsl`).
 pub(super) struct Stencil1<'a> {
-    pub(super) o: Overrides,
+    pub(super) o: Spec,
     pub(super) q: Stencil1Params,
     pub(super) src: &'a Buf,
     pub(super) taps: Taps<'a>,
@@ -347,7 +321,7 @@ impl Stencil1<'_> {
 
 /// One invocation's view of a 2D dispatch (`stencil2d.wgsl`).
 pub(super) struct Stencil2<'a> {
-    pub(super) o: Overrides,
+    pub(super) o: Spec,
     pub(super) q: Stencil2Params,
     pub(super) src: &'a Buf,
     pub(super) taps: Taps<'a>,
