@@ -65,6 +65,10 @@ override DIM: u32 = 1u;
 override BORDER: bool = true;
 // Phase pairs per group (MAX_PHASES: constants): a constant, so the phase loops unroll.
 override NP: u32 = min(ARITY * ARITY, MAX_PHASES);
+// `main_tiled`: the tile's row stride (points) and the loads per invocation
+// that fill it. The host only tiles when N_T_R · TW · DIM ≤ TILE_VALUES.
+override TW: u32 = WG + N_T_C - 1u;
+override LOADS: u32 = (N_T_R * TW + WG - 1u) / WG;
 
 @group(0) @binding(0) var<uniform> P: Params;
 @group(0) @binding(1) var<storage, read> src: array<f32>;
@@ -157,4 +161,75 @@ fn first_item() -> vec2<u32> {
 
 fn run_item(col: u32, row: u32) {
     run_cell(row, col);
+}
+
+// The input window of a workgroup of `main_tiled`: tile point (k1, x) is
+// input row q1 − t_min_r − k1, column x of the workgroup's span, value
+// (k1·TW + x)·DIM + c. Only `main_tiled` uses it, so the plain kernel's
+// pipelines declare no workgroup memory.
+var<workgroup> T: array<f32, TILE_VALUES>;
+
+@compute @workgroup_size(WG)
+fn main_tiled(
+    @builtin(workgroup_id) wid: vec3<u32>,
+    @builtin(local_invocation_index) lid: u32,
+) {
+    Q = P;
+    // Interior runs have no jumps (split past every run index).
+    let c0 = Q.base_x + wid.x * WG;
+    let n = min(WG, Q.run_c - c0);
+    let q1 = Q.q0_r + i32(Q.base_r + Q.base_y + wid.y);
+    let q2_0 = Q.q0_c + i32(Q.base_c + c0);
+    // Tile column x is input column j2_lo + x; cell c0 + i's tap k2 reads
+    // tile column i + N_T_C − 1 − k2.
+    let j2_lo = q2_0 - Q.t_min_c - i32(N_T_C - 1u) - Q.ghost_lo_c;
+    let width = n + N_T_C - 1u;
+    // A constant trip count keeps the barrier below in uniform control flow.
+    for (var m = 0u; m < LOADS; m++) {
+        let i = lid + m * WG;
+        if (i < N_T_R * width) {
+            let k1 = i / width;
+            let x = i % width;
+            let j1 = q1 - (Q.t_min_r + i32(k1)) - Q.ghost_lo_r;
+            let b = (u32(j1) * Q.cols_in + u32(j2_lo + i32(x))) * DIM;
+            let t = (k1 * TW + x) * DIM;
+            for (var c = 0u; c < DIM; c++) {
+                T[t + c] = src[b + c];
+            }
+        }
+    }
+    workgroupBarrier();
+    if (lid >= n) {
+        return;
+    }
+    let q2 = q2_0 + i32(lid);
+    let r = i32(ARITY);
+    let nph = ARITY * ARITY;
+    let block = N_T_R * N_T_C;
+    for (var g = 0u; g < nph; g += NP) {
+        var acc: array<vec4<f32>, MAX_PHASES>;
+        for (var k1 = 0u; k1 < N_T_R; k1++) {
+            for (var k2 = 0u; k2 < N_T_C; k2++) {
+                let tb = (k1 * TW + lid + N_T_C - 1u - k2) * DIM;
+                var f = vec4<f32>(0.0);
+                for (var c = 0u; c < DIM; c++) {
+                    f[c] = T[tb + c];
+                }
+                let t = k1 * N_T_C + k2;
+                for (var p = 0u; p < NP; p++) {
+                    if (g + p < nph) {
+                        acc[p] += tap(t + (g + p) * block) * f;
+                    }
+                }
+            }
+        }
+        for (var p = 0u; p < NP; p++) {
+            let pp = g + p;
+            let o1 = r * q1 + i32(pp / ARITY) - Q.first_r;
+            let o2 = r * q2 + i32(pp % ARITY) - Q.first_c;
+            if (pp < nph && o1 >= 0 && o1 < i32(Q.rows_out) && o2 >= 0 && o2 < i32(Q.cols_out)) {
+                store(u32(o1) * Q.cols_out + u32(o2), acc[p]);
+            }
+        }
+    }
 }

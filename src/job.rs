@@ -80,6 +80,12 @@ pub struct Options {
     pub poison: bool,
     /// Fast CPU backend: worker threads (`None`: one per core).
     pub threads: Option<usize>,
+    /// GPU: run the interior of the general 2D kernel's passes through
+    /// workgroup tiles (`--gpu-tiles`): each workgroup loads its input
+    /// window into workgroup memory once, built for real GPUs. Off by
+    /// default: on lavapipe the plain kernel is faster (README, *GPU on
+    /// lavapipe*), and no real GPU has timed it yet.
+    pub gpu_tiles: bool,
 }
 
 impl Default for Options {
@@ -93,6 +99,7 @@ impl Default for Options {
             max_workgroups_per_dim: None,
             poison: false,
             threads: None,
+            gpu_tiles: false,
         }
     }
 }

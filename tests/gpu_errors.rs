@@ -15,6 +15,8 @@ fn small_caps() -> DeviceCaps {
         max_buffer: 1 << 22,
         max_workgroups_per_dim: 65535,
         uniform_align: 256,
+        workgroup_storage: 16_384,
+        workgroup_tiles: false,
     }
 }
 

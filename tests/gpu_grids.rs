@@ -7,8 +7,10 @@
 //! masks (arity 2, 3 non-stationary, and 5 to exercise phase groups), all
 //! three boundaries, D = 1..=4, 4 levels, sizes at the minimum, minimum + 1
 //! and odd non-square sizes, and rows of cells wider than a workgroup (2
-//! levels, dispatches whole and split along x). Outputs are NaN-poisoned
-//! before every run.
+//! levels, dispatches whole and split along x). The general kernel runs
+//! both ways: plain (`main`), and with its interior through workgroup tiles
+//! (`gpu_tiles: true`, `main_tiled`; each such test checks that tiled runs
+//! ran). Outputs are NaN-poisoned before every run.
 
 mod gpu_common;
 
@@ -27,6 +29,8 @@ const BOUNDARIES: [Boundary; 3] = [Boundary::Periodic, Boundary::Trim, Boundary:
 enum Path {
     /// The general 2D kernel, whatever the mask.
     General,
+    /// The general 2D kernel, its interior through workgroup tiles.
+    Tiled,
     /// A column pass and a row pass of the 1D kernel (rank-1 masks only).
     Separable,
 }
@@ -35,15 +39,25 @@ impl Path {
     fn options(self) -> RunOptions {
         RunOptions {
             separable: self == Path::Separable,
+            gpu_tiles: self == Path::Tiled,
             ..poisoned_all()
         }
     }
 
     fn kernel(self) -> Kernel {
         match self {
-            Path::General => Kernel::Stencil2,
+            Path::General | Path::Tiled => Kernel::Stencil2,
             Path::Separable => Kernel::Stencil1,
         }
+    }
+}
+
+/// The tiled runs of a test's checks: a test of the tiled path must have
+/// run some, or it tested the plain kernel twice.
+fn assert_tiled(test: &str, path: Path, tiled_runs: usize) {
+    match path {
+        Path::Tiled => assert!(tiled_runs > 0, "{test}: no run went through main_tiled"),
+        _ => assert_eq!(tiled_runs, 0, "{test}: {path:?} ran main_tiled"),
     }
 }
 
@@ -58,7 +72,7 @@ fn check(
     (rows, cols): (usize, usize),
     dim: usize,
     opts: &RunOptions,
-) {
+) -> usize {
     let what = format!("{what}, {boundary}, {rows}×{cols}, D = {dim}");
     let grid = Grid::new(rows, cols, dim, random_values(rng, rows * cols * dim)).expect("grid");
     let plan = plan_grid(rows, cols, dim, scheme, levels, boundary).expect("plan");
@@ -66,10 +80,10 @@ fn check(
     // The schedule `run_grid_plan` builds from these options: its kernels
     // say which path runs.
     let sched = grid_schedule(&plan, rows, cols, &ctx.caps_for(opts), opts).expect("schedule");
-    let path = if opts.separable {
-        Path::Separable
-    } else {
-        Path::General
+    let path = match (opts.separable, opts.gpu_tiles) {
+        (true, _) => Path::Separable,
+        (false, true) => Path::Tiled,
+        (false, false) => Path::General,
     };
     assert!(
         sched.passes.iter().all(|p| p.kernel == path.kernel()),
@@ -90,11 +104,18 @@ fn check(
         );
         assert_close(&format!("{what}, level {k}"), &got.data, &r.data, tol);
     }
+    sched
+        .passes
+        .iter()
+        .flat_map(|p| &p.runs)
+        .filter(|r| r.tiled)
+        .count()
 }
 
 /// Every boundary × {minimum, minimum + 1, odd non-square}, D cycling through 1..=4.
 fn matrix(ctx: &GpuContext, test: &str, levels: usize, path: Path, schemes: &[(&str, Scheme)]) {
     let mut rng = rng(test);
+    let mut tiled = 0;
     for (name, scheme) in schemes {
         for (bi, b) in BOUNDARIES.into_iter().enumerate() {
             let (mr, mc) = min_grid(scheme, levels, b);
@@ -104,7 +125,7 @@ fn matrix(ctx: &GpuContext, test: &str, levels: usize, path: Path, schemes: &[(&
             let odd = (side.max(mr + 2) | 1, (side + 2).max(mc + 2) | 1);
             for (si, shape) in [(mr, mc), (mr + 1, mc + 1), odd].into_iter().enumerate() {
                 let dim = 1 + (3 * bi + si) % 4;
-                check(
+                tiled += check(
                     ctx,
                     &mut rng,
                     name,
@@ -118,6 +139,7 @@ fn matrix(ctx: &GpuContext, test: &str, levels: usize, path: Path, schemes: &[(&
             }
         }
     }
+    assert_tiled(test, path, tiled);
 }
 
 fn bivariate_family() -> Vec<(&'static str, Scheme)> {
@@ -136,6 +158,16 @@ fn bivariate_family_general_2d_kernel(ctx: &GpuContext) {
         "bivariate_general",
         LEVELS,
         Path::General,
+        &bivariate_family(),
+    );
+}
+
+fn bivariate_family_tiled_2d_kernel(ctx: &GpuContext) {
+    matrix(
+        ctx,
+        "bivariate_tiled",
+        LEVELS,
+        Path::Tiled,
         &bivariate_family(),
     );
 }
@@ -183,6 +215,15 @@ fn ternary_tensor_product_separable_passes(ctx: &GpuContext) {
 /// Non-separable 2D masks (which only the general kernel can run) and a
 /// random 1D mask as a tensor product.
 fn custom_masks_general_2d_kernel(ctx: &GpuContext) {
+    custom_masks(ctx, Path::General);
+}
+
+/// The same masks through workgroup tiles.
+fn custom_masks_tiled_2d_kernel(ctx: &GpuContext) {
+    custom_masks(ctx, Path::Tiled);
+}
+
+fn custom_masks(ctx: &GpuContext, path: Path) {
     let mut r = rng("custom_grid (masks)");
     let two = random_mask2(&mut r, 2, [-2, -1], 5, 6);
     let three = vec![
@@ -192,9 +233,9 @@ fn custom_masks_general_2d_kernel(ctx: &GpuContext) {
     let tensor = random_mask1(&mut r, 2, -1, 6);
     matrix(
         ctx,
-        "custom_grid",
+        &format!("custom_grid {path:?}"),
         LEVELS,
-        Path::General,
+        path,
         &[
             (
                 "custom 2D arity 2",
@@ -245,16 +286,18 @@ fn custom_rank1_masks_separable_passes(ctx: &GpuContext) {
 fn arity_five_uses_phase_groups_and_matches_reference(ctx: &GpuContext) {
     let mut r = rng("arity_5 (mask)");
     let five = random_mask2(&mut r, 5, [-2, -3], 6, 7);
-    matrix(
-        ctx,
-        "arity_5",
-        2,
-        Path::General,
-        &[(
-            "custom 2D arity 5",
-            Scheme::Custom(CustomMasks::Grid(vec![five])),
-        )],
-    );
+    for path in [Path::General, Path::Tiled] {
+        matrix(
+            ctx,
+            &format!("arity_5 {path:?}"),
+            2,
+            path,
+            &[(
+                "custom 2D arity 5",
+                Scheme::Custom(CustomMasks::Grid(vec![five.clone()])),
+            )],
+        );
+    }
 }
 
 /// A tiny per-dimension limit splits the 2D kernel's dispatches too.
@@ -297,7 +340,7 @@ fn split_dispatches_match_reference(ctx: &GpuContext) {
 /// memory gets wrong first), also behind dispatches split along x; masks
 /// with narrow and wide windows (8 taps per axis and phase, 8 · (64 + 7) · 4
 /// values per workgroup window at D = 4). Odd widths leave a part-filled last
-/// workgroup in every row.
+/// workgroup in every row. Plain and through workgroup tiles.
 fn wide_rows_span_several_workgroups(ctx: &GpuContext) {
     let mut r = rng("wide_rows (masks)");
     let narrow = random_mask2(&mut r, 2, [-2, -3], 5, 6);
@@ -320,31 +363,35 @@ fn wide_rows_span_several_workgroups(ctx: &GpuContext) {
             (4, 203),
         ),
     ];
-    for (ci, (name, scheme, shape)) in cases.iter().enumerate() {
-        for (bi, b) in BOUNDARIES.into_iter().enumerate() {
-            for (split, max_wg) in [(false, None), (true, Some(2))] {
-                let dim = 1 + (ci + 2 * bi + usize::from(split)) % 4;
-                let dim = if ci == 1 { 4 } else { dim };
-                let opts = RunOptions {
-                    max_workgroups_per_dim: max_wg,
-                    ..Path::General.options()
-                };
-                let what = format!("{name}, x split {split}");
-                // Rows: as few as the boundary allows (the columns are what matters).
-                let rows = shape.0.max(min_grid(scheme, 2, b).0);
-                check(
-                    ctx,
-                    &mut r,
-                    &what,
-                    scheme,
-                    2,
-                    b,
-                    (rows, shape.1),
-                    dim,
-                    &opts,
-                );
+    for path in [Path::General, Path::Tiled] {
+        let mut tiled = 0;
+        for (ci, (name, scheme, shape)) in cases.iter().enumerate() {
+            for (bi, b) in BOUNDARIES.into_iter().enumerate() {
+                for (split, max_wg) in [(false, None), (true, Some(2))] {
+                    let dim = 1 + (ci + 2 * bi + usize::from(split)) % 4;
+                    let dim = if ci == 1 { 4 } else { dim };
+                    let opts = RunOptions {
+                        max_workgroups_per_dim: max_wg,
+                        ..path.options()
+                    };
+                    let what = format!("{name}, {path:?}, x split {split}");
+                    // Rows: as few as the boundary allows (the columns are what matters).
+                    let rows = shape.0.max(min_grid(scheme, 2, b).0);
+                    tiled += check(
+                        ctx,
+                        &mut r,
+                        &what,
+                        scheme,
+                        2,
+                        b,
+                        (rows, shape.1),
+                        dim,
+                        &opts,
+                    );
+                }
             }
         }
+        assert_tiled("wide_rows", path, tiled);
     }
 }
 
@@ -353,6 +400,10 @@ fn main() -> std::process::ExitCode {
         harness::gpu(
             "bivariate_family_general_2d_kernel",
             bivariate_family_general_2d_kernel,
+        ),
+        harness::gpu(
+            "bivariate_family_tiled_2d_kernel",
+            bivariate_family_tiled_2d_kernel,
         ),
         harness::gpu(
             "bivariate_family_separable_passes",
@@ -370,6 +421,7 @@ fn main() -> std::process::ExitCode {
             "custom_masks_general_2d_kernel",
             custom_masks_general_2d_kernel,
         ),
+        harness::gpu("custom_masks_tiled_2d_kernel", custom_masks_tiled_2d_kernel),
         harness::gpu(
             "custom_rank1_masks_separable_passes",
             custom_rank1_masks_separable_passes,

@@ -71,14 +71,30 @@ fn every_shader_file_validates() {
             continue;
         }
         stencils += 1;
-        assert_eq!(m.entry_points.len(), 1, "{name}: one entry point");
-        let ep = &m.entry_points[0];
-        assert_eq!(ep.stage, naga::ShaderStage::Compute, "{name}");
-        assert_eq!(
-            ep.workgroup_size,
-            [WORKGROUP_SIZE, 1, 1],
-            "{name}: workgroup size"
-        );
+        // `main`, and the 2D kernel's `main_tiled` (workgroup tiles).
+        let names: Vec<&str> = m.entry_points.iter().map(|e| e.name.as_str()).collect();
+        let want: &[&str] = if name == "stencil2d.wgsl" {
+            &["main", "main_tiled"]
+        } else {
+            &["main"]
+        };
+        assert_eq!(names, want, "{name}: entry points");
+        for ep in &m.entry_points {
+            assert_eq!(ep.stage, naga::ShaderStage::Compute, "{name}");
+            assert_eq!(
+                ep.workgroup_size,
+                [WORKGROUP_SIZE, 1, 1],
+                "{name} {}: workgroup size",
+                ep.name
+            );
+        }
+        if name == "stencil2d.wgsl" {
+            assert_eq!(
+                const_u32(&m, "TILE_VALUES"),
+                subdiv::gpu::TILE_VALUES,
+                "{name}: TILE_VALUES"
+            );
+        }
         assert_eq!(const_u32(&m, "WG"), WORKGROUP_SIZE, "{name}: WG");
         assert_eq!(
             const_u32(&m, "TAP_BLOCK"),
@@ -140,7 +156,8 @@ fn params_match_their_rust_twins() {
 /// A spread of the specialisations the pipelines build: arities 2, 3, 5, 16
 /// and 17 (phase groups in 2D, and in 1D past 16), several tap windows
 /// (unequal in 2D), D = 1..=4, border and interior, vec4 moves on and off,
-/// one term or several (summed or not).
+/// one term or several (summed or not), and the 2D kernel's interior
+/// through workgroup tiles (`main_tiled`) wherever the window fits.
 fn specs() -> Vec<Spec> {
     let mut v = Vec::new();
     for (i, arity) in [2u32, 3, 5, 16, 17].into_iter().enumerate() {
@@ -159,9 +176,10 @@ fn specs() -> Vec<Spec> {
                         vec,
                         terms,
                         sum,
+                        tiled: false,
                     });
                 }
-                v.push(Spec {
+                let plain = Spec {
                     kernel: Kernel::Stencil2,
                     arity,
                     n_t: [n_t, 1 + (n_t + 1) % 5],
@@ -170,7 +188,16 @@ fn specs() -> Vec<Spec> {
                     vec: false,
                     terms: 1,
                     sum: false,
-                });
+                    tiled: false,
+                };
+                v.push(plain);
+                let window = n_t * (subdiv::gpu::WORKGROUP_SIZE + plain.n_t[1] - 1) * plain.dim;
+                if !border && window <= subdiv::gpu::TILE_VALUES {
+                    v.push(Spec {
+                        tiled: true,
+                        ..plain
+                    });
+                }
             }
         }
     }
@@ -232,7 +259,7 @@ fn specialised_kernels_validate_with_every_override_applied() {
         let (special, _) = naga::back::pipeline_constants::process_overrides(
             &module,
             &info,
-            Some((naga::ShaderStage::Compute, "main")),
+            Some((naga::ShaderStage::Compute, spec.entry_point())),
             &pc,
         )
         .unwrap_or_else(|e| panic!("{what}: specialising: {e}"));
@@ -269,11 +296,15 @@ fn specialised_kernels_validate_with_every_override_applied() {
         }
         assert_eq!(constants.len(), want.len(), "{what}: {constants:?}");
         for (n, v) in want {
+            // main_tiled runs interior cells only: it never reads BORDER.
+            if spec.tiled && n == "BORDER" && constant_value(&special, n).is_none() {
+                continue;
+            }
             assert_eq!(
                 constant_value(&special, n),
                 Some(v),
                 "{what}: override {n} did not come out as {v} (not set, set under another \
-                 name, or unused by main)"
+                 name, or unused by the entry point)"
             );
         }
         let phases = match k {

@@ -317,6 +317,8 @@ fn caps(max: u32, align: u32) -> DeviceCaps {
         max_buffer: 1 << 32,
         max_workgroups_per_dim: max,
         uniform_align: align,
+        workgroup_storage: 16_384,
+        workgroup_tiles: false,
     }
 }
 

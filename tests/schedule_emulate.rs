@@ -44,6 +44,8 @@ fn real_caps() -> DeviceCaps {
         max_buffer: 1 << 32,
         max_workgroups_per_dim: 65_535,
         uniform_align: 256,
+        workgroup_storage: 16_384,
+        workgroup_tiles: false,
     }
 }
 
@@ -67,6 +69,7 @@ struct Seen {
     fused_passes: usize,
     vec_passes: usize,
     separable: usize,
+    tiled_runs: usize,
 }
 
 impl Seen {
@@ -81,6 +84,7 @@ impl Seen {
             self.fused_passes += usize::from(p.levels.len() > 1);
             self.vec_passes += usize::from(p.vec);
             self.separable += usize::from(p.dst == subdiv::gpu::Slot::Mid);
+            self.tiled_runs += p.runs.iter().filter(|r| r.tiled).count();
         }
     }
 }
@@ -355,14 +359,17 @@ fn grid_schedules_match_the_reference() {
                 );
                 let dim = rng.gen_range(1..=3);
                 let job = grid_job(&mut rng, &s, levels, b, (rows, cols), dim);
-                for separable in [true, false] {
+                // The general kernel plain and through workgroup tiles.
+                for (separable, tiles) in [(true, false), (false, false), (false, true)] {
                     for group in [1, levels] {
-                        let caps =
-                            [real_caps(), tiny_caps(rng.gen_range(1..=3))][rng.gen_range(0..2)];
+                        let caps = DeviceCaps {
+                            workgroup_tiles: tiles,
+                            ..[real_caps(), tiny_caps(rng.gen_range(1..=3))][rng.gen_range(0..2)]
+                        };
                         let sched = job.schedule(group, separable, &caps);
                         seen.add(&sched);
                         let what = format!(
-                            "{name}, {b}, {levels} levels, {rows}×{cols}×{dim}, separable {separable}, group {group}, {} wg/dim",
+                            "{name}, {b}, {levels} levels, {rows}×{cols}×{dim}, separable {separable}, tiles {tiles}, group {group}, {} wg/dim",
                             caps.max_workgroups_per_dim
                         );
                         job.check(&sched, &caps)
@@ -374,7 +381,7 @@ fn grid_schedules_match_the_reference() {
     });
     eprintln!("{seen:?}");
     assert!(seen.split_passes > 0 && seen.fused_passes > 0 && seen.separable > 0);
-    assert!(seen.border_runs > 0 && seen.interior_runs > 0);
+    assert!(seen.border_runs > 0 && seen.interior_runs > 0 && seen.tiled_runs > 0);
 }
 
 /// Arities past `MAX_PHASES` accumulators run in phase groups: a 1D custom

@@ -54,6 +54,10 @@ pub struct BenchArgs {
     /// Use the general 2D kernel even for rank-1 and low-rank masks.
     #[arg(long)]
     pub no_separable: bool,
+    /// GPU: run the general 2D kernel's interior through workgroup tiles
+    /// (with --no-separable, or masks of high rank).
+    #[arg(long)]
+    pub gpu_tiles: bool,
 }
 
 /// The most timed runs per workload and backend `--runs` accepts.

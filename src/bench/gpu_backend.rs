@@ -83,6 +83,7 @@ impl GpuBench {
             fuse: o.fuse,
             separable: o.separable,
             max_tile_values: o.max_tile_values,
+            gpu_tiles: o.gpu_tiles,
             ..Options::default()
         };
         w.plan(input, &options, Target::Gpu)
@@ -130,6 +131,7 @@ pub fn gpu_backends(args: &BenchArgs) -> Vec<Box<dyn BenchBackend>> {
             let opts = RunOptions {
                 fuse: !args.no_fuse,
                 separable: !args.no_separable,
+                gpu_tiles: args.gpu_tiles,
                 ..RunOptions::default()
             };
             vec![Box::new(GpuBench::new(ctx, opts))]

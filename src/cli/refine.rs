@@ -128,6 +128,10 @@ pub struct JobArgs {
     /// Use the general 2D kernel even for rank-1 (separable) and low-rank masks (GPU and fast CPU)
     #[arg(long)]
     pub no_separable: bool,
+    /// GPU: run the general 2D kernel's interior through workgroup tiles (each
+    /// input loaded once per workgroup); built for real GPUs, slower on lavapipe
+    #[arg(long)]
+    pub gpu_tiles: bool,
     /// At most this many bytes of buffers at once: GPU jobs run tile by tile; a curve
     /// or grid written to .npy whose output exceeds it is streamed to the file in
     /// tiles or bands, on the backend --backend picks (every backend refuses a
@@ -142,6 +146,7 @@ impl JobArgs {
         Options {
             fuse: !self.no_fuse,
             separable: !self.no_separable,
+            gpu_tiles: self.gpu_tiles,
             memory_budget: self.memory_budget,
             ..Options::default()
         }

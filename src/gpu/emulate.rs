@@ -42,6 +42,7 @@ use super::WORKGROUP_SIZE;
 use crate::error::{Error, Result};
 
 mod invoke;
+mod tiled;
 
 use invoke::{Buf, Dst, Stencil1, Stencil2, Taps};
 
@@ -132,6 +133,10 @@ fn run_dispatch(
             let inv = Stencil2 { o, q, src, taps };
             for y in 0..d.y {
                 for x in 0..d.x {
+                    if o.tiled {
+                        ran += inv.main_tiled(dst, [x, y])?;
+                        continue;
+                    }
                     for lid in 0..WORKGROUP_SIZE {
                         ran += u64::from(inv.main(dst, [x, y], lid)?);
                     }

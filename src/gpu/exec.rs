@@ -48,6 +48,9 @@ pub struct RunOptions {
     /// At most this many bytes of GPU buffers at once (all of a tile's
     /// buffers together); larger jobs are tiled. `None`: no budget.
     pub memory_budget: Option<u64>,
+    /// Workgroup tiles for the general 2D kernel's interior
+    /// ([`crate::job::Options::gpu_tiles`], [`DeviceCaps::workgroup_tiles`]).
+    pub gpu_tiles: bool,
 }
 
 impl RunOptions {
@@ -61,15 +64,18 @@ impl RunOptions {
             separable: o.separable,
             max_tile_values: o.max_tile_values,
             memory_budget: o.memory_budget,
+            gpu_tiles: o.gpu_tiles,
         }
     }
 
     /// The device caps a run with these options is planned against:
     /// `device`'s, lowered by [`RunOptions::max_workgroups_per_dim`] and
     /// [`RunOptions::max_tile_values`] (a per-buffer binding limit, so an
-    /// untiled run over it is refused as on a smaller device).
+    /// untiled run over it is refused as on a smaller device), with
+    /// workgroup tiles as [`RunOptions::gpu_tiles`] asks.
     pub fn caps(&self, device: DeviceCaps) -> DeviceCaps {
         let mut caps = device;
+        caps.workgroup_tiles = self.gpu_tiles;
         if let Some(m) = self.max_workgroups_per_dim {
             caps.max_workgroups_per_dim = caps.max_workgroups_per_dim.min(m.max(1));
         }
@@ -90,6 +96,7 @@ impl Default for RunOptions {
             separable: true,
             max_tile_values: None,
             memory_budget: None,
+            gpu_tiles: false,
         }
     }
 }

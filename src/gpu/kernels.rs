@@ -93,6 +93,9 @@ pub struct Spec {
     pub terms: u32,
     /// `SUM` (1D kernel only: the terms add into one output).
     pub sum: bool,
+    /// The entry point `main_tiled` (2D kernel, interior runs only) rather
+    /// than `main`.
+    pub tiled: bool,
 }
 
 impl Spec {
@@ -108,6 +111,16 @@ impl Spec {
             vec: pass.vec,
             terms: pass.terms,
             sum: pass.sum,
+            tiled: run.tiled,
+        }
+    }
+
+    /// The WGSL entry point this specialisation runs.
+    pub fn entry_point(&self) -> &'static str {
+        if self.tiled {
+            "main_tiled"
+        } else {
+            "main"
         }
     }
 
@@ -236,17 +249,18 @@ impl Kernels {
                 let constants = spec.constants();
                 device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
                     label: Some(&format!(
-                        "{} arity {} taps {:?} D={}{}{}",
+                        "{} arity {} taps {:?} D={}{}{}{}",
                         spec.kernel.file(),
                         spec.arity,
                         spec.n_t,
                         spec.dim,
                         if spec.border { " border" } else { "" },
-                        if spec.vec { " vec4" } else { "" }
+                        if spec.vec { " vec4" } else { "" },
+                        if spec.tiled { " tiled" } else { "" }
                     )),
                     layout: Some(&k.pipeline_layout),
                     module: &k.module,
-                    entry_point: Some("main"),
+                    entry_point: Some(spec.entry_point()),
                     compilation_options: wgpu::PipelineCompilationOptions {
                         constants: &constants,
                         zero_initialize_workgroup_memory: false,

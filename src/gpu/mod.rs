@@ -80,6 +80,12 @@ pub const TAP_BLOCK_VEC4: u32 = 4096;
 /// once per cell.
 pub const MAX_PHASES: u32 = 16;
 
+/// f32 values of the workgroup tile of the general 2D kernel's
+/// `main_tiled` (twin of `TILE_VALUES` in the WGSL): 16 KiB, WebGPU's
+/// least `max_compute_workgroup_storage_size`. A pass is tiled when its
+/// window, `N_T_R` rows of `WORKGROUP_SIZE + N_T_C − 1` points, fits.
+pub const TILE_VALUES: u32 = 4096;
+
 /// What [`GpuContext::info`] reports: the adapter and the limits that bound a job.
 #[derive(Debug, Clone, PartialEq)]
 pub struct GpuInfo {

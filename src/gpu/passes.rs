@@ -4,7 +4,7 @@
 use super::kernels::Kernel;
 use super::params::{Stencil1Params, Stencil2Params};
 use super::schedule::{check, DeviceCaps, Dispatch, Pass, PassParams, Run, Slot};
-use super::TAP_BLOCK_VEC4;
+use super::{TAP_BLOCK_VEC4, TILE_VALUES, WORKGROUP_SIZE};
 use crate::boundary::AxisStep;
 use crate::error::{Error, Result};
 use crate::mask::{Mask1, Mask2};
@@ -195,14 +195,15 @@ fn packed(l: Lines) -> Lines {
     }
 }
 
-/// Appends the dispatches of one range of cells (`(cells, border)`: the
-/// interior or the border) over `fast × slow` items: [`Dispatch::split`]
-/// under the device's per-dimension limit, each dispatch's first fast and
-/// slow item written into its parameters by `with_bases`.
+/// Appends the dispatches of one range of cells (`(cells, border, tiled)`:
+/// the interior or the border, through workgroup tiles or not) over
+/// `fast × slow` items: [`Dispatch::split`] under the device's
+/// per-dimension limit, each dispatch's first fast and slow item written
+/// into its parameters by `with_bases`.
 fn push_runs(
     runs: &mut Vec<Run>,
     (fast, slow): (u64, u64),
-    (cells, border): (u64, bool),
+    (cells, border, tiled): (u64, bool, bool),
     caps: &DeviceCaps,
     with_bases: impl Fn(u32, u32) -> PassParams,
 ) -> Result<()> {
@@ -216,6 +217,7 @@ fn push_runs(
             dispatch: d,
             border,
             cells,
+            tiled,
         });
     }
     Ok(())
@@ -364,7 +366,7 @@ pub(super) fn line_pass(
         } else {
             (run.count, lines.n_batch)
         };
-        let range = (run.count * lines.n_batch, is_border);
+        let range = (run.count * lines.n_batch, is_border, false);
         push_runs(
             &mut runs,
             (fast, slow),
@@ -392,6 +394,19 @@ pub(super) fn line_pass(
     })
 }
 
+/// Whether the interior of a general 2D pass with `[rows, cols]` taps per
+/// phase runs through workgroup tiles (`main_tiled` of
+/// `shaders/stencil2d.wgsl`): the caps ask for tiles, the device's
+/// workgroup memory holds a [`TILE_VALUES`]-value tile, and the
+/// workgroup's window (`rows` rows of `WORKGROUP_SIZE + cols − 1` points of
+/// `dim` values) fits in it.
+fn tiles(caps: &DeviceCaps, [rows, cols]: [usize; 2], dim: u64) -> bool {
+    let window = rows as u64 * (u64::from(WORKGROUP_SIZE) + cols as u64 - 1) * dim;
+    caps.workgroup_tiles
+        && u64::from(caps.workgroup_storage) >= u64::from(TILE_VALUES) * 4
+        && window <= u64::from(TILE_VALUES)
+}
+
 /// One [`Kernel::Stencil2`] pass of `mask` along `[rows, cols]` steps.
 pub(super) fn grid_pass(
     mask: &Mask2,
@@ -415,6 +430,7 @@ pub(super) fn grid_pass(
         (border_r.map(|b| (b, AxisRun::all(cc))), true),
         (in_r.zip(border_c), true),
     ];
+    let tile = tiles(io.caps, [nr, nc], dim);
     let mut runs = Vec::new();
     for (block, is_border) in blocks {
         let Some((rr, rc)) = block else { continue };
@@ -444,7 +460,7 @@ pub(super) fn grid_pass(
             base_x: 0,
             base_y: 0,
         };
-        let range = (rr.count * rc.count, is_border);
+        let range = (rr.count * rc.count, is_border, tile && !is_border);
         push_runs(
             &mut runs,
             (rc.count, rr.count),

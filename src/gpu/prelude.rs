@@ -39,6 +39,7 @@ pub fn constants() -> String {
         ("TAP_BLOCK", super::TAP_BLOCK_VEC4),
         ("MAX_PHASES", super::MAX_PHASES),
         ("MAX_TERMS", crate::lowrank::MAX_TERMS as u32),
+        ("TILE_VALUES", super::TILE_VALUES),
     ];
     for (name, v) in u {
         let _ = writeln!(s, "const {name}: u32 = {v}u;");

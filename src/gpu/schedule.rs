@@ -33,6 +33,13 @@ pub struct DeviceCaps {
     pub max_workgroups_per_dim: u32,
     /// `min_uniform_buffer_offset_alignment`, bytes.
     pub uniform_align: u32,
+    /// `max_compute_workgroup_storage_size`, bytes.
+    pub workgroup_storage: u32,
+    /// Plan the interior of the general 2D kernel's passes through
+    /// workgroup tiles ([`Run::tiled`]) where the tile fits (a choice, not a
+    /// limit: [`DeviceCaps::from_limits`] leaves it off, the kernels measured
+    /// faster on lavapipe; [`crate::job::Options::gpu_tiles`] turns it on).
+    pub workgroup_tiles: bool,
 }
 
 impl DeviceCaps {
@@ -43,6 +50,8 @@ impl DeviceCaps {
             max_buffer: l.max_buffer_size,
             max_workgroups_per_dim: l.max_compute_workgroups_per_dimension,
             uniform_align: l.min_uniform_buffer_offset_alignment,
+            workgroup_storage: l.max_compute_workgroup_storage_size,
+            workgroup_tiles: false,
         }
     }
 
@@ -170,6 +179,9 @@ pub struct Run {
     /// Coarse cells of the interior or border range this dispatch belongs
     /// to (all of its split dispatches together).
     pub cells: u64,
+    /// The general 2D kernel's interior run through `main_tiled`: each
+    /// workgroup loads its input window into workgroup memory once.
+    pub tiled: bool,
 }
 
 /// One level, a fused group of levels, or one half (column or row pass) of
@@ -346,6 +358,14 @@ impl Schedule {
                 "level {} dispatches {}×{} workgroups, over max_compute_workgroups_per_dimension = {max}",
                 p.level, d.x, d.y
             )));
+        }
+        let tiled = self.passes.iter().flat_map(|p| &p.runs).any(|r| r.tiled);
+        if tiled {
+            check(
+                "max_compute_workgroup_storage_size",
+                u64::from(super::TILE_VALUES) * 4,
+                u64::from(caps.workgroup_storage),
+            )?;
         }
         Ok(())
     }

@@ -39,6 +39,7 @@ pub fn options_of(o: &RunOptions) -> Options {
         max_tile_values: o.max_tile_values,
         max_workgroups_per_dim: o.max_workgroups_per_dim,
         poison: o.poison,
+        gpu_tiles: o.gpu_tiles,
         ..Options::default()
     }
 }

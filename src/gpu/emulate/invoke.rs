@@ -146,7 +146,7 @@ fn land(j_ext: i32, n: i32, ghost_lo: i32, mode: u32) -> Landing {
 
 pub(super) type V4 = [f32; 4];
 
-fn axpy(acc: &mut V4, t: f32, f: &V4) {
+pub(super) fn axpy(acc: &mut V4, t: f32, f: &V4) {
     for c in 0..4 {
         acc[c] += t * f[c];
     }
@@ -362,7 +362,7 @@ impl Stencil2<'_> {
         Ok(ghost(x, self.along_cols(r.b, c)?, r.k))
     }
 
-    fn store(&self, dst: &mut Dst, o: u32, v: V4) -> Result<()> {
+    pub(super) fn store(&self, dst: &mut Dst, o: u32, v: V4) -> Result<()> {
         let b = o.wrapping_mul(self.o.dim);
         for (c, x) in v.iter().enumerate().take(self.o.dim as usize) {
             dst.set(b.wrapping_add(c as u32), *x)?;

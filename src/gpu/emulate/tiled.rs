@@ -1,0 +1,134 @@
+//! `main_tiled` of `shaders/stencil2d.wgsl`, one workgroup at a time: the
+//! workgroup's invocations fill the tile (each its share of the loads),
+//! then, after the barrier, each computes its cell from the tile. Ported
+//! line by line like [`super::invoke`]; the tile is bounds-checked against
+//! [`TILE_VALUES`], and a value read from it that no invocation wrote is an
+//! error, so a window too small for the taps cannot pass.
+
+use super::fail;
+use super::invoke::{axpy, Dst, Stencil2};
+use crate::error::Result;
+use crate::gpu::{MAX_PHASES, TILE_VALUES, WORKGROUP_SIZE};
+
+impl Stencil2<'_> {
+    /// One workgroup `wid` of a tiled interior dispatch; returns the cells
+    /// it ran.
+    pub(super) fn main_tiled(&self, dst: &mut Dst, wid: [u32; 2]) -> Result<u64> {
+        let q = &self.q;
+        if !(q.split_c >= q.run_c && q.split_r >= q.run_r) || self.o.border {
+            return Err(fail(
+                "a tiled run must be an interior run without jumps".into(),
+            ));
+        }
+        let [n_t_r, n_t_c] = self.o.n_t;
+        let dim = self.o.dim;
+        let wg = WORKGROUP_SIZE;
+        let tw = wg + n_t_c - 1;
+        let loads = (n_t_r * tw).div_ceil(wg);
+        let c0 = q.base_x.wrapping_add(wid[0].wrapping_mul(wg));
+        if c0 >= q.run_c {
+            return Err(fail(format!(
+                "tiled workgroup {wid:?} starts at run column {c0}, past {}",
+                q.run_c
+            )));
+        }
+        let n = wg.min(q.run_c - c0);
+        let row = q.base_y.wrapping_add(wid[1]);
+        let q1 = q.q0_r.wrapping_add(q.base_r.wrapping_add(row) as i32);
+        let q2_0 = q.q0_c.wrapping_add(q.base_c.wrapping_add(c0) as i32);
+        let j2_lo = q2_0
+            .wrapping_sub(q.t_min_c)
+            .wrapping_sub((n_t_c - 1) as i32)
+            .wrapping_sub(q.ghost_lo_c);
+        let width = n + n_t_c - 1;
+        // NaN marks a tile value no invocation wrote.
+        let mut tile = vec![f32::NAN; TILE_VALUES as usize];
+        let mut written = vec![false; TILE_VALUES as usize];
+        for lid in 0..wg {
+            for m in 0..loads {
+                let i = lid + m * wg;
+                if i < n_t_r * width {
+                    let (k1, x) = (i / width, i % width);
+                    let j1 = q1
+                        .wrapping_sub(q.t_min_r.wrapping_add(k1 as i32))
+                        .wrapping_sub(q.ghost_lo_r);
+                    let b = (j1 as u32)
+                        .wrapping_mul(q.cols_in)
+                        .wrapping_add(j2_lo.wrapping_add(x as i32) as u32)
+                        .wrapping_mul(dim);
+                    let t = (k1 * tw + x) * dim;
+                    for c in 0..dim {
+                        let at = (t + c) as usize;
+                        if at >= tile.len() {
+                            return Err(fail(format!(
+                                "tile value {at} is past the tile ({TILE_VALUES} values)"
+                            )));
+                        }
+                        tile[at] = self.src.get(b.wrapping_add(c))?;
+                        written[at] = true;
+                    }
+                }
+            }
+        }
+        // workgroupBarrier()
+        let arity = self.o.arity;
+        let r = arity as i32;
+        let nph = arity * arity;
+        let block = n_t_r * n_t_c;
+        let np = nph.min(MAX_PHASES);
+        for lid in 0..n {
+            let q2 = q2_0.wrapping_add(lid as i32);
+            let mut g = 0;
+            while g < nph {
+                let mut acc = [[0.0f32; 4]; MAX_PHASES as usize];
+                for k1 in 0..n_t_r {
+                    for k2 in 0..n_t_c {
+                        let tb = (k1 * tw + lid + n_t_c - 1 - k2) * dim;
+                        let mut f = [0.0f32; 4];
+                        for c in 0..dim {
+                            let at = (tb + c) as usize;
+                            if !written.get(at).copied().unwrap_or(false) {
+                                return Err(fail(format!(
+                                    "cell column {lid} of tiled workgroup {wid:?} reads tile value {at}, which no invocation wrote"
+                                )));
+                            }
+                            f[c as usize] = tile[at];
+                        }
+                        let t = k1 * n_t_c + k2;
+                        for p in 0..np {
+                            if g + p < nph {
+                                axpy(
+                                    &mut acc[p as usize],
+                                    self.taps.tap(t + (g + p) * block)?,
+                                    &f,
+                                );
+                            }
+                        }
+                    }
+                }
+                for p in 0..np {
+                    let pp = g + p;
+                    let o1 = r
+                        .wrapping_mul(q1)
+                        .wrapping_add((pp / arity) as i32)
+                        .wrapping_sub(q.first_r);
+                    let o2 = r
+                        .wrapping_mul(q2)
+                        .wrapping_add((pp % arity) as i32)
+                        .wrapping_sub(q.first_c);
+                    if pp < nph
+                        && o1 >= 0
+                        && o1 < q.rows_out as i32
+                        && o2 >= 0
+                        && o2 < q.cols_out as i32
+                    {
+                        let o = (o1 as u32).wrapping_mul(q.cols_out).wrapping_add(o2 as u32);
+                        self.store(dst, o, acc[p as usize])?;
+                    }
+                }
+                g += np;
+            }
+        }
+        Ok(u64::from(n))
+    }
+}
