@@ -22,6 +22,15 @@
 // host runs the cells whose whole window lies inside the input with
 // BORDER = false, which drops that logic (and its integer division) from
 // the hot loop, and only the few cells near the ends with BORDER = true.
+//
+// `main_tiled` (interior runs of the passes along a grid's columns, when the
+// schedule asks for workgroup tiles) is built for real GPUs: each
+// invocation runs CELLS consecutive cells of its line, first copying the
+// window they read (CELLS + N_T − 1 inputs per term read) into its column
+// of the workgroup's tile, so each input is loaded once per workgroup
+// instead of once per tap; the workgroup's lines are neighbours, so the
+// loads of a tile row coalesce. Its emulator twin is
+// `Stencil1::main_tiled` (src/gpu/emulate/tiled.rs).
 
 #import constants
 #import boundary
@@ -84,6 +93,12 @@ override SUM: bool = false;
 // in groups of phases (each group re-reads the window).
 // Phases per group: a constant, so the phase loops unroll.
 override NP: u32 = min(ARITY, MAX_PHASES);
+// `main_tiled`: consecutive cells per invocation, the terms whose lines a
+// cell reads (each its own with SUM, else one set), and the tile rows per
+// term. The host only tiles when READ_TERMS · TROWS · WG ≤ TILE_VALUES / 4.
+override CELLS: u32 = 1u;
+override READ_TERMS: u32 = select(1u, TERMS, SUM);
+override TROWS: u32 = CELLS + N_T - 1u;
 
 @group(0) @binding(0) var<uniform> P: Params;
 // The data as vec4s; value i is src[i / 4][i % 4].
@@ -220,4 +235,97 @@ fn run_item(f: u32, s: u32) {
 
 fn fast_items() -> u32 {
     return select(Q.n_run, Q.n_batch, Q.lines_fast != 0u);
+}
+
+// The windows of `main_tiled`'s invocations: input `k` of term `s`'s
+// window of invocation `lid` at (s·TROWS + k)·WG + lid, so a tile row is
+// WG neighbouring lines. Only `main_tiled` uses it, so the plain kernel's
+// pipelines declare no workgroup memory.
+var<workgroup> T: array<vec4<f32>, TILE_VALUES / 4u>;
+var<private> LID: u32;
+
+// Tap k's input of the block's cell c in term s's window.
+fn tile_in(s: u32, c: u32, k: u32) -> vec4<f32> {
+    return T[(s * TROWS + c + N_T - 1u - k) * WG + LID];
+}
+
+@compute @workgroup_size(WG)
+fn main_tiled(
+    @builtin(workgroup_id) wid: vec3<u32>,
+    @builtin(local_invocation_index) lid: u32,
+) {
+    Q = P;
+    LID = lid;
+    // Each invocation reads back only its own column: no barrier.
+    let line = Q.fast_base + wid.x * WG + lid;
+    if (line >= Q.n_batch) {
+        return;
+    }
+    // Interior runs have no jumps (split past every run index).
+    let run0 = (Q.slow_base + wid.y) * CELLS;
+    let n = min(CELLS, Q.n_run - run0);
+    let q0 = Q.q0 + i32(Q.cell_base + run0);
+    // Window row k is input q0 − t_min − (N_T − 1) + k.
+    let j0 = q0 - Q.t_min - i32(N_T - 1u);
+    for (var s = 0u; s < READ_TERMS; s++) {
+        line_in = line * Q.in_batch + s * Q.term_stride;
+        for (var k = 0u; k < TROWS; k++) {
+            if (k < n + N_T - 1u) {
+                T[(s * TROWS + k) * WG + lid] = load(j0 + i32(k));
+            }
+        }
+    }
+    for (var c = 0u; c < CELLS; c++) {
+        if (c < n) {
+            tiled_cell(line, q0 + i32(c), c);
+        }
+    }
+}
+
+// `run_cell` and `split_terms` with the inputs from the tile: the same
+// arithmetic in the same order.
+fn tiled_cell(line: u32, q: i32, c: u32) {
+    for (var g = 0u; g < ARITY; g += NP) {
+        if (!SUM && TERMS > 1u) {
+            var acc: array<vec4<f32>, MAX_TERMS * MAX_PHASES>;
+            for (var k = 0u; k < N_T; k++) {
+                let f = tile_in(0u, c, k);
+                for (var s = 0u; s < TERMS; s++) {
+                    for (var p = 0u; p < NP; p++) {
+                        if (g + p < ARITY) {
+                            acc[s * NP + p] += tap((s * ARITY + g + p) * N_T + k) * f;
+                        }
+                    }
+                }
+            }
+            for (var s = 0u; s < TERMS; s++) {
+                line_out = line * Q.out_batch + s * Q.term_stride;
+                for (var p = 0u; p < NP; p++) {
+                    let o = i32(ARITY) * q + i32(g + p) - Q.first;
+                    if (g + p < ARITY && o >= 0 && o < i32(Q.n_out)) {
+                        store(u32(o), acc[s * NP + p]);
+                    }
+                }
+            }
+        } else {
+            var acc: array<vec4<f32>, MAX_PHASES>;
+            for (var s = 0u; s < TERMS; s++) {
+                for (var k = 0u; k < N_T; k++) {
+                    let f = tile_in(select(0u, s, SUM), c, k);
+                    for (var p = 0u; p < NP; p++) {
+                        if (g + p < ARITY) {
+                            acc[p] += tap((s * ARITY + g + p) * N_T + k) * f;
+                        }
+                    }
+                }
+            }
+            line_out = line * Q.out_batch;
+            for (var p = 0u; p < NP; p++) {
+                let o = i32(ARITY) * q + i32(g + p) - Q.first;
+                if (g + p < ARITY && o >= 0 && o < i32(Q.n_out)) {
+                    store(u32(o), acc[p]);
+                }
+            }
+        }
+    }
 }

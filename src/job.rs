@@ -80,11 +80,12 @@ pub struct Options {
     pub poison: bool,
     /// Fast CPU backend: worker threads (`None`: one per core).
     pub threads: Option<usize>,
-    /// GPU: run the interior of the general 2D kernel's passes through
-    /// workgroup tiles (`--gpu-tiles`): each workgroup loads its input
-    /// window into workgroup memory once, built for real GPUs. Off by
-    /// default: on lavapipe the plain kernel is faster (README, *GPU on
-    /// lavapipe*), and no real GPU has timed it yet.
+    /// GPU: run the interior of the general 2D kernel's passes and of the
+    /// passes along a grid's columns through workgroup tiles
+    /// (`--gpu-tiles`): each workgroup loads its input window into
+    /// workgroup memory once instead of once per tap, built for real GPUs.
+    /// Off by default: on lavapipe the plain kernels are faster (README,
+    /// *GPU on lavapipe*), and no real GPU has timed them yet.
     pub gpu_tiles: bool,
 }
 

@@ -33,13 +33,15 @@ enum Path {
     Tiled,
     /// A column pass and a row pass of the 1D kernel (rank-1 masks only).
     Separable,
+    /// The same, the column pass's interior through workgroup tiles.
+    SeparableTiled,
 }
 
 impl Path {
     fn options(self) -> RunOptions {
         RunOptions {
-            separable: self == Path::Separable,
-            gpu_tiles: self == Path::Tiled,
+            separable: matches!(self, Path::Separable | Path::SeparableTiled),
+            gpu_tiles: matches!(self, Path::Tiled | Path::SeparableTiled),
             ..poisoned_all()
         }
     }
@@ -47,7 +49,7 @@ impl Path {
     fn kernel(self) -> Kernel {
         match self {
             Path::General | Path::Tiled => Kernel::Stencil2,
-            Path::Separable => Kernel::Stencil1,
+            Path::Separable | Path::SeparableTiled => Kernel::Stencil1,
         }
     }
 }
@@ -56,7 +58,9 @@ impl Path {
 /// run some, or it tested the plain kernel twice.
 fn assert_tiled(test: &str, path: Path, tiled_runs: usize) {
     match path {
-        Path::Tiled => assert!(tiled_runs > 0, "{test}: no run went through main_tiled"),
+        Path::Tiled | Path::SeparableTiled => {
+            assert!(tiled_runs > 0, "{test}: no run went through main_tiled")
+        }
         _ => assert_eq!(tiled_runs, 0, "{test}: {path:?} ran main_tiled"),
     }
 }
@@ -81,7 +85,8 @@ fn check(
     // say which path runs.
     let sched = grid_schedule(&plan, rows, cols, &ctx.caps_for(opts), opts).expect("schedule");
     let path = match (opts.separable, opts.gpu_tiles) {
-        (true, _) => Path::Separable,
+        (true, false) => Path::Separable,
+        (true, true) => Path::SeparableTiled,
         (false, true) => Path::Tiled,
         (false, false) => Path::General,
     };
@@ -182,6 +187,16 @@ fn bivariate_family_separable_passes(ctx: &GpuContext) {
     );
 }
 
+fn bivariate_family_tiled_separable_passes(ctx: &GpuContext) {
+    matrix(
+        ctx,
+        "bivariate_separable_tiled",
+        LEVELS,
+        Path::SeparableTiled,
+        &bivariate_family(),
+    );
+}
+
 fn ternary_family() -> Vec<(&'static str, Scheme)> {
     let s = |b| Scheme::ternary(b).expect("scheme");
     vec![
@@ -256,6 +271,15 @@ fn custom_masks(ctx: &GpuContext, path: Path) {
 /// Random custom rank-1 masks (a 1D mask as a tensor product, and a 2D mask
 /// given as an outer product) on the separable passes.
 fn custom_rank1_masks_separable_passes(ctx: &GpuContext) {
+    custom_rank1(ctx, Path::Separable);
+}
+
+/// The same masks, the column passes through workgroup tiles.
+fn custom_rank1_masks_tiled_separable_passes(ctx: &GpuContext) {
+    custom_rank1(ctx, Path::SeparableTiled);
+}
+
+fn custom_rank1(ctx: &GpuContext, path: Path) {
     let mut r = rng("custom_rank1 (masks)");
     let tensor = random_mask1(&mut r, 3, -2, 7);
     let (u, v) = (
@@ -265,9 +289,9 @@ fn custom_rank1_masks_separable_passes(ctx: &GpuContext) {
     let outer = subdiv::mask::Mask2::outer(&u, &v);
     matrix(
         ctx,
-        "custom_rank1",
+        &format!("custom_rank1 {path:?}"),
         LEVELS,
-        Path::Separable,
+        path,
         &[
             (
                 "custom 1D arity 3 as tensor product",
@@ -410,6 +434,10 @@ fn main() -> std::process::ExitCode {
             bivariate_family_separable_passes,
         ),
         harness::gpu(
+            "bivariate_family_tiled_separable_passes",
+            bivariate_family_tiled_separable_passes,
+        ),
+        harness::gpu(
             "ternary_tensor_product_general_2d_kernel",
             ternary_tensor_product_general_2d_kernel,
         ),
@@ -425,6 +453,10 @@ fn main() -> std::process::ExitCode {
         harness::gpu(
             "custom_rank1_masks_separable_passes",
             custom_rank1_masks_separable_passes,
+        ),
+        harness::gpu(
+            "custom_rank1_masks_tiled_separable_passes",
+            custom_rank1_masks_tiled_separable_passes,
         ),
         harness::gpu(
             "arity_five_uses_phase_groups_and_matches_reference",

@@ -71,13 +71,9 @@ fn every_shader_file_validates() {
             continue;
         }
         stencils += 1;
-        // `main`, and the 2D kernel's `main_tiled` (workgroup tiles).
+        // `main`, and `main_tiled` (workgroup tiles).
         let names: Vec<&str> = m.entry_points.iter().map(|e| e.name.as_str()).collect();
-        let want: &[&str] = if name == "stencil2d.wgsl" {
-            &["main", "main_tiled"]
-        } else {
-            &["main"]
-        };
+        let want: &[&str] = &["main", "main_tiled"];
         assert_eq!(names, want, "{name}: entry points");
         for ep in &m.entry_points {
             assert_eq!(ep.stage, naga::ShaderStage::Compute, "{name}");
@@ -88,13 +84,11 @@ fn every_shader_file_validates() {
                 ep.name
             );
         }
-        if name == "stencil2d.wgsl" {
-            assert_eq!(
-                const_u32(&m, "TILE_VALUES"),
-                subdiv::gpu::TILE_VALUES,
-                "{name}: TILE_VALUES"
-            );
-        }
+        assert_eq!(
+            const_u32(&m, "TILE_VALUES"),
+            subdiv::gpu::TILE_VALUES,
+            "{name}: TILE_VALUES"
+        );
         assert_eq!(const_u32(&m, "WG"), WORKGROUP_SIZE, "{name}: WG");
         assert_eq!(
             const_u32(&m, "TAP_BLOCK"),
@@ -167,7 +161,7 @@ fn specs() -> Vec<Spec> {
                 for vec in [false, true] {
                     // Low-rank terms: plain, summed (row pass), split (column pass).
                     let (terms, sum) = [(1, false), (3, true), (2, false)][(i + j) % 3];
-                    v.push(Spec {
+                    let plain = Spec {
                         kernel: Kernel::Stencil1,
                         arity,
                         n_t: [n_t, 1],
@@ -177,7 +171,19 @@ fn specs() -> Vec<Spec> {
                         terms,
                         sum,
                         tiled: false,
-                    });
+                        cells: 1,
+                    };
+                    v.push(plain);
+                    // Tiled: as many cells as the tile holds (what the schedule picks).
+                    let read_terms = if sum { terms } else { 1 };
+                    let rows = subdiv::gpu::TILE_VALUES / 4 / (WORKGROUP_SIZE * read_terms);
+                    if !border && rows > n_t {
+                        v.push(Spec {
+                            tiled: true,
+                            cells: rows - (n_t - 1),
+                            ..plain
+                        });
+                    }
                 }
                 let plain = Spec {
                     kernel: Kernel::Stencil2,
@@ -189,6 +195,7 @@ fn specs() -> Vec<Spec> {
                     terms: 1,
                     sum: false,
                     tiled: false,
+                    cells: 1,
                 };
                 v.push(plain);
                 let window = n_t * (subdiv::gpu::WORKGROUP_SIZE + plain.n_t[1] - 1) * plain.dim;
@@ -288,6 +295,7 @@ fn specialised_kernels_validate_with_every_override_applied() {
                 want.push(("VEC", b(spec.vec)));
                 want.push(("TERMS", f64::from(spec.terms)));
                 want.push(("SUM", b(spec.sum)));
+                want.push(("CELLS", f64::from(spec.cells)));
             }
             Kernel::Stencil2 => {
                 want.push(("N_T_R", f64::from(spec.n_t[0])));
@@ -296,8 +304,10 @@ fn specialised_kernels_validate_with_every_override_applied() {
         }
         assert_eq!(constants.len(), want.len(), "{what}: {constants:?}");
         for (n, v) in want {
-            // main_tiled runs interior cells only: it never reads BORDER.
-            if spec.tiled && n == "BORDER" && constant_value(&special, n).is_none() {
+            // main_tiled runs interior cells only (it never reads BORDER);
+            // only main_tiled reads CELLS.
+            let unused = (spec.tiled && n == "BORDER") || (!spec.tiled && n == "CELLS");
+            if unused && constant_value(&special, n).is_none() {
                 continue;
             }
             assert_eq!(

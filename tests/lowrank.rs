@@ -323,16 +323,21 @@ fn caps(max: u32, align: u32) -> DeviceCaps {
 }
 
 fn emulated_schedule_matches_reference() {
-    let mut seen = 0;
+    let (mut seen, mut tiled) = (0, 0);
     each_case("lowrank_emulate", 2, Target::Gpu, |c, fuse, lv, p, rng| {
-        let caps = if rng.gen_bool(0.5) {
-            caps(65_535, 256)
-        } else {
-            caps(rng.gen_range(1..=3), 64)
+        let caps = DeviceCaps {
+            // Half the cases through workgroup tiles.
+            workgroup_tiles: rng.gen_bool(0.5),
+            ..if rng.gen_bool(0.5) {
+                caps(65_535, 256)
+            } else {
+                caps(rng.gen_range(1..=3), 64)
+            }
         };
         let (r, cl) = (c.grid.rows, c.grid.cols);
         let sched = Schedule::for_grid_passes(lv, p, r, cl, &caps).expect("schedule");
         seen += sched.passes.iter().filter(|p| p.terms > 1).count();
+        tiled += low_rank_tiled_runs(&sched);
         let x: Vec<f32> = c.grid.data.iter().map(|&v| v as f32).collect();
         let run = emulate(&sched, &caps, &x).expect("emulation");
         let got: Vec<f64> = run
@@ -345,28 +350,46 @@ fn emulated_schedule_matches_reference() {
         assert_close(&w, &got, &c.want, f32_tolerance(lv, p));
     });
     assert!(seen > 0, "the schedules had low-rank passes");
+    assert!(tiled > 0, "the schedules had tiled low-rank runs");
+}
+
+/// Runs of low-rank passes through `main_tiled`.
+fn low_rank_tiled_runs(s: &Schedule) -> usize {
+    s.passes
+        .iter()
+        .filter(|p| p.terms > 1)
+        .flat_map(|p| &p.runs)
+        .filter(|r| r.tiled)
+        .count()
 }
 
 fn gpu_matches_reference(ctx: &GpuContext) {
-    let mut seen = 0;
+    let (mut seen, mut tiled) = (0, 0);
     each_case("lowrank_gpu", 1, Target::Gpu, |c, fuse, lv, p, _| {
-        let o = subdiv::gpu::RunOptions {
-            download: Download::Last,
-            poison: true,
-            fuse,
-            separable: true,
-            ..subdiv::gpu::RunOptions::default()
-        };
-        let sched = grid_schedule(lv, c.grid.rows, c.grid.cols, &ctx.caps(), &o).unwrap();
-        seen += sched.passes.iter().filter(|p| p.terms > 1).count();
-        let run = ctx
-            .refine_grid(&c.grid, &c.scheme, c.levels, c.b, &o)
-            .expect("gpu");
-        let got = &run.levels.last().expect("last level").1.data;
-        let w = format!("gpu {}, fuse {fuse}", c.what);
-        assert_close(&w, got, &c.want, f32_tolerance(lv, p));
+        // Plain, and through workgroup tiles.
+        for gpu_tiles in [false, true] {
+            let o = subdiv::gpu::RunOptions {
+                download: Download::Last,
+                poison: true,
+                fuse,
+                separable: true,
+                gpu_tiles,
+                ..subdiv::gpu::RunOptions::default()
+            };
+            let caps = o.caps(ctx.caps());
+            let sched = grid_schedule(lv, c.grid.rows, c.grid.cols, &caps, &o).unwrap();
+            seen += sched.passes.iter().filter(|p| p.terms > 1).count();
+            tiled += low_rank_tiled_runs(&sched);
+            let run = ctx
+                .refine_grid(&c.grid, &c.scheme, c.levels, c.b, &o)
+                .expect("gpu");
+            let got = &run.levels.last().expect("last level").1.data;
+            let w = format!("gpu {}, fuse {fuse}, tiles {gpu_tiles}", c.what);
+            assert_close(&w, got, &c.want, f32_tolerance(lv, p));
+        }
     });
     assert!(seen > 0, "the GPU schedules had low-rank passes");
+    assert!(tiled > 0, "the GPU schedules had tiled low-rank runs");
 }
 
 fn main() -> std::process::ExitCode {

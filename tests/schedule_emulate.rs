@@ -359,8 +359,10 @@ fn grid_schedules_match_the_reference() {
                 );
                 let dim = rng.gen_range(1..=3);
                 let job = grid_job(&mut rng, &s, levels, b, (rows, cols), dim);
-                // The general kernel plain and through workgroup tiles.
-                for (separable, tiles) in [(true, false), (false, false), (false, true)] {
+                // Both paths plain and through workgroup tiles.
+                for (separable, tiles) in
+                    [(true, false), (true, true), (false, false), (false, true)]
+                {
                     for group in [1, levels] {
                         let caps = DeviceCaps {
                             workgroup_tiles: tiles,

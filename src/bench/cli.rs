@@ -54,8 +54,9 @@ pub struct BenchArgs {
     /// Use the general 2D kernel even for rank-1 and low-rank masks.
     #[arg(long)]
     pub no_separable: bool,
-    /// GPU: run the general 2D kernel's interior through workgroup tiles
-    /// (with --no-separable, or masks of high rank).
+    /// GPU: run the interior of the general 2D kernel (--no-separable, or
+    /// masks of high rank) and of the column passes through workgroup tiles;
+    /// the rows are named gpu-tiles.
     #[arg(long)]
     pub gpu_tiles: bool,
 }

@@ -154,8 +154,14 @@ fn timed(f: impl FnOnce() -> Result<()>) -> Result<f64> {
 }
 
 impl BenchBackend for GpuBench {
+    /// `gpu`, or `gpu-tiles` with workgroup tiles (`--gpu-tiles`), so rows
+    /// of both kinds stay apart in one table or JSON file.
     fn name(&self) -> String {
-        "gpu".into()
+        if self.opts.gpu_tiles {
+            "gpu-tiles".into()
+        } else {
+            "gpu".into()
+        }
     }
 
     fn value_bytes(&self) -> usize {

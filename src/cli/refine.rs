@@ -128,8 +128,9 @@ pub struct JobArgs {
     /// Use the general 2D kernel even for rank-1 (separable) and low-rank masks (GPU and fast CPU)
     #[arg(long)]
     pub no_separable: bool,
-    /// GPU: run the general 2D kernel's interior through workgroup tiles (each
-    /// input loaded once per workgroup); built for real GPUs, slower on lavapipe
+    /// GPU: run the interior of the general 2D kernel and of the column passes through
+    /// workgroup tiles (each input loaded once per workgroup); built for real GPUs,
+    /// slower on lavapipe
     #[arg(long)]
     pub gpu_tiles: bool,
     /// At most this many bytes of buffers at once: GPU jobs run tile by tile; a curve

@@ -124,7 +124,11 @@ fn run_dispatch(
             for y in 0..d.y {
                 for x in 0..d.x {
                     for lid in 0..WORKGROUP_SIZE {
-                        ran += u64::from(inv.main(dst, [x, y], lid)?);
+                        ran += if o.tiled {
+                            inv.main_tiled(dst, [x, y], lid)?
+                        } else {
+                            u64::from(inv.main(dst, [x, y], lid)?)
+                        };
                     }
                 }
             }

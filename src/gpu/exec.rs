@@ -48,8 +48,9 @@ pub struct RunOptions {
     /// At most this many bytes of GPU buffers at once (all of a tile's
     /// buffers together); larger jobs are tiled. `None`: no budget.
     pub memory_budget: Option<u64>,
-    /// Workgroup tiles for the general 2D kernel's interior
-    /// ([`crate::job::Options::gpu_tiles`], [`DeviceCaps::workgroup_tiles`]).
+    /// Workgroup tiles for the interior of the general 2D kernel and of the
+    /// passes along grid columns ([`crate::job::Options::gpu_tiles`],
+    /// [`DeviceCaps::workgroup_tiles`]).
     pub gpu_tiles: bool,
 }
 

@@ -93,9 +93,11 @@ pub struct Spec {
     pub terms: u32,
     /// `SUM` (1D kernel only: the terms add into one output).
     pub sum: bool,
-    /// The entry point `main_tiled` (2D kernel, interior runs only) rather
-    /// than `main`.
+    /// The entry point `main_tiled` (interior runs only) rather than `main`.
     pub tiled: bool,
+    /// `CELLS` (1D kernel only: the cells each invocation of `main_tiled`
+    /// runs; 1 otherwise).
+    pub cells: u32,
 }
 
 impl Spec {
@@ -112,6 +114,7 @@ impl Spec {
             terms: pass.terms,
             sum: pass.sum,
             tiled: run.tiled,
+            cells: run.block,
         }
     }
 
@@ -137,6 +140,7 @@ impl Spec {
                 c.push(("VEC", if self.vec { 1.0 } else { 0.0 }));
                 c.push(("TERMS", f64::from(self.terms)));
                 c.push(("SUM", if self.sum { 1.0 } else { 0.0 }));
+                c.push(("CELLS", f64::from(self.cells)));
             }
             Kernel::Stencil2 => {
                 c.push(("N_T_R", f64::from(self.n_t[0])));

@@ -195,15 +195,16 @@ fn packed(l: Lines) -> Lines {
     }
 }
 
-/// Appends the dispatches of one range of cells (`(cells, border, tiled)`:
-/// the interior or the border, through workgroup tiles or not) over
+/// Appends the dispatches of one range of cells (`(cells, border, block)`:
+/// the interior or the border, and the cells per invocation of a tiled
+/// run, see [`Tile`]) over
 /// `fast × slow` items: [`Dispatch::split`] under the device's
 /// per-dimension limit, each dispatch's first fast and slow item written
 /// into its parameters by `with_bases`.
 fn push_runs(
     runs: &mut Vec<Run>,
     (fast, slow): (u64, u64),
-    (cells, border, tiled): (u64, bool, bool),
+    (cells, border, tile): (u64, bool, Tile),
     caps: &DeviceCaps,
     with_bases: impl Fn(u32, u32) -> PassParams,
 ) -> Result<()> {
@@ -217,7 +218,11 @@ fn push_runs(
             dispatch: d,
             border,
             cells,
-            tiled,
+            tiled: tile != Tile::None,
+            block: match tile {
+                Tile::Cells(n) => n,
+                _ => 1,
+            },
         });
     }
     Ok(())
@@ -361,12 +366,16 @@ pub(super) fn line_pass(
             slow_base: 0,
             term_stride: small_u(terms.stride, "term stride")?,
         };
-        let (fast, slow) = if lines.lines_fast {
-            (lines.n_batch, run.count)
-        } else {
-            (run.count, lines.n_batch)
+        let tile = match column_tile(io.caps, n_t, &terms, &lines) {
+            Some(cells) if !is_border && run.count > 1 => Tile::Cells(cells),
+            _ => Tile::None,
         };
-        let range = (run.count * lines.n_batch, is_border, false);
+        let (fast, slow) = match (lines.lines_fast, tile) {
+            (true, Tile::Cells(n)) => (lines.n_batch, run.count.div_ceil(u64::from(n))),
+            (true, _) => (lines.n_batch, run.count),
+            (false, _) => (run.count, lines.n_batch),
+        };
+        let range = (run.count * lines.n_batch, is_border, tile);
         push_runs(
             &mut runs,
             (fast, slow),
@@ -392,6 +401,33 @@ pub(super) fn line_pass(
         out_values,
         ..new_pass(Kernel::Stencil1, mask.arity, io, tap_offset)
     })
+}
+
+/// How a run uses workgroup tiles (`main_tiled` of its kernel).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Tile {
+    /// The plain kernel (`main`).
+    None,
+    /// The 2D kernel's workgroup window.
+    Window,
+    /// The 1D kernel along grid columns, this many cells per invocation.
+    Cells(u32),
+}
+
+/// The cells per invocation of a tiled interior run of a 1D pass, if it
+/// is tiled: the caps ask for tiles, the device holds a [`TILE_VALUES`]
+/// tile, the lines are a grid's columns (neighbouring invocations take
+/// neighbouring lines), and the tile holds at least two cells' windows of
+/// `n_t` taps per term read: `CELLS + n_t − 1` vec4s per term and line.
+fn column_tile(caps: &DeviceCaps, n_t: usize, terms: &LineTerms<'_>, lines: &Lines) -> Option<u32> {
+    let read_terms = if terms.sum { terms.masks.len() } else { 1 } as u64;
+    let rows = u64::from(TILE_VALUES / 4) / (u64::from(WORKGROUP_SIZE) * read_terms);
+    let cells = rows.checked_sub(n_t as u64 - 1)?;
+    (caps.workgroup_tiles
+        && u64::from(caps.workgroup_storage) >= u64::from(TILE_VALUES) * 4
+        && lines.lines_fast
+        && cells >= 2)
+        .then_some(cells as u32)
 }
 
 /// Whether the interior of a general 2D pass with `[rows, cols]` taps per
@@ -460,7 +496,12 @@ pub(super) fn grid_pass(
             base_x: 0,
             base_y: 0,
         };
-        let range = (rr.count * rc.count, is_border, tile && !is_border);
+        let tile = if tile && !is_border {
+            Tile::Window
+        } else {
+            Tile::None
+        };
+        let range = (rr.count * rc.count, is_border, tile);
         push_runs(
             &mut runs,
             (rc.count, rr.count),

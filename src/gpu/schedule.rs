@@ -35,8 +35,9 @@ pub struct DeviceCaps {
     pub uniform_align: u32,
     /// `max_compute_workgroup_storage_size`, bytes.
     pub workgroup_storage: u32,
-    /// Plan the interior of the general 2D kernel's passes through
-    /// workgroup tiles ([`Run::tiled`]) where the tile fits (a choice, not a
+    /// Plan the interior of the general 2D kernel's passes and of the 1D
+    /// kernel's passes along grid columns through workgroup tiles
+    /// ([`Run::tiled`]) where the tile fits (a choice, not a
     /// limit: [`DeviceCaps::from_limits`] leaves it off, the kernels measured
     /// faster on lavapipe; [`crate::job::Options::gpu_tiles`] turns it on).
     pub workgroup_tiles: bool,
@@ -179,9 +180,14 @@ pub struct Run {
     /// Coarse cells of the interior or border range this dispatch belongs
     /// to (all of its split dispatches together).
     pub cells: u64,
-    /// The general 2D kernel's interior run through `main_tiled`: each
-    /// workgroup loads its input window into workgroup memory once.
+    /// An interior run through the kernel's `main_tiled`: each workgroup
+    /// loads its input window into workgroup memory once (the general 2D
+    /// kernel, and the 1D kernel's passes along a grid's columns).
     pub tiled: bool,
+    /// Consecutive cells of a line each invocation runs (the 1D kernel's
+    /// `CELLS` when tiled; the slow dispatch index then counts blocks of
+    /// cells); 1 otherwise.
+    pub block: u32,
 }
 
 /// One level, a fused group of levels, or one half (column or row pass) of

@@ -157,6 +157,22 @@ fn ghost(x: V4, y: V4, k: f32) -> V4 {
     std::array::from_fn(|c| x[c] - k * (y[c] - x[c]))
 }
 
+/// Where a 1D cell's inputs come from: loaded per tap (`main`), or the
+/// invocation's window in the workgroup tile (`main_tiled`: `tile_in`).
+#[derive(Clone, Copy)]
+pub(super) enum Inputs<'w> {
+    Load,
+    Tile {
+        /// The invocation's column of the tile, term after term (`None`:
+        /// never written).
+        window: &'w [Option<V4>],
+        /// `TROWS`, window rows per term.
+        rows: u32,
+        /// The cell's place in the invocation's block.
+        c: u32,
+    },
+}
+
 /// One invocation's view of a 1D dispatch (`stencil1d.wgsl`).
 pub(super) struct Stencil1<'a> {
     pub(super) o: Spec,
@@ -186,7 +202,7 @@ impl Stencil1<'_> {
         Ok(v)
     }
 
-    fn load(&self, j_ext: i32) -> Result<V4> {
+    pub(super) fn load(&self, j_ext: i32) -> Result<V4> {
         if !self.o.border {
             return self.fetch(j_ext.wrapping_sub(self.q.ghost_lo));
         }
@@ -218,19 +234,41 @@ impl Stencil1<'_> {
         let jump = if run >= q.split { q.jump } else { 0 };
         let cell = q.cell_base.wrapping_add(run).wrapping_add(jump);
         let qq = q.q0.wrapping_add(cell as i32);
+        self.cell(dst, line, qq, Inputs::Load)
+    }
+
+    /// Every phase group of cell `qq` of `line` (`run_cell` from the cell
+    /// index on, or `tiled_cell`).
+    pub(super) fn cell(&mut self, dst: &mut Dst, line: u32, qq: i32, inputs: Inputs) -> Result<()> {
+        let q = self.q;
         self.line_in = line.wrapping_mul(q.in_batch);
         self.line_out = line.wrapping_mul(q.out_batch);
         let (arity, np) = (self.o.arity, self.o.arity.min(MAX_PHASES));
         let mut g = 0;
         while g < arity {
             if self.o.sum || self.o.terms == 1 {
-                self.sum_terms(dst, line, qq, g)?;
+                self.sum_terms(dst, line, qq, g, inputs)?;
             } else {
-                self.split_terms(dst, line, qq, g)?;
+                self.split_terms(dst, line, qq, g, inputs)?;
             }
             g += np;
         }
         Ok(())
+    }
+
+    /// Tap `k`'s input of cell `qq` in term `s`'s lines (`line_in` when loaded).
+    fn input(&self, inputs: Inputs, s: u32, qq: i32, k: u32) -> Result<V4> {
+        match inputs {
+            Inputs::Load => self.load(qq.wrapping_sub(self.q.t_min.wrapping_add(k as i32))),
+            Inputs::Tile { window, rows, c } => {
+                let at = (s * rows + c + self.o.n_t[0] - 1 - k) as usize;
+                window.get(at).copied().flatten().ok_or_else(|| {
+                    fail(format!(
+                        "cell {c} of a tiled block reads window entry {at}, which was never written"
+                    ))
+                })
+            }
+        }
     }
 
     /// Output `g + p` of cell `qq` at offset `o`, if inside the line.
@@ -242,7 +280,14 @@ impl Stencil1<'_> {
         (g + p < self.o.arity && o >= 0 && o < self.q.n_out as i32).then_some(o as u32)
     }
 
-    fn sum_terms(&mut self, dst: &mut Dst, line: u32, qq: i32, g: u32) -> Result<()> {
+    fn sum_terms(
+        &mut self,
+        dst: &mut Dst,
+        line: u32,
+        qq: i32,
+        g: u32,
+        inputs: Inputs,
+    ) -> Result<()> {
         let q = self.q;
         let (arity, n_t) = (self.o.arity, self.o.n_t[0]);
         let np = arity.min(MAX_PHASES);
@@ -252,7 +297,7 @@ impl Stencil1<'_> {
                 .wrapping_mul(q.in_batch)
                 .wrapping_add(s.wrapping_mul(q.term_stride));
             for k in 0..n_t {
-                let f = self.load(qq.wrapping_sub(q.t_min.wrapping_add(k as i32)))?;
+                let f = self.input(inputs, if self.o.sum { s } else { 0 }, qq, k)?;
                 for p in 0..np {
                     if g + p < arity {
                         let t = self.taps.tap((s * arity + g + p) * n_t + k)?;
@@ -269,7 +314,14 @@ impl Stencil1<'_> {
         Ok(())
     }
 
-    fn split_terms(&mut self, dst: &mut Dst, line: u32, qq: i32, g: u32) -> Result<()> {
+    fn split_terms(
+        &mut self,
+        dst: &mut Dst,
+        line: u32,
+        qq: i32,
+        g: u32,
+        inputs: Inputs,
+    ) -> Result<()> {
         let q = self.q;
         let (arity, n_t, terms) = (self.o.arity, self.o.n_t[0], self.o.terms);
         let np = arity.min(MAX_PHASES);
@@ -278,7 +330,7 @@ impl Stencil1<'_> {
         }
         let mut acc = [[0.0f32; 4]; MAX_TERMS * MAX_PHASES as usize];
         for k in 0..n_t {
-            let f = self.load(qq.wrapping_sub(q.t_min.wrapping_add(k as i32)))?;
+            let f = self.input(inputs, 0, qq, k)?;
             for s in 0..terms {
                 for p in 0..np {
                     if g + p < arity {

@@ -1,14 +1,76 @@
-//! `main_tiled` of `shaders/stencil2d.wgsl`, one workgroup at a time: the
-//! workgroup's invocations fill the tile (each its share of the loads),
-//! then, after the barrier, each computes its cell from the tile. Ported
-//! line by line like [`super::invoke`]; the tile is bounds-checked against
-//! [`TILE_VALUES`], and a value read from it that no invocation wrote is an
+//! The kernels' `main_tiled`, ported line by line like [`super::invoke`]:
+//! `shaders/stencil2d.wgsl`'s one workgroup at a time (the workgroup's
+//! invocations fill the tile, each its share of the loads, then, after the
+//! barrier, each computes its cell from the tile), and
+//! `shaders/stencil1d.wgsl`'s one invocation at a time (it reads back only
+//! its own column of the tile). Tiles are bounds-checked against
+//! [`TILE_VALUES`], and a value read from a tile that nothing wrote is an
 //! error, so a window too small for the taps cannot pass.
 
 use super::fail;
-use super::invoke::{axpy, Dst, Stencil2};
+use super::invoke::{axpy, Dst, Inputs, Stencil1, Stencil2};
 use crate::error::Result;
 use crate::gpu::{MAX_PHASES, TILE_VALUES, WORKGROUP_SIZE};
+
+impl Stencil1<'_> {
+    /// Invocation `lid` of workgroup `wid` of a tiled interior dispatch of
+    /// a lines-fast pass; returns the cells it ran.
+    pub(super) fn main_tiled(&mut self, dst: &mut Dst, wid: [u32; 2], lid: u32) -> Result<u64> {
+        let q = self.q;
+        if q.split < q.n_run || self.o.border || q.lines_fast == 0 {
+            return Err(fail(
+                "a tiled 1D run must be an interior run of a lines-fast pass without jumps".into(),
+            ));
+        }
+        let line = q
+            .fast_base
+            .wrapping_add(wid[0].wrapping_mul(WORKGROUP_SIZE))
+            .wrapping_add(lid);
+        if line >= q.n_batch {
+            return Ok(0);
+        }
+        let (cells, n_t) = (self.o.cells, self.o.n_t[0]);
+        let read_terms = if self.o.sum { self.o.terms } else { 1 };
+        let rows = cells + n_t - 1;
+        if read_terms * rows * WORKGROUP_SIZE > TILE_VALUES / 4 {
+            return Err(fail(format!(
+                "a tile of {read_terms} × {rows} rows of {WORKGROUP_SIZE} vec4s is past the tile ({} vec4s)",
+                TILE_VALUES / 4
+            )));
+        }
+        let run0 = q.slow_base.wrapping_add(wid[1]).wrapping_mul(cells);
+        if run0 >= q.n_run {
+            return Err(fail(format!(
+                "tiled block {} starts at run index {run0}, past {}",
+                wid[1], q.n_run
+            )));
+        }
+        let n = cells.min(q.n_run - run0);
+        let q0 = q.q0.wrapping_add(q.cell_base.wrapping_add(run0) as i32);
+        let j0 = q0.wrapping_sub(q.t_min).wrapping_sub((n_t - 1) as i32);
+        // This invocation's column of the tile, term after term.
+        let mut window = vec![None; (read_terms * rows) as usize];
+        for s in 0..read_terms {
+            self.line_in = line
+                .wrapping_mul(q.in_batch)
+                .wrapping_add(s.wrapping_mul(q.term_stride));
+            for k in 0..rows {
+                if k < n + n_t - 1 {
+                    window[(s * rows + k) as usize] = Some(self.load(j0.wrapping_add(k as i32))?);
+                }
+            }
+        }
+        for c in 0..n {
+            let inputs = Inputs::Tile {
+                window: &window,
+                rows,
+                c,
+            };
+            self.cell(dst, line, q0.wrapping_add(c as i32), inputs)?;
+        }
+        Ok(u64::from(n))
+    }
+}
 
 impl Stencil2<'_> {
     /// One workgroup `wid` of a tiled interior dispatch; returns the cells
