@@ -199,23 +199,36 @@ fn run_cell(line: u32, run: u32) {
 // the output lines (s·term_stride on): the terms read the same inputs, so
 // each is loaded once for all of them.
 fn split_terms(line: u32, q: i32, g: u32) {
-    var acc: array<vec4<f32>, MAX_TERMS * MAX_PHASES>;
+    var acc: SplitAcc;
     for (var k = 0u; k < N_T; k++) {
-        let f = load(q - (Q.t_min + i32(k)));
-        for (var s = 0u; s < TERMS; s++) {
-            for (var p = 0u; p < NP; p++) {
-                if (g + p < ARITY) {
-                    acc[s * NP + p] += tap((s * ARITY + g + p) * N_T + k) * f;
-                }
+        split_add(&acc, g, k, load(q - (Q.t_min + i32(k))));
+    }
+    split_store(line, q, g, &acc);
+}
+
+// The accumulators of `split_terms`: acc[s·NP + p] is term s, phase g + p.
+alias SplitAcc = array<vec4<f32>, MAX_TERMS * MAX_PHASES>;
+
+// Adds tap k's input f into every term's phases g ..< g + NP.
+fn split_add(acc: ptr<function, SplitAcc>, g: u32, k: u32, f: vec4<f32>) {
+    for (var s = 0u; s < TERMS; s++) {
+        for (var p = 0u; p < NP; p++) {
+            if (g + p < ARITY) {
+                (*acc)[s * NP + p] += tap((s * ARITY + g + p) * N_T + k) * f;
             }
         }
     }
+}
+
+// Stores every term's phases g ..< g + NP of cell q, each into its own
+// copy of the output lines.
+fn split_store(line: u32, q: i32, g: u32, acc: ptr<function, SplitAcc>) {
     for (var s = 0u; s < TERMS; s++) {
         line_out = line * Q.out_batch + s * Q.term_stride;
         for (var p = 0u; p < NP; p++) {
             let o = i32(ARITY) * q + i32(g + p) - Q.first;
             if (g + p < ARITY && o >= 0 && o < i32(Q.n_out)) {
-                store(u32(o), acc[s * NP + p]);
+                store(u32(o), (*acc)[s * NP + p]);
             }
         }
     }
@@ -283,30 +296,16 @@ fn main_tiled(
 }
 
 // `run_cell` and `split_terms` with the inputs from the tile: the same
-// arithmetic in the same order.
+// arithmetic in the same order. (The summing loop is written out as in
+// `run_cell`, which keeps it inline for llvmpipe's sake.)
 fn tiled_cell(line: u32, q: i32, c: u32) {
     for (var g = 0u; g < ARITY; g += NP) {
         if (!SUM && TERMS > 1u) {
-            var acc: array<vec4<f32>, MAX_TERMS * MAX_PHASES>;
+            var acc: SplitAcc;
             for (var k = 0u; k < N_T; k++) {
-                let f = tile_in(0u, c, k);
-                for (var s = 0u; s < TERMS; s++) {
-                    for (var p = 0u; p < NP; p++) {
-                        if (g + p < ARITY) {
-                            acc[s * NP + p] += tap((s * ARITY + g + p) * N_T + k) * f;
-                        }
-                    }
-                }
+                split_add(&acc, g, k, tile_in(0u, c, k));
             }
-            for (var s = 0u; s < TERMS; s++) {
-                line_out = line * Q.out_batch + s * Q.term_stride;
-                for (var p = 0u; p < NP; p++) {
-                    let o = i32(ARITY) * q + i32(g + p) - Q.first;
-                    if (g + p < ARITY && o >= 0 && o < i32(Q.n_out)) {
-                        store(u32(o), acc[s * NP + p]);
-                    }
-                }
-            }
+            split_store(line, q, g, &acc);
         } else {
             var acc: array<vec4<f32>, MAX_PHASES>;
             for (var s = 0u; s < TERMS; s++) {

@@ -64,7 +64,8 @@ override DIM: u32 = 1u;
 // false: every cell of the dispatch reads only inside the input.
 override BORDER: bool = true;
 // Phase pairs per group (MAX_PHASES: constants): a constant, so the phase loops unroll.
-override NP: u32 = min(ARITY * ARITY, MAX_PHASES);
+override NPH: u32 = ARITY * ARITY;
+override NP: u32 = min(NPH, MAX_PHASES);
 // `main_tiled`: the tile's row stride (points) and the loads per invocation
 // that fill it. The host only tiles when N_T_R · TW · DIM ≤ TILE_VALUES.
 override TW: u32 = WG + N_T_C - 1u;
@@ -121,30 +122,39 @@ fn store(o: u32, v: vec4<f32>) {
 fn run_cell(run_r: u32, run_c: u32) {
     let q1 = Q.q0_r + i32(Q.base_r + run_r + select(0u, Q.jump_r, run_r >= Q.split_r));
     let q2 = Q.q0_c + i32(Q.base_c + run_c + select(0u, Q.jump_c, run_c >= Q.split_c));
-    let r = i32(ARITY);
-    let nph = ARITY * ARITY;
-    let block = N_T_R * N_T_C;
-    for (var g = 0u; g < nph; g += NP) {
-        var acc: array<vec4<f32>, MAX_PHASES>;
+    for (var g = 0u; g < NPH; g += NP) {
+        var acc: Acc;
         for (var k1 = 0u; k1 < N_T_R; k1++) {
             let j1 = q1 - (Q.t_min_r + i32(k1));
             for (var k2 = 0u; k2 < N_T_C; k2++) {
-                let f = load(j1, q2 - (Q.t_min_c + i32(k2)));
-                let t = k1 * N_T_C + k2;
-                for (var p = 0u; p < NP; p++) {
-                    if (g + p < nph) {
-                        acc[p] += tap(t + (g + p) * block) * f;
-                    }
-                }
+                add_tap(&acc, g, k1 * N_T_C + k2, load(j1, q2 - (Q.t_min_c + i32(k2))));
             }
         }
-        for (var p = 0u; p < NP; p++) {
-            let pp = g + p;
-            let o1 = r * q1 + i32(pp / ARITY) - Q.first_r;
-            let o2 = r * q2 + i32(pp % ARITY) - Q.first_c;
-            if (pp < nph && o1 >= 0 && o1 < i32(Q.rows_out) && o2 >= 0 && o2 < i32(Q.cols_out)) {
-                store(u32(o1) * Q.cols_out + u32(o2), acc[p]);
-            }
+        store_pairs(q1, q2, g, &acc);
+    }
+}
+
+// The accumulators of phase pairs g ..< g + NP of a cell.
+alias Acc = array<vec4<f32>, MAX_PHASES>;
+
+// Adds the input f of tap t = k1·N_T_C + k2 into every phase pair of the group.
+fn add_tap(acc: ptr<function, Acc>, g: u32, t: u32, f: vec4<f32>) {
+    for (var p = 0u; p < NP; p++) {
+        if (g + p < NPH) {
+            (*acc)[p] += tap(t + (g + p) * N_T_R * N_T_C) * f;
+        }
+    }
+}
+
+// Stores phase pairs g ..< g + NP of cell (q1, q2) that fall in the output.
+fn store_pairs(q1: i32, q2: i32, g: u32, acc: ptr<function, Acc>) {
+    let r = i32(ARITY);
+    for (var p = 0u; p < NP; p++) {
+        let pp = g + p;
+        let o1 = r * q1 + i32(pp / ARITY) - Q.first_r;
+        let o2 = r * q2 + i32(pp % ARITY) - Q.first_c;
+        if (pp < NPH && o1 >= 0 && o1 < i32(Q.rows_out) && o2 >= 0 && o2 < i32(Q.cols_out)) {
+            store(u32(o1) * Q.cols_out + u32(o2), (*acc)[p]);
         }
     }
 }
@@ -203,11 +213,8 @@ fn main_tiled(
         return;
     }
     let q2 = q2_0 + i32(lid);
-    let r = i32(ARITY);
-    let nph = ARITY * ARITY;
-    let block = N_T_R * N_T_C;
-    for (var g = 0u; g < nph; g += NP) {
-        var acc: array<vec4<f32>, MAX_PHASES>;
+    for (var g = 0u; g < NPH; g += NP) {
+        var acc: Acc;
         for (var k1 = 0u; k1 < N_T_R; k1++) {
             for (var k2 = 0u; k2 < N_T_C; k2++) {
                 let tb = (k1 * TW + lid + N_T_C - 1u - k2) * DIM;
@@ -215,21 +222,9 @@ fn main_tiled(
                 for (var c = 0u; c < DIM; c++) {
                     f[c] = T[tb + c];
                 }
-                let t = k1 * N_T_C + k2;
-                for (var p = 0u; p < NP; p++) {
-                    if (g + p < nph) {
-                        acc[p] += tap(t + (g + p) * block) * f;
-                    }
-                }
+                add_tap(&acc, g, k1 * N_T_C + k2, f);
             }
         }
-        for (var p = 0u; p < NP; p++) {
-            let pp = g + p;
-            let o1 = r * q1 + i32(pp / ARITY) - Q.first_r;
-            let o2 = r * q2 + i32(pp % ARITY) - Q.first_c;
-            if (pp < nph && o1 >= 0 && o1 < i32(Q.rows_out) && o2 >= 0 && o2 < i32(Q.cols_out)) {
-                store(u32(o1) * Q.cols_out + u32(o2), acc[p]);
-            }
-        }
+        store_pairs(q1, q2, g, &acc);
     }
 }

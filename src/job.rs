@@ -87,6 +87,11 @@ pub struct Options {
     /// Off by default: on lavapipe the plain kernels are faster (README,
     /// *GPU on lavapipe*), and no real GPU has timed them yet.
     pub gpu_tiles: bool,
+    /// GPU: give passes with at most 64 taps their taps as pipeline
+    /// constants (`--gpu-const-taps`; pipelines cached per tap table)
+    /// instead of uniform loads, for compilers that fold them into
+    /// immediates. Off by default: lavapipe runs it slower.
+    pub gpu_const_taps: bool,
 }
 
 impl Default for Options {
@@ -101,6 +106,7 @@ impl Default for Options {
             poison: false,
             threads: None,
             gpu_tiles: false,
+            gpu_const_taps: false,
         }
     }
 }

@@ -1,7 +1,9 @@
 //! GPU curve refinement against the f64 reference on fresh random inputs:
 //! every scheme family, all three boundaries, D = 1..=4, 8 levels, sizes at the
 //! minimum, minimum + 1 and an odd size, split dispatches, and one job of more
-//! than 65535 workgroups. Output buffers are NaN-poisoned before every run.
+//! than 65535 workgroups; the binary family also with the taps as pipeline
+//! constants (`gpu_const_taps`). Output buffers are NaN-poisoned before
+//! every run.
 
 mod gpu_common;
 
@@ -26,26 +28,50 @@ fn check(
     n: usize,
     dim: usize,
     opts: &RunOptions,
-) {
+) -> usize {
     let what = format!("{what}, {boundary}, n = {n}, D = {dim}");
     let curve = Curve::new(dim, random_values(rng, n * dim)).expect("curve");
     let plan = plan_curve(n, dim, scheme, levels, boundary).expect("plan");
     let tol = curve_tolerance(&plan);
+    let sched = curve_schedule(&plan, n, &ctx.caps_for(opts), opts).expect("schedule");
+    let const_passes = sched
+        .passes
+        .iter()
+        .filter(|p| p.const_taps.is_some())
+        .count();
     let run = ctx
         .run_curve_plan(&plan, &curve, opts)
         .unwrap_or_else(|e| panic!("{what}: {e}"));
-    let want = reference::refine_curve_levels(&curve, scheme, levels, boundary).expect("reference");
-    assert_eq!(run.levels.len(), levels, "{what}: levels downloaded");
+    let mut want =
+        reference::refine_curve_levels(&curve, scheme, levels, boundary).expect("reference");
+    if opts.download == subdiv::gpu::Download::Last {
+        // Fused runs download the last level only.
+        want.drain(..levels - 1);
+    }
+    assert_eq!(run.levels.len(), want.len(), "{what}: levels downloaded");
     for ((k, got), r) in run.levels.iter().zip(&want) {
         assert_eq!(got.dim, dim);
         assert_eq!(got.len(), r.len(), "{what}, level {k}: points");
         assert_close(&format!("{what}, level {k}"), &got.data, &r.data, tol);
     }
+    const_passes
 }
 
 /// Every boundary × {minimum, minimum + 1, an odd size}, D cycling through 1..=4.
 fn matrix(ctx: &GpuContext, test: &str, schemes: &[(&str, Scheme)]) {
+    let const_passes = matrix_with(ctx, test, schemes, &poisoned_all());
+    assert_eq!(const_passes, 0, "{test}: constant taps by default");
+}
+
+/// [`matrix`] under `opts`; returns the passes that ran with constant taps.
+fn matrix_with(
+    ctx: &GpuContext,
+    test: &str,
+    schemes: &[(&str, Scheme)],
+    opts: &RunOptions,
+) -> usize {
     let mut rng = rng(test);
+    let mut const_passes = 0;
     for (name, scheme) in schemes {
         for (bi, b) in BOUNDARIES.into_iter().enumerate() {
             let min = min_curve(scheme, LEVELS, b);
@@ -55,36 +81,45 @@ fn matrix(ctx: &GpuContext, test: &str, schemes: &[(&str, Scheme)]) {
             let odd = ((1e6 / growth) as usize).min(67).max(min + 2) | 1;
             for (si, n) in [min, min + 1, odd].into_iter().enumerate() {
                 let dim = 1 + (3 * bi + si) % 4;
-                check(
-                    ctx,
-                    &mut rng,
-                    name,
-                    scheme,
-                    LEVELS,
-                    b,
-                    n,
-                    dim,
-                    &poisoned_all(),
-                );
+                const_passes += check(ctx, &mut rng, name, scheme, LEVELS, b, n, dim, opts);
             }
         }
     }
+    const_passes
+}
+
+fn binary_family() -> Vec<(&'static str, Scheme)> {
+    let s = |m, n, mu| Scheme::binary(m, n, mu).expect("scheme");
+    vec![
+        ("P(0,0,0) (Chaikin)", s(0, 0, 0.0)),
+        ("P(1,0,0)", s(1, 0, 0.0)),
+        ("P(1,0,1/10)", s(1, 0, 0.1)),
+        ("P(0,2,1/25)", s(0, 2, 0.04)),
+        ("P(2,1,-1/20)", s(2, 1, -0.05)),
+        ("P(3,2,1/16)", s(3, 2, 1.0 / 16.0)),
+    ]
 }
 
 fn binary_family_matches_reference(ctx: &GpuContext) {
-    let s = |m, n, mu| Scheme::binary(m, n, mu).expect("scheme");
-    matrix(
-        ctx,
-        "binary_family",
-        &[
-            ("P(0,0,0) (Chaikin)", s(0, 0, 0.0)),
-            ("P(1,0,0)", s(1, 0, 0.0)),
-            ("P(1,0,1/10)", s(1, 0, 0.1)),
-            ("P(0,2,1/25)", s(0, 2, 0.04)),
-            ("P(2,1,-1/20)", s(2, 1, -0.05)),
-            ("P(3,2,1/16)", s(3, 2, 1.0 / 16.0)),
-        ],
-    );
+    matrix(ctx, "binary_family", &binary_family());
+}
+
+/// The taps as pipeline constants (`gpu_const_taps`), one pipeline per tap
+/// table; the fused passes too (fused tables over 64 taps keep the uniform
+/// block).
+fn binary_family_const_taps_match_reference(ctx: &GpuContext) {
+    for (test, download) in [
+        ("binary_const_taps", subdiv::gpu::Download::All),
+        ("binary_const_taps fused", subdiv::gpu::Download::Last),
+    ] {
+        let opts = RunOptions {
+            gpu_const_taps: true,
+            download,
+            ..poisoned_all()
+        };
+        let n = matrix_with(ctx, test, &binary_family(), &opts);
+        assert!(n > 0, "{test}: no pass ran with constant taps");
+    }
 }
 
 fn ternary_matches_reference(ctx: &GpuContext) {
@@ -225,6 +260,10 @@ fn main() -> std::process::ExitCode {
         harness::gpu(
             "binary_family_matches_reference",
             binary_family_matches_reference,
+        ),
+        harness::gpu(
+            "binary_family_const_taps_match_reference",
+            binary_family_const_taps_match_reference,
         ),
         harness::gpu("ternary_matches_reference", ternary_matches_reference),
         harness::gpu("custom_masks_match_reference", custom_masks_match_reference),

@@ -17,6 +17,7 @@ fn small_caps() -> DeviceCaps {
         uniform_align: 256,
         workgroup_storage: 16_384,
         workgroup_tiles: false,
+        const_taps: false,
     }
 }
 

@@ -7,8 +7,8 @@
 use naga::valid::{Capabilities, ValidationFlags, Validator};
 use std::path::PathBuf;
 use subdiv::gpu::{
-    FillParams, Kernel, Spec, Stencil1Params, Stencil2Params, FILL_STORES, FILL_WGSL, MAX_PHASES,
-    TAP_BLOCK_VEC4, WORKGROUP_SIZE,
+    FillParams, Kernel, Spec, Stencil1Params, Stencil2Params, FILL_STORES, FILL_WGSL,
+    MAX_CONST_TAPS, MAX_PHASES, TAP_BLOCK_VEC4, WORKGROUP_SIZE,
 };
 
 fn shader_dir() -> PathBuf {
@@ -151,7 +151,8 @@ fn params_match_their_rust_twins() {
 /// and 17 (phase groups in 2D, and in 1D past 16), several tap windows
 /// (unequal in 2D), D = 1..=4, border and interior, vec4 moves on and off,
 /// one term or several (summed or not), and the 2D kernel's interior
-/// through workgroup tiles (`main_tiled`) wherever the window fits.
+/// through workgroup tiles (`main_tiled`) wherever the window fits; every
+/// third spec with its taps as pipeline constants.
 fn specs() -> Vec<Spec> {
     let mut v = Vec::new();
     for (i, arity) in [2u32, 3, 5, 16, 17].into_iter().enumerate() {
@@ -172,6 +173,7 @@ fn specs() -> Vec<Spec> {
                         sum,
                         tiled: false,
                         cells: 1,
+                        const_taps: None,
                     };
                     v.push(plain);
                     // Tiled: as many cells as the tile holds (what the schedule picks).
@@ -196,6 +198,7 @@ fn specs() -> Vec<Spec> {
                     sum: false,
                     tiled: false,
                     cells: 1,
+                    const_taps: None,
                 };
                 v.push(plain);
                 let window = n_t * (subdiv::gpu::WORKGROUP_SIZE + plain.n_t[1] - 1) * plain.dim;
@@ -207,6 +210,11 @@ fn specs() -> Vec<Spec> {
                 }
             }
         }
+    }
+    // Constant taps: distinct values, so a tap passed under another name shows.
+    let taps: [u32; MAX_CONST_TAPS] = std::array::from_fn(|k| (0.5 + k as f32 / 64.0).to_bits());
+    for s in v.iter_mut().step_by(3) {
+        s.const_taps = Some(taps);
     }
     v
 }
@@ -288,7 +296,13 @@ fn specialised_kernels_validate_with_every_override_applied() {
             ("ARITY", f64::from(spec.arity)),
             ("DIM", f64::from(spec.dim)),
             ("BORDER", b(spec.border)),
+            ("CONST_TAPS", b(spec.const_taps.is_some())),
         ];
+        let tap_names: Vec<String> = (0..MAX_CONST_TAPS).map(|k| format!("TAP_{k}")).collect();
+        let taps = spec.const_taps.unwrap_or([0; MAX_CONST_TAPS]);
+        for (n, t) in tap_names.iter().zip(taps) {
+            want.push((n.as_str(), f64::from(f32::from_bits(t))));
+        }
         match k {
             Kernel::Stencil1 => {
                 want.push(("N_T", f64::from(spec.n_t[0])));

@@ -56,9 +56,13 @@ pub struct BenchArgs {
     pub no_separable: bool,
     /// GPU: run the interior of the general 2D kernel (--no-separable, or
     /// masks of high rank) and of the column passes through workgroup tiles;
-    /// the rows are named gpu-tiles.
+    /// the rows' backend name gains `-tiles`.
     #[arg(long)]
     pub gpu_tiles: bool,
+    /// GPU: taps as pipeline constants in passes with at most 64 of them;
+    /// the rows' backend name gains `-consttaps`.
+    #[arg(long)]
+    pub gpu_const_taps: bool,
 }
 
 /// The most timed runs per workload and backend `--runs` accepts.

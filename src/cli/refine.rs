@@ -133,6 +133,10 @@ pub struct JobArgs {
     /// slower on lavapipe
     #[arg(long)]
     pub gpu_tiles: bool,
+    /// GPU: passes with at most 64 taps get them as pipeline constants (pipelines
+    /// cached per mask) instead of uniform loads; slower on lavapipe
+    #[arg(long)]
+    pub gpu_const_taps: bool,
     /// At most this many bytes of buffers at once: GPU jobs run tile by tile; a curve
     /// or grid written to .npy whose output exceeds it is streamed to the file in
     /// tiles or bands, on the backend --backend picks (every backend refuses a
@@ -148,6 +152,7 @@ impl JobArgs {
             fuse: !self.no_fuse,
             separable: !self.no_separable,
             gpu_tiles: self.gpu_tiles,
+            gpu_const_taps: self.gpu_const_taps,
             memory_budget: self.memory_budget,
             ..Options::default()
         }

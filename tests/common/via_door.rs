@@ -40,6 +40,7 @@ pub fn options_of(o: &RunOptions) -> Options {
         max_workgroups_per_dim: o.max_workgroups_per_dim,
         poison: o.poison,
         gpu_tiles: o.gpu_tiles,
+        gpu_const_taps: o.gpu_const_taps,
         ..Options::default()
     }
 }
