@@ -430,33 +430,31 @@ enum Tile {
     Cells(u32),
 }
 
+/// Whether the caps ask for workgroup tiles and the device's workgroup
+/// memory holds a [`TILE_VALUES`]-value tile (both kernels' first test).
+fn tiles_allowed(caps: &DeviceCaps) -> bool {
+    caps.workgroup_tiles && u64::from(caps.workgroup_storage) >= u64::from(TILE_VALUES) * 4
+}
+
 /// The cells per invocation of a tiled interior run of a 1D pass, if it
-/// is tiled: the caps ask for tiles, the device holds a [`TILE_VALUES`]
-/// tile, the lines are a grid's columns (neighbouring invocations take
+/// is tiled: [`tiles_allowed`], the lines are a grid's columns (neighbouring invocations take
 /// neighbouring lines), and the tile holds at least two cells' windows of
 /// `n_t` taps per term read: `CELLS + n_t − 1` vec4s per term and line.
 fn column_tile(caps: &DeviceCaps, n_t: usize, terms: &LineTerms<'_>, lines: &Lines) -> Option<u32> {
     let read_terms = if terms.sum { terms.masks.len() } else { 1 } as u64;
     let rows = u64::from(TILE_VALUES / 4) / (u64::from(WORKGROUP_SIZE) * read_terms);
     let cells = rows.checked_sub(n_t as u64 - 1)?;
-    (caps.workgroup_tiles
-        && u64::from(caps.workgroup_storage) >= u64::from(TILE_VALUES) * 4
-        && lines.lines_fast
-        && cells >= 2)
-        .then_some(cells as u32)
+    (tiles_allowed(caps) && lines.lines_fast && cells >= 2).then_some(cells as u32)
 }
 
 /// Whether the interior of a general 2D pass with `[rows, cols]` taps per
 /// phase runs through workgroup tiles (`main_tiled` of
-/// `shaders/stencil2d.wgsl`): the caps ask for tiles, the device's
-/// workgroup memory holds a [`TILE_VALUES`]-value tile, and the
-/// workgroup's window (`rows` rows of `WORKGROUP_SIZE + cols − 1` points of
-/// `dim` values) fits in it.
+/// `shaders/stencil2d.wgsl`): [`tiles_allowed`], and the workgroup's
+/// window (`rows` rows of `WORKGROUP_SIZE + cols − 1` points of `dim`
+/// values) fits in the tile.
 fn tiles(caps: &DeviceCaps, [rows, cols]: [usize; 2], dim: u64) -> bool {
     let window = rows as u64 * (u64::from(WORKGROUP_SIZE) + cols as u64 - 1) * dim;
-    caps.workgroup_tiles
-        && u64::from(caps.workgroup_storage) >= u64::from(TILE_VALUES) * 4
-        && window <= u64::from(TILE_VALUES)
+    tiles_allowed(caps) && window <= u64::from(TILE_VALUES)
 }
 
 /// One [`Kernel::Stencil2`] pass of `mask` along `[rows, cols]` steps.
