@@ -252,11 +252,7 @@ impl Stencil1<'_> {
         let (arity, np) = (self.o.arity, self.o.arity.min(MAX_PHASES));
         let mut g = 0;
         while g < arity {
-            if self.o.sum || self.o.terms == 1 {
-                self.sum_terms(dst, line, qq, g, inputs)?;
-            } else {
-                self.split_terms(dst, line, qq, g, inputs)?;
-            }
+            self.phase_group(dst, line, qq, g, inputs)?;
             g += np;
         }
         Ok(())
@@ -286,7 +282,9 @@ impl Stencil1<'_> {
         (g + p < self.o.arity && o >= 0 && o < self.q.n_out as i32).then_some(o as u32)
     }
 
-    fn sum_terms(
+    /// Phase group `g` of cell `qq`: the plain stencil and the summing row
+    /// pass (`run_cell`'s loop), or the split terms (`split_terms`).
+    fn phase_group(
         &mut self,
         dst: &mut Dst,
         line: u32,
@@ -295,8 +293,11 @@ impl Stencil1<'_> {
         inputs: Inputs,
     ) -> Result<()> {
         let q = self.q;
-        let (arity, n_t) = (self.o.arity, self.o.n_t[0]);
+        let (arity, n_t, terms) = (self.o.arity, self.o.n_t[0], self.o.terms);
         let np = arity.min(MAX_PHASES);
+        if !self.o.sum && terms > 1 {
+            return self.split_terms(dst, (line, qq, g), inputs);
+        }
         let mut acc = [[0.0f32; 4]; MAX_PHASES as usize];
         for s in 0..self.o.terms {
             self.line_in = line
@@ -320,15 +321,8 @@ impl Stencil1<'_> {
         Ok(())
     }
 
-    fn split_terms(
-        &mut self,
-        dst: &mut Dst,
-        line: u32,
-        qq: i32,
-        g: u32,
-        inputs: Inputs,
-    ) -> Result<()> {
-        let q = self.q;
+    fn split_terms(&mut self, dst: &mut Dst, at: (u32, i32, u32), inputs: Inputs) -> Result<()> {
+        let (q, (line, qq, g)) = (self.q, at);
         let (arity, n_t, terms) = (self.o.arity, self.o.n_t[0], self.o.terms);
         let np = arity.min(MAX_PHASES);
         if terms as usize > MAX_TERMS {
@@ -438,12 +432,8 @@ impl Stencil2<'_> {
         let q2 = q
             .q0_c
             .wrapping_add(q.base_c.wrapping_add(run_c).wrapping_add(jc) as i32);
-        let arity = self.o.arity;
-        let r = arity as i32;
         let [n_t_r, n_t_c] = self.o.n_t;
-        let nph = arity * arity;
-        let block = n_t_r * n_t_c;
-        let np = nph.min(MAX_PHASES);
+        let nph = self.o.arity * self.o.arity;
         let mut g = 0;
         while g < nph {
             let mut acc = [[0.0f32; 4]; MAX_PHASES as usize];
@@ -451,39 +441,54 @@ impl Stencil2<'_> {
                 let j1 = q1.wrapping_sub(q.t_min_r.wrapping_add(k1 as i32));
                 for k2 in 0..n_t_c {
                     let f = self.load(j1, q2.wrapping_sub(q.t_min_c.wrapping_add(k2 as i32)))?;
-                    let t = k1 * n_t_c + k2;
-                    for p in 0..np {
-                        if g + p < nph {
-                            axpy(
-                                &mut acc[p as usize],
-                                self.taps.tap(t + (g + p) * block)?,
-                                &f,
-                            );
-                        }
-                    }
+                    self.add_tap(&mut acc, g, k1 * n_t_c + k2, &f)?;
                 }
             }
-            for p in 0..np {
-                let pp = g + p;
-                let o1 = r
-                    .wrapping_mul(q1)
-                    .wrapping_add((pp / arity) as i32)
-                    .wrapping_sub(q.first_r);
-                let o2 = r
-                    .wrapping_mul(q2)
-                    .wrapping_add((pp % arity) as i32)
-                    .wrapping_sub(q.first_c);
-                if pp < nph
-                    && o1 >= 0
-                    && o1 < q.rows_out as i32
-                    && o2 >= 0
-                    && o2 < q.cols_out as i32
-                {
-                    let o = (o1 as u32).wrapping_mul(q.cols_out).wrapping_add(o2 as u32);
-                    self.store(dst, o, acc[p as usize])?;
-                }
+            self.store_pairs(dst, q1, q2, g, &acc)?;
+            g += nph.min(MAX_PHASES);
+        }
+        Ok(())
+    }
+
+    /// `add_tap`: input `f` of tap `t` into every phase pair of group `g`.
+    pub(super) fn add_tap(&self, acc: &mut [V4], g: u32, t: u32, f: &V4) -> Result<()> {
+        let nph = self.o.arity * self.o.arity;
+        let block = self.o.n_t[0] * self.o.n_t[1];
+        for p in 0..nph.min(MAX_PHASES) {
+            if g + p < nph {
+                axpy(&mut acc[p as usize], self.taps.tap(t + (g + p) * block)?, f);
             }
-            g += np;
+        }
+        Ok(())
+    }
+
+    /// `store_pairs`: the phase pairs of group `g` of cell `(q1, q2)` that
+    /// fall in the output.
+    pub(super) fn store_pairs(
+        &self,
+        dst: &mut Dst,
+        q1: i32,
+        q2: i32,
+        g: u32,
+        acc: &[V4],
+    ) -> Result<()> {
+        let q = &self.q;
+        let arity = self.o.arity;
+        let (r, nph) = (arity as i32, arity * arity);
+        for p in 0..nph.min(MAX_PHASES) {
+            let pp = g + p;
+            let o1 = r
+                .wrapping_mul(q1)
+                .wrapping_add((pp / arity) as i32)
+                .wrapping_sub(q.first_r);
+            let o2 = r
+                .wrapping_mul(q2)
+                .wrapping_add((pp % arity) as i32)
+                .wrapping_sub(q.first_c);
+            if pp < nph && o1 >= 0 && o1 < q.rows_out as i32 && o2 >= 0 && o2 < q.cols_out as i32 {
+                let o = (o1 as u32).wrapping_mul(q.cols_out).wrapping_add(o2 as u32);
+                self.store(dst, o, acc[p as usize])?;
+            }
         }
         Ok(())
     }

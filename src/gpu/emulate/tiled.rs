@@ -8,7 +8,7 @@
 //! error, so a window too small for the taps cannot pass.
 
 use super::fail;
-use super::invoke::{axpy, Dst, Inputs, Stencil1, Stencil2};
+use super::invoke::{Dst, Inputs, Stencil1, Stencil2};
 use crate::error::Result;
 use crate::gpu::{MAX_PHASES, TILE_VALUES, WORKGROUP_SIZE};
 
@@ -133,11 +133,7 @@ impl Stencil2<'_> {
             }
         }
         // workgroupBarrier()
-        let arity = self.o.arity;
-        let r = arity as i32;
-        let nph = arity * arity;
-        let block = n_t_r * n_t_c;
-        let np = nph.min(MAX_PHASES);
+        let nph = self.o.arity * self.o.arity;
         for lid in 0..n {
             let q2 = q2_0.wrapping_add(lid as i32);
             let mut g = 0;
@@ -156,39 +152,11 @@ impl Stencil2<'_> {
                             }
                             f[c as usize] = tile[at];
                         }
-                        let t = k1 * n_t_c + k2;
-                        for p in 0..np {
-                            if g + p < nph {
-                                axpy(
-                                    &mut acc[p as usize],
-                                    self.taps.tap(t + (g + p) * block)?,
-                                    &f,
-                                );
-                            }
-                        }
+                        self.add_tap(&mut acc, g, k1 * n_t_c + k2, &f)?;
                     }
                 }
-                for p in 0..np {
-                    let pp = g + p;
-                    let o1 = r
-                        .wrapping_mul(q1)
-                        .wrapping_add((pp / arity) as i32)
-                        .wrapping_sub(q.first_r);
-                    let o2 = r
-                        .wrapping_mul(q2)
-                        .wrapping_add((pp % arity) as i32)
-                        .wrapping_sub(q.first_c);
-                    if pp < nph
-                        && o1 >= 0
-                        && o1 < q.rows_out as i32
-                        && o2 >= 0
-                        && o2 < q.cols_out as i32
-                    {
-                        let o = (o1 as u32).wrapping_mul(q.cols_out).wrapping_add(o2 as u32);
-                        self.store(dst, o, acc[p as usize])?;
-                    }
-                }
-                g += np;
+                self.store_pairs(dst, q1, q2, g, &acc)?;
+                g += nph.min(MAX_PHASES);
             }
         }
         Ok(u64::from(n))
