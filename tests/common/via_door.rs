@@ -30,17 +30,30 @@ pub struct Downloaded {
     pub levels: Vec<(usize, Vec<f32>)>,
 }
 
-/// The job options of the GPU run options `o`.
+/// The job options of the GPU run options `o`. `o` is destructured field
+/// by field, so a new `RunOptions` field fails to compile here until it is
+/// carried over (one was once dropped silently).
 pub fn options_of(o: &RunOptions) -> Options {
+    let RunOptions {
+        download: _,
+        poison,
+        max_workgroups_per_dim,
+        fuse,
+        separable,
+        max_tile_values,
+        memory_budget,
+        gpu_tiles,
+        gpu_const_taps,
+    } = o.clone();
     Options {
-        fuse: o.fuse,
-        separable: o.separable,
-        memory_budget: o.memory_budget,
-        max_tile_values: o.max_tile_values,
-        max_workgroups_per_dim: o.max_workgroups_per_dim,
-        poison: o.poison,
-        gpu_tiles: o.gpu_tiles,
-        gpu_const_taps: o.gpu_const_taps,
+        fuse,
+        separable,
+        memory_budget,
+        max_tile_values,
+        max_workgroups_per_dim,
+        poison,
+        gpu_tiles,
+        gpu_const_taps,
         ..Options::default()
     }
 }
