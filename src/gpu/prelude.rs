@@ -3,8 +3,9 @@
 //! A line `#import NAME` in a shader is replaced by the module `NAME`:
 //! one of the files in `shaders/shared/` ([`SHARED`]), `constants`, which
 //! is generated here from the Rust constants the kernels share with the host
-//! ([`constants`]: `WG`, `TAP_BLOCK`, `MAX_PHASES` and the boundary codes
-//! `EXT_*` of [`Extension`]), so no constant is written twice, or
+//! ([`constants`]: `WG`, `TAP_BLOCK`, `MAX_PHASES`, `MAX_TERMS`,
+//! `TILE_VALUES` and the boundary codes `EXT_*` of [`Extension`]), so no
+//! constant is written twice, or
 //! `const_taps`, the generated tap overrides ([`const_taps`]). Modules may
 //! import others; each is pasted once per shader, at its first import, so
 //! imports are idempotent (as in vello's `shader/shared` preprocessor).

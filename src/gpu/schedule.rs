@@ -38,8 +38,8 @@ pub struct DeviceCaps {
     /// Plan the interior of the general 2D kernel's passes and of the 1D
     /// kernel's passes along grid columns through workgroup tiles
     /// ([`Run::tiled`]) where the tile fits (a choice, not a
-    /// limit: [`DeviceCaps::from_limits`] leaves it off, the kernels measured
-    /// faster on lavapipe; [`crate::job::Options::gpu_tiles`] turns it on).
+    /// limit: [`DeviceCaps::from_limits`] leaves it off, as the plain kernels
+    /// measured faster on lavapipe; [`crate::job::Options::gpu_tiles`] turns it on).
     pub workgroup_tiles: bool,
     /// Plan passes whose tap table is small ([`super::MAX_CONST_TAPS`])
     /// with the taps as pipeline constants ([`Pass::const_taps`]; pipelines
