@@ -12,10 +12,9 @@
 # `dpkg -x` into .gpu-bench/root, found through LD_LIBRARY_PATH, so nothing is
 # installed system-wide. What `run` measures: `subdiv info`, every workload on
 # every backend (`bench --backend all --runs 5 --json`), every workload again
-# on the GPU with each option built for real GPUs (`--gpu-tiles`: workgroup
-# tiles, rows named gpu-tiles; `--gpu-const-taps`: taps as pipeline constants,
-# rows named gpu-consttaps) and W6 on the general 2D kernel plain and with
-# each (`--no-separable`, where both apply in full), W4 alone on the GPU
+# on the GPU with the option built for real GPUs (`--gpu-tiles`: workgroup
+# tiles, rows named gpu-tiles) and W6 on the general 2D kernel plain and
+# tiled (`--no-separable`, where tiles apply in full), W4 alone on the GPU
 # (untiled where the card's storage bindings hold its 1 GiB output: the JSON
 # says whether it tiled), and an 8192×8192 render of a 9-level surface (the
 # grid is drawn from the GPU buffer, so it must fit one storage binding:
@@ -70,10 +69,8 @@ run() {
     fi
     "$bin" info 2>&1 | tee "$out/info.txt"
     "$bin" bench --backend all --runs 5 --json "$out/bench.json" 2>&1 | tee "$out/bench.txt"
-    for t in tiles const-taps; do
-        "$bin" bench --backend gpu --gpu-$t --runs 5 --json "$out/bench-$t.json" 2>&1 | tee "$out/bench-$t.txt"
-    done
-    for t in "" tiles const-taps; do
+    "$bin" bench --backend gpu --gpu-tiles --runs 5 --json "$out/bench-tiles.json" 2>&1 | tee "$out/bench-tiles.txt"
+    for t in "" tiles; do
         # shellcheck disable=SC2086
         "$bin" bench --workload W6 --backend gpu --no-separable ${t:+--gpu-$t} --runs 5 \
             --json "$out/w6-general${t:+-$t}.json" 2>&1 | tee "$out/w6-general${t:+-$t}.txt"
@@ -82,7 +79,7 @@ run() {
     "$bin" render --grid --input assets/table5.csv --levels 9 --size 8192x8192 \
         --backend gpu --output "$out/surface.png" 2>&1 | tee "$out/render.txt"
     echo "kernel timers in bench.json:" $(grep -o '"kernel_timer": "[a-z]*"' "$out/bench.json" | sort | uniq -c)
-    echo "results in $out: info.txt bench{,-tiles,-const-taps}.{txt,json} w6-general{,-tiles,-const-taps}.{txt,json} w4.{txt,json} render.txt surface.png"
+    echo "results in $out: info.txt bench{,-tiles}.{txt,json} w6-general{,-tiles}.{txt,json} w4.{txt,json} render.txt surface.png"
 }
 
 case "${1:-prepare}" in

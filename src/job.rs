@@ -84,14 +84,9 @@ pub struct Options {
     /// passes along a grid's columns through workgroup tiles
     /// (`--gpu-tiles`): each workgroup loads its input window into
     /// workgroup memory once instead of once per tap, built for real GPUs.
-    /// Off by default: on lavapipe the plain kernels are faster (README,
+    /// Off by default: on lavapipe the plain kernels are faster (docs/benchmarks.md,
     /// *GPU on lavapipe*), and no real GPU has timed them yet.
     pub gpu_tiles: bool,
-    /// GPU: give passes with at most 64 taps their taps as pipeline
-    /// constants (`--gpu-const-taps`; pipelines cached per tap table)
-    /// instead of uniform loads, for compilers that fold them into
-    /// immediates. Off by default: lavapipe runs it slower.
-    pub gpu_const_taps: bool,
 }
 
 impl Default for Options {
@@ -106,7 +101,6 @@ impl Default for Options {
             poison: false,
             threads: None,
             gpu_tiles: false,
-            gpu_const_taps: false,
         }
     }
 }

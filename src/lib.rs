@@ -12,17 +12,17 @@
 //! ```
 //! use subdiv::{refine, Backend, Boundary, Curve, Job, Scheme};
 //!
-//! # fn main() -> subdiv::Result<()> {
-//! let square = Curve::new(2, vec![0.0, 0.0, 1.0, 0.0, 1.0, 1.0, 0.0, 1.0])?;
-//! let scheme = Scheme::binary(1, 0, 0.1)?; // P(1, 0, 1/10)
-//! let job = Job::new(square, scheme, 3, Boundary::Periodic);
-//! let out = refine(&job, Backend::Cpu)?; // or Gpu, Reference, Auto
-//! assert_eq!(out.levels()[0].values().len(), 4 * 8 * 2); // 4 points × 2³, D = 2
-//! // Every level, or a stream to .npy under a memory budget:
-//! let every = refine(&job.clone().every_level(), Backend::Reference)?;
-//! assert_eq!(every.levels().len(), 3);
-//! # Ok(())
-//! # }
+//! fn main() -> subdiv::Result<()> {
+//!     let square = Curve::new(2, vec![0.0, 0.0, 1.0, 0.0, 1.0, 1.0, 0.0, 1.0])?;
+//!     let scheme = Scheme::binary(1, 0, 0.1)?; // P(1, 0, 1/10)
+//!     let job = Job::new(square, scheme, 3, Boundary::Periodic);
+//!     let out = refine(&job, Backend::Cpu)?; // or Gpu, Reference, Auto
+//!     assert_eq!(out.levels()[0].values().len(), 4 * 8 * 2); // 4 points × 2³, D = 2
+//!     // Every level, or a stream to .npy under a memory budget:
+//!     let every = refine(&job.clone().every_level(), Backend::Reference)?;
+//!     assert_eq!(every.levels().len(), 3);
+//!     Ok(())
+//! }
 //! ```
 //!
 //! ## How a job flows
@@ -108,3 +108,27 @@ pub use plan::MAX_OUTPUT_VALUES;
 pub use plan::{Plan, Target};
 pub use scheme::Scheme;
 pub use sink::Produced;
+
+#[cfg(test)]
+mod readme {
+    /// The README's library quick start is this crate's own doc-test: the
+    /// ```rust block under "Quick start: Rust library" equals the crate
+    /// docs' example line for line.
+    #[test]
+    fn readme_quick_start_is_the_crate_doc_test() {
+        let block = |text: &str, start: &str| -> String {
+            let from = text.find(start).expect("quick start heading") + start.len();
+            let body = &text[from..];
+            let body = &body[body.find("```").expect("opening fence")..];
+            let body = &body[body.find('\n').expect("fence line") + 1..];
+            body[..body.find("```").expect("closing fence")].to_string()
+        };
+        let readme = block(include_str!("../README.md"), "## Quick start: Rust library");
+        let lib: String = include_str!("lib.rs")
+            .lines()
+            .filter_map(|l| l.strip_prefix("//!"))
+            .map(|l| format!("{}\n", l.strip_prefix(' ').unwrap_or(l)))
+            .collect();
+        assert_eq!(readme, block(&lib, "## Quick start"));
+    }
+}

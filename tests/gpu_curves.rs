@@ -1,9 +1,7 @@
 //! GPU curve refinement against the f64 reference on fresh random inputs:
 //! every scheme family, all three boundaries, D = 1..=4, 8 levels, sizes at the
 //! minimum, minimum + 1 and an odd size, split dispatches, and one job of more
-//! than 65535 workgroups; the binary family also with the taps as pipeline
-//! constants (`gpu_const_taps`). Output buffers are NaN-poisoned before
-//! every run.
+//! than 65535 workgroups. Output buffers are NaN-poisoned before every run.
 
 mod gpu_common;
 
@@ -28,17 +26,11 @@ fn check(
     n: usize,
     dim: usize,
     opts: &RunOptions,
-) -> usize {
+) {
     let what = format!("{what}, {boundary}, n = {n}, D = {dim}");
     let curve = Curve::new(dim, random_values(rng, n * dim)).expect("curve");
     let plan = plan_curve(n, dim, scheme, levels, boundary).expect("plan");
     let tol = curve_tolerance(&plan);
-    let sched = curve_schedule(&plan, n, &ctx.caps_for(opts), opts).expect("schedule");
-    let const_passes = sched
-        .passes
-        .iter()
-        .filter(|p| p.const_taps.is_some())
-        .count();
     let run = ctx
         .run_curve_plan(&plan, &curve, opts)
         .unwrap_or_else(|e| panic!("{what}: {e}"));
@@ -54,24 +46,12 @@ fn check(
         assert_eq!(got.len(), r.len(), "{what}, level {k}: points");
         assert_close(&format!("{what}, level {k}"), &got.data, &r.data, tol);
     }
-    const_passes
 }
 
 /// Every boundary × {minimum, minimum + 1, an odd size}, D cycling through 1..=4.
 fn matrix(ctx: &GpuContext, test: &str, schemes: &[(&str, Scheme)]) {
-    let const_passes = matrix_with(ctx, test, schemes, &poisoned_all());
-    assert_eq!(const_passes, 0, "{test}: constant taps by default");
-}
-
-/// [`matrix`] under `opts`; returns the passes that ran with constant taps.
-fn matrix_with(
-    ctx: &GpuContext,
-    test: &str,
-    schemes: &[(&str, Scheme)],
-    opts: &RunOptions,
-) -> usize {
+    let opts = poisoned_all();
     let mut rng = rng(test);
-    let mut const_passes = 0;
     for (name, scheme) in schemes {
         for (bi, b) in BOUNDARIES.into_iter().enumerate() {
             let min = min_curve(scheme, LEVELS, b);
@@ -81,11 +61,10 @@ fn matrix_with(
             let odd = ((1e6 / growth) as usize).min(67).max(min + 2) | 1;
             for (si, n) in [min, min + 1, odd].into_iter().enumerate() {
                 let dim = 1 + (3 * bi + si) % 4;
-                const_passes += check(ctx, &mut rng, name, scheme, LEVELS, b, n, dim, opts);
+                check(ctx, &mut rng, name, scheme, LEVELS, b, n, dim, &opts);
             }
         }
     }
-    const_passes
 }
 
 fn binary_family() -> Vec<(&'static str, Scheme)> {
@@ -102,24 +81,6 @@ fn binary_family() -> Vec<(&'static str, Scheme)> {
 
 fn binary_family_matches_reference(ctx: &GpuContext) {
     matrix(ctx, "binary_family", &binary_family());
-}
-
-/// The taps as pipeline constants (`gpu_const_taps`), one pipeline per tap
-/// table; the fused passes too (fused tables over 64 taps keep the uniform
-/// block).
-fn binary_family_const_taps_match_reference(ctx: &GpuContext) {
-    for (test, download) in [
-        ("binary_const_taps", subdiv::gpu::Download::All),
-        ("binary_const_taps fused", subdiv::gpu::Download::Last),
-    ] {
-        let opts = RunOptions {
-            gpu_const_taps: true,
-            download,
-            ..poisoned_all()
-        };
-        let n = matrix_with(ctx, test, &binary_family(), &opts);
-        assert!(n > 0, "{test}: no pass ran with constant taps");
-    }
 }
 
 fn ternary_matches_reference(ctx: &GpuContext) {
@@ -260,10 +221,6 @@ fn main() -> std::process::ExitCode {
         harness::gpu(
             "binary_family_matches_reference",
             binary_family_matches_reference,
-        ),
-        harness::gpu(
-            "binary_family_const_taps_match_reference",
-            binary_family_const_taps_match_reference,
         ),
         harness::gpu("ternary_matches_reference", ternary_matches_reference),
         harness::gpu("custom_masks_match_reference", custom_masks_match_reference),

@@ -17,7 +17,6 @@ fn small_caps() -> DeviceCaps {
         uniform_align: 256,
         workgroup_storage: 16_384,
         workgroup_tiles: false,
-        const_taps: false,
     }
 }
 

@@ -358,37 +358,6 @@ fn split_dispatches_match_reference(ctx: &GpuContext) {
     }
 }
 
-/// The taps as pipeline constants (`gpu_const_taps`), on the general 2D
-/// kernel (plain and tiled) and the separable passes: every pass the
-/// bivariate family runs has at most 64 taps.
-fn const_taps_match_reference(ctx: &GpuContext) {
-    let mut rng = rng("const_taps");
-    let mut const_passes = 0;
-    for path in [Path::General, Path::Tiled, Path::Separable] {
-        let opts = RunOptions {
-            gpu_const_taps: true,
-            ..path.options()
-        };
-        for (name, scheme) in bivariate_family() {
-            for b in BOUNDARIES {
-                let (mr, mc) = min_grid(&scheme, 2, b);
-                let shape = ((mr + 3) | 1, (mc + 70) | 1);
-                let plan = plan_grid(shape.0, shape.1, 2, &scheme, 2, b).expect("plan");
-                let caps = ctx.caps_for(&opts);
-                let sched = grid_schedule(&plan, shape.0, shape.1, &caps, &opts).expect("schedule");
-                const_passes += sched
-                    .passes
-                    .iter()
-                    .filter(|p| p.const_taps.is_some())
-                    .count();
-                let what = format!("{name}, {path:?}, constant taps");
-                check(ctx, &mut rng, &what, &scheme, 2, b, shape, 2, &opts);
-            }
-        }
-    }
-    assert!(const_passes > 0, "no pass ran with constant taps");
-}
-
 /// Rows of cells wider than a workgroup from the first level on, so the
 /// general kernel's interior workgroups start at cell columns other than the
 /// first (what a kernel that stages each workgroup's window in workgroup
@@ -497,7 +466,6 @@ fn main() -> std::process::ExitCode {
             "split_dispatches_match_reference",
             split_dispatches_match_reference,
         ),
-        harness::gpu("const_taps_match_reference", const_taps_match_reference),
         harness::gpu(
             "wide_rows_span_several_workgroups",
             wide_rows_span_several_workgroups,

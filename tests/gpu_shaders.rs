@@ -8,7 +8,7 @@ use naga::valid::{Capabilities, ValidationFlags, Validator};
 use std::path::PathBuf;
 use subdiv::gpu::{
     FillParams, Kernel, Spec, Stencil1Params, Stencil2Params, FILL_STORES, FILL_WGSL,
-    MAX_CONST_TAPS, MAX_PHASES, TAP_BLOCK_VEC4, WORKGROUP_SIZE,
+    MAX_PHASES, TAP_BLOCK_VEC4, WORKGROUP_SIZE,
 };
 
 fn shader_dir() -> PathBuf {
@@ -173,7 +173,6 @@ fn specs() -> Vec<Spec> {
                         sum,
                         tiled: false,
                         cells: 1,
-                        const_taps: None,
                     };
                     v.push(plain);
                     // Tiled: as many cells as the tile holds (what the schedule picks).
@@ -198,7 +197,6 @@ fn specs() -> Vec<Spec> {
                     sum: false,
                     tiled: false,
                     cells: 1,
-                    const_taps: None,
                 };
                 v.push(plain);
                 let window = n_t * (subdiv::gpu::WORKGROUP_SIZE + plain.n_t[1] - 1) * plain.dim;
@@ -210,11 +208,6 @@ fn specs() -> Vec<Spec> {
                 }
             }
         }
-    }
-    // Constant taps: distinct values, so a tap passed under another name shows.
-    let taps: [u32; MAX_CONST_TAPS] = std::array::from_fn(|k| (0.5 + k as f32 / 64.0).to_bits());
-    for s in v.iter_mut().step_by(3) {
-        s.const_taps = Some(taps);
     }
     v
 }
@@ -296,13 +289,7 @@ fn specialised_kernels_validate_with_every_override_applied() {
             ("ARITY", f64::from(spec.arity)),
             ("DIM", f64::from(spec.dim)),
             ("BORDER", b(spec.border)),
-            ("CONST_TAPS", b(spec.const_taps.is_some())),
         ];
-        let tap_names: Vec<String> = (0..MAX_CONST_TAPS).map(|k| format!("TAP_{k}")).collect();
-        let taps = spec.const_taps.unwrap_or([0; MAX_CONST_TAPS]);
-        for (n, t) in tap_names.iter().zip(taps) {
-            want.push((n.as_str(), f64::from(f32::from_bits(t))));
-        }
         match k {
             Kernel::Stencil1 => {
                 want.push(("N_T", f64::from(spec.n_t[0])));

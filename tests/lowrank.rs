@@ -319,7 +319,6 @@ fn caps(max: u32, align: u32) -> DeviceCaps {
         uniform_align: align,
         workgroup_storage: 16_384,
         workgroup_tiles: false,
-        const_taps: false,
     }
 }
 

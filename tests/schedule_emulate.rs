@@ -46,7 +46,6 @@ fn real_caps() -> DeviceCaps {
         uniform_align: 256,
         workgroup_storage: 16_384,
         workgroup_tiles: false,
-        const_taps: false,
     }
 }
 
@@ -71,7 +70,6 @@ struct Seen {
     vec_passes: usize,
     separable: usize,
     tiled_runs: usize,
-    const_taps: usize,
 }
 
 impl Seen {
@@ -87,7 +85,6 @@ impl Seen {
             self.vec_passes += usize::from(p.vec);
             self.separable += usize::from(p.dst == subdiv::gpu::Slot::Mid);
             self.tiled_runs += p.runs.iter().filter(|r| r.tiled).count();
-            self.const_taps += usize::from(p.const_taps.is_some());
         }
     }
 }
@@ -369,8 +366,6 @@ fn grid_schedules_match_the_reference() {
                     for group in [1, levels] {
                         let caps = DeviceCaps {
                             workgroup_tiles: tiles,
-                            // Half the cases with the taps as pipeline constants.
-                            const_taps: rng.gen_bool(0.5),
                             ..[real_caps(), tiny_caps(rng.gen_range(1..=3))][rng.gen_range(0..2)]
                         };
                         let sched = job.schedule(group, separable, &caps);
@@ -389,7 +384,6 @@ fn grid_schedules_match_the_reference() {
     eprintln!("{seen:?}");
     assert!(seen.split_passes > 0 && seen.fused_passes > 0 && seen.separable > 0);
     assert!(seen.border_runs > 0 && seen.interior_runs > 0 && seen.tiled_runs > 0);
-    assert!(seen.const_taps > 0);
 }
 
 /// Arities past `MAX_PHASES` accumulators run in phase groups: a 1D custom

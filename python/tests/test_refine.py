@@ -131,7 +131,7 @@ def test_gpu_within_f32_bound(rng, gpu):
     out, used = subdiv.refine_and_report(data, levels=3, boundary="trim", backend="gpu")
     assert used.startswith("gpu")
     assert out.dtype == np.float64
-    # f32 kernels: about 1e-7..1e-6 relative per level (README, "GPU backend").
+    # f32 kernels: about 1e-7..1e-6 relative per level (docs/gpu.md, "Precision").
     assert rel_err(out, ref) <= 1e-5
     g = rng.uniform(-1, 1, size=(17, 23))
     gref = subdiv.refine(g, grid=True, levels=2, boundary="extrapolate", backend="reference")

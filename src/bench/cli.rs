@@ -59,10 +59,6 @@ pub struct BenchArgs {
     /// the rows' backend name gains `-tiles`.
     #[arg(long)]
     pub gpu_tiles: bool,
-    /// GPU: taps as pipeline constants in passes with at most 64 of them;
-    /// the rows' backend name gains `-consttaps`.
-    #[arg(long)]
-    pub gpu_const_taps: bool,
 }
 
 /// The most timed runs per workload and backend `--runs` accepts.

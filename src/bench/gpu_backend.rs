@@ -84,7 +84,6 @@ impl GpuBench {
             separable: o.separable,
             max_tile_values: o.max_tile_values,
             gpu_tiles: o.gpu_tiles,
-            gpu_const_taps: o.gpu_const_taps,
             ..Options::default()
         };
         w.plan(input, &options, Target::Gpu)
@@ -133,7 +132,6 @@ pub fn gpu_backends(args: &BenchArgs) -> Vec<Box<dyn BenchBackend>> {
                 fuse: !args.no_fuse,
                 separable: !args.no_separable,
                 gpu_tiles: args.gpu_tiles,
-                gpu_const_taps: args.gpu_const_taps,
                 ..RunOptions::default()
             };
             vec![Box::new(GpuBench::new(ctx, opts))]
@@ -156,16 +154,12 @@ fn timed(f: impl FnOnce() -> Result<()>) -> Result<f64> {
 }
 
 impl BenchBackend for GpuBench {
-    /// `gpu`, `-tiles` added with workgroup tiles (`--gpu-tiles`) and
-    /// `-consttaps` with taps as pipeline constants (`--gpu-const-taps`), so
+    /// `gpu`, `-tiles` added with workgroup tiles (`--gpu-tiles`), so
     /// rows of each kind stay apart in one table or JSON file.
     fn name(&self) -> String {
         let mut n = String::from("gpu");
         if self.opts.gpu_tiles {
             n.push_str("-tiles");
-        }
-        if self.opts.gpu_const_taps {
-            n.push_str("-consttaps");
         }
         n
     }

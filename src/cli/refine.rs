@@ -89,7 +89,7 @@ pub struct JobArgs {
     /// ternary: initial tension β0 ∈ [−2, ∞) \ {−1} [default: 6]
     #[arg(long, value_name = "B", value_parser = parse_real, allow_hyphen_values = true)]
     beta0: Option<f64>,
-    /// custom: the mask file (JSON: {"arity": 2, "masks": [{"lo": 0, "coeffs": [...]}]}; see README)
+    /// custom: the mask file (JSON: {"arity": 2, "masks": [{"lo": 0, "coeffs": [...]}]}; see docs/cli.md)
     #[arg(long, value_name = "FILE.json")]
     pub mask: Option<PathBuf>,
     /// custom: accept masks that break the sum rules (the scheme cannot converge)
@@ -133,10 +133,6 @@ pub struct JobArgs {
     /// slower on lavapipe
     #[arg(long)]
     pub gpu_tiles: bool,
-    /// GPU: passes with at most 64 taps get them as pipeline constants (pipelines
-    /// cached per mask) instead of uniform loads; slower on lavapipe
-    #[arg(long)]
-    pub gpu_const_taps: bool,
     /// At most this many bytes of buffers at once: GPU jobs run tile by tile; a curve
     /// or grid written to .npy whose output exceeds it is streamed to the file in
     /// tiles or bands, on the backend --backend picks (every backend refuses a
@@ -152,7 +148,6 @@ impl JobArgs {
             fuse: !self.no_fuse,
             separable: !self.no_separable,
             gpu_tiles: self.gpu_tiles,
-            gpu_const_taps: self.gpu_const_taps,
             memory_budget: self.memory_budget,
             ..Options::default()
         }

@@ -228,7 +228,6 @@ pub fn emulate(schedule: &Schedule, caps: &DeviceCaps, input: &[f32]) -> Result<
             let t = Taps {
                 values: &taps,
                 start: (pass.tap_offset / 4) as usize,
-                konst: Spec::of(pass, run).const_taps,
             };
             out.cells_run += run_dispatch(pass, run, p, src, t, &mut dst)?;
             out.dispatches += 1;

@@ -52,9 +52,6 @@ pub struct RunOptions {
     /// passes along grid columns ([`crate::job::Options::gpu_tiles`],
     /// [`DeviceCaps::workgroup_tiles`]).
     pub gpu_tiles: bool,
-    /// Taps as pipeline constants where a pass has at most 64
-    /// ([`crate::job::Options::gpu_const_taps`], [`DeviceCaps::const_taps`]).
-    pub gpu_const_taps: bool,
 }
 
 impl RunOptions {
@@ -69,7 +66,6 @@ impl RunOptions {
             max_tile_values: o.max_tile_values,
             memory_budget: o.memory_budget,
             gpu_tiles: o.gpu_tiles,
-            gpu_const_taps: o.gpu_const_taps,
         }
     }
 
@@ -77,12 +73,10 @@ impl RunOptions {
     /// `device`'s, lowered by [`RunOptions::max_workgroups_per_dim`] and
     /// [`RunOptions::max_tile_values`] (a per-buffer binding limit, so an
     /// untiled run over it is refused as on a smaller device), with
-    /// workgroup tiles and constant taps as [`RunOptions::gpu_tiles`] and
-    /// [`RunOptions::gpu_const_taps`] ask.
+    /// workgroup tiles as [`RunOptions::gpu_tiles`] asks.
     pub fn caps(&self, device: DeviceCaps) -> DeviceCaps {
         let mut caps = device;
         caps.workgroup_tiles = self.gpu_tiles;
-        caps.const_taps = self.gpu_const_taps;
         if let Some(m) = self.max_workgroups_per_dim {
             caps.max_workgroups_per_dim = caps.max_workgroups_per_dim.min(m.max(1));
         }
@@ -104,7 +98,6 @@ impl Default for RunOptions {
             max_tile_values: None,
             memory_budget: None,
             gpu_tiles: false,
-            gpu_const_taps: false,
         }
     }
 }

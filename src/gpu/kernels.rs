@@ -10,19 +10,12 @@ use super::params::{Stencil1Params, Stencil2Params};
 use super::schedule::{Pass, Run};
 use std::collections::HashMap;
 use std::num::NonZeroU64;
-use std::sync::{LazyLock, Mutex, OnceLock};
+use std::sync::{Mutex, OnceLock};
 
 /// WGSL source of the 1D stencil kernel (`shaders/stencil1d.wgsl`).
 pub const STENCIL1D_WGSL: &str = include_str!("../../shaders/stencil1d.wgsl");
 /// WGSL source of the general 2D mask kernel (`shaders/stencil2d.wgsl`).
 pub const STENCIL2D_WGSL: &str = include_str!("../../shaders/stencil2d.wgsl");
-
-/// The overrides `TAP_0` … `TAP_63` of the generated `const_taps` module.
-static TAP_NAMES: LazyLock<Vec<String>> = LazyLock::new(|| {
-    (0..super::MAX_CONST_TAPS)
-        .map(|k| format!("TAP_{k}"))
-        .collect()
-});
 
 /// Which kernel a pass runs.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -105,9 +98,6 @@ pub struct Spec {
     /// `CELLS` (1D kernel only: the cells each invocation of `main_tiled`
     /// runs; 1 otherwise).
     pub cells: u32,
-    /// `CONST_TAPS` and `TAP_0` … (f32 bits): the pass's taps as pipeline
-    /// constants ([`Pass::const_taps`]); `None`: read from the uniform block.
-    pub const_taps: Option<[u32; super::MAX_CONST_TAPS]>,
 }
 
 impl Spec {
@@ -125,7 +115,6 @@ impl Spec {
             sum: pass.sum,
             tiled: run.tiled,
             cells: run.block,
-            const_taps: pass.const_taps,
         }
     }
 
@@ -144,18 +133,7 @@ impl Spec {
             ("ARITY", f64::from(self.arity)),
             ("DIM", f64::from(self.dim)),
             ("BORDER", if self.border { 1.0 } else { 0.0 }),
-            (
-                "CONST_TAPS",
-                if self.const_taps.is_some() { 1.0 } else { 0.0 },
-            ),
         ];
-        let taps = self.const_taps.unwrap_or([0; super::MAX_CONST_TAPS]);
-        c.extend(
-            TAP_NAMES
-                .iter()
-                .zip(taps)
-                .map(|(n, b)| (n.as_str(), f64::from(f32::from_bits(b)))),
-        );
         match self.kernel {
             Kernel::Stencil1 => {
                 c.push(("N_T", f64::from(self.n_t[0])));
@@ -275,19 +253,14 @@ impl Kernels {
                 let constants = spec.constants();
                 device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
                     label: Some(&format!(
-                        "{} arity {} taps {:?} D={}{}{}{}{}",
+                        "{} arity {} taps {:?} D={}{}{}{}",
                         spec.kernel.file(),
                         spec.arity,
                         spec.n_t,
                         spec.dim,
                         if spec.border { " border" } else { "" },
                         if spec.vec { " vec4" } else { "" },
-                        if spec.tiled { " tiled" } else { "" },
-                        if spec.const_taps.is_some() {
-                            " const taps"
-                        } else {
-                            ""
-                        }
+                        if spec.tiled { " tiled" } else { "" }
                     )),
                     layout: Some(&k.pipeline_layout),
                     module: &k.module,

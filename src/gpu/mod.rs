@@ -80,11 +80,6 @@ pub const TAP_BLOCK_VEC4: u32 = 4096;
 /// once per cell.
 pub const MAX_PHASES: u32 = 16;
 
-/// Taps up to which a pass's table can be pipeline constants (twin of the
-/// generated `TAP_0` … `TAP_63` of the WGSL module `const_taps`,
-/// [`prelude::const_taps`]).
-pub const MAX_CONST_TAPS: usize = 64;
-
 /// f32 values of the workgroup tile of the general 2D kernel's
 /// `main_tiled` (twin of `TILE_VALUES` in the WGSL): 16 KiB, WebGPU's
 /// least `max_compute_workgroup_storage_size`. A pass is tiled when its

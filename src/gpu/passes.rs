@@ -4,7 +4,7 @@
 use super::kernels::Kernel;
 use super::params::{Stencil1Params, Stencil2Params};
 use super::schedule::{check, DeviceCaps, Dispatch, Pass, PassParams, Run, Slot};
-use super::{MAX_CONST_TAPS, TAP_BLOCK_VEC4, TILE_VALUES, WORKGROUP_SIZE};
+use super::{TAP_BLOCK_VEC4, TILE_VALUES, WORKGROUP_SIZE};
 use crate::boundary::AxisStep;
 use crate::error::{Error, Result};
 use crate::mask::{Mask1, Mask2};
@@ -269,7 +269,6 @@ fn new_pass(kernel: Kernel, arity: usize, io: PassIo<'_>, tap_offset: u64) -> Pa
         sum: false,
         runs: Vec::new(),
         cells: 0,
-        const_taps: None,
         tap_offset,
         src,
         dst,
@@ -341,7 +340,6 @@ pub(super) fn line_pass(
     let lines = packed(lines);
     small_u(cells * lines.n_batch, "cells of all lines")?;
     let tap_offset = io.taps.push(&table)?;
-    let const_taps = const_taps(io.caps, &table);
     let (interior, border) = axis_runs(step, q0, cells, t_min, n_t);
     let mut runs = Vec::new();
     for (run, is_border) in [(interior, false), (border, true)] {
@@ -401,22 +399,8 @@ pub(super) fn line_pass(
         runs,
         cells: cells * lines.n_batch,
         out_values,
-        const_taps,
         ..new_pass(Kernel::Stencil1, mask.arity, io, tap_offset)
     })
-}
-
-/// A pass's tap table as pipeline constants, if the caps ask for them and
-/// it has at most [`MAX_CONST_TAPS`] taps (see [`Pass::const_taps`]).
-fn const_taps(caps: &DeviceCaps, table: &[f32]) -> Option<[u32; MAX_CONST_TAPS]> {
-    if !caps.const_taps || table.len() > MAX_CONST_TAPS {
-        return None;
-    }
-    let mut bits = [0u32; MAX_CONST_TAPS];
-    for (b, t) in bits.iter_mut().zip(table) {
-        *b = t.to_bits();
-    }
-    Some(bits)
 }
 
 /// How a run uses workgroup tiles (`main_tiled` of its kernel).
@@ -471,7 +455,6 @@ pub(super) fn grid_pass(
     let cells = cr * cc;
     small_u(cells, "cells")?;
     let tap_offset = io.taps.push(&table)?;
-    let const_taps = const_taps(io.caps, &table);
     let (in_r, border_r) = axis_runs(sr, q0r, cr, tr, nr);
     let (in_c, border_c) = axis_runs(sc, q0c, cc, tc, nc);
     // The interior block, the border rows (all columns), and the border
@@ -540,7 +523,6 @@ pub(super) fn grid_pass(
         runs,
         cells,
         out_values: (sr.n_out * sc.n_out) as u64 * dim,
-        const_taps,
         ..new_pass(Kernel::Stencil2, mask.arity, io, tap_offset)
     })
 }

@@ -41,12 +41,6 @@ pub struct DeviceCaps {
     /// limit: [`DeviceCaps::from_limits`] leaves it off, as the plain kernels
     /// measured faster on lavapipe; [`crate::job::Options::gpu_tiles`] turns it on).
     pub workgroup_tiles: bool,
-    /// Plan passes whose tap table is small ([`super::MAX_CONST_TAPS`])
-    /// with the taps as pipeline constants ([`Pass::const_taps`]; pipelines
-    /// cached per table), not uniform loads. A choice, off in
-    /// [`DeviceCaps::from_limits`] (lavapipe runs it slower);
-    /// [`crate::job::Options::gpu_const_taps`] turns it on.
-    pub const_taps: bool,
 }
 
 impl DeviceCaps {
@@ -59,7 +53,6 @@ impl DeviceCaps {
             uniform_align: l.min_uniform_buffer_offset_alignment,
             workgroup_storage: l.max_compute_workgroup_storage_size,
             workgroup_tiles: false,
-            const_taps: false,
         }
     }
 
@@ -237,11 +230,6 @@ pub struct Pass {
     pub dst: Slot,
     /// Values (f32) the pass writes.
     pub out_values: u64,
-    /// The pass's tap table as pipeline constants (f32 bits, zero-padded;
-    /// `CONST_TAPS` of `shaders/shared/taps.wgsl`) where the caps ask for
-    /// them ([`DeviceCaps::const_taps`]) and it has at most
-    /// [`super::MAX_CONST_TAPS`] taps; the table is in the tap buffer either way.
-    pub const_taps: Option<[u32; super::MAX_CONST_TAPS]>,
 }
 
 /// The extent of one level.

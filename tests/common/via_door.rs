@@ -43,7 +43,6 @@ pub fn options_of(o: &RunOptions) -> Options {
         max_tile_values,
         memory_budget,
         gpu_tiles,
-        gpu_const_taps,
     } = o.clone();
     Options {
         fuse,
@@ -53,7 +52,6 @@ pub fn options_of(o: &RunOptions) -> Options {
         max_workgroups_per_dim,
         poison,
         gpu_tiles,
-        gpu_const_taps,
         ..Options::default()
     }
 }

@@ -64,17 +64,11 @@ impl Dst<'_> {
 pub(super) struct Taps<'a> {
     pub(super) values: &'a [f32],
     pub(super) start: usize,
-    /// The specialisation's constant taps (`Spec::const_taps`), if any.
-    pub(super) konst: Option<[u32; crate::gpu::MAX_CONST_TAPS]>,
 }
 
 impl Taps<'_> {
-    /// `tap(i)` of `shaders/shared/taps.wgsl`: with `CONST_TAPS`, the
-    /// generated `const_tap` (the pipeline's constants; 0 past them).
+    /// `tap(i)` of `shaders/shared/taps.wgsl`.
     pub(super) fn tap(&self, i: u32) -> Result<f32> {
-        if let Some(k) = &self.konst {
-            return Ok(k.get(i as usize).map_or(0.0, |&b| f32::from_bits(b)));
-        }
         if i >= TAP_BLOCK_VEC4 * 4 {
             return Err(fail(format!("tap {i} is outside the bound tap block")));
         }
