@@ -20,6 +20,7 @@
 use crate::error::{Error, Result};
 use crate::mask::{Mask1, Mask2};
 use crate::scheme::{CustomMasks, Scheme};
+use num_rational::BigRational;
 use serde_json::Value;
 use std::path::Path;
 
@@ -180,4 +181,46 @@ pub const MAX_MASK_BYTES: u64 = 64 << 20;
 pub fn load_custom(path: &Path, allow_nonconvergent: bool) -> Result<Scheme> {
     let text = crate::io::read_text(path, MAX_MASK_BYTES)?;
     parse_custom(&text, path, allow_nonconvergent)
+}
+
+/// [`load_custom`], with the exact coefficients of each 1D mask written
+/// exactly ([`exact_curve_coeffs`]), for the analysis.
+pub fn load_custom_exact(
+    path: &Path,
+    allow_nonconvergent: bool,
+) -> Result<(Scheme, Vec<Option<Vec<BigRational>>>)> {
+    let text = crate::io::read_text(path, MAX_MASK_BYTES)?;
+    let scheme = parse_custom(&text, path, allow_nonconvergent)?;
+    Ok((scheme, exact_curve_coeffs(&text)))
+}
+
+/// The exact coefficients of each 1D mask of a custom scheme's JSON `text`
+/// (one entry per mask, in order), where every coefficient of that mask is
+/// written exactly: as a string (a decimal or `"p/q"`, read by
+/// [`crate::scheme_args::Real::parse`]) or as a JSON integer. `None` for a
+/// mask with any other JSON number (a double, taken as given) or a
+/// coefficient too long to hold exactly, and for 2D masks. Call it on text
+/// that [`parse_custom`] accepted.
+pub fn exact_curve_coeffs(text: &str) -> Vec<Option<Vec<BigRational>>> {
+    let Ok(v) = serde_json::from_str::<Value>(text) else {
+        return Vec::new();
+    };
+    let list: Vec<&Value> = match (v.get("masks"), v.get("mask")) {
+        (Some(Value::Array(a)), _) => a.iter().collect(),
+        (None, Some(m)) => vec![m],
+        _ => Vec::new(),
+    };
+    let exact = |c: &Value| match c {
+        Value::String(s) => crate::scheme_args::Real::parse(s)?.exact,
+        Value::Number(n) => n.as_i64().map(|i| BigRational::from_integer(i.into())),
+        _ => None,
+    };
+    list.iter()
+        .map(|m| {
+            if m.get("lo").is_some_and(Value::is_array) {
+                return None;
+            }
+            m.get("coeffs")?.as_array()?.iter().map(exact).collect()
+        })
+        .collect()
 }

@@ -208,25 +208,38 @@ fn ternary_out_of_range_levels_print_no_lambda() {
 }
 
 #[test]
-fn huge_rationals_are_read_exactly_but_analysed_in_f64() {
+fn huge_rationals_keep_exact_facts_and_approximate_regularity() {
     // A μ with two ~200-bit parts is within the parser's bound, so the header
     // names it exactly, but its mask's coefficients exceed
-    // `symbol::MAX_EXACT_BITS`: the analysis must be the f64 one (rigorous
-    // bounds, no exact certificates whose cost the work budget ignores).
+    // `symbol::MAX_EXACT_BITS`: the factors, sum rules, generation and τ are
+    // still exact, while the regularity bounds are computed in f64 (no exact
+    // certificates whose cost the work budget ignores) and marked approximate.
     let big = format!("{}/{}", "9".repeat(60), "7".repeat(61));
     let mu = subdiv::analyze::rational::parse(&big).expect("within the parser's bound");
     let mu_f = subdiv::analyze::rational::to_f64(&mu);
-    let j = render(&[
+    let r = render(&[
         "--m", "1", "--n", "0", "--mu", &big, "--max-l", "3", "--json",
     ])
-    .unwrap()
-    .json;
+    .unwrap();
+    let j = r.json;
     assert!(j["scheme"].as_str().unwrap().contains(&mu.to_string()));
-    assert_eq!(j["exact"], false);
-    assert!(j["mask"]["rational"].is_null());
+    assert_eq!(j["exact"], true);
+    assert_eq!(j["approximate"], true);
+    assert_eq!(j["sigma_factors"], 4);
+    assert_eq!(j["tau_exact"], "3");
+    assert!(j["mask"]["rational"].is_array());
     let f = analyze::analyze_mask_f64(&subdiv::scheme::binary_mask(1, 0, mu_f), &Limits::max_l(3));
-    assert_eq!(j["holder"]["lower"].as_f64(), f.holder.lower);
-    assert_eq!(j["holder"]["upper"].as_f64(), f.holder.upper);
+    let near = |a: Option<f64>, b: Option<f64>| match (a, b) {
+        (Some(a), Some(b)) => (a - b).abs() < 1e-9,
+        (a, b) => a == b,
+    };
+    assert!(near(j["holder"]["lower"].as_f64(), f.holder.lower));
+    assert!(near(j["holder"]["upper"].as_f64(), f.holder.upper));
+    assert!(
+        !r.table.contains("proved") && !r.table.contains("exactly"),
+        "{}",
+        r.table
+    );
     // The same mask built exactly is over the bound; 27 decimal digits are not.
     assert!(!binary_mask_exact(1, 0, &mu).within_size_bound());
     let j = render(&[
@@ -243,5 +256,6 @@ fn huge_rationals_are_read_exactly_but_analysed_in_f64() {
     .unwrap()
     .json;
     assert_eq!(j["exact"], true);
+    assert_eq!(j["approximate"], false);
     assert!(j["mask"]["rational"].is_array());
 }

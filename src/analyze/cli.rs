@@ -493,7 +493,7 @@ fn level_line(k: usize, b: f64, g: f64, a: &MaskAnalysis) -> String {
 
 fn run_custom(args: &AnalyzeArgs) -> Result<Rendered> {
     let path = args.mask.as_ref().expect("checked by run");
-    let sch = crate::custom::load_custom(path, args.allow_nonconvergent)?;
+    let (sch, exact) = crate::custom::load_custom_exact(path, args.allow_nonconvergent)?;
     let name = format!("{} from {}", sch.describe(), path.display());
     let Scheme::Custom(masks) = &sch else {
         unreachable!("load_custom returns Scheme::Custom")
@@ -501,7 +501,19 @@ fn run_custom(args: &AnalyzeArgs) -> Result<Rendered> {
     let (mut obj, mut table) = match masks {
         CustomMasks::Curve(v) => {
             let lim = limits(args)?.share(1.0 / v.len() as f64);
-            let all: Vec<MaskAnalysis> = v.iter().map(|m| analyze_mask(m, None, &lim)).collect();
+            // Masks written exactly (strings, integers) are analysed exactly.
+            let all: Vec<MaskAnalysis> = v
+                .iter()
+                .enumerate()
+                .map(|(k, m)| {
+                    let e = exact.get(k).cloned().flatten().map(|coeffs| ExactMask {
+                        arity: m.arity,
+                        lo: m.lo,
+                        coeffs,
+                    });
+                    analyze_mask(m, e.as_ref(), &lim)
+                })
+                .collect();
             let last = all.last().expect("at least one mask");
             let mut o = with_scheme(&name, report::mask_json(last));
             let mut t = table::mask_table(&format!("{name}: the last (repeating) mask"), last);

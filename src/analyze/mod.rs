@@ -37,6 +37,8 @@ pub mod invariance;
 pub mod linalg;
 pub mod norms;
 pub mod rational;
+#[cfg(test)]
+mod regressions;
 pub mod report;
 pub mod rigor;
 pub mod shape;
@@ -175,6 +177,13 @@ pub struct MaskAnalysis {
     pub continuity: Continuity,
     /// Hölder exponent bounds.
     pub holder: HolderBounds,
+    /// True when the regularity results ([`MaskAnalysis::continuity`],
+    /// [`MaskAnalysis::holder`]) were computed on f64 data: a mask given as
+    /// doubles without a short rational reading (its factors σ_r then found
+    /// within `1e-9`), or an exact mask past [`symbol::MAX_EXACT_BITS`]
+    /// (rounded to f64 after its factors were divided out exactly). Such
+    /// results are approximate, never proofs; the reports say so.
+    pub approximate: bool,
 }
 
 /// Analyses one univariate mask. `exact` is its rational form if the caller
@@ -196,13 +205,25 @@ pub fn analyze_mask_f64(mask: &Mask1, limits: &Limits) -> MaskAnalysis {
 }
 
 fn analyze_with(mask: &Mask1, exact: Option<&ExactMask>, limits: &Limits) -> MaskAnalysis {
-    // Hostile sizes (a μ of hundreds of digits) are analysed in f64: see
-    // `symbol::MAX_EXACT_BITS` for why and what it costs otherwise.
-    let exact = exact.filter(|e| e.within_size_bound());
+    // An exact mask is factored and its sum rules, generation, reproduction
+    // and τ are decided exactly whatever its size: polynomial division is
+    // cheap, and a factor count read in f64 (within 1e-9) can be wrong (a μ
+    // of 46 digits near 1/16 has three factors (1+z), not five). Only the
+    // regularity certificates, whose cost grows with the coefficients' size
+    // (`symbol::MAX_EXACT_BITS`), run on the exact quotients rounded to f64
+    // past that size, and are then reported as approximate.
     let f = Factored::new(mask, exact);
     let facts = symbol::symbol_facts(mask, exact, &f);
-    let continuity = smoothness::continuity(&f, facts.sum_rules, &limits.clock(0.4));
-    let holder = holder::holder_bounds(&f, facts.sum_rules, limits);
+    let rounded;
+    let numeric = match exact {
+        Some(e) if !e.within_size_bound() => {
+            rounded = f.rounded();
+            &rounded
+        }
+        _ => &f,
+    };
+    let continuity = smoothness::continuity(numeric, facts.sum_rules, &limits.clock(0.4));
+    let holder = holder::holder_bounds(numeric, facts.sum_rules, limits);
     let continuity = continuity.with_holder(holder.lower, holder.lower_rational.as_ref());
     MaskAnalysis {
         mask: mask.clone(),
@@ -210,6 +231,7 @@ fn analyze_with(mask: &Mask1, exact: Option<&ExactMask>, limits: &Limits) -> Mas
         facts,
         continuity,
         holder,
+        approximate: numeric.exact.is_none(),
     }
 }
 

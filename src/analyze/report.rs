@@ -8,6 +8,7 @@
 //! | `arity` | int | r |
 //! | `mask` | `{lo, coeffs, rational}` | exponent of `coeffs[0]`, the f64 coefficients, and the exact rationals as `"p/q"` strings (or `null`) |
 //! | `exact` | bool | the algebraic facts were computed in exact rational arithmetic |
+//! | `approximate` | bool | `continuity` and `holder` were computed on f64 data (a mask given as doubles without a short rational reading, or an exact mask past the exact-size bound): approximate values, not proofs, whatever their `proved` fields say |
 //! | `sum_rules` | bool | every phase sums to 1 |
 //! | `phase_sums` | array of floats | the phase sums |
 //! | `sigma_factors` | int | N, the number of factors `1 + z + … + z^{r−1}` |
@@ -122,6 +123,7 @@ pub fn mask_json(a: &MaskAnalysis) -> Map<String, Value> {
         "arity": f.arity,
         "mask": {"lo": a.mask.lo, "coeffs": a.mask.coeffs.iter().map(|&c| fnum(c)).collect::<Vec<_>>(), "rational": rational},
         "exact": f.exact,
+        "approximate": a.approximate,
         "sum_rules": f.sum_rules,
         "phase_sums": f.phase_sums.iter().map(|&c| fnum(c)).collect::<Vec<_>>(),
         "sigma_factors": f.sigma_factors,

@@ -10,12 +10,13 @@
 //!   index `i` then sits at coarse parameter `(i − τ)/r`.
 //!
 //! Everything is computed exactly in [`BigRational`] arithmetic when the mask has an
-//! exact rational form ([`ExactMask`]), else in f64 with the relative tolerance
-//! [`crate::mask::SUM_RULE_TOL`] (documented in each result's `exact` flag).
-//! On the f64 path a factor σ_r is accepted when the division leaves a
-//! remainder within that tolerance, so the facts (and the smoothness results
-//! built on the quotients) are those of the mask with exactly those factors,
-//! within `1e-9` of the one given.
+//! exact rational form ([`ExactMask`]), whatever the size of its numbers, else
+//! in f64 with the relative tolerance [`crate::mask::SUM_RULE_TOL`]
+//! (documented in each result's `exact` flag). On the f64 path a factor σ_r
+//! is accepted when the division leaves a remainder within that tolerance,
+//! so the facts (and the smoothness results built on the quotients) are
+//! those of the mask with exactly those factors, within `1e-9` of the one
+//! given: approximate, and reported so.
 
 use super::rational::{self, frac, int, to_f64};
 use crate::mask::{Mask1, SUM_RULE_TOL};
@@ -45,8 +46,9 @@ pub const MAX_RECOVERED_DEN: i128 = 1 << 20;
 /// The exact certificates of the Hölder bounds multiply products of L
 /// transition matrices built from these coefficients; their cost grows with
 /// the coefficients' size, and the work budget ([`super::Limits`]) does not
-/// count it. Past this bound a mask is analysed in f64, with rigorous error
-/// bounds, as masks whose `i128` arithmetic overflowed were before. Measured
+/// count it. Past this bound the mask's factors, sum rules, generation and
+/// reproduction are still exact, but its regularity bounds are computed on
+/// the exact quotients rounded to f64, and reported as approximate. Measured
 /// (opt-level 2, a shared machine): `--m 32 --n 16` with a μ of two 124-bit
 /// parts took 88 s exactly and takes 0.1 s this way; `--mu 1/10`, within the
 /// bound, takes the 3–7 s it took with `i128`.
@@ -274,6 +276,17 @@ impl Factored {
             arity: r,
             lo: mask.lo,
             quotients: qs,
+            exact: None,
+        }
+    }
+
+    /// The same quotients in f64 only (the exact ones dropped), for the
+    /// regularity bounds of masks past [`MAX_EXACT_BITS`].
+    pub fn rounded(&self) -> Factored {
+        Factored {
+            arity: self.arity,
+            lo: self.lo,
+            quotients: self.quotients.clone(),
             exact: None,
         }
     }

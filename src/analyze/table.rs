@@ -83,7 +83,7 @@ pub fn mask_table(title: &str, a: &MaskAnalysis) -> String {
         if f.exact {
             ", exact"
         } else {
-            ", f64 within 1e-9"
+            ", f64 within 1e-9, approximate"
         }
     );
     let tau = f
@@ -95,14 +95,23 @@ pub fn mask_table(title: &str, a: &MaskAnalysis) -> String {
         "  reproduction  degree {}, τ = {tau}",
         f.reproduction_degree
     );
-    s.push_str(&continuity_table(&a.continuity));
-    s.push_str(&holder_table(&a.holder, r));
+    s.push_str(&continuity_table(&a.continuity, a.approximate));
+    s.push_str(&holder_table(&a.holder, r, a.approximate));
     s
 }
 
-fn continuity_table(c: &Continuity) -> String {
+/// `approximate`: the tests ran on f64 data ([`super::MaskAnalysis::approximate`]),
+/// so nothing is called proved.
+fn continuity_table(c: &Continuity, approximate: bool) -> String {
     let mut s = String::new();
     let head = match (c.k, c.l, c.proved_by) {
+        (Some(k), l, _) if approximate => format!(
+            "C^{k} approximately{}   [difference-scheme test and Hölder bound on f64 data: not a proof]",
+            l.map_or(String::new(), |l| format!(" (L = {l})"))
+        ),
+        (None, ..) if approximate => {
+            "C^0 not shown   [difference-scheme test, Hölder lower bound, on f64 data]".to_string()
+        }
         (Some(k), Some(l), _) => format!("C^{k} proved (L = {l})   [difference-scheme test]"),
         (Some(k), None, _) => format!(
             "C^{k} proved   [Hölder lower bound s > {k}; the difference-scheme test proved {}]",
@@ -113,8 +122,21 @@ fn continuity_table(c: &Continuity) -> String {
     };
     let _ = writeln!(s, "  continuity    {head}");
     for t in &c.tests {
-        let how = if t.exact { "exact" } else { "f64 bound" };
-        if t.proved {
+        let how = match (t.exact, approximate) {
+            (true, _) => "exact",
+            (false, false) => "f64 bound",
+            (false, true) => "f64 data, approximate",
+        };
+        if t.proved && approximate {
+            let _ = writeln!(
+                s,
+                "                C^{}: ‖S_d{}^L‖∞ ≈ {:.6} < 1 at L = {} ({how})",
+                t.k,
+                t.k,
+                t.norm,
+                t.l.unwrap_or(0)
+            );
+        } else if t.proved {
             let _ = writeln!(
                 s,
                 "                C^{}: ‖S_d{}^L‖∞ = {:.6} < 1 at L = {} ({how})",
@@ -129,16 +151,31 @@ fn continuity_table(c: &Continuity) -> String {
             });
             let _ = writeln!(
                 s,
-                "                C^{}: not proved, smallest norm {:.6} at L = {} ({how}), tried L ≤ {}{why}",
-                t.k, t.norm, t.norm_l, t.l_max
+                "                C^{}: not {}, smallest norm {:.6} at L = {} ({how}), tried L ≤ {}{why}",
+                t.k,
+                if approximate { "shown" } else { "proved" },
+                t.norm,
+                t.norm_l,
+                t.l_max
             );
         }
     }
     s
 }
 
-fn holder_table(h: &HolderBounds, r: usize) -> String {
+/// `approximate`: the bounds were computed on f64 data
+/// ([`super::MaskAnalysis::approximate`]), so no value is called exact.
+fn holder_table(h: &HolderBounds, r: usize, approximate: bool) -> String {
     let mut s = String::new();
+    if approximate {
+        let _ = writeln!(
+            s,
+            "  Hölder        {} ≲ s ≲ {}   [approximate: computed on f64 data]",
+            bound(h.lower, None, 6),
+            bound(h.upper, None, 6)
+        );
+        return s;
+    }
     match (&h.exact, h.closed_form) {
         (Some(e), Some(form)) => {
             let _ = writeln!(s, "  Hölder        s = {e} exactly   [{form}]");
