@@ -11,7 +11,7 @@
 //! magnitude far from the mask's). The SVD is only a proposal: the sum of
 //! the kept terms is then checked entry by entry against the mask with the
 //! tolerance the separable path uses for rank-1 factors
-//! ([`terms_match`]: [`SUM_RULE_TOL`] times `max(1, max |a|)`); a mask it
+//! ([`terms_match`]: [`FACTOR_TOL`] times `max(1, max |a|)`); a mask it
 //! does not reproduce is reported high-rank, never approximated.
 //!
 //! The terms are not unique: any basis of the matrix's column space will do.
@@ -26,7 +26,7 @@
 //! one mask share one window per axis and the backends run them with one
 //! padding and one index bookkeeping ([`crate::fuse::Stencil2::LowRank`]).
 
-use crate::mask::{Mask1, Mask2, SUM_RULE_TOL};
+use crate::mask::{Mask1, Mask2, FACTOR_TOL};
 
 /// Singular values at or below `RANK_TOL · σ_max` are dropped. Chosen near
 /// f64 rounding (an SVD of an exactly rank-k matrix of side ≤ ~1000 leaves
@@ -49,7 +49,7 @@ pub const MAX_SIDE: usize = 256;
 pub type Terms = Vec<(Mask1, Mask1)>;
 
 /// Whether `Σ_k u_k ⊗ v_k` reproduces `mask`: same arity and box for every
-/// term, every entry within `SUM_RULE_TOL · max(1, max |a|)` (the tolerance
+/// term, every entry within `FACTOR_TOL · max(1, max |a|)` (the tolerance
 /// of the separable path's rank-1 check). An empty sum matches nothing.
 pub fn terms_match(mask: &Mask2, terms: &[(Mask1, Mask1)]) -> bool {
     let same_box = |u: &Mask1, v: &Mask1| {
@@ -62,8 +62,8 @@ pub fn terms_match(mask: &Mask2, terms: &[(Mask1, Mask1)]) -> bool {
     if terms.is_empty() || !terms.iter().all(|(u, v)| same_box(u, v)) {
         return false;
     }
-    // Once, not per entry (see `fuse::factors_match`).
-    let tol = SUM_RULE_TOL * mask.max_abs().max(1.0);
+    // Once, not per entry.
+    let tol = FACTOR_TOL * mask.max_abs().max(1.0);
     mask.coeffs
         .chunks(mask.cols.max(1))
         .enumerate()

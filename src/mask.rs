@@ -7,9 +7,17 @@
 
 use crate::error::{Error, Result};
 
-/// Tolerance for the sum rules and for rank-1 detection, relative to the mask's
-/// largest coefficient. Masks built from doubles carry rounding of a few ulps.
+/// Tolerance for the sum rules, relative to the mask's largest coefficient.
+/// Masks built from doubles carry rounding of a few ulps.
 pub const SUM_RULE_TOL: f64 = 1e-9;
+
+/// Tolerance of a factorisation into separable terms ([`Mask2::rank1_factors`],
+/// [`crate::lowrank::terms_match`]), relative to the mask's largest
+/// coefficient: the precision the f64 backends promise (1e-12), so a mask
+/// run through its factors gives what the general 2D path gives to that
+/// precision. An exact outer product built in doubles is within a few ulps;
+/// a mask 1e-10 away from rank 1 is not rank 1.
+pub const FACTOR_TOL: f64 = 1e-12;
 
 /// A univariate mask of arity `arity` with coefficients for exponents `lo..=hi`.
 #[derive(Debug, Clone, PartialEq)]
@@ -515,7 +523,7 @@ impl Mask2 {
         self.coeffs.iter().fold(0.0, |m, c| m.max(c.abs()))
     }
 
-    /// If the mask is rank 1 (`a = u(z1)·v(z2)`, within [`SUM_RULE_TOL`] of its
+    /// If the mask is rank 1 (`a = u(z1)·v(z2)`, within [`FACTOR_TOL`] of its
     /// largest entry), its factors, scaled so that each sums to `r` (both satisfy
     /// the sum rules when `self` does).
     pub fn rank1_factors(&self) -> Option<(Mask1, Mask1)> {
@@ -539,7 +547,7 @@ impl Mask2 {
             .collect();
         for (row, ui) in self.coeffs.chunks(self.cols).zip(&u) {
             for (a, vj) in row.iter().zip(&v) {
-                if (a - ui * vj).abs() > SUM_RULE_TOL * max {
+                if (a - ui * vj).abs() > FACTOR_TOL * max {
                     return None;
                 }
             }
@@ -562,5 +570,48 @@ impl Mask2 {
                 coeffs: v.iter().map(|x| x / s).collect(),
             },
         ))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::{refine, Backend, Boundary, Grid, Job, Scheme};
+
+    /// A mask 1e-10 away from rank 1 is not run through rank-1 factors: the
+    /// fast CPU backend then matches the f64 reference to 1e-12 (through
+    /// the factors it was 1e-10 off), while exact outer products built in
+    /// doubles still factor.
+    #[test]
+    fn near_rank1_masks_are_not_separable() {
+        let rows = vec![
+            vec![0.2500000001, 0.5, 0.25],
+            vec![0.5, 1.0, 0.5],
+            vec![0.2499999999, 0.5, 0.25],
+        ];
+        let near = Mask2::from_rows(2, [0, 0], &rows).expect("mask");
+        assert!(near.rank1_factors().is_none());
+        let u = [0.1, 0.7, 1.1, 0.1];
+        let v = [1.0 / 3.0, 2.0 / 3.0, 2.0 / 3.0, 1.0 / 3.0];
+        let outer: Vec<Vec<f64>> = u
+            .iter()
+            .map(|a| v.iter().map(|b| a * b).collect())
+            .collect();
+        let exact = Mask2::from_rows(2, [0, 0], &outer).expect("mask");
+        assert!(exact.rank1_factors().is_some());
+        let mut values = vec![0.0; 81];
+        values[40] = 1e6;
+        let grid = Grid::new(9, 9, 1, values).expect("grid");
+        let scheme = Scheme::Custom(crate::scheme::CustomMasks::Grid(vec![near]));
+        let job = Job::new(grid, scheme, 1, Boundary::Periodic);
+        let got = refine(&job, Backend::Cpu).expect("cpu");
+        let want = refine(&job, Backend::Reference).expect("reference");
+        let (g, w) = (got.levels()[0].values(), want.levels()[0].values());
+        let err = g
+            .iter()
+            .zip(w)
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0, f64::max);
+        assert!(err <= 1e-12 * 1e6, "cpu vs reference: {err}");
     }
 }

@@ -3,8 +3,11 @@
 //! Reading, streaming line by line: cells are separated by commas, may carry
 //! surrounding spaces and may be quoted (`"1.5"`; split by `csv-core`, the
 //! parser of the `csv` crate); blank lines and lines starting with `#` are
-//! skipped; a first line none of whose cells is a number is a header of
-//! column names and is skipped too. Messages name the line and column (from
+//! skipped; a first line whose every cell looks like a name (empty, or
+//! starting with neither a digit, a sign, a point nor a dash, see
+//! [`looks_like_name`]) is a header of column names and is skipped too, so a
+//! number in a notation this reader refuses (`−1` with a Unicode minus,
+//! `0x10`, `1_000`, `1d5`) is an error on the first line as on any other. Messages name the line and column (from
 //! 1) and the byte offset of the line (from 0).
 //!
 //! Lines are cut here rather than by `csv::Reader`, whose record positions
@@ -46,6 +49,22 @@ pub struct Table {
 
 fn cell_value(cell: &[u8]) -> Option<f64> {
     std::str::from_utf8(cell).ok()?.parse().ok()
+}
+
+/// Whether a cell can be a column name of a header line: it is empty, or
+/// its first character is none of a digit, `+`, `-`, `.`, a Unicode minus
+/// or dash (U+2010..=U+2015, U+2212, U+FE63, U+FF0D) or `∞`. So `x`, `time
+/// (s)` and `"f"` are names, while `−1`, `0x10`, `1_000`, `1d5` and `.5e`
+/// are numbers written in a notation the reader refuses, to be reported.
+fn looks_like_name(cell: &[u8]) -> bool {
+    let Some(c) = String::from_utf8_lossy(cell).chars().next() else {
+        return true;
+    };
+    !(c.is_ascii_digit()
+        || matches!(
+            c,
+            '+' | '-' | '.' | '\u{2010}'..='\u{2015}' | '\u{2212}' | '\u{fe63}' | '\u{ff0d}' | '∞'
+        ))
 }
 
 /// Splits one line (without its newline) into cells with `csv-core`
@@ -146,8 +165,13 @@ pub fn read_table(r: impl Read, origin: &Path) -> Result<Table> {
         let cells = split(&mut core, line, &mut fields, &mut ends);
         if !seen_content {
             seen_content = true;
-            // A header names columns: none of its cells reads as a number.
-            if cells.iter().all(|c| cell_value(c).is_none()) {
+            // A header names columns: none of its cells reads as a number,
+            // or looks like one written in another notation (then the line
+            // is data, and its first bad cell is reported below).
+            if cells
+                .iter()
+                .all(|c| cell_value(c).is_none() && looks_like_name(c))
+            {
                 continue;
             }
         }
@@ -260,4 +284,43 @@ pub fn write(w: &mut dyn Write, data: &Data) -> std::io::Result<()> {
         write_line(w, line, &mut buf)?;
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A first line is a header only when every cell looks like a name;
+    /// numbers in refused notations fail there as on line 2, naming the cell.
+    #[test]
+    fn a_first_line_of_odd_numbers_is_an_error_not_a_header() {
+        let p = Path::new("t.csv");
+        for bad in [
+            "\u{2212}1",
+            "0x10",
+            "1_000",
+            "1d5",
+            "+inf_",
+            ".5e",
+            "\u{2013}3",
+        ] {
+            for text in [format!("{bad}\n2\n3\n4\n"), format!("1\n{bad}\n3\n4\n")] {
+                let e = parse_table(&text, p)
+                    .map(|t| t.values)
+                    .unwrap_err()
+                    .to_string();
+                assert!(
+                    e.contains("column 1") && e.contains("is not a number"),
+                    "{text:?}: {e}"
+                );
+            }
+        }
+        for header in ["x", "time (s)", "\"f\"", "", "_a", "\u{3b1}"] {
+            let t = parse_table(&format!("{header}\n1\n2\n"), p).expect(header);
+            assert_eq!(t.values, [1.0, 2.0], "{header:?} is a header");
+        }
+        // Mixed: a name beside a refused number is not a header either.
+        let e = parse_table("x,0x10\n1,2\n", p).unwrap_err().to_string();
+        assert!(e.contains("line 1, column 1"), "{e}");
+    }
 }
