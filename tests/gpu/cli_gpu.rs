@@ -1,0 +1,144 @@
+//! `--backend gpu` through the binary: the GPU result agrees with the f64
+//! reference backend (`--backend reference`) within the f32 tolerance, the
+//! summary says which backend ran, and `subdiv info` reports the adapter.
+//! The GPU harness ([`harness`]) reports these tests as ignored when no
+//! adapter opens, and fails them with `CI=true`.
+
+use crate::support::cli_support;
+use crate::support::harness;
+use cli_support::*;
+use subdiv::gpu::GpuContext;
+
+fn refine_on_gpu_matches_the_f64_reference(_ctx: &GpuContext) {
+    let d = tempdir();
+    let input = put(d.path(), "in.csv", &curve_csv(37));
+    for (backend, out, says) in [
+        ("gpu", "g.csv", "on gpu"),
+        ("reference", "c.csv", "(f64 reference)"),
+    ] {
+        let r = ok(
+            d.path(),
+            &args(&[
+                "--scheme",
+                "ternary",
+                "--beta0",
+                "2.26",
+                "--levels",
+                "4",
+                "--boundary",
+                "extrapolate",
+                "--input",
+                &input,
+                "--output",
+                out,
+                "--backend",
+                backend,
+            ]),
+        );
+        assert!(r.stderr.contains(says), "{}", r.stderr);
+    }
+    let g = get_csv(&d.path().join("g.csv"));
+    let c = get_csv(&d.path().join("c.csv"));
+    assert_eq!(g.len(), c.len());
+    let scale = c.iter().flatten().fold(0.0f64, |m, x| m.max(x.abs()));
+    let err = g
+        .iter()
+        .flatten()
+        .zip(c.iter().flatten())
+        .map(|(a, b)| (a - b).abs())
+        .fold(0.0, f64::max);
+    // f32 over 4 levels of a 4-tap ternary stencil: ~1e-6 per level, with margin.
+    assert!(err / scale < 1e-5, "relative error {}", err / scale);
+}
+
+/// A grid over `--memory-budget` written to .npy streams in bands on the
+/// backend asked for; the GPU's file agrees with the CPU's.
+fn streamed_npy_runs_on_the_gpu_when_asked(_ctx: &GpuContext) {
+    let d = tempdir();
+    let input = put(d.path(), "in.csv", &grid_csv(11, 9));
+    for (backend, out) in [("gpu", "g.npy"), ("cpu", "c.npy")] {
+        let r = ok(
+            d.path(),
+            &args(&[
+                "--grid",
+                "--levels",
+                "3",
+                "--memory-budget",
+                "20000",
+                "--input",
+                &input,
+                "--output",
+                out,
+                "--backend",
+                backend,
+            ]),
+        );
+        assert!(
+            r.stderr.contains(&format!("on {backend}")) && r.stderr.contains("streamed"),
+            "{}",
+            r.stderr
+        );
+    }
+    let (gs, g) = get_npy(&d.path().join("g.npy"));
+    let (cs, c) = get_npy(&d.path().join("c.npy"));
+    assert_eq!(gs, cs);
+    let scale = c.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+    let err = g
+        .iter()
+        .zip(&c)
+        .map(|(a, b)| (a - b).abs())
+        .fold(0.0, f64::max);
+    assert!(err / scale < 1e-5, "relative error {}", err / scale);
+}
+
+fn info_reports_adapter_and_limits(ctx: &GpuContext) {
+    let d = tempdir();
+    let r = ok(d.path(), &["info"]);
+    // The binary opens the same adapter as the harness (same environment).
+    let name = &ctx.adapter_info().name;
+    assert!(
+        r.stdout.contains(name.as_str()),
+        "{name} missing from:\n{}",
+        r.stdout
+    );
+    for needle in [
+        "adapter:",
+        "max storage buffer binding",
+        "max buffer size",
+        "max workgroups",
+        "grid of",
+    ] {
+        assert!(
+            r.stdout.contains(needle),
+            "{needle} missing from:\n{}",
+            r.stdout
+        );
+    }
+}
+
+fn demo_says_which_backend_ran(_ctx: &GpuContext) {
+    let d = tempdir();
+    let r = ok(d.path(), &["demo", "--out", "o", "--backend", "gpu"]);
+    let data: Vec<&str> = r.stdout.lines().filter(|l| l.contains(".csv:")).collect();
+    assert_eq!(data.len(), 8, "{}", r.stdout);
+    assert!(data.iter().all(|l| l.contains("on gpu")), "{}", r.stdout);
+}
+
+pub fn tests() -> Vec<harness::Test> {
+    let tests = vec![
+        harness::gpu(
+            "refine_on_gpu_matches_the_f64_reference",
+            refine_on_gpu_matches_the_f64_reference,
+        ),
+        harness::gpu(
+            "streamed_npy_runs_on_the_gpu_when_asked",
+            streamed_npy_runs_on_the_gpu_when_asked,
+        ),
+        harness::gpu(
+            "info_reports_adapter_and_limits",
+            info_reports_adapter_and_limits,
+        ),
+        harness::gpu("demo_says_which_backend_ran", demo_says_which_backend_ran),
+    ];
+    harness::module(module_path!(), tests)
+}

@@ -1,0 +1,72 @@
+//! Opening the GPU from the library prints no `error:` line (issue 12, item
+//! 13): Mesa complains about a missing XDG_RUNTIME_DIR unless the library
+//! gives the process one before it makes its wgpu instances.
+//!
+//! The test runs itself again as a child with XDG_RUNTIME_DIR removed, so the
+//! child is a plain library program that opens the GPU both ways (the compute
+//! context and the headless render device) and refines a curve.
+
+use crate::support::harness;
+use crate::support::via_door;
+use std::process::Command;
+use via_door::ViaDoor;
+
+const CHILD: &str = "SUBDIV_QUIET_GPU_CHILD";
+
+/// In the child: open the GPU and use it; say whether an adapter opened.
+fn child() {
+    match subdiv::gpu::GpuContext::new() {
+        Ok(ctx) => {
+            let c = subdiv::Curve::scalar(vec![0.0, 1.0, 3.0, 2.0, 5.0]).unwrap();
+            let s = subdiv::Scheme::binary(1, 0, 0.1).unwrap();
+            ctx.refine_curve(&c, &s, 2, subdiv::Boundary::Periodic, &Default::default())
+                .unwrap();
+            subdiv::render::open_headless().unwrap();
+            println!("CHILD: adapter opened");
+        }
+        Err(e) => println!("CHILD: no adapter: {e}"),
+    }
+}
+
+/// Called first by the binary's `main`: in the child run, opens the GPU
+/// (and runs no tests) and gives the exit code; else `None`.
+pub fn run_as_child() -> Option<std::process::ExitCode> {
+    if std::env::var_os(CHILD).is_some() {
+        child();
+        return Some(std::process::ExitCode::SUCCESS);
+    }
+    None
+}
+
+pub fn tests() -> Vec<harness::Test> {
+    let tests = vec![harness::gpu(
+        "opening_the_gpu_prints_no_error_lines",
+        opening_the_gpu_prints_no_error_lines,
+    )];
+    harness::module(module_path!(), tests)
+}
+
+/// A GPU test: the harness has opened an adapter, so the child must too.
+fn opening_the_gpu_prints_no_error_lines(_ctx: &subdiv::gpu::GpuContext) {
+    let out = Command::new(std::env::current_exe().unwrap())
+        .env(CHILD, "1")
+        .env_remove("XDG_RUNTIME_DIR")
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "child failed:\n{stdout}\n{stderr}");
+    assert!(
+        stdout.contains("CHILD: adapter opened"),
+        "the harness opened an adapter but the child did not:\n{stdout}\n{stderr}"
+    );
+    let bad: Vec<&str> = stderr
+        .lines()
+        .chain(stdout.lines())
+        .filter(|l| l.to_lowercase().contains("error:"))
+        .collect();
+    assert!(
+        bad.is_empty(),
+        "error lines from a successful GPU run: {bad:?}"
+    );
+}
