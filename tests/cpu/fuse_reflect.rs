@@ -6,7 +6,7 @@
 //! with a half-integer centre or no symmetry do not fuse, and the
 //! counterexamples show that a naive composite (mirror once, one stencil)
 //! would differ. The GPU schedule of fused reflect groups is checked
-//! against the reference by tests/schedule_emulate.rs.
+//! against the reference by tests/cpu/schedule_emulate.rs.
 
 use crate::support::fast_support;
 

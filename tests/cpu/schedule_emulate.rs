@@ -5,7 +5,8 @@
 //! forced by tiny `max_workgroups_per_dim` and jobs over the real limit of
 //! 65,535 workgroups per dimension. The emulator computes in f32 like the
 //! kernels, so the bound is the GPU tests' documented f32 tolerance
-//! (`tests/gpu_common`), with the fused-pass slack of `tests/gpu_fuse.rs`.
+//! (`tests/support/gpu_common.rs`), with the fused-pass slack of
+//! `tests/gpu/gpu_fuse.rs`.
 //! Last, broken schedules (a dispatch dropped, a wrong base, a wrong tap, a
 //! wrong border flag or boundary code) must be caught: the tests can fail.
 
@@ -32,7 +33,7 @@ const BOUNDS: [Boundary; 4] = [
 ];
 
 /// Slack for passes that fuse several levels (see `FUSED_SLACK` in
-/// tests/gpu_fuse.rs for why: the composite's taps per output are not
+/// tests/gpu/gpu_fuse.rs for why: the composite's taps per output are not
 /// bounded by the levels' sum).
 const FUSED_SLACK: f64 = 8.0;
 

@@ -19,7 +19,7 @@
 //!
 //! Tolerances (relative to the largest expected magnitude): f64 `1e-13`
 //! (the exact rationals rounded once, plus a few roundings per tap); fast
-//! CPU f32 `2e-6` per level (tests/fast_cpu.rs, `subdiv::cpu`); GPU f32
+//! CPU f32 `2e-6` per level (tests/cpu/fast_cpu.rs, `subdiv::cpu`); GPU f32
 //! `1e-5` per level (the bench's documented GPU tolerance, a loose cover of
 //! the ~1e-6 per level of SPEC §6).
 

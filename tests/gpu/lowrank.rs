@@ -8,10 +8,11 @@
 //!
 //! Tolerances: f64, `1e-11` relative (the terms come from an SVD, so the
 //! summation differs from the reference's by a few ulps of the terms'
-//! sizes); f32, the GPU tests' documented bound (`tests/gpu_common`) taken
-//! for the row-and-column passes the low-rank pass really runs — `k` terms
-//! of `taps_r + taps_c` taps, norm `Σ_k ‖u_k‖·‖v_k‖` — with the fused-pass
-//! slack of tests/gpu_fuse.rs when a pass covers several levels.
+//! sizes); f32, the GPU tests' documented bound
+//! (`tests/support/gpu_common.rs`) taken for the row-and-column passes the
+//! low-rank pass really runs — `k` terms of `taps_r + taps_c` taps, norm
+//! `Σ_k ‖u_k‖·‖v_k‖` — with the fused-pass slack of tests/gpu/gpu_fuse.rs
+//! when a pass covers several levels.
 
 use crate::support::gpu_common;
 
@@ -31,7 +32,7 @@ use subdiv::{Boundary, Grid, Scheme};
 
 const BOUNDS: [Boundary; 4] = EVERY_BOUNDARY;
 
-/// See `FUSED_SLACK` in tests/gpu_fuse.rs.
+/// See `FUSED_SLACK` in tests/gpu/gpu_fuse.rs.
 const FUSED_SLACK: f64 = 8.0;
 
 /// A random mask of exactly `rank` separable terms `Σ c_k·u_k ⊗ v_k`, every
@@ -110,8 +111,8 @@ fn low_rank_count(passes: &[Pass2]) -> usize {
         .count()
 }
 
-/// The f32 bound of `tests/gpu_common` for the passes as run: a low-rank
-/// level's `(T, S)` are those of its terms' row and column passes.
+/// The f32 bound of `tests/support/gpu_common.rs` for the passes as run: a
+/// low-rank level's `(T, S)` are those of its terms' row and column passes.
 fn f32_tolerance(plan: &GridPlan, passes: &[Pass2]) -> f64 {
     let lv: Vec<(f64, f64, f64)> = plan
         .masks

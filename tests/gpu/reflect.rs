@@ -7,7 +7,7 @@
 //! mirrored sequence `f_0 … f_{N−1} f_{N−2} … f_1`, then the kept range), and
 //! the f64 reference. Fresh random data every run (the seed is printed).
 //! Tolerances: 1e-12 relative on the f64 CPU paths, the documented f32 bound
-//! of `tests/gpu_common` on the GPU.
+//! of `tests/support/gpu_common.rs` on the GPU.
 
 use crate::support::gpu_common;
 

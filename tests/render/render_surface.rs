@@ -123,7 +123,7 @@ fn golden_height_field(h: &Headless) {
 /// Caption, ticks on all three axes and the named colour bar over Table 5
 /// refined by P(1,0,0.1): detects changes in the decorations, which the two
 /// undecorated goldens cannot see (what they must show is checked without
-/// pixels in tests/render_layout.rs).
+/// pixels in tests/cpu/render_layout.rs).
 fn golden_decorated_table5(h: &Headless) {
     let r = SurfaceRenderer::new(&h.device, &h.queue).unwrap();
     let net = figures::table5();
