@@ -17,13 +17,13 @@
 //!   level-1 indices `[hi_a − r + 1, rN + lo_a − 1]`, then those level-2
 //!   indices whose every level-1 source lies in that range: solving the two
 //!   inequalities gives the same interval, and on it every source is fully
-//!   determined, so the values agree too (tests/fuse.rs checks it on every
+//!   determined, so the values agree too (tests/cpu/fuse.rs checks it on every
 //!   scheme). Groups of trim levels therefore fuse like periodic ones.
 //! - **extrapolate** does not fuse: each level adds linear ghosts
 //!   extrapolated from *that level's* end points, which are refined values,
 //!   not a linear function of the coarse ghosts. The outputs near the ends
 //!   differ from any single composite stencil on non-linear data
-//!   (tests/fuse.rs shows the difference), so extrapolate plans keep one pass
+//!   (tests/cpu/fuse.rs shows the difference), so extrapolate plans keep one pass
 //!   per level.
 //! - **reflect** fuses exactly when every level of the group but the last
 //!   has a whole-sample symmetric mask (palindromic about an integer
@@ -31,7 +31,7 @@
 //!   reproduces the refined mirrored sequence. Half-integer centres (e.g.
 //!   `q_{0,0,μ}`) and asymmetric masks do not fuse. The proof, the rule
 //!   ([`reflect_fuses`], [`reflect_fuses_2d`]) and the group's step
-//!   ([`mirrored_step`]) are in [`reflect`]; tests/fuse_reflect.rs checks
+//!   ([`mirrored_step`]) are in [`reflect`]; tests/cpu/fuse_reflect.rs checks
 //!   fused against level by level and shows both counterexamples.
 //!
 //! ## Cost model (how the group size is picked)

@@ -10,8 +10,8 @@
 //! ## What it shares with the backends, and why that is safe
 //! It shares **only the scheme's mask coefficients** ([`Scheme::curve_masks`],
 //! [`Scheme::grid_masks`]): those are pinned independently of every backend
-//! by the golden files (tests/golden.rs) and by the papers' closed forms
-//! (tests/algebra.rs). It does *not* use the plan ([`crate::plan`]), fusion,
+//! by the golden files (tests/cpu/golden.rs) and by the papers' closed forms
+//! (tests/cpu/algebra.rs). It does *not* use the plan ([`crate::plan`]), fusion,
 //! the tilers, the boundary table ([`crate::boundary::land`],
 //! [`crate::boundary::axis_steps`]) or any tolerance of theirs: which
 //! outputs each rule keeps (the trim condition checked exponent by exponent,
@@ -375,7 +375,7 @@ fn axes(boundary: Boundary, n: usize, shapes: &[Shape], what: &str) -> Result<Ve
 /// Refuses jobs over [`crate::MAX_OUTPUT_VALUES`]: first a quick bound from
 /// the arity (before any mask is built), then the exact count
 /// ([`check_out`]). Written here again on purpose, not taken from the plan
-/// (module docs); tests/properties.rs checks its refusals.
+/// (module docs); tests/cpu/properties.rs checks its refusals.
 fn too_large(levels: usize, cap: usize, grow: u128, values: u128) -> Result<()> {
     let limit = crate::MAX_OUTPUT_VALUES;
     let bound = grow.checked_pow(levels.min(cap) as u32);

@@ -14,7 +14,7 @@
 //!
 //! Precision: taps are composed in f64 and rounded once to the working type;
 //! the f32 path's error against the f64 reference is a few ulps of the output's
-//! largest magnitude per pass (tests/fast_cpu.rs bounds it by `2e-6` times
+//! largest magnitude per pass (tests/cpu/fast_cpu.rs bounds it by `2e-6` times
 //! the number of levels, relative to `max |ref|`; the f64 path by `1e-12`,
 //! only the summation order differing from the reference).
 //!

@@ -21,7 +21,7 @@
 //! g_{τ+½}`), while the next level mirrors whole-sample (`h_{−1} = h_1`):
 //! a composite would read `h_0` where the levels read `h_1`, so those
 //! groups stay level by level, as do asymmetric custom masks
-//! (tests/fuse_reflect.rs shows both differences). [`reflect_fuses`] and
+//! (tests/cpu/fuse_reflect.rs shows both differences). [`reflect_fuses`] and
 //! [`reflect_fuses_2d`] are the rule; [`mirrored_step`] the group's step.
 
 use crate::boundary::{one_step, AxisMask, AxisStep, Boundary};

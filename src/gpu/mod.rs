@@ -11,7 +11,7 @@
 //! - [`emulate`] runs a [`Schedule`] on the CPU exactly as the kernels
 //!   would (every dispatch, its decoded parameter bytes, f32 arithmetic), so
 //!   schedules are tested against the reference without an adapter
-//!   (`tests/schedule_emulate.rs`).
+//!   (`tests/cpu/schedule_emulate.rs`).
 //! - [`GpuContext::refine`] runs a [`crate::Job`] through the crate's one
 //!   door ([`crate::backend::refine_on`]): the job's [`crate::plan::Plan`]
 //!   becomes a [`Schedule`] whose passes are recorded into one submission;

@@ -97,7 +97,7 @@ pub fn assemble(src: &str) -> Result<String, String> {
 }
 
 /// [`assemble`] for the embedded shaders, whose imports are known to exist
-/// (tests/shader_prelude.rs checks every file).
+/// (tests/cpu/shader_prelude.rs checks every file).
 pub(crate) fn assembled(src: &str) -> String {
     assemble(src).unwrap_or_else(|e| panic!("embedded shader: {e}"))
 }
