@@ -3,6 +3,11 @@
 
 mod cli;
 
+/// A failed allocation ends the run with one `error:` line and status 2,
+/// like every other failure (see `cli::oom`).
+#[global_allocator]
+static ALLOC: cli::oom::Alloc = cli::oom::Alloc;
+
 fn main() -> std::process::ExitCode {
     // A SIGINT/SIGTERM/SIGHUP mid-write removes the temporary outputs, leaves
     // the old outputs as they were and exits 130/143/129. If the handler

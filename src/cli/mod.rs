@@ -4,6 +4,7 @@
 //! exit status 2; no output file is left behind (see [`subdiv::io::Staged`]).
 
 mod demo;
+pub mod oom;
 mod refine;
 mod render;
 

@@ -68,6 +68,21 @@ pub fn remove_temporaries_on_signals() -> std::io::Result<()> {
     result
 }
 
+/// Deletes every registered temporary now, without waiting for a lock that
+/// may never be released: for a process that is about to end abnormally (the
+/// binary's out-of-memory exit), where the thread that failed may hold the
+/// registry. Returns whether the registry could be read.
+pub fn remove_temporaries_now() -> bool {
+    let _commit = COMMIT.try_lock();
+    let Ok(live) = LIVE.try_lock() else {
+        return false;
+    };
+    for p in live.iter() {
+        let _ = std::fs::remove_file(p);
+    }
+    true
+}
+
 #[cfg(unix)]
 fn install() -> std::io::Result<()> {
     use signal_hook::consts::{SIGHUP, SIGINT, SIGTERM};

@@ -176,6 +176,26 @@ pub fn read_table(r: impl Read, origin: &Path) -> Result<Table> {
             }
         }
         let start = values.len();
+        // Checked before the values are stored, and stored into memory
+        // reserved without a panic, so an endless input ends in an error
+        // at the limit (not after the vector doubled past it), and a
+        // failed allocation in an `error:` line.
+        if start + cells.len() > super::MAX_INPUT_VALUES {
+            return Err(parse_err(format!(
+                "line {line_no}: the input holds more than {} values, the limit for an input",
+                super::MAX_INPUT_VALUES
+            )));
+        }
+        if values.capacity() < start + cells.len() {
+            let want = (values.capacity() * 2)
+                .clamp(start + cells.len(), super::MAX_INPUT_VALUES)
+                .max(1024.min(super::MAX_INPUT_VALUES));
+            values.try_reserve_exact(want - start).map_err(|_| {
+                parse_err(format!(
+                    "line {line_no}: out of memory holding {want} values of the input"
+                ))
+            })?;
+        }
         for (c, cell) in cells.iter().enumerate() {
             let v = cell_value(cell).ok_or_else(|| {
                 let at = format!("line {line_no}, column {} (byte {byte})", c + 1);
@@ -192,12 +212,6 @@ pub fn read_table(r: impl Read, origin: &Path) -> Result<Table> {
                 });
             }
             values.push(v);
-        }
-        if values.len() > super::MAX_INPUT_VALUES {
-            return Err(parse_err(format!(
-                "line {line_no}: the input holds more than {} values, the limit for an input",
-                super::MAX_INPUT_VALUES
-            )));
         }
         let n = values.len() - start;
         if rows == 0 {

@@ -25,7 +25,7 @@ pub mod npy;
 pub mod npy_stream;
 
 pub use atomic::{check_target, write_atomic, Staged};
-pub use cleanup::remove_temporaries_on_signals;
+pub use cleanup::{remove_temporaries_now, remove_temporaries_on_signals};
 
 use crate::data::Data;
 use crate::error::{Error, Result};
