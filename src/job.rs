@@ -10,6 +10,7 @@
 
 use crate::boundary::Boundary;
 use crate::data::Data;
+use crate::progress::ProgressFn;
 use crate::scheme::Scheme;
 use std::path::PathBuf;
 
@@ -87,6 +88,9 @@ pub struct Options {
     /// Off by default: on lavapipe the plain kernels are faster (docs/benchmarks.md,
     /// *GPU on lavapipe*), and no real GPU has timed them yet.
     pub gpu_tiles: bool,
+    /// Where a streamed or tiled run reports its bands or tiles
+    /// ([`crate::progress`]); nowhere by default. It changes no result.
+    pub progress: ProgressFn,
 }
 
 impl Default for Options {
@@ -101,6 +105,7 @@ impl Default for Options {
             poison: false,
             threads: None,
             gpu_tiles: false,
+            progress: ProgressFn::none(),
         }
     }
 }

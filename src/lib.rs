@@ -90,6 +90,7 @@ pub mod job;
 pub mod lowrank;
 pub mod mask;
 pub mod plan;
+pub mod progress;
 pub mod reference;
 pub mod render;
 pub mod scheme;

@@ -7,8 +7,8 @@
 use naga::valid::{Capabilities, ValidationFlags, Validator};
 use std::path::PathBuf;
 use subdiv::gpu::{
-    FillParams, Kernel, Spec, Stencil1Params, Stencil2Params, FILL_STORES, FILL_WGSL,
-    MAX_PHASES, TAP_BLOCK_VEC4, WORKGROUP_SIZE,
+    FillParams, Kernel, Spec, Stencil1Params, Stencil2Params, FILL_STORES, FILL_WGSL, MAX_PHASES,
+    TAP_BLOCK_VEC4, WORKGROUP_SIZE,
 };
 
 fn shader_dir() -> PathBuf {

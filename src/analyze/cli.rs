@@ -386,7 +386,7 @@ fn run_binary(args: &AnalyzeArgs) -> Result<Rendered> {
             ));
         }
         let lim = limits(args)?;
-        let sw = sweep::sweep_mu(m, n, range, &lim, true)?;
+        let sw = sweep::sweep_mu(m, n, range, &lim, &crate::progress::ProgressFn::none())?;
         let mut obj = Map::new();
         obj.insert("scheme".into(), json!(format!("binary P({m},{n},μ) sweep")));
         obj.insert("sweep".into(), report::sweep_json(&sw));

@@ -17,6 +17,7 @@ use super::rational::{self, to_f64};
 use super::symbol::binary_mask_exact;
 use super::{analyze_mask, Limits, MaskAnalysis};
 use crate::error::{Error, Result};
+use crate::progress::{ProgressFn, Task};
 use crate::scheme;
 use num_rational::BigRational;
 use num_traits::Zero;
@@ -111,28 +112,18 @@ pub fn grid(
     Ok(out)
 }
 
-/// Runs the sweep; `limits` apply to each grid point. A progress bar is drawn
-/// on stderr when `progress` is true and stderr is a terminal.
+/// Runs the sweep; `limits` apply to each grid point. Each point done is
+/// reported to `progress` ([`crate::progress`]).
 pub fn sweep_mu(
     m: u32,
     n: u32,
     range: (BigRational, BigRational, BigRational),
     limits: &Limits,
-    progress: bool,
+    progress: &ProgressFn,
 ) -> Result<Sweep> {
     scheme::check_binary(m, n, 0.0)?;
     let pts = grid(&range.0, &range.1, &range.2)?;
-    let bar = if progress {
-        let b = indicatif::ProgressBar::new(pts.len() as u64);
-        if let Ok(style) = indicatif::ProgressStyle::with_template(
-            "analyze μ sweep {bar:40} {pos}/{len} [{elapsed} < {eta}]",
-        ) {
-            b.set_style(style);
-        }
-        b
-    } else {
-        indicatif::ProgressBar::hidden()
-    };
+    let mut bar = progress.start(Task::Sweep, pts.len());
     let mut points = Vec::with_capacity(pts.len());
     for (e, mu) in pts {
         scheme::check_binary(m, n, mu)?;
@@ -144,9 +135,9 @@ pub fn sweep_mu(
             mu,
             analysis,
         });
-        bar.inc(1);
+        bar.step();
     }
-    bar.finish_and_clear();
+    drop(bar);
     let by_k = intervals(&points);
     Ok(Sweep {
         m,

@@ -41,6 +41,7 @@ use crate::error::{Error, Result};
 use crate::gpu::{schedule, GpuContext, RunOptions, Schedule, StagedRun};
 use crate::job::Options;
 use crate::plan::{Plan, Target};
+use crate::progress::ProgressFn;
 use std::time::Instant;
 
 /// The GPU backend (f32) on a [`GpuContext`], fused and separable as
@@ -52,6 +53,7 @@ pub struct GpuBench {
     tiled: bool,
     staged: Option<StagedRun>,
     out: Vec<f32>,
+    progress: ProgressFn,
 }
 
 impl GpuBench {
@@ -64,7 +66,15 @@ impl GpuBench {
             tiled: false,
             staged: None,
             out: Vec::new(),
+            progress: ProgressFn::none(),
         }
+    }
+
+    /// The same backend reporting the tiles of its tiled runs to `progress`
+    /// ([`crate::progress`]; nowhere by default).
+    pub fn with_progress(mut self, progress: ProgressFn) -> Self {
+        self.progress = progress;
+        self
     }
 
     /// Whether the prepared workload runs tile by tile.
@@ -197,13 +207,14 @@ impl BenchBackend for GpuBench {
             .ok_or_else(|| Error::Shape("no workload prepared".into()))?;
         if self.tiled {
             let (ctx, o, out) = (&self.ctx, &self.opts, &mut self.out);
+            let progress = &self.progress;
             let mut device_kernel_s = None;
             let t = timed(|| {
                 // Into the previous run's output (as the CPU bench does),
                 // so the timing is not that of faulting in fresh pages.
                 let plan = Self::job_plan(w, input, o)?;
                 device_kernel_s = ctx
-                    .last_into(&plan, &crate::gpu::narrow(input)?, o, out)?
+                    .last_into(&plan, &crate::gpu::narrow(input)?, o, progress, out)?
                     .device_s;
                 Ok(())
             })?;

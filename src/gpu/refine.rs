@@ -13,6 +13,7 @@ use crate::data::Data;
 use crate::error::{Error, Result};
 use crate::job::{Job, Output};
 use crate::plan::{Passes, Plan, Steps, Target};
+use crate::progress::ProgressFn;
 use crate::sink::Sink;
 
 /// f64 → f32, refusing values f32 cannot hold (they would become infinite).
@@ -98,12 +99,14 @@ impl GpuContext {
 
     /// The last level of `plan` on `input` into `out` (its memory reused
     /// when it already has the output's length); returns the tiles run and,
-    /// when tiled, their kernels' time on the device.
+    /// when tiled, their kernels' time on the device (each tile reported to
+    /// `progress`).
     pub(crate) fn last_into(
         &self,
         plan: &Plan,
         input: &[f32],
         o: &RunOptions,
+        progress: &ProgressFn,
         out: &mut Vec<f32>,
     ) -> Result<TiledRun> {
         let caps = o.caps(self.caps());
@@ -126,7 +129,7 @@ impl GpuContext {
             out.resize(n, 0.0);
         }
         let (dim, cols) = (plan.dim, plan.shape_out.get(1).copied().unwrap_or(0));
-        self.run_tiles(plan, input, o, false, &mut |w, v| {
+        self.run_tiles(plan, input, o, false, progress, &mut |w, v| {
             place(out, w, v, dim, cols);
             Ok(())
         })
@@ -168,7 +171,9 @@ impl Refiner for GpuContext {
         let input = narrow(&job.data)?;
         let passes = plan.passes.len();
         if sink.streams() {
-            let tiles = (self.run_tiles(plan, &input, &o, true, &mut |_, v| sink.band(v))?).tiles;
+            let progress = &job.options.progress;
+            let tiles =
+                (self.run_tiles(plan, &input, &o, true, progress, &mut |_, v| sink.band(v))?).tiles;
             return Ok(Report { passes, tiles });
         }
         if job.output == Output::Every {
@@ -183,7 +188,7 @@ impl Refiner for GpuContext {
             return Ok(Report { passes, tiles: 1 });
         }
         let mut out = Vec::new();
-        let tiles = self.last_into(plan, &input, &o, &mut out)?.tiles;
+        let tiles = (self.last_into(plan, &input, &o, &job.options.progress, &mut out)?).tiles;
         sink.last_values(&out)?;
         Ok(Report { passes, tiles })
     }

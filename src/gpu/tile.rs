@@ -12,6 +12,7 @@ use super::exec::{RunOptions, StagedRun};
 use super::schedule::{DeviceCaps, Schedule};
 use crate::error::{Error, Result};
 use crate::plan::{Passes, Plan, Steps};
+use crate::progress::{ProgressFn, Task};
 pub(crate) use crate::tiling::Win;
 use crate::tiling::{
     curve_axis, grid_axes, probe, split, tile_passes1, tile_passes2, windows, AxisPass,
@@ -106,13 +107,16 @@ impl GpuContext {
     /// row-major tile order; with `bands`, every grid tile spans all
     /// columns, so the sink sees whole rows in order. Tiles halve along
     /// their widest axis until every probed tile fits. Returns the number
-    /// of tiles and their kernels' time on the device.
+    /// of tiles and their kernels' time on the device; each tile is
+    /// reported to `progress`.
+    #[allow(clippy::too_many_arguments)]
     pub(crate) fn run_tiles(
         &self,
         plan: &Plan,
         input: &[f32],
         opts: &RunOptions,
         bands: bool,
+        progress: &ProgressFn,
         sink: &mut TileSink<'_>,
     ) -> Result<TiledRun> {
         let dim = plan.dim;
@@ -177,7 +181,7 @@ impl GpuContext {
         let tiles: Vec<Vec<Win>> = (0..axes.len()).map(|a| split(n_out[a], parts[a])).collect();
         let all = boxes(&tiles);
         let (mut staged, mut tile_in) = (None, Vec::new());
-        let bar = crate::stream::progress(all.len());
+        let mut bar = progress.start(Task::Refine, all.len());
         let mut device_s = Some(0.0);
         for tile in &all {
             let (w, s) = schedule_of(tile)?;
@@ -185,9 +189,8 @@ impl GpuContext {
             gather(input, &n_in, &first, dim, &mut tile_in);
             let t = self.run_tile(&mut staged, &s, &tile_in, opts.poison, |v| sink(tile, v))?;
             device_s = device_s.zip(t).map(|(a, b)| a + b);
-            bar.inc(1);
+            bar.step();
         }
-        bar.finish_and_clear();
         Ok(TiledRun {
             tiles: all.len(),
             device_s,

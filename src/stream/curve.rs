@@ -10,11 +10,12 @@
 //! until the widest fits; if a one-point tile does not,
 //! [`Error::MemoryBudget`] names the budget and the least that would do.
 
-use super::{progress, stream_plan};
+use super::stream_plan;
 use crate::boundary::Boundary;
 use crate::cpu::{Cpu, CpuOptions, CurveProgram, Float, Scratch};
 use crate::data::{Curve, Data};
 use crate::error::{Error, Result};
+use crate::progress::{ProgressFn, Task};
 
 use crate::plan::{Passes, Plan};
 use crate::scheme::Scheme;
@@ -55,16 +56,17 @@ pub fn refine_curve_tiled<T: Float>(
         &cpu,
         std::mem::size_of::<T>(),
     )?;
-    run_tiles(curve, &plan, budget_bytes, sink)?;
+    run_tiles(curve, &plan, budget_bytes, &ProgressFn::none(), sink)?;
     Ok(plan.shape_out[0])
 }
 
 /// The tiles of a CPU curve plan under `budget_bytes`, handed to `sink`
-/// in order; returns the number of tiles.
+/// in order, each reported to `progress`; returns the number of tiles.
 pub(crate) fn run_tiles<T: Float>(
     curve: &Curve,
     plan: &Plan,
     budget_bytes: u64,
+    progress: &ProgressFn,
     sink: &mut dyn FnMut(usize, &[T]) -> Result<()>,
 ) -> Result<usize> {
     let Passes::Curve(groups) = &plan.passes else {
@@ -101,7 +103,7 @@ pub(crate) fn run_tiles<T: Float>(
     let (mut tile_in, mut out, mut scratch) = (Vec::new(), Vec::new(), Scratch::default());
     let tiles = split(n_out, parts);
     let count = tiles.len();
-    let bar = progress(count);
+    let mut bar = progress.start(Task::Refine, count);
     for tile in tiles {
         let w = windows(&axis, tile);
         let sub = tile_passes1(groups, &axis, &w);
@@ -112,8 +114,7 @@ pub(crate) fn run_tiles<T: Float>(
         }
         CurveProgram::<T>::from_passes(dim, &sub)?.run(&tile_in, &mut out, &mut scratch)?;
         sink(tile.0 as usize, &out)?;
-        bar.inc(1);
+        bar.step();
     }
-    bar.finish_and_clear();
     Ok(count)
 }

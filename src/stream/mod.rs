@@ -34,6 +34,7 @@ use crate::error::{Error, Result};
 use crate::fuse::{fused_grid_passes, grid_group, Pass2, Stencil2};
 use crate::job::{Job, Output};
 use crate::plan::{GridPlan, Plan, Steps, Target};
+use crate::progress::{ProgressFn, Task};
 use crate::scheme::Scheme;
 use crate::sink::{Produced, Sink};
 use std::path::Path;
@@ -41,9 +42,6 @@ use std::path::Path;
 pub mod curve;
 pub use crate::job::Precision;
 pub use curve::refine_curve_tiled;
-
-/// Jobs with at least this many bands show a progress bar (on a terminal).
-const PROGRESS_MIN_BANDS: usize = 8;
 
 /// The plan of a streamed CPU job without a budget of its own (the
 /// budget is the caller's argument, checked by the streamer's model).
@@ -88,9 +86,14 @@ fn run_in<T: Float>(
     sink: &mut Sink,
 ) -> Result<usize> {
     match &job.data {
-        Data::Curve(c) => curve::run_tiles::<T>(c, plan, budget, &mut |_, v| sink.band(v)),
+        Data::Curve(c) => {
+            curve::run_tiles::<T>(c, plan, budget, &job.options.progress, &mut |_, v| {
+                sink.band(v)
+            })
+        }
         Data::Grid(g) => {
-            let t = TiledJob::from_plan(plan, budget, std::mem::size_of::<T>(), cpu.options())?;
+            let t = TiledJob::from_plan(plan, budget, std::mem::size_of::<T>(), cpu.options())?
+                .with_progress(job.options.progress.clone());
             t.run::<T>(g, &mut |_, v| sink.band(v))?;
             Ok(t.bands())
         }
@@ -108,6 +111,7 @@ pub struct TiledJob {
     band_rows: usize,
     peak_bytes: u64,
     opts: CpuOptions,
+    progress: ProgressFn,
 }
 
 fn vals(a: usize, b: usize, d: usize) -> u64 {
@@ -203,6 +207,7 @@ impl TiledJob {
             band_rows: 0,
             peak_bytes: 0,
             opts: opts.clone(),
+            progress: ProgressFn::none(),
         };
         if levels == 0 {
             let row = vals(1, cols, d) * sz;
@@ -299,6 +304,13 @@ impl TiledJob {
         self.peak_bytes
     }
 
+    /// The same job reporting its bands to `progress` as it runs
+    /// ([`crate::progress`]; nowhere by default).
+    pub fn with_progress(mut self, progress: ProgressFn) -> Self {
+        self.progress = progress;
+        self
+    }
+
     /// Runs the job on `grid` (the grid it was planned for) in precision
     /// `T` (whose size must be the `elem_bytes` it was planned for), calling
     /// `sink(first_row, values)` with each band of whole output rows
@@ -316,7 +328,7 @@ impl TiledJob {
             )));
         }
         let cpu = Cpu::new(self.opts.clone())?;
-        let bar = progress(self.bands());
+        let mut bar = self.progress.start(Task::Refine, self.bands());
         let Some(last) = &self.last else {
             // No levels: the output is the input, sent in bands.
             let w = grid.cols * d;
@@ -329,9 +341,8 @@ impl TiledJob {
                 band.clear();
                 band.extend(chunk.iter().map(|&x| T::from_f64(x)));
                 sink(k * self.band_rows, &band)?;
-                bar.inc(1);
+                bar.step();
             }
-            bar.finish_and_clear();
             return Ok(());
         };
         let prev = self.run_prefix::<T>(grid, &cpu)?;
@@ -374,10 +385,9 @@ impl TiledJob {
             let prog = GridProgram::<T>::from_passes(d, &[pass])?;
             cpu.install(|| prog.run(&window, &mut out, &mut scratch))?;
             sink(a, &out)?;
-            bar.inc(1);
+            bar.step();
             a = b;
         }
-        bar.finish_and_clear();
         Ok(())
     }
 
@@ -412,24 +422,6 @@ fn push_row<T: Float>(step: &AxisStep, src: &[T], w: usize, j: i64, out: &mut Ve
         // The band window is clamped to the extended input.
         Land::Zero => out.extend(std::iter::repeat_n(T::ZERO, w)),
     }
-}
-
-/// A progress bar on stderr for `bands` bands (hidden for short jobs).
-pub(crate) fn progress(bands: usize) -> indicatif::ProgressBar {
-    if bands < PROGRESS_MIN_BANDS {
-        return indicatif::ProgressBar::hidden();
-    }
-    let bar = indicatif::ProgressBar::with_draw_target(
-        Some(bands as u64),
-        indicatif::ProgressDrawTarget::stderr(),
-    );
-    if let Ok(style) =
-        indicatif::ProgressStyle::with_template("{msg} [{bar:40}] {pos}/{len} bands, {eta} left")
-    {
-        bar.set_style(style.progress_chars("=> "));
-    }
-    bar.set_message("refining");
-    bar
 }
 
 /// Refines `data` (a curve or a grid) under `budget_bytes` on the fast CPU
