@@ -95,6 +95,7 @@ pub mod reference;
 pub mod render;
 pub mod scheme;
 pub mod scheme_args;
+mod serde_text;
 pub mod sink;
 pub mod stream;
 mod tiling;

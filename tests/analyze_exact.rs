@@ -4,22 +4,16 @@
 //! without overflow, the results do not change under CPU load, and a sweep
 //! point equals the single-point run.
 
-use clap::Parser;
 use num_rational::BigRational;
+use serde_json::json;
 use subdiv::analyze::rational::{frac, int};
 use subdiv::analyze::symbol::binary_mask_exact;
-use subdiv::analyze::{self, cli, Limits};
+use subdiv::analyze::{self, Limits};
 
-#[derive(Parser)]
-struct Cmd {
-    #[command(flatten)]
-    a: cli::AnalyzeArgs,
-}
-
-fn render(args: &[&str]) -> subdiv::Result<cli::Rendered> {
-    let c = Cmd::try_parse_from(std::iter::once("analyze").chain(args.iter().copied()))
-        .expect("arguments parse");
-    cli::render(&c.a)
+/// The report of the request `v` (JSON, as the Python keywords pass it).
+fn render(v: serde_json::Value) -> subdiv::Result<analyze::Rendered> {
+    let req: analyze::AnalyzeRequest = serde_json::from_value(v).expect("the request reads");
+    analyze::render(&req)
 }
 
 fn q(p: i64, d: i64) -> BigRational {
@@ -53,11 +47,11 @@ fn bspline_members_are_exact() {
     }
     // The examples through the CLI: +inf is gone, --max-l 64 included.
     for args in [
-        &["--m", "0", "--n", "0", "--mu", "1/16"][..],
-        &["--m", "1", "--n", "0", "--mu", "1/16", "--max-l", "64"],
-        &["--m", "1", "--n", "0", "--mu", "0", "--json"],
+        json!({"m": 0, "n": 0, "mu": "1/16"}),
+        json!({"m": 1, "n": 0, "mu": "1/16", "max_l": 64}),
+        json!({"m": 1, "n": 0, "mu": "0"}),
     ] {
-        let r = render(args).unwrap();
+        let r = render(args.clone()).unwrap();
         assert!(!r.table.contains("inf"), "{args:?}: {}", r.table);
         let h = &r.json["holder"];
         assert_eq!(h["lower"], h["upper"], "{args:?}");
@@ -99,16 +93,7 @@ fn lower_never_exceeds_upper_on_a_dense_grid() {
 #[test]
 fn sweeps_pass_through_exact_points_and_match_single_runs() {
     // The sweep that panicked (capacity overflow at μ = 1/16).
-    let r = render(&[
-        "--m",
-        "1",
-        "--n",
-        "0",
-        "--sweep-mu",
-        "0:0.125:0.0625",
-        "--json",
-    ])
-    .unwrap();
+    let r = render(json!({"m": 1, "n": 0, "sweep_mu": "0:0.125:0.0625"})).unwrap();
     let pts = r.json["sweep"]["points"].as_array().unwrap();
     let exact: Vec<_> = pts.iter().map(|p| p["holder"]["exact"].clone()).collect();
     // μ = 0: cubic B-spline (3); μ = 1/16: quintic (5); μ = 1/8: not a B-spline.
@@ -125,8 +110,8 @@ fn sweeps_pass_through_exact_points_and_match_single_runs() {
         "{iv}"
     );
     // A sweep point is the single-point run (same default work budget).
-    let sw = render(&["--m", "0", "--n", "1", "--sweep-mu", "0.1:0.1:1", "--json"]).unwrap();
-    let one = render(&["--m", "0", "--n", "1", "--mu", "0.1", "--json"]).unwrap();
+    let sw = render(json!({"m": 0, "n": 1, "sweep_mu": "0.1:0.1:1"})).unwrap();
+    let one = render(json!({"m": 0, "n": 1, "mu": "0.1"})).unwrap();
     assert_eq!(sw.json["sweep"]["points"][0]["holder"], one.json["holder"]);
     assert_eq!(
         sw.json["sweep"]["points"][0]["continuity"],
@@ -134,25 +119,15 @@ fn sweeps_pass_through_exact_points_and_match_single_runs() {
     );
     // --mu is no longer silently ignored by a sweep.
     assert!(matches!(
-        render(&["--mu", "0.1", "--sweep-mu", "0:0.1:0.05"]),
+        render(json!({"mu": "0.1", "sweep_mu": "0:0.1:0.05"})),
         Err(subdiv::Error::InvalidParameter { .. })
     ));
 }
 
 #[test]
 fn results_do_not_depend_on_load() {
-    let args = [
-        "--m",
-        "0",
-        "--n",
-        "1",
-        "--mu",
-        "-0.2535",
-        "--work-budget",
-        "3e7",
-        "--json",
-    ];
-    let quiet = render(&args).unwrap().json;
+    let args = json!({"m": 0, "n": 1, "mu": "-0.2535", "work_budget": "3e7"});
+    let quiet = render(args.clone()).unwrap().json;
     // A CPU hog on every core for the duration of the second run.
     let stop = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
     let hogs: Vec<_> = (0..std::thread::available_parallelism().map_or(2, |n| n.get()))
@@ -167,7 +142,7 @@ fn results_do_not_depend_on_load() {
             })
         })
         .collect();
-    let busy = render(&args).unwrap().json;
+    let busy = render(args).unwrap().json;
     stop.store(true, std::sync::atomic::Ordering::Relaxed);
     for h in hogs {
         h.join().unwrap();
@@ -180,10 +155,10 @@ fn holder_bound_proves_continuity() {
     // The cases: the difference test stops early, the Hölder lower
     // bound s > k still proves C^k, and the report says which test did.
     for (args, k) in [
-        (&["--m", "0", "--n", "2", "--mu", "-0.9", "--json"][..], 0),
-        (&["--m", "0", "--n", "1", "--mu", "-0.2535", "--json"], 1),
+        (json!({"m": 0, "n": 2, "mu": "-0.9"}), 0),
+        (json!({"m": 0, "n": 1, "mu": "-0.2535"}), 1),
     ] {
-        let j = render(args).unwrap().json;
+        let j = render(args.clone()).unwrap().json;
         let lo = j["holder"]["lower"].as_f64().unwrap();
         assert!(lo > k as f64, "{args:?}");
         assert_eq!(j["continuity"]["k"], k, "{args:?}");
@@ -198,10 +173,7 @@ fn holder_bound_proves_continuity() {
 fn ternary_out_of_range_levels_print_no_lambda() {
     // β0 = 7 > 6.62149: γ_1 < 1/90, outside Lemma 3.1's range, where the
     // λ formula goes negative; it must not be reported as a bound.
-    let r = render(&[
-        "--scheme", "ternary", "--beta0", "7", "--levels", "2", "--max-l", "2", "--json",
-    ])
-    .unwrap();
+    let r = render(json!({"scheme": "ternary", "beta0": "7", "levels": 2, "max_l": 2})).unwrap();
     let l0 = &r.json["ternary"]["levels"][0];
     assert!(l0["lambda"].is_null() && l0["lambda_formula"].as_f64().unwrap() < 0.0);
     assert!(r.table.contains("n/a (γ out)"));
@@ -216,11 +188,9 @@ fn huge_rationals_are_read_exactly_but_analysed_in_f64() {
     let big = format!("{}/{}", "9".repeat(60), "7".repeat(61));
     let mu = subdiv::analyze::rational::parse(&big).expect("within the parser's bound");
     let mu_f = subdiv::analyze::rational::to_f64(&mu);
-    let j = render(&[
-        "--m", "1", "--n", "0", "--mu", &big, "--max-l", "3", "--json",
-    ])
-    .unwrap()
-    .json;
+    let j = render(json!({"m": 1, "n": 0, "mu": &big, "max_l": 3}))
+        .unwrap()
+        .json;
     assert!(j["scheme"].as_str().unwrap().contains(&mu.to_string()));
     assert_eq!(j["exact"], false);
     assert!(j["mask"]["rational"].is_null());
@@ -229,19 +199,9 @@ fn huge_rationals_are_read_exactly_but_analysed_in_f64() {
     assert_eq!(j["holder"]["upper"].as_f64(), f.holder.upper);
     // The same mask built exactly is over the bound; 27 decimal digits are not.
     assert!(!binary_mask_exact(1, 0, &mu).within_size_bound());
-    let j = render(&[
-        "--m",
-        "1",
-        "--n",
-        "0",
-        "--mu",
-        "0.123456789012345678901234567",
-        "--max-l",
-        "3",
-        "--json",
-    ])
-    .unwrap()
-    .json;
+    let j = render(json!({"m": 1, "n": 0, "mu": "0.123456789012345678901234567", "max_l": 3}))
+        .unwrap()
+        .json;
     assert_eq!(j["exact"], true);
     assert!(j["mask"]["rational"].is_array());
 }

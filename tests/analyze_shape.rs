@@ -4,9 +4,9 @@
 
 mod common;
 
-use clap::Parser;
 use rand::Rng;
-use subdiv::analyze::{cli, shape};
+use serde_json::json;
+use subdiv::analyze::{self, shape};
 use subdiv::scheme::Scheme;
 use subdiv::{Boundary, Curve};
 
@@ -152,24 +152,15 @@ fn data_meeting_the_sufficient_conditions_keep_their_shape() {
 
 // ------------------------------------------------ CLI
 
-#[derive(Parser)]
-struct Cmd {
-    #[command(flatten)]
-    a: cli::AnalyzeArgs,
-}
-
-fn render(args: &[&str]) -> subdiv::Result<cli::Rendered> {
-    let c = Cmd::try_parse_from(std::iter::once("analyze").chain(args.iter().copied()))
-        .expect("arguments parse");
-    cli::render(&c.a)
+/// The report of the request `v` (JSON, as the Python keywords pass it).
+fn render(v: serde_json::Value) -> subdiv::Result<analyze::Rendered> {
+    let req: analyze::AnalyzeRequest = serde_json::from_value(v).expect("the request reads");
+    analyze::render(&req)
 }
 
 #[test]
 fn json_has_the_documented_top_level_keys() {
-    let r = render(&[
-        "--scheme", "binary", "--m", "0", "--n", "0", "--mu", "0", "--max-l", "4", "--json",
-    ])
-    .unwrap();
+    let r = render(json!({"scheme": "binary", "m": 0, "n": 0, "mu": "0", "max_l": 4})).unwrap();
     let j = &r.json;
     assert_eq!(j["sum_rules"], true);
     assert_eq!(j["generation_degree"], 2);
@@ -184,17 +175,14 @@ fn json_has_the_documented_top_level_keys() {
     assert_eq!(j["holder"]["L"], 1);
     assert!(r.table.contains("C^1 proved"));
     // With only a tiny work budget L = 1 is always computed, so Chaikin's C^1 (L = 1) stands.
-    let r = render(&["--m", "0", "--n", "0", "--mu", "0", "--work-budget", "1"]).unwrap();
+    let r = render(json!({"m": 0, "n": 0, "mu": "0", "work_budget": "1"})).unwrap();
     assert_eq!(r.json["continuity"]["k"], 1);
     assert!(r.json["holder"]["L"].as_u64().unwrap() >= 1);
     assert!(matches!(
-        render(&["--work-budget", "0"]),
+        render(json!({"work_budget": "0"})),
         Err(subdiv::Error::InvalidParameter { .. })
     ));
-    let r = render(&[
-        "--scheme", "ternary", "--beta0", "6", "--levels", "2", "--max-l", "2",
-    ])
-    .unwrap();
+    let r = render(json!({"scheme": "ternary", "beta0": "6", "levels": 2, "max_l": 2})).unwrap();
     assert_eq!(r.json["ternary"]["levels"].as_array().unwrap().len(), 2);
     assert_eq!(r.json["ternary"]["lambda_limit_exact"], "61/7");
     assert!(r.json["generation_degree"] == 2 && r.json["continuity"]["k"] == 2);
@@ -209,76 +197,55 @@ fn cli_input_sweep_custom_and_errors() {
         "x,y\n0,1\n1,1.2\n2,1.5\n3,1.6\n4,2\n5,2.1\n6,2.6\n7,2.7\n",
     )
     .unwrap();
-    let r = render(&[
-        "--scheme",
-        "ternary",
-        "--beta0",
-        "6",
-        "--input",
-        data.to_str().unwrap(),
-        "--levels",
-        "2",
-        "--max-l",
-        "1",
-    ])
+    let r = render(json!({"scheme": "ternary", "beta0": "6", "input": data.to_str().unwrap(), "levels": 2, "max_l": 1}))
     .unwrap();
     let e = r.json["empirical"]["levels"].as_array().unwrap();
     assert_eq!(e.len(), 3);
     assert_eq!(r.json["guarantees"].as_array().unwrap().len(), 3);
     assert!(r.json["data"]["positive"] == true && r.json["data"]["monotone"] == 1);
-    let r = render(&[
-        "--m",
-        "0",
-        "--n",
-        "0",
-        "--sweep-mu",
-        "0:1/8:1/32",
-        "--max-l",
-        "3",
-    ])
-    .unwrap();
+    let r = render(json!({"m": 0, "n": 0, "sweep_mu": "0:1/8:1/32", "max_l": 3})).unwrap();
     let pts = r.json["sweep"]["points"].as_array().unwrap();
     assert_eq!(pts.len(), 5);
     assert_eq!(pts[2]["mu_exact"], "1/16");
     assert_eq!(pts[2]["generation_degree"], 4);
     let mask = dir.path().join("m.json");
     std::fs::write(&mask, r#"{"arity": 2, "mask": {"lo": -3, "coeffs": ["-1/16", 0, "9/16", 1, "9/16", 0, "-1/16"]}}"#).unwrap();
-    let r = render(&["--mask", mask.to_str().unwrap(), "--max-l", "4"]).unwrap();
+    let r = render(json!({"mask": mask.to_str().unwrap(), "max_l": 4})).unwrap();
     assert_eq!(r.json["continuity"]["k"], 1);
     assert_eq!(r.json["reproduction_degree"], 3);
     // Errors are typed, not panics.
     assert!(matches!(
-        render(&["--scheme", "ternary", "--sweep-mu", "0:1:0.1"]),
+        render(json!({"scheme": "ternary", "sweep_mu": "0:1:0.1"})),
         Err(subdiv::Error::InvalidParameter { .. })
     ));
     assert!(matches!(
-        render(&["--sweep-mu", "0:1"]),
+        render(json!({"sweep_mu": "0:1"})),
         Err(subdiv::Error::InvalidParameter { .. })
     ));
     assert!(matches!(
-        render(&["--sweep-mu", "1:0:0.1"]),
+        render(json!({"sweep_mu": "1:0:0.1"})),
         Err(subdiv::Error::InvalidParameter { .. })
     ));
     assert!(matches!(
-        render(&["--scheme", "custom"]),
+        render(json!({"scheme": "custom"})),
         Err(subdiv::Error::InvalidParameter { .. })
     ));
     assert!(matches!(
-        render(&["--scheme", "ternary", "--beta0", "-1"]),
+        render(json!({"scheme": "ternary", "beta0": "-1"})),
         Err(subdiv::Error::InvalidParameter { .. })
     ));
     assert!(matches!(
-        render(&["--mu", "abc"]),
+        render(json!({"mu": "abc"})),
         Err(subdiv::Error::InvalidParameter { .. })
     ));
     std::fs::write(&data, "1\n2\nthree\n").unwrap();
     assert!(matches!(
-        render(&["--input", data.to_str().unwrap(), "--max-l", "1"]),
+        render(json!({"input": data.to_str().unwrap(), "max_l": 1})),
         Err(subdiv::Error::Parse { .. })
     ));
     std::fs::write(&data, "1\n2,3\n").unwrap();
     assert!(matches!(
-        render(&["--input", data.to_str().unwrap(), "--max-l", "1"]),
+        render(json!({"input": data.to_str().unwrap(), "max_l": 1})),
         Err(subdiv::Error::Ragged { .. })
     ));
 }

@@ -6,15 +6,14 @@ mod bench_support;
 mod fast_support;
 
 use bench_support::*;
-use clap::Parser;
 use fast_support::*;
 use rand::Rng;
-use subdiv::bench::cli::{run, BenchArgs};
 use subdiv::bench::pointwise::{curve_points, grid_points};
 use subdiv::bench::{
     all_workloads, run_workload, w6_scheme, workload, BenchBackend, CpuBench, OutputCheck,
     RunTiming, RunnerOptions, SampleKind, Shape, Workload, MIN_RANDOM_SAMPLES,
 };
+use subdiv::bench::{run, BackendChoice, BenchOptions};
 use subdiv::cpu::CpuOptions;
 use subdiv::plan::{plan_curve, plan_grid};
 use subdiv::scheme::CustomMasks;
@@ -223,29 +222,19 @@ fn runner_catches_a_wrong_output() {
     assert!(r[0].max_rel_err.unwrap() > 1e-4);
 }
 
-#[derive(Parser)]
-struct Cli {
-    #[command(flatten)]
-    args: BenchArgs,
-}
-
 #[test]
 fn bench_cli_writes_json() {
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("bench.json");
-    let cli = Cli::parse_from([
-        "bench",
-        "--workload",
-        "W1,W6",
-        "--backend",
-        "cpu",
-        "--quick",
-        "--runs",
-        "1",
-        "--json",
-        path.to_str().unwrap(),
-    ]);
-    run(&cli.args).unwrap();
+    let opts = BenchOptions {
+        workload: vec!["W1".into(), "W6".into()],
+        backend: BackendChoice::Cpu,
+        quick: true,
+        runs: 1,
+        json: Some(path.clone()),
+        ..BenchOptions::default()
+    };
+    run(&opts).unwrap();
     let v: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
     let list = v.as_array().unwrap();
@@ -278,8 +267,12 @@ fn bench_cli_writes_json() {
     }
     // W1 --quick by hand: 256 points of D = 3, 10 binary levels, periodic.
     assert_eq!(list[0]["plan_bytes"], (256 * 3 + (256 << 10) * 3) * 4);
-    let gpu = Cli::parse_from(["bench", "--backend", "gpu", "--quick"]);
-    let e = run(&gpu.args).unwrap_err();
+    let gpu = BenchOptions {
+        backend: BackendChoice::Gpu,
+        quick: true,
+        ..BenchOptions::default()
+    };
+    let e = run(&gpu).unwrap_err();
     assert!(e.to_string().contains("--backend cpu"), "{e}");
 }
 

@@ -1,123 +1,26 @@
-//! The `subdiv render` flags (parsed through clap as the binary will) and the
-//! render jobs and figures end to end.
+//! The render jobs and figures end to end (the `subdiv render` flags are
+//! tested where they are parsed, in src/cli/render.rs).
 
 #[path = "gpu_common/harness.rs"]
 mod harness;
 mod render_util;
 
-use clap::Parser;
 use render_util::tempdir;
-use subdiv::render::cli::{RenderArgs, SchemeSpec, Size};
 use subdiv::render::figures::{render_figures, table3, table5};
 use subdiv::render::job::{render_curve, render_surface, Refinement};
 use subdiv::render::Headless;
-use subdiv::render::{Colormap, SurfaceRenderer, SurfaceSource};
+use subdiv::render::{Colormap, RenderOptions, SurfaceRenderer, SurfaceSource};
 use subdiv::{reference, Boundary, Curve, Grid, Scheme};
-
-#[derive(Parser)]
-struct Cmd {
-    #[command(flatten)]
-    r: RenderArgs,
-}
-
-fn parse(args: &[&str]) -> Result<RenderArgs, clap::Error> {
-    Cmd::try_parse_from(std::iter::once("render").chain(args.iter().copied())).map(|c| c.r)
-}
-
-fn flags_parse() {
-    let a = parse(&[
-        "--output",
-        "o.png",
-        "--size",
-        "640x480",
-        "--azimuth",
-        "-45",
-        "--elevation",
-        "20",
-        "--colormap",
-        "--control-net",
-        "--overlay",
-        "P(1,1,0.1)",
-        "--overlay",
-        "T(6)",
-        "--spacing",
-        "2,3",
-        "--origin",
-        "-1,5",
-    ])
-    .unwrap();
-    assert_eq!(
-        a.size,
-        Size {
-            width: 640,
-            height: 480
-        }
-    );
-    assert_eq!((a.azimuth, a.elevation), (-45.0, 20.0));
-    assert_eq!(a.colormap, Colormap::Viridis);
-    assert!(a.control_net);
-    assert_eq!(
-        a.overlay,
-        vec![
-            SchemeSpec(Scheme::binary(1, 1, 0.1).unwrap()),
-            SchemeSpec(Scheme::ternary(6.0).unwrap())
-        ]
-    );
-    let s = a.spacing();
-    assert_eq!(
-        (s.x.origin, s.x.step, s.y.origin, s.y.step),
-        (-1.0, 2.0, 5.0, 3.0)
-    );
-    let d = parse(&["--output", "o.png"]).unwrap();
-    assert_eq!(
-        (d.size.width, d.size.height, d.colormap),
-        (800, 600, Colormap::None)
-    );
-    assert_eq!(
-        parse(&["--output", "o.png", "--colormap", "none"])
-            .unwrap()
-            .colormap,
-        Colormap::None
-    );
-    let mu = parse(&["--output", "o.png", "--overlay-mu", "0, 0.05,0.2"]).unwrap();
-    let got = mu
-        .overlay_schemes(&Scheme::binary(1, 2, 0.1).unwrap())
-        .unwrap();
-    assert_eq!(
-        got,
-        [0.0, 0.05, 0.2].map(|m| Scheme::binary(1, 2, m).unwrap())
-    );
-    assert!(
-        mu.overlay_schemes(&Scheme::ternary(6.0).unwrap()).is_err(),
-        "μ overlay of a ternary scheme"
-    );
-    for bad in [
-        &["--output", "o.png", "--size", "640"][..],
-        &["--output", "o.png", "--size", "0x10"],
-        &["--output", "o.png", "--overlay", "Q(1)"],
-        &["--output", "o.png", "--overlay", "T(-1)"],
-        &["--output", "o.png", "--spacing", "0,1"],
-        &["--output", "o.png", "--colormap", "jet"],
-        &["--output", "o.png", "--overlay-mu", "0.1,nan"],
-        &["--size", "10x10"],
-    ] {
-        assert!(parse(bad).is_err(), "{bad:?} parsed");
-    }
-}
 
 fn curve_job_writes_plot_and_obj_with_overlays() {
     let dir = tempdir();
-    let mut a = parse(&[
-        "--output",
-        "x.png",
-        "--overlay-mu",
-        "0,0.2",
-        "--size",
-        "500x350",
-    ])
-    .unwrap();
-    a.output = dir.path().join("fig.png");
-    a.mesh = Some(dir.path().join("fig.obj"));
+    let a = RenderOptions {
+        overlay_mu: Some(vec![0.0, 0.2]),
+        size: (500, 350),
+        output: dir.path().join("fig.png"),
+        mesh: Some(dir.path().join("fig.obj")),
+        ..RenderOptions::default()
+    };
     let data = table3();
     let s = Scheme::binary(1, 0, 0.1).unwrap();
     let how = Refinement {
@@ -147,17 +50,14 @@ fn curve_job_writes_plot_and_obj_with_overlays() {
 fn surface_job_writes_png_and_ply(h: &Headless) {
     let r = SurfaceRenderer::new(&h.device, &h.queue).unwrap();
     let dir = tempdir();
-    let mut a = parse(&[
-        "--output",
-        "x.png",
-        "--size",
-        "320x240",
-        "--control-net",
-        "--colormap",
-    ])
-    .unwrap();
-    a.output = dir.path().join("s.png");
-    a.mesh = Some(dir.path().join("s.ply"));
+    let a = RenderOptions {
+        size: (320, 240),
+        control_net: true,
+        colormap: Colormap::Viridis,
+        output: dir.path().join("s.png"),
+        mesh: Some(dir.path().join("s.ply")),
+        ..RenderOptions::default()
+    };
     let net = Grid::new(4, 4, 1, (0..16).map(|k| ((k * 7) % 5) as f64).collect()).unwrap();
     let s = Scheme::ternary(6.0).unwrap();
     let how = Refinement {
@@ -228,8 +128,11 @@ fn backend_means_the_same_as_for_refine(_h: &Headless) {
         (subdiv::backend::Backend::Reference, "cpu (f64 reference)"),
         (subdiv::backend::Backend::Gpu, "gpu ("),
     ] {
-        let mut a = parse(&["--output", "x.png", "--size", "160x120"]).unwrap();
-        a.output = dir.path().join(format!("{backend}.png"));
+        let a = RenderOptions {
+            size: (160, 120),
+            output: dir.path().join(format!("{backend}.png")),
+            ..RenderOptions::default()
+        };
         let data = subdiv::Data::Grid(net.clone());
         let (files, used) = subdiv::render::job::render_data(&a, &data, how, backend).unwrap();
         assert!(used.starts_with(want), "{backend}: refined on {used}");
@@ -239,7 +142,6 @@ fn backend_means_the_same_as_for_refine(_h: &Headless) {
 
 fn main() -> std::process::ExitCode {
     harness::main(vec![
-        harness::cpu("flags_parse", flags_parse),
         harness::cpu(
             "curve_job_writes_plot_and_obj_with_overlays",
             curve_job_writes_plot_and_obj_with_overlays,

@@ -8,22 +8,16 @@ mod render_util;
 
 use render_util::tempdir;
 use std::path::{Path, PathBuf};
-use subdiv::render::cli::RenderArgs;
 use subdiv::render::job::{render_curve, Refinement};
 use subdiv::render::output::{check_writable, write_atomic};
 use subdiv::render::*;
 use subdiv::{Boundary, Curve, Error, Grid, Scheme};
 
-fn args(output: PathBuf) -> RenderArgs {
-    use clap::Parser;
-    #[derive(Parser)]
-    struct T {
-        #[command(flatten)]
-        r: RenderArgs,
+fn args(output: PathBuf) -> RenderOptions {
+    RenderOptions {
+        output,
+        ..RenderOptions::default()
     }
-    let mut t = T::parse_from(["t", "--output", "x.png"]).r;
-    t.output = output;
-    t
 }
 
 fn texture_too_large_names_the_limit(h: &Headless) {

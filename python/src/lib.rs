@@ -6,6 +6,7 @@
 use numpy::{IntoPyArray, PyArrayDyn, PyArrayMethods, PyReadonlyArrayDyn, PyUntypedArrayMethods};
 use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
+use serde::de::DeserializeOwned;
 use std::path::Path;
 use subdiv::backend::{self, Backend};
 use subdiv::block::BlockPlan;
@@ -272,37 +273,85 @@ fn block<T: subdiv::cpu::Float + numpy::Element>(
     py.detach(|| plan.refine_block(out, &owned)).map_err(py_err)
 }
 
-/// `subdiv analyze` with the command line's arguments `args` (without the
-/// program and subcommand names); returns the `--json` report as text.
-#[pyfunction]
-fn analyze_json(py: Python<'_>, args: Vec<String>) -> PyResult<String> {
-    use clap::Parser;
-    #[derive(Parser)]
-    #[command(name = "analyze")]
-    struct Cmd {
-        #[command(flatten)]
-        args: subdiv::analyze::cli::AnalyzeArgs,
+/// The fields a struct deserializes (its keywords), read from its
+/// `Deserialize` impl: serde hands them to `deserialize_struct`.
+fn fields_of<T: DeserializeOwned>() -> &'static [&'static str] {
+    use serde::de::{self, Visitor};
+    struct Probe<'a>(&'a mut &'static [&'static str]);
+    impl<'de> serde::Deserializer<'de> for Probe<'_> {
+        type Error = de::value::Error;
+        fn deserialize_any<V: Visitor<'de>>(self, _: V) -> Result<V::Value, Self::Error> {
+            Err(de::Error::custom("not a struct"))
+        }
+        fn deserialize_struct<V: Visitor<'de>>(
+            self,
+            _: &'static str,
+            fields: &'static [&'static str],
+            _: V,
+        ) -> Result<V::Value, Self::Error> {
+            *self.0 = fields;
+            Err(de::Error::custom("fields read"))
+        }
+        serde::forward_to_deserialize_any! {
+            bool i8 i16 i32 i64 i128 u8 u16 u32 u64 u128 f32 f64 char str string bytes
+            byte_buf option unit unit_struct newtype_struct seq tuple tuple_struct map
+            enum identifier ignored_any
+        }
     }
-    let cmd = Cmd::try_parse_from(std::iter::once("analyze".to_string()).chain(args))
-        .map_err(|e| value_err(clap_first_line(&e)))?;
+    let mut fields: &'static [&'static str] = &[];
+    let _ = T::deserialize(Probe(&mut fields));
+    fields
+}
+
+/// The keyword arguments of `what` (a JSON object from `subdiv/__init__.py`)
+/// as the library's option struct `T`, with errors that name the keyword:
+/// an unknown one with the list of those `what` takes, a bad value with
+/// the message of the parser the command line's flag uses.
+fn from_keywords<T: DeserializeOwned>(what: &str, json: &str) -> PyResult<T> {
+    use serde_json::{Map, Value};
+    let map: Map<String, Value> = serde_json::from_str(json)
+        .map_err(|e| value_err(format!("keywords of {what} are not a JSON object: {e}")))?;
+    let known = fields_of::<T>();
+    if let Some(k) = map.keys().find(|k| !known.contains(&k.as_str())) {
+        return Err(value_err(format!(
+            "unknown keyword '{k}' for {what}; expected one of {}",
+            known.join(", ")
+        )));
+    }
+    serde_json::from_value(Value::Object(map.clone())).map_err(|e| {
+        // Every field has a default, so each keyword can be read alone:
+        // the first that fails alone is the one to name.
+        let bad = map.iter().find_map(|(k, v)| {
+            let one: Map<String, Value> = [(k.clone(), v.clone())].into_iter().collect();
+            serde_json::from_value::<T>(Value::Object(one))
+                .err()
+                .map(|e| (k, e))
+        });
+        match bad {
+            Some((k, e)) => value_err(format!("invalid value for keyword '{k}' of {what}: {e}")),
+            None => value_err(format!("invalid keywords for {what}: {e}")),
+        }
+    })
+}
+
+/// `subdiv analyze` with the keywords of `subdiv.analyze` as a JSON object
+/// (the fields of [`subdiv::analyze::AnalyzeRequest`]); returns the
+/// `--json` report as text.
+#[pyfunction]
+fn analyze_json(py: Python<'_>, keywords: &str) -> PyResult<String> {
+    let request: subdiv::analyze::AnalyzeRequest = from_keywords("analyze", keywords)?;
     let report = py
-        .detach(|| subdiv::analyze::cli::render(&cmd.args))
+        .detach(|| subdiv::analyze::render(&request))
         .map_err(py_err)?;
     serde_json::to_string(&report.json).map_err(|e| value_err(e.to_string()))
 }
 
-fn clap_first_line(e: &clap::Error) -> String {
-    let text = e.render().to_string();
-    let line = text
-        .lines()
-        .find(|l| !l.trim().is_empty())
-        .unwrap_or("invalid arguments");
-    line.trim().trim_start_matches("error:").trim().to_string()
-}
-
-/// `subdiv render` on `data`: `args` are the render flags of the command
-/// line (`--output` included); returns the files written and what refined.
+/// `subdiv render` on `data`: `options` are the picture keywords of
+/// `subdiv.render` as a JSON object (the fields of
+/// [`subdiv::render::RenderOptions`], `output` included); returns the
+/// files written and what refined.
 #[pyfunction]
+#[allow(clippy::too_many_arguments)]
 fn render(
     py: Python<'_>,
     data: PyReadonlyArrayDyn<'_, f64>,
@@ -311,17 +360,9 @@ fn render(
     levels: usize,
     boundary: &str,
     backend: &str,
-    args: Vec<String>,
+    options: &str,
 ) -> PyResult<(Vec<String>, String)> {
-    use clap::Parser;
-    #[derive(Parser)]
-    #[command(name = "render")]
-    struct Cmd {
-        #[command(flatten)]
-        args: subdiv::render::cli::RenderArgs,
-    }
-    let cmd = Cmd::try_parse_from(std::iter::once("render".to_string()).chain(args))
-        .map_err(|e| value_err(clap_first_line(&e)))?;
+    let options: subdiv::render::RenderOptions = from_keywords("render", options)?;
     let scheme = scheme_from(&spec)?;
     let boundary = boundary_of(boundary)?;
     let backend = backend_of(backend)?;
@@ -333,7 +374,7 @@ fn render(
                 levels,
                 boundary,
             };
-            subdiv::render::job::render_data(&cmd.args, &input, how, backend)
+            subdiv::render::job::render_data(&options, &input, how, backend)
         })
         .map_err(py_err)?;
     Ok((
@@ -350,6 +391,10 @@ fn gpu_info(py: Python<'_>) -> Option<String> {
 
 #[pymodule]
 fn _subdiv(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    // The library sets no environment variable itself: give Mesa's drivers
+    // a valid XDG_RUNTIME_DIR (else they print "error: XDG_RUNTIME_DIR is
+    // invalid or not set") once, at import, before any wgpu instance.
+    subdiv::gpu::ensure_runtime_dir();
     m.add_function(wrap_pyfunction!(refine, m)?)?;
     m.add_function(wrap_pyfunction!(analyze_json, m)?)?;
     m.add_function(wrap_pyfunction!(gpu_info, m)?)?;

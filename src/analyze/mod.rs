@@ -18,7 +18,8 @@
 //! non-stationary scheme: the shape-preservation conditions of paper 002 and
 //! an empirical check of refined data ([`shape`]). For the binary family: μ
 //! sweeps ([`sweep`]). [`report`] renders everything as a table or as JSON
-//! with stable keys; [`cli`] is the `subdiv analyze` command.
+//! with stable keys; [`request`] is what `subdiv analyze` asks
+//! ([`AnalyzeRequest`]) and the report it gets ([`render`]).
 //!
 //! How far the searches go is set by [`Limits`]: a largest L, a work budget,
 //! or both (whichever stops first; L = 1 is always computed). Budgets count
@@ -31,19 +32,21 @@ pub mod claims_binary;
 pub mod claims_format;
 pub mod claims_monotone;
 pub mod claims_ternary;
-pub mod cli;
 pub mod holder;
 pub mod invariance;
 pub mod linalg;
 pub mod norms;
 pub mod rational;
 pub mod report;
+pub mod request;
 pub mod rigor;
 pub mod shape;
 pub mod smoothness;
 pub mod sweep;
 pub mod symbol;
 pub mod table;
+
+pub use request::{render, AnalyzeRequest, Rendered, SchemeKind};
 
 use crate::mask::{Mask1, Mask2};
 use crate::scheme;

@@ -1,4 +1,6 @@
-//! The `subdiv analyze` command: arguments and the driver that prints the report.
+//! What `subdiv analyze` analyses, as a plain struct ([`AnalyzeRequest`],
+//! which the binary fills from its flags and the Python package from
+//! keywords), and [`render`], which computes the report. The flags:
 //!
 //! - `--scheme binary --m M --n N --mu MU`: the mask q_{m,n,μ} (μ read exactly
 //!   as a decimal or `p/q`); with `--sweep-mu LO:HI:STEP` a μ sweep instead.
@@ -26,87 +28,121 @@ use super::{
 };
 use crate::data::Curve;
 use crate::error::{Error, Result};
+use crate::progress::ProgressFn;
 use crate::scheme::{self, CustomMasks, Scheme};
+use crate::serde_text;
 use num_rational::BigRational;
+use serde::Deserialize;
 use serde_json::{json, Map, Value};
 use std::path::{Path, PathBuf};
 
-/// Which scheme to analyse.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+/// Which scheme to analyse (deserialized from `binary`, `ternary`, `custom`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "lowercase")]
 pub enum SchemeKind {
     /// The binary family P(m, n, μ).
     Binary,
     /// The ternary 4-point non-stationary scheme.
     Ternary,
-    /// Masks from a JSON file (`--mask`).
+    /// Masks from a JSON file (`mask`).
     Custom,
 }
 
-/// Arguments of `subdiv analyze`.
-#[derive(Debug, Clone, clap::Args)]
-pub struct AnalyzeArgs {
-    /// Scheme to analyse (default: custom when --mask is given, else binary).
-    #[arg(long, value_enum)]
+/// What `subdiv analyze` analyses: the flags of `subdiv analyze` but
+/// `--json` (the field names are the flags' with `_` for `-`, and the
+/// Python keywords).
+///
+/// Deserialized (e.g. from JSON) every field is optional, defaults to
+/// [`AnalyzeRequest::default`], and takes the text its flag takes (numbers
+/// also as numbers); an unknown field is an error that names it.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct AnalyzeRequest {
+    /// Scheme to analyse (`None`: custom when `mask` is given, else binary).
     pub scheme: Option<SchemeKind>,
     /// m of P(m, n, μ).
-    #[arg(long, default_value_t = 1)]
+    #[serde(deserialize_with = "serde_text::number")]
     pub m: u32,
     /// n of P(m, n, μ).
-    #[arg(long, default_value_t = 0)]
+    #[serde(deserialize_with = "serde_text::number")]
     pub n: u32,
-    /// μ of P(m, n, μ): a decimal or p/q, read exactly [default: 1/10].
-    #[arg(long, allow_hyphen_values = true)]
+    /// μ of P(m, n, μ): a decimal or p/q, read exactly (`None`: 1/10).
+    #[serde(deserialize_with = "serde_text::text_opt")]
     pub mu: Option<String>,
-    /// β0 of the ternary scheme, in [−2, ∞) \ {−1}: a decimal or p/q.
-    #[arg(long, default_value = "6", value_parser = parse_real, allow_hyphen_values = true)]
+    /// β0 of the ternary scheme, in [−2, ∞) \ {−1} (as text: a decimal or
+    /// p/q, read by [`crate::scheme_args::parse_real`]).
+    #[serde(deserialize_with = "beta0")]
     pub beta0: f64,
     /// Custom mask JSON file.
-    #[arg(long, value_name = "FILE")]
     pub mask: Option<PathBuf>,
     /// Analyse masks that violate the sum rules instead of rejecting them.
-    #[arg(long)]
     pub allow_nonconvergent: bool,
-    /// Sweep μ over LO:HI:STEP (binary only).
-    #[arg(long, value_name = "LO:HI:STEP", allow_hyphen_values = true)]
+    /// Sweep μ over `LO:HI:STEP` (binary only).
+    #[serde(deserialize_with = "serde_text::text_opt")]
     pub sweep_mu: Option<String>,
-    /// Data for the shape check: one value per line, or x,y per line.
-    #[arg(long, value_name = "FILE")]
+    /// Data for the shape check: one value per line, or x,y per line ([`read_values`]).
     pub input: Option<PathBuf>,
-    /// Levels: refinements for the shape check, and ternary levels listed.
-    #[arg(long, value_name = "K", default_value_t = 4)]
+    /// Levels: refinements for the shape check, and ternary levels listed
+    /// (at most [`MAX_LEVELS`]).
+    #[serde(deserialize_with = "serde_text::number")]
     pub levels: usize,
     /// Largest product length L for the smoothness and Hölder searches.
-    #[arg(long = "max-l", value_name = "L")]
+    #[serde(deserialize_with = "serde_text::number_opt")]
     pub max_l: Option<usize>,
     /// Work budget per mask (per point in a sweep), in multiply-adds
-    /// (default 2e8 when --max-l is not given); counted, never timed, so
-    /// results do not depend on the machine's load.
-    #[arg(long, value_name = "UNITS")]
+    /// (`None`: [`super::DEFAULT_WORK`] when `max_l` is `None` too).
+    #[serde(deserialize_with = "serde_text::number_opt")]
     pub work_budget: Option<f64>,
-    /// Check the bundled claims of paper 000 or 002 (`subdiv analyze --paper 000`).
-    #[arg(long, value_name = "ID")]
+    /// Check the bundled claims of paper `000` or `002`.
+    #[serde(deserialize_with = "serde_text::text_opt")]
     pub paper: Option<String>,
     /// Check the claims in a JSON file (the format of assets/claims/*.json).
-    #[arg(long, value_name = "FILE")]
     pub claims: Option<PathBuf>,
     /// Analyse the scheme's bivariate (grid) mask.
-    #[arg(long)]
     pub grid: bool,
-    /// Print JSON instead of a table.
-    #[arg(long)]
-    pub json: bool,
+    /// Where a μ sweep reports its points ([`crate::progress`]; not deserialized).
+    #[serde(skip)]
+    pub progress: ProgressFn,
 }
 
-fn parse_real(s: &str) -> std::result::Result<f64, String> {
-    crate::scheme_args::parse_real("beta0", s)
-        .map(|r| r.value)
-        .map_err(|e| e.to_string())
+impl Default for AnalyzeRequest {
+    /// The defaults of `subdiv analyze`'s flags (the binary's flags take
+    /// theirs from here).
+    fn default() -> Self {
+        AnalyzeRequest {
+            scheme: None,
+            m: 1,
+            n: 0,
+            mu: None,
+            beta0: 6.0,
+            mask: None,
+            allow_nonconvergent: false,
+            sweep_mu: None,
+            input: None,
+            levels: 4,
+            max_l: None,
+            work_budget: None,
+            paper: None,
+            claims: None,
+            grid: false,
+            progress: ProgressFn::none(),
+        }
+    }
+}
+
+fn beta0<'de, D: serde::Deserializer<'de>>(d: D) -> std::result::Result<f64, D::Error> {
+    serde_text::with(d, parse_beta0)
+}
+
+/// Reads `--beta0`: a decimal or p/q ([`crate::scheme_args::parse_real`]).
+pub fn parse_beta0(s: &str) -> Result<f64> {
+    crate::scheme_args::parse_real("beta0", s).map(|r| r.value)
 }
 
 /// Largest number of levels accepted by `--levels`.
 pub const MAX_LEVELS: usize = 32;
 
-fn limits(args: &AnalyzeArgs) -> Result<Limits> {
+fn limits(args: &AnalyzeRequest) -> Result<Limits> {
     if let Some(l) = args.max_l {
         if l == 0 {
             return Err(Error::param("max-l", l, "L must be at least 1"));
@@ -254,34 +290,14 @@ fn done(obj: Map<String, Value>, table: String) -> Result<Rendered> {
     })
 }
 
-/// Runs `subdiv analyze` and prints the report (JSON with `--json`) on stdout.
-pub fn run(args: &AnalyzeArgs) -> Result<()> {
-    use std::io::Write;
-    let r = render(args)?;
-    let text = if args.json {
-        let mut t = serde_json::to_string_pretty(&r.json)
-            .map_err(|e| Error::Shape(format!("cannot render JSON: {e}")))?;
-        t.push('\n');
-        t
-    } else {
-        r.table
-    };
-    let mut out = std::io::stdout().lock();
-    match out.write_all(text.as_bytes()).and_then(|_| out.flush()) {
-        // A closed pipe (`| head`) is the reader's choice, not a failure.
-        Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => Ok(()),
-        Err(e) => Err(Error::io("write", "stdout", e)),
-        Ok(()) => Ok(()),
-    }
-}
-
 fn with_scheme(name: &str, mut m: Map<String, Value>) -> Map<String, Value> {
     m.insert("scheme".into(), json!(name));
     m
 }
 
-/// Computes the report of `subdiv analyze` without printing it.
-pub fn render(args: &AnalyzeArgs) -> Result<Rendered> {
+/// Computes the report of `subdiv analyze` (the JSON of `--json` and the
+/// table) without printing it.
+pub fn render(args: &AnalyzeRequest) -> Result<Rendered> {
     if args.paper.is_some() || args.claims.is_some() {
         return run_claims(args);
     }
@@ -326,7 +342,7 @@ pub fn render(args: &AnalyzeArgs) -> Result<Rendered> {
 }
 
 fn empirical_part(
-    args: &AnalyzeArgs,
+    args: &AnalyzeRequest,
     scheme: &Scheme,
     obj: &mut Map<String, Value>,
     table: &mut String,
@@ -355,7 +371,7 @@ fn empirical_part(
     Ok(())
 }
 
-fn run_claims(args: &AnalyzeArgs) -> Result<Rendered> {
+fn run_claims(args: &AnalyzeRequest) -> Result<Rendered> {
     use super::claims;
     let file = match (&args.paper, &args.claims) {
         (Some(p), None) => claims::bundled(p)?,
@@ -374,7 +390,7 @@ fn run_claims(args: &AnalyzeArgs) -> Result<Rendered> {
     Ok(Rendered { json, table })
 }
 
-fn run_binary(args: &AnalyzeArgs) -> Result<Rendered> {
+fn run_binary(args: &AnalyzeRequest) -> Result<Rendered> {
     let (m, n) = (args.m, args.n);
     if let Some(range) = &args.sweep_mu {
         let range = sweep::parse_range(range)?;
@@ -386,7 +402,7 @@ fn run_binary(args: &AnalyzeArgs) -> Result<Rendered> {
             ));
         }
         let lim = limits(args)?;
-        let sw = sweep::sweep_mu(m, n, range, &lim, &crate::progress::ProgressFn::none())?;
+        let sw = sweep::sweep_mu(m, n, range, &lim, &args.progress)?;
         let mut obj = Map::new();
         obj.insert("scheme".into(), json!(format!("binary P({m},{n},μ) sweep")));
         obj.insert("sweep".into(), report::sweep_json(&sw));
@@ -424,7 +440,7 @@ fn run_binary(args: &AnalyzeArgs) -> Result<Rendered> {
     done(obj, table)
 }
 
-fn run_ternary(args: &AnalyzeArgs) -> Result<Rendered> {
+fn run_ternary(args: &AnalyzeRequest) -> Result<Rendered> {
     let sch = Scheme::ternary(args.beta0)?;
     let lim = limits(args)?;
     let sh = shape::ternary_shape(args.beta0, args.levels)?;
@@ -491,7 +507,7 @@ fn level_line(k: usize, b: f64, g: f64, a: &MaskAnalysis) -> String {
     )
 }
 
-fn run_custom(args: &AnalyzeArgs) -> Result<Rendered> {
+fn run_custom(args: &AnalyzeRequest) -> Result<Rendered> {
     let path = args.mask.as_ref().expect("checked by run");
     let sch = crate::custom::load_custom(path, args.allow_nonconvergent)?;
     let name = format!("{} from {}", sch.describe(), path.display());
@@ -549,4 +565,28 @@ fn run_custom(args: &AnalyzeArgs) -> Result<Rendered> {
     }
     empirical_part(args, &sch, &mut obj, &mut table, None)?;
     done(obj, table)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn requests_read_the_flags_text_and_name_unknown_fields() {
+        let r: AnalyzeRequest = serde_json::from_str(
+            r#"{"scheme": "ternary", "beta0": "13/2", "levels": "3", "max_l": 2, "work_budget": "2e8"}"#,
+        )
+        .unwrap();
+        assert_eq!(r.scheme, Some(SchemeKind::Ternary));
+        assert_eq!((r.beta0, r.levels, r.max_l), (6.5, 3, Some(2)));
+        assert_eq!(r.work_budget, Some(2e8));
+        let r: AnalyzeRequest = serde_json::from_str(r#"{"mu": 0.1, "m": 2}"#).unwrap();
+        assert_eq!((r.mu.as_deref(), r.m), (Some("0.1"), 2));
+        let e = serde_json::from_str::<AnalyzeRequest>(r#"{"max-l": 2}"#).unwrap_err();
+        assert!(e.to_string().contains("unknown field `max-l`"), "{e}");
+        let e = serde_json::from_str::<AnalyzeRequest>(r#"{"beta0": "x"}"#).unwrap_err();
+        assert!(e.to_string().contains("beta0"), "{e}");
+        let e = serde_json::from_str::<AnalyzeRequest>(r#"{"scheme": "quaternary"}"#).unwrap_err();
+        assert!(e.to_string().contains("`binary`"), "{e}");
+    }
 }

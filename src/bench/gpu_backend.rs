@@ -34,7 +34,7 @@
 //! where the device has timestamps, so it is divided by the same clock as
 //! the kernels.
 
-use super::cli::{BackendChoice, BenchArgs};
+use super::suite::{BackendChoice, BenchOptions};
 use super::{BenchBackend, DeviceFill, RunTiming, Workload};
 use crate::data::Data;
 use crate::error::{Error, Result};
@@ -123,7 +123,7 @@ impl GpuBench {
 /// The GPU bench backends `args` asks for: one on the shared context when
 /// `--backend gpu|all` and an adapter opens; none (with a notice on stderr)
 /// when no adapter opens.
-pub fn gpu_backends(args: &BenchArgs) -> Vec<Box<dyn BenchBackend>> {
+pub fn gpu_backends(args: &BenchOptions) -> Vec<Box<dyn BenchBackend>> {
     if !matches!(args.backend, BackendChoice::Gpu | BackendChoice::All) {
         return Vec::new();
     }
@@ -144,7 +144,9 @@ pub fn gpu_backends(args: &BenchArgs) -> Vec<Box<dyn BenchBackend>> {
                 gpu_tiles: args.gpu_tiles,
                 ..RunOptions::default()
             };
-            vec![Box::new(GpuBench::new(ctx, opts))]
+            vec![Box::new(
+                GpuBench::new(ctx, opts).with_progress(args.progress.clone()),
+            )]
         }
         Err(e) => {
             eprintln!("note: no GPU adapter opened ({e}); skipping the GPU backend");

@@ -4,16 +4,16 @@
 //! every run (poisoned before it) against the f64 reference at sampled
 //! points ([`check`], [`samples`], [`pointwise`]).
 //!
-//! `subdiv bench` ([`cli`]) and the criterion benches (`benches/`) both use
+//! `subdiv bench` ([`suite`]) and the criterion benches (`benches/`) both use
 //! these definitions, so their numbers describe the same work.
 
 pub mod check;
-pub mod cli;
 mod cpu_backend;
 mod gpu_backend;
 pub mod pointwise;
 mod runner;
 pub mod samples;
+pub mod suite;
 
 pub use check::{OutputCheck, Verdict, MIN_RANDOM_SAMPLES};
 pub use cpu_backend::CpuBench;
@@ -22,6 +22,7 @@ pub use runner::{
     median, memcpy_bandwidth, memset_bandwidth, run_workload, BenchResult, RunnerOptions,
 };
 pub use samples::{SampleCounts, SampleKind};
+pub use suite::{run, run_with, BackendChoice, BenchOptions};
 
 use crate::boundary::Boundary;
 use crate::custom::parse_custom;

@@ -1,4 +1,5 @@
-//! `subdiv bench`: the command-line face of the benchmark runner.
+//! What `subdiv bench` runs ([`BenchOptions`], which the binary fills from
+//! its flags) and the driver that runs it ([`run_with`]).
 
 use super::check::MIN_RANDOM_SAMPLES;
 use super::{
@@ -6,10 +7,14 @@ use super::{
 };
 use crate::cpu::CpuOptions;
 use crate::error::{Error, Result};
+use crate::progress::ProgressFn;
+use crate::serde_text;
+use serde::Deserialize;
 use std::path::PathBuf;
 
-/// Which backends to time.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+/// Which backends to time (deserialized from `cpu`, `cpu-f64`, `gpu`, `all`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "kebab-case")]
 pub enum BackendChoice {
     /// The fast CPU backend in f32.
     Cpu,
@@ -21,44 +26,77 @@ pub enum BackendChoice {
     All,
 }
 
-/// Arguments of `subdiv bench`.
-#[derive(Debug, Clone, clap::Args)]
-pub struct BenchArgs {
-    /// Workloads to run (W1 … W7, comma-separated or repeated); all when absent.
-    #[arg(long, value_delimiter = ',')]
+/// What `subdiv bench` runs: its flags (the field names are the flags'
+/// with `_` for `-`).
+///
+/// Deserialized (e.g. from JSON) every field is optional, defaults to
+/// [`BenchOptions::default`], and takes the text its flag takes (numbers
+/// also as numbers, `workload` also as a list); an unknown field is an
+/// error that names it.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct BenchOptions {
+    /// Workloads to run (`W1` … `W7`; as text comma-separated); all when empty.
+    #[serde(deserialize_with = "workloads")]
     pub workload: Vec<String>,
     /// Backends to time. The GPU's kernels are timed by its timestamp
     /// queries where the adapter has them (`kernel_timer` in the JSON);
     /// SUBDIV_GPU_TIMESTAMPS=off times them by the host's clock.
-    #[arg(long, value_enum, default_value = "all")]
     pub backend: BackendChoice,
     /// The smoke-test variants (a quarter of the input points).
-    #[arg(long)]
     pub quick: bool,
-    /// Also write the results as a JSON list to FILE.
-    #[arg(long, value_name = "FILE")]
+    /// Also write the results as a JSON list to this file.
     pub json: Option<PathBuf>,
     /// Timed runs per workload and backend (the median is reported).
-    #[arg(long, default_value_t = 5)]
+    #[serde(deserialize_with = "serde_text::number")]
     pub runs: usize,
     /// Random output points checked against the f64 reference per run (at
-    /// least 64), on top of every edge-band, seam and phase point.
-    #[arg(long, default_value_t = 512)]
+    /// least [`MIN_RANDOM_SAMPLES`]), on top of every edge-band, seam and phase point.
+    #[serde(deserialize_with = "serde_text::number")]
     pub samples: usize,
-    /// CPU worker threads (default: one per core).
-    #[arg(long)]
+    /// CPU worker threads (`None`: one per core).
+    #[serde(deserialize_with = "serde_text::number_opt")]
     pub threads: Option<usize>,
     /// Run every level as its own pass (no fused groups).
-    #[arg(long)]
     pub no_fuse: bool,
     /// Use the general 2D kernel even for rank-1 and low-rank masks.
-    #[arg(long)]
     pub no_separable: bool,
-    /// GPU: run the interior of the general 2D kernel (--no-separable, or
+    /// GPU: run the interior of the general 2D kernel (`no_separable`, or
     /// masks of high rank) and of the column passes through workgroup tiles;
     /// the rows' backend name gains `-tiles`.
-    #[arg(long)]
     pub gpu_tiles: bool,
+    /// Where tiled GPU runs report their tiles ([`crate::progress`]; not
+    /// deserialized).
+    #[serde(skip)]
+    pub progress: ProgressFn,
+}
+
+impl Default for BenchOptions {
+    /// The defaults of `subdiv bench`'s flags (the binary's flags take
+    /// theirs from here).
+    fn default() -> Self {
+        BenchOptions {
+            workload: Vec::new(),
+            backend: BackendChoice::All,
+            quick: false,
+            json: None,
+            runs: 5,
+            samples: 512,
+            threads: None,
+            no_fuse: false,
+            no_separable: false,
+            gpu_tiles: false,
+            progress: ProgressFn::none(),
+        }
+    }
+}
+
+fn workloads<'de, D: serde::Deserializer<'de>>(d: D) -> std::result::Result<Vec<String>, D::Error> {
+    // A list, or comma-separated text (as `--workload W1,W6`).
+    let parts: Vec<Vec<String>> = serde_text::with_each(d, |s| {
+        Ok(s.split(',').map(str::to_string).collect::<Vec<_>>())
+    })?;
+    Ok(parts.into_iter().flatten().collect())
 }
 
 /// The most timed runs per workload and backend `--runs` accepts.
@@ -71,7 +109,7 @@ pub const MAX_SAMPLES: usize = 1 << 20;
 /// The most CPU worker threads `--threads` accepts.
 pub const MAX_THREADS: usize = 1024;
 
-impl BenchArgs {
+impl BenchOptions {
     /// Checks every argument before any work: `--runs` 1..=[`MAX_RUNS`],
     /// `--samples` [`MIN_RANDOM_SAMPLES`]..=[`MAX_SAMPLES`], `--threads` 1..=[`MAX_THREADS`], and
     /// every `--workload` name.
@@ -105,7 +143,7 @@ impl BenchArgs {
         Ok(())
     }
 
-    /// The CPU options these arguments ask for.
+    /// The CPU options these options ask for.
     pub fn cpu_options(&self) -> CpuOptions {
         CpuOptions {
             fuse: !self.no_fuse,
@@ -117,7 +155,7 @@ impl BenchArgs {
 }
 
 /// Runs `subdiv bench` with the CPU backends only (see [`run_with`]).
-pub fn run(args: &BenchArgs) -> Result<()> {
+pub fn run(args: &BenchOptions) -> Result<()> {
     run_with(args, Vec::new())
 }
 
@@ -125,7 +163,7 @@ pub fn run(args: &BenchArgs) -> Result<()> {
 /// (empty when it has none), used for `--backend gpu|all`. Prints a table,
 /// writes `--json`, and fails when any output check failed or any backend
 /// could not run a workload.
-pub fn run_with(args: &BenchArgs, gpu: Vec<Box<dyn BenchBackend>>) -> Result<()> {
+pub fn run_with(args: &BenchOptions, gpu: Vec<Box<dyn BenchBackend>>) -> Result<()> {
     args.validate()?;
     let opts = args.cpu_options();
     let mut backends: Vec<Box<dyn BenchBackend>> = Vec::new();

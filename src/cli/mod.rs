@@ -3,7 +3,10 @@
 //! Every failure ends the same way: exactly one line `error: …` on stderr and
 //! exit status 2; no output file is left behind (see [`subdiv::io::Staged`]).
 
+mod analyze;
+mod bench;
 mod demo;
+mod progress;
 mod refine;
 mod render;
 
@@ -38,11 +41,11 @@ enum Command {
     /// Refine, then draw the result to PNG (surfaces offscreen on the GPU, curves as plots).
     Render(render::RenderCmd),
     /// Benchmark the workloads of docs/benchmarks.md against same-run memset/memcpy bandwidth.
-    Bench(subdiv::bench::cli::BenchArgs),
+    Bench(bench::BenchArgs),
     /// Print the GPU adapter, the limits that bound a job and the largest untiled sizes.
     Info,
     /// Analyse a scheme: sum rules, generation/reproduction, C^k, Hölder bounds, shape conditions.
-    Analyze(subdiv::analyze::cli::AnalyzeArgs),
+    Analyze(analyze::AnalyzeArgs),
 }
 
 /// The longest `error:` line printed, in characters: a backstop, since
@@ -124,11 +127,9 @@ pub fn main() -> ExitCode {
         Command::Refine(a) => refine::run(a),
         Command::Demo(a) => demo::run(a),
         Command::Render(a) => render::run(a),
-        Command::Bench(a) => a
-            .validate()
-            .and_then(|()| subdiv::bench::cli::run_with(&a, subdiv::bench::gpu_backends(&a))),
+        Command::Bench(a) => bench::run(a),
         Command::Info => subdiv::backend::gpu_info().map(|s| println!("{s}")),
-        Command::Analyze(a) => subdiv::analyze::cli::run(&a),
+        Command::Analyze(a) => analyze::run(&a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

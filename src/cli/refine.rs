@@ -149,6 +149,7 @@ impl JobArgs {
             separable: !self.no_separable,
             gpu_tiles: self.gpu_tiles,
             memory_budget: self.memory_budget,
+            progress: super::progress::bars(),
             ..Options::default()
         }
     }

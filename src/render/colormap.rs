@@ -38,6 +38,16 @@ impl std::str::FromStr for Colormap {
     }
 }
 
+impl std::fmt::Display for Colormap {
+    /// `none` or `viridis`, as [`std::str::FromStr`] reads them.
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            Colormap::None => "none",
+            Colormap::Viridis => "viridis",
+        })
+    }
+}
+
 /// Viridis at `t` ∈ [0, 1] (clamped), sRGB in [0, 1].
 pub fn viridis(t: f32) -> [f32; 3] {
     let t = if t.is_finite() {

@@ -1,10 +1,10 @@
 //! `subdiv render` as library calls: given the input, the refinement it went
 //! through and the refined result, write the picture (and the mesh) that
-//! [`RenderArgs`] asks for. The binary refines (any backend) and calls these.
+//! [`RenderOptions`] ask for. The binary refines (any backend) and calls these.
 
 use super::annotate::Decorations;
-use super::cli::RenderArgs;
 use super::mesh::{write_curves_obj, write_mesh, Mesh};
+use super::options::RenderOptions;
 use super::placement::refined_curve_axis;
 use super::plot::{curve_xy, plot_png, PlotSpec, Series};
 use super::readback::read_buffer;
@@ -41,18 +41,18 @@ impl Refinement<'_> {
 }
 
 /// Renders the refined surface of `input` as `args` says and returns the
-/// files written (the PNG, then the mesh if `--mesh`). `refined` is the
+/// files written (the PNG, then the mesh if `mesh`). `refined` is the
 /// refinement's result on the CPU or in a GPU buffer; a mesh from a GPU buffer
 /// is read back (the buffer then needs COPY_SRC).
 pub fn render_surface(
-    args: &RenderArgs,
+    args: &RenderOptions,
     r: &SurfaceRenderer<'_>,
     input: &Grid,
     how: Refinement<'_>,
     refined: SurfaceSource<'_>,
 ) -> Result<Vec<PathBuf>> {
     args.check_outputs()?;
-    r.check_size(args.size())?;
+    r.check_size(args.size)?;
     let plan = plan_grid(
         input.rows,
         input.cols,
@@ -61,7 +61,7 @@ pub fn render_surface(
         how.levels,
         how.boundary,
     )?;
-    let spacing_in = args.spacing();
+    let spacing_in = args.placement();
     let spacing = spacing_in.refined(&plan);
     let (rows, cols) = match refined {
         SurfaceSource::Cpu(g) => (g.rows, g.cols),
@@ -76,7 +76,7 @@ pub fn render_surface(
     caption.extend(args.title.clone());
     let z = if input.dim == 1 { "f" } else { "z" };
     let opts = SurfaceOptions {
-        size: args.size(),
+        size: args.size,
         angles: args.angles(),
         spacing,
         colormap: args.colormap,
@@ -113,9 +113,9 @@ fn read_grid(r: &SurfaceRenderer<'_>, b: super::GridBuffer<'_>) -> Result<Grid> 
 
 /// Plots the control polygon of `input` and its refinement `refined`, plus
 /// the overlays `args` asks for (refined here with the f64 reference), and
-/// returns the files written (the PNG, then the OBJ if `--mesh`).
+/// returns the files written (the PNG, then the OBJ if `mesh`).
 pub fn render_curve(
-    args: &RenderArgs,
+    args: &RenderOptions,
     input: &Curve,
     how: Refinement<'_>,
     refined: &Curve,
@@ -170,7 +170,7 @@ pub fn render_curve(
             caption,
             x_label: xl.into(),
             y_label: yl.into(),
-            size: args.size(),
+            size: args.size,
             series,
             ..Default::default()
         },
@@ -202,7 +202,7 @@ fn render_context() -> Result<crate::gpu::GpuContext> {
 /// GPU buffer when the GPU refined; curves as plots — and writes the files
 /// `args` names. Returns them and what refined the data.
 pub fn render_data(
-    args: &RenderArgs,
+    args: &RenderOptions,
     data: &crate::data::Data,
     how: Refinement<'_>,
     backend: crate::backend::Backend,
@@ -218,8 +218,9 @@ pub fn render_data(
         Data::Curve(_) => PictureKind::Plot,
         Data::Grid(_) => PictureKind::Surface,
     };
-    check_picture(args.size(), kind, MAX_PICTURE_BYTES)?;
-    let job = Job::new(data.clone(), how.scheme.clone(), how.levels, how.boundary);
+    check_picture(args.size, kind, MAX_PICTURE_BYTES)?;
+    let mut job = Job::new(data.clone(), how.scheme.clone(), how.levels, how.boundary);
+    job.options.progress = args.progress.clone();
     match data {
         Data::Curve(c) => {
             let r = refine(&job, backend)?;
@@ -232,7 +233,7 @@ pub fn render_data(
         Data::Grid(g) => {
             let ctx = render_context()?;
             let renderer = SurfaceRenderer::new(ctx.device(), ctx.queue())?;
-            renderer.check_size(args.size())?;
+            renderer.check_size(args.size)?;
             // `--backend` means what it means for `refine`, fallback included.
             let on_cpu = |b: Backend| -> Result<(Vec<PathBuf>, String)> {
                 let r = refine(&job, b)?;

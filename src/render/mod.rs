@@ -11,7 +11,9 @@
 //! - [`mesh`]: binary PLY and OBJ surfaces with normals, OBJ polylines.
 //! - [`figures`]: paper 000 Fig. 1 and 6–8 and paper 002's shape examples
 //!   ([`shape`] has the paper's conditions).
-//! - [`cli`] and [`job`]: the `subdiv render` flags and what they do.
+//! - [`options`] and [`job`]: what `subdiv render` draws ([`RenderOptions`],
+//!   filled by the binary from its flags and by Python from keywords) and
+//!   the calls that draw it.
 //!
 //! [`limits`] bounds a picture's memory before any work: surfaces are drawn
 //! on the GPU in strips of rows, and a picture too large for the CPU side is
@@ -23,7 +25,6 @@
 
 pub mod annotate;
 pub mod camera;
-pub mod cli;
 pub mod colormap;
 pub mod device;
 pub mod figures;
@@ -32,6 +33,7 @@ mod gpu;
 pub mod job;
 pub mod limits;
 pub mod mesh;
+pub mod options;
 pub mod output;
 pub mod placement;
 pub mod plot;
@@ -44,9 +46,9 @@ pub mod text;
 
 pub use annotate::Decorations;
 pub use camera::{Aspect, Bounds, Camera, ViewAngles};
-pub use cli::RenderArgs;
 pub use colormap::Colormap;
 pub use device::{open_headless, Headless};
 pub use figures::{render_figures, Figure};
+pub use options::RenderOptions;
 pub use placement::{Axis, Spacing};
 pub use surface::{GridBuffer, Rendered, SurfaceOptions, SurfaceRenderer, SurfaceSource};

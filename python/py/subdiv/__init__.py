@@ -173,14 +173,29 @@ def refine_and_report(
     return (out if all_levels else out[0]), used
 
 
-def _flag_args(kw: dict, tmp: str) -> list[str]:
-    argv: list[str] = []
+def _json_value(value: Any) -> Any:
+    """A keyword's value as JSON takes it: paths as text, numpy scalars as
+    numbers, anything else as its text (as the command line would read it)."""
+    if isinstance(value, os.PathLike):
+        return os.fspath(value)
+    if isinstance(value, (bool, np.bool_)):
+        return bool(value)
+    if isinstance(value, Integral):
+        return int(value)
+    if isinstance(value, Real):
+        return float(value)
+    return str(value)
+
+
+def _keywords(kw: dict, tmp: str) -> str:
+    """The keywords as the JSON object the native call reads (the fields of
+    the library's option struct), with ``None`` and ``False`` left out (the
+    defaults), ``mu`` as its exact text, a ``mask`` dict and an ``input``
+    array written to files in ``tmp``. Unknown keywords are refused there,
+    by name."""
+    out: dict = {}
     for key, value in kw.items():
-        flag = "--" + key.replace("_", "-")
         if value is None or value is False:
-            continue
-        if value is True:
-            argv.append(flag)
             continue
         if key == "mu":
             value = _mu_text(value)
@@ -193,23 +208,26 @@ def _flag_args(kw: dict, tmp: str) -> list[str]:
             path = os.path.join(tmp, "input.csv")
             np.savetxt(path, np.asarray(value, dtype=np.float64), delimiter=",", fmt="%r")
             value = path
-        argv += [flag, os.fspath(value) if isinstance(value, os.PathLike) else str(value)]
-    return argv
+        out[key] = value
+    return json.dumps(out, default=_json_value)
 
 
 def analyze(**kw) -> dict:
     """``subdiv analyze --json`` as a dict (same keys).
 
-    The keywords are the command's flags with ``_`` for ``-``: ``scheme``,
-    ``m``, ``n``, ``mu`` (float or exact ``"p/q"``), ``beta0``, ``mask``
-    (dict or path), ``grid``, ``levels``, ``input`` (path or array of
-    values), ``sweep_mu="lo:hi:step"``, ``max_l`` … ``True`` passes a bare
-    flag. Bad arguments raise ``ValueError`` with the command's message.
+    The keywords are the command's flags with ``_`` for ``-`` (the fields
+    of the library's ``AnalyzeRequest``): ``scheme``, ``m``, ``n``, ``mu``
+    (float or exact ``"p/q"``), ``beta0``, ``mask`` (dict or path),
+    ``grid``, ``levels``, ``input`` (path or array of values),
+    ``sweep_mu="lo:hi:step"``, ``max_l``, ``work_budget``, ``paper``,
+    ``claims``, ``allow_nonconvergent``; ``True`` turns a switch on. Each
+    takes what its flag takes (text, or a number). An unknown keyword or a
+    bad value raises ``ValueError`` naming the keyword.
     """
     kw.pop("json", None)
     tmp = tempfile.mkdtemp(prefix="subdiv-analyze-")
     try:
-        text = _subdiv.analyze_json(_flag_args(kw, tmp))
+        text = _subdiv.analyze_json(_keywords(kw, tmp))
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
     return json.loads(text)
@@ -238,23 +256,21 @@ def render(
 
     With ``output=None`` returns the PNG's bytes; with a path, writes it
     there and returns ``None``. The other keywords are the command's picture
-    flags with ``_`` for ``-``: ``size="800x600"``, ``azimuth``,
-    ``elevation``, ``colormap=True``, ``control_net=True``,
-    ``overlay=["P(1,1,1/10)", "T(6)"]``, ``mesh="surface.ply"`` …
+    flags with ``_`` for ``-`` (the fields of the library's
+    ``RenderOptions``): ``size="800x600"``, ``azimuth``, ``elevation``,
+    ``colormap=True`` (or ``"viridis"``), ``control_net=True``,
+    ``overlay=["P(1,1,1/10)", "T(6)"]``, ``overlay_mu="0,0.05"``,
+    ``spacing``, ``origin``, ``title``, ``no_axes=True``,
+    ``mesh="surface.ply"``. An unknown keyword or a bad value raises
+    ``ValueError`` naming the keyword.
     """
     args = _scheme_args(scheme, m, n, mu, beta0, mask, allow_nonconvergent)
     tmp = tempfile.mkdtemp(prefix="subdiv-render-")
     try:
         target = os.path.join(tmp, "picture.png") if output is None else os.fspath(output)
-        argv = _flag_args({"output": target}, tmp)
-        for key, value in flags.items():
-            if isinstance(value, (list, tuple)):
-                for v in value:
-                    argv += _flag_args({key: v}, tmp)
-            else:
-                argv += _flag_args({key: value}, tmp)
+        options = _keywords({**flags, "output": target}, tmp)
         _subdiv.render(
-            _as_input(data), bool(grid), args, _levels_arg(levels), str(boundary), str(backend), argv
+            _as_input(data), bool(grid), args, _levels_arg(levels), str(boundary), str(backend), options
         )
         if output is None:
             with open(target, "rb") as f:
