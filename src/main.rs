@@ -4,11 +4,15 @@
 mod cli;
 
 fn main() -> std::process::ExitCode {
+    // First, before any thread or wgpu instance: the library sets no
+    // environment variable itself, so the binary gives Mesa's drivers a
+    // valid XDG_RUNTIME_DIR (without one, lavapipe prints "error:
+    // XDG_RUNTIME_DIR is invalid or not set" from every wgpu instance;
+    // see subdiv::gpu::ensure_runtime_dir and docs/gpu.md).
+    subdiv::gpu::ensure_runtime_dir();
     // A SIGINT/SIGTERM/SIGHUP mid-write removes the temporary outputs, leaves
     // the old outputs as they were and exits 130/143/129. If the handler
     // cannot be installed, the run goes on without it.
     let _ = subdiv::io::remove_temporaries_on_signals();
-    // (Mesa's "XDG_RUNTIME_DIR is invalid" is handled where the library makes
-    // its wgpu instances: subdiv::gpu::ensure_runtime_dir.)
     cli::main()
 }

@@ -199,7 +199,6 @@ impl GpuContext {
     }
 
     async fn open(backends: Option<wgpu::Backends>, opts: ContextOptions) -> Result<GpuContext> {
-        ensure_runtime_dir();
         let mut desc = wgpu::InstanceDescriptor::new_without_display_handle_from_env();
         if let Some(b) = backends {
             desc.backends = b;
@@ -548,24 +547,30 @@ mod send_tests {
     }
 }
 
-/// Gives the process a valid `XDG_RUNTIME_DIR` before the first wgpu
-/// instance is made, once: without one, Mesa's drivers (lavapipe, llvmpipe)
-/// print "error: XDG_RUNTIME_DIR is invalid or not set" on stderr from every
-/// instance, which breaks the rule that a successful run prints no `error:`
-/// line. An existing value is kept when it names a directory owned by this
-/// user with mode 0700 (what the XDG spec asks); otherwise the variable is set
-/// to `$TMPDIR/subdiv-runtime-<uid>`, a private 0700 directory created if
-/// needed (and refused if someone else owns it or it is a link), or to a fresh
-/// private temporary directory. Called by every instance this crate creates;
-/// library users that make their own instances may call it first.
+/// Gives the process a valid `XDG_RUNTIME_DIR`, once: a step for the
+/// application to take before the first wgpu instance, ideally first thing
+/// in `main`, before it starts any thread (it sets an environment variable).
+///
+/// Without one, Mesa's drivers (lavapipe, llvmpipe) print "error:
+/// XDG_RUNTIME_DIR is invalid or not set" on stderr from every instance,
+/// which breaks the rule that a successful run prints no `error:` line.
+/// The library never calls it (nor sets any environment variable) itself:
+/// the `subdiv` binary calls it first in `main`, the Python module when it
+/// is imported, and the GPU test harness before its tests start.
+///
+/// An existing value is kept when it is an absolute path to a directory
+/// (the XDG spec asks for one owned by this user with mode 0700, but one
+/// the user set is kept as their choice); otherwise the variable is set to
+/// `$TMPDIR/subdiv-runtime-<uid>`, a private 0700 directory created if
+/// needed (and refused if someone else owns it or it is a link), or to a
+/// fresh private temporary directory. Does nothing off Unix.
 pub fn ensure_runtime_dir() {
     static ONCE: std::sync::Once = std::sync::Once::new();
     ONCE.call_once(|| {
         #[cfg(unix)]
         if let Some(dir) = runtime_dir_to_set() {
-            // Once, before this crate's first instance: the only reads of the
-            // variable that race with this are the drivers' own, which wgpu
-            // makes inside the instance this call precedes.
+            // Once, by the application, before its first instance (and, as
+            // documented, before it starts threads that read the environment).
             std::env::set_var("XDG_RUNTIME_DIR", dir);
         }
     });

@@ -34,7 +34,6 @@ impl Headless {
 /// when there is no adapter, or when it cannot run vertex shaders that read
 /// storage buffers (the renderer draws straight from the grid's buffer).
 pub fn open_headless() -> Result<Headless> {
-    crate::gpu::ensure_runtime_dir();
     let instance =
         wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle_from_env());
     // The same choice as the refinement context's, so both draw on one adapter.

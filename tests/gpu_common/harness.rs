@@ -77,6 +77,10 @@ pub fn ci() -> bool {
 
 /// The `main` of a GPU test binary: opens the adapter, then runs `tests`.
 pub fn main(tests: Vec<Test>) -> ExitCode {
+    // What an application does first (the library sets no environment
+    // variable itself): a valid XDG_RUNTIME_DIR, so Mesa prints no error
+    // line from the wgpu instances the tests make. Before any thread.
+    subdiv::gpu::ensure_runtime_dir();
     let args = Arguments::from_args();
     // libtest-mimic captures no output: the seed helpers (tests/common/seeds.rs)
     // then print a test's seeds only if it fails. Set before any test thread
