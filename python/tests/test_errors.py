@@ -105,3 +105,46 @@ def test_gpu_missing_is_runtime_error():
     out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, timeout=120)
     assert "RuntimeError:" in out.stdout, out.stdout + out.stderr
     assert "error:" not in out.stderr.lower().replace("runtimeerror", "")
+
+
+def test_keyword_errors_name_the_keyword():
+    with pytest.raises(ValueError, match="unknown keyword 'sise' for render; expected one of .*size"):
+        subdiv.render(np.arange(8.0), sise="800x600")
+    with pytest.raises(ValueError, match="unknown keyword 'max_ll' for analyze; expected one of .*max_l"):
+        subdiv.analyze(max_ll=3)
+    with pytest.raises(ValueError, match="keyword 'size' of render: invalid parameter size = 0x10"):
+        subdiv.render(np.arange(8.0), size="0x10")
+    with pytest.raises(ValueError, match="keyword 'azimuth' of render"):
+        subdiv.render(np.arange(8.0), azimuth="left")
+    with pytest.raises(ValueError, match="keyword 'levels' of analyze"):
+        subdiv.analyze(levels=[1, 2])
+    with pytest.raises(ValueError, match="keyword 'scheme' of analyze"):
+        subdiv.analyze(scheme="quaternary")
+    # A flag's spelling is not a keyword.
+    with pytest.raises(ValueError, match="unknown keyword 'max-l'"):
+        subdiv.analyze(**{"max-l": 3})
+
+
+def test_keywords_take_text_numbers_and_numpy_scalars_alike():
+    want = subdiv.analyze(m=0, n=1, mu="1/16", max_l=3)
+    assert subdiv.analyze(m="0", n="1", mu="1/16", max_l="3") == want
+    assert subdiv.analyze(m=np.int64(0), n=np.uint8(1), mu="1/16", max_l=np.int32(3)) == want
+    # None and False leave the default, as an absent flag does.
+    assert subdiv.analyze(m=0, n=1, mu="1/16", max_l=3, grid=False, work_budget=None) == want
+
+
+def test_gpu_use_prints_no_xdg_warning(gpu):
+    # Importing the package gives the process a valid XDG_RUNTIME_DIR (the
+    # library itself sets no environment variable), so Mesa stays quiet.
+    code = (
+        "import numpy, subdiv\n"
+        "subdiv.refine(numpy.arange(8.0), levels=2, backend='gpu')\n"
+        "png = subdiv.render(numpy.arange(16.0).reshape(4, 4), grid=True, levels=1, boundary='trim')\n"
+        "print('ok', len(png) > 0)\n"
+    )
+    env = dict(os.environ)
+    env.pop("XDG_RUNTIME_DIR", None)
+    out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, timeout=300)
+    assert "ok True" in out.stdout, out.stdout + out.stderr
+    assert "XDG_RUNTIME_DIR" not in out.stderr, out.stderr
+    assert "error:" not in out.stderr.lower(), out.stderr
