@@ -34,13 +34,14 @@
 //! where the device has timestamps, so it is divided by the same clock as
 //! the kernels.
 
-use super::cli::{BackendChoice, BenchArgs};
+use super::suite::{BackendChoice, BenchOptions};
 use super::{BenchBackend, DeviceFill, RunTiming, Workload};
 use crate::data::Data;
 use crate::error::{Error, Result};
 use crate::gpu::{schedule, GpuContext, RunOptions, Schedule, StagedRun};
 use crate::job::Options;
 use crate::plan::{Plan, Target};
+use crate::progress::ProgressFn;
 use std::time::Instant;
 
 /// The GPU backend (f32) on a [`GpuContext`], fused and separable as
@@ -52,6 +53,7 @@ pub struct GpuBench {
     tiled: bool,
     staged: Option<StagedRun>,
     out: Vec<f32>,
+    progress: ProgressFn,
 }
 
 impl GpuBench {
@@ -64,7 +66,15 @@ impl GpuBench {
             tiled: false,
             staged: None,
             out: Vec::new(),
+            progress: ProgressFn::none(),
         }
+    }
+
+    /// The same backend reporting the tiles of its tiled runs to `progress`
+    /// ([`crate::progress`]; nowhere by default).
+    pub fn with_progress(mut self, progress: ProgressFn) -> Self {
+        self.progress = progress;
+        self
     }
 
     /// Whether the prepared workload runs tile by tile.
@@ -113,7 +123,7 @@ impl GpuBench {
 /// The GPU bench backends `args` asks for: one on the shared context when
 /// `--backend gpu|all` and an adapter opens; none (with a notice on stderr)
 /// when no adapter opens.
-pub fn gpu_backends(args: &BenchArgs) -> Vec<Box<dyn BenchBackend>> {
+pub fn gpu_backends(args: &BenchOptions) -> Vec<Box<dyn BenchBackend>> {
     if !matches!(args.backend, BackendChoice::Gpu | BackendChoice::All) {
         return Vec::new();
     }
@@ -134,7 +144,9 @@ pub fn gpu_backends(args: &BenchArgs) -> Vec<Box<dyn BenchBackend>> {
                 gpu_tiles: args.gpu_tiles,
                 ..RunOptions::default()
             };
-            vec![Box::new(GpuBench::new(ctx, opts))]
+            vec![Box::new(
+                GpuBench::new(ctx, opts).with_progress(args.progress.clone()),
+            )]
         }
         Err(e) => {
             eprintln!("note: no GPU adapter opened ({e}); skipping the GPU backend");
@@ -197,13 +209,14 @@ impl BenchBackend for GpuBench {
             .ok_or_else(|| Error::Shape("no workload prepared".into()))?;
         if self.tiled {
             let (ctx, o, out) = (&self.ctx, &self.opts, &mut self.out);
+            let progress = &self.progress;
             let mut device_kernel_s = None;
             let t = timed(|| {
                 // Into the previous run's output (as the CPU bench does),
                 // so the timing is not that of faulting in fresh pages.
                 let plan = Self::job_plan(w, input, o)?;
                 device_kernel_s = ctx
-                    .last_into(&plan, &crate::gpu::narrow(input)?, o, out)?
+                    .last_into(&plan, &crate::gpu::narrow(input)?, o, progress, out)?
                     .device_s;
                 Ok(())
             })?;
