@@ -199,7 +199,7 @@ pub enum Error {
 /// "more than 10^38" rather than as a 39-digit number.
 /// In-memory outputs are capped lower than streamed ones: say how to stream.
 fn stream_hint(limit: u128) -> &'static str {
-    if limit == crate::plan::MAX_OUTPUT_VALUES {
+    if limit == crate::limits::MAX_OUTPUT_VALUES {
         ", or stream it to a .npy file with --memory-budget"
     } else {
         ""

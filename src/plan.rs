@@ -20,16 +20,7 @@ use crate::job::{Job, Output};
 use crate::mask::{Mask1, Mask2};
 use crate::scheme::Scheme;
 
-/// The most values (points × components) a refinement may produce at its last
-/// level: 2^29, i.e. 4 GiB as f64 (2 GiB as f32). Larger jobs are refused with
-/// [`Error::TooLarge`] before any work is done.
-pub const MAX_OUTPUT_VALUES: u128 = 1 << 29;
-
-/// The most values a refinement streamed to disk may produce
-/// ([`Plan::new`] of a job whose output is a stream): 2^38, so 2 TiB of the
-/// float64 `.npy` that `subdiv refine` streams (1 TiB as f32). The
-/// streamed paths hold one band or tile at a time, so only the file grows.
-pub const MAX_STREAMED_VALUES: u128 = 1 << 38;
+pub use crate::limits::{MAX_OUTPUT_VALUES, MAX_STREAMED_VALUES};
 
 /// K levels of a curve refinement, as data.
 #[derive(Debug, Clone, PartialEq)]

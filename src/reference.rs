@@ -23,12 +23,12 @@
 //! them to check planned steps); they interpret the step with this module's
 //! own arithmetic, too.
 
+use crate::boundary::Boundary;
 use crate::boundary::{AxisStep, Extension};
 use crate::data::{Curve, Grid};
 use crate::error::{Error, Result};
 use crate::mask::{Mask1, Mask2};
 use crate::scheme::Scheme;
-use crate::Boundary;
 
 /// What an input index outside `0..n` reads along one axis.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -377,7 +377,7 @@ fn axes(boundary: Boundary, n: usize, shapes: &[Shape], what: &str) -> Result<Ve
 /// ([`check_out`]). Written here again on purpose, not taken from the plan
 /// (module docs); tests/cpu/properties.rs checks its refusals.
 fn too_large(levels: usize, cap: usize, grow: u128, values: u128) -> Result<()> {
-    let limit = crate::MAX_OUTPUT_VALUES;
+    let limit = crate::limits::MAX_OUTPUT_VALUES;
     let bound = grow.checked_pow(levels.min(cap) as u32);
     match bound {
         Some(g) if g.saturating_mul(values) <= limit.saturating_mul(4) => Ok(()),
@@ -422,7 +422,7 @@ fn check_finite(scheme: &Scheme, level: usize, v: &[f64], dim: usize) -> Result<
 /// `check_size`, written again on purpose: the oracle shares only mask
 /// coefficients with the code it checks.
 fn check_out(levels: usize, values: u128) -> Result<()> {
-    let limit = crate::MAX_OUTPUT_VALUES;
+    let limit = crate::limits::MAX_OUTPUT_VALUES;
     if values > limit {
         return Err(Error::TooLarge {
             levels,

@@ -20,8 +20,8 @@
 //! before they are looked at, and every message quotes the argument through
 //! [`crate::error::quote`] (a short excerpt, control characters escaped).
 
-use crate::analyze::rational;
 use crate::error::{quote, Error, Result};
+use crate::rational;
 use crate::scheme::Scheme;
 use num_rational::BigRational;
 use std::str::FromStr;

@@ -5,10 +5,10 @@
 //! mask and the fixed limits [`claim_limits`], so the verdicts repeat exactly.
 
 use super::claims::{Lin, MuSet, Outcome, Verdict};
-use super::rational::{frac, int, to_f64};
 use super::symbol::{binary_mask_exact, ExactMask};
 use super::{analyze_mask, Limits, MaskAnalysis};
 use crate::error::{Error, Result};
+use crate::rational::{frac, int, to_f64};
 use crate::scheme;
 use num_rational::BigRational;
 use num_traits::ToPrimitive;

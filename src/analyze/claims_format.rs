@@ -16,8 +16,8 @@
 //! `const + m·m + n·n`.
 
 use super::claims_ternary as ter;
-use super::rational::{self, frac, int};
 use crate::error::{Error, Result};
+use crate::rational::{self, frac, int};
 use num_rational::BigRational;
 use serde::Deserialize;
 

@@ -4,9 +4,9 @@
 
 use super::claims::{MuSet, Outcome, ShownData, Verdict};
 use super::invariance::Rule;
-use super::rational::to_f64;
 use crate::error::{Error, Result};
 use crate::mask::Mask1;
+use crate::rational::to_f64;
 use crate::scheme;
 use serde_json::{json, Value};
 
@@ -21,7 +21,8 @@ fn spike_counterexample(mask: &Mask1, rule: &Rule) -> Option<(Vec<f64>, f64)> {
     let f = super::invariance::integrate(&d, 1);
     let curve = crate::data::Curve::new(1, f.clone()).ok()?;
     let sch = crate::scheme::Scheme::Custom(crate::scheme::CustomMasks::Curve(vec![mask.clone()]));
-    let out = crate::reference::refine_curve(&curve, &sch, 1, crate::Boundary::Trim).ok()?;
+    let out =
+        crate::reference::refine_curve(&curve, &sch, 1, crate::boundary::Boundary::Trim).ok()?;
     let worst = super::invariance::differences(&out.data, 1)
         .into_iter()
         .fold(f64::INFINITY, f64::min);
@@ -74,7 +75,7 @@ pub fn monotone(
     let mut shown = None;
     if let Some(d) = data {
         let x = to_f64(&super::claims::num(&d.mu)?);
-        let b: crate::Boundary = d.boundary.parse()?;
+        let b: crate::boundary::Boundary = d.boundary.parse()?;
         let sch = scheme::Scheme::binary(m, n, x)?;
         let (rows, cols) = (d.values.len(), d.values.first().map_or(0, |r| r.len()));
         let g = crate::data::Grid::new(rows, cols, 1, d.values.concat())?;

@@ -6,10 +6,10 @@
 use super::claims::{num, Outcome, Verdict};
 use super::claims_binary::claim_limits;
 use super::invariance::{self, Rule};
-use super::rational::{int, to_f64};
 use super::shape;
 use super::symbol::ternary_mask_exact;
 use crate::error::{Error, Result};
+use crate::rational::{int, to_f64};
 use crate::scheme;
 use num_rational::BigRational;
 use num_traits::One;
@@ -359,8 +359,12 @@ pub fn shape(what: &str, beta0: &str, ns: &[usize]) -> Result<Outcome> {
         for u in invariance::candidates(16, bound, 256, &pats) {
             let f = invariance::integrate(&u, s);
             let curve = crate::data::Curve::new(1, f.clone())?;
-            let out =
-                crate::reference::refine_curve_levels(&curve, &sch, n + 1, crate::Boundary::Trim)?;
+            let out = crate::reference::refine_curve_levels(
+                &curve,
+                &sch,
+                n + 1,
+                crate::boundary::Boundary::Trim,
+            )?;
             if let Some((lvl, c)) = out.iter().enumerate().find(|(_, c)| {
                 invariance::differences(&c.data, s)
                     .iter()

@@ -36,7 +36,6 @@ pub mod holder;
 pub mod invariance;
 pub mod linalg;
 pub mod norms;
-pub mod rational;
 #[cfg(test)]
 mod regressions;
 pub mod report;
@@ -47,6 +46,9 @@ pub mod smoothness;
 pub mod sweep;
 pub mod symbol;
 pub mod table;
+// Exact rationals live in the crate's ground layer; `analyze::rational`
+// stays a path to them.
+pub use crate::rational;
 
 pub use request::{render, AnalyzeRequest, Rendered, SchemeKind};
 
@@ -306,7 +308,7 @@ pub fn analyze_ternary(
     beta0: f64,
     levels: usize,
     limits: &Limits,
-) -> crate::Result<TernaryAnalysis> {
+) -> crate::error::Result<TernaryAnalysis> {
     scheme::check_beta0(beta0)?;
     let each = limits.share(1.0 / (levels + 1) as f64);
     let g = ternary_limit_gamma();

@@ -18,7 +18,7 @@
 //! (`ℓ` terms per convolution, `k` per phase sum, `u = 2^−53`) covers every
 //! rounding error of the computation.
 
-use super::rational::to_f64;
+use crate::rational::to_f64;
 use num_integer::Integer;
 use num_rational::BigRational;
 use num_traits::ToPrimitive;
@@ -277,7 +277,7 @@ mod tests {
     #[test]
     fn half_hat_norms_are_powers_of_one_half() {
         // d(z) = (1+z)/2: S_d^L has one coefficient 2^-L per phase.
-        let h = super::super::rational::frac(1, 2);
+        let h = crate::rational::frac(1, 2);
         let mut pn = PowerNorms::new(2, &[0.5, 0.5], Some(&[h.clone(), h]));
         for l in 1..=10 {
             let n = pn.next_norm().unwrap();

@@ -37,11 +37,11 @@
 //! Non-finite floats are written as `null`.
 
 use super::holder::HolderBounds;
-use super::rational::to_f64;
 use super::shape::{Check, DataShape, Guarantee, LevelCheck, TernaryShape};
 use super::smoothness::Continuity;
 use super::sweep::Sweep;
 use super::{Mask2Analysis, MaskAnalysis, TernaryAnalysis};
+use crate::rational::to_f64;
 use serde_json::{json, Map, Value};
 
 /// Method statement for the continuity test.

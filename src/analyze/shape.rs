@@ -29,11 +29,11 @@
 //! each level's array when one fails. For 2-component data (x, y) the properties are those
 //! of y, and x is checked to stay strictly increasing (the curve stays a graph).
 
-use super::rational::{int, sqrt_exact, to_f64};
+use crate::boundary::Boundary;
 use crate::data::Curve;
 use crate::error::Result;
+use crate::rational::{int, sqrt_exact, to_f64};
 use crate::scheme::{self, Scheme};
-use crate::Boundary;
 use num_rational::BigRational;
 use num_traits::Zero;
 

@@ -13,11 +13,11 @@
 //! Intervals are closed ranges of grid points: nothing is claimed between or
 //! beyond them.
 
-use super::rational::{self, to_f64};
 use super::symbol::binary_mask_exact;
 use super::{analyze_mask, Limits, MaskAnalysis};
 use crate::error::{Error, Result};
 use crate::progress::{ProgressFn, Task};
+use crate::rational::{self, to_f64};
 use crate::scheme;
 use num_rational::BigRational;
 use num_traits::Zero;

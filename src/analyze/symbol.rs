@@ -18,8 +18,8 @@
 //! those of the mask with exactly those factors, within `1e-9` of the one
 //! given: approximate, and reported so.
 
-use super::rational::{self, frac, int, to_f64};
 use crate::mask::{Mask1, SUM_RULE_TOL};
+use crate::rational::{self, frac, int, to_f64};
 use num_integer::Integer;
 use num_rational::BigRational;
 use num_traits::{One, Zero};

@@ -4,12 +4,12 @@
 //! same data in machine form is in [`super::report`].
 
 use super::holder::HolderBounds;
-use super::rational::to_f64;
 use super::report::tensor_summary;
 use super::shape::{Check, DataShape, Guarantee, LevelCheck, TernaryShape};
 use super::smoothness::Continuity;
 use super::sweep::Sweep;
 use super::{Mask2Analysis, MaskAnalysis};
+use crate::rational::to_f64;
 use std::fmt::Write;
 
 fn opt(x: Option<f64>, prec: usize) -> String {

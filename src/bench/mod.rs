@@ -123,7 +123,7 @@ const TABLE: [Row; 7] = [
 /// (a quarter of the input points, so about a quarter of the output).
 pub fn workload(id: &str, quick: bool) -> Result<Workload> {
     let Some(k) = IDS.iter().position(|x| x.eq_ignore_ascii_case(id)) else {
-        return Err(crate::Error::param(
+        return Err(crate::error::Error::param(
             "workload",
             id,
             format!("use one of {}", IDS.join(", ")),

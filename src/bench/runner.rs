@@ -5,6 +5,7 @@ use super::samples::SampleCounts;
 use super::{BenchBackend, Workload};
 use crate::data::Data;
 use crate::error::{Error, Result};
+pub use crate::stats::median;
 use rayon::prelude::*;
 use serde::Serialize;
 use std::time::Instant;
@@ -122,20 +123,6 @@ pub struct BenchResult {
     pub sample_counts: SampleCounts,
     /// Why the backend could not run the workload, if it could not.
     pub error: Option<String>,
-}
-
-/// The median (mean of the middle two for an even count).
-pub fn median(v: &mut [f64]) -> f64 {
-    if v.is_empty() {
-        return 0.0;
-    }
-    v.sort_by(f64::total_cmp);
-    let n = v.len();
-    if n % 2 == 1 {
-        v[n / 2]
-    } else {
-        0.5 * (v[n / 2 - 1] + v[n / 2])
-    }
 }
 
 /// A buffer of `bytes` bytes whose pages are already mapped.

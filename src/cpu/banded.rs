@@ -27,12 +27,12 @@
 //! on every grid workload (W6 18.2 → 14.4 ms with plain stores, W2 11.3 →
 //! 10.4, W4's 1 GiB 145 → 139, W5 tied), so they were removed.
 
-use super::float::Float;
 use super::line::{LineTable, Src};
 use super::poly::Rows;
 use super::prefix;
 use super::simd;
 use crate::boundary::AxisStep;
+use crate::float::Float;
 use crate::mask::Mask1;
 use rayon::prelude::*;
 

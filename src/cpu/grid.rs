@@ -2,12 +2,12 @@
 //! of padded input rows and columns (masks that are neither separable nor
 //! a few separable terms; those run in [`super::banded`]).
 
-use super::float::Float;
 use super::line::Pad;
 use super::poly::Poly;
 use super::prefix;
 use super::simd;
 use crate::boundary::AxisStep;
+use crate::float::Float;
 use crate::fuse::{table2, Window};
 use crate::mask::Mask2;
 use rayon::prelude::*;

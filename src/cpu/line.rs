@@ -6,10 +6,10 @@
 //! `p`'s row of the tap table with the `taps` padded points from `q − t_hi` on
 //! (the [`Window`] convention), and all `R` phases of one `q` share the window.
 
-use super::float::Float;
 use super::poly::Poly;
 use super::simd;
 use crate::boundary::AxisStep;
+use crate::float::Float;
 use crate::fuse::Window;
 use crate::mask::Mask1;
 

@@ -24,15 +24,14 @@
 //! in the `grid` module's docs and the crate README.
 
 mod banded;
-mod float;
 mod grid;
 mod line;
 mod pairs;
 mod poly;
 mod simd;
 
+pub use crate::float::Float;
 pub use banded::TILE as GRID_TILE_VALUES;
-pub use float::Float;
 
 /// Values per task of a curve pass (whole points: `CURVE_CHUNK_VALUES / D`
 /// points, at least one arity): outputs longer than that are computed in

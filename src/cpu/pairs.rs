@@ -14,8 +14,8 @@
 //!
 //! Rounding: one rounding per multiply-add (FMA), as in [`super::simd::lanes`].
 
-use super::float::Float;
 use super::poly::Poly;
+use crate::float::Float;
 
 /// Most taps the kernel keeps as broadcast registers (longer windows use
 /// the portable kernel).

@@ -13,7 +13,7 @@
 //! - [`rows_body`]: `out[x] = Σ_m w[m]·row_m[x]`, the axis-0 half of a
 //!   separable pass.
 
-use super::float::Float;
+use crate::float::Float;
 
 /// Values per block of [`poly_body`] and [`rows_body`] (a multiple of every
 /// vector width; 256 bytes of f32 accumulators).

@@ -12,8 +12,8 @@
 //! scalar copy; its FMA rounds each multiply-add once where the plain copy
 //! rounds twice (see [`lanes`] for the bound).
 
-use super::float::Float;
 use super::poly::{poly_body, poly_d1_body, poly_q_body, rows_body, Poly, Rows};
+use crate::float::Float;
 
 #[cfg(target_arch = "x86_64")]
 fn has_avx2() -> bool {

@@ -5,7 +5,7 @@ use super::schedule::DeviceCaps;
 use super::timing::ContextOptions;
 use super::GpuInfo;
 use crate::error::{Error, Result};
-use crate::plan::MAX_OUTPUT_VALUES;
+use crate::limits::MAX_OUTPUT_VALUES;
 use std::future::Future;
 use std::pin::Pin;
 use std::sync::{Arc, Mutex, OnceLock};

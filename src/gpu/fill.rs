@@ -138,9 +138,9 @@ impl GpuContext {
         let device = device_times
             .into_iter()
             .collect::<Option<Vec<f64>>>()
-            .map(|mut v| bytes as f64 / crate::bench::median(&mut v));
+            .map(|mut v| bytes as f64 / crate::stats::median(&mut v));
         Ok(FillRate {
-            host: bytes as f64 / crate::bench::median(&mut times),
+            host: bytes as f64 / crate::stats::median(&mut times),
             device,
         })
     }

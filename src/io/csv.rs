@@ -17,7 +17,7 @@
 //!
 //! Bounds, checked while reading: a line of at most [`MAX_LINE_BYTES`], an
 //! input of at most [`MAX_CSV_BYTES`], and at most
-//! [`super::MAX_INPUT_VALUES`] values, so `/dev/zero` or an endless pipe
+//! [`crate::limits::MAX_INPUT_VALUES`] values, so `/dev/zero` or an endless pipe
 //! ends in an error instead of filling memory.
 //!
 //! Writing: no header, numbers in the shortest form that reads back as the
@@ -33,7 +33,7 @@ use std::path::Path;
 pub const MAX_LINE_BYTES: usize = 16 << 20;
 
 /// The largest CSV input read, in bytes (16 GiB; the value count,
-/// [`super::MAX_INPUT_VALUES`], usually ends a read first).
+/// [`crate::limits::MAX_INPUT_VALUES`], usually ends a read first).
 pub const MAX_CSV_BYTES: u64 = 16 << 30;
 
 /// A rectangular table of finite numbers read from CSV.
@@ -180,16 +180,16 @@ pub fn read_table(r: impl Read, origin: &Path) -> Result<Table> {
         // reserved without a panic, so an endless input ends in an error
         // at the limit (not after the vector doubled past it), and a
         // failed allocation in an `error:` line.
-        if start + cells.len() > super::MAX_INPUT_VALUES {
+        if start + cells.len() > crate::limits::MAX_INPUT_VALUES {
             return Err(parse_err(format!(
                 "line {line_no}: the input holds more than {} values, the limit for an input",
-                super::MAX_INPUT_VALUES
+                crate::limits::MAX_INPUT_VALUES
             )));
         }
         if values.capacity() < start + cells.len() {
             let want = (values.capacity() * 2)
-                .clamp(start + cells.len(), super::MAX_INPUT_VALUES)
-                .max(1024.min(super::MAX_INPUT_VALUES));
+                .clamp(start + cells.len(), crate::limits::MAX_INPUT_VALUES)
+                .max(1024.min(crate::limits::MAX_INPUT_VALUES));
             values.try_reserve_exact(want - start).map_err(|_| {
                 parse_err(format!(
                     "line {line_no}: out of memory holding {want} values of the input"

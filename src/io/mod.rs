@@ -75,9 +75,7 @@ impl Format {
     }
 }
 
-/// The most values (points × components) an input may hold: 2^29, the
-/// in-memory output limit ([`crate::plan::MAX_OUTPUT_VALUES`]), 4 GiB as f64.
-pub const MAX_INPUT_VALUES: usize = 1 << 29;
+pub use crate::limits::MAX_INPUT_VALUES;
 
 /// The largest other text input read whole ([`read_text`]), in bytes
 /// (256 MiB): `analyze --input` in its free text format.

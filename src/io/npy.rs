@@ -8,7 +8,7 @@
 //!
 //! A file is read header first: the magic, a header of at most
 //! [`MAX_HEADER_BYTES`] (nested at most [`MAX_HEADER_DEPTH`] deep), and a
-//! shape of at most [`super::MAX_INPUT_VALUES`] values are checked before
+//! shape of at most [`crate::limits::MAX_INPUT_VALUES`] values are checked before
 //! any data is read; then the data must be exactly what the header declares
 //! (checked against the file's size for a regular file, by reading at most
 //! one byte past it otherwise): a short file and trailing bytes are errors.
@@ -116,14 +116,14 @@ fn declared(bytes: &[u8], origin: &Path) -> Result<Declared> {
     let count = shape
         .iter()
         .try_fold(1u64, |a, &d| a.checked_mul(d))
-        .filter(|&c| c <= super::MAX_INPUT_VALUES as u64)
+        .filter(|&c| c <= crate::limits::MAX_INPUT_VALUES as u64)
         .ok_or_else(|| {
             parse_err(
                 origin,
                 format!(
                     "shape {} holds more than {} values, the limit for an input",
                     shape_text(&shape),
-                    super::MAX_INPUT_VALUES
+                    crate::limits::MAX_INPUT_VALUES
                 ),
             )
         })? as usize;

@@ -28,12 +28,16 @@ pub enum Colormap {
 }
 
 impl std::str::FromStr for Colormap {
-    type Err = crate::Error;
-    fn from_str(s: &str) -> crate::Result<Self> {
+    type Err = crate::error::Error;
+    fn from_str(s: &str) -> crate::error::Result<Self> {
         match s {
             "none" => Ok(Colormap::None),
             "viridis" => Ok(Colormap::Viridis),
-            _ => Err(crate::Error::param("colormap", s, "use none or viridis")),
+            _ => Err(crate::error::Error::param(
+                "colormap",
+                s,
+                "use none or viridis",
+            )),
         }
     }
 }

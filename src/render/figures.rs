@@ -13,10 +13,11 @@ use super::output::{check_writable, save_png};
 use super::placement::{Axis, Spacing};
 use super::plot::{curve_xy, plot_image, PlotSpec, Series, Stroke};
 use super::surface::{SurfaceOptions, SurfaceRenderer, SurfaceSource};
+use crate::boundary::Boundary;
 use crate::data::{Curve, Grid};
 use crate::error::{Error, Result};
 use crate::reference::{refine_curve, refine_grid_levels};
-use crate::{Boundary, Scheme};
+use crate::scheme::Scheme;
 use std::path::{Path, PathBuf};
 
 /// A written figure and its caption (for listings such as the README).

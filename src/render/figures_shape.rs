@@ -9,11 +9,12 @@ use super::output::save_png;
 use super::placement::{refined_curve_axis, Axis};
 use super::plot::{curve_xy, plot_image, Inset, PlotSpec, Series, Stroke};
 use super::shape;
+use crate::boundary::Boundary;
 use crate::data::Curve;
 use crate::error::Result;
 use crate::plan::plan_curve;
 use crate::reference::refine_curve;
-use crate::{Boundary, Scheme};
+use crate::scheme::Scheme;
 use std::path::Path;
 
 /// Which shape property of paper 002 an example is about.

@@ -9,11 +9,12 @@ use super::placement::refined_curve_axis;
 use super::plot::{curve_xy, plot_png, PlotSpec, Series};
 use super::readback::read_buffer;
 use super::surface::{SurfaceOptions, SurfaceRenderer, SurfaceSource};
+use crate::boundary::Boundary;
 use crate::data::{Curve, Grid};
 use crate::error::{Error, Result};
 use crate::plan::{plan_curve, plan_grid};
 use crate::reference::refine_curve;
-use crate::{Boundary, Scheme};
+use crate::scheme::Scheme;
 use std::path::PathBuf;
 
 /// How the data was refined.

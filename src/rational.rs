@@ -5,7 +5,7 @@
 //!   read exactly (the crate's `FromStr` takes integers `p/q` only), with a
 //!   size bound ([`MAX_PARSED_BITS`]) that keeps parsing cheap on hostile
 //!   input (the analysis bounds the masks it works on exactly separately:
-//!   [`super::symbol::MAX_EXACT_BITS`]);
+//!   [`crate::analyze::symbol::MAX_EXACT_BITS`]);
 //! - [`from_f64_simple`]: the simplest rational with a bounded denominator
 //!   that rounds to a given double (the crate's `approximate_float` stops at
 //!   an error tolerance instead, and may return a rational that does not round
@@ -28,7 +28,7 @@ use num_traits::{Pow, Signed, ToPrimitive, Zero};
 /// 1023 bits keep the value and its reciprocal finite as f64, so an exact
 /// value and the double read from the same text never disagree by an
 /// overflow, and keep every parsed number about the size of a double's exact
-/// value ([`super::rigor::q_of`]). Longer texts parse as doubles only (`None`
+/// value ([`crate::analyze::rigor::q_of`]). Longer texts parse as doubles only (`None`
 /// here), as texts too long for `i128` did before the analysis used arbitrary
 /// precision.
 pub const MAX_PARSED_BITS: u64 = 1023;
