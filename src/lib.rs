@@ -88,6 +88,7 @@ pub mod fuse;
 pub mod gpu;
 pub mod io;
 pub mod job;
+pub mod levels;
 pub mod limits;
 pub mod lowrank;
 pub mod mask;

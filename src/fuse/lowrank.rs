@@ -14,12 +14,11 @@
 //! target's [`FuseLimits::low_rank_tap_pct`] says) then chooses among separable, low-rank, fused and
 //! general groups by the same shortest path as every plan.
 
-use super::{
-    best_split, grid_pass_cost_within, group_limit, group_with, FuseLimits, Pass2, Stencil2, Window,
-};
+use super::pass::{FuseLimits, Stencil2};
+use super::window::Window;
+use crate::levels::GridPlan;
 use crate::lowrank::{low_rank_terms, MAX_TERMS};
 use crate::mask::{Mask1, Mask2};
-use crate::plan::GridPlan;
 use crate::scheme::Scheme;
 
 /// The separable factors of each level's mask by rank-1 detection
@@ -74,27 +73,4 @@ pub fn low_rank_stencil(
     } else {
         Stencil2::LowRank { terms }
     })
-}
-
-/// The passes of a grid plan ([`super::fused_grid_passes_within`]), with
-/// groups that have no separable factors tried as low-rank stencils when
-/// `low_rank` ([`low_rank_stencil`]); the plan passes its `separable`
-/// option here, so `--no-separable` turns off both.
-pub fn grid_passes(
-    plan: &GridPlan,
-    factors: &[Option<(Mask1, Mask1)>],
-    low_rank: bool,
-    max_group: usize,
-    limits: &FuseLimits,
-) -> Vec<Pass2> {
-    best_split(
-        plan.masks.len(),
-        group_limit(plan.boundary, max_group),
-        |i, j| {
-            group_with(plan, factors, i..j, limits, low_rank).map(|p| {
-                let c = grid_pass_cost_within(&p, limits);
-                (p, c)
-            })
-        },
-    )
 }
