@@ -96,6 +96,7 @@ pub mod plan;
 pub mod progress;
 pub mod rational;
 pub mod reference;
+pub mod refiner;
 pub mod render;
 pub mod scheme;
 pub mod scheme_args;

@@ -4,9 +4,9 @@
 //! likely cause) before it is kept or written, and writes streamed outputs
 //! to their `.npy` file (atomically: a failed job leaves nothing).
 
-use crate::cpu::Float;
 use crate::data::{Curve, Data, Grid};
 use crate::error::{Error, Result};
+use crate::float::Float;
 use crate::io::npy_stream::{npy_shape, NpyStream};
 use crate::job::{Job, Output, Precision};
 use crate::plan::{Plan, Target};

@@ -28,8 +28,8 @@
 //! 10.4, W4's 1 GiB 145 → 139, W5 tied), so they were removed.
 
 use super::line::{LineTable, Src};
+use super::poly::prefix;
 use super::poly::Rows;
-use super::prefix;
 use super::simd;
 use crate::boundary::AxisStep;
 use crate::float::Float;

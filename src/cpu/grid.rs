@@ -3,8 +3,8 @@
 //! a few separable terms; those run in [`super::banded`]).
 
 use super::line::Pad;
+use super::poly::prefix;
 use super::poly::Poly;
-use super::prefix;
 use super::simd;
 use crate::boundary::AxisStep;
 use crate::float::Float;

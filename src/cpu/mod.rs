@@ -5,7 +5,9 @@
 //! [`crate::plan::Target::Cpu`]: fused groups of levels where the boundary
 //! allows, a separable row/column pass for rank-1 masks, a banded low-rank
 //! pass for masks of a few separable terms, a general 2D kernel otherwise);
-//! [`Cpu`] runs the plan's passes as the door's [`Refiner`], each prepared
+//! [`Cpu`] runs the plan's passes as the door's
+//! [`Refiner`](crate::refiner::Refiner) (its `impl` is in [`crate::stream`],
+//! where it sends streams), each prepared
 //! once as tap tables in the working precision ([`CurveProgram`],
 //! [`GridProgram`]). Once its buffers have grown, running a program
 //! allocates only each task's window of intermediate rows and, when levels
@@ -39,18 +41,17 @@ pub use banded::TILE as GRID_TILE_VALUES;
 /// chunk seams.
 pub const CURVE_CHUNK_VALUES: usize = 16 * 1024;
 
-use crate::backend::{BackendUsed, Refiner, Report};
 use crate::boundary::Boundary;
 use crate::data::{Curve, Data, Grid, MAX_DIM};
 use crate::error::{Error, Result};
 use crate::fuse::{Pass1, Pass2, Stencil2};
-use crate::job::{Job, Output};
+use crate::job::Job;
 use crate::plan::{Passes, Plan, Target};
 use crate::scheme::Scheme;
-use crate::sink::Sink;
 use banded::{run_chain, SepPass, TaskPool};
 use grid::GenPass;
 use line::LineTable;
+use poly::prefix;
 use rayon::prelude::*;
 
 /// Switches of the CPU backend.
@@ -127,17 +128,6 @@ impl<T: Float> Scratch<T> {
         self.mid.fill(value);
         self.tasks.poison(value);
     }
-}
-
-/// The first `n` values of `v`, growing it (zero-filled) only when it is
-/// shorter. Why not `resize`: the ping-pong buffers alternate between levels
-/// of different sizes, and shrinking then growing one zero-filled the whole
-/// last level on every run (W6 level by level: 16 % of the instructions).
-pub(crate) fn prefix<T: Float>(v: &mut Vec<T>, n: usize) -> &mut [T] {
-    if v.len() < n {
-        v.resize(n, T::ZERO);
-    }
-    &mut v[..n]
 }
 
 fn check_dim(dim: usize) -> Result<()> {
@@ -457,7 +447,7 @@ impl Cpu {
 
     /// Runs `plan`'s passes `range` on `input` (the plan's input, or the
     /// previous passes' output) in precision `T`.
-    fn run_range<T: Float>(
+    pub(crate) fn run_range<T: Float>(
         &self,
         plan: &Plan,
         range: std::ops::Range<usize>,
@@ -517,34 +507,6 @@ impl Cpu {
             dim: grid.dim,
             data: self.last(&job, &plan)?,
         })
-    }
-}
-
-impl Refiner for Cpu {
-    fn target(&self) -> Target {
-        Target::Cpu
-    }
-    fn used(&self) -> BackendUsed {
-        BackendUsed::Cpu
-    }
-    /// Last level: all passes in one program. Every level: one pass per
-    /// level (the plan does not fuse them). A stream: [`crate::stream`].
-    fn run(&self, job: &Job, plan: &Plan, sink: &mut Sink) -> Result<Report> {
-        let passes = plan.passes.len();
-        if sink.streams() {
-            let tiles = crate::stream::run_plan(self, job, plan, sink)?;
-            return Ok(Report { passes, tiles });
-        }
-        if job.output != Output::Every {
-            sink.last_values(&self.run_range::<f64>(plan, 0..passes, job.data.values())?)?;
-            return Ok(Report { passes, tiles: 1 });
-        }
-        let mut cur = job.data.values().to_vec();
-        for k in 0..passes {
-            cur = self.run_range::<f64>(plan, k..k + 1, &cur)?;
-            sink.level(k + 1, plan.level_data(k + 1, cur.clone()))?;
-        }
-        Ok(Report { passes, tiles: 1 })
     }
 }
 

@@ -332,3 +332,14 @@ fn rows_k<T: Float, const FMA: bool, const K: usize>(out: &mut [T], rows: &Rows<
         *o = one(full + small + k);
     }
 }
+
+/// The first `n` values of `v`, growing it (zero-filled) only when it is
+/// shorter. Why not `resize`: the ping-pong buffers alternate between levels
+/// of different sizes, and shrinking then growing one zero-filled the whole
+/// last level on every run (W6 level by level: 16 % of the instructions).
+pub(crate) fn prefix<T: Float>(v: &mut Vec<T>, n: usize) -> &mut [T] {
+    if v.len() < n {
+        v.resize(n, T::ZERO);
+    }
+    &mut v[..n]
+}

@@ -8,12 +8,12 @@ use super::context::GpuContext;
 use super::exec::{Download, RunOptions, StagedRun};
 use super::schedule::{DeviceCaps, Schedule};
 use super::tile::TiledRun;
-use crate::backend::{refine_on, BackendUsed, Refined, Refiner, Report};
 use crate::data::Data;
 use crate::error::{Error, Result};
 use crate::job::{Job, Output};
 use crate::plan::{Passes, Plan, Steps, Target};
 use crate::progress::ProgressFn;
+use crate::refiner::{refine_on, BackendUsed, Refined, Refiner, Report};
 use crate::sink::Sink;
 
 /// f64 → f32, refusing values f32 cannot hold (they would become infinite).

@@ -13,8 +13,8 @@
 
 use super::atomic::{dir_of, Entry, Staged};
 use super::fault::{self, Checked, Step};
-use crate::cpu::Float;
 use crate::error::{Error, Result};
+use crate::float::Float;
 use std::fs::File;
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};

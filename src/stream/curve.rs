@@ -10,16 +10,38 @@
 //! until the widest fits; if a one-point tile does not,
 //! [`Error::MemoryBudget`] names the budget and the least that would do.
 
-use super::stream_plan;
 use crate::boundary::Boundary;
 use crate::cpu::{Cpu, CpuOptions, CurveProgram, Float, Scratch};
 use crate::data::{Curve, Data};
 use crate::error::{Error, Result};
 use crate::progress::{ProgressFn, Task};
 
-use crate::plan::{Passes, Plan};
+use crate::job::{Job, Precision};
+use crate::plan::{Passes, Plan, Target};
 use crate::scheme::Scheme;
 use crate::tiling::{curve_axis, probe, probe_points, split, tile_passes1, windows, AxisPass, Win};
+
+/// The plan of a streamed CPU job without a budget of its own (the
+/// budget is the caller's argument, checked by the streamer's model).
+pub(crate) fn stream_plan(
+    data: Data,
+    scheme: &Scheme,
+    levels: usize,
+    boundary: Boundary,
+    opts: &Cpu,
+    elem: usize,
+) -> Result<(Job, Plan)> {
+    let precision = if elem == 4 {
+        Precision::F32
+    } else {
+        Precision::F64
+    };
+    let job = Job::new(data, scheme.clone(), levels, boundary)
+        .stream_to("", precision)
+        .with_options(opts.job_options());
+    let plan = Plan::new(&job, Target::Cpu)?;
+    Ok((job, plan))
+}
 
 /// Tiles checked against the budget per tile count ([`probe`]).
 const PROBE: usize = 4096;

@@ -26,7 +26,6 @@
 //! trim) when only a smaller prefix does. If no split fits,
 //! [`Error::MemoryBudget`] names the budget and the least that would do.
 
-use crate::backend::refine_on;
 use crate::boundary::{AxisStep, Boundary, Extension, Land};
 use crate::cpu::{Cpu, CpuOptions, Float, GridProgram, Scratch};
 use crate::data::{Data, Grid};
@@ -35,6 +34,7 @@ use crate::fuse::{fused_grid_passes, grid_group, Pass2, Stencil2};
 use crate::job::{Job, Output};
 use crate::plan::{GridPlan, Plan, Steps, Target};
 use crate::progress::{ProgressFn, Task};
+use crate::refiner::{refine_on, BackendUsed, Refiner, Report};
 use crate::scheme::Scheme;
 use crate::sink::{Produced, Sink};
 use std::path::Path;
@@ -42,28 +42,7 @@ use std::path::Path;
 pub mod curve;
 pub use crate::job::Precision;
 pub use curve::refine_curve_tiled;
-
-/// The plan of a streamed CPU job without a budget of its own (the
-/// budget is the caller's argument, checked by the streamer's model).
-pub(crate) fn stream_plan(
-    data: Data,
-    scheme: &Scheme,
-    levels: usize,
-    boundary: Boundary,
-    opts: &Cpu,
-    elem: usize,
-) -> Result<(Job, Plan)> {
-    let precision = if elem == 4 {
-        Precision::F32
-    } else {
-        Precision::F64
-    };
-    let job = Job::new(data, scheme.clone(), levels, boundary)
-        .stream_to("", precision)
-        .with_options(opts.job_options());
-    let plan = Plan::new(&job, Target::Cpu)?;
-    Ok((job, plan))
-}
+use curve::stream_plan;
 
 /// Streams `plan` (a CPU plan of `job`, whose output is a stream) into
 /// `sink` under the job's budget; returns the number of bands or tiles.
@@ -421,6 +400,37 @@ fn push_row<T: Float>(step: &AxisStep, src: &[T], w: usize, j: i64, out: &mut Ve
         }
         // The band window is clamped to the extended input.
         Land::Zero => out.extend(std::iter::repeat_n(T::ZERO, w)),
+    }
+}
+
+/// The fast CPU backend as the door's [`Refiner`]: here rather than in
+/// [`crate::cpu`], since a stream runs through this module.
+impl Refiner for Cpu {
+    fn target(&self) -> Target {
+        Target::Cpu
+    }
+    fn used(&self) -> BackendUsed {
+        BackendUsed::Cpu
+    }
+    /// Last level: all passes in one program. Every level: one pass per
+    /// level (the plan does not fuse them). A stream: band by band or tile by
+    /// tile (`run_plan`).
+    fn run(&self, job: &Job, plan: &Plan, sink: &mut Sink) -> Result<Report> {
+        let passes = plan.passes.len();
+        if sink.streams() {
+            let tiles = run_plan(self, job, plan, sink)?;
+            return Ok(Report { passes, tiles });
+        }
+        if job.output != Output::Every {
+            sink.last_values(&self.run_range::<f64>(plan, 0..passes, job.data.values())?)?;
+            return Ok(Report { passes, tiles: 1 });
+        }
+        let mut cur = job.data.values().to_vec();
+        for k in 0..passes {
+            cur = self.run_range::<f64>(plan, k..k + 1, &cur)?;
+            sink.level(k + 1, plan.level_data(k + 1, cur.clone()))?;
+        }
+        Ok(Report { passes, tiles: 1 })
     }
 }
 
