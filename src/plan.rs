@@ -1,5 +1,5 @@
 //! A job planned once for every backend: [`Plan`] carries the masks of each
-//! level and the index bookkeeping ([`AxisStep`]) of each step, the
+//! level and the index bookkeeping ([`AxisStep`](crate::boundary::AxisStep)) of each step, the
 //! separable factors, the fused passes, the output shape, and the checks
 //! every backend must pass (output limits, finite taps that fit f32, the
 //! memory-budget floor). The backends receive the plan and derive none of it.

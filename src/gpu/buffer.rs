@@ -1,7 +1,7 @@
 //! [`GpuBuffer`]: a refined level that stays on the GPU.
 
 use super::context::{GpuContext, Scopes};
-use super::schedule::Shape;
+use super::pass::Shape;
 use crate::data::{Curve, Grid};
 use crate::error::{Error, Result};
 

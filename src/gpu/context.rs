@@ -1,9 +1,8 @@
 //! [`GpuContext`]: the adapter, the device, the kernels, and the error plumbing.
 
+use super::caps::{DeviceCaps, GpuInfo, TAP_BLOCK_VEC4, WORKGROUP_SIZE};
 use super::kernels::Kernels;
-use super::schedule::DeviceCaps;
-use super::timing::ContextOptions;
-use super::GpuInfo;
+use super::options::ContextOptions;
 use crate::error::{Error, Result};
 use crate::limits::MAX_OUTPUT_VALUES;
 use std::future::Future;
@@ -220,15 +219,15 @@ impl GpuContext {
                 info.name, wanted.max_storage_buffers_per_shader_stage
             )));
         }
-        let tap_block = u64::from(super::TAP_BLOCK_VEC4) * 16;
+        let tap_block = u64::from(TAP_BLOCK_VEC4) * 16;
         if wanted.max_uniform_buffer_binding_size < tap_block {
             return Err(Error::NoAdapter(format!(
                 "adapter {} binds at most {} bytes of uniforms; the kernels' tap block needs {tap_block}",
                 info.name, wanted.max_uniform_buffer_binding_size
             )));
         }
-        if wanted.max_compute_invocations_per_workgroup < super::WORKGROUP_SIZE
-            || wanted.max_compute_workgroup_size_x < super::WORKGROUP_SIZE
+        if wanted.max_compute_invocations_per_workgroup < WORKGROUP_SIZE
+            || wanted.max_compute_workgroup_size_x < WORKGROUP_SIZE
         {
             return Err(Error::NoAdapter(format!(
                 "adapter {} runs at most {} invocations per workgroup; the kernels need {}",
@@ -236,7 +235,7 @@ impl GpuContext {
                 wanted
                     .max_compute_invocations_per_workgroup
                     .min(wanted.max_compute_workgroup_size_x),
-                super::WORKGROUP_SIZE
+                WORKGROUP_SIZE
             )));
         }
         // Where the GPU shares the host's memory (lavapipe, integrated GPUs),

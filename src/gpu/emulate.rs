@@ -34,17 +34,16 @@
 //! a dropped or duplicated dispatch, or a wrong base, is an error naming
 //! the pass and the value, not a silently wrong number.
 
-use super::exec::slot_index;
-use super::kernels::{Kernel, Spec};
+use super::caps::{DeviceCaps, WORKGROUP_SIZE};
 use super::params::{Stencil1Params, Stencil2Params};
-use super::schedule::{DeviceCaps, Pass, PassParams, Run, Schedule, Slot};
-use super::WORKGROUP_SIZE;
-use crate::error::{Error, Result};
+use super::pass::{slot_index, Kernel, Pass, PassParams, Run, Slot, Spec};
+use super::schedule::Schedule;
+use crate::error::Result;
 
 mod invoke;
 mod tiled;
 
-use invoke::{Buf, Dst, Stencil1, Stencil2, Taps};
+use invoke::{fail, Buf, Dst, Stencil1, Stencil2, Taps};
 
 /// What an emulated run leaves behind.
 #[derive(Debug, Clone, PartialEq)]
@@ -64,10 +63,6 @@ impl Emulated {
     pub fn last(&self) -> Option<&[f32]> {
         self.levels.last().map(|(_, v)| v.as_slice())
     }
-}
-
-fn fail(msg: String) -> Error {
-    Error::Gpu(format!("schedule emulation: {msg}"))
 }
 
 /// The parameter block of run `block`, decoded from the uniform bytes.
@@ -154,7 +149,7 @@ fn run_dispatch(
 /// Runs `schedule` on `input` (level 0, points × components, as f32) the
 /// way the GPU would under `caps`, and returns every level a pass writes.
 ///
-/// An [`Error::Gpu`] names the first thing the GPU would get wrong or
+/// An [`Error::Gpu`](crate::error::Error::Gpu) names the first thing the GPU would get wrong or
 /// refuse: a limit of `caps` ([`Schedule::check`]), a misaligned tap
 /// offset, a kernel whose parameters do not match it, an access out of a
 /// buffer, or an output value a pass leaves unwritten or writes twice.

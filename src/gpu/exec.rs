@@ -1,106 +1,14 @@
 //! Recording a [`Schedule`] into one submission and collecting its results.
 
 use super::buffer::GpuBuffer;
+use super::caps::TAP_BLOCK_VEC4;
 use super::context::{GpuContext, Scopes};
-use super::kernels::{Kernel, Spec};
-use super::schedule::{DeviceCaps, Schedule, Slot};
+use super::options::RunOptions;
+use super::pass::{slot_index, Kernel, Slot, Spec};
+use super::schedule::Schedule;
 use super::timing::{PassTime, PassTimer};
-use super::TAP_BLOCK_VEC4;
 use crate::error::{Error, Result};
-
-/// Which levels come back to the host after a run.
-#[derive(Debug, Clone, PartialEq, Eq, Default)]
-pub enum Download {
-    /// Only the last level (the input when there are no levels).
-    #[default]
-    Last,
-    /// Every level `1..=K`.
-    All,
-    /// These levels (1-based; 0 is the input), in increasing order.
-    Levels(Vec<usize>),
-    /// None: keep the result on the GPU ([`GpuRun::buffer`]).
-    Nothing,
-}
-
-/// Options of one GPU run.
-#[derive(Debug, Clone, PartialEq, Eq)]
-pub struct RunOptions {
-    /// Which levels to download.
-    pub download: Download,
-    /// Fill the output buffers with NaN before running, so an element a kernel
-    /// fails to write shows up (as [`Error::Gpu`] on download). For tests.
-    pub poison: bool,
-    /// Plan with at most this many workgroups per dispatch dimension (capped
-    /// by the device's limit), to exercise split dispatches on small jobs.
-    pub max_workgroups_per_dim: Option<u32>,
-    /// Fuse groups of levels into one pass ([`crate::fuse`]) when only the
-    /// input and the last level are downloaded; `false`: one pass per level.
-    pub fuse: bool,
-    /// Run rank-1 grid masks as a column pass and a row pass (low-rank ones
-    /// as a k-term column pass and a summing row pass)
-    /// ([`crate::mask::Mask2::rank1_factors`]); `false`: the general 2D kernel.
-    pub separable: bool,
-    /// At most this many f32 values per GPU buffer: larger jobs are tiled
-    /// tile by tile by [`GpuContext::refine`] (last level and streams) and refused with
-    /// [`Error::DeviceLimit`] by the untiled ones, as on a device with this
-    /// binding limit. `None`: the device's limits.
-    pub max_tile_values: Option<u64>,
-    /// At most this many bytes of GPU buffers at once (all of a tile's
-    /// buffers together); larger jobs are tiled. `None`: no budget.
-    pub memory_budget: Option<u64>,
-    /// Workgroup tiles for the interior of the general 2D kernel and of the
-    /// passes along grid columns ([`crate::job::Options::gpu_tiles`],
-    /// [`DeviceCaps::workgroup_tiles`]).
-    pub gpu_tiles: bool,
-}
-
-impl RunOptions {
-    /// The GPU options of a job's [`crate::job::Options`] (downloading the last level).
-    pub fn of(o: &crate::job::Options) -> RunOptions {
-        RunOptions {
-            download: Download::Last,
-            poison: o.poison,
-            max_workgroups_per_dim: o.max_workgroups_per_dim,
-            fuse: o.fuse,
-            separable: o.separable,
-            max_tile_values: o.max_tile_values,
-            memory_budget: o.memory_budget,
-            gpu_tiles: o.gpu_tiles,
-        }
-    }
-
-    /// The device caps a run with these options is planned against:
-    /// `device`'s, lowered by [`RunOptions::max_workgroups_per_dim`] and
-    /// [`RunOptions::max_tile_values`] (a per-buffer binding limit, so an
-    /// untiled run over it is refused as on a smaller device), with
-    /// workgroup tiles as [`RunOptions::gpu_tiles`] asks.
-    pub fn caps(&self, device: DeviceCaps) -> DeviceCaps {
-        let mut caps = device;
-        caps.workgroup_tiles = self.gpu_tiles;
-        if let Some(m) = self.max_workgroups_per_dim {
-            caps.max_workgroups_per_dim = caps.max_workgroups_per_dim.min(m.max(1));
-        }
-        if let Some(v) = self.max_tile_values {
-            caps.max_storage_binding = caps.max_storage_binding.min(v.saturating_mul(4));
-        }
-        caps
-    }
-}
-
-impl Default for RunOptions {
-    fn default() -> Self {
-        RunOptions {
-            download: Download::Last,
-            poison: false,
-            max_workgroups_per_dim: None,
-            fuse: true,
-            separable: true,
-            max_tile_values: None,
-            memory_budget: None,
-            gpu_tiles: false,
-        }
-    }
-}
+use std::time::Instant;
 
 /// A [`Schedule`] with its GPU buffers and bind groups made: the pieces of
 /// a run apart, so the upload, the kernels and the download can be run (and
@@ -186,41 +94,6 @@ pub struct GpuRun {
     pub levels: Vec<(usize, Vec<f32>)>,
     /// The last level, still on the GPU.
     pub buffer: GpuBuffer,
-}
-
-impl Download {
-    /// The levels (0 = the input) that come back from a run of `k` levels,
-    /// increasing and without repeats; a level past `k` is an error.
-    pub fn levels(&self, k: usize) -> Result<Vec<usize>> {
-        Ok(match self {
-            Download::Last => vec![k],
-            Download::All => (1..=k).collect(),
-            Download::Nothing => vec![],
-            Download::Levels(v) => {
-                if let Some(&bad) = v.iter().find(|&&l| l > k) {
-                    return Err(Error::param(
-                        "download level",
-                        bad,
-                        format!("the run has levels 0..={k}"),
-                    ));
-                }
-                let mut v = v.clone();
-                v.sort_unstable();
-                v.dedup();
-                v
-            }
-        })
-    }
-}
-
-/// The buffer index of a slot (the emulator lays its buffers out the same way).
-pub(super) fn slot_index(s: Slot) -> usize {
-    match s {
-        Slot::Input => 0,
-        Slot::A => 1,
-        Slot::B => 2,
-        Slot::Mid => 3,
-    }
 }
 
 impl GpuContext {
@@ -585,5 +458,35 @@ impl GpuContext {
         opts: &RunOptions,
     ) -> Result<GpuRun> {
         pollster::block_on(self.run_async(schedule, input, opts))
+    }
+}
+
+impl GpuContext {
+    /// Runs every pass of `st` in one submission, waits for it, and returns
+    /// how long that took by the host's clock and, where the context has
+    /// timestamp queries, by the device's.
+    pub(crate) fn time_passes(&self, st: &StagedRun) -> Result<PassTime> {
+        let timer = PassTimer::new(self, st.schedule().passes.len());
+        let scopes = Scopes::push(self.device());
+        let mut enc = self
+            .device()
+            .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                label: Some("subdiv refinement (timed)"),
+            });
+        self.encode(st, &mut enc, &[], timer.as_ref());
+        if let Some(t) = &timer {
+            t.resolve(&mut enc);
+        }
+        let cmd = enc.finish();
+        let start = Instant::now();
+        self.queue().submit([cmd]);
+        self.after_submit(scopes, "running the refinement")?;
+        self.wait()?;
+        let host_s = start.elapsed().as_secs_f64();
+        let device_s = match &timer {
+            Some(t) => t.seconds(self)?,
+            None => None,
+        };
+        Ok(PassTime { host_s, device_s })
     }
 }

@@ -1,8 +1,8 @@
 //! The device's write bandwidth, measured with `shaders/fill.wgsl`: the
 //! GPU-side roofline `subdiv bench` divides the kernels' output bandwidth by.
 
+use super::caps::WORKGROUP_SIZE;
 use super::context::{GpuContext, Scopes};
-use super::WORKGROUP_SIZE;
 use crate::error::Result;
 use bytemuck::{Pod, Zeroable};
 use std::time::Instant;

@@ -1,10 +1,9 @@
 //! Building the passes of a [`Schedule`](super::schedule::Schedule): tap tables, the interior and
 //! border ranges of cells, packed lines, and each pass's dispatches.
 
-use super::kernels::Kernel;
+use super::caps::{check, DeviceCaps, TAP_BLOCK_VEC4, TILE_VALUES, WORKGROUP_SIZE};
 use super::params::{Stencil1Params, Stencil2Params};
-use super::schedule::{check, DeviceCaps, Dispatch, Pass, PassParams, Run, Slot};
-use super::{TAP_BLOCK_VEC4, TILE_VALUES, WORKGROUP_SIZE};
+use super::pass::{Dispatch, Kernel, Pass, PassParams, Run, Slot};
 use crate::boundary::AxisStep;
 use crate::error::{Error, Result};
 use crate::mask::{Mask1, Mask2};

@@ -4,9 +4,11 @@
 //! [`GpuContext`].
 
 use super::buffer::{widen, GpuBuffer};
+use super::caps::DeviceCaps;
 use super::context::GpuContext;
-use super::exec::{Download, RunOptions, StagedRun};
-use super::schedule::{DeviceCaps, Schedule};
+use super::exec::StagedRun;
+use super::options::{Download, RunOptions};
+use super::schedule::Schedule;
 use super::tile::TiledRun;
 use crate::data::Data;
 use crate::error::{Error, Result};

@@ -7,9 +7,11 @@
 //! previous tile, and its output goes to a sink (placed on the host, or
 //! streamed through [`crate::sink::Sink`]).
 
+use super::caps::DeviceCaps;
 use super::context::GpuContext;
-use super::exec::{RunOptions, StagedRun};
-use super::schedule::{DeviceCaps, Schedule};
+use super::exec::StagedRun;
+use super::options::RunOptions;
+use super::schedule::Schedule;
 use crate::error::{Error, Result};
 use crate::plan::{Passes, Plan, Steps};
 use crate::progress::{ProgressFn, Task};

@@ -3,7 +3,7 @@
 //! The host's clock around a submission and the wait for it measures more
 //! than the kernels: recording and submitting the commands, the driver's
 //! scheduling, and the wake-up of the waiting thread. Where the adapter
-//! offers [`wgpu::Features::TIMESTAMP_QUERY`] (and [`ContextOptions::timestamps`]
+//! offers [`wgpu::Features::TIMESTAMP_QUERY`] (and [`super::ContextOptions::timestamps`]
 //! is on), the device writes a timestamp at the beginning of the first
 //! compute pass of a run and one at the end of its last pass; their
 //! difference times [`wgpu::Queue::get_timestamp_period`] is the kernels'
@@ -12,56 +12,8 @@
 //! not. Both clocks are read on every timed run ([`PassTime`]), so a caller
 //! can compare them.
 
-use super::context::{GpuContext, Scopes};
-use super::exec::StagedRun;
+use super::context::GpuContext;
 use crate::error::{Error, Result};
-use std::time::Instant;
-
-/// The environment variable that turns timestamp queries off for contexts
-/// opened by [`GpuContext::new`] and [`GpuContext::shared`] (hence by the
-/// CLI): `0`, `off`, `false` or `no` times kernels by the host's clock even
-/// where the adapter has timestamp queries.
-pub const TIMESTAMPS_ENV: &str = "SUBDIV_GPU_TIMESTAMPS";
-
-/// How a [`GpuContext`] is opened ([`GpuContext::with_options`]).
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct ContextOptions {
-    /// Ask for [`wgpu::Features::TIMESTAMP_QUERY`] where the adapter offers
-    /// it, so kernels are timed on the device ([`GpuContext::info`] names the timer);
-    /// `false`: never ask for it, and time kernels by the host's clock.
-    pub timestamps: bool,
-}
-
-impl Default for ContextOptions {
-    fn default() -> Self {
-        ContextOptions { timestamps: true }
-    }
-}
-
-impl ContextOptions {
-    /// The default options, with timestamp queries off where
-    /// [`TIMESTAMPS_ENV`] says so.
-    pub fn from_env() -> ContextOptions {
-        let off = std::env::var(TIMESTAMPS_ENV).is_ok_and(|v| {
-            matches!(
-                v.trim().to_ascii_lowercase().as_str(),
-                "0" | "off" | "false" | "no"
-            )
-        });
-        ContextOptions { timestamps: !off }
-    }
-
-    /// The features to ask of an adapter that offers `offered`: timestamp
-    /// queries only where offered and wanted (asking for a feature the
-    /// adapter lacks fails the device).
-    pub(super) fn features(&self, offered: wgpu::Features) -> wgpu::Features {
-        if self.timestamps && offered.contains(wgpu::Features::TIMESTAMP_QUERY) {
-            wgpu::Features::TIMESTAMP_QUERY
-        } else {
-            wgpu::Features::empty()
-        }
-    }
-}
 
 /// How long one run of a schedule's passes took, by both clocks.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -185,33 +137,5 @@ impl GpuContext {
         } else {
             "host"
         }
-    }
-
-    /// Runs every pass of `st` in one submission, waits for it, and returns
-    /// how long that took by the host's clock and, where the context has
-    /// timestamp queries, by the device's.
-    pub(crate) fn time_passes(&self, st: &StagedRun) -> Result<PassTime> {
-        let timer = PassTimer::new(self, st.schedule().passes.len());
-        let scopes = Scopes::push(self.device());
-        let mut enc = self
-            .device()
-            .create_command_encoder(&wgpu::CommandEncoderDescriptor {
-                label: Some("subdiv refinement (timed)"),
-            });
-        self.encode(st, &mut enc, &[], timer.as_ref());
-        if let Some(t) = &timer {
-            t.resolve(&mut enc);
-        }
-        let cmd = enc.finish();
-        let start = Instant::now();
-        self.queue().submit([cmd]);
-        self.after_submit(scopes, "running the refinement")?;
-        self.wait()?;
-        let host_s = start.elapsed().as_secs_f64();
-        let device_s = match &timer {
-            Some(t) => t.seconds(self)?,
-            None => None,
-        };
-        Ok(PassTime { host_s, device_s })
     }
 }

@@ -4,13 +4,17 @@
 //! point `shaders/shared/dispatch.wgsl`, over bounds-checked buffers. See
 //! the parent module for what is mirrored and why.
 
-use super::fail;
 use crate::boundary::Extension;
-use crate::error::Result;
-use crate::gpu::kernels::Spec;
+use crate::error::{Error, Result};
+use crate::gpu::caps::{MAX_PHASES, TAP_BLOCK_VEC4, WORKGROUP_SIZE};
 use crate::gpu::params::{Stencil1Params, Stencil2Params};
-use crate::gpu::{MAX_PHASES, TAP_BLOCK_VEC4, WORKGROUP_SIZE};
+use crate::gpu::pass::Spec;
 use crate::lowrank::MAX_TERMS;
+
+/// An emulation failure: a schedule bug, named as such.
+pub(super) fn fail(msg: String) -> Error {
+    Error::Gpu(format!("schedule emulation: {msg}"))
+}
 
 /// One storage buffer, as f32 values (a vec4 array is four of them).
 pub(super) struct Buf {

@@ -7,10 +7,9 @@
 //! [`TILE_VALUES`], and a value read from a tile that nothing wrote is an
 //! error, so a window too small for the taps cannot pass.
 
-use super::fail;
-use super::invoke::{Dst, Inputs, Stencil1, Stencil2};
+use super::invoke::{fail, Dst, Inputs, Stencil1, Stencil2};
 use crate::error::Result;
-use crate::gpu::{MAX_PHASES, TILE_VALUES, WORKGROUP_SIZE};
+use crate::gpu::caps::{MAX_PHASES, TILE_VALUES, WORKGROUP_SIZE};
 
 impl Stencil1<'_> {
     /// Invocation `lid` of workgroup `wid` of a tiled interior dispatch of
