@@ -8,7 +8,7 @@
 
 use super::pointwise::{curve_points, grid_points};
 use super::samples::{AxisGeom, SampleCounts, SampleKind, SampleSet};
-use super::Workload;
+use super::workloads::Workload;
 use crate::data::Data;
 use crate::error::{Error, Result};
 use crate::plan::{plan_curve, plan_grid};

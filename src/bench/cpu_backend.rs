@@ -1,6 +1,6 @@
 //! The fast CPU backend as a [`BenchBackend`].
 
-use super::{BenchBackend, RunTiming, Workload};
+use super::workloads::{sample_of, BenchBackend, RunTiming, Workload};
 use crate::cpu::{Cpu, CpuOptions, CurveProgram, Float, GridProgram, Scratch};
 use crate::data::Data;
 use crate::error::{Error, Result};
@@ -137,7 +137,7 @@ impl<T: Float> BenchBackend for CpuBench<T> {
     }
 
     fn sample(&self, idx: &[usize]) -> Result<Vec<f64>> {
-        super::sample_of(&self.out, idx)
+        sample_of(&self.out, idx)
     }
 
     fn release(&mut self) {

@@ -35,7 +35,7 @@
 //! the kernels.
 
 use super::suite::{BackendChoice, BenchOptions};
-use super::{BenchBackend, DeviceFill, RunTiming, Workload};
+use super::workloads::{sample_of, BenchBackend, DeviceFill, RunTiming, Workload};
 use crate::data::Data;
 use crate::error::{Error, Result};
 use crate::gpu::{schedule, GpuContext, RunOptions, Schedule, StagedRun};
@@ -267,7 +267,7 @@ impl BenchBackend for GpuBench {
     }
 
     fn sample(&self, idx: &[usize]) -> Result<Vec<f64>> {
-        super::sample_of(&self.out, idx)
+        sample_of(&self.out, idx)
     }
 
     fn device_fill(&mut self, bytes: u64, runs: usize) -> Option<DeviceFill> {

@@ -2,7 +2,7 @@
 
 use super::check::{OutputCheck, Verdict};
 use super::samples::SampleCounts;
-use super::{BenchBackend, Workload};
+use super::workloads::{BenchBackend, RunTiming, Workload};
 use crate::data::Data;
 use crate::error::{Error, Result};
 pub use crate::stats::median;
@@ -51,7 +51,7 @@ pub struct BenchResult {
     /// Output bytes (points × D × value size).
     pub output_bytes: u64,
     /// Median wall time of the whole job: setup, upload, kernels and
-    /// download (see [`super::RunTiming::total_s`]).
+    /// download (see [`RunTiming::total_s`]).
     pub median_s: f64,
     /// Median setup time (part of `median_s`), where the backend times it
     /// apart; `None` where setup is interleaved with the work (GPU tiles).
@@ -183,7 +183,7 @@ pub fn memcpy_bandwidth(bytes: usize, runs: usize) -> f64 {
 /// What the timed runs of one backend gave: their timings and the worst
 /// verdict among them (the first failing run, if any).
 struct Measured {
-    timings: Vec<super::RunTiming>,
+    timings: Vec<RunTiming>,
     worst: Verdict,
     failed_run: Option<usize>,
     runs_checked: usize,
@@ -312,7 +312,7 @@ pub fn run_workload(
         match measure(b.as_mut(), w, &input, opts, &check, tol) {
             Ok(m) => {
                 let t = &m.timings;
-                let med = |f: &dyn Fn(&super::RunTiming) -> f64| {
+                let med = |f: &dyn Fn(&RunTiming) -> f64| {
                     median(&mut t.iter().map(f).collect::<Vec<_>>())
                 };
                 r.median_s = med(&|x| x.total_s);

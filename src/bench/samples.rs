@@ -21,7 +21,7 @@
 //!
 //! A point is counted under the first of these kinds that chose it.
 
-use super::noise;
+use super::workloads::noise;
 use crate::cpu::{CURVE_CHUNK_VALUES, GRID_TILE_VALUES};
 use serde::Serialize;
 use std::collections::BTreeMap;

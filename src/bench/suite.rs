@@ -2,9 +2,9 @@
 //! its flags) and the driver that runs it ([`run_with`]).
 
 use super::check::MIN_RANDOM_SAMPLES;
-use super::{
-    all_workloads, run_workload, workload, BenchBackend, BenchResult, CpuBench, RunnerOptions,
-};
+use super::cpu_backend::CpuBench;
+use super::runner::{run_workload, BenchResult, RunnerOptions};
+use super::workloads::{all_workloads, workload, BenchBackend};
 use crate::cpu::CpuOptions;
 use crate::error::{Error, Result};
 use crate::progress::ProgressFn;
