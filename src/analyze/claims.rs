@@ -26,43 +26,6 @@ pub const PAPER_002: &str = include_str!("../../assets/claims/paper002.json");
 
 pub use super::claims_format::*;
 
-/// A verdict.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Verdict {
-    /// Every checked case holds.
-    Confirmed,
-    /// Some case fails.
-    Contradicted,
-    /// Neither could be shown.
-    Unsettled,
-}
-
-impl Verdict {
-    /// The JSON word.
-    pub fn name(self) -> &'static str {
-        match self {
-            Verdict::Confirmed => "confirmed",
-            Verdict::Contradicted => "contradicted",
-            Verdict::Unsettled => "unsettled",
-        }
-    }
-}
-
-/// The outcome of one claim.
-#[derive(Debug, Clone)]
-pub struct Outcome {
-    /// What was computed, in words.
-    pub computed: String,
-    /// The verdict.
-    pub verdict: Verdict,
-    /// How it was computed.
-    pub method: String,
-    /// Details (the failing case, the sample).
-    pub detail: String,
-    /// Machine-readable witness (a μ, data, a vertex), or null.
-    pub witness: Value,
-}
-
 /// A checked claim.
 #[derive(Debug, Clone)]
 pub struct Checked {

@@ -4,7 +4,7 @@
 //! Every case is analysed by [`super::analyze_mask`] with the exact rational
 //! mask and the fixed limits [`claim_limits`], so the verdicts repeat exactly.
 
-use super::claims::{Lin, MuSet, Outcome, Verdict};
+use super::claims_format::{num, Lin, MuSet, Outcome, Verdict};
 use super::symbol::{binary_mask_exact, ExactMask};
 use super::{analyze_mask, Limits, MaskAnalysis};
 use crate::error::{Error, Result};
@@ -426,9 +426,9 @@ pub fn mask_printed(m: u32, n: u32, rows: &[Vec<[String; 3]>]) -> Result<Outcome
             let c1 = &y1 - &y0 - &c2;
             let got = [y0, c1, c2];
             let printed = [
-                super::claims::num(&rows[i][j][0])?,
-                super::claims::num(&rows[i][j][1])?,
-                super::claims::num(&rows[i][j][2])?,
+                num(&rows[i][j][0])?,
+                num(&rows[i][j][1])?,
+                num(&rows[i][j][2])?,
             ];
             if got != printed {
                 bad.push(

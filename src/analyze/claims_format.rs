@@ -15,11 +15,11 @@
 //! `{"formula": Lin}` (μ depending on m, n). A [`Lin`] is
 //! `const + m·m + n·n`.
 
-use super::claims_ternary as ter;
 use crate::error::{Error, Result};
 use crate::rational::{self, frac, int};
 use num_rational::BigRational;
 use serde::Deserialize;
+use serde_json::Value;
 
 /// A claims file.
 #[derive(Debug, Clone, Deserialize)]
@@ -326,7 +326,7 @@ pub enum Check {
         /// `"lambda"`, `"nu"` or a number.
         bound: String,
         /// The items.
-        items: Vec<ter::Inequality>,
+        items: Vec<Inequality>,
     },
     /// A shape condition of the ternary scheme.
     TernaryShape {
@@ -351,4 +351,55 @@ pub struct ShownData {
     pub boundary: String,
     /// Rows of values (a curve: one row).
     pub values: Vec<Vec<f64>>,
+}
+
+/// One inequality `Σ coef·γ^a·B^b REL 0` on a γ interval.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Inequality {
+    /// The paper's label, e.g. "(v)".
+    pub label: String,
+    /// Terms `[coef, a, b]`.
+    pub terms: Vec<(String, u32, u32)>,
+    /// `">"`, `"<"`, `">="` or `"<="` (against 0).
+    pub rel: String,
+    /// The γ interval, e.g. `"(1/90, 1/27]"`.
+    pub gamma: String,
+}
+
+/// A verdict.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Verdict {
+    /// Every checked case holds.
+    Confirmed,
+    /// Some case fails.
+    Contradicted,
+    /// Neither could be shown.
+    Unsettled,
+}
+
+impl Verdict {
+    /// The JSON word.
+    pub fn name(self) -> &'static str {
+        match self {
+            Verdict::Confirmed => "confirmed",
+            Verdict::Contradicted => "contradicted",
+            Verdict::Unsettled => "unsettled",
+        }
+    }
+}
+
+/// The outcome of one claim.
+#[derive(Debug, Clone)]
+pub struct Outcome {
+    /// What was computed, in words.
+    pub computed: String,
+    /// The verdict.
+    pub verdict: Verdict,
+    /// How it was computed.
+    pub method: String,
+    /// Details (the failing case, the sample).
+    pub detail: String,
+    /// Machine-readable witness (a μ, data, a vertex), or null.
+    pub witness: Value,
 }

@@ -2,7 +2,7 @@
 //! 3.6, Figure 6): the difference rule's signs, a spike counterexample
 //! refined by the engine, and the paper's own data.
 
-use super::claims::{MuSet, Outcome, ShownData, Verdict};
+use super::claims_format::{num, MuSet, Outcome, ShownData, Verdict};
 use super::invariance::Rule;
 use crate::error::{Error, Result};
 use crate::mask::Mask1;
@@ -74,7 +74,7 @@ pub fn monotone(
     }
     let mut shown = None;
     if let Some(d) = data {
-        let x = to_f64(&super::claims::num(&d.mu)?);
+        let x = to_f64(&num(&d.mu)?);
         let b: crate::boundary::Boundary = d.boundary.parse()?;
         let sch = scheme::Scheme::binary(m, n, x)?;
         let (rows, cols) = (d.values.len(), d.values.first().map_or(0, |r| r.len()));

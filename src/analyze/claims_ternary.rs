@@ -3,8 +3,8 @@
 //! Dodgson & Sabin 2002) and its smoothness, the lemmas' inequalities, and
 //! the shape conditions ([`super::invariance`] plus seeded adversarial data).
 
-use super::claims::{num, Outcome, Verdict};
 use super::claims_binary::claim_limits;
+use super::claims_format::{num, Inequality, Outcome, Verdict};
 use super::invariance::{self, Rule};
 use super::shape;
 use super::symbol::ternary_mask_exact;
@@ -13,22 +13,7 @@ use crate::rational::{int, to_f64};
 use crate::scheme;
 use num_rational::BigRational;
 use num_traits::One;
-use serde::Deserialize;
 use serde_json::{json, Value};
-
-/// One inequality `Σ coef·γ^a·B^b REL 0` on a γ interval.
-#[derive(Debug, Clone, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct Inequality {
-    /// The paper's label, e.g. "(v)".
-    pub label: String,
-    /// Terms `[coef, a, b]`.
-    pub terms: Vec<(String, u32, u32)>,
-    /// `">"`, `"<"`, `">="` or `"<="` (against 0).
-    pub rel: String,
-    /// The γ interval, e.g. `"(1/90, 1/27]"`.
-    pub gamma: String,
-}
 
 fn digits_tol(s: &str) -> f64 {
     match s.split_once('.') {

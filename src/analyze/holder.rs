@@ -30,11 +30,11 @@
 //! `ρ* = ‖S_b^L‖^{1/L} = |c|` for every L: both bounds are `−log_r |c|`
 //! (exactly `N − 1` under the sum rules) and the searches stop at L = 1.
 
+use super::budget::{Clock, Limits};
 use super::linalg::Mat;
 use super::norms::PowerNorms;
 use super::rigor::{self, Dir, Q};
 use super::symbol::Factored;
-use super::{Clock, Limits};
 use num_bigint::BigInt;
 use num_traits::Zero;
 

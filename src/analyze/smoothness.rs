@@ -12,10 +12,10 @@
 //! rigorous Hölder lower bound `s > k`. A test is abandoned early when a transition matrix of `d_k` has
 //! spectral radius ≥ 1: then no power can have norm < 1.
 
+use super::budget::Clock;
 use super::holder::{matrix_order, transition_matrices, MAX_MATRIX_ORDER};
 use super::norms::PowerNorms;
 use super::symbol::Factored;
-use super::Clock;
 use num_bigint::BigInt;
 use num_rational::BigRational;
 use num_traits::Pow;
