@@ -9,7 +9,8 @@
 use super::annotate::{compose_panels, Decorations};
 use super::camera::{Aspect, ViewAngles};
 use super::colormap::{Colormap, SERIES};
-use super::output::{check_writable, save_png};
+pub use super::output::Figure;
+use super::output::{check_dir, rgba, save_png};
 use super::placement::{Axis, Spacing};
 use super::plot::{curve_xy, plot_image, PlotSpec, Series, Stroke};
 use super::surface::{SurfaceOptions, SurfaceRenderer, SurfaceSource};
@@ -18,16 +19,7 @@ use crate::data::{Curve, Grid};
 use crate::error::{Error, Result};
 use crate::reference::{refine_curve, refine_grid_levels};
 use crate::scheme::Scheme;
-use std::path::{Path, PathBuf};
-
-/// A written figure and its caption (for listings such as the README).
-#[derive(Debug, Clone, PartialEq)]
-pub struct Figure {
-    /// The PNG file.
-    pub path: PathBuf,
-    /// The caption, one line.
-    pub caption: String,
-}
+use std::path::Path;
 
 /// Paper 000, Table 3 (SPEC §5): the monotone curve data as (x, y) points.
 pub fn table3() -> Curve {
@@ -72,15 +64,6 @@ fn write(out_dir: &Path, name: &str, img: &image::RgbaImage, caption: &[String])
         path,
         caption: caption.join(" "),
     })
-}
-
-pub(crate) fn rgba(img: image::RgbImage) -> image::RgbaImage {
-    image::DynamicImage::ImageRgb8(img).to_rgba8()
-}
-
-/// Fails before any work unless files can be created in `out_dir`.
-pub(crate) fn check_dir(out_dir: &Path) -> Result<()> {
-    check_writable(&out_dir.join(".subdiv-figure-check.png"))
 }
 
 /// `y` of the polyline `pts` (sorted by x) at `x`, linear between its

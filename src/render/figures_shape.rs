@@ -4,8 +4,7 @@
 //! property fails ringed and zoomed on. Re-exported by [`super::figures`].
 
 use super::annotate::{compose_panels, tick_label};
-use super::figures::{check_dir, rgba, Figure};
-use super::output::save_png;
+use super::output::{check_dir, rgba, save_png, Figure};
 use super::placement::{refined_curve_axis, Axis};
 use super::plot::{curve_xy, plot_image, Inset, PlotSpec, Series, Stroke};
 use super::shape;

@@ -39,6 +39,7 @@ pub mod placement;
 pub mod plot;
 pub mod plot_layout;
 mod plot_legend;
+mod plot_spec;
 pub mod readback;
 pub mod shape;
 pub mod surface;

@@ -82,3 +82,22 @@ fn save_raw(path: &Path, raw: &[u8], (w, h): (u32, u32), color: ExtendedColorTyp
             })
     })
 }
+
+/// A written figure and its caption (for listings such as the README).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Figure {
+    /// The PNG file.
+    pub path: PathBuf,
+    /// The caption, one line.
+    pub caption: String,
+}
+
+/// `img` with an opaque alpha channel, as [`save_png`] and the panels take it.
+pub(crate) fn rgba(img: image::RgbImage) -> image::RgbaImage {
+    image::DynamicImage::ImageRgb8(img).to_rgba8()
+}
+
+/// Fails before any work unless files can be created in `out_dir`.
+pub(crate) fn check_dir(out_dir: &Path) -> Result<()> {
+    check_writable(&out_dir.join(".subdiv-figure-check.png"))
+}

@@ -4,8 +4,8 @@
 //! and can be placed where it covers no data ([`super::plot_layout`]).
 
 use super::annotate::plot_err;
-use super::plot::{ring_radius, Area, PlotSpec, Stroke, RED, SS};
 use super::plot_layout::PixelRect;
+use super::plot_spec::{ring_radius, Area, PlotSpec, Stroke, RED, SS};
 use super::text::text_width;
 use crate::error::Result;
 use plotters::prelude::*;

@@ -13,8 +13,9 @@
 
 use super::annotate::{decorate, Decorations};
 use super::camera::{Aspect, Bounds, Camera, ViewAngles};
-use super::colormap::{Colormap, FRAME_COLOR, NET_COLOR, SURFACE_COLOR, VIRIDIS};
+use super::colormap::{Colormap, FRAME_COLOR, NET_COLOR};
 use super::gpu::{self, Frame, GridParams, LineFrame, LineVertex, Pipelines};
+pub use super::gpu::{lambert, AMBIENT, FILL_LIGHT, FILL_WEIGHT, KEY_LIGHT, KEY_WEIGHT};
 use super::limits::{self, PictureKind};
 use super::placement::Spacing;
 use super::readback::{read_buffer, read_texture};
@@ -22,26 +23,6 @@ use crate::data::Grid;
 use crate::error::{Error, Result};
 use glam::{Mat4, Vec3, Vec4};
 use wgpu::util::DeviceExt;
-
-/// View-space direction towards the key light (up, left, towards the viewer).
-pub const KEY_LIGHT: [f32; 3] = [-0.35, 0.55, 0.76];
-/// Weight of the key light.
-pub const KEY_WEIGHT: f32 = 0.65;
-/// View-space direction towards the fill light (right, slightly below).
-pub const FILL_LIGHT: [f32; 3] = [0.6, -0.25, 0.45];
-/// Weight of the fill light.
-pub const FILL_WEIGHT: f32 = 0.3;
-/// Ambient weight.
-pub const AMBIENT: f32 = 0.3;
-
-/// The shade factor of a surface whose view-space unit normal is `n`
-/// (two-sided: `n` is the normal facing the camera): what the fragment shader
-/// multiplies the base colour by before clamping to 1.
-pub fn lambert(n: Vec3) -> f32 {
-    let k = Vec3::from(KEY_LIGHT).normalize();
-    let f = Vec3::from(FILL_LIGHT).normalize();
-    AMBIENT + KEY_WEIGHT * n.dot(k).max(0.0) + FILL_WEIGHT * n.dot(f).max(0.0)
-}
 
 /// A refined grid already on the GPU.
 #[derive(Debug, Clone, Copy)]
@@ -541,17 +522,4 @@ fn box_lines(b: &Bounds, cam: &Camera, out: &mut Vec<LineVertex>) {
             }
         }
     }
-}
-
-/// The flat colour and colour-map table as the shader's uniform wants them.
-pub(crate) fn base_color(cm: Colormap) -> [f32; 4] {
-    match cm {
-        Colormap::None => [SURFACE_COLOR[0], SURFACE_COLOR[1], SURFACE_COLOR[2], 0.0],
-        Colormap::Viridis => [0.0, 0.0, 0.0, 1.0],
-    }
-}
-
-/// The viridis table as uniform rows.
-pub(crate) fn cmap_table() -> [[f32; 4]; 9] {
-    VIRIDIS.map(|c| [c[0], c[1], c[2], 1.0])
 }
