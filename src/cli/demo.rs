@@ -6,6 +6,7 @@
 //! later work (GPU comparison, pictures) adds functions beside them.
 
 use super::refine::run_refine;
+use super::summary::summary;
 use clap::Args;
 use std::path::{Path, PathBuf};
 use subdiv::backend::Backend;
@@ -128,7 +129,7 @@ fn run_jobs(input: &Data, label: &str, jobs: Vec<Job>, out: &Path, with: Backend
         println!(
             "wrote {}: {label}, {}, on {used}",
             path.display(),
-            super::summary(&result, &job.scheme, job.boundary, job.levels)
+            summary(&result, &job.scheme, job.boundary, job.levels)
         );
     }
     Ok(())

@@ -1,5 +1,6 @@
 //! `subdiv refine`: one curve or grid from a file, refined and written.
 
+use super::summary::{curve_text, grid_text, summary, summary_of};
 use clap::{Args, ValueEnum};
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -256,8 +257,8 @@ fn stream_if_over_budget(
         return Ok(None);
     }
     let shape = match plan.shape_out.as_slice() {
-        [n] => super::curve_text(*n, data.dim()),
-        s => super::grid_text(s[0], s[1], data.dim()),
+        [n] => curve_text(*n, data.dim()),
+        s => grid_text(s[0], s[1], data.dim()),
     };
     let r = subdiv::refine(&j, job.backend)?;
     let pieces = if matches!(data, Data::Grid(_)) {
@@ -345,7 +346,7 @@ pub fn run(a: RefineArgs) -> Result<()> {
                 std::io::stderr(),
                 "wrote {}: {}, {words}",
                 path.display(),
-                super::summary_of(&shape, &scheme, boundary, a.job.levels)
+                summary_of(&shape, &scheme, boundary, a.job.levels)
             );
             return Ok(());
         }
@@ -405,7 +406,7 @@ pub fn run(a: RefineArgs) -> Result<()> {
                 err,
                 "wrote {}: {}, on {used}",
                 p.display(),
-                super::summary(d, &scheme, boundary, *k)
+                summary(d, &scheme, boundary, *k)
             );
         }
     }
