@@ -4,7 +4,8 @@
 //! `H(z) = a(z)b(z^r)F(z^{r²})` of arity `r²` ([`Mask1::compose`]); k levels
 //! (non-stationary included) compose to one mask of arity `r^k`, so the
 //! intermediate levels never touch memory. A [`Pass1`] / [`Pass2`] is such a
-//! group: the composite stencil plus the [`AxisStep`](crate::boundary::AxisStep) of the whole group, in
+//! group: the composite stencil plus the [`AxisStep`](crate::boundary::AxisStep) of the
+//! whole group, in
 //! the same index conventions as one level, so every backend runs a pass
 //! exactly as it runs a level.
 //!

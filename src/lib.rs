@@ -37,16 +37,39 @@
 //! for every output kind. The CLI, the renderer, the demo and the Python
 //! package all come through [`refine`].
 //!
-//! The module tree follows the architecture:
-//! [`mask`] (Laurent-polynomial algebra) → [`scheme`] and [`custom`] (masks
-//! per level) → [`boundary`] and [`plan`] (index bookkeeping, sizes) →
-//! [`fuse`] (levels composed into passes) and the tiling of passes (halos per
-//! tile) → [`job`] and [`plan`] (a job planned once for its target) → the
-//! backends: [`mod@reference`] (the f64 oracle), [`cpu`] (fast,
-//! multi-threaded), [`gpu`] (WGSL through wgpu), behind one door,
-//! [`backend`], whose [`sink`] holds the post-conditions →
-//! [`stream`] (the CPU's refinement under a memory budget) → [`io`] (files)
-//! → [`render`], [`analyze`], [`mod@bench`] → the `subdiv` binary.
+//! The modules are layered along that flow, from the ground up (next
+//! section).
+//!
+//! ## Layers
+//! Every module sits in one layer (a name covers its submodules unless they
+//! are listed themselves) and uses only its own layer and the layers before
+//! it, and no modules use each other, directly or around a circle. This list
+//! is the one place the order is written: `src/layers.rs` reads it and every
+//! file under `src/`, and fails on a use of a later layer and on any circle.
+//!
+//! 1. ground: `limits`, `float`, `rational`, `progress`, `stats`, `error`
+//! 2. mask algebra: `mask`, `lowrank`
+//! 3. index bookkeeping per axis: `boundary`
+//! 4. masks per level: `scheme`
+//! 5. data and their files: `data`, `io`
+//! 6. schemes from text: `scheme_args`, `custom`
+//! 7. the job: `job`
+//! 8. levels planned one by one: `levels`
+//! 9. levels fused into passes: `fuse`
+//! 10. the plan and its tiles: `plan`, `tiling`
+//! 11. the refinement contract, below every backend: `sink`, `refiner`
+//! 12. the f64 oracle: `reference`
+//! 13. the fast CPU backend: `cpu`
+//! 14. the CPU beyond memory, and the CPU's refiner: `stream`, `block`
+//! 15. GPU data: `gpu::caps`, `gpu::options`, `gpu::params`, `gpu::prelude`,
+//!     `gpu::pass`
+//! 16. GPU builders: `gpu::passes`, `gpu::schedule`, `gpu::emulate`
+//! 17. the GPU executor (context, pipelines, buffers, runs, tiles, the GPU's
+//!     refiner): `gpu`
+//! 18. the door: `backend`
+//! 19. front ends: `analyze`, `bench`, `render`
+//! 20. the crate root and its re-exports: `crate`
+//! 21. the binary (main.rs and the cli modules): `main`
 //!
 //! ## Index convention
 //! A mask `a(z) = Σ_l a_l z^l` of arity `r` maps `f_j` to `g_i = Σ_j a_{i−r·j} f_j`
@@ -106,6 +129,8 @@ mod stats;
 pub mod stream;
 mod tiling;
 
+#[cfg(test)]
+mod layers;
 
 pub use backend::{refine, Backend, BackendUsed, Refined, Refiner, Report};
 pub use boundary::Boundary;

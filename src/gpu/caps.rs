@@ -85,7 +85,8 @@ pub(super) fn check_storage(values: u64, caps: &DeviceCaps) -> Result<()> {
     check("max_buffer_size", bytes, caps.max_buffer)
 }
 
-/// What [`GpuContext::info`](super::GpuContext::info) reports: the adapter and the limits that bound a job.
+/// What [`GpuContext::info`](super::GpuContext::info) reports: the adapter and the
+/// limits that bound a job.
 #[derive(Debug, Clone, PartialEq)]
 pub struct GpuInfo {
     /// Adapter name.
@@ -107,7 +108,8 @@ pub struct GpuInfo {
     pub max_level_values: u64,
     /// How the benchmarks time kernels on this context: `"timestamp"`
     /// (device timestamp queries where the adapter offers them and
-    /// [`ContextOptions::timestamps`](super::ContextOptions::timestamps) asks for them) or `"host"`.
+    /// [`ContextOptions::timestamps`](super::ContextOptions::timestamps) asks for them)
+    /// or `"host"`.
     pub kernel_timer: String,
 }
 

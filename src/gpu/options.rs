@@ -5,16 +5,19 @@ use super::caps::DeviceCaps;
 use crate::error::{Error, Result};
 
 /// The environment variable that turns timestamp queries off for contexts
-/// opened by [`GpuContext::new`](super::GpuContext::new) and [`GpuContext::shared`](super::GpuContext::shared) (hence by the
+/// opened by [`GpuContext::new`](super::GpuContext::new) and
+/// [`GpuContext::shared`](super::GpuContext::shared) (hence by the
 /// CLI): `0`, `off`, `false` or `no` times kernels by the host's clock even
 /// where the adapter has timestamp queries.
 pub const TIMESTAMPS_ENV: &str = "SUBDIV_GPU_TIMESTAMPS";
 
-/// How a [`GpuContext`](super::GpuContext) is opened ([`GpuContext::with_options`](super::GpuContext::with_options)).
+/// How a [`GpuContext`](super::GpuContext) is opened
+/// ([`GpuContext::with_options`](super::GpuContext::with_options)).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct ContextOptions {
     /// Ask for [`wgpu::Features::TIMESTAMP_QUERY`] where the adapter offers
-    /// it, so kernels are timed on the device ([`GpuContext::info`](super::GpuContext::info) names the timer);
+    /// it, so kernels are timed on the device
+    /// ([`GpuContext::info`](super::GpuContext::info) names the timer);
     /// `false`: never ask for it, and time kernels by the host's clock.
     pub timestamps: bool,
 }
@@ -83,7 +86,8 @@ pub struct RunOptions {
     /// ([`crate::mask::Mask2::rank1_factors`]); `false`: the general 2D kernel.
     pub separable: bool,
     /// At most this many f32 values per GPU buffer: larger jobs are tiled
-    /// tile by tile by [`GpuContext::refine`](super::GpuContext::refine) (last level and streams) and refused with
+    /// tile by tile by [`GpuContext::refine`](super::GpuContext::refine)
+    /// (last level and streams) and refused with
     /// [`Error::DeviceLimit`] by the untiled ones, as on a device with this
     /// binding limit. `None`: the device's limits.
     pub max_tile_values: Option<u64>,
