@@ -317,8 +317,8 @@ fn layer_of(
     let mut of = BTreeMap::new();
     for m in c.modules.keys() {
         let mut cur = Some(m.as_str());
-        while let Some(p) = cur.filter(|p| !listed.contains_key(*p) && *p != "crate") {
-            cur = parent(p);
+        while let Some(p) = cur.filter(|p| !listed.contains_key(*p)) {
+            cur = parent(p).filter(|q| *q != "crate");
         }
         match cur.and_then(|p| listed.get(p)) {
             Some(&i) => {

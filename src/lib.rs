@@ -67,9 +67,10 @@
 //! 17. the GPU executor (context, pipelines, buffers, runs, tiles, the GPU's
 //!     refiner): `gpu`
 //! 18. the door: `backend`
-//! 19. front ends: `analyze`, `bench`, `render`
-//! 20. the crate root and its re-exports: `crate`
-//! 21. the binary (main.rs and the cli modules): `main`
+//! 19. options read as text: `serde_text`
+//! 20. front ends: `analyze`, `bench`, `render`
+//! 21. the crate root and its re-exports: `crate`
+//! 22. the binary (main.rs and the cli modules): `main`
 //!
 //! ## Index convention
 //! A mask `a(z) = Σ_l a_l z^l` of arity `r` maps `f_j` to `g_i = Σ_j a_{i−r·j} f_j`

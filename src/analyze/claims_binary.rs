@@ -6,7 +6,8 @@
 
 use super::claims_format::{num, Lin, MuSet, Outcome, Verdict};
 use super::symbol::{binary_mask_exact, ExactMask};
-use super::{analyze_mask, Limits, MaskAnalysis};
+use super::analysis::{analyze_mask, MaskAnalysis};
+use super::budget::Limits;
 use crate::error::{Error, Result};
 use crate::rational::{frac, int, to_f64};
 use crate::scheme;

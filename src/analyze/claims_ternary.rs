@@ -78,7 +78,7 @@ pub fn table(
 
 /// `ternary-limits`: lim λ_n and lim ν_n, exactly at γ = 1/27.
 pub fn limits(lambda: &str, nu: &str) -> Result<Outcome> {
-    let g = super::ternary_limit_gamma();
+    let g = super::analysis::ternary_limit_gamma();
     let l =
         shape::lambda_exact(&g).ok_or_else(|| Error::Shape("λ has a zero denominator".into()))?;
     let n = shape::nu_exact(&g).ok_or_else(|| Error::Shape("ν is irrational".into()))?;
@@ -137,7 +137,7 @@ pub fn weights_sum() -> Result<Outcome> {
 /// `hids`: the limit mask against the HIDS weights `c0 + c1·μ` at the given μ.
 pub fn hids(mu: &str, weights: &[(String, String)]) -> Result<Outcome> {
     let m = num(mu)?;
-    let g = super::ternary_limit_gamma();
+    let g = super::analysis::ternary_limit_gamma();
     let e = ternary_mask_exact(&g);
     // α0..α3 sit at exponents 4, 1, −2, −5 (SPEC §2.3: g_{3i+1} reads f_{i−1} … f_{i+2}).
     let coeff = |l: i64| e.coeffs[(l - e.lo) as usize].clone();
@@ -164,9 +164,9 @@ pub fn hids(mu: &str, weights: &[(String, String)]) -> Result<Outcome> {
 
 /// `ternary-holder`: the stationary limit's Hölder exponent and C^k.
 pub fn holder(value: &str, k: usize) -> Result<Outcome> {
-    let g = super::ternary_limit_gamma();
+    let g = super::analysis::ternary_limit_gamma();
     let e = ternary_mask_exact(&g);
-    let a = super::analyze_mask(&e.to_mask(), Some(&e), &claim_limits());
+    let a = super::analysis::analyze_mask(&e.to_mask(), Some(&e), &claim_limits());
     let v = to_f64(&num(value)?);
     let t = digits_tol(value);
     let (lo, up) = (

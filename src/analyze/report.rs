@@ -40,7 +40,7 @@ use super::holder::HolderBounds;
 use super::shape::{Check, DataShape, Guarantee, LevelCheck, TernaryShape};
 use super::smoothness::Continuity;
 use super::sweep::Sweep;
-use super::{Mask2Analysis, MaskAnalysis, TernaryAnalysis};
+use super::analysis::{Mask2Analysis, MaskAnalysis, TernaryAnalysis};
 use crate::rational::to_f64;
 use serde_json::{json, Map, Value};
 

@@ -20,12 +20,12 @@
 //! - `--paper 000|002`, `--claims FILE`: check a paper's claims ([`super::claims`]).
 //! - `--json`: JSON with the keys documented in [`super::report`].
 
-use super::rational;
+use super::analysis::{analyze_mask, analyze_mask2, analyze_ternary, MaskAnalysis};
+use super::budget::Limits;
 use super::shape::{self, DataShape};
 use super::symbol::{binary_mask_exact, ternary_mask_exact, ExactMask};
-use super::{
-    analyze_mask, analyze_mask2, analyze_ternary, report, sweep, table, Limits, MaskAnalysis,
-};
+use super::{report, sweep, table};
+use crate::rational;
 use crate::data::Curve;
 use crate::error::{Error, Result};
 use crate::progress::ProgressFn;
@@ -157,7 +157,7 @@ fn limits(args: &AnalyzeRequest) -> Result<Limits> {
             ))
         }
         Some(w) => Some(w as u64),
-        None if args.max_l.is_none() => Some(super::DEFAULT_WORK),
+        None if args.max_l.is_none() => Some(super::budget::DEFAULT_WORK),
         None => None,
     };
     Ok(Limits {
@@ -446,7 +446,7 @@ fn run_ternary(args: &AnalyzeRequest) -> Result<Rendered> {
     let sh = shape::ternary_shape(args.beta0, args.levels)?;
     let name = sch.describe();
     let (mut obj, mut table) = if args.grid {
-        let g = super::ternary_limit_gamma();
+        let g = super::analysis::ternary_limit_gamma();
         let u = scheme::ternary_mask(rational::to_f64(&g));
         let e = Some(ternary_mask_exact(&g));
         let a = analyze_mask2(

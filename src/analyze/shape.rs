@@ -171,7 +171,7 @@ pub fn ternary_shape(beta0: f64, levels: usize) -> Result<TernaryShape> {
             convexity_gamma_ok: gamma_ok_convexity(p.gamma),
         })
         .collect();
-    let g = super::ternary_limit_gamma();
+    let g = super::analysis::ternary_limit_gamma();
     Ok(TernaryShape {
         beta0,
         levels,

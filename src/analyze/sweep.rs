@@ -14,7 +14,8 @@
 //! beyond them.
 
 use super::symbol::binary_mask_exact;
-use super::{analyze_mask, Limits, MaskAnalysis};
+use super::analysis::{analyze_mask, MaskAnalysis};
+use super::budget::Limits;
 use crate::error::{Error, Result};
 use crate::progress::{ProgressFn, Task};
 use crate::rational::{self, to_f64};

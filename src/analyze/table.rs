@@ -8,7 +8,7 @@ use super::report::tensor_summary;
 use super::shape::{Check, DataShape, Guarantee, LevelCheck, TernaryShape};
 use super::smoothness::Continuity;
 use super::sweep::Sweep;
-use super::{Mask2Analysis, MaskAnalysis};
+use super::analysis::{Mask2Analysis, MaskAnalysis};
 use crate::rational::to_f64;
 use std::fmt::Write;
 
