@@ -4,10 +4,10 @@
 //! Every case is analysed by [`super::analyze_mask`] with the exact rational
 //! mask and the fixed limits [`claim_limits`], so the verdicts repeat exactly.
 
-use super::claims_format::{num, Lin, MuSet, Outcome, Verdict};
-use super::symbol::{binary_mask_exact, ExactMask};
 use super::analysis::{analyze_mask, MaskAnalysis};
 use super::budget::Limits;
+use super::claims_format::{num, Lin, MuSet, Outcome, Verdict};
+use super::symbol::{binary_mask_exact, ExactMask};
 use crate::error::{Error, Result};
 use crate::rational::{frac, int, to_f64};
 use crate::scheme;

@@ -36,11 +36,11 @@
 //!
 //! Non-finite floats are written as `null`.
 
+use super::analysis::{Mask2Analysis, MaskAnalysis, TernaryAnalysis};
 use super::holder::HolderBounds;
 use super::shape::{Check, DataShape, Guarantee, LevelCheck, TernaryShape};
 use super::smoothness::Continuity;
 use super::sweep::Sweep;
-use super::analysis::{Mask2Analysis, MaskAnalysis, TernaryAnalysis};
 use crate::rational::to_f64;
 use serde_json::{json, Map, Value};
 

@@ -13,9 +13,9 @@
 //! Intervals are closed ranges of grid points: nothing is claimed between or
 //! beyond them.
 
-use super::symbol::binary_mask_exact;
 use super::analysis::{analyze_mask, MaskAnalysis};
 use super::budget::Limits;
+use super::symbol::binary_mask_exact;
 use crate::error::{Error, Result};
 use crate::progress::{ProgressFn, Task};
 use crate::rational::{self, to_f64};

@@ -3,12 +3,12 @@
 //! Every number is printed with the method and the L that produced it; the
 //! same data in machine form is in [`super::report`].
 
+use super::analysis::{Mask2Analysis, MaskAnalysis};
 use super::holder::HolderBounds;
 use super::report::tensor_summary;
 use super::shape::{Check, DataShape, Guarantee, LevelCheck, TernaryShape};
 use super::smoothness::Continuity;
 use super::sweep::Sweep;
-use super::analysis::{Mask2Analysis, MaskAnalysis};
 use crate::rational::to_f64;
 use std::fmt::Write;
 
