@@ -3,32 +3,17 @@
 //! Dodgson & Sabin 2002) and its smoothness, the lemmas' inequalities, and
 //! the shape conditions ([`super::invariance`] plus seeded adversarial data).
 
-use super::claims::{num, Outcome, Verdict};
 use super::claims_binary::claim_limits;
+use super::claims_format::{num, Inequality, Outcome, Verdict};
 use super::invariance::{self, Rule};
-use super::rational::{int, to_f64};
 use super::shape;
 use super::symbol::ternary_mask_exact;
 use crate::error::{Error, Result};
+use crate::rational::{int, to_f64};
 use crate::scheme;
 use num_rational::BigRational;
 use num_traits::One;
-use serde::Deserialize;
 use serde_json::{json, Value};
-
-/// One inequality `Σ coef·γ^a·B^b REL 0` on a γ interval.
-#[derive(Debug, Clone, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct Inequality {
-    /// The paper's label, e.g. "(v)".
-    pub label: String,
-    /// Terms `[coef, a, b]`.
-    pub terms: Vec<(String, u32, u32)>,
-    /// `">"`, `"<"`, `">="` or `"<="` (against 0).
-    pub rel: String,
-    /// The γ interval, e.g. `"(1/90, 1/27]"`.
-    pub gamma: String,
-}
 
 fn digits_tol(s: &str) -> f64 {
     match s.split_once('.') {
@@ -93,7 +78,7 @@ pub fn table(
 
 /// `ternary-limits`: lim λ_n and lim ν_n, exactly at γ = 1/27.
 pub fn limits(lambda: &str, nu: &str) -> Result<Outcome> {
-    let g = super::ternary_limit_gamma();
+    let g = super::analysis::ternary_limit_gamma();
     let l =
         shape::lambda_exact(&g).ok_or_else(|| Error::Shape("λ has a zero denominator".into()))?;
     let n = shape::nu_exact(&g).ok_or_else(|| Error::Shape("ν is irrational".into()))?;
@@ -152,7 +137,7 @@ pub fn weights_sum() -> Result<Outcome> {
 /// `hids`: the limit mask against the HIDS weights `c0 + c1·μ` at the given μ.
 pub fn hids(mu: &str, weights: &[(String, String)]) -> Result<Outcome> {
     let m = num(mu)?;
-    let g = super::ternary_limit_gamma();
+    let g = super::analysis::ternary_limit_gamma();
     let e = ternary_mask_exact(&g);
     // α0..α3 sit at exponents 4, 1, −2, −5 (SPEC §2.3: g_{3i+1} reads f_{i−1} … f_{i+2}).
     let coeff = |l: i64| e.coeffs[(l - e.lo) as usize].clone();
@@ -179,9 +164,9 @@ pub fn hids(mu: &str, weights: &[(String, String)]) -> Result<Outcome> {
 
 /// `ternary-holder`: the stationary limit's Hölder exponent and C^k.
 pub fn holder(value: &str, k: usize) -> Result<Outcome> {
-    let g = super::ternary_limit_gamma();
+    let g = super::analysis::ternary_limit_gamma();
     let e = ternary_mask_exact(&g);
-    let a = super::analyze_mask(&e.to_mask(), Some(&e), &claim_limits());
+    let a = super::analysis::analyze_mask(&e.to_mask(), Some(&e), &claim_limits());
     let v = to_f64(&num(value)?);
     let t = digits_tol(value);
     let (lo, up) = (
@@ -359,8 +344,12 @@ pub fn shape(what: &str, beta0: &str, ns: &[usize]) -> Result<Outcome> {
         for u in invariance::candidates(16, bound, 256, &pats) {
             let f = invariance::integrate(&u, s);
             let curve = crate::data::Curve::new(1, f.clone())?;
-            let out =
-                crate::reference::refine_curve_levels(&curve, &sch, n + 1, crate::Boundary::Trim)?;
+            let out = crate::reference::refine_curve_levels(
+                &curve,
+                &sch,
+                n + 1,
+                crate::boundary::Boundary::Trim,
+            )?;
             if let Some((lvl, c)) = out.iter().enumerate().find(|(_, c)| {
                 invariance::differences(&c.data, s)
                     .iter()

@@ -2,9 +2,10 @@
 
 use super::check::{OutputCheck, Verdict};
 use super::samples::SampleCounts;
-use super::{BenchBackend, Workload};
+use super::workloads::{BenchBackend, RunTiming, Workload};
 use crate::data::Data;
 use crate::error::{Error, Result};
+pub use crate::stats::median;
 use rayon::prelude::*;
 use serde::Serialize;
 use std::time::Instant;
@@ -50,7 +51,7 @@ pub struct BenchResult {
     /// Output bytes (points × D × value size).
     pub output_bytes: u64,
     /// Median wall time of the whole job: setup, upload, kernels and
-    /// download (see [`super::RunTiming::total_s`]).
+    /// download (see [`RunTiming::total_s`]).
     pub median_s: f64,
     /// Median setup time (part of `median_s`), where the backend times it
     /// apart; `None` where setup is interleaved with the work (GPU tiles).
@@ -124,20 +125,6 @@ pub struct BenchResult {
     pub error: Option<String>,
 }
 
-/// The median (mean of the middle two for an even count).
-pub fn median(v: &mut [f64]) -> f64 {
-    if v.is_empty() {
-        return 0.0;
-    }
-    v.sort_by(f64::total_cmp);
-    let n = v.len();
-    if n % 2 == 1 {
-        v[n / 2]
-    } else {
-        0.5 * (v[n / 2 - 1] + v[n / 2])
-    }
-}
-
 /// A buffer of `bytes` bytes whose pages are already mapped.
 fn touched(bytes: usize) -> Vec<u8> {
     let mut b = vec![0u8; bytes];
@@ -196,7 +183,7 @@ pub fn memcpy_bandwidth(bytes: usize, runs: usize) -> f64 {
 /// What the timed runs of one backend gave: their timings and the worst
 /// verdict among them (the first failing run, if any).
 struct Measured {
-    timings: Vec<super::RunTiming>,
+    timings: Vec<RunTiming>,
     worst: Verdict,
     failed_run: Option<usize>,
     runs_checked: usize,
@@ -325,7 +312,7 @@ pub fn run_workload(
         match measure(b.as_mut(), w, &input, opts, &check, tol) {
             Ok(m) => {
                 let t = &m.timings;
-                let med = |f: &dyn Fn(&super::RunTiming) -> f64| {
+                let med = |f: &dyn Fn(&RunTiming) -> f64| {
                     median(&mut t.iter().map(f).collect::<Vec<_>>())
                 };
                 r.median_s = med(&|x| x.total_s);

@@ -13,7 +13,7 @@
 //! - [`rows_body`]: `out[x] = Σ_m w[m]·row_m[x]`, the axis-0 half of a
 //!   separable pass.
 
-use super::float::Float;
+use crate::float::Float;
 
 /// Values per block of [`poly_body`] and [`rows_body`] (a multiple of every
 /// vector width; 256 bytes of f32 accumulators).
@@ -331,4 +331,15 @@ fn rows_k<T: Float, const FMA: bool, const K: usize>(out: &mut [T], rows: &Rows<
     for (k, o) in tail.iter_mut().enumerate() {
         *o = one(full + small + k);
     }
+}
+
+/// The first `n` values of `v`, growing it (zero-filled) only when it is
+/// shorter. Why not `resize`: the ping-pong buffers alternate between levels
+/// of different sizes, and shrinking then growing one zero-filled the whole
+/// last level on every run (W6 level by level: 16 % of the instructions).
+pub(crate) fn prefix<T: Float>(v: &mut Vec<T>, n: usize) -> &mut [T] {
+    if v.len() < n {
+        v.resize(n, T::ZERO);
+    }
+    &mut v[..n]
 }

@@ -1,8 +1,8 @@
 //! The device's write bandwidth, measured with `shaders/fill.wgsl`: the
 //! GPU-side roofline `subdiv bench` divides the kernels' output bandwidth by.
 
+use super::caps::WORKGROUP_SIZE;
 use super::context::{GpuContext, Scopes};
-use super::WORKGROUP_SIZE;
 use crate::error::Result;
 use bytemuck::{Pod, Zeroable};
 use std::time::Instant;
@@ -138,9 +138,9 @@ impl GpuContext {
         let device = device_times
             .into_iter()
             .collect::<Option<Vec<f64>>>()
-            .map(|mut v| bytes as f64 / crate::bench::median(&mut v));
+            .map(|mut v| bytes as f64 / crate::stats::median(&mut v));
         Ok(FillRate {
-            host: bytes as f64 / crate::bench::median(&mut times),
+            host: bytes as f64 / crate::stats::median(&mut times),
             device,
         })
     }

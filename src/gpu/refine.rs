@@ -4,16 +4,18 @@
 //! [`GpuContext`].
 
 use super::buffer::{widen, GpuBuffer};
+use super::caps::DeviceCaps;
 use super::context::GpuContext;
-use super::exec::{Download, RunOptions, StagedRun};
-use super::schedule::{DeviceCaps, Schedule};
+use super::exec::StagedRun;
+use super::options::{Download, RunOptions};
+use super::schedule::Schedule;
 use super::tile::TiledRun;
-use crate::backend::{refine_on, BackendUsed, Refined, Refiner, Report};
 use crate::data::Data;
 use crate::error::{Error, Result};
 use crate::job::{Job, Output};
 use crate::plan::{Passes, Plan, Steps, Target};
 use crate::progress::ProgressFn;
+use crate::refiner::{refine_on, BackendUsed, Refined, Refiner, Report};
 use crate::sink::Sink;
 
 /// f64 → f32, refusing values f32 cannot hold (they would become infinite).

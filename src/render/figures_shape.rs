@@ -4,16 +4,16 @@
 //! property fails ringed and zoomed on. Re-exported by [`super::figures`].
 
 use super::annotate::{compose_panels, tick_label};
-use super::figures::{check_dir, rgba, Figure};
-use super::output::save_png;
+use super::output::{check_dir, rgba, save_png, Figure};
 use super::placement::{refined_curve_axis, Axis};
 use super::plot::{curve_xy, plot_image, Inset, PlotSpec, Series, Stroke};
 use super::shape;
+use crate::boundary::Boundary;
 use crate::data::Curve;
 use crate::error::Result;
 use crate::plan::plan_curve;
 use crate::reference::refine_curve;
-use crate::{Boundary, Scheme};
+use crate::scheme::Scheme;
 use std::path::Path;
 
 /// Which shape property of paper 002 an example is about.
