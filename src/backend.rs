@@ -27,9 +27,9 @@
 use crate::cpu::{self, CpuOptions};
 use crate::data::Data;
 use crate::error::{Error, Result};
-use crate::gpu::GpuContext;
+use crate::gpu::{GpuBuffer, GpuContext};
 use crate::job::{Job, Output};
-use crate::plan::{Plan, Target};
+use crate::plan::{Axis, Plan, Target};
 use crate::reference;
 pub use crate::refiner::{refine_on, BackendUsed, Refined, Refiner, Report};
 pub use crate::sink::{Produced, Sink};
@@ -128,29 +128,88 @@ impl Refiner for Reference {
 /// Refines `job` on `backend` (see the module docs): the one entry point of
 /// the library, the CLI, the renderer and the Python package.
 pub fn refine(job: &Job, backend: Backend) -> Result<Refined> {
-    let cpu = || -> Result<Refined> {
-        let engine = cpu::Cpu::new(CpuOptions {
-            threads: job.options.threads,
-            ..CpuOptions::default()
-        })?;
-        refine_on(job, &engine)
-    };
+    on_backend(backend, |ctx| refine_on(job, ctx), |b| host(job, b))
+}
+
+/// A job's last level where [`refine_for_drawing`] left it.
+#[derive(Debug)]
+pub enum ForDrawing {
+    /// Refined on the CPU (or downloaded): the door's usual result.
+    Host(Refined),
+    /// Refined on the GPU and kept there, in the process-wide context's
+    /// device ([`GpuContext::shared`]), for a renderer on that device.
+    Gpu {
+        /// The last level, as f32 values on the device.
+        buffer: GpuBuffer,
+        /// Where its points sit ([`Refined::axes`]).
+        axes: Vec<Axis>,
+        /// The backend that ran.
+        used: BackendUsed,
+        /// Passes and tiles.
+        report: Report,
+    },
+}
+
+/// [`refine`]'s one variant, for drawing: on the GPU the last level stays in
+/// a device buffer (nothing is downloaded, so nothing is checked: a drawing
+/// shows what was computed); on the CPU and after a fallback the result is
+/// [`refine`]'s. `backend` means what it means for [`refine`], fallback
+/// included. Only the last level of a job kept in memory can stay on the
+/// GPU; streams and every-level jobs run as [`refine`] runs them.
+pub fn refine_for_drawing(job: &Job, backend: Backend) -> Result<ForDrawing> {
+    if job.output != Output::Last {
+        return refine(job, backend).map(ForDrawing::Host);
+    }
+    on_backend(
+        backend,
+        |ctx| {
+            let kept = ctx.refine_on_gpu(job)?;
+            Ok(ForDrawing::Gpu {
+                buffer: kept.buffer,
+                axes: kept.axes,
+                used: ctx.used(),
+                report: kept.report,
+            })
+        },
+        |b| host(job, b).map(ForDrawing::Host),
+    )
+}
+
+/// `job` on the CPU or the reference.
+fn host(job: &Job, backend: Backend) -> Result<Refined> {
     match backend {
         Backend::Reference => refine_on(job, &Reference),
-        Backend::Cpu => cpu(),
-        Backend::Gpu => refine_on(job, &GpuContext::shared()?),
-        Backend::Auto => {
-            let Some(ctx) = context(backend)? else {
-                return cpu();
-            };
-            match refine_on(job, &ctx) {
-                Err(e @ (Error::DeviceLimit { .. } | Error::Gpu(_))) => {
-                    notice(&format!("{e}; running on the CPU instead"));
-                    cpu()
-                }
-                r => r,
-            }
+        _ => refine_on(
+            job,
+            &cpu::Cpu::new(CpuOptions {
+                threads: job.options.threads,
+                ..CpuOptions::default()
+            })?,
+        ),
+    }
+}
+
+/// The backend rule, in one place: `gpu` runs `on_gpu` and never falls back;
+/// `auto` runs it when a GPU opens and falls back to the CPU, with one
+/// notice, when the job exceeds the GPU's limits or the GPU fails;
+/// `cpu`/`reference` (and `auto` without a GPU) run `on_host`.
+fn on_backend<T>(
+    backend: Backend,
+    on_gpu: impl FnOnce(&GpuContext) -> Result<T>,
+    on_host: impl FnOnce(Backend) -> Result<T>,
+) -> Result<T> {
+    let Some(ctx) = context(backend)? else {
+        return on_host(match backend {
+            Backend::Reference => Backend::Reference,
+            _ => Backend::Cpu,
+        });
+    };
+    match on_gpu(&ctx) {
+        Err(e @ (Error::DeviceLimit { .. } | Error::Gpu(_))) if backend == Backend::Auto => {
+            notice(&format!("{e}; running on the CPU instead"));
+            on_host(Backend::Cpu)
         }
+        r => r,
     }
 }
 

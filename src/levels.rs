@@ -41,6 +41,14 @@ impl CurvePlan {
     pub fn output_len(&self, n_in: usize) -> usize {
         self.steps.last().map_or(n_in, |s| s.n_out)
     }
+
+    /// Where the last step's points sit, in input indices ([`Axis`]).
+    pub fn axis(&self) -> Axis {
+        self.masks
+            .iter()
+            .zip(&self.steps)
+            .fold(Axis::INDEX, |a, (m, s)| a.refined(s, m.centre(), m.arity))
+    }
 }
 
 impl GridPlan {
@@ -49,6 +57,66 @@ impl GridPlan {
         self.steps
             .last()
             .map_or((rows, cols), |s| (s[0].n_out, s[1].n_out))
+    }
+
+    /// Where the last step's rows and columns sit, in input indices ([`Axis`]).
+    pub fn axes(&self) -> [Axis; 2] {
+        let mut a = [Axis::INDEX; 2];
+        for (mask, steps) in self.masks.iter().zip(&self.steps) {
+            let [a0, a1] = mask.axis_masks();
+            a[0] = a[0].refined(&steps[0], a0.centre, a0.arity);
+            a[1] = a[1].refined(&steps[1], a1.centre, a1.arity);
+        }
+        a
+    }
+}
+
+/// A uniform axis: point `j` sits at `origin + j·step`.
+///
+/// A refinement's output axis is given in input indices (input point `j` at
+/// `j`): fine index `i` of one step sits at coarse parameter `(i − τ)/r` of
+/// the extended input (τ the mask's centre, `r` its arity), i.e. at
+/// `(first + k − τ)/r − ghost_lo` in input indices for output `k`. So a
+/// uniform axis stays uniform, with `origin' = origin + step·((first − τ)/r −
+/// ghost_lo)` and `step' = step/r`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Axis {
+    /// Coordinate of point 0.
+    pub origin: f64,
+    /// Distance between neighbours.
+    pub step: f64,
+}
+
+impl Axis {
+    /// Point 0 at 0, unit spacing: coordinates are indices.
+    pub const INDEX: Axis = Axis {
+        origin: 0.0,
+        step: 1.0,
+    };
+
+    /// Coordinate of point `j`.
+    pub fn at(&self, j: usize) -> f64 {
+        self.origin + j as f64 * self.step
+    }
+
+    /// The axis after one step with mask centre `centre` and arity `arity`.
+    pub fn refined(&self, step: &AxisStep, centre: f64, arity: usize) -> Axis {
+        let r = arity as f64;
+        Axis {
+            origin: self.origin
+                + self.step * ((step.first as f64 - centre) / r - step.ghost_lo as f64),
+            step: self.step / r,
+        }
+    }
+
+    /// `self` read in the coordinates of `input`: where the points of an
+    /// axis given in input indices (a refinement's output axis) sit when
+    /// input point `j` sits at `input.at(j)`.
+    pub fn placed_on(&self, input: Axis) -> Axis {
+        Axis {
+            origin: input.origin + input.step * self.origin,
+            step: input.step * self.step,
+        }
     }
 }
 

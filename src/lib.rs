@@ -140,7 +140,7 @@ pub use error::{Error, Result};
 pub use job::{Job, Options, Output, Precision};
 pub use limits::MAX_OUTPUT_VALUES;
 pub use mask::{Mask1, Mask2};
-pub use plan::{Plan, Target};
+pub use plan::{Axis, Plan, Target};
 pub use scheme::Scheme;
 pub use sink::Produced;
 

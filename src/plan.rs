@@ -21,7 +21,7 @@ use crate::levels::{curve_levels, grid_levels, Levels};
 use crate::mask::Mask1;
 use crate::scheme::Scheme;
 
-pub use crate::levels::{plan_curve, plan_grid, CurvePlan, GridPlan};
+pub use crate::levels::{plan_curve, plan_grid, Axis, CurvePlan, GridPlan};
 pub use crate::limits::{MAX_OUTPUT_VALUES, MAX_STREAMED_VALUES};
 
 /// The backend a [`Plan`] is built for: it fixes the fused groups' table limits.
@@ -204,6 +204,15 @@ impl Plan {
     /// Values (points × components) of the last level.
     pub fn output_values(&self) -> u64 {
         self.shape_out.iter().product::<usize>() as u64 * self.dim as u64
+    }
+
+    /// Where the last level's points sit along each axis (`[points]` or
+    /// `[rows, cols]`), in input indices: see [`Axis`].
+    pub fn axes(&self) -> Vec<Axis> {
+        match &self.steps {
+            Steps::Curve(p) => vec![p.axis()],
+            Steps::Grid(p) => p.axes().to_vec(),
+        }
     }
 
     /// Points per axis of level `level` (0: the input).

@@ -7,7 +7,7 @@
 use crate::data::Data;
 use crate::error::{Error, Result};
 use crate::job::Job;
-use crate::plan::{Plan, Target};
+use crate::plan::{Axis, Plan, Target};
 use crate::sink::{Produced, Sink};
 use std::fmt;
 
@@ -65,6 +65,11 @@ pub struct Refined {
     pub used: BackendUsed,
     /// Passes and tiles.
     pub report: Report,
+    /// Where the last level's points sit along each axis (`[points]` for a
+    /// curve, `[rows, cols]` for a grid), in input indices: input point `j`
+    /// at `j`. The boundary decides it (trimmed or extended ends; see
+    /// [`Axis`]), so a plot or a coordinate array lines up with the input.
+    pub axes: Vec<Axis>,
 }
 
 impl Refined {
@@ -103,5 +108,6 @@ pub fn refine_on(job: &Job, refiner: &dyn Refiner) -> Result<Refined> {
         output: sink.finish()?,
         used: refiner.used(),
         report,
+        axes: plan.axes(),
     })
 }

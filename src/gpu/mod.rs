@@ -18,8 +18,9 @@
 //!   levels ping-pong between two buffers and stay on the GPU. Jobs over the
 //!   device's limits or a memory budget run tile by tile, and streams go to
 //!   `.npy` band by band (both internal; the tile count is in the run's
-//!   [`crate::backend::Report`]). [`GpuContext::refine_on_gpu`] keeps the
-//!   last level on the GPU as a [`GpuBuffer`] for drawing;
+//!   [`crate::backend::Report`]). The door's drawing variant
+//!   ([`crate::backend::refine_for_drawing`]) keeps the last level on the
+//!   GPU as a [`GpuBuffer`];
 //!   [`GpuContext::stage`] and [`GpuContext::fill_bandwidth`] serve the
 //!   benchmarks.
 //! - The facade is small on purpose: twelve public methods in two files,

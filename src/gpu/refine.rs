@@ -57,6 +57,13 @@ pub fn schedule(plan: &Plan, caps: &DeviceCaps) -> Result<Schedule> {
     }
 }
 
+/// A job's last level kept on the device ([`GpuContext::refine_on_gpu`]).
+pub(crate) struct KeptOnGpu {
+    pub(crate) buffer: GpuBuffer,
+    pub(crate) axes: Vec<crate::plan::Axis>,
+    pub(crate) report: Report,
+}
+
 impl GpuContext {
     /// Runs `job` on this GPU through the one door ([`refine_on`]): planned
     /// for [`Target::Gpu`], tiled past the device's limits,
@@ -69,7 +76,9 @@ impl GpuContext {
 
     /// Runs `job`'s last level untiled and keeps it on the GPU (for a
     /// renderer to draw from): nothing is downloaded, so nothing is checked.
-    pub fn refine_on_gpu(&self, job: &Job) -> Result<(GpuBuffer, Report)> {
+    /// Reached through the door's drawing variant
+    /// ([`crate::backend::refine_for_drawing`]), which owns the fallback.
+    pub(crate) fn refine_on_gpu(&self, job: &Job) -> Result<KeptOnGpu> {
         let plan = Plan::new(job, Target::Gpu)?;
         let o = RunOptions {
             download: Download::Nothing,
@@ -77,11 +86,14 @@ impl GpuContext {
         };
         let s = schedule(&plan, &o.caps(self.caps()))?;
         let run = self.run(&s, &narrow(&job.data)?, &o)?;
-        let report = Report {
-            passes: plan.passes.len(),
-            tiles: 1,
-        };
-        Ok((run.buffer, report))
+        Ok(KeptOnGpu {
+            buffer: run.buffer,
+            axes: plan.axes(),
+            report: Report {
+                passes: plan.passes.len(),
+                tiles: 1,
+            },
+        })
     }
 
     /// Makes the buffers and bind groups of `schedule`, so that its upload,

@@ -9,6 +9,7 @@
 use super::annotate::{compose_panels, Decorations};
 use super::camera::{Aspect, ViewAngles};
 use super::colormap::{Colormap, SERIES};
+use super::door::{reference_curve, reference_grid_levels};
 pub use super::output::Figure;
 use super::output::{check_dir, rgba, save_png};
 use super::placement::{Axis, Spacing};
@@ -17,7 +18,6 @@ use super::surface::{SurfaceOptions, SurfaceRenderer, SurfaceSource};
 use crate::boundary::Boundary;
 use crate::data::{Curve, Grid};
 use crate::error::{Error, Result};
-use crate::reference::{refine_curve, refine_grid_levels};
 use crate::scheme::Scheme;
 use std::path::Path;
 
@@ -106,7 +106,7 @@ pub fn fig1(out_dir: &Path, mu: f64, levels: usize) -> Result<Figure> {
     // The gaps are measured against P(1,0,μ) refined two levels further, so
     // that interpolating it linearly adds 1/16 of the error it would at `levels`.
     let reference = curve_xy(
-        &refine_curve(&data, &Scheme::binary(1, 0, mu)?, levels + 2, b)?,
+        &reference_curve(&data, &Scheme::binary(1, 0, mu)?, levels + 2, b)?.0,
         Axis::INDEX,
     )?;
     let mut series = vec![Series::control_polygon(
@@ -123,7 +123,7 @@ pub fn fig1(out_dir: &Path, mu: f64, levels: usize) -> Result<Figure> {
     let mut widest = 0.0f64;
     for n in 0..=3u32 {
         let s = Scheme::binary(1, n, mu)?;
-        let fine = curve_xy(&refine_curve(&data, &s, levels, b)?, Axis::INDEX)?;
+        let fine = curve_xy(&reference_curve(&data, &s, levels, b)?.0, Axis::INDEX)?;
         let gap = vertical_gap(&fine, &reference);
         let g = max_gap(&gap);
         widest = widest.max(g);
@@ -285,7 +285,7 @@ pub fn table5_figure(
     let s = Scheme::binary(1, n, mu)?;
     let b = Boundary::Extrapolate;
     let top = levels.iter().copied().max().unwrap_or(0);
-    let fine = refine_grid_levels(&net, &s, top, b)?;
+    let fine = reference_grid_levels(&net, &s, top, b)?;
     let zr = z_range(&net);
     let letter = |k: usize| (b'a' + k as u8) as char;
     let mut panels = vec![

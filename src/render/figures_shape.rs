@@ -4,15 +4,14 @@
 //! property fails ringed and zoomed on. Re-exported by [`super::figures`].
 
 use super::annotate::{compose_panels, tick_label};
+use super::door::reference_curve;
 use super::output::{check_dir, rgba, save_png, Figure};
-use super::placement::{refined_curve_axis, Axis};
+use super::placement::Axis;
 use super::plot::{curve_xy, plot_image, Inset, PlotSpec, Series, Stroke};
 use super::shape;
 use crate::boundary::Boundary;
 use crate::data::Curve;
 use crate::error::Result;
-use crate::plan::plan_curve;
-use crate::reference::refine_curve;
 use crate::scheme::Scheme;
 use std::path::Path;
 
@@ -39,6 +38,8 @@ pub struct ShapeCheck {
     pub failures: Vec<usize>,
     /// The one-level refined polygon.
     pub refined: Vec<f64>,
+    /// Where its points sit, in input indices.
+    pub axis: Axis,
 }
 
 impl ShapeCheck {
@@ -56,7 +57,8 @@ pub const SHAPE_BOUNDARY: Boundary = Boundary::Trim;
 /// One ternary level from β0 on `data`, checked for `prop`.
 pub fn shape_check(prop: Property, beta0: f64, data: &[f64]) -> Result<ShapeCheck> {
     let s = Scheme::ternary(beta0)?;
-    let fine = refine_curve(&Curve::scalar(data.to_vec())?, &s, 1, SHAPE_BOUNDARY)?.data;
+    let (fine, axis) = reference_curve(&Curve::scalar(data.to_vec())?, &s, 1, SHAPE_BOUNDARY)?;
+    let fine = fine.data;
     let (ratio, bound, failures) = match prop {
         Property::Positivity => (
             shape::positivity_ratio(data),
@@ -79,6 +81,7 @@ pub fn shape_check(prop: Property, beta0: f64, data: &[f64]) -> Result<ShapeChec
         bound,
         failures,
         refined: fine,
+        axis,
     })
 }
 
@@ -160,11 +163,8 @@ pub fn shape_panel_spec(
     let c = shape_check(prop, beta0, data)?;
     let s = Scheme::ternary(beta0)?;
     let input = Curve::scalar(data.to_vec())?;
-    let plan1 = plan_curve(data.len(), 1, &s, 1, SHAPE_BOUNDARY)?;
-    let ax1 = refined_curve_axis(Axis::INDEX, &plan1);
     let limit_levels = 4;
-    let planl = plan_curve(data.len(), 1, &s, limit_levels, SHAPE_BOUNDARY)?;
-    let limit = refine_curve(&input, &s, limit_levels, SHAPE_BOUNDARY)?;
+    let (limit, limit_axis) = reference_curve(&input, &s, limit_levels, SHAPE_BOUNDARY)?;
     let (name, sym, bname, holds) = match prop {
         Property::Positivity => ("positivity", "P", "λ₀", "positive"),
         Property::Monotonicity => ("monotonicity", "Q", "9/2", "increasing"),
@@ -193,8 +193,8 @@ pub fn shape_panel_spec(
         cond,
         found,
     ];
-    let pts1 = curve_xy(&Curve::scalar(c.refined.clone())?, ax1)?;
-    let limit_pts = curve_xy(&limit, refined_curve_axis(Axis::INDEX, &planl))?;
+    let pts1 = curve_xy(&Curve::scalar(c.refined.clone())?, c.axis)?;
+    let limit_pts = curve_xy(&limit, limit_axis)?;
     let data_pts = curve_xy(&input, Axis::INDEX)?;
     let inset = violation_inset(&pts1, &c.failures, &[&limit_pts, &data_pts]);
     let spec = PlotSpec {

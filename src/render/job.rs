@@ -3,17 +3,16 @@
 //! [`RenderOptions`] ask for. The binary refines (any backend) and calls these.
 
 use super::annotate::Decorations;
+use super::door::reference_curve;
 use super::mesh::{write_curves_obj, write_mesh, Mesh};
 use super::options::RenderOptions;
-use super::placement::refined_curve_axis;
+use super::placement::Axis;
 use super::plot::{curve_xy, plot_png, PlotSpec, Series};
 use super::readback::read_buffer;
 use super::surface::{SurfaceOptions, SurfaceRenderer, SurfaceSource};
 use crate::boundary::Boundary;
 use crate::data::{Curve, Grid};
 use crate::error::{Error, Result};
-use crate::plan::{plan_curve, plan_grid};
-use crate::reference::refine_curve;
 use crate::scheme::Scheme;
 use std::path::PathBuf;
 
@@ -43,27 +42,21 @@ impl Refinement<'_> {
 
 /// Renders the refined surface of `input` as `args` says and returns the
 /// files written (the PNG, then the mesh if `mesh`). `refined` is the
-/// refinement's result on the CPU or in a GPU buffer; a mesh from a GPU buffer
-/// is read back (the buffer then needs COPY_SRC).
-pub fn render_surface(
+/// refinement's result on the CPU or in a GPU buffer, its rows and columns
+/// at `axes` (in input indices: [`crate::Refined::axes`]); a mesh from a GPU
+/// buffer is read back (the buffer then needs COPY_SRC).
+fn render_surface(
     args: &RenderOptions,
     r: &SurfaceRenderer<'_>,
     input: &Grid,
     how: Refinement<'_>,
     refined: SurfaceSource<'_>,
+    axes: [Axis; 2],
 ) -> Result<Vec<PathBuf>> {
     args.check_outputs()?;
     r.check_size(args.size)?;
-    let plan = plan_grid(
-        input.rows,
-        input.cols,
-        input.dim,
-        how.scheme,
-        how.levels,
-        how.boundary,
-    )?;
     let spacing_in = args.placement();
-    let spacing = spacing_in.refined(&plan);
+    let spacing = spacing_in.refined(axes);
     let (rows, cols) = match refined {
         SurfaceSource::Cpu(g) => (g.rows, g.cols),
         SurfaceSource::Gpu(b) => (b.rows, b.cols),
@@ -112,14 +105,16 @@ fn read_grid(r: &SurfaceRenderer<'_>, b: super::GridBuffer<'_>) -> Result<Grid> 
     Grid::new(b.rows, b.cols, b.dim, f.iter().map(|&v| v as f64).collect())
 }
 
-/// Plots the control polygon of `input` and its refinement `refined`, plus
-/// the overlays `args` asks for (refined here with the f64 reference), and
-/// returns the files written (the PNG, then the OBJ if `mesh`).
-pub fn render_curve(
+/// Plots the control polygon of `input` and its refinement `refined` (its
+/// points at `refined_axis`, in input indices), plus the overlays `args`
+/// asks for (refined here with the f64 reference), and returns the files
+/// written (the PNG, then the OBJ if `mesh`).
+fn render_curve(
     args: &RenderOptions,
     input: &Curve,
     how: Refinement<'_>,
     refined: &Curve,
+    refined_axis: Axis,
 ) -> Result<Vec<PathBuf>> {
     args.check_outputs()?;
     if input.dim > 2 {
@@ -129,19 +124,18 @@ pub fn render_curve(
         )));
     }
     let axis = args.curve_axis();
-    let mut runs = vec![(how.scheme.clone(), refined.clone())];
+    let mut runs = vec![(how.scheme.clone(), refined.clone(), refined_axis)];
     for s in args.overlay_schemes(how.scheme)? {
-        let c = refine_curve(input, &s, how.levels, how.boundary)?;
-        runs.push((s, c));
+        let (c, a) = reference_curve(input, &s, how.levels, how.boundary)?;
+        runs.push((s, c, a));
     }
     let mut series = vec![Series::control_polygon(
         format!("control polygon ({} points)", input.len()),
         curve_xy(input, axis)?,
     )];
     let mut objs = vec![("control_polygon".to_string(), input.clone(), axis)];
-    for (s, c) in &runs {
-        let plan = plan_curve(input.len(), input.dim, s, how.levels, how.boundary)?;
-        let ax = refined_curve_axis(axis, &plan);
+    for (s, c, a) in &runs {
+        let ax = a.placed_on(axis);
         series.push(Series::refined(
             format!("{}: {} points", s.describe(), c.len()),
             curve_xy(c, ax)?,
@@ -210,7 +204,7 @@ pub fn render_data(
 ) -> Result<(Vec<PathBuf>, String)> {
     use super::limits::{check_picture, PictureKind, MAX_PICTURE_BYTES};
     use super::surface::GridBuffer;
-    use crate::backend::{refine, Backend};
+    use crate::backend::{refine, refine_for_drawing, ForDrawing};
     use crate::data::Data;
     use crate::job::Job;
     args.validate()?;
@@ -226,53 +220,54 @@ pub fn render_data(
         Data::Curve(c) => {
             let r = refine(&job, backend)?;
             let used = r.used.to_string();
+            let axis = r.axes[0];
             let Data::Curve(refined) = r.into_last()? else {
                 return Err(Error::Shape("a curve job gave a grid".into()));
             };
-            Ok((render_curve(args, c, how, &refined)?, used))
+            Ok((render_curve(args, c, how, &refined, axis)?, used))
         }
         Data::Grid(g) => {
             let ctx = render_context()?;
             let renderer = SurfaceRenderer::new(ctx.device(), ctx.queue())?;
             renderer.check_size(args.size)?;
-            // `--backend` means what it means for `refine`, fallback included.
-            let on_cpu = |b: Backend| -> Result<(Vec<PathBuf>, String)> {
-                let r = refine(&job, b)?;
-                let used = r.used.to_string();
-                let Data::Grid(refined) = r.into_last()? else {
-                    return Err(Error::Shape("a grid job gave a curve".into()));
-                };
-                let files = render_surface(args, &renderer, g, how, SurfaceSource::Cpu(&refined))?;
-                Ok((files, used))
+            // `--backend` means what it means for `refine`, fallback
+            // included; on the GPU the last level stays there: no round trip.
+            let axes = |a: &[Axis]| -> Result<[Axis; 2]> {
+                <[Axis; 2]>::try_from(a).map_err(|_| Error::Shape("a grid job gave a curve".into()))
             };
-            if matches!(backend, Backend::Cpu | Backend::Reference) {
-                return on_cpu(backend);
+            match refine_for_drawing(&job, backend)? {
+                ForDrawing::Host(r) => {
+                    let used = r.used.to_string();
+                    let axes = axes(&r.axes)?;
+                    let Data::Grid(refined) = r.into_last()? else {
+                        return Err(Error::Shape("a grid job gave a curve".into()));
+                    };
+                    let src = SurfaceSource::Cpu(&refined);
+                    let files = render_surface(args, &renderer, g, how, src, axes)?;
+                    Ok((files, used))
+                }
+                ForDrawing::Gpu {
+                    buffer,
+                    axes: a,
+                    used,
+                    ..
+                } => {
+                    let (rows, cols) = match buffer.shape() {
+                        crate::gpu::Shape::Grid(r, c) => (r, c),
+                        crate::gpu::Shape::Curve(_) => {
+                            return Err(Error::Shape("a grid job gave a curve".into()))
+                        }
+                    };
+                    let src = SurfaceSource::Gpu(GridBuffer {
+                        buffer: buffer.raw(),
+                        rows,
+                        cols,
+                        dim: g.dim,
+                    });
+                    let files = render_surface(args, &renderer, g, how, src, axes(&a)?)?;
+                    Ok((files, used.to_string()))
+                }
             }
-            // Refine on the GPU and keep the last level there: no round trip.
-            let buffer = match ctx.refine_on_gpu(&job) {
-                Ok((buffer, _)) => buffer,
-                Err(e @ (Error::DeviceLimit { .. } | Error::Gpu(_)))
-                    if backend == Backend::Auto =>
-                {
-                    crate::backend::notice(&format!("{e}; running on the CPU instead"));
-                    return on_cpu(Backend::Cpu);
-                }
-                Err(e) => return Err(e),
-            };
-            let (rows, cols) = match buffer.shape() {
-                crate::gpu::Shape::Grid(r, c) => (r, c),
-                crate::gpu::Shape::Curve(_) => {
-                    return Err(Error::Shape("a grid job gave a curve".into()))
-                }
-            };
-            let src = SurfaceSource::Gpu(GridBuffer {
-                buffer: buffer.raw(),
-                rows,
-                cols,
-                dim: g.dim,
-            });
-            let files = render_surface(args, &renderer, g, how, src)?;
-            Ok((files, format!("gpu ({})", ctx.adapter_info().name)))
         }
     }
 }

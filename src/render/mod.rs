@@ -27,6 +27,7 @@ pub mod annotate;
 pub mod camera;
 pub mod colormap;
 pub mod device;
+mod door;
 pub mod figures;
 mod figures_shape;
 mod gpu;

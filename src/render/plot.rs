@@ -3,8 +3,8 @@
 //!
 //! A 2D curve (`dim` 2) is drawn as (x, y); a scalar sequence (`dim` 1) as y
 //! over a uniform parameter [`Axis`](super::placement::Axis) — the index by default, or a given x
-//! origin and spacing — with refined values placed by
-//! [`super::placement::refined_curve_axis`] so that they line up with the
+//! origin and spacing — with refined values placed by the axis the
+//! refinement reports ([`crate::Refined::axes`]) so that they line up with the
 //! control values they came from. Curves with other x positions per point are
 //! refined as 2D curves (x, y), which is what the papers do.
 

@@ -7,16 +7,21 @@ use crate::support::render_util;
 
 use rand::Rng;
 use render_util::tempdir;
-use subdiv::plan::{plan_curve, plan_grid};
-use subdiv::reference::{refine_curve, refine_grid};
 use subdiv::render::figures::{shape_check, shape_data, Property};
-use subdiv::render::placement::refined_curve_axis;
 use subdiv::render::plot::{
     curve_xy, plot_image, plot_image_mapped, plot_png, PlotSpec, Series, Stroke,
 };
 use subdiv::render::shape::{lambda, nu};
 use subdiv::render::{Axis, Spacing};
-use subdiv::{Boundary, Curve, Error, Grid, Scheme};
+use subdiv::{Backend, Boundary, Curve, Data, Error, Grid, Job, Scheme};
+
+/// `input` refined on the reference through the door, and where the door
+/// says its points sit (in input indices).
+fn refined(input: impl Into<Data>, s: &Scheme, levels: usize, b: Boundary) -> (Data, Vec<Axis>) {
+    let r = subdiv::refine(&Job::new(input, s.clone(), levels, b), Backend::Reference).unwrap();
+    let axes = r.axes.clone();
+    (r.into_last().unwrap(), axes)
+}
 
 const BLUE: [u8; 3] = [0, 0, 255];
 
@@ -72,9 +77,11 @@ fn blue_near(img: &image::RgbImage, p: (f64, f64)) -> bool {
 }
 
 fn curve_plot(data: &Curve, scheme: &Scheme) -> (image::RgbImage, subdiv::render::plot::PlotMap) {
-    let fine = refine_curve(data, scheme, 4, Boundary::Extrapolate).unwrap();
-    let plan = plan_curve(data.len(), 1, scheme, 4, Boundary::Extrapolate).unwrap();
-    let ax = refined_curve_axis(Axis::INDEX, &plan);
+    let (fine, axes) = refined(data.clone(), scheme, 4, Boundary::Extrapolate);
+    let Data::Curve(fine) = fine else {
+        panic!("a curve job gave a grid")
+    };
+    let ax = axes[0];
     // The control points are in the plot (for its ranges) but drawn invisibly.
     let spec = PlotSpec {
         size: (600, 400),
@@ -153,8 +160,11 @@ fn refined_points_are_placed_where_linear_data_says() {
             };
             let f: Vec<f64> = (0..n).map(|i| a + slope * x.at(i)).collect();
             let levels = 2;
-            let fine = refine_curve(&Curve::scalar(f).unwrap(), s, levels, b).unwrap();
-            let ax = refined_curve_axis(x, &plan_curve(n, 1, s, levels, b).unwrap());
+            let (fine, axes) = refined(Curve::scalar(f).unwrap(), s, levels, b);
+            let Data::Curve(fine) = fine else {
+                panic!("a curve job gave a grid")
+            };
+            let ax = axes[0].placed_on(x);
             for (k, v) in fine.data.iter().enumerate() {
                 let want = a + slope * ax.at(k);
                 assert!(
@@ -175,8 +185,11 @@ fn refined_points_are_placed_where_linear_data_says() {
             }
         }
         let g = Grid::new(rows, cols, 1, d).unwrap();
-        let fine = refine_grid(&g, s, 1, Boundary::Trim).unwrap();
-        let fs = sp.refined(&plan_grid(rows, cols, 1, s, 1, Boundary::Trim).unwrap());
+        let (fine, axes) = refined(g, s, 1, Boundary::Trim);
+        let Data::Grid(fine) = fine else {
+            panic!("a grid job gave a curve")
+        };
+        let fs = sp.refined([axes[0], axes[1]]);
         for r in 0..fine.rows {
             for c in 0..fine.cols {
                 let want = p * fs.x.at(r) + q * fs.y.at(c);

@@ -9,6 +9,7 @@
 use crate::support::gpu_common;
 
 use gpu_common::*;
+use rand::Rng;
 use std::path::Path;
 use subdiv::backend::{refine_on, Reference};
 use subdiv::cpu::{Cpu, CpuOptions};
@@ -291,6 +292,56 @@ fn auto_falls_back_for_streams(ctx: &GpuContext) {
     );
 }
 
+/// The door's drawing variant keeps a grid's last level on the GPU: the
+/// buffer holds the reference's values (within the f32 bound, every value
+/// written: the buffer is compared whole), with the reference's axes; on
+/// the CPU backends and for every-level jobs it is the door's own result.
+fn drawing_variant_keeps_the_last_level_on_the_gpu(ctx: &GpuContext) {
+    use subdiv::backend::{refine_for_drawing, ForDrawing};
+    let mut rng = rng("door_drawing");
+    let (rows, cols) = (5 + rng.gen_range(0..4), 6 + rng.gen_range(0..5));
+    let g = Grid::new(rows, cols, 2, random_values(&mut rng, rows * cols * 2)).unwrap();
+    let s = Scheme::binary(1, 1, 0.05).unwrap();
+    let mut job = Job::new(g.clone(), s.clone(), 3, Boundary::Extrapolate);
+    // Outputs start as NaN on the device: an unwritten value fails below.
+    job.options.poison = true;
+    let want = subdiv::refine(&job, Backend::Reference).unwrap();
+    let ForDrawing::Gpu {
+        buffer, axes, used, ..
+    } = refine_for_drawing(&job, Backend::Gpu).unwrap()
+    else {
+        panic!("backend gpu gave a host result");
+    };
+    assert!(matches!(used, BackendUsed::Gpu { .. }), "{used}");
+    assert_eq!(axes, want.axes);
+    let got: Vec<f64> = buffer
+        .download(ctx)
+        .unwrap()
+        .iter()
+        .map(|&v| v as f64)
+        .collect();
+    assert_eq!(got.len(), want.levels()[0].values().len());
+    let plan = plan_grid(rows, cols, 2, &s, 3, Boundary::Extrapolate).unwrap();
+    assert_close(
+        "kept on the GPU",
+        &got,
+        want.levels()[0].values(),
+        grid_tolerance(&plan),
+    );
+    for b in [Backend::Cpu, Backend::Reference] {
+        let ForDrawing::Host(r) = refine_for_drawing(&job, b).unwrap() else {
+            panic!("backend {b} kept a GPU buffer");
+        };
+        assert_eq!(r.used, subdiv::refine(&job, b).unwrap().used);
+        assert_eq!(r.axes, want.axes);
+    }
+    let every = job.clone().every_level();
+    let ForDrawing::Host(r) = refine_for_drawing(&every, Backend::Gpu).unwrap() else {
+        panic!("an every-level job kept a GPU buffer");
+    };
+    assert_eq!(r.levels().len(), 3);
+}
+
 pub fn tests() -> Vec<harness::Test> {
     let tests = vec![
         harness::cpu("same_job_agrees_on_the_cpu_backends", || {
@@ -312,6 +363,10 @@ pub fn tests() -> Vec<harness::Test> {
             non_finite_outputs_are_refused_alike_streams_included(Some(c))
         }),
         harness::gpu("auto_falls_back_for_streams", auto_falls_back_for_streams),
+        harness::gpu(
+            "drawing_variant_keeps_the_last_level_on_the_gpu",
+            drawing_variant_keeps_the_last_level_on_the_gpu,
+        ),
     ];
     harness::module(module_path!(), tests)
 }

@@ -6,10 +6,10 @@ use crate::support::render_util;
 
 use render_util::tempdir;
 use subdiv::render::figures::{render_figures, table3, table5};
-use subdiv::render::job::{render_curve, render_surface, Refinement};
+use subdiv::render::job::{render_data, Refinement};
 use subdiv::render::Headless;
-use subdiv::render::{Colormap, RenderOptions, SurfaceRenderer, SurfaceSource};
-use subdiv::{reference, Boundary, Curve, Grid, Scheme};
+use subdiv::render::{Colormap, RenderOptions, SurfaceRenderer};
+use subdiv::{reference, Backend, Boundary, Curve, Data, Grid, Scheme};
 
 fn curve_job_writes_plot_and_obj_with_overlays() {
     let dir = tempdir();
@@ -28,7 +28,9 @@ fn curve_job_writes_plot_and_obj_with_overlays() {
         boundary: Boundary::Extrapolate,
     };
     let fine = reference::refine_curve(&data, &s, 3, Boundary::Extrapolate).unwrap();
-    let files = render_curve(&a, &data, how, &fine).unwrap();
+    let (files, used) =
+        render_data(&a, &Data::Curve(data.clone()), how, Backend::Reference).unwrap();
+    assert_eq!(used, "cpu (f64 reference)");
     assert_eq!(files, vec![a.output.clone(), a.mesh.clone().unwrap()]);
     let img = image::open(&a.output).unwrap();
     assert_eq!((img.width(), img.height()), (500, 350));
@@ -42,12 +44,11 @@ fn curve_job_writes_plot_and_obj_with_overlays() {
     );
     // 3D curves are refused for plots with a pointer to --mesh.
     let c3 = Curve::new(3, vec![0.0; 12]).unwrap();
-    let e = render_curve(&a, &c3, how, &c3).unwrap_err();
+    let e = render_data(&a, &Data::Curve(c3), how, Backend::Reference).unwrap_err();
     assert!(e.to_string().contains("--mesh"), "{e}");
 }
 
-fn surface_job_writes_png_and_ply(h: &Headless) {
-    let r = SurfaceRenderer::new(&h.device, &h.queue).unwrap();
+fn surface_job_writes_png_and_ply(_h: &Headless) {
     let dir = tempdir();
     let a = RenderOptions {
         size: (320, 240),
@@ -65,7 +66,7 @@ fn surface_job_writes_png_and_ply(h: &Headless) {
         boundary: Boundary::Extrapolate,
     };
     let fine = reference::refine_grid(&net, &s, 2, Boundary::Extrapolate).unwrap();
-    let files = render_surface(&a, &r, &net, how, SurfaceSource::Cpu(&fine)).unwrap();
+    let (files, _) = render_data(&a, &Data::Grid(net.clone()), how, Backend::Reference).unwrap();
     assert_eq!(files.len(), 2);
     let img = image::open(&a.output).unwrap().to_rgba8();
     assert_eq!(img.dimensions(), (320, 240));

@@ -7,10 +7,10 @@ use crate::support::render_util;
 
 use render_util::tempdir;
 use std::path::{Path, PathBuf};
-use subdiv::render::job::{render_curve, Refinement};
+use subdiv::render::job::{render_data, Refinement};
 use subdiv::render::output::{check_writable, write_atomic};
 use subdiv::render::*;
-use subdiv::{Boundary, Curve, Error, Grid, Scheme};
+use subdiv::{Backend, Boundary, Curve, Error, Grid, Scheme};
 
 fn args(output: PathBuf) -> RenderOptions {
     RenderOptions {
@@ -110,13 +110,13 @@ fn render_job_refuses_bad_paths_before_work() {
         levels: 1,
         boundary: Boundary::Trim,
     };
-    let refined = subdiv::reference::refine_curve(&curve, &s, 1, Boundary::Trim).unwrap();
+    let data = subdiv::Data::Curve(curve);
     let bad = dir.path().join("missing/plot.png");
-    let e = render_curve(&args(bad.clone()), &curve, how, &refined).unwrap_err();
+    let e = render_data(&args(bad.clone()), &data, how, Backend::Reference).unwrap_err();
     assert!(e.to_string().contains("missing"), "{e}");
     let mut a = args(dir.path().join("plot.png"));
     a.mesh = Some(dir.path().join("missing/curve.obj"));
-    assert!(render_curve(&a, &curve, how, &refined).is_err());
+    assert!(render_data(&a, &data, how, Backend::Reference).is_err());
     assert!(
         !dir.path().join("plot.png").exists(),
         "PNG written although --mesh was unwritable"

@@ -159,8 +159,11 @@ fn levels_of(
             ));
         }
     }
-    let (buffer, _) = ctx.refine_on_gpu(job)?;
-    Ok((levels, buffer))
+    let _ = ctx;
+    match subdiv::backend::refine_for_drawing(job, subdiv::Backend::Gpu)? {
+        subdiv::backend::ForDrawing::Gpu { buffer, .. } => Ok((levels, buffer)),
+        subdiv::backend::ForDrawing::Host(_) => Err(Error::Gpu("the GPU kept no buffer".into())),
+    }
 }
 
 fn check_plan_dims(plan_dim: usize, dim: usize, what: &str) -> Result<()> {
