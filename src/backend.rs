@@ -7,15 +7,23 @@
 //! multi-threaded, fused and separable) and the f64 reference
 //! ([`Reference`], the oracle).
 //!
-//! [`Backend::Auto`] (the default) runs on the GPU when an adapter opens and
-//! falls back to the fast CPU backend otherwise, saying so in one line on
-//! stderr. It also falls back when a job exceeds the GPU's limits
-//! ([`Error::DeviceLimit`]) or the GPU fails ([`Error::Gpu`]), again with a
-//! one-line notice — for every output kind, streams included (a stream's
-//! partial file is discarded and the CPU starts it afresh). Errors about the
-//! job itself (too few points, bad parameters, a budget below the floor,
-//! non-finite values) are returned as they are: the CPU would refuse the job
-//! too. [`Backend::Gpu`] never falls back. `--backend` means the same in
+//! [`Backend::Auto`] (the default) runs on a hardware GPU when one opens and
+//! on the fast CPU backend (f64) otherwise. When no adapter opens it says so
+//! in one line on stderr; when the adapter is a software one (a CPU device
+//! such as lavapipe, [`GpuContext::is_software`]) it runs on the CPU without
+//! a notice, since the CPU backend is then both faster and exact to f64
+//! (the result's [`Refined::used`] says what ran, and
+//! [`BackendUsed::precision`] in which precision). On a hardware GPU it
+//! follows [`refine_auto_on`]: it runs on the CPU, with a one-line notice,
+//! when the input holds values the GPU's f32 cannot represent, and falls
+//! back to the CPU, again with a notice, when a job exceeds the GPU's limits
+//! ([`Error::DeviceLimit`]), the GPU fails ([`Error::Gpu`]) or its f32
+//! values overflow ([`Error::NonFiniteOutput`]) — for every output kind,
+//! streams included (a stream's partial file is discarded and the CPU starts
+//! it afresh). Other errors about the job itself (too few points, bad
+//! parameters, a budget below the floor, non-finite input) are returned as
+//! they are: the CPU would refuse the job too. [`Backend::Gpu`] never falls
+//! back and runs on software adapters too. `--backend` means the same in
 //! every command, because every command comes through here.
 //!
 //! Why a trait and not an enum of backends: the door owns everything the
@@ -45,7 +53,8 @@ pub enum Backend {
     Reference,
     /// The GPU; fails if there is none.
     Gpu,
-    /// The GPU when it can do the job, else the CPU (with a notice on stderr).
+    /// A hardware GPU when it can do the job, else the fast CPU backend
+    /// (see the module docs for when a notice is printed).
     #[default]
     Auto,
 }
@@ -128,30 +137,65 @@ impl Refiner for Reference {
 /// Refines `job` on `backend` (see the module docs): the one entry point of
 /// the library, the CLI, the renderer and the Python package.
 pub fn refine(job: &Job, backend: Backend) -> Result<Refined> {
-    let cpu = || -> Result<Refined> {
-        let engine = cpu::Cpu::new(CpuOptions {
-            threads: job.options.threads,
-            ..CpuOptions::default()
-        })?;
-        refine_on(job, &engine)
-    };
     match backend {
         Backend::Reference => refine_on(job, &Reference),
-        Backend::Cpu => cpu(),
+        Backend::Cpu => on_cpu(job),
         Backend::Gpu => refine_on(job, &GpuContext::shared()?),
-        Backend::Auto => {
-            let Some(ctx) = context(backend)? else {
-                return cpu();
-            };
-            match refine_on(job, &ctx) {
-                Err(e @ (Error::DeviceLimit { .. } | Error::Gpu(_))) => {
-                    notice(&format!("{e}; running on the CPU instead"));
-                    cpu()
-                }
-                r => r,
-            }
-        }
+        Backend::Auto => match auto_gpu() {
+            Some(ctx) => refine_auto_on(job, &ctx),
+            None => on_cpu(job),
+        },
     }
+}
+
+/// `job` on the fast CPU backend (f64), with the job's thread count.
+fn on_cpu(job: &Job) -> Result<Refined> {
+    let engine = cpu::Cpu::new(CpuOptions {
+        threads: job.options.threads,
+        ..CpuOptions::default()
+    })?;
+    refine_on(job, &engine)
+}
+
+/// [`Backend::Auto`]'s rule once a hardware GPU is chosen, with `gpu` as
+/// that GPU (the door passes the shared context; tests pass a stand-in):
+/// the fast CPU backend (f64) runs the job instead, with a one-line notice
+/// on stderr, when an input value lies outside the f32 range the GPU
+/// computes in; and after the GPU ran, when it reports
+/// [`Error::DeviceLimit`], [`Error::Gpu`] or [`Error::NonFiniteOutput`]
+/// (its f32 values overflowed, where f64 may not). Any other error is
+/// returned as it is.
+pub fn refine_auto_on(job: &Job, gpu: &dyn Refiner) -> Result<Refined> {
+    let cpu = || on_cpu(job);
+    if let Some(v) = outside_f32(job.data.values()) {
+        notice(&format!(
+            "the input holds {v:e}, outside the f32 range the GPU computes in; running on the CPU (f64)"
+        ));
+        return cpu();
+    }
+    match refine_on(job, gpu) {
+        Err(e @ (Error::DeviceLimit { .. } | Error::Gpu(_))) => {
+            notice(&format!("{e}; running on the CPU instead"));
+            cpu()
+        }
+        Err(Error::NonFiniteOutput { level, value, .. }) => {
+            notice(&format!(
+                "level {level}: the GPU's f32 values overflowed ({value}); running on the CPU (f64) instead"
+            ));
+            cpu()
+        }
+        r => r,
+    }
+}
+
+/// The first finite value of `values` that f32 cannot hold (it would round
+/// to an infinity), if any: a job with such input is one `auto` keeps off
+/// the GPU.
+pub fn outside_f32(values: &[f64]) -> Option<f64> {
+    values
+        .iter()
+        .copied()
+        .find(|v| v.is_finite() && !(*v as f32).is_finite())
 }
 
 /// One line on stderr, prefixed `subdiv:`.
@@ -159,25 +203,26 @@ pub(crate) fn notice(msg: &str) {
     eprintln!("subdiv: {msg}");
 }
 
-/// The GPU context to use, or `None` for the CPU.
-fn context(backend: Backend) -> Result<Option<GpuContext>> {
+/// The GPU [`Backend::Auto`] tries first: the shared context
+/// ([`GpuContext::shared`]) when it opens on a hardware adapter; `None`
+/// for a software adapter ([`GpuContext::is_software`]: the CPU backend is
+/// then used silently) and when no adapter opens (said once per process, in
+/// one line on stderr).
+pub fn auto_gpu() -> Option<GpuContext> {
     static NOTICE: AtomicBool = AtomicBool::new(false);
-    match backend {
-        Backend::Cpu | Backend::Reference => Ok(None),
-        Backend::Gpu => GpuContext::shared().map(Some),
-        Backend::Auto => match GpuContext::shared() {
-            Ok(c) => Ok(Some(c)),
-            Err(e) => {
-                if !NOTICE.swap(true, Ordering::Relaxed) {
-                    let why = match e {
-                        Error::NoAdapter(s) => s,
-                        e => e.to_string(),
-                    };
-                    notice(&format!("no usable GPU ({why}); running on the CPU"));
-                }
-                Ok(None)
+    match GpuContext::shared() {
+        Ok(c) if c.is_software() => None,
+        Ok(c) => Some(c),
+        Err(e) => {
+            if !NOTICE.swap(true, Ordering::Relaxed) {
+                let why = match e {
+                    Error::NoAdapter(s) => s,
+                    e => e.to_string(),
+                };
+                notice(&format!("no usable GPU ({why}); running on the CPU"));
             }
-        },
+            None
+        }
     }
 }
 

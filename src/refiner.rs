@@ -6,7 +6,7 @@
 
 use crate::data::Data;
 use crate::error::{Error, Result};
-use crate::job::Job;
+use crate::job::{Job, Precision};
 use crate::plan::{Plan, Target};
 use crate::sink::{Produced, Sink};
 use std::fmt;
@@ -31,6 +31,17 @@ impl fmt::Display for BackendUsed {
             BackendUsed::Cpu => f.write_str("cpu (fast f64)"),
             BackendUsed::Reference => f.write_str("cpu (f64 reference)"),
             BackendUsed::Gpu { adapter } => write!(f, "gpu ({adapter})"),
+        }
+    }
+}
+
+impl BackendUsed {
+    /// The precision the backend computed in: f32 on the GPU, f64 on the
+    /// CPU backends.
+    pub fn precision(&self) -> Precision {
+        match self {
+            BackendUsed::Gpu { .. } => Precision::F32,
+            BackendUsed::Cpu | BackendUsed::Reference => Precision::F64,
         }
     }
 }

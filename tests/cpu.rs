@@ -10,6 +10,7 @@ mod support;
 
 mod cpu {
     mod algebra;
+    mod auto_rule;
     mod bench;
     mod blocks;
     mod fast_cpu;

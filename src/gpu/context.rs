@@ -348,6 +348,13 @@ impl GpuContext {
         &self.inner.info
     }
 
+    /// Whether the adapter is a software one, a CPU device such as lavapipe
+    /// or llvmpipe ([`wgpu::DeviceType::Cpu`]): the door's `auto` backend
+    /// then refines on the fast CPU backend instead.
+    pub fn is_software(&self) -> bool {
+        self.inner.info.device_type == wgpu::DeviceType::Cpu
+    }
+
     /// The limits a job is planned against.
     pub fn caps(&self) -> DeviceCaps {
         DeviceCaps::from_limits(&self.inner.limits)

@@ -245,7 +245,11 @@ pub fn render_data(
                 let files = render_surface(args, &renderer, g, how, SurfaceSource::Cpu(&refined))?;
                 Ok((files, used))
             };
-            if matches!(backend, Backend::Cpu | Backend::Reference) {
+            // `auto` refines on the CPU where the door would (a software
+            // adapter, input beyond f32); the picture is still drawn here.
+            let auto_cpu = backend == Backend::Auto
+                && (ctx.is_software() || crate::backend::outside_f32(data.values()).is_some());
+            if matches!(backend, Backend::Cpu | Backend::Reference) || auto_cpu {
                 return on_cpu(backend);
             }
             // Refine on the GPU and keep the last level there: no round trip.

@@ -124,6 +124,75 @@ fn demo_says_which_backend_ran(_ctx: &GpuContext) {
     assert!(data.iter().all(|l| l.contains("on gpu")), "{}", r.stdout);
 }
 
+/// `--backend auto` on a software adapter (lavapipe: a CPU device) runs the
+/// fast CPU backend in f64, silently: its file is byte for byte the one
+/// `--backend cpu` writes, and the summary says `cpu (fast f64)`. On a
+/// hardware adapter it runs on the GPU. Input beyond f32 (1e308) refines
+/// under `auto` on either, where `--backend gpu` refuses it.
+fn auto_refine_runs_on_the_cpu_on_a_software_adapter(ctx: &GpuContext) {
+    let d = tempdir();
+    let input = put(d.path(), "in.csv", &curve_csv(23));
+    let software = ctx.adapter_info().device_type == wgpu::DeviceType::Cpu;
+    let mut stderr = Vec::new();
+    for (backend, out) in [("auto", "a.csv"), ("cpu", "c.csv")] {
+        let r = ok(
+            d.path(),
+            &args(&[
+                "--levels",
+                "3",
+                "--input",
+                &input,
+                "--output",
+                out,
+                "--backend",
+                backend,
+            ]),
+        );
+        stderr.push(r.stderr);
+    }
+    if software {
+        assert!(stderr[0].contains("on cpu (fast f64)"), "{}", stderr[0]);
+        assert!(!stderr[0].contains("subdiv:"), "a notice: {}", stderr[0]);
+        let a = std::fs::read(d.path().join("a.csv")).unwrap();
+        let c = std::fs::read(d.path().join("c.csv")).unwrap();
+        assert_eq!(
+            a, c,
+            "auto on a software adapter wrote other values than cpu"
+        );
+    } else {
+        assert!(stderr[0].contains("on gpu"), "{}", stderr[0]);
+    }
+    let big = put(d.path(), "big.csv", "0\n1e308\n-1e308\n1.7e308\n");
+    let r = run(d.path(), &args(&["--input", &big, "--backend", "gpu"]));
+    assert_eq!(r.code, Some(2), "{}", r.stderr);
+    assert!(r.stderr.contains("f32 range"), "{}", r.stderr);
+    let r = ok(d.path(), &args(&["--input", &big, "--backend", "auto"]));
+    let rows: Vec<f64> = r
+        .stdout
+        .lines()
+        .map(|l| l.trim().parse::<f64>().unwrap())
+        .collect();
+    assert_eq!(rows.len(), 8, "{}", r.stdout);
+    assert!(rows.iter().any(|v| v.abs() > 1e307), "{}", r.stdout);
+    let want = ok(d.path(), &args(&["--input", &big, "--backend", "cpu"]));
+    assert_eq!(r.stdout, want.stdout);
+}
+
+/// The demo under `auto` refines where `refine` would: on the CPU (f64) on
+/// a software adapter, on the GPU otherwise.
+fn demo_auto_follows_the_refine_rule(ctx: &GpuContext) {
+    let d = tempdir();
+    let r = ok(d.path(), &["demo", "--out", "o", "--backend", "auto"]);
+    let data: Vec<&str> = r.stdout.lines().filter(|l| l.contains(".csv:")).collect();
+    assert_eq!(data.len(), 8, "{}", r.stdout);
+    let want = if ctx.adapter_info().device_type == wgpu::DeviceType::Cpu {
+        "on cpu (fast f64)"
+    } else {
+        "on gpu"
+    };
+    assert!(data.iter().all(|l| l.contains(want)), "{}", r.stdout);
+}
+
 pub fn tests() -> Vec<harness::Test> {
     let tests = vec![
         harness::gpu(
@@ -139,6 +208,14 @@ pub fn tests() -> Vec<harness::Test> {
             info_reports_adapter_and_limits,
         ),
         harness::gpu("demo_says_which_backend_ran", demo_says_which_backend_ran),
+        harness::gpu(
+            "auto_refine_runs_on_the_cpu_on_a_software_adapter",
+            auto_refine_runs_on_the_cpu_on_a_software_adapter,
+        ),
+        harness::gpu(
+            "demo_auto_follows_the_refine_rule",
+            demo_auto_follows_the_refine_rule,
+        ),
     ];
     harness::module(module_path!(), tests)
 }

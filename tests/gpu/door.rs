@@ -268,7 +268,9 @@ fn auto_falls_back_for_streams(ctx: &GpuContext) {
         !dir.path().join("a.npy").exists(),
         "the failed GPU stream left a file"
     );
-    let r = subdiv::refine(&job, Backend::Auto).expect("auto falls back");
+    // `auto`'s rule with this GPU (on a software adapter `auto` itself
+    // would not try the GPU at all).
+    let r = subdiv::backend::refine_auto_on(&job, ctx).expect("auto falls back");
     assert_eq!(r.used, BackendUsed::Cpu);
     let auto = levels(r, true);
     let mut cpu_job = job.clone();
@@ -282,7 +284,7 @@ fn auto_falls_back_for_streams(ctx: &GpuContext) {
     let mut last = job.clone();
     last.output = subdiv::Output::Last;
     assert_eq!(
-        subdiv::refine(&last, Backend::Auto).unwrap().used,
+        subdiv::backend::refine_auto_on(&last, ctx).unwrap().used,
         BackendUsed::Cpu
     );
     assert_eq!(

@@ -137,6 +137,47 @@ fn cpu_backends_match_the_reference() {
     }
 }
 
+/// `auto` on a software adapter (lavapipe, a CPU device) is the fast CPU
+/// backend in f64: the same values bit for bit as `cpu`, reported as
+/// `Cpu` with f64 precision, and `levels = 0` gives the input back exactly
+/// (f32 would turn 0.3 into 0.30000001). On a hardware adapter it is the GPU.
+/// `auto`'s fallback rule with the real GPU as the GPU
+/// ([`backend::refine_auto_on`]) runs input beyond f32 and an f32 overflow
+/// (μ = 1e20, 12 levels) on the CPU, where `gpu` refuses both.
+fn auto_is_the_cpu_on_a_software_adapter(ctx: &GpuContext) {
+    let mut rng = rng("auto_software");
+    let s = Scheme::binary(1, 1, 0.05).unwrap();
+    let g = Grid::new(9, 8, 2, random_values(&mut rng, 144)).unwrap();
+    let (auto, used) = door(g.clone(), &s, 3, Boundary::Reflect, Backend::Auto, false);
+    if ctx.adapter_info().device_type == wgpu::DeviceType::Cpu {
+        assert!(ctx.is_software());
+        assert_eq!(used, BackendUsed::Cpu);
+        assert_eq!(used.precision(), subdiv::Precision::F64);
+        let (cpu, _) = door(g.clone(), &s, 3, Boundary::Reflect, Backend::Cpu, false);
+        assert_eq!(
+            auto, cpu,
+            "auto on a software adapter is not the CPU's result"
+        );
+        let c = Curve::scalar(vec![0.1, 0.2, 0.3, 0.4]).unwrap();
+        let (zero, _) = door(c, &s, 0, Boundary::Periodic, Backend::Auto, false);
+        assert_eq!(zero[0].values(), &[0.1, 0.2, 0.3, 0.4]);
+    } else {
+        assert!(!ctx.is_software());
+        assert!(matches!(used, BackendUsed::Gpu { .. }));
+        assert_eq!(used.precision(), subdiv::Precision::F32);
+    }
+    let big = Curve::scalar(vec![0.0, 1e308, -1e308, 1.7e308]).unwrap();
+    let huge = Curve::scalar(random_values(&mut rng, 8)).unwrap();
+    for (c, mu, k) in [(big, 0.1, 1), (huge, 1e20, 12)] {
+        let job = Job::new(c, Scheme::binary(1, 0, mu).unwrap(), k, Boundary::Periodic);
+        assert!(ctx.refine(&job).is_err(), "the f32 GPU held mu = {mu}");
+        let r = backend::refine_auto_on(&job, ctx).unwrap();
+        assert_eq!(r.used, BackendUsed::Cpu);
+        let want = subdiv::refine(&job, Backend::Cpu).unwrap().into_levels();
+        assert_eq!(r.into_levels(), want);
+    }
+}
+
 fn gpu_and_auto_backends_run_on_the_gpu(ctx: &GpuContext) {
     let mut rng = rng("facade");
     let s = Scheme::binary(1, 1, 0.05).unwrap();
@@ -145,7 +186,13 @@ fn gpu_and_auto_backends_run_on_the_gpu(ctx: &GpuContext) {
     let plan = subdiv::plan::plan_grid(9, 8, 1, &s, 2, Boundary::Trim).unwrap();
     let tol = grid_tolerance(&plan);
     let adapter = ctx.adapter_info().name.clone();
-    for b in [Backend::Gpu, Backend::Auto] {
+    // `auto` runs on the GPU only when the adapter is hardware.
+    let backends: &[Backend] = if ctx.is_software() {
+        &[Backend::Gpu]
+    } else {
+        &[Backend::Gpu, Backend::Auto]
+    };
+    for &b in backends {
         let (levels, used) = door(g.clone(), &s, 2, Boundary::Trim, b, true);
         assert_eq!(
             used,
@@ -164,12 +211,12 @@ fn gpu_and_auto_backends_run_on_the_gpu(ctx: &GpuContext) {
         assert_close(&format!("{b} last"), &last.data, &want[1].data, tol);
     }
     let c = Curve::new(2, random_values(&mut rng, 30)).unwrap();
-    let (curve, used) = door(c.clone(), &s, 4, Boundary::Periodic, Backend::Auto, false);
+    let (curve, used) = door(c.clone(), &s, 4, Boundary::Periodic, Backend::Gpu, false);
     let curve = curve_of(curve);
     assert!(matches!(used, BackendUsed::Gpu { .. }));
     let w = reference::refine_curve(&c, &s, 4, Boundary::Periodic).unwrap();
     let plan = plan_curve(15, 2, &s, 4, Boundary::Periodic).unwrap();
-    assert_close("auto curve", &curve.data, &w.data, curve_tolerance(&plan));
+    assert_close("gpu curve", &curve.data, &w.data, curve_tolerance(&plan));
     let (all, _) = door(c.clone(), &s, 4, Boundary::Periodic, Backend::Gpu, true);
     assert_eq!(all.len(), 4);
 }
@@ -300,6 +347,10 @@ pub fn tests() -> Vec<harness::Test> {
         harness::cpu(
             "cpu_backends_match_the_reference",
             cpu_backends_match_the_reference,
+        ),
+        harness::gpu(
+            "auto_is_the_cpu_on_a_software_adapter",
+            auto_is_the_cpu_on_a_software_adapter,
         ),
         harness::gpu(
             "gpu_and_auto_backends_run_on_the_gpu",
