@@ -3,27 +3,118 @@
 //! decides a result — schemes, plans, boundaries, backends, checks — is the
 //! Rust library's, so Python and the command line cannot disagree.
 
-use numpy::{IntoPyArray, PyArrayDyn, PyArrayMethods, PyReadonlyArrayDyn, PyUntypedArrayMethods};
-use pyo3::exceptions::{PyRuntimeError, PyValueError};
+use numpy::{IntoPyArray, PyArrayMethods, PyReadonlyArrayDyn, PyUntypedArrayMethods};
+use pyo3::exceptions::{
+    PyFileNotFoundError, PyOSError, PyPermissionError, PyRuntimeError, PyValueError,
+};
 use pyo3::prelude::*;
 use serde::de::DeserializeOwned;
 use std::path::Path;
-use subdiv::backend::{self, Backend};
+use subdiv::backend::{self, Backend, BackendUsed};
 use subdiv::block::BlockPlan;
 use subdiv::cpu::CpuOptions;
-use subdiv::{Boundary, Curve, Data, Error, Grid, Scheme};
+use subdiv::{Boundary, Curve, Data, Error, Grid, Precision, Scheme};
 
-/// Input errors become `ValueError`, GPU failures `RuntimeError`; both carry
-/// the command line's message.
+/// Input errors become `ValueError`, a missing file `FileNotFoundError`
+/// (other file errors `OSError`), GPU failures `RuntimeError`; each carries
+/// the library's message with the command line's flags spelled as this
+/// package's keywords ([`keywords_for_flags`]).
 fn py_err(e: Error) -> PyErr {
+    let msg = keywords_for_flags(&e.to_string());
     match e {
+        Error::Io { source, path, .. } => {
+            let errno = source.raw_os_error().unwrap_or(0);
+            let args = (errno, msg, path.display().to_string());
+            match source.kind() {
+                std::io::ErrorKind::NotFound => PyFileNotFoundError::new_err(args),
+                std::io::ErrorKind::PermissionDenied => PyPermissionError::new_err(args),
+                _ => PyOSError::new_err(args),
+            }
+        }
         Error::Gpu(_)
         | Error::NoAdapter(_)
         | Error::NoRenderAdapter(_)
-        | Error::DeviceLimit { .. }
-        | Error::Io { .. } => PyRuntimeError::new_err(e.to_string()),
-        e => PyValueError::new_err(e.to_string()),
+        | Error::DeviceLimit { .. } => PyRuntimeError::new_err(msg),
+        _ => PyValueError::new_err(msg),
     }
+}
+
+/// The switches among the command line's flags (they take no value).
+const SWITCHES: &[&str] = &[
+    "grid",
+    "allow-nonconvergent",
+    "all-levels",
+    "no-separable",
+    "no-fuse",
+    "gpu-tiles",
+    "colormap",
+    "control-net",
+    "no-axes",
+    "json",
+    "quick",
+];
+
+/// A library message with the command line's flags written as this
+/// package's keywords: `--backend cpu` becomes `backend='cpu'`, `--grid`
+/// `grid=True`, `--memory-budget` `memory_budget=`; the advice to stream
+/// with `--memory-budget` becomes the advice to use `subdiv.dask.refine`.
+fn keywords_for_flags(msg: &str) -> String {
+    let msg = msg.replace(
+        "stream it to a .npy file with --memory-budget",
+        "refine it block by block with subdiv.dask.refine (e.g. into zarr)",
+    );
+    let mut out = String::with_capacity(msg.len());
+    let mut rest = msg.as_str();
+    while let Some(at) = rest.find("--") {
+        let (head, tail) = rest.split_at(at);
+        out.push_str(head);
+        let name_len = tail[2..]
+            .find(|c: char| !(c.is_ascii_lowercase() || c.is_ascii_digit() || c == '-'))
+            .unwrap_or(tail.len() - 2);
+        let name = &tail[2..2 + name_len];
+        let starts_word = head.is_empty() || head.ends_with([' ', '(', '`', '\'', '"']);
+        if name.is_empty() || !starts_word || !name.starts_with(|c: char| c.is_ascii_lowercase()) {
+            out.push_str("--");
+            rest = &tail[2..];
+            continue;
+        }
+        let key = name.replace('-', "_");
+        let after = &tail[2 + name_len..];
+        if SWITCHES.contains(&name) {
+            out.push_str(&format!("{key}=True"));
+            rest = after;
+            continue;
+        }
+        // A value written after the flag (`--backend cpu`): quote it.
+        let value = after
+            .strip_prefix(' ')
+            .map(|v| {
+                let n = v
+                    .find(|c: char| c.is_whitespace() || matches!(c, ',' | ';' | ')'))
+                    .unwrap_or(v.len());
+                &v[..n]
+            })
+            .filter(|v| !v.is_empty() && !v.starts_with("--") && *v != "to" && *v != "or");
+        match value {
+            Some(v) if v.parse::<f64>().is_ok() => {
+                out.push_str(&format!("{key}={v}"));
+                rest = &after[1 + v.len()..];
+            }
+            Some(v)
+                if v.chars()
+                    .all(|c| c.is_ascii_alphanumeric() || "._/".contains(c)) =>
+            {
+                out.push_str(&format!("{key}='{v}'"));
+                rest = &after[1 + v.len()..];
+            }
+            _ => {
+                out.push_str(&format!("{key}="));
+                rest = after;
+            }
+        }
+    }
+    out.push_str(rest);
+    out
 }
 
 fn value_err(msg: impl Into<String>) -> PyErr {
@@ -39,17 +130,30 @@ fn scheme_from(s: &SchemeSpec) -> PyResult<Scheme> {
     scheme_of(&s.0, s.1, s.2, &s.3, s.4, s.5.as_deref(), s.6, s.7)
 }
 
-/// The input array as the engine's data, and whether it had no components axis.
-fn input_of(data: &PyReadonlyArrayDyn<'_, f64>, grid: bool) -> PyResult<(Data, bool)> {
+/// The input array as the engine's data (f64; f32 values widen exactly),
+/// and whether it had no components axis.
+fn input_of<T: numpy::Element + Copy + Into<f64>>(
+    data: &PyReadonlyArrayDyn<'_, T>,
+    grid: bool,
+) -> PyResult<(Data, bool)> {
     let (shape, dim) = shape_of(data.shape(), grid)?;
     let scalar = data.ndim() == shape.len();
     // Read straight from numpy's buffer when it is contiguous; the engine
     // takes one copy as its input (1/r^K of the output).
-    let values = match data.as_slice() {
-        Ok(s) => s.to_vec(),
-        Err(_) => data.as_array().iter().copied().collect(),
+    let values: Vec<f64> = match data.as_slice() {
+        Ok(s) => s.iter().map(|&x| x.into()).collect(),
+        Err(_) => data.as_array().iter().map(|&x| x.into()).collect(),
     };
     Ok((data_of(values, &shape, dim)?, scalar))
+}
+
+/// The input array (float64 or float32) as the engine's data.
+fn any_input_of(data: &Bound<'_, PyAny>, grid: bool) -> PyResult<(Data, bool)> {
+    if let Ok(a) = data.extract::<PyReadonlyArrayDyn<'_, f32>>() {
+        return input_of(&a, grid);
+    }
+    let a = data.extract::<PyReadonlyArrayDyn<'_, f64>>()?;
+    input_of(&a, grid)
 }
 
 /// The scheme named by the Python keywords (see `subdiv.refine`).
@@ -101,6 +205,11 @@ fn backend_of(s: &str) -> PyResult<Backend> {
 fn shape_of(shape: &[usize], grid: bool) -> PyResult<(Vec<usize>, usize)> {
     match (grid, shape) {
         (false, [n]) => Ok((vec![*n], 1)),
+        (false, [n, d]) if *d > subdiv::data::MAX_DIM => Err(value_err(format!(
+            "a curve is an array of shape (N,) or (N, D) with D = 1..={} components, got \
+             shape ({n}, {d}); pass grid=True to refine it as an {n}×{d} grid",
+            subdiv::data::MAX_DIM
+        ))),
         (false, [n, d]) => Ok((vec![*n], *d)),
         (true, [r, c]) => Ok((vec![*r, *c], 1)),
         (true, [r, c, d]) => Ok((vec![*r, *c], *d)),
@@ -135,49 +244,158 @@ fn out_shape(d: &Data, scalar: bool) -> Vec<usize> {
     s
 }
 
-fn to_numpy<'py>(py: Python<'py>, d: Data, scalar: bool) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+fn to_numpy<'py>(py: Python<'py>, d: Data, scalar: bool) -> PyResult<Bound<'py, PyAny>> {
     let shape = out_shape(&d, scalar);
     let values = match d {
         Data::Curve(c) => c.data,
         Data::Grid(g) => g.data,
     };
     // The engine's vector becomes the array's buffer: no copy.
-    values.into_pyarray(py).reshape(shape)
+    Ok(values.into_pyarray(py).reshape(shape)?.into_any())
 }
 
-/// Refines `data`; returns `(levels, backend_used)` with the last level only
-/// unless `all_levels` (then levels 1..=K).
+/// f32 values of `shape` (points per axis), with `dim` components unless
+/// `scalar`, as a numpy array that owns them.
+fn f32_to_numpy<'py>(
+    py: Python<'py>,
+    values: Vec<f32>,
+    shape: &[usize],
+    dim: usize,
+    scalar: bool,
+) -> PyResult<Bound<'py, PyAny>> {
+    let mut shape = shape.to_vec();
+    if !scalar {
+        shape.push(dim);
+    }
+    Ok(values.into_pyarray(py).reshape(shape)?.into_any())
+}
+
+/// What ran, for `subdiv.BackendUsed`: the words (as the CLI prints them),
+/// the backend's name and the precision it computed in.
+type Used = (String, String, String);
+
+fn used_of(u: &BackendUsed) -> Used {
+    let name = match u {
+        BackendUsed::Cpu => "cpu",
+        BackendUsed::Reference => "reference",
+        BackendUsed::Gpu { .. } => "gpu",
+    };
+    let precision = match u.precision() {
+        Precision::F32 => "f32",
+        Precision::F64 => "f64",
+    };
+    (u.to_string(), name.into(), precision.into())
+}
+
+/// Levels `first..=last` of `input` (f64 values widened from the caller's
+/// f32) refined in f32 on the fast CPU backend: each level planned for the
+/// whole array and run as one block ([`BlockPlan`]), exactly as the Dask
+/// path runs its blocks, so both give the same values bit for bit. The
+/// door's plan is built first for its checks (size limits, finite taps).
+fn refine_f32_cpu(
+    input: &Data,
+    scheme: &Scheme,
+    levels: std::ops::RangeInclusive<usize>,
+    boundary: Boundary,
+) -> subdiv::Result<Vec<(Vec<f32>, Vec<usize>)>> {
+    let (shape, dim) = match input {
+        Data::Curve(c) => (vec![c.len()], c.dim),
+        Data::Grid(g) => (vec![g.rows, g.cols], g.dim),
+    };
+    let values: Vec<f32> = input.values().iter().map(|&x| x as f32).collect();
+    let opts = CpuOptions::default();
+    let mut out = Vec::new();
+    for k in levels {
+        let job = subdiv::Job::new(input.clone(), scheme.clone(), k, boundary);
+        subdiv::plan::Plan::new(&job, subdiv::plan::Target::Cpu)?;
+        let plan = BlockPlan::new(&shape, dim, scheme, k, boundary, &opts)?;
+        let whole: Vec<(i64, i64)> = plan
+            .output_shape()
+            .iter()
+            .map(|&n| (0, n as i64 - 1))
+            .collect();
+        out.push((
+            plan.refine_block_from(&whole, &values)?,
+            plan.output_shape().to_vec(),
+        ));
+    }
+    Ok(out)
+}
+
+/// Refines `data` (a float64 or float32 array); returns `(levels,
+/// used)` with the last level only unless `all_levels` (then levels 1..=K).
+/// float64 input is refined through the library's door on `backend` and
+/// comes back as float64. float32 input comes back as float32: computed in
+/// f32 on the fast CPU backend when `backend` is `cpu`, or `auto` without a
+/// hardware GPU; otherwise through the door (the GPU computes in f32, the
+/// reference in f64) and rounded to f32.
 #[pyfunction]
+#[allow(clippy::too_many_arguments)]
 fn refine<'py>(
     py: Python<'py>,
-    data: PyReadonlyArrayDyn<'py, f64>,
+    data: &Bound<'py, PyAny>,
     grid: bool,
     spec: SchemeSpec,
     levels: usize,
     boundary: &str,
     backend: &str,
     all_levels: bool,
-) -> PyResult<(Vec<Bound<'py, PyArrayDyn<f64>>>, String)> {
+) -> PyResult<(Vec<Bound<'py, PyAny>>, Used)> {
     let scheme = scheme_from(&spec)?;
     let boundary = boundary_of(boundary)?;
     let backend = backend_of(backend)?;
-    let (input, scalar) = input_of(&data, grid)?;
-    let result = py.detach(move || -> subdiv::Result<(Vec<Data>, String)> {
+    let single = data.extract::<PyReadonlyArrayDyn<'py, f32>>().is_ok();
+    let (input, scalar) = any_input_of(data, grid)?;
+    let dim = input.dim();
+    let range = if all_levels {
+        1..=levels
+    } else {
+        levels..=levels
+    };
+    if single {
+        let on_cpu = match backend {
+            Backend::Cpu => true,
+            Backend::Auto => py.detach(|| backend::auto_gpu().is_none()),
+            _ => false,
+        };
+        if on_cpu {
+            let got = py
+                .detach(|| refine_f32_cpu(&input, &scheme, range, boundary))
+                .map_err(py_err)?;
+            let arrays = got
+                .into_iter()
+                .map(|(v, shape)| f32_to_numpy(py, v, &shape, dim, scalar))
+                .collect::<PyResult<Vec<_>>>()?;
+            let used = ("cpu (fast f32)".into(), "cpu".into(), "f32".into());
+            return Ok((arrays, used));
+        }
+    }
+    let result = py.detach(move || -> subdiv::Result<(Vec<Data>, BackendUsed)> {
         // The library's one door: the same job, plan and checks as the CLI.
         let mut job = subdiv::Job::new(input, scheme, levels, boundary);
         if all_levels {
             job = job.every_level();
         }
         let r = subdiv::refine(&job, backend)?;
-        let used = r.used.to_string();
+        let used = r.used.clone();
         Ok((r.into_levels(), used))
     });
     let (levels_out, used) = result.map_err(py_err)?;
     let arrays = levels_out
         .into_iter()
-        .map(|d| to_numpy(py, d, scalar))
+        .map(|d| {
+            if !single {
+                return to_numpy(py, d, scalar);
+            }
+            let shape = match &d {
+                Data::Curve(c) => vec![c.len()],
+                Data::Grid(g) => vec![g.rows, g.cols],
+            };
+            let v: Vec<f32> = d.values().iter().map(|&x| x as f32).collect();
+            f32_to_numpy(py, v, &shape, dim, scalar)
+        })
         .collect::<PyResult<Vec<_>>>()?;
-    Ok((arrays, used))
+    Ok((arrays, used_of(&used)))
 }
 
 /// A whole-array job planned once and refined block by block (the Dask
@@ -354,7 +572,7 @@ fn analyze_json(py: Python<'_>, keywords: &str) -> PyResult<String> {
 #[allow(clippy::too_many_arguments)]
 fn render(
     py: Python<'_>,
-    data: PyReadonlyArrayDyn<'_, f64>,
+    data: &Bound<'_, PyAny>,
     grid: bool,
     spec: SchemeSpec,
     levels: usize,
@@ -366,7 +584,7 @@ fn render(
     let scheme = scheme_from(&spec)?;
     let boundary = boundary_of(boundary)?;
     let backend = backend_of(backend)?;
-    let (input, _) = input_of(&data, grid)?;
+    let (input, _) = any_input_of(data, grid)?;
     let (files, used) = py
         .detach(|| {
             let how = subdiv::render::job::Refinement {

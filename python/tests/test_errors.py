@@ -50,7 +50,7 @@ def test_mask_file_that_does_not_parse(tmp_path):
     p.write_text("{ not json")
     with pytest.raises(ValueError):
         subdiv.refine(np.arange(8.0), scheme="custom", mask=str(p))
-    with pytest.raises((ValueError, RuntimeError)):
+    with pytest.raises(FileNotFoundError, match="keyword mask.*missing.json"):
         subdiv.refine(np.arange(8.0), scheme="custom", mask=str(tmp_path / "missing.json"))
 
 

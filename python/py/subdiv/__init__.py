@@ -2,9 +2,10 @@
 
 The binary family P(m, n, mu) (and its bivariate form on grids), the ternary
 4-point non-stationary interpolating scheme, and custom masks, refined on the
-GPU (wgpu, f32), the fast multi-threaded CPU backend (f64) or the f64
-reference. The keywords mirror ``subdiv refine``; every result and every
-error comes from the Rust library, so Python and the command line agree.
+fast multi-threaded CPU backend (f64, or f32 for float32 data), the GPU
+(wgpu, f32) or the f64 reference. The keywords mirror ``subdiv refine``;
+every result and every error comes from the Rust library, so Python and the
+command line agree.
 
 >>> import numpy as np, subdiv
 >>> subdiv.refine(np.array([1.0, 0, 0, 0]), backend="reference")[:4]
@@ -16,11 +17,14 @@ array([0.05 , 0.225, 0.45 , 0.55 ])
 
 from __future__ import annotations
 
+import errno
 import json
 import math
 import os
 import shutil
+import sys
 import tempfile
+import warnings
 from fractions import Fraction
 from numbers import Integral, Real
 from typing import Any, Optional, Union
@@ -29,10 +33,67 @@ import numpy as np
 
 from . import _subdiv
 
-__all__ = ["refine", "refine_and_report", "analyze", "render", "gpu_info", "__version__"]
+__all__ = [
+    "refine",
+    "refine_and_report",
+    "analyze",
+    "render",
+    "gpu_info",
+    "BackendUsed",
+    "PrecisionWarning",
+    "Picture",
+    "__version__",
+]
 __version__ = _subdiv.__version__
 
 Mask = Union[dict, str, "os.PathLike[str]", None]
+
+# The most levels a job may ask for before any size check: far beyond every
+# output limit (each level multiplies the points by the arity, 2 or 3).
+_MAX_LEVELS = 2**32
+_MAX_INDEX = 2**32 - 1
+
+
+class PrecisionWarning(UserWarning):
+    """A float64 result was computed in f32 (on the GPU): about 7 significant
+    digits, not 16. Pass ``backend="cpu"`` for f64, or float32 data (or
+    ``dtype=np.float32``) to ask for f32 results."""
+
+
+class BackendUsed(str):
+    """What refined a result, as the command line prints it (e.g.
+    ``"cpu (fast f64)"`` or ``"gpu (llvmpipe …)"``), with its parts:
+    ``backend`` (``"cpu"``, ``"gpu"`` or ``"reference"``) and ``precision``
+    (``"f32"`` or ``"f64"``, what the values were computed in)."""
+
+    backend: str
+    precision: str
+
+    def __new__(cls, words: str, backend: str, precision: str) -> "BackendUsed":
+        self = super().__new__(cls, words)
+        self.backend = backend
+        self.precision = precision
+        return self
+
+    def __reduce__(self):
+        return (BackendUsed, (str(self), self.backend, self.precision))
+
+
+class Picture(bytes):
+    """A PNG picture: its bytes (``bytes(picture)``) that notebooks show
+    (``_repr_png_``)."""
+
+    def _repr_png_(self) -> bytes:
+        return bytes(self)
+
+
+def __getattr__(name: str):
+    # `subdiv.dask` without importing it first (it imports dask only when used).
+    if name == "dask":
+        import importlib
+
+        return importlib.import_module(".dask", __name__)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 def _mu_text(mu: Any) -> str:
@@ -54,13 +115,21 @@ def _mu_text(mu: Any) -> str:
     raise ValueError(f"invalid parameter mu = {mu!r}: give a number or a string like '1/10'")
 
 
-def _mask_arg(mask: Mask) -> tuple[Optional[str], bool]:
+def _must_exist(name: str, path) -> None:
+    """``FileNotFoundError`` naming the keyword when ``path`` is no file."""
+    p = os.fspath(path)
+    if not os.path.exists(p):
+        raise FileNotFoundError(errno.ENOENT, f"no such file for keyword {name}", p)
+
+
+def _mask_arg(mask: Mask) -> tuple:
     """(text or path, is_path) for the native call."""
     if mask is None:
         return None, False
     if isinstance(mask, dict):
         return json.dumps(mask), False
     if isinstance(mask, (str, os.PathLike)):
+        _must_exist("mask", mask)
         return os.fspath(mask), True
     raise ValueError(
         f"invalid parameter mask = {type(mask).__name__}: give a dict in the JSON mask format or a path"
@@ -75,7 +144,14 @@ def _scheme_args(scheme, m, n, mu, beta0, mask, allow_nonconvergent):
     for name, v in (("m", m), ("n", n)):
         if isinstance(v, bool) or not isinstance(v, Integral) or v < 0:
             raise ValueError(f"invalid parameter {name} = {v!r}: a non-negative integer")
-    beta0 = float(beta0)
+        if v > _MAX_INDEX:
+            raise ValueError(f"invalid parameter {name} = {v!r}: at most {_MAX_INDEX}")
+    if isinstance(beta0, bool) or not isinstance(beta0, Real):
+        raise TypeError(f"invalid parameter beta0 = {beta0!r}: a real number")
+    try:
+        beta0 = float(beta0)
+    except OverflowError:
+        raise ValueError(f"invalid parameter beta0 = {beta0!r}: beyond the range of a float") from None
     text, is_path = _mask_arg(mask)
     return (scheme, int(m), int(n), _mu_text(mu), beta0, text, is_path, bool(allow_nonconvergent))
 
@@ -83,18 +159,70 @@ def _scheme_args(scheme, m, n, mu, beta0, mask, allow_nonconvergent):
 def _levels_arg(levels) -> int:
     if isinstance(levels, bool) or not isinstance(levels, Integral) or levels < 0:
         raise ValueError(f"invalid parameter levels = {levels!r}: a non-negative integer")
+    if levels > _MAX_LEVELS:
+        raise ValueError(
+            f"invalid parameter levels = {levels!r}: far too many levels (each multiplies the "
+            "points by the scheme's arity); at most a few dozen fit any size limit"
+        )
     return int(levels)
 
 
-def _as_input(data) -> np.ndarray:
+def _backend_arg(backend) -> str:
+    """The backend keyword, or with ``None`` the ``SUBDIV_BACKEND``
+    environment variable (as the command line reads it), else ``auto``."""
+    if backend is None:
+        env = os.environ.get("SUBDIV_BACKEND", "").strip()
+        if not env:
+            return "auto"
+        if env.lower() not in ("auto", "cpu", "gpu", "reference", "ref"):
+            raise ValueError(
+                f"invalid value SUBDIV_BACKEND={env!r} in the environment: use cpu, gpu, auto or reference"
+            )
+        return env
+    if not isinstance(backend, str):
+        raise TypeError(f"invalid parameter backend = {backend!r}: a string (cpu, gpu, auto or reference)")
+    return backend
+
+
+def _result_dtype(a: np.ndarray, dtype) -> np.dtype:
+    """float32 data stay float32, everything else (integers, booleans,
+    float16, float64) becomes float64, as numpy promotes; ``dtype``
+    overrides (float32 or float64 only)."""
+    if dtype is None:
+        return np.dtype(np.float32) if a.dtype == np.float32 else np.dtype(np.float64)
+    try:
+        dt = np.dtype(dtype)
+    except TypeError:
+        raise TypeError(f"invalid parameter dtype = {dtype!r}: np.float32 or np.float64") from None
+    if dt not in (np.dtype(np.float32), np.dtype(np.float64)):
+        raise ValueError(f"invalid parameter dtype = {dtype!r}: np.float32 or np.float64")
+    return dt
+
+
+def _as_input(data, dtype=None) -> np.ndarray:
+    """The data as a contiguous float32 or float64 array (the result's
+    dtype, see :func:`_result_dtype`), without a copy when it already is."""
     try:
         a = np.asarray(data)
     except Exception as e:  # ragged lists and the like
         raise ValueError(f"input data is not an array of numbers: {e}") from None
     if a.dtype.kind not in "fiub":
         raise ValueError(f"input data must be real numbers, got dtype {a.dtype}")
-    # No copy when the array is already contiguous float64.
-    return np.ascontiguousarray(a, dtype=np.float64)
+    return np.ascontiguousarray(a, dtype=_result_dtype(a, dtype))
+
+
+def _check_out(out, shape: tuple, dtype: np.dtype) -> np.ndarray:
+    """``out`` if it is a writable ndarray (an ``np.memmap`` too) of the
+    result's ``shape`` and ``dtype``; else ``ValueError`` naming ``out``."""
+    if not isinstance(out, np.ndarray):
+        raise TypeError(f"invalid parameter out: a numpy array (or np.memmap), got {type(out).__name__}")
+    if tuple(out.shape) != tuple(shape):
+        raise ValueError(f"invalid parameter out: the result has shape {tuple(shape)}, out has {out.shape}")
+    if out.dtype != dtype:
+        raise ValueError(f"invalid parameter out: the result has dtype {dtype}, out has {out.dtype}")
+    if not out.flags.writeable:
+        raise ValueError("invalid parameter out: the array is read-only")
+    return out
 
 
 def refine(
@@ -109,26 +237,51 @@ def refine(
     levels: int = 1,
     boundary: str = "periodic",
     grid: bool = False,
-    backend: str = "auto",
+    backend: Optional[str] = None,
     all_levels: bool = False,
     allow_nonconvergent: bool = False,
+    dtype=None,
+    out: Optional[np.ndarray] = None,
 ):
-    """Refines a curve or a grid; returns float64 numpy arrays.
+    """Refines a curve or a grid; returns numpy arrays.
 
     ``data`` is a curve ``(N,)`` or ``(N, D)``, or with ``grid=True`` a grid
-    ``(R, C)`` or ``(R, C, D)`` (``D = 1..4`` components). The result has the
-    same layout. ``scheme`` is ``"binary"`` (P(m, n, mu); ``mu`` a float or an
+    ``(R, C)`` or ``(R, C, D)`` (``D = 1..4`` components, last axis). The
+    result has the same layout: a curve of ``N`` points becomes ``2N``
+    (``periodic``, binary schemes; ``3N`` ternary) and a grid refines along
+    both axes. ``scheme`` is ``"binary"`` (P(m, n, mu); ``mu`` a float or an
     exact ``"p/q"`` string), ``"ternary"`` (``beta0``) or ``"custom"``
-    (``mask``: a dict in the JSON mask format or a path to one). ``boundary``
-    is ``periodic``, ``trim`` (``open``), ``extrapolate`` or ``reflect``.
-    ``backend`` is ``auto`` (the GPU when an adapter opens, else the fast
-    CPU backend), ``gpu`` (f32), ``cpu`` (fast f64) or ``reference`` (the f64
-    oracle). With ``all_levels=True`` returns the list of levels 1..K.
+    (``mask``: a dict in the JSON mask format or a path to one).
 
-    Bad input raises ``ValueError``, GPU failures ``RuntimeError``, each
-    with the command line's message. The GIL is released while refining.
+    ``boundary`` (the names of ``numpy.pad`` and ``scipy.ndimage`` in
+    brackets): ``periodic`` (numpy ``wrap``, scipy ``wrap`` / ``grid-wrap``),
+    ``trim`` (alias ``open``: only fully determined outputs, no padding),
+    ``extrapolate`` (linear ghost points, the input's extent kept) or
+    ``reflect`` (mirrored about the end samples, which are not repeated:
+    numpy ``reflect``, scipy ``mirror``).
+
+    ``backend``: ``"auto"`` (a hardware GPU when one opens, else the fast CPU
+    backend; a software adapter such as lavapipe is never chosen), ``"cpu"``
+    (fast, f64 or f32), ``"gpu"`` (f32, any adapter) or ``"reference"`` (the
+    f64 oracle); ``None`` reads ``SUBDIV_BACKEND`` from the environment, as
+    the command line does, else ``"auto"``.
+
+    Dtypes: float32 data give float32 results (computed in f32 on the CPU
+    backend), everything else float64 (integers are promoted, as numpy
+    does); ``dtype=np.float32`` or ``np.float64`` overrides. A float64
+    result computed in f32 (on the GPU) warns with :class:`PrecisionWarning`.
+    :func:`refine_and_report` also says which backend ran, in which
+    precision.
+
+    ``out``: an array (or ``np.memmap``) of the result's shape and dtype to
+    write into; it is returned. With ``all_levels=True`` returns the list of
+    levels 1..K (``out`` is not taken).
+
+    Bad input raises ``ValueError`` (``TypeError`` for a wrong type), a
+    missing mask file ``FileNotFoundError``, GPU failures ``RuntimeError``.
+    The GIL is released while refining.
     """
-    out, _used = refine_and_report(
+    res, _used = refine_and_report(
         data,
         scheme=scheme,
         m=m,
@@ -142,8 +295,11 @@ def refine(
         backend=backend,
         all_levels=all_levels,
         allow_nonconvergent=allow_nonconvergent,
+        dtype=dtype,
+        out=out,
+        _stacklevel=3,
     )
-    return out
+    return res
 
 
 def refine_and_report(
@@ -158,19 +314,62 @@ def refine_and_report(
     levels=1,
     boundary="periodic",
     grid=False,
-    backend="auto",
+    backend=None,
     all_levels=False,
     allow_nonconvergent=False,
+    dtype=None,
+    out=None,
+    _stacklevel=2,
 ):
-    """:func:`refine`, returning ``(result, backend_used)``, where
-    ``backend_used`` names what ran, e.g. ``"cpu (fast f64)"`` or
-    ``"gpu (llvmpipe …)"``."""
+    """:func:`refine`, returning ``(result, used)``, where ``used`` is a
+    :class:`BackendUsed`: the words the command line prints (e.g.
+    ``"cpu (fast f64)"`` or ``"gpu (llvmpipe …)"``), with ``used.backend``
+    and ``used.precision`` (``"f32"`` or ``"f64"``)."""
     args = _scheme_args(scheme, m, n, mu, beta0, mask, allow_nonconvergent)
-    arr = _as_input(data)
-    out, used = _subdiv.refine(
-        arr, bool(grid), args, _levels_arg(levels), str(boundary), str(backend), bool(all_levels)
+    levels = _levels_arg(levels)
+    backend = _backend_arg(backend)
+    boundary = _str_arg("boundary", boundary)
+    arr = _as_input(data, dtype)
+    if out is not None:
+        if all_levels:
+            raise ValueError("invalid parameter out: all_levels=True returns one array per level")
+        shape = _result_shape(arr, bool(grid), args, levels, boundary)
+        if shape is not None:  # else the refinement names the shape's fault
+            _check_out(out, shape, arr.dtype)
+    res, (words, name, precision) = _subdiv.refine(
+        arr, bool(grid), args, levels, boundary, backend, bool(all_levels)
     )
-    return (out if all_levels else out[0]), used
+    used = BackendUsed(words, name, precision)
+    if arr.dtype == np.float64 and precision == "f32":
+        warnings.warn(
+            f"float64 data were refined in f32 on {used}: about 7 significant digits; "
+            "pass backend='cpu' for f64",
+            PrecisionWarning,
+            stacklevel=_stacklevel,
+        )
+    if all_levels:
+        return res, used
+    if out is not None:
+        out[...] = res[0]
+        return out, used
+    return res[0], used
+
+
+def _str_arg(name: str, value) -> str:
+    if not isinstance(value, str):
+        raise TypeError(f"invalid parameter {name} = {value!r}: a string")
+    return value
+
+
+def _result_shape(arr: np.ndarray, grid: bool, args: tuple, levels: int, boundary: str) -> Optional[tuple]:
+    """The shape :func:`refine` returns for ``arr``, from the library's plan;
+    ``None`` when ``arr`` is no curve or grid (the refinement says why)."""
+    spatial = 2 if grid else 1
+    dim = int(arr.shape[spatial]) if arr.ndim == spatial + 1 else 1
+    if arr.ndim not in (spatial, spatial + 1) or not 1 <= dim <= 4:
+        return None
+    plan = _subdiv.Plan([int(s) for s in arr.shape[:spatial]], dim, args, levels, boundary)
+    return tuple(plan.output_shape()) + tuple(arr.shape[spatial:])
 
 
 def _json_value(value: Any) -> Any:
@@ -205,9 +404,12 @@ def _keywords(kw: dict, tmp: str) -> str:
                 json.dump(value, f)
             value = path
         if key == "input" and not isinstance(value, (str, os.PathLike)):
-            path = os.path.join(tmp, "input.csv")
-            np.savetxt(path, np.asarray(value, dtype=np.float64), delimiter=",", fmt="%r")
+            # The values themselves (binary float64), not their text.
+            path = os.path.join(tmp, "input.npy")
+            np.save(path, _as_input(value, np.float64))
             value = path
+        if key in ("input", "mask", "claims") and isinstance(value, (str, os.PathLike)):
+            _must_exist(key, value)
         out[key] = value
     return json.dumps(out, default=_json_value)
 
@@ -233,6 +435,9 @@ def analyze(**kw) -> dict:
     return json.loads(text)
 
 
+_PICTURE_EXTENSIONS = (".png",)
+
+
 def render(
     data,
     *,
@@ -246,7 +451,7 @@ def render(
     levels: int = 1,
     boundary: str = "periodic",
     grid: bool = False,
-    backend: str = "auto",
+    backend: Optional[str] = None,
     allow_nonconvergent: bool = False,
     **flags,
 ):
@@ -254,8 +459,10 @@ def render(
     draws it — a surface through the GPU render pipeline (``grid=True``;
     needs a GPU adapter, e.g. lavapipe) or a curve plot.
 
-    With ``output=None`` returns the PNG's bytes; with a path, writes it
-    there and returns ``None``. The other keywords are the command's picture
+    With ``output=None`` returns a :class:`Picture`: the PNG's bytes
+    (``bytes(picture)``), shown inline by notebooks; with a ``.png`` path,
+    writes it there and returns ``None`` (another extension raises
+    ``ValueError``). The other keywords are the command's picture
     flags with ``_`` for ``-`` (the fields of the library's
     ``RenderOptions``): ``size="800x600"``, ``azimuth``, ``elevation``,
     ``colormap=True`` (or ``"viridis"``), ``control_net=True``,
@@ -265,16 +472,26 @@ def render(
     ``ValueError`` naming the keyword.
     """
     args = _scheme_args(scheme, m, n, mu, beta0, mask, allow_nonconvergent)
+    levels = _levels_arg(levels)
+    backend = _backend_arg(backend)
+    boundary = _str_arg("boundary", boundary)
+    if output is not None:
+        if not isinstance(output, (str, os.PathLike)):
+            raise TypeError(f"invalid parameter output = {output!r}: a path to a .png file, or None")
+        ext = os.path.splitext(os.fspath(output))[1].lower()
+        if ext not in _PICTURE_EXTENSIONS:
+            raise ValueError(
+                f"invalid parameter output = {os.fspath(output)!r}: render writes PNG pictures; "
+                "give a path ending in .png"
+            )
     tmp = tempfile.mkdtemp(prefix="subdiv-render-")
     try:
         target = os.path.join(tmp, "picture.png") if output is None else os.fspath(output)
         options = _keywords({**flags, "output": target}, tmp)
-        _subdiv.render(
-            _as_input(data), bool(grid), args, _levels_arg(levels), str(boundary), str(backend), options
-        )
+        _subdiv.render(_as_input(data), bool(grid), args, levels, boundary, backend, options)
         if output is None:
             with open(target, "rb") as f:
-                return f.read()
+                return Picture(f.read())
         return None
     finally:
         shutil.rmtree(tmp, ignore_errors=True)

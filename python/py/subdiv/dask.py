@@ -15,17 +15,25 @@ The result equals :func:`subdiv.refine` on the whole array; chunks smaller
 than the halo are allowed (their windows span several chunks).
 
 float64 input refines in f64; float32 input refines in f32 (half the memory
-and traffic) and stays float32.
+and traffic) and stays float32; ``dtype=`` overrides. The values are those
+of :func:`subdiv.refine` with ``backend="cpu"`` and the same dtype, bit for
+bit.
+
+``out_chunks=`` chooses the output's chunks instead (anything
+``dask.array.core.normalize_chunks`` takes for the output's shape: a block
+size, a size per axis, explicit sizes per axis, ``"auto"``); each output
+block then reads the input window its own range needs.
 """
 
 from __future__ import annotations
 
 import functools
+import math
 from typing import Any, List, Sequence, Tuple
 
 import numpy as np
 
-from . import _levels_arg, _scheme_args, _subdiv
+from . import _levels_arg, _result_dtype, _scheme_args, _subdiv
 
 __all__ = ["refine", "plan_blocks"]
 
@@ -115,12 +123,17 @@ def refine(
     backend: str = "auto",
     all_levels: bool = False,
     allow_nonconvergent: bool = False,
+    dtype=None,
+    out_chunks=None,
 ):
     """A lazy dask array: ``darr`` refined chunk by chunk (see the module docs).
 
     Same keywords as :func:`subdiv.refine`. Blocks run on the fast CPU
     backend in every worker (``backend`` may be ``"auto"`` or ``"cpu"``).
-    With ``all_levels=True`` returns a list of lazy arrays, levels 1..K.
+    ``out_chunks`` chooses the output chunks (default: each input chunk's
+    own outputs). With ``all_levels=True`` returns a list of lazy arrays,
+    levels 1..K. The shape, the components axis (D = 1..4) and the chunk
+    sizes (they must be known) are checked here, when the graph is built.
     """
     import dask
     import dask.array as da
@@ -135,7 +148,12 @@ def refine(
     darr = da.asarray(darr)
     if darr.dtype.kind not in "fiub":
         raise ValueError(f"input data must be real numbers, got dtype {darr.dtype}")
-    dtype = np.float32 if darr.dtype == np.float32 else np.float64
+    if any(math.isnan(c) for axis in darr.chunks for c in axis):
+        raise ValueError(
+            "the dask array's chunk sizes are unknown (NaN); call darr.compute_chunk_sizes() "
+            "(or build it with known chunks) before subdiv.dask.refine"
+        )
+    dtype = _result_dtype(darr, dtype).type
     darr = darr.astype(dtype)
     spatial = 2 if grid else 1
     if darr.ndim not in (spatial, spatial + 1):
@@ -143,25 +161,64 @@ def refine(
         raise ValueError(f"expected an array of shape {want}, got {darr.shape}")
     shape = tuple(int(s) for s in darr.shape[:spatial])
     dim = int(darr.shape[spatial]) if darr.ndim > spatial else 1
+    if not 1 <= dim <= 4:
+        hint = (
+            f"; pass grid=True to refine it as a {shape[0]}×{dim} grid"
+            if not grid and darr.ndim == 2
+            else ""
+        )
+        raise ValueError(
+            f"the last axis holds a point's components, D = 1..4, got shape {darr.shape}{hint}"
+        )
     if darr.ndim > spatial and len(darr.chunks[spatial]) > 1:
         # Components belong together: one chunk along the last axis.
         darr = darr.rechunk({spatial: -1})
+    boundary = str(boundary)
     if all_levels:
         return [
-            _refine_levels(darr, shape, dim, args, k, str(boundary), spatial, dtype, dask, da)
+            _refine_levels(darr, shape, dim, args, k, boundary, spatial, dtype, out_chunks, dask, da)
             for k in range(1, levels + 1)
         ]
-    return _refine_levels(darr, shape, dim, args, levels, str(boundary), spatial, dtype, dask, da)
+    return _refine_levels(darr, shape, dim, args, levels, boundary, spatial, dtype, out_chunks, dask, da)
 
 
-def _refine_levels(darr, shape, dim, args, levels, boundary, spatial, dtype, dask, da):
+def _chosen_cuts(out_chunks, out_shape, spatial: int, tail: tuple, dtype) -> List[List[int]]:
+    """Output cut points per axis from ``out_chunks`` (checked here)."""
+    from dask.array.core import normalize_chunks
+
+    full = tuple(out_shape) + tail
+    given = out_chunks
+    if isinstance(given, (tuple, list)) and len(given) == spatial and tail:
+        given = tuple(given) + (-1,)
+    try:
+        chunks = normalize_chunks(given, shape=full, dtype=dtype)
+    except Exception as e:
+        raise ValueError(f"invalid parameter out_chunks = {out_chunks!r} for an output of shape {full}: {e}") from None
+    if tail and len(chunks[spatial]) > 1:
+        raise ValueError(
+            f"invalid parameter out_chunks = {out_chunks!r}: the components axis (D = {tail[0]}) "
+            "is one chunk"
+        )
+    cuts = []
+    for a in range(spatial):
+        c = [0]
+        for size in chunks[a]:
+            c.append(c[-1] + int(size))
+        cuts.append(c)
+    return cuts
+
+
+def _refine_levels(darr, shape, dim, args, levels, boundary, spatial, dtype, out_chunks, dask, da):
     # Plan here, in the client, so that a bad job fails now with its message.
     plan = _plan(shape, dim, args, levels, boundary)
     out_shape = plan.output_shape()
-    cuts = [_out_cuts(darr.chunks[a], shape[a], out_shape[a]) for a in range(spatial)]
+    tail = (dim,) if darr.ndim > spatial else ()
+    if out_chunks is None:
+        cuts = [_out_cuts(darr.chunks[a], shape[a], out_shape[a]) for a in range(spatial)]
+    else:
+        cuts = _chosen_cuts(out_chunks, out_shape, spatial, tail, dtype)
     ranges = [[(c[k], c[k + 1] - 1) for k in range(len(c) - 1)] for c in cuts]
     wins = [[_window(plan, spatial, a, r) for r in ranges[a]] for a in range(spatial)]
-    tail = (dim,) if darr.ndim > spatial else ()
     task = dask.delayed(_refine_block, pure=True)
 
     def block(idx: Tuple[int, ...]):
