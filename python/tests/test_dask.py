@@ -142,3 +142,60 @@ def test_distributed_cluster_and_zarr(rng, tmp_path):
     back = np.asarray(zarr.open(store, mode="r")[...])
     assert back.shape == whole.shape
     assert rel_err(back, whole) <= 1e-12
+
+
+@pytest.mark.parametrize("boundary", BOUNDARIES)
+@pytest.mark.parametrize("dtype", [np.float64, np.float32])
+def test_bit_for_bit_equal_to_refine_on_the_cpu(rng, boundary, dtype):
+    # The same backend and dtype give the same values, not just close ones,
+    # however the output is cut into blocks.
+    if not _supported(boundary):
+        pytest.skip(f"{boundary} not supported")
+    for job in SCHEMES:
+        for grid, shape in ((False, (97, 2)), (False, (101,)), (True, (23, 19)), (True, (17, 13, 3))):
+            x = rng.standard_normal(shape).astype(dtype)
+            chunks = tuple(_chunks(rng, n) for n in shape[: 2 if grid else 1]) + tuple(shape[2 if grid else 1:])
+            want = subdiv.refine(x, grid=grid, levels=3, boundary=boundary, backend="cpu", **job)
+            got = sdask.refine(da.from_array(x, chunks=chunks), grid=grid, levels=3, boundary=boundary, **job)
+            got = got.compute(scheduler="sync")
+            assert got.dtype == want.dtype == dtype
+            assert np.array_equal(got, want), (job, shape, np.max(np.abs(got - want)))
+
+
+def test_out_chunks_are_the_callers(rng):
+    x = rng.standard_normal((40, 30))
+    want = subdiv.refine(x, grid=True, levels=2, boundary="reflect", backend="cpu")
+    R, C = want.shape
+
+    def cut(n, size):
+        return (size,) * (n // size) + ((n % size,) if n % size else ())
+
+    for out_chunks, sizes in (
+        (64, (cut(R, 64), cut(C, 64))),
+        ((50, C), (cut(R, 50), (C,))),
+        (((100, R - 100), (17, C - 17)), ((100, R - 100), (17, C - 17))),
+    ):
+        lazy = sdask.refine(da.from_array(x, chunks=7), grid=True, levels=2, boundary="reflect", out_chunks=out_chunks)
+        assert lazy.chunks == sizes
+        assert np.array_equal(lazy.compute(scheduler="sync"), want)
+    c = rng.standard_normal((50, 3))
+    lazy = sdask.refine(da.from_array(c, chunks=(9, 3)), levels=3, out_chunks=(100,))
+    assert lazy.chunks == ((100, 100, 100, 100), (3,))
+    assert np.array_equal(lazy.compute(scheduler="sync"), subdiv.refine(c, levels=3, backend="cpu"))
+    with pytest.raises(ValueError, match="out_chunks.*components"):
+        sdask.refine(da.from_array(c, chunks=(9, 3)), levels=3, out_chunks=(100, 1))
+    with pytest.raises(ValueError, match="out_chunks"):
+        sdask.refine(da.from_array(x, chunks=7), grid=True, levels=2, out_chunks=((10, 10), (120,)))
+
+
+def test_graph_build_checks_shape_d_and_chunks():
+    # Unknown chunk sizes (e.g. after boolean indexing) are refused by name.
+    a = da.from_array(np.arange(20.0), chunks=5)
+    unknown = a[a > 3]
+    with pytest.raises(ValueError, match="chunk sizes are unknown.*compute_chunk_sizes"):
+        sdask.refine(unknown)
+    # Too many components fails now, not at compute().
+    with pytest.raises(ValueError, match="D = 1..4"):
+        sdask.refine(da.zeros((10, 10, 10), chunks=5), grid=True)
+    with pytest.raises(ValueError, match="grid=True"):
+        sdask.refine(da.zeros((64, 64), chunks=16))

@@ -30,6 +30,10 @@ pub(crate) fn pairs<T: Float>(a: &Poly<'_, T>, out: &mut [T]) {
         // Outputs before the first whole q (phase 1 of the q before).
         let head = (a.i0.rem_euclid(2) as usize).min(out.len());
         let (h, rest) = out.split_at_mut(head);
+        // The head and the tail round as the vector body does (one rounding
+        // per multiply-add), so an output's value does not depend on where
+        // it falls in the run (a block of the output computes what the
+        // whole run computes there).
         scalar(a, a.i0, h);
         let i1 = a.i0 + head as i64;
         let nq = rest.len() / 2;
@@ -55,7 +59,8 @@ pub(crate) fn pairs<T: Float>(a: &Poly<'_, T>, out: &mut [T]) {
     super::simd::poly_q::<T, 2>(a, out)
 }
 
-/// Outputs from fine index `i0` on, one at a time.
+/// Outputs from fine index `i0` on, one at a time, with one rounding per
+/// multiply-add, as the AVX2 + FMA body.
 fn scalar<T: Float>(a: &Poly<'_, T>, i0: i64, out: &mut [T]) {
     let t = a.t2;
     for (k, o) in out.iter_mut().enumerate() {
@@ -65,7 +70,7 @@ fn scalar<T: Float>(a: &Poly<'_, T>, i0: i64, out: &mut [T]) {
         let s = (q - a.base) as usize;
         let mut acc = T::ZERO;
         for m in 0..t {
-            acc = acc + a.w[p * t + m] * a.rows[0][s + m];
+            acc = a.w[p * t + m].mul_add(a.rows[0][s + m], acc);
         }
         *o = acc;
     }

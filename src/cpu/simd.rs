@@ -149,15 +149,29 @@ pub(crate) fn lane_table<T: Float>(w: &[T], r: usize, t: usize, d: usize) -> Vec
     (0..t * rd).map(|k| w[(k % rd) / d * t + k / rd]).collect()
 }
 
-/// Scalar outputs `u` in `ua..ub` of one `q` (window starting at point `s`).
+/// Scalar outputs `u` in `ua..ub` of one `q` (window starting at point `s`);
+/// `FUSED`: one rounding per multiply-add, as the AVX2 + FMA vectors (the
+/// tail of a run then rounds as its body, so a value does not depend on
+/// where it falls in the run), else a separate multiply and add.
 #[inline(always)]
-fn lanes_scalar<T: Float>(a: &Lanes<'_, T>, s: usize, ua: usize, ub: usize, out: &mut [T]) {
+fn lanes_scalar<T: Float, const FUSED: bool>(
+    a: &Lanes<'_, T>,
+    s: usize,
+    ua: usize,
+    ub: usize,
+    out: &mut [T],
+) {
     let rd = a.r * a.d;
     for (o, u) in out.iter_mut().zip(ua..ub) {
         let c = u % a.d;
         let mut acc = T::ZERO;
         for m in 0..a.t {
-            acc = acc + a.e[m * rd + u] * a.x[(s + m) * a.d + c];
+            let (w, x) = (a.e[m * rd + u], a.x[(s + m) * a.d + c]);
+            acc = if FUSED {
+                w.mul_add(x, acc)
+            } else {
+                acc + w * x
+            };
         }
         *o = acc;
     }
@@ -188,7 +202,9 @@ fn lanes_walk<T: Float>(
 
 /// [`lanes`] without vector instructions (separate multiply and add).
 fn lanes_plain<T: Float>(a: &Lanes<'_, T>, out: &mut [T]) {
-    lanes_walk(a, out, |s, ua, ub, o| lanes_scalar(a, s, ua, ub, o));
+    lanes_walk(a, out, |s, ua, ub, o| {
+        lanes_scalar::<T, false>(a, s, ua, ub, o)
+    });
 }
 
 #[cfg(target_arch = "x86_64")]
@@ -271,7 +287,7 @@ mod avx {
                         j += 1;
                     }
                     let done = nv * L;
-                    lanes_scalar(a, s, ua + done, ub, &mut o[done..]);
+                    lanes_scalar::<$t, true>(a, s, ua + done, ub, &mut o[done..]);
                 });
             }
         };
