@@ -7,15 +7,23 @@
 //! multi-threaded, fused and separable) and the f64 reference
 //! ([`Reference`], the oracle).
 //!
-//! [`Backend::Auto`] (the default) runs on the GPU when an adapter opens and
-//! falls back to the fast CPU backend otherwise, saying so in one line on
-//! stderr. It also falls back when a job exceeds the GPU's limits
-//! ([`Error::DeviceLimit`]) or the GPU fails ([`Error::Gpu`]), again with a
-//! one-line notice — for every output kind, streams included (a stream's
-//! partial file is discarded and the CPU starts it afresh). Errors about the
-//! job itself (too few points, bad parameters, a budget below the floor,
-//! non-finite values) are returned as they are: the CPU would refuse the job
-//! too. [`Backend::Gpu`] never falls back. `--backend` means the same in
+//! [`Backend::Auto`] (the default) runs on a hardware GPU when one opens and
+//! on the fast CPU backend (f64) otherwise. When no adapter opens it says so
+//! in one line on stderr; when the adapter is a software one (a CPU device
+//! such as lavapipe, [`GpuContext::is_software`]) it runs on the CPU without
+//! a notice, since the CPU backend is then both faster and exact to f64
+//! (the result's [`Refined::used`] says what ran, and
+//! [`BackendUsed::precision`] in which precision). On a hardware GPU it
+//! follows [`refine_auto_on`]: it runs on the CPU, with a one-line notice,
+//! when the input holds values the GPU's f32 cannot represent, and falls
+//! back to the CPU, again with a notice, when a job exceeds the GPU's limits
+//! ([`Error::DeviceLimit`]), the GPU fails ([`Error::Gpu`]) or its f32
+//! values overflow ([`Error::NonFiniteOutput`]) — for every output kind,
+//! streams included (a stream's partial file is discarded and the CPU starts
+//! it afresh). Other errors about the job itself (too few points, bad
+//! parameters, a budget below the floor, non-finite input) are returned as
+//! they are: the CPU would refuse the job too. [`Backend::Gpu`] never falls
+//! back and runs on software adapters too. `--backend` means the same in
 //! every command, because every command comes through here.
 //!
 //! Why a trait and not an enum of backends: the door owns everything the
@@ -45,7 +53,8 @@ pub enum Backend {
     Reference,
     /// The GPU; fails if there is none.
     Gpu,
-    /// The GPU when it can do the job, else the CPU (with a notice on stderr).
+    /// A hardware GPU when it can do the job, else the fast CPU backend
+    /// (see the module docs for when a notice is printed).
     #[default]
     Auto,
 }
@@ -128,7 +137,7 @@ impl Refiner for Reference {
 /// Refines `job` on `backend` (see the module docs): the one entry point of
 /// the library, the CLI, the renderer and the Python package.
 pub fn refine(job: &Job, backend: Backend) -> Result<Refined> {
-    on_backend(backend, |ctx| refine_on(job, ctx), |b| host(job, b))
+    on_backend(job, backend, |ctx| refine_on(job, ctx), |b| host(job, b))
 }
 
 /// A job's last level where [`refine_for_drawing`] left it.
@@ -161,6 +170,7 @@ pub fn refine_for_drawing(job: &Job, backend: Backend) -> Result<ForDrawing> {
         return refine(job, backend).map(ForDrawing::Host);
     }
     on_backend(
+        job,
         backend,
         |ctx| {
             let kept = ctx.refine_on_gpu(job)?;
@@ -175,7 +185,8 @@ pub fn refine_for_drawing(job: &Job, backend: Backend) -> Result<ForDrawing> {
     )
 }
 
-/// `job` on the CPU or the reference.
+/// `job` on the CPU (the fast backend, f64, with the job's thread count)
+/// or the reference.
 fn host(job: &Job, backend: Backend) -> Result<Refined> {
     match backend {
         Backend::Reference => refine_on(job, &Reference),
@@ -189,28 +200,73 @@ fn host(job: &Job, backend: Backend) -> Result<Refined> {
     }
 }
 
-/// The backend rule, in one place: `gpu` runs `on_gpu` and never falls back;
-/// `auto` runs it when a GPU opens and falls back to the CPU, with one
-/// notice, when the job exceeds the GPU's limits or the GPU fails;
-/// `cpu`/`reference` (and `auto` without a GPU) run `on_host`.
+/// The backend rule, in one place: `cpu`/`reference` run `on_host`; `gpu`
+/// runs `on_gpu` on the shared context and never falls back; `auto` runs
+/// `on_gpu` on a hardware GPU ([`auto_gpu`]) under [`auto_rule`], and
+/// `on_host` on the CPU otherwise.
 fn on_backend<T>(
+    job: &Job,
     backend: Backend,
     on_gpu: impl FnOnce(&GpuContext) -> Result<T>,
     on_host: impl FnOnce(Backend) -> Result<T>,
 ) -> Result<T> {
-    let Some(ctx) = context(backend)? else {
-        return on_host(match backend {
-            Backend::Reference => Backend::Reference,
-            _ => Backend::Cpu,
-        });
-    };
-    match on_gpu(&ctx) {
-        Err(e @ (Error::DeviceLimit { .. } | Error::Gpu(_))) if backend == Backend::Auto => {
+    match backend {
+        Backend::Reference | Backend::Cpu => on_host(backend),
+        Backend::Gpu => on_gpu(&GpuContext::shared()?),
+        Backend::Auto => match auto_gpu() {
+            Some(ctx) => auto_rule(job, || on_gpu(&ctx), || on_host(Backend::Cpu)),
+            None => on_host(Backend::Cpu),
+        },
+    }
+}
+
+/// [`Backend::Auto`]'s rule once a hardware GPU is chosen, with `gpu` as
+/// that GPU (the door passes the shared context; tests pass a stand-in):
+/// see [`auto_rule`].
+pub fn refine_auto_on(job: &Job, gpu: &dyn Refiner) -> Result<Refined> {
+    auto_rule(job, || refine_on(job, gpu), || host(job, Backend::Cpu))
+}
+
+/// [`Backend::Auto`]'s rule on a hardware GPU: the fast CPU backend (f64)
+/// runs the job instead (`on_cpu`), with a one-line notice on stderr, when
+/// an input value lies outside the f32 range the GPU computes in; and after
+/// the GPU ran (`on_gpu`), when it reports [`Error::DeviceLimit`],
+/// [`Error::Gpu`] or [`Error::NonFiniteOutput`] (its f32 values overflowed,
+/// where f64 may not). Any other error is returned as it is.
+fn auto_rule<T>(
+    job: &Job,
+    on_gpu: impl FnOnce() -> Result<T>,
+    on_cpu: impl FnOnce() -> Result<T>,
+) -> Result<T> {
+    if let Some(v) = outside_f32(job.data.values()) {
+        notice(&format!(
+            "the input holds {v:e}, outside the f32 range the GPU computes in; running on the CPU (f64)"
+        ));
+        return on_cpu();
+    }
+    match on_gpu() {
+        Err(e @ (Error::DeviceLimit { .. } | Error::Gpu(_))) => {
             notice(&format!("{e}; running on the CPU instead"));
-            on_host(Backend::Cpu)
+            on_cpu()
+        }
+        Err(Error::NonFiniteOutput { level, value, .. }) => {
+            notice(&format!(
+                "level {level}: the GPU's f32 values overflowed ({value}); running on the CPU (f64) instead"
+            ));
+            on_cpu()
         }
         r => r,
     }
+}
+
+/// The first finite value of `values` that f32 cannot hold (it would round
+/// to an infinity), if any: a job with such input is one `auto` keeps off
+/// the GPU.
+fn outside_f32(values: &[f64]) -> Option<f64> {
+    values
+        .iter()
+        .copied()
+        .find(|v| v.is_finite() && !(*v as f32).is_finite())
 }
 
 /// One line on stderr, prefixed `subdiv:`.
@@ -218,25 +274,26 @@ pub(crate) fn notice(msg: &str) {
     eprintln!("subdiv: {msg}");
 }
 
-/// The GPU context to use, or `None` for the CPU.
-fn context(backend: Backend) -> Result<Option<GpuContext>> {
+/// The GPU [`Backend::Auto`] tries first: the shared context
+/// ([`GpuContext::shared`]) when it opens on a hardware adapter; `None`
+/// for a software adapter ([`GpuContext::is_software`]: the CPU backend is
+/// then used silently) and when no adapter opens (said once per process, in
+/// one line on stderr).
+pub fn auto_gpu() -> Option<GpuContext> {
     static NOTICE: AtomicBool = AtomicBool::new(false);
-    match backend {
-        Backend::Cpu | Backend::Reference => Ok(None),
-        Backend::Gpu => GpuContext::shared().map(Some),
-        Backend::Auto => match GpuContext::shared() {
-            Ok(c) => Ok(Some(c)),
-            Err(e) => {
-                if !NOTICE.swap(true, Ordering::Relaxed) {
-                    let why = match e {
-                        Error::NoAdapter(s) => s,
-                        e => e.to_string(),
-                    };
-                    notice(&format!("no usable GPU ({why}); running on the CPU"));
-                }
-                Ok(None)
+    match GpuContext::shared() {
+        Ok(c) if c.is_software() => None,
+        Ok(c) => Some(c),
+        Err(e) => {
+            if !NOTICE.swap(true, Ordering::Relaxed) {
+                let why = match e {
+                    Error::NoAdapter(s) => s,
+                    e => e.to_string(),
+                };
+                notice(&format!("no usable GPU ({why}); running on the CPU"));
             }
-        },
+            None
+        }
     }
 }
 
