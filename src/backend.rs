@@ -222,17 +222,18 @@ fn on_backend<T>(
 
 /// [`Backend::Auto`]'s rule once a hardware GPU is chosen, with `gpu` as
 /// that GPU (the door passes the shared context; tests pass a stand-in):
-/// see [`auto_rule`].
+/// the fast CPU backend (f64) runs the job instead, with a one-line notice
+/// on stderr, when an input value lies outside the f32 range the GPU
+/// computes in; and after the GPU ran, when it reports
+/// [`Error::DeviceLimit`], [`Error::Gpu`] or [`Error::NonFiniteOutput`]
+/// (its f32 values overflowed, where f64 may not). Any other error is
+/// returned as it is.
 pub fn refine_auto_on(job: &Job, gpu: &dyn Refiner) -> Result<Refined> {
     auto_rule(job, || refine_on(job, gpu), || host(job, Backend::Cpu))
 }
 
-/// [`Backend::Auto`]'s rule on a hardware GPU: the fast CPU backend (f64)
-/// runs the job instead (`on_cpu`), with a one-line notice on stderr, when
-/// an input value lies outside the f32 range the GPU computes in; and after
-/// the GPU ran (`on_gpu`), when it reports [`Error::DeviceLimit`],
-/// [`Error::Gpu`] or [`Error::NonFiniteOutput`] (its f32 values overflowed,
-/// where f64 may not). Any other error is returned as it is.
+/// [`refine_auto_on`]'s rule for any result type: `on_gpu` runs the job on
+/// the GPU, `on_cpu` on the fast CPU backend.
 fn auto_rule<T>(
     job: &Job,
     on_gpu: impl FnOnce() -> Result<T>,

@@ -484,6 +484,9 @@ mod tests {
     use super::*;
 
     fn ctx_or_skip() -> Option<GpuContext> {
+        // The application's first step (see ensure_runtime_dir): without it
+        // Mesa prints an error line on every start.
+        ensure_runtime_dir();
         match GpuContext::shared() {
             Ok(c) => Some(c),
             Err(e) if std::env::var("CI").is_ok_and(|v| v == "true") => {

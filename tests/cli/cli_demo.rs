@@ -42,6 +42,8 @@ fn demo_writes_what_it_prints() {
     let mut files: Vec<String> = Vec::new();
     // The figures: PNG files that decode, one per line; the surfaces need a GPU.
     let pngs: Vec<&str> = r.stdout.lines().filter(|l| l.contains(".png:")).collect();
+    // This test opens the GPU itself, so it takes the application's first step.
+    subdiv::gpu::ensure_runtime_dir();
     let want = if subdiv::backend::gpu_available() {
         9
     } else {
