@@ -128,14 +128,17 @@ def test_grids_cpu_equal_reference(rng, boundary, job, dim):
 def test_gpu_within_f32_bound(rng, gpu):
     data = rng.uniform(-1, 1, size=(100, 2))
     ref = subdiv.refine(data, levels=3, boundary="trim", backend="reference")
-    out, used = subdiv.refine_and_report(data, levels=3, boundary="trim", backend="gpu")
+    # float64 data computed in f32: the caller is told, every time.
+    with pytest.warns(subdiv.PrecisionWarning, match="f32"):
+        out, used = subdiv.refine_and_report(data, levels=3, boundary="trim", backend="gpu")
     assert used.startswith("gpu")
     assert out.dtype == np.float64
     # f32 kernels: about 1e-7..1e-6 relative per level (docs/gpu.md, "Precision").
     assert rel_err(out, ref) <= 1e-5
     g = rng.uniform(-1, 1, size=(17, 23))
     gref = subdiv.refine(g, grid=True, levels=2, boundary="extrapolate", backend="reference")
-    gout = subdiv.refine(g, grid=True, levels=2, boundary="extrapolate", backend="gpu")
+    with pytest.warns(subdiv.PrecisionWarning):
+        gout = subdiv.refine(g, grid=True, levels=2, boundary="extrapolate", backend="gpu")
     assert rel_err(gout, gref) <= 1e-5
 
 
