@@ -13,7 +13,7 @@
 //! such as lavapipe, [`GpuContext::is_software`]) it runs on the CPU without
 //! a notice, since the CPU backend is then both faster and exact to f64
 //! (the result's [`Refined::used`] says what ran, and
-//! [`BackendUsed::precision`] in which precision). On a hardware GPU it
+//! [`Refined::precision`] in which precision). On a hardware GPU it
 //! follows [`refine_auto_on`]: it runs on the CPU, with a one-line notice,
 //! when the input holds values the GPU's f32 cannot represent, and falls
 //! back to the CPU, again with a notice, when a job exceeds the GPU's limits
@@ -36,7 +36,7 @@ use crate::cpu::{self, CpuOptions};
 use crate::data::Data;
 use crate::error::{Error, Result};
 use crate::gpu::{GpuBuffer, GpuContext};
-use crate::job::{Job, Output};
+use crate::job::{Job, Output, Precision};
 use crate::plan::{Axis, Plan, Target};
 use crate::reference;
 pub use crate::refiner::{refine_on, BackendUsed, Refined, Refiner, Report};
@@ -108,6 +108,9 @@ impl Refiner for Reference {
     }
     fn used(&self) -> BackendUsed {
         BackendUsed::Reference
+    }
+    fn precision(&self, _job: &Job) -> Precision {
+        Precision::F64
     }
     fn run(&self, job: &Job, _plan: &Plan, sink: &mut Sink) -> Result<Report> {
         let (s, k, b) = (&job.scheme, job.levels, job.boundary);

@@ -14,7 +14,8 @@ use crate::progress::ProgressFn;
 use crate::scheme::Scheme;
 use std::path::PathBuf;
 
-/// The element type of a streamed output.
+/// A floating-point precision: the element type of a streamed output, and
+/// what the fast CPU backend computes in ([`Options::precision`]).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum Precision {
     /// 32-bit floats (`<f4`): half the size.
@@ -81,6 +82,14 @@ pub struct Options {
     pub poison: bool,
     /// Fast CPU backend: worker threads (`None`: one per core).
     pub threads: Option<usize>,
+    /// Fast CPU backend: the precision it computes in, [`Precision::F64`]
+    /// by default. [`Precision::F32`] computes in f32 as the GPU does, for
+    /// data that is f32 to begin with (the Python package's float32 arrays):
+    /// half the arithmetic width, and the values a chunked (Dask) run
+    /// computes bit for bit. The levels still come back as f64 (each an
+    /// f32 value, widened exactly). The GPU always computes in f32 and the
+    /// reference in f64. A stream to an f32 file computes in f32 either way.
+    pub precision: Precision,
     /// GPU: run the interior of the general 2D kernel's passes and of the
     /// passes along a grid's columns through workgroup tiles
     /// (`--gpu-tiles`): each workgroup loads its input window into
@@ -104,6 +113,7 @@ impl Default for Options {
             max_workgroups_per_dim: None,
             poison: false,
             threads: None,
+            precision: Precision::F64,
             gpu_tiles: false,
             progress: ProgressFn::none(),
         }

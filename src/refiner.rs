@@ -35,23 +35,14 @@ impl fmt::Display for BackendUsed {
     }
 }
 
-impl BackendUsed {
-    /// The precision the backend computed in: f32 on the GPU, f64 on the
-    /// CPU backends.
-    pub fn precision(&self) -> Precision {
-        match self {
-            BackendUsed::Gpu { .. } => Precision::F32,
-            BackendUsed::Cpu | BackendUsed::Reference => Precision::F64,
-        }
-    }
-}
-
 /// A backend: runs a planned job into the one [`Sink`].
 pub trait Refiner {
     /// The target its plans are built for (it fixes the fused groups).
     fn target(&self) -> Target;
     /// Who ran, for reports.
     fn used(&self) -> BackendUsed;
+    /// The precision it computes `job` in.
+    fn precision(&self, job: &Job) -> Precision;
     /// Runs `plan` (built from `job` for [`Refiner::target`]) and hands the
     /// levels it produces — or, when [`Sink::streams`], the bands of the
     /// last level in order — to `sink`.
@@ -81,6 +72,10 @@ pub struct Refined {
     /// at `j`. The boundary decides it (trimmed or extended ends; see
     /// [`Axis`]), so a plot or a coordinate array lines up with the input.
     pub axes: Vec<Axis>,
+    /// The precision the values were computed in: f32 on the GPU, f64 on
+    /// the reference, [`crate::Options::precision`] on the fast CPU backend
+    /// (f32 also for a stream to an f32 file).
+    pub precision: Precision,
 }
 
 impl Refined {
@@ -120,5 +115,6 @@ pub fn refine_on(job: &Job, refiner: &dyn Refiner) -> Result<Refined> {
         used: refiner.used(),
         report,
         axes: plan.axes(),
+        precision: refiner.precision(job),
     })
 }

@@ -274,52 +274,21 @@ fn f32_to_numpy<'py>(
 /// the backend's name and the precision it computed in.
 type Used = (String, String, String);
 
-fn used_of(u: &BackendUsed) -> Used {
+fn used_of(u: &BackendUsed, precision: Precision) -> Used {
     let name = match u {
         BackendUsed::Cpu => "cpu",
         BackendUsed::Reference => "reference",
         BackendUsed::Gpu { .. } => "gpu",
     };
-    let precision = match u.precision() {
+    let precision = match precision {
         Precision::F32 => "f32",
         Precision::F64 => "f64",
     };
-    (u.to_string(), name.into(), precision.into())
-}
-
-/// Levels `first..=last` of `input` (f64 values widened from the caller's
-/// f32) refined in f32 on the fast CPU backend: each level planned for the
-/// whole array and run as one block ([`BlockPlan`]), exactly as the Dask
-/// path runs its blocks, so both give the same values bit for bit. The
-/// door's plan is built first for its checks (size limits, finite taps).
-fn refine_f32_cpu(
-    input: &Data,
-    scheme: &Scheme,
-    levels: std::ops::RangeInclusive<usize>,
-    boundary: Boundary,
-) -> subdiv::Result<Vec<(Vec<f32>, Vec<usize>)>> {
-    let (shape, dim) = match input {
-        Data::Curve(c) => (vec![c.len()], c.dim),
-        Data::Grid(g) => (vec![g.rows, g.cols], g.dim),
+    let words = match (u, precision) {
+        (BackendUsed::Cpu, "f32") => "cpu (fast f32)".to_string(),
+        _ => u.to_string(),
     };
-    let values: Vec<f32> = input.values().iter().map(|&x| x as f32).collect();
-    let opts = CpuOptions::default();
-    let mut out = Vec::new();
-    for k in levels {
-        let job = subdiv::Job::new(input.clone(), scheme.clone(), k, boundary);
-        subdiv::plan::Plan::new(&job, subdiv::plan::Target::Cpu)?;
-        let plan = BlockPlan::new(&shape, dim, scheme, k, boundary, &opts)?;
-        let whole: Vec<(i64, i64)> = plan
-            .output_shape()
-            .iter()
-            .map(|&n| (0, n as i64 - 1))
-            .collect();
-        out.push((
-            plan.refine_block_from(&whole, &values)?,
-            plan.output_shape().to_vec(),
-        ));
-    }
-    Ok(out)
+    (words, name.into(), precision.into())
 }
 
 /// Refines `data` (a float64 or float32 array); returns `(levels,
@@ -347,37 +316,19 @@ fn refine<'py>(
     let single = data.extract::<PyReadonlyArrayDyn<'py, f32>>().is_ok();
     let (input, scalar) = any_input_of(data, grid)?;
     let dim = input.dim();
-    let range = if all_levels {
-        1..=levels
-    } else {
-        levels..=levels
-    };
-    if single {
-        let on_cpu = match backend {
-            Backend::Cpu => true,
-            Backend::Auto => py.detach(|| backend::auto_gpu().is_none()),
-            _ => false,
-        };
-        if on_cpu {
-            let got = py
-                .detach(|| refine_f32_cpu(&input, &scheme, range, boundary))
-                .map_err(py_err)?;
-            let arrays = got
-                .into_iter()
-                .map(|(v, shape)| f32_to_numpy(py, v, &shape, dim, scalar))
-                .collect::<PyResult<Vec<_>>>()?;
-            let used = ("cpu (fast f32)".into(), "cpu".into(), "f32".into());
-            return Ok((arrays, used));
-        }
-    }
-    let result = py.detach(move || -> subdiv::Result<(Vec<Data>, BackendUsed)> {
+    let result = py.detach(move || -> subdiv::Result<(Vec<Data>, Used)> {
         // The library's one door: the same job, plan and checks as the CLI.
+        // float32 data is computed in f32 where the backend can (the fast
+        // CPU backend, as the Dask path's blocks; the GPU always is).
         let mut job = subdiv::Job::new(input, scheme, levels, boundary);
+        if single {
+            job.options.precision = Precision::F32;
+        }
         if all_levels {
             job = job.every_level();
         }
         let r = subdiv::refine(&job, backend)?;
-        let used = r.used.clone();
+        let used = used_of(&r.used, r.precision);
         Ok((r.into_levels(), used))
     });
     let (levels_out, used) = result.map_err(py_err)?;
@@ -395,7 +346,7 @@ fn refine<'py>(
             f32_to_numpy(py, v, &shape, dim, scalar)
         })
         .collect::<PyResult<Vec<_>>>()?;
-    Ok((arrays, used_of(&used)))
+    Ok((arrays, used))
 }
 
 /// A whole-array job planned once and refined block by block (the Dask

@@ -176,6 +176,9 @@ impl Refiner for GpuContext {
             adapter: self.adapter_info().name.clone(),
         }
     }
+    fn precision(&self, _job: &Job) -> crate::job::Precision {
+        crate::job::Precision::F32
+    }
 
     /// Every level: one untiled run downloading each. The last level:
     /// whole when it fits, else tile by tile. A stream: tiles (grids: bands

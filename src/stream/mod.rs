@@ -48,13 +48,24 @@ use curve::stream_plan;
 /// `sink` under the job's budget; returns the number of bands or tiles.
 pub(crate) fn run_plan(cpu: &Cpu, job: &Job, plan: &Plan, sink: &mut Sink) -> Result<usize> {
     let budget = job.options.memory_budget.unwrap_or(u64::MAX);
-    match &job.output {
-        Output::Stream {
-            precision: Precision::F32,
-            ..
-        } => run_in::<f32>(cpu, job, plan, budget, sink),
-        _ => run_in::<f64>(cpu, job, plan, budget, sink),
+    if computes_in_f32(job) {
+        run_in::<f32>(cpu, job, plan, budget, sink)
+    } else {
+        run_in::<f64>(cpu, job, plan, budget, sink)
     }
+}
+
+/// Whether the fast CPU backend computes `job` in f32: when asked
+/// ([`crate::job::Options::precision`]) and for a stream to an f32 file.
+fn computes_in_f32(job: &Job) -> bool {
+    job.options.precision == Precision::F32
+        || matches!(
+            job.output,
+            Output::Stream {
+                precision: Precision::F32,
+                ..
+            }
+        )
 }
 
 fn run_in<T: Float>(
@@ -412,6 +423,13 @@ impl Refiner for Cpu {
     fn used(&self) -> BackendUsed {
         BackendUsed::Cpu
     }
+    fn precision(&self, job: &Job) -> Precision {
+        if computes_in_f32(job) {
+            Precision::F32
+        } else {
+            Precision::F64
+        }
+    }
     /// Last level: all passes in one program. Every level: one pass per
     /// level (the plan does not fuse them). A stream: band by band or tile by
     /// tile (`run_plan`).
@@ -420,6 +438,10 @@ impl Refiner for Cpu {
         if sink.streams() {
             let tiles = run_plan(self, job, plan, sink)?;
             return Ok(Report { passes, tiles });
+        }
+        if job.options.precision == Precision::F32 {
+            self.run_in_f32(job, plan, sink)?;
+            return Ok(Report { passes, tiles: 1 });
         }
         if job.output != Output::Every {
             sink.last_values(&self.run_range::<f64>(plan, 0..passes, job.data.values())?)?;
@@ -431,6 +453,25 @@ impl Refiner for Cpu {
             sink.level(k + 1, plan.level_data(k + 1, cur.clone()))?;
         }
         Ok(Report { passes, tiles: 1 })
+    }
+}
+
+impl Cpu {
+    /// [`Refiner::run`] for an output kept in memory, computed in f32
+    /// ([`crate::job::Options::precision`]) and handed on widened to f64.
+    fn run_in_f32(&self, job: &Job, plan: &Plan, sink: &mut Sink) -> Result<()> {
+        let passes = plan.passes.len();
+        let widen = |v: &[f32]| v.iter().map(|&x| x as f64).collect::<Vec<f64>>();
+        let input: Vec<f32> = job.data.values().iter().map(|&x| x as f32).collect();
+        if job.output != Output::Every {
+            return sink.last_values(&widen(&self.run_range::<f32>(plan, 0..passes, &input)?));
+        }
+        let mut cur = input;
+        for k in 0..passes {
+            cur = self.run_range::<f32>(plan, k..k + 1, &cur)?;
+            sink.level(k + 1, plan.level_data(k + 1, widen(&cur)))?;
+        }
+        Ok(())
     }
 }
 

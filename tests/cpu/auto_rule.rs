@@ -46,6 +46,9 @@ impl Refiner for FakeGpu {
             adapter: "stand-in".into(),
         }
     }
+    fn precision(&self, _job: &Job) -> Precision {
+        Precision::F32
+    }
     fn run(&self, job: &Job, plan: &Plan, sink: &mut Sink) -> Result<Report> {
         self.runs.fetch_add(1, Ordering::SeqCst);
         match self.does {
@@ -95,7 +98,7 @@ fn input_beyond_f32_never_reaches_the_gpu() {
         "the GPU ran a job f32 cannot hold"
     );
     assert_eq!(r.used, BackendUsed::Cpu);
-    assert_eq!(r.used.precision(), Precision::F64);
+    assert_eq!(r.precision, Precision::F64);
     let want = cpu_result(&j);
     assert_eq!(r.into_last().unwrap().values(), &want[..]);
     assert!(want.iter().all(|v| v.is_finite()));
@@ -128,7 +131,7 @@ fn other_errors_and_results_come_back_as_they_are() {
             adapter: "stand-in".into()
         }
     );
-    assert_eq!(r.used.precision(), Precision::F32);
+    assert_eq!(r.precision, Precision::F32);
 }
 
 /// A scheme whose values outgrow f32 but not f64 (μ = 1e20, 12 levels):

@@ -441,3 +441,51 @@ fn chained_levels_match_reference() {
         }
     }
 }
+
+/// `Options::precision = F32` through the door: the fast CPU backend
+/// computes in f32 (every value an f32, widened exactly — an f64 run gives
+/// values f32 cannot hold), within the f32 bound of the reference, for the
+/// last level and every level, and the result says so; the reference
+/// ignores the option (it is the f64 oracle).
+#[test]
+fn the_door_computes_in_f32_when_asked() {
+    use subdiv::{Backend, Data, Grid, Job, Precision};
+    let mut rng = rng("door_f32");
+    let (rows, cols) = (rng.gen_range(5..9), rng.gen_range(5..9));
+    let values: Vec<f64> = (0..rows * cols)
+        .map(|_| rng.gen_range(-1.0f64..1.0) as f32 as f64)
+        .collect();
+    let g = Grid::new(rows, cols, 1, values).unwrap();
+    let s = Scheme::binary(1, 1, 1.0 / 32.0).unwrap();
+    let levels = 3;
+    let want = reference::refine_grid(&g, &s, levels, Boundary::Reflect).unwrap();
+    let scale = want.data.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    for every in [false, true] {
+        let mut job = Job::new(g.clone(), s.clone(), levels, Boundary::Reflect);
+        if every {
+            job = job.every_level();
+        }
+        let f64_run = subdiv::refine(&job, Backend::Cpu).unwrap();
+        assert_eq!(f64_run.precision, Precision::F64);
+        let last64 = f64_run.levels().last().unwrap().values().to_vec();
+        assert!(
+            last64.iter().any(|&v| v as f32 as f64 != v),
+            "f64 run gave only f32 values"
+        );
+        job.options.precision = Precision::F32;
+        let r = subdiv::refine(&job, Backend::Cpu).unwrap();
+        assert_eq!(r.precision, Precision::F32);
+        assert_eq!(r.levels().len(), if every { levels } else { 1 });
+        let Some(Data::Grid(last)) = r.levels().last() else {
+            panic!("no grid")
+        };
+        assert_eq!(last.data.len(), want.data.len());
+        for (&v, &w) in last.data.iter().zip(&want.data) {
+            assert_eq!(v as f32 as f64, v, "a value not computed in f32");
+            assert!((v - w).abs() <= f32_tol(levels) * scale, "{v} vs {w}");
+        }
+        let reference = subdiv::refine(&job, Backend::Reference).unwrap();
+        assert_eq!(reference.precision, Precision::F64);
+        assert_eq!(reference.levels().last().unwrap().values(), &want.data[..]);
+    }
+}

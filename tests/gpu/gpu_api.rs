@@ -152,7 +152,11 @@ fn auto_is_the_cpu_on_a_software_adapter(ctx: &GpuContext) {
     if ctx.adapter_info().device_type == wgpu::DeviceType::Cpu {
         assert!(ctx.is_software());
         assert_eq!(used, BackendUsed::Cpu);
-        assert_eq!(used.precision(), subdiv::Precision::F64);
+        let r = subdiv::refine(
+            &Job::new(g.clone(), s.clone(), 3, Boundary::Reflect),
+            Backend::Auto,
+        );
+        assert_eq!(r.unwrap().precision, subdiv::Precision::F64);
         let (cpu, _) = door(g.clone(), &s, 3, Boundary::Reflect, Backend::Cpu, false);
         assert_eq!(
             auto, cpu,
@@ -164,7 +168,11 @@ fn auto_is_the_cpu_on_a_software_adapter(ctx: &GpuContext) {
     } else {
         assert!(!ctx.is_software());
         assert!(matches!(used, BackendUsed::Gpu { .. }));
-        assert_eq!(used.precision(), subdiv::Precision::F32);
+        let r = subdiv::refine(
+            &Job::new(g.clone(), s.clone(), 3, Boundary::Reflect),
+            Backend::Auto,
+        );
+        assert_eq!(r.unwrap().precision, subdiv::Precision::F32);
     }
     let big = Curve::scalar(vec![0.0, 1e308, -1e308, 1.7e308]).unwrap();
     let huge = Curve::scalar(random_values(&mut rng, 8)).unwrap();
