@@ -8,9 +8,7 @@
 
 use std::path::PathBuf;
 use std::time::Instant;
-use subdiv::cpu::CpuOptions;
-use subdiv::stream::{to_npy, Precision, TiledJob};
-use subdiv::{Boundary, Data, Grid, Scheme};
+use subdiv::{Backend, Boundary, Grid, Job, Precision, Produced, Scheme};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let a: Vec<String> = std::env::args().skip(1).collect();
@@ -21,9 +19,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let levels: usize = a[1].parse()?;
     let budget: u64 = a[2].parse::<u64>()? << 20;
     let out = PathBuf::from(&a[3]);
-    let (precision, sz) = match a.get(4).map(String::as_str) {
-        Some("f64") => (Precision::F64, 8),
-        _ => (Precision::F32, 4),
+    let precision = match a.get(4).map(String::as_str) {
+        Some("f64") => Precision::F64,
+        _ => Precision::F32,
     };
     // A smooth-ish deterministic field: no RNG needed for a timing run.
     let data = (0..side * side)
@@ -34,52 +32,34 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         .collect();
     let grid = Grid::new(side, side, 1, data)?;
     let scheme = Scheme::binary(1, 0, 1.0 / 16.0)?;
-    let opts = CpuOptions::default();
-    let job = TiledJob::new(
-        &grid,
-        &scheme,
-        levels,
-        Boundary::Periodic,
-        budget,
-        sz,
-        &opts,
-    )?;
-    eprintln!(
-        "plan: output {:?}, {} bands of {} rows, {} level(s) in memory first, modelled peak {} MiB",
-        job.output_shape(),
-        job.bands(),
-        job.band_rows(),
-        job.prefix_levels(),
-        job.peak_bytes() >> 20
-    );
+    let job = Job::new(grid.clone(), scheme.clone(), levels, Boundary::Periodic)
+        .stream_to(&out, precision)
+        .with_budget(budget);
     let t = Instant::now();
-    let shape = to_npy(
-        Data::Grid(grid.clone()),
-        &scheme,
-        levels,
-        Boundary::Periodic,
-        budget,
-        &opts,
-        &out,
-        precision,
-    )?;
+    let r = subdiv::refine(&job, Backend::Cpu)?;
+    let Produced::File { shape, .. } = &r.output else {
+        return Err("a stream job kept its levels in memory".into());
+    };
     eprintln!(
-        "wrote {shape:?} to {} in {:.2?}",
+        "wrote {shape:?} to {} in {:.2?}: {} bands, {} passes",
         out.display(),
-        t.elapsed()
+        t.elapsed(),
+        r.report.tiles,
+        r.report.passes
     );
-    if std::env::var_os("SUBDIV_CHECK").is_some() && sz == 4 {
-        // Against the untiled fast CPU result, in memory (no budget).
-        let want = subdiv::cpu::refine_grid_f32(&grid, &scheme, levels, Boundary::Periodic, &opts)?;
+    if std::env::var_os("SUBDIV_CHECK").is_some() && precision == Precision::F32 {
+        // Against the untiled fast CPU result in f32, in memory (no budget).
+        let mut whole = Job::new(grid, scheme, levels, Boundary::Periodic);
+        whole.options.precision = Precision::F32;
+        let want = subdiv::refine(&whole, Backend::Cpu)?.into_last()?;
+        let want = want.values();
         let bytes = std::fs::read(&out)?;
-        let body = &bytes[bytes.len() - want.data.len() * 4..];
+        let body = &bytes[bytes.len() - want.len() * 4..];
         let got = body
             .chunks_exact(4)
-            .map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]]));
-        let max = want.data.iter().fold(0f32, |m, x| m.max(x.abs()));
-        let err = got
-            .zip(&want.data)
-            .fold(0f32, |e, (a, b)| e.max((a - b).abs()));
+            .map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]]) as f64);
+        let max = want.iter().fold(0f64, |m, x| m.max(x.abs()));
+        let err = got.zip(want).fold(0f64, |e, (a, b)| e.max((a - b).abs()));
         eprintln!("check: max |tiled − untiled| = {err:e} (max |value| {max})");
     }
     Ok(())

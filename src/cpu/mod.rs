@@ -41,13 +41,10 @@ pub use banded::TILE as GRID_TILE_VALUES;
 /// chunk seams.
 pub const CURVE_CHUNK_VALUES: usize = 16 * 1024;
 
-use crate::boundary::Boundary;
-use crate::data::{Curve, Data, Grid, MAX_DIM};
+use crate::data::{Curve, Grid, MAX_DIM};
 use crate::error::{Error, Result};
 use crate::fuse::{Pass1, Pass2, Stencil2};
-use crate::job::Job;
-use crate::plan::{Passes, Plan, Target};
-use crate::scheme::Scheme;
+use crate::plan::{Passes, Plan};
 use banded::{run_chain, SepPass, TaskPool};
 use grid::GenPass;
 use line::LineTable;
@@ -432,19 +429,6 @@ impl Cpu {
         }
     }
 
-    /// Plans `data` by `levels` levels for this engine.
-    fn plan(
-        &self,
-        data: Data,
-        scheme: &Scheme,
-        levels: usize,
-        boundary: Boundary,
-    ) -> Result<(Job, Plan)> {
-        let job = Job::new(data, scheme.clone(), levels, boundary).with_options(self.job_options());
-        let plan = Plan::new(&job, Target::Cpu)?;
-        Ok((job, plan))
-    }
-
     /// Runs `plan`'s passes `range` on `input` (the plan's input, or the
     /// previous passes' output) in precision `T`.
     pub(crate) fn run_range<T: Float>(
@@ -467,47 +451,6 @@ impl Cpu {
         }
         Ok(out)
     }
-
-    /// The last level of `plan` on `data`, in precision `T`, checked finite.
-    fn last<T: Float>(&self, job: &Job, plan: &Plan) -> Result<Vec<T>> {
-        let input: Vec<T> = job.data.values().iter().map(|&x| T::from_f64(x)).collect();
-        let out = self.run_range(plan, 0..plan.passes.len(), &input)?;
-        let hint = crate::sink::hint(job, Target::Cpu);
-        crate::sink::check_finite(job.levels, 0, &out, plan.dim, &hint)?;
-        Ok(out)
-    }
-
-    /// Refines a curve by `levels` levels in precision `T`.
-    pub fn refine_curve<T: Float>(
-        &self,
-        curve: &Curve,
-        scheme: &Scheme,
-        levels: usize,
-        boundary: Boundary,
-    ) -> Result<CurveOf<T>> {
-        let (job, plan) = self.plan(Data::Curve(curve.clone()), scheme, levels, boundary)?;
-        Ok(CurveOf {
-            dim: curve.dim,
-            data: self.last(&job, &plan)?,
-        })
-    }
-
-    /// Refines a grid by `levels` levels in precision `T`.
-    pub fn refine_grid<T: Float>(
-        &self,
-        grid: &Grid,
-        scheme: &Scheme,
-        levels: usize,
-        boundary: Boundary,
-    ) -> Result<GridOf<T>> {
-        let (job, plan) = self.plan(Data::Grid(grid.clone()), scheme, levels, boundary)?;
-        Ok(GridOf {
-            rows: plan.shape_out[0],
-            cols: plan.shape_out[1],
-            dim: grid.dim,
-            data: self.last(&job, &plan)?,
-        })
-    }
 }
 
 impl From<CurveOf<f64>> for Curve {
@@ -529,38 +472,3 @@ impl From<GridOf<f64>> for Grid {
         }
     }
 }
-
-/// The one-shot functions: a [`Cpu`] built from the options, one refinement
-/// by its method in precision `$t`, f64 results as the crate's plain
-/// [`Curve`] and [`Grid`]. One rule for all four, so they cannot drift.
-macro_rules! one_shot {
-    ($(#[$doc:meta])* $name:ident, $method:ident, $input:ty, $t:ty, $out:ty) => {
-        $(#[$doc])*
-        pub fn $name(
-            input: &$input,
-            s: &Scheme,
-            k: usize,
-            b: Boundary,
-            o: &CpuOptions,
-        ) -> Result<$out> {
-            Ok(Cpu::new(o.clone())?.$method::<$t>(input, s, k, b)?.into())
-        }
-    };
-}
-
-one_shot!(
-    /// Refines a curve in f64 on the fast CPU backend.
-    refine_curve_f64, refine_curve, Curve, f64, Curve
-);
-one_shot!(
-    /// Refines a curve in f32 on the fast CPU backend.
-    refine_curve_f32, refine_curve, Curve, f32, CurveOf<f32>
-);
-one_shot!(
-    /// Refines a grid in f64 on the fast CPU backend.
-    refine_grid_f64, refine_grid, Grid, f64, Grid
-);
-one_shot!(
-    /// Refines a grid in f32 on the fast CPU backend.
-    refine_grid_f32, refine_grid, Grid, f32, GridOf<f32>
-);

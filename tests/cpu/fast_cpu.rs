@@ -6,6 +6,7 @@
 //! f64 `1e-12` (only the summation order differs), f32 `2e-6` per level
 //! (taps rounded once, one rounding per tap and pass).
 
+use crate::support::cpu_door;
 use crate::support::fast_support;
 
 use fast_support::*;
@@ -45,11 +46,11 @@ fn check_curve(
     let want = reference::refine_curve(&c, s, levels, b).unwrap();
     for opts in option_sets() {
         let ctx = format!("{name}, {b}, {levels} levels, n={n}, D={dim}, {opts:?}");
-        let got = cpu::refine_curve_f64(&c, s, levels, b, &opts).unwrap();
+        let got = cpu_door::refine_curve_f64(&c, s, levels, b, &opts).unwrap();
         assert_eq!(got.dim, dim, "{ctx}");
         let e = rel_err(&got.data, &want.data);
         assert!(e <= F64_TOL, "f64 error {e:e}: {ctx}");
-        let got = cpu::refine_curve_f32(&c, s, levels, b, &opts).unwrap();
+        let got = cpu_door::refine_curve_f32(&c, s, levels, b, &opts).unwrap();
         let g: Vec<f64> = got.data.iter().map(|&x| x as f64).collect();
         let e = rel_err(&g, &want.data);
         assert!(e <= f32_tol(levels), "f32 error {e:e}: {ctx}");
@@ -92,10 +93,12 @@ fn zero_levels_copy_the_input() {
     let mut rng = rng("zero_levels_copy_the_input");
     let c = rand_curve(&mut rng, 5, 2);
     let s = Scheme::binary(1, 0, 0.0).unwrap();
-    let got = cpu::refine_curve_f64(&c, &s, 0, Boundary::Trim, &CpuOptions::default()).unwrap();
+    let got =
+        cpu_door::refine_curve_f64(&c, &s, 0, Boundary::Trim, &CpuOptions::default()).unwrap();
     assert_eq!(got, c);
     let g = rand_grid(&mut rng, 3, 4, 2);
-    let got = cpu::refine_grid_f64(&g, &s, 0, Boundary::Periodic, &CpuOptions::default()).unwrap();
+    let got =
+        cpu_door::refine_grid_f64(&g, &s, 0, Boundary::Periodic, &CpuOptions::default()).unwrap();
     assert_eq!(got, g);
 }
 
@@ -112,7 +115,7 @@ fn check_grid(
     let want = reference::refine_grid(&g, s, levels, b).unwrap();
     for opts in option_sets() {
         let ctx = format!("{name}, {b}, {levels} levels, {rows}×{cols}, D={dim}, {opts:?}");
-        let got = cpu::refine_grid_f64(&g, s, levels, b, &opts).unwrap();
+        let got = cpu_door::refine_grid_f64(&g, s, levels, b, &opts).unwrap();
         assert_eq!(
             (got.rows, got.cols, got.dim),
             (want.rows, want.cols, dim),
@@ -120,7 +123,7 @@ fn check_grid(
         );
         let e = rel_err(&got.data, &want.data);
         assert!(e <= F64_TOL, "f64 error {e:e}: {ctx}");
-        let got = cpu::refine_grid_f32(&g, s, levels, b, &opts).unwrap();
+        let got = cpu_door::refine_grid_f32(&g, s, levels, b, &opts).unwrap();
         assert_eq!((got.rows, got.cols), (want.rows, want.cols), "{ctx}");
         let v: Vec<f64> = got.data.iter().map(|&x| x as f64).collect();
         let e = rel_err(&v, &want.data);
@@ -175,7 +178,8 @@ fn bad_input_is_a_typed_error() {
     let mut rng = rng("bad_input_is_a_typed_error");
     let s = Scheme::ternary(6.0).unwrap();
     let c = rand_curve(&mut rng, 2, 1);
-    let e = cpu::refine_curve_f32(&c, &s, 1, Boundary::Trim, &CpuOptions::default()).unwrap_err();
+    let e =
+        cpu_door::refine_curve_f32(&c, &s, 1, Boundary::Trim, &CpuOptions::default()).unwrap_err();
     assert!(
         matches!(e, subdiv::Error::TooFewPoints { min: 3, .. }),
         "{e}"
@@ -184,7 +188,7 @@ fn bad_input_is_a_typed_error() {
         threads: Some(0),
         ..CpuOptions::default()
     };
-    let e = cpu::refine_curve_f64(
+    let e = cpu_door::refine_curve_f64(
         &rand_curve(&mut rng, 8, 1),
         &s,
         1,
@@ -327,12 +331,12 @@ fn eight_mib_outputs_full_density() {
             let want = reference::refine_grid(&g, &s, 1, b).unwrap();
             let opts = CpuOptions::default();
             let e = if bytes == 8 {
-                let got = cpu::refine_grid_f64(&g, &s, 1, b, &opts).unwrap();
+                let got = cpu_door::refine_grid_f64(&g, &s, 1, b, &opts).unwrap();
                 let e = rel_err(&got.data, &want.data);
                 assert!(e <= F64_TOL, "f64 {r}×{c}, {b}: {e:e}");
                 e
             } else {
-                let got = cpu::refine_grid_f32(&g, &s, 1, b, &opts).unwrap();
+                let got = cpu_door::refine_grid_f32(&g, &s, 1, b, &opts).unwrap();
                 let v: Vec<f64> = got.data.iter().map(|&x| f64::from(x)).collect();
                 let e = rel_err(&v, &want.data);
                 assert!(e <= f32_tol(1), "f32 {r}×{c}, {b}: {e:e}");
@@ -384,10 +388,10 @@ fn banded_runs_at_every_seam() {
                         ..CpuOptions::default()
                     };
                     let ctx = format!("{name}, {b}, {rows}×{cols}, D={dim}, {threads} threads");
-                    let got = cpu::refine_grid_f64(&g, s, 1, b, &opts).unwrap();
+                    let got = cpu_door::refine_grid_f64(&g, s, 1, b, &opts).unwrap();
                     let e = rel_err(&got.data, &want.data);
                     assert!(e <= F64_TOL, "f64 error {e:e}: {ctx}");
-                    let got = cpu::refine_grid_f32(&g, s, 1, b, &opts).unwrap();
+                    let got = cpu_door::refine_grid_f32(&g, s, 1, b, &opts).unwrap();
                     let v: Vec<f64> = got.data.iter().map(|&x| x as f64).collect();
                     let e = rel_err(&v, &want.data);
                     assert!(e <= f32_tol(1), "f32 error {e:e}: {ctx}");
@@ -427,11 +431,11 @@ fn chained_levels_match_reference() {
                         let ctx = format!(
                             "{name}, {b}, {levels} levels, {rows}×{cols}, D={dim}, fuse={fuse}, {threads} threads"
                         );
-                        let got = cpu::refine_grid_f64(&g, s, levels, b, &opts).unwrap();
+                        let got = cpu_door::refine_grid_f64(&g, s, levels, b, &opts).unwrap();
                         assert_eq!((got.rows, got.cols), (want.rows, want.cols), "{ctx}");
                         let e = rel_err(&got.data, &want.data);
                         assert!(e <= F64_TOL, "f64 error {e:e}: {ctx}");
-                        let got = cpu::refine_grid_f32(&g, s, levels, b, &opts).unwrap();
+                        let got = cpu_door::refine_grid_f32(&g, s, levels, b, &opts).unwrap();
                         let v: Vec<f64> = got.data.iter().map(|&x| x as f64).collect();
                         let e = rel_err(&v, &want.data);
                         assert!(e <= f32_tol(levels), "f32 error {e:e}: {ctx}");

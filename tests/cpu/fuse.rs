@@ -4,6 +4,7 @@
 //! not fused and must not be; the cost model fuses what it should; and the
 //! CPU backend agrees fused vs level by level and separable vs general.
 
+use crate::support::cpu_door;
 use crate::support::fast_support;
 
 use fast_support::*;
@@ -183,12 +184,12 @@ fn cpu_fused_vs_level_by_level() {
         for b in BOUNDARIES {
             let n = min_curve(&s, 4, b) + rng.gen_range(0..6);
             let c = rand_curve(&mut rng, n, 3);
-            let a = cpu::refine_curve_f64(&c, &s, 4, b, &fused).unwrap();
-            let z = cpu::refine_curve_f64(&c, &s, 4, b, &level).unwrap();
+            let a = cpu_door::refine_curve_f64(&c, &s, 4, b, &fused).unwrap();
+            let z = cpu_door::refine_curve_f64(&c, &s, 4, b, &level).unwrap();
             let e = rel_err(&a.data, &z.data);
             assert!(e <= TOL, "{name}, {b}, n={n}: {e:e}");
-            let a = cpu::refine_curve_f32(&c, &s, 4, b, &fused).unwrap();
-            let z = cpu::refine_curve_f32(&c, &s, 4, b, &level).unwrap();
+            let a = cpu_door::refine_curve_f32(&c, &s, 4, b, &fused).unwrap();
+            let z = cpu_door::refine_curve_f32(&c, &s, 4, b, &level).unwrap();
             let (a, z): (Vec<f64>, Vec<f64>) = a
                 .data
                 .iter()
@@ -203,8 +204,8 @@ fn cpu_fused_vs_level_by_level() {
         for b in BOUNDARIES {
             let (r0, c0) = min_grid(&s, 2, b);
             let g = rand_grid(&mut rng, r0 + 1, c0 + 2, 2);
-            let a = cpu::refine_grid_f64(&g, &s, 2, b, &fused).unwrap();
-            let z = cpu::refine_grid_f64(&g, &s, 2, b, &level).unwrap();
+            let a = cpu_door::refine_grid_f64(&g, &s, 2, b, &fused).unwrap();
+            let z = cpu_door::refine_grid_f64(&g, &s, 2, b, &level).unwrap();
             let e = rel_err(&a.data, &z.data);
             assert!(e <= TOL, "{name}, {b}: {e:e}");
         }
@@ -252,12 +253,12 @@ fn cpu_separable_vs_general() {
             );
             assert_eq!(pg.separable_passes(), 0, "{name}");
             let g = rand_grid(&mut rng, rows, cols, 1);
-            let a = cpu::refine_grid_f64(&g, &s, levels, b, &sep).unwrap();
-            let z = cpu::refine_grid_f64(&g, &s, levels, b, &gen).unwrap();
+            let a = cpu_door::refine_grid_f64(&g, &s, levels, b, &sep).unwrap();
+            let z = cpu_door::refine_grid_f64(&g, &s, levels, b, &gen).unwrap();
             let e = rel_err(&a.data, &z.data);
             assert!(e <= TOL, "{name}, {b}: {e:e}");
-            let a = cpu::refine_grid_f32(&g, &s, levels, b, &sep).unwrap();
-            let z = cpu::refine_grid_f32(&g, &s, levels, b, &gen).unwrap();
+            let a = cpu_door::refine_grid_f32(&g, &s, levels, b, &sep).unwrap();
+            let z = cpu_door::refine_grid_f32(&g, &s, levels, b, &gen).unwrap();
             let (a, z): (Vec<f64>, Vec<f64>) = a
                 .data
                 .iter()

@@ -8,12 +8,13 @@
 //! would differ. The GPU schedule of fused reflect groups is checked
 //! against the reference by tests/cpu/schedule_emulate.rs.
 
+use crate::support::cpu_door;
 use crate::support::fast_support;
 
 use fast_support::*;
 use rand::Rng;
 use subdiv::boundary::{axis_steps, AxisMask};
-use subdiv::cpu::{self, CpuOptions};
+use subdiv::cpu::CpuOptions;
 use subdiv::fuse::{
     curve_group, fused_curve_passes, fused_grid_passes, grid_group, reflect_fuses,
     reflect_fuses_2d, scheme_factors,
@@ -74,7 +75,7 @@ fn symmetric_reflect_curve_levels_fuse_and_equal_level_by_level() {
                 assert!(e <= TOL, "one composite pass: {e:e}, {what}");
                 let passes = fused_curve_passes(&plan, 16);
                 assert!(passes.len() < levels, "nothing fused: {what}");
-                let fast = cpu::refine_curve_f64(&c, &s, levels, B, &CpuOptions::default());
+                let fast = cpu_door::refine_curve_f64(&c, &s, levels, B, &CpuOptions::default());
                 let e = rel_err(&fast.unwrap().data, &want.data);
                 assert!(e <= TOL, "fast CPU, fused: {e:e}, {what}");
             }
@@ -116,7 +117,7 @@ fn symmetric_reflect_grid_levels_fuse_and_equal_level_by_level() {
                 let e = rel_err(&got, &want.data);
                 assert!(e <= TOL, "one composite pass: {e:e}, {what}");
             }
-            let fast = cpu::refine_grid_f64(&g, s, levels, B, &CpuOptions::default()).unwrap();
+            let fast = cpu_door::refine_grid_f64(&g, s, levels, B, &CpuOptions::default()).unwrap();
             let e = rel_err(&fast.data, &want.data);
             assert!(e <= TOL, "fast CPU, fused: {e:e}, {what}");
         }

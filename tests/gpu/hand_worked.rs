@@ -23,8 +23,9 @@
 //! `1e-5` per level (the bench's documented GPU tolerance, a loose cover of
 //! the ~1e-6 per level of SPEC §6).
 
+use crate::support::cpu_door;
 use crate::support::via_door;
-use subdiv::cpu::{self, CpuOptions};
+use subdiv::cpu::CpuOptions;
 use subdiv::gpu::{GpuContext, RunOptions};
 
 use crate::support::harness;
@@ -452,9 +453,9 @@ fn curves_on_the_reference_and_the_cpu() {
         assert_close(&r.data, &k.want, 1e-13, &format!("reference, {}", k.what));
         for o in cpu_options() {
             let ctx = format!("cpu {o:?}, {}", k.what);
-            let g = cpu::refine_curve_f64(&c, s, l, b, &o).unwrap();
+            let g = cpu_door::refine_curve_f64(&c, s, l, b, &o).unwrap();
             assert_close(&g.data, &k.want, 1e-13, &format!("f64 {ctx}"));
-            let g = cpu::refine_curve_f32(&c, s, l, b, &o).unwrap();
+            let g = cpu_door::refine_curve_f32(&c, s, l, b, &o).unwrap();
             let g: Vec<f64> = g.data.iter().map(|&x| f64::from(x)).collect();
             assert_close(&g, &k.want, 2e-6 * l as f64, &format!("f32 {ctx}"));
         }
@@ -469,10 +470,10 @@ fn grids_on_the_reference_and_the_cpu() {
         assert_close(&r.data, &k.want, 1e-13, &format!("reference, {}", k.what));
         for o in cpu_options() {
             let ctx = format!("cpu {o:?}, {}", k.what);
-            let x = cpu::refine_grid_f64(&g, &p10(), 1, k.boundary, &o).unwrap();
+            let x = cpu_door::refine_grid_f64(&g, &p10(), 1, k.boundary, &o).unwrap();
             assert_eq!((x.rows, x.cols), k.shape, "{ctx}");
             assert_close(&x.data, &k.want, 1e-13, &format!("f64 {ctx}"));
-            let x = cpu::refine_grid_f32(&g, &p10(), 1, k.boundary, &o).unwrap();
+            let x = cpu_door::refine_grid_f32(&g, &p10(), 1, k.boundary, &o).unwrap();
             assert_eq!((x.rows, x.cols), k.shape, "{ctx}");
             let v: Vec<f64> = x.data.iter().map(|&x| f64::from(x)).collect();
             assert_close(&v, &k.want, 2e-6, &format!("f32 {ctx}"));

@@ -294,8 +294,8 @@ fn cpu_f64_and_f32_match_reference() {
     );
 }
 
-/// The CPU backend's own door (`Cpu::refine_grid`) on W6 at an awkward size
-/// against the reference, every boundary.
+/// The CPU backend through the door on W6 at an awkward size against the
+/// reference, every boundary.
 fn cpu_door_runs_w6() {
     let w6 = subdiv::bench::w6_scheme().unwrap();
     let mut rng = rng("lowrank_w6_door");
@@ -303,9 +303,12 @@ fn cpu_door_runs_w6() {
         let (rows, cols) = (13 + rng.gen_range(0..4), 9 + rng.gen_range(0..4));
         let g = Grid::new(rows, cols, 2, random_values(&mut rng, rows * cols * 2)).unwrap();
         let want = reference::refine_grid(&g, &w6, 3, b).unwrap();
-        let cpu = subdiv::cpu::Cpu::new(subdiv::cpu::CpuOptions::default()).unwrap();
-        let got = cpu.refine_grid::<f64>(&g, &w6, 3, b).unwrap();
-        let e = rel_err(&got.data, &want.data);
+        let job = subdiv::Job::new(g, w6.clone(), 3, b);
+        let got = subdiv::refine(&job, subdiv::Backend::Cpu)
+            .unwrap()
+            .into_last()
+            .unwrap();
+        let e = rel_err(got.values(), &want.data);
         assert!(e <= 1e-11, "W6 {b} {rows}×{cols}: {e:e}");
     }
 }

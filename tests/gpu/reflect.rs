@@ -9,12 +9,13 @@
 //! Tolerances: 1e-12 relative on the f64 CPU paths, the documented f32 bound
 //! of `tests/support/gpu_common.rs` on the GPU.
 
+use crate::support::cpu_door;
 use crate::support::gpu_common;
 
 use gpu_common::{curve_tolerance, grid_tolerance, harness, random_mask1, random_mask2, ViaDoor};
 use rand::rngs::StdRng;
 use rand::Rng;
-use subdiv::cpu::{self, CpuOptions};
+use subdiv::cpu::CpuOptions;
 use subdiv::gpu::GpuContext;
 use subdiv::gpu::{Download, RunOptions};
 use subdiv::mask::{Mask1, Mask2};
@@ -178,7 +179,11 @@ fn every_cpu_curve(c: &Curve, s: &Scheme, levels: usize, b: Boundary) -> Vec<Vec
             fuse,
             ..CpuOptions::default()
         };
-        v.push(cpu::refine_curve_f64(c, s, levels, b, &o).unwrap().data);
+        v.push(
+            cpu_door::refine_curve_f64(c, s, levels, b, &o)
+                .unwrap()
+                .data,
+        );
     }
     v
 }
@@ -279,7 +284,7 @@ fn trim_2d_custom_lo_by_hand() {
             separable: sep,
             ..CpuOptions::default()
         };
-        let c = cpu::refine_grid_f64(&g, &s, 1, Boundary::Trim, &o).unwrap();
+        let c = cpu_door::refine_grid_f64(&g, &s, 1, Boundary::Trim, &o).unwrap();
         assert_eq!((c.rows, c.cols), (3, 3));
         assert_eq!(c.data, want);
     }
@@ -368,7 +373,8 @@ fn curves_on_cpu_paths() {
             let each = reference::refine_curve_levels(&c, &s, levels, Boundary::Reflect).unwrap();
             assert_eq!(each.last().unwrap().data, want.data, "{what}");
             for o in cpu_opts() {
-                let got = cpu::refine_curve_f64(&c, &s, levels, Boundary::Reflect, &o).unwrap();
+                let got =
+                    cpu_door::refine_curve_f64(&c, &s, levels, Boundary::Reflect, &o).unwrap();
                 close(
                     &format!("fast CPU {o:?}: {what}"),
                     &got.data,
@@ -432,7 +438,7 @@ fn grids_on_cpu_paths() {
                 TOL,
             );
             for o in cpu_opts() {
-                let got = cpu::refine_grid_f64(&g, &s, levels, Boundary::Reflect, &o).unwrap();
+                let got = cpu_door::refine_grid_f64(&g, &s, levels, Boundary::Reflect, &o).unwrap();
                 assert_eq!((got.rows, got.cols), (want.rows, want.cols), "{what}");
                 close(
                     &format!("fast CPU {o:?}: {what}"),
@@ -502,7 +508,7 @@ fn extrapolate_and_trim_custom_lo_on_cpu() {
             let g = Grid::new(rows, cols, 2, values(&mut rng, rows * cols * 2)).unwrap();
             let want = reference::refine_grid(&g, &s, levels, b).unwrap();
             for o in cpu_opts() {
-                let got = cpu::refine_grid_f64(&g, &s, levels, b, &o).unwrap();
+                let got = cpu_door::refine_grid_f64(&g, &s, levels, b, &o).unwrap();
                 close(
                     &format!("{name}, {b}, {rows}×{cols}, {o:?}"),
                     &got.data,
@@ -516,7 +522,7 @@ fn extrapolate_and_trim_custom_lo_on_cpu() {
             let c = Curve::new(3, values(&mut rng, n * 3)).unwrap();
             let want = reference::refine_curve(&c, &s, 2, b).unwrap();
             for o in cpu_opts() {
-                let got = cpu::refine_curve_f64(&c, &s, 2, b, &o).unwrap();
+                let got = cpu_door::refine_curve_f64(&c, &s, 2, b, &o).unwrap();
                 close(
                     &format!("{name}, {b}, n={n}, {o:?}"),
                     &got.data,

@@ -4,11 +4,12 @@
 //! −1), exponents beyond the 32-bit index range, inputs too short for the
 //! boundary, non-finite results. Values are never silently NaN.
 
+use crate::support::cpu_door;
 use crate::support::gpu_common;
 
 use gpu_common::{all_same, harness, ViaDoor};
 
-use subdiv::cpu::{self, CpuOptions};
+use subdiv::cpu::CpuOptions;
 use subdiv::custom::parse_custom;
 use subdiv::gpu::{GpuContext, RunOptions};
 use subdiv::{reference, Boundary, Curve, Error, Grid, Scheme};
@@ -45,7 +46,7 @@ fn curve_errors(
         ),
         (
             "cpu".to_string(),
-            cpu::refine_curve_f64(c, s, levels, b, &CpuOptions::default())
+            cpu_door::refine_curve_f64(c, s, levels, b, &CpuOptions::default())
                 .map(|_| ())
                 .unwrap_err(),
         ),
@@ -74,7 +75,7 @@ fn grid_errors(
         ),
         (
             "cpu".to_string(),
-            cpu::refine_grid_f64(g, s, levels, b, &CpuOptions::default())
+            cpu_door::refine_grid_f64(g, s, levels, b, &CpuOptions::default())
                 .map(|_| ())
                 .unwrap_err(),
         ),
@@ -147,7 +148,8 @@ fn non_finite_results_are_a_typed_error_on_the_cpu_backends() {
     let c = Curve::new(1, vec![1e308, 1e308]).unwrap();
     for e in [
         reference::refine_curve(&c, &s, 2, Boundary::Periodic).unwrap_err(),
-        cpu::refine_curve_f64(&c, &s, 2, Boundary::Periodic, &CpuOptions::default()).unwrap_err(),
+        cpu_door::refine_curve_f64(&c, &s, 2, Boundary::Periodic, &CpuOptions::default())
+            .unwrap_err(),
     ] {
         assert!(matches!(e, Error::NonFiniteOutput { .. }), "{e:?}");
         assert!(e.to_string().contains("overflowed"), "{e}");

@@ -8,6 +8,7 @@
 pub mod bench_support;
 pub mod cli_support;
 pub mod common;
+pub mod cpu_door;
 pub mod fast_support;
 pub mod gpu_common;
 pub mod harness;
