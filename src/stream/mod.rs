@@ -34,10 +34,9 @@ use crate::fuse::{fused_grid_passes, grid_group, Pass2, Stencil2};
 use crate::job::{Job, Output};
 use crate::plan::{GridPlan, Plan, Steps, Target};
 use crate::progress::{ProgressFn, Task};
-use crate::refiner::{refine_on, BackendUsed, Refiner, Report};
+use crate::refiner::{BackendUsed, Refiner, Report};
 use crate::scheme::Scheme;
-use crate::sink::{Produced, Sink};
-use std::path::Path;
+use crate::sink::Sink;
 
 pub mod curve;
 pub use crate::job::Precision;
@@ -472,41 +471,5 @@ impl Cpu {
             sink.level(k + 1, plan.level_data(k + 1, widen(&cur)))?;
         }
         Ok(())
-    }
-}
-
-/// Refines `data` (a curve or a grid) under `budget_bytes` on the fast CPU
-/// backend and streams the result to the `.npy` file `path` (shape
-/// `(points[, D])` or `(rows, cols[, D])`) in `precision`, through the one
-/// door ([`refine_on`]): atomically (on any error nothing is left at
-/// `path`), the budget checked before the file is started, every band or
-/// tile checked for non-finite values ([`crate::sink`]). Returns the
-/// output's points per axis.
-#[allow(clippy::too_many_arguments)]
-pub fn to_npy(
-    data: Data,
-    scheme: &Scheme,
-    levels: usize,
-    boundary: Boundary,
-    budget_bytes: u64,
-    opts: &CpuOptions,
-    path: &Path,
-    precision: Precision,
-) -> Result<Vec<usize>> {
-    let cpu = Cpu::new(opts.clone())?;
-    let job = Job::new(data, scheme.clone(), levels, boundary)
-        .stream_to(path, precision)
-        .with_options(cpu.job_options())
-        .with_budget(budget_bytes);
-    match refine_on(&job, &cpu)?.output {
-        Produced::File { mut shape, .. } => {
-            shape.truncate(if matches!(job.data, Data::Curve(_)) {
-                1
-            } else {
-                2
-            });
-            Ok(shape)
-        }
-        Produced::Levels(_) => unreachable!("a stream job writes a file"),
     }
 }

@@ -3,13 +3,14 @@
 
 use crate::support::fast_support;
 
+use crate::support::cpu_door::to_npy;
 use fast_support::*;
 use rand::Rng;
 use std::path::Path;
 use subdiv::cpu::{CpuOptions, Float};
 use subdiv::io::npy_stream::NpyStream;
 use subdiv::reference;
-use subdiv::stream::{to_npy, Precision, TiledJob};
+use subdiv::stream::{Precision, TiledJob};
 use subdiv::{Boundary, Data, Error, Grid, Scheme};
 
 /// The budget error's `needed`, for a job planned with `budget`.

@@ -100,7 +100,7 @@ fn run(job: &Job, dir: &Path) -> subdiv::Result<()> {
         Job::Stream(d, s, levels, b, budget) => {
             let o = subdiv::cpu::CpuOptions::default();
             let path = dir.join("stream.npy");
-            subdiv::stream::to_npy(
+            crate::support::cpu_door::to_npy(
                 d.clone(),
                 s,
                 *levels,

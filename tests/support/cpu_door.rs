@@ -103,3 +103,32 @@ pub fn refine_grid_f32(
         data: narrow(&r.data),
     })
 }
+
+/// `data` refined under `budget` bytes and streamed to the `.npy` file
+/// `path` in `p`; returns the output's points per axis.
+#[allow(clippy::too_many_arguments)]
+pub fn to_npy(
+    data: Data,
+    s: &Scheme,
+    k: usize,
+    b: Boundary,
+    budget: u64,
+    o: &CpuOptions,
+    path: &std::path::Path,
+    p: Precision,
+) -> Result<Vec<usize>> {
+    let axes = match data {
+        Data::Curve(_) => 1,
+        Data::Grid(_) => 2,
+    };
+    let job = job(data, s, k, b, o, Precision::F64)
+        .stream_to(path, p)
+        .with_budget(budget);
+    match subdiv::refine(&job, Backend::Cpu)?.output {
+        subdiv::Produced::File { mut shape, .. } => {
+            shape.truncate(axes);
+            Ok(shape)
+        }
+        subdiv::Produced::Levels(_) => panic!("a stream job kept its levels in memory"),
+    }
+}
