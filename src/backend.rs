@@ -29,10 +29,15 @@ use crate::data::Data;
 use crate::error::{Error, Result};
 use crate::gpu::GpuContext;
 use crate::job::{Job, Output};
-use crate::plan::{Plan, Target};
+use crate::plan::{Plan, Steps, Target};
+use crate::progress::Task;
 use crate::reference;
 pub use crate::refiner::{refine_on, BackendUsed, Refined, Refiner, Report};
 pub use crate::sink::{Produced, Sink};
+use crate::tiling::{
+    curve_least, curve_tile_values, level_axes, level_axis, probe, reference_band_values,
+    reference_grid_least, split, sub_step, windows, Win, PROBE,
+};
 use std::fmt;
 use std::sync::atomic::{AtomicBool, Ordering};
 
@@ -86,10 +91,13 @@ impl std::str::FromStr for Backend {
 }
 
 /// The f64 reference as a backend: it reads only the plan's checks and
-/// computes from the job with its own, independent index arithmetic; a
-/// stream is computed whole and written through the sink (the reference is
-/// the oracle, not a streaming engine: beyond the plan's floor it ignores
-/// the budget).
+/// computes from the job with its own, independent index arithmetic. A
+/// stream is computed tile by tile under the budget: the tiles' windows are
+/// the plan's (its levels one by one, [`crate::tiling`]), and each tile's
+/// levels are run by the reference's own reading of a planned step
+/// ([`reference::step_curve`], [`reference::step_grid`]) with every level's
+/// full mask, so it holds the input plus one tile's windows (f64), never
+/// the whole output.
 #[derive(Debug, Clone, Copy, Default)]
 pub struct Reference;
 
@@ -100,8 +108,12 @@ impl Refiner for Reference {
     fn used(&self) -> BackendUsed {
         BackendUsed::Reference
     }
-    fn run(&self, job: &Job, _plan: &Plan, sink: &mut Sink) -> Result<Report> {
+    fn run(&self, job: &Job, plan: &Plan, sink: &mut Sink) -> Result<Report> {
         let (s, k, b) = (&job.scheme, job.levels, job.boundary);
+        if sink.streams() {
+            let tiles = reference_stream(job, plan, sink)?;
+            return Ok(Report { passes: k, tiles });
+        }
         let levels: Vec<Data> = match (&job.data, &job.output) {
             (Data::Curve(c), Output::Every) => reference::refine_curve_levels(c, s, k, b)?
                 .into_iter()
@@ -122,6 +134,97 @@ impl Refiner for Reference {
             passes: k,
             tiles: 1,
         })
+    }
+}
+
+/// The fewest tiles (a power of two, or one per output) of `0..n_out`
+/// whose probed tiles all take at most `budget` bytes by `bytes`; `None`
+/// when even one-point tiles do not fit.
+fn tiles_within(n_out: i64, budget: u64, bytes: impl Fn(Win) -> u64) -> Option<Vec<Win>> {
+    let mut parts = 1i64;
+    loop {
+        let tiles = split(n_out, parts);
+        if probe(&tiles, PROBE).iter().all(|&t| bytes(t) <= budget) {
+            return Some(tiles);
+        }
+        if parts >= n_out {
+            return None;
+        }
+        parts = (parts * 2).min(n_out);
+    }
+}
+
+/// The reference's stream (see [`Reference`]): returns the tiles run.
+fn reference_stream(job: &Job, plan: &Plan, sink: &mut Sink) -> Result<usize> {
+    let budget = job.options.memory_budget.unwrap_or(u64::MAX);
+    let dim = plan.dim;
+    let over = |needed: u64, what: &str| Error::MemoryBudget {
+        budget,
+        needed,
+        what: what.into(),
+    };
+    match (&job.data, &plan.steps) {
+        (Data::Curve(c), Steps::Curve(lv)) => {
+            let axis = level_axis(lv);
+            let n = c.len();
+            let n_out = plan.shape_out[0];
+            let base = (n * dim) as u64;
+            let bytes = |t: Win| (base + curve_tile_values(&axis, t, dim)).saturating_mul(8);
+            let what = "the curve's input and a one-point tile with its halo";
+            let tiles = tiles_within(n_out as i64, budget, bytes)
+                .ok_or_else(|| over(curve_least(&axis, n, n_out, dim, 8), what))?;
+            let mut bar = job.options.progress.start(Task::Refine, tiles.len());
+            for &tile in &tiles {
+                let w = windows(&axis, tile);
+                let mut cur = Vec::with_capacity(((w[0].1 - w[0].0 + 1) as usize) * dim);
+                for j in w[0].0..=w[0].1 {
+                    let j = j.rem_euclid(n as i64) as usize;
+                    cur.extend_from_slice(&c.data[j * dim..(j + 1) * dim]);
+                }
+                for (l, p) in axis.iter().enumerate() {
+                    let step = sub_step(p, w[l], w[l + 1]);
+                    cur = reference::step_curve(&cur, dim, &lv.masks[l], &step);
+                }
+                sink.band(&cur)?;
+                bar.step();
+            }
+            Ok(tiles.len())
+        }
+        (Data::Grid(g), Steps::Grid(lv)) => {
+            let axes = level_axes(lv);
+            let shape_out = [plan.shape_out[0], plan.shape_out[1]];
+            let input = (g.rows * g.cols * dim) as u64;
+            let bytes = |t: Win| {
+                (input + reference_band_values(&axes, t, shape_out[1], dim)).saturating_mul(8)
+            };
+            let what = "the grid's input and a one-row band with its halo, level by level";
+            let tiles = tiles_within(shape_out[0] as i64, budget, bytes)
+                .ok_or_else(|| over(reference_grid_least(&axes, input, shape_out, dim), what))?;
+            let mut bar = job.options.progress.start(Task::Refine, tiles.len());
+            let all_cols = (0, shape_out[1] as i64 - 1);
+            for &tile in &tiles {
+                let w = [windows(&axes[0], tile), windows(&axes[1], all_cols)];
+                let mut cur = Vec::new();
+                for i in w[0][0].0..=w[0][0].1 {
+                    let i = i.rem_euclid(g.rows as i64) as usize;
+                    for j in w[1][0].0..=w[1][0].1 {
+                        let j = j.rem_euclid(g.cols as i64) as usize;
+                        let at = (i * g.cols + j) * dim;
+                        cur.extend_from_slice(&g.data[at..at + dim]);
+                    }
+                }
+                for (l, mask) in lv.masks.iter().enumerate() {
+                    let steps = [0, 1].map(|a| sub_step(&axes[a][l], w[a][l], w[a][l + 1]));
+                    cur = reference::step_grid(&cur, steps[1].n_in, dim, mask, &steps);
+                }
+                sink.band(&cur)?;
+                bar.step();
+            }
+            Ok(tiles.len())
+        }
+        _ => Err(Error::Shape(
+            "the plan does not match the job's data".into(),
+        )),
     }
 }
 

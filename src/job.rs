@@ -42,8 +42,8 @@ pub enum Output {
     Last,
     /// Every level `1..=K`, in memory (levels are never fused away).
     Every,
-    /// The last level streamed to a `.npy` file (shape `(points[, D])` or
-    /// `(rows, cols[, D])`), atomically: on any error nothing is left at
+    /// The last level streamed to a `.npy` file (shape `(points, D)`,
+    /// `(rows, cols)` or `(rows, cols, D)`, as written whole), atomically: on any error nothing is left at
     /// `path`. The working memory is bounded by [`Options::memory_budget`].
     Stream {
         /// The file to write.

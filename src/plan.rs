@@ -20,6 +20,9 @@ use crate::job::{Job, Output};
 use crate::levels::{curve_levels, grid_levels, Levels};
 use crate::mask::Mask1;
 use crate::scheme::Scheme;
+use crate::tiling::{
+    band_splits, curve_axis, curve_least, level_axes, level_axis, reference_grid_least,
+};
 
 pub use crate::levels::{plan_curve, plan_grid, CurvePlan, GridPlan};
 pub use crate::limits::{MAX_OUTPUT_VALUES, MAX_STREAMED_VALUES};
@@ -109,8 +112,7 @@ impl Plan {
     /// over [`MAX_OUTPUT_VALUES`] ([`MAX_STREAMED_VALUES`] for a stream),
     /// taps that are not finite or beyond f32's range, inputs too short for
     /// the boundary, and a memory budget below the floor every backend
-    /// needs: the input plus one output row (curves: one point), counted in
-    /// the output's precision (f64 in memory, the file's when streamed).
+    /// needs ([`Plan::budget_floor`]).
     pub fn new(job: &Job, target: Target) -> Result<Plan> {
         let shape = match &job.data {
             Data::Curve(c) => vec![c.len()],
@@ -229,11 +231,25 @@ impl Plan {
         }
     }
 
-    /// The memory-budget floor of [`Plan::new`].
-    fn check_budget(&self, job: &What<'_>) -> Result<()> {
-        let Some(budget) = job.options.memory_budget else {
-            return Ok(());
-        };
+    /// The least memory budget `job` (the job this plan was built from)
+    /// runs under on every backend, in bytes, and what it covers: the
+    /// largest of
+    /// - the input plus one output row (curves: one point), in the output's
+    ///   precision (f64 in memory, the file's when streamed);
+    /// - what the fast CPU backend's streamer holds at its smallest (a
+    ///   curve: the input and a one-point tile with its halo; a grid: the
+    ///   split of levels in memory and a banded last pass that needs least,
+    ///   [`crate::stream`]), in the same precision;
+    /// - what the reference holds when it streams at its smallest (the
+    ///   input and a one-point tile or one-row band with its halo, level by
+    ///   level, in f64);
+    /// - for [`Output::Every`], the input and every level in memory (f64).
+    ///
+    /// It is one function of the job, whichever target this plan is for, so
+    /// every backend accepts and refuses the same budgets with the same
+    /// message; each backend then tiles within the budget (the GPU counts
+    /// its f32 buffers, which need less).
+    pub fn budget_floor(&self, job: &What<'_>) -> Result<(u64, String)> {
         let elem = match &job.output {
             Output::Stream { precision, .. } => precision.bytes(),
             _ => 8,
@@ -244,12 +260,85 @@ impl Plan {
             [_, cols] => (*cols as u64 * d, "the input plus one output row"),
             _ => (d, "the input plus one output point"),
         };
-        let needed = (input + row).saturating_mul(elem);
+        let mut floor = ((input + row).saturating_mul(elem), what.to_string());
+        let mut raise = |need: u64, what: String| {
+            if need > floor.0 {
+                floor = (need, what);
+            }
+        };
+        if *job.output == Output::Every {
+            let kept: u64 = (1..=self.levels)
+                .map(|k| self.shape_at(k).iter().product::<usize>() as u64 * d)
+                .sum();
+            raise(
+                (input + kept).saturating_mul(8),
+                "the input and every level in memory, as every level is kept".into(),
+            );
+        }
+        if self.levels == 0 {
+            return Ok(floor);
+        }
+        let mut plain_options = job.options.clone();
+        plain_options.memory_budget = None;
+        let plain = What {
+            options: &plain_options,
+            ..*job
+        };
+        for target in [Target::Cpu, Target::Reference] {
+            let other;
+            let p = if target == self.target {
+                self
+            } else {
+                other = Plan::for_shape(&self.shape_in, self.dim, &plain, target)?;
+                &other
+            };
+            let elem = if target == Target::Reference { 8 } else { elem };
+            match (&p.passes, &p.steps) {
+                (Passes::Curve(g), Steps::Curve(lv)) => {
+                    // The reference tiles its levels one by one.
+                    let axis = if target == Target::Reference {
+                        level_axis(lv)
+                    } else {
+                        curve_axis(g)
+                    };
+                    raise(
+                        curve_least(&axis, p.shape_in[0], p.shape_out[0], p.dim, elem),
+                        "the curve's input and a one-point tile with its halo".into(),
+                    )
+                }
+                (Passes::Grid(_), Steps::Grid(lv)) if target == Target::Cpu => {
+                    let [rows, cols] = [p.shape_in[0], p.shape_in[1]];
+                    let splits = band_splits(lv, &p.factors, p.group, rows, cols, elem);
+                    if let Some(s) = splits.into_iter().min_by_key(|s| s.need) {
+                        raise(s.need, s.what);
+                    }
+                }
+                (Passes::Grid(_), Steps::Grid(lv)) => raise(
+                    reference_grid_least(
+                        &level_axes(lv),
+                        input,
+                        [p.shape_out[0], p.shape_out[1]],
+                        p.dim,
+                    ),
+                    "the grid's input and a one-row band with its halo, level by level".into(),
+                ),
+                _ => return Err(Error::Shape("a plan mixes curve and grid passes".into())),
+            }
+        }
+        Ok(floor)
+    }
+
+    /// The memory-budget floor of [`Plan::new`] ([`Plan::budget_floor`]).
+    fn check_budget(&self, job: &What<'_>) -> Result<()> {
+        let Some(budget) = job.options.memory_budget else {
+            return Ok(());
+        };
+        let (needed, what) = self.budget_floor(job)?;
         if needed > budget {
             return Err(Error::MemoryBudget {
                 budget,
                 needed,
-                what: what.into(),
+                what,
             });
         }
         Ok(())

@@ -22,7 +22,7 @@ pub enum Produced {
     File {
         /// Where it is.
         path: PathBuf,
-        /// Its shape (`(points[, D])` or `(rows, cols[, D])`).
+        /// Its shape (`(points, D)`, `(rows, cols)` or `(rows, cols, D)`: [`crate::io::npy_stream::npy_shape`]).
         shape: Vec<usize>,
     },
 }
@@ -156,18 +156,26 @@ impl Sink {
         if self.streams() {
             return self.band(values);
         }
-        check_finite(self.last, 0, values, self.dim, &self.hint)?;
-        let data: Vec<f64> = values.iter().map(|x| x.to_f64()).collect();
+        self.last_owned(values.iter().map(|x| x.to_f64()).collect())
+    }
+
+    /// [`Sink::last_values`] of f64 values the sink may keep as they are
+    /// (no copy is made of a level kept in memory).
+    pub fn last_owned(&mut self, values: Vec<f64>) -> Result<()> {
+        if self.streams() {
+            return self.band(&values);
+        }
+        check_finite(self.last, 0, &values, self.dim, &self.hint)?;
         let d = match self.shape_out.as_slice() {
             [rows, cols] => Data::Grid(Grid {
                 rows: *rows,
                 cols: *cols,
                 dim: self.dim,
-                data,
+                data: values,
             }),
             _ => Data::Curve(Curve {
                 dim: self.dim,
-                data,
+                data: values,
             }),
         };
         match &mut self.kind {

@@ -167,3 +167,205 @@ pub(crate) fn tile_passes2(groups: &[Pass2], axes: &[Vec<AxisPass>], w: &[Vec<Wi
         })
         .collect()
 }
+
+// ---- What a tile holds: the memory models every streamed backend tiles
+// under, and from which the plan's budget floor is computed
+// ([`crate::plan::Plan::budget_floor`]).
+
+/// Tiles checked against the budget per tile count ([`probe`]).
+pub(crate) const PROBE: usize = 4096;
+
+/// Values one curve tile holds at its peak: its input window, and for each
+/// pass its source, the padded copy the CPU kernels read and its output
+/// (`2·source + output`, the largest over the passes).
+pub(crate) fn curve_tile_values(axis: &[AxisPass], tile: Win, dim: usize) -> u64 {
+    let lens: Vec<u64> = windows(axis, tile)
+        .iter()
+        .map(|w| (w.1 - w.0 + 1) as u64)
+        .collect();
+    let peak = lens.windows(2).map(|p| 2 * p[0] + p[1]).max().unwrap_or(0);
+    (lens[0] + peak) * dim as u64
+}
+
+/// The least bytes a curve stream of `n` input points and `n_out` output
+/// points needs in elements of `elem` bytes: the input plus the largest
+/// one-point tile with its halo among those [`probe_points`] looks at.
+pub(crate) fn curve_least(axis: &[AxisPass], n: usize, n_out: usize, dim: usize, elem: u64) -> u64 {
+    let base = (n * dim) as u64;
+    let tile = probe_points(n_out as i64, PROBE)
+        .into_iter()
+        .map(|t| curve_tile_values(axis, t, dim))
+        .max()
+        .unwrap_or(0);
+    (base + tile).saturating_mul(elem)
+}
+
+fn vals(a: usize, b: usize, d: usize) -> u64 {
+    a as u64 * b as u64 * d as u64
+}
+
+/// Peak values held while running `prefix` on a `rows × cols` input in
+/// memory (input, the previous and the current level, the pass's scratch).
+pub(crate) fn prefix_peak(prefix: &[Pass2], rows: usize, cols: usize, d: usize) -> u64 {
+    use crate::fuse::Stencil2;
+    let input = vals(rows, cols, d);
+    let mut worst = 0;
+    let mut prev_out = 0;
+    for p in prefix {
+        let [s0, s1] = &p.steps;
+        let out = vals(s0.n_out, s1.n_out, d);
+        let [w0, w1] = p.stencil.windows();
+        let mid = match &p.stencil {
+            Stencil2::Separable { .. } => vals(s0.n_in, s1.n_out, d),
+            Stencil2::LowRank { terms } => terms.len() as u64 * vals(s0.n_in, s1.n_out, d),
+            Stencil2::General(_) => 2 * vals(s0.n_ext() + w0.taps, s1.n_ext() + w1.taps, d),
+        };
+        worst = worst.max(prev_out + out + mid);
+        prev_out = out;
+    }
+    input + worst
+}
+
+/// Values one band of `h` output rows of `last` holds on the CPU (window,
+/// scratch, output).
+pub(crate) fn band_values(last: &Pass2, h: usize, d: usize) -> u64 {
+    use crate::fuse::Stencil2;
+    let s1 = &last.steps[1];
+    let [w0, w1] = last.stencil.windows();
+    let wr = h.div_ceil(w0.arity) + w0.taps + 1;
+    let window = vals(wr, s1.n_in, d);
+    let scratch = match &last.stencil {
+        Stencil2::Separable { .. } => vals(wr, s1.n_out, d),
+        Stencil2::LowRank { terms } => terms.len() as u64 * vals(wr, s1.n_out, d),
+        Stencil2::General(_) => 2 * vals(wr + w0.taps, s1.n_ext() + w1.taps, d),
+    };
+    window + scratch + vals(h, s1.n_out, d)
+}
+
+/// One way the CPU streams a grid: `prefix` in memory, then `last` in bands.
+#[derive(Debug, Clone)]
+pub(crate) struct BandSplit {
+    /// The passes run in memory first.
+    pub(crate) prefix: Vec<Pass2>,
+    /// The pass run band by band.
+    pub(crate) last: Pass2,
+    /// Bytes of the prefix's peak.
+    pub(crate) peak: u64,
+    /// Bytes of the prefix's output (the banded pass's input).
+    pub(crate) prev: u64,
+    /// Bytes of the split with a one-row band.
+    pub(crate) need: u64,
+    /// The split in words, for an error.
+    pub(crate) what: String,
+}
+
+/// Every split of a CPU grid plan (its level steps, separable factors and
+/// group size) the banded streamer may run, in elements of `elem` bytes, the
+/// fewest levels in the banded pass first.
+pub(crate) fn band_splits(
+    plan: &crate::levels::GridPlan,
+    factors: &[Option<(crate::mask::Mask1, crate::mask::Mask1)>],
+    most: usize,
+    rows: usize,
+    cols: usize,
+    elem: u64,
+) -> Vec<BandSplit> {
+    let (d, levels) = (plan.dim, plan.steps.len());
+    let mut out = Vec::new();
+    for i in (levels.saturating_sub(most)..levels).rev() {
+        let Some(last) = crate::fuse::grid_group(plan, factors, i..levels) else {
+            continue;
+        };
+        let sub = crate::levels::GridPlan {
+            dim: d,
+            boundary: plan.boundary,
+            masks: plan.masks[..i].to_vec(),
+            steps: plan.steps[..i].to_vec(),
+        };
+        let prefix = crate::fuse::fused_grid_passes(&sub, &factors[..i], most);
+        let peak = prefix_peak(&prefix, rows, cols, d) * elem;
+        let prev = vals(last.steps[0].n_in, last.steps[1].n_in, d) * elem;
+        let one = prev + band_values(&last, 1, d) * elem;
+        let what = if peak >= one {
+            format!("levels 1..={i} in memory")
+        } else {
+            format!(
+                "level {i}'s {}×{} grid plus one output row of the last {} level(s)",
+                last.steps[0].n_in,
+                last.steps[1].n_in,
+                levels - i
+            )
+        };
+        out.push(BandSplit {
+            prefix,
+            last,
+            peak,
+            prev,
+            need: peak.max(one),
+            what,
+        });
+    }
+    out
+}
+
+/// Values the reference holds for one band of a grid (`rows` the band's
+/// output rows, every column): its input window, and for each level its
+/// source and output windows (the largest pair).
+pub(crate) fn reference_band_values(
+    axes: &[Vec<AxisPass>; 2],
+    rows: Win,
+    cols_out: usize,
+    dim: usize,
+) -> u64 {
+    let w0 = windows(&axes[0], rows);
+    let w1 = windows(&axes[1], (0, cols_out as i64 - 1));
+    let lens: Vec<u64> = (w0.iter().zip(&w1))
+        .map(|(a, b)| ((a.1 - a.0 + 1) * (b.1 - b.0 + 1)) as u64)
+        .collect();
+    let peak = lens.windows(2).map(|p| p[0] + p[1]).max().unwrap_or(0);
+    (lens[0] + peak) * dim as u64
+}
+
+/// The least bytes the reference needs to stream a grid of `input` values
+/// (f64): the input plus the largest one-row band among those
+/// [`probe_points`] looks at.
+pub(crate) fn reference_grid_least(
+    axes: &[Vec<AxisPass>; 2],
+    input: u64,
+    shape_out: [usize; 2],
+    dim: usize,
+) -> u64 {
+    let band = probe_points(shape_out[0] as i64, PROBE)
+        .into_iter()
+        .map(|t| reference_band_values(axes, t, shape_out[1], dim))
+        .max()
+        .unwrap_or(0);
+    (input + band).saturating_mul(8)
+}
+
+/// The passes of a curve's levels one by one, from their full masks.
+pub(crate) fn level_axis(lv: &crate::levels::CurvePlan) -> Vec<AxisPass> {
+    (lv.masks.iter().zip(&lv.steps))
+        .map(|(m, s)| AxisPass {
+            r: m.arity as i64,
+            lo: m.lo,
+            hi: m.hi(),
+            step: *s,
+        })
+        .collect()
+}
+
+/// The passes of a grid's levels one by one along each axis, from their
+/// full 2D masks (every row and column of the mask, zero or not).
+pub(crate) fn level_axes(lv: &crate::levels::GridPlan) -> [Vec<AxisPass>; 2] {
+    [0, 1].map(|a| {
+        (lv.masks.iter().zip(&lv.steps))
+            .map(|(m, s)| AxisPass {
+                r: m.arity as i64,
+                lo: m.lo[a],
+                hi: m.lo[a] + [m.rows, m.cols][a] as i64 - 1,
+                step: s[a],
+            })
+            .collect()
+    })
+}

@@ -13,6 +13,7 @@ mod cli {
     mod cli_errors_files;
     mod cli_golden;
     mod cli_io;
+    mod cli_memory;
     mod cli_oom;
     mod cli_scheme_args;
     mod cli_signals;

@@ -136,8 +136,8 @@ pub struct JobArgs {
     pub gpu_tiles: bool,
     /// At most this many bytes of buffers at once: GPU jobs run tile by tile; a curve
     /// or grid written to .npy whose output exceeds it is streamed to the file in
-    /// tiles or bands, on the backend --backend picks (every backend refuses a
-    /// budget below the input plus one output row)
+    /// tiles or bands, on the backend --backend picks; inputs are checked against it
+    /// before they are read (every backend refuses a budget below the job's floor)
     #[arg(long, value_name = "BYTES", value_parser = clap::value_parser!(u64).range(1..))]
     pub memory_budget: Option<u64>,
 }
@@ -234,34 +234,115 @@ pub fn run_refine(
     Ok((r.into_levels(), used))
 }
 
-/// Streams a curve or grid whose f64 output exceeds `budget` bytes straight
-/// to `path` on the backend asked for; returns the output's shape and the
-/// backend in words, or `None` when the output fits and the normal path runs.
-fn stream_if_over_budget(
-    data: &Data,
+/// The plan's budget floor of the job on an `.npy` input, from the shape in
+/// its header, before its data are read (other inputs: nothing to check).
+fn check_floor_from_header(
+    a: &RefineArgs,
     scheme: &Scheme,
-    levels: usize,
     boundary: Boundary,
     budget: u64,
-    job: &JobArgs,
-    path: &Path,
-) -> Result<Option<(String, String)>> {
-    let j = Job::new(data.clone(), scheme.clone(), levels, boundary)
-        .with_options(job.options())
-        .stream_to(path, Precision::F64);
-    // The output's size, from the one plan (no budget: this only measures).
-    let mut measure = j.clone();
-    measure.options.memory_budget = None;
-    let plan = subdiv::Plan::new(&measure, subdiv::Target::Cpu)?;
-    if plan.output_values().saturating_mul(8) <= budget {
-        return Ok(None);
+) -> Result<()> {
+    let path = &a.job.input;
+    if is_dash(path) || Format::from_path(path)? != Format::Npy {
+        return Ok(());
     }
-    let shape = match plan.shape_out.as_slice() {
-        [n] => curve_text(*n, data.dim()),
-        s => grid_text(s[0], s[1], data.dim()),
+    let shape: Vec<usize> = io::npy::read_shape(path)?
+        .iter()
+        .map(|&d| d as usize)
+        .collect();
+    let (axes, dim) = match (a.job.grid, shape.as_slice()) {
+        (false, &[n]) => (vec![n], 1),
+        (false, &[n, d]) => (vec![n], d),
+        (true, &[r, c]) => (vec![r, c], 1),
+        (true, &[r, c, d]) => (vec![r, c], d),
+        // Reading the file names what is wrong with its shape.
+        _ => return Ok(()),
     };
-    let r = subdiv::refine(&j, job.backend)?;
-    let pieces = if matches!(data, Data::Grid(_)) {
+    if axes.contains(&0) || !(1..=subdiv::data::MAX_DIM).contains(&dim) {
+        return Ok(());
+    }
+    let options = Options {
+        memory_budget: Some(budget),
+        ..a.job.options()
+    };
+    let every = a.all_levels.is_some();
+    let is_npy = a
+        .output
+        .as_deref()
+        .filter(|p| !is_dash(p))
+        .map(Format::from_path)
+        .transpose()?
+        == Some(Format::Npy);
+    // The output the run would have: a stream when the f64 output exceeds the budget.
+    let output = if every { Output::Every } else { Output::Last };
+    let mut measure = options.clone();
+    measure.memory_budget = None;
+    let stream = Output::Stream {
+        path: PathBuf::new(),
+        precision: Precision::F64,
+    };
+    // Measured as a stream, whose size limit is the larger one.
+    let plain = subdiv::plan::What {
+        scheme,
+        levels: a.job.levels,
+        boundary,
+        options: &measure,
+        output: &stream,
+    };
+    let plan = subdiv::Plan::for_shape(&axes, dim, &plain, subdiv::Target::Cpu)?;
+    let output = if !every && is_npy && plan.output_values().saturating_mul(8) > budget {
+        &stream
+    } else {
+        &output
+    };
+    let what = subdiv::plan::What {
+        options: &options,
+        output,
+        ..plain
+    };
+    subdiv::Plan::for_shape(&axes, dim, &what, subdiv::Target::Cpu).map(|_| ())
+}
+
+/// Whether `job` (whose output is the last level) writes to a `.npy` file
+/// under `budget` bytes and its f64 output exceeds the budget, so that it
+/// streams to the file: measured by the one plan, without the budget.
+fn streams(job: &Job, budget: u64) -> Result<bool> {
+    let mut options = job.options.clone();
+    options.memory_budget = None;
+    let shape = match &job.data {
+        Data::Curve(c) => vec![c.len()],
+        Data::Grid(g) => vec![g.rows, g.cols],
+    };
+    // Measured as a stream, whose size limit is the larger one.
+    let stream = Output::Stream {
+        path: PathBuf::new(),
+        precision: Precision::F64,
+    };
+    let what = subdiv::plan::What {
+        scheme: &job.scheme,
+        levels: job.levels,
+        boundary: job.boundary,
+        options: &options,
+        output: &stream,
+    };
+    let plan = subdiv::Plan::for_shape(&shape, job.data.dim(), &what, subdiv::Target::Cpu)?;
+    Ok(plan.output_values().saturating_mul(8) > budget)
+}
+
+/// Streams `job` to the `.npy` file `path` under `budget` bytes on
+/// `backend`; returns the output's shape and the backend in words.
+fn stream(job: Job, path: &Path, budget: u64, backend: Backend) -> Result<(String, String)> {
+    let j = job.stream_to(path, Precision::F64);
+    let r = subdiv::refine(&j, backend)?;
+    let dim = j.data.dim();
+    let shape = match &r.output {
+        subdiv::Produced::File { shape, .. } if matches!(j.data, Data::Grid(_)) => {
+            grid_text(shape[0], shape[1], dim)
+        }
+        subdiv::Produced::File { shape, .. } => curve_text(shape[0], dim),
+        subdiv::Produced::Levels(_) => unreachable!("a stream job writes a file"),
+    };
+    let pieces = if matches!(j.data, Data::Grid(_)) {
         "bands"
     } else {
         "tiles"
@@ -275,19 +356,20 @@ fn stream_if_over_budget(
             format!("on cpu (f64 reference, streamed in {pieces} under {budget} bytes)")
         }
     };
-    debug_assert!(matches!(j.output, Output::Stream { .. }));
-    Ok(Some((shape, words)))
+    Ok((shape, words))
 }
 
 fn is_dash(p: &Path) -> bool {
     p.as_os_str() == "-"
 }
 
-pub fn read_input(path: &Path, grid: bool) -> Result<Data> {
+/// Reads the input (`-`: CSV from stdin); with a `budget`, an input whose
+/// values as f64 exceed it is refused, an `.npy` file before its data are read.
+pub fn read_input(path: &Path, grid: bool, budget: Option<u64>) -> Result<Data> {
     if !is_dash(path) {
-        return io::read(path, grid);
+        return io::read_within(path, grid, budget);
     }
-    io::csv::read(std::io::stdin().lock(), Path::new("<stdin>"), grid)
+    io::csv::read_within(std::io::stdin().lock(), Path::new("<stdin>"), grid, budget)
 }
 
 /// Creates `dir` (and its parents) if needed; returns the directories created,
@@ -313,7 +395,10 @@ pub fn run(a: RefineArgs) -> Result<()> {
     let out_format = out_file.map(Format::from_path).transpose()?;
     let level_format = out_format.unwrap_or(Format::Csv);
 
-    let data = read_input(&a.job.input, a.job.grid)?;
+    if let Some(budget) = a.job.memory_budget {
+        check_floor_from_header(&a, &scheme, boundary, budget)?;
+    }
+    let data = read_input(&a.job.input, a.job.grid, a.job.memory_budget)?;
     for f in out_format
         .iter()
         .chain(a.all_levels.as_ref().map(|_| &level_format))
@@ -336,12 +421,14 @@ pub fn run(a: RefineArgs) -> Result<()> {
     }
 
     let every = a.all_levels.is_some();
+    // The input moves into the job (no copy of it is made here).
+    let mut job =
+        Job::new(data, scheme.clone(), a.job.levels, boundary).with_options(a.job.options());
     if let (Some(budget), Some(Format::Npy), Some(path), false) =
         (a.job.memory_budget, out_format, out_file, every)
     {
-        if let Some((shape, words)) =
-            stream_if_over_budget(&data, &scheme, a.job.levels, boundary, budget, &a.job, path)?
-        {
+        if streams(&job, budget)? {
+            let (shape, words) = stream(job, path, budget, a.job.backend)?;
             let _ = writeln!(
                 std::io::stderr(),
                 "wrote {}: {}, {words}",
@@ -351,19 +438,14 @@ pub fn run(a: RefineArgs) -> Result<()> {
             return Ok(());
         }
     }
-    let (mut levels, used) = run_refine(
-        &data,
-        &scheme,
-        a.job.levels,
-        boundary,
-        every,
-        a.job.backend,
-        &a.job.options(),
-    )?;
-    let last = levels.last().cloned().unwrap_or_else(|| data.clone());
-    if !every {
-        levels.clear();
+    if every {
+        job = job.every_level();
     }
+    let r = subdiv::refine(&job, a.job.backend)?;
+    let used = r.used.clone();
+    let mut levels = r.into_levels();
+    let last_level = if every { None } else { levels.pop() };
+    let last: &Data = last_level.as_ref().or(levels.last()).unwrap_or(&job.data);
 
     let mut staged = Staged::new();
     let mut created = Vec::new();
@@ -377,7 +459,7 @@ pub fn run(a: RefineArgs) -> Result<()> {
         }
     }
     if let Some(p) = out_file {
-        names.push((p.to_path_buf(), &last, a.job.levels));
+        names.push((p.to_path_buf(), last, a.job.levels));
     }
     let staged_ok = names
         .iter()
@@ -394,7 +476,7 @@ pub fn run(a: RefineArgs) -> Result<()> {
 
     if to_stdout {
         let mut w = std::io::BufWriter::new(std::io::stdout().lock());
-        io::csv::write(&mut w, &last)
+        io::csv::write(&mut w, last)
             .and_then(|()| w.flush())
             .map_err(|e| Error::io("write", "<stdout>", e))?;
     }

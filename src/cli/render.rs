@@ -110,7 +110,7 @@ pub fn run(a: RenderCmd) -> Result<()> {
         levels: a.job.levels,
         boundary: Boundary::from(a.job.boundary),
     };
-    let data = read_input(&a.job.input, a.job.grid)?;
+    let data = read_input(&a.job.input, a.job.grid, a.job.memory_budget)?;
     let (written, used) = render_data(&render, &data, how, a.job.backend)?;
     eprintln!("refined on {used}");
     for p in written {

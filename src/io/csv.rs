@@ -116,6 +116,17 @@ fn split<'a>(
 /// [`Error::NonFinite`] for `nan`/`inf`, [`Error::Empty`] when no data line
 /// remains, [`Error::Io`] when reading fails.
 pub fn read_table(r: impl Read, origin: &Path) -> Result<Table> {
+    read_table_within(r, origin, None)
+}
+
+/// [`read_table`] under a memory budget: with `budget`, the input is refused
+/// ([`Error::MemoryBudget`]) as soon as its values as f64 would take more
+/// than `budget` bytes, checked line by line before they are stored, so
+/// the values held never exceed it (nor, without one, the input limit).
+pub fn read_table_within(r: impl Read, origin: &Path, budget: Option<u64>) -> Result<Table> {
+    let max_values = budget.map_or(crate::limits::MAX_INPUT_VALUES, |b| {
+        ((b / 8).min(crate::limits::MAX_INPUT_VALUES as u64)) as usize
+    });
     let parse_err = |reason: String| Error::Parse {
         path: origin.to_path_buf(),
         reason,
@@ -186,10 +197,20 @@ pub fn read_table(r: impl Read, origin: &Path) -> Result<Table> {
                 crate::limits::MAX_INPUT_VALUES
             )));
         }
+        if let (Some(budget), true) = (budget, start + cells.len() > max_values) {
+            return Err(Error::MemoryBudget {
+                budget,
+                needed: (start + cells.len()) as u64 * 8,
+                what: format!(
+                    "the input's values as f64, {} by line {line_no}",
+                    start + cells.len()
+                ),
+            });
+        }
         if values.capacity() < start + cells.len() {
             let want = (values.capacity() * 2)
-                .clamp(start + cells.len(), crate::limits::MAX_INPUT_VALUES)
-                .max(1024.min(crate::limits::MAX_INPUT_VALUES));
+                .clamp(start + cells.len(), max_values.max(start + cells.len()))
+                .max(1024.min(max_values));
             values.try_reserve_exact(want - start).map_err(|_| {
                 parse_err(format!(
                     "line {line_no}: out of memory holding {want} values of the input"
@@ -243,7 +264,12 @@ pub fn parse_table(text: &str, origin: &Path) -> Result<Table> {
 
 /// Reads CSV from `r` as a curve or, with `grid`, a scalar grid (see [`parse`]).
 pub fn read(r: impl Read, origin: &Path, grid: bool) -> Result<Data> {
-    table_data(read_table(r, origin)?, origin, grid)
+    read_within(r, origin, grid, None)
+}
+
+/// [`read`] under a memory budget for the input's values ([`read_table_within`]).
+pub fn read_within(r: impl Read, origin: &Path, grid: bool, budget: Option<u64>) -> Result<Data> {
+    table_data(read_table_within(r, origin, budget)?, origin, grid)
 }
 
 /// Parses CSV text as a curve (one point of 1..=4 components per line) or,

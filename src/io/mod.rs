@@ -85,13 +85,20 @@ pub const MAX_TEXT_BYTES: u64 = 256 << 20;
 /// within the bounds of [`csv`] and [`npy`] (a file of any kind, `/dev/zero`
 /// included, ends in data or an error after a bounded read).
 pub fn read(path: &Path, grid: bool) -> Result<Data> {
+    read_within(path, grid, None)
+}
+
+/// [`read`], refusing an input whose values as f64 take more than `budget`
+/// bytes ([`crate::Error::MemoryBudget`]) before its data are held: an
+/// `.npy` file by its header, a CSV file line by line as it is read.
+pub fn read_within(path: &Path, grid: bool, budget: Option<u64>) -> Result<Data> {
     match Format::from_path(path)? {
         Format::Csv => {
             let f = std::fs::File::open(path).map_err(|e| Error::io("read", path, e))?;
             check_size(&f, path, csv::MAX_CSV_BYTES)?;
-            csv::read(std::io::BufReader::new(f), path, grid)
+            csv::read_within(std::io::BufReader::new(f), path, grid, budget)
         }
-        Format::Npy => npy::parse(&npy::read_file(path)?, path, grid),
+        Format::Npy => npy::read_path(path, grid, budget),
     }
 }
 

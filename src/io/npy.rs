@@ -12,6 +12,9 @@
 //! any data is read; then the data must be exactly what the header declares
 //! (checked against the file's size for a regular file, by reading at most
 //! one byte past it otherwise): a short file and trailing bytes are errors.
+//! [`read_path`] reads the data in blocks straight into the f64 values (no
+//! copy of the file's bytes is held), after checking a memory budget
+//! against the header's count.
 
 use crate::data::{Curve, Data, Grid, MAX_DIM};
 use crate::error::{excerpt, Error, Result};
@@ -236,54 +239,205 @@ pub fn parse_array(bytes: &[u8], origin: &Path) -> Result<(Vec<usize>, Vec<f64>)
     if bytes.len() as u64 != want {
         return Err(size_mismatch(&d, bytes.len() as u64, true, origin));
     }
-    let Declared {
-        shape, count, item, ..
-    } = d;
     let npy = npyz::NpyFile::new(bytes).map_err(|e| parse_err(origin, excerpt(&e.to_string())))?;
-    let strides: Vec<usize> = npy.strides().iter().map(|&s| s as usize).collect();
-    let stored: Vec<f64> = if item == 8 {
-        npy.into_vec::<f64>()
-    } else {
-        npy.into_vec::<f32>()
-            .map(|v| v.into_iter().map(f64::from).collect())
+    let fortran = npy.order() == npyz::Order::Fortran;
+    let big = big_endian(&npy.dtype().descr());
+    let mut stored = reserve(d.count, origin)?;
+    decode(&bytes[d.data_start..], d.item, big, &mut stored);
+    finish_array(&d.shape, stored, fortran, origin)
+}
+
+/// Whether a `descr` names big-endian data (`>`, or `=`/`|` on a big-endian host).
+fn big_endian(descr: &str) -> bool {
+    match descr.as_bytes().first() {
+        Some(b'>') => true,
+        Some(b'<') => false,
+        _ => cfg!(target_endian = "big"),
     }
-    .map_err(|e| parse_err(origin, excerpt(&e.to_string())))?;
+}
+
+/// An empty vector with room for `count` values, or [`Error::OutOfMemory`]-style
+/// refusal naming the input when the system has no room for them.
+fn reserve(count: usize, origin: &Path) -> Result<Vec<f64>> {
+    let mut v = Vec::new();
+    v.try_reserve_exact(count).map_err(|_| {
+        parse_err(
+            origin,
+            format!(
+                "cannot hold its {count} values ({} bytes as f64) in memory",
+                count as u64 * 8
+            ),
+        )
+    })?;
+    Ok(v)
+}
+
+/// Appends the values of raw data bytes (`item` 4 or 8 bytes each, whole
+/// items only) to `out` as f64.
+fn decode(bytes: &[u8], item: usize, big: bool, out: &mut Vec<f64>) {
+    for c in bytes.chunks_exact(item) {
+        let v = match (item, big) {
+            (8, false) => f64::from_le_bytes(c.try_into().expect("8 bytes")),
+            (8, true) => f64::from_be_bytes(c.try_into().expect("8 bytes")),
+            (_, false) => f64::from(f32::from_le_bytes(c.try_into().expect("4 bytes"))),
+            (_, true) => f64::from(f32::from_be_bytes(c.try_into().expect("4 bytes"))),
+        };
+        out.push(v);
+    }
+}
+
+/// The values in file order (`stored`) as C-order values of `shape`, each
+/// checked to be finite.
+fn finish_array(
+    shape: &[u64],
+    stored: Vec<f64>,
+    fortran: bool,
+    origin: &Path,
+) -> Result<(Vec<usize>, Vec<f64>)> {
     let shape: Vec<usize> = shape.iter().map(|&d| d as usize).collect();
-    // Visit C-order indices and fetch each through the file's strides, so a
-    // Fortran-order file reads the same as its C-order twin.
-    let mut values = Vec::with_capacity(count);
-    let mut idx = vec![0usize; shape.len()];
-    for _ in 0..count {
-        let off: usize = idx.iter().zip(&strides).map(|(i, s)| i * s).sum();
-        let v = stored[off];
-        if !v.is_finite() {
-            return Err(Error::NonFinite {
-                location: format!(
-                    "element [{}] of {}",
-                    idx.iter()
-                        .map(usize::to_string)
-                        .collect::<Vec<_>>()
-                        .join(", "),
-                    origin.display()
-                ),
-                value: v.to_string(),
-            });
+    // A Fortran-order file is reordered once (the one copy of its values).
+    let values = if fortran && shape.len() > 1 {
+        let mut strides = vec![1usize; shape.len()];
+        for a in 1..shape.len() {
+            strides[a] = strides[a - 1] * shape[a - 1];
         }
-        values.push(v);
-        for a in (0..idx.len()).rev() {
-            idx[a] += 1;
-            if idx[a] < shape[a] {
-                break;
+        let mut v = reserve(stored.len(), origin)?;
+        let mut idx = vec![0usize; shape.len()];
+        for _ in 0..stored.len() {
+            v.push(stored[idx.iter().zip(&strides).map(|(i, s)| i * s).sum::<usize>()]);
+            for a in (0..idx.len()).rev() {
+                idx[a] += 1;
+                if idx[a] < shape[a] {
+                    break;
+                }
+                idx[a] = 0;
             }
-            idx[a] = 0;
         }
+        v
+    } else {
+        stored
+    };
+    if let Some(k) = values.iter().position(|v| !v.is_finite()) {
+        let mut idx = vec![0usize; shape.len()];
+        let mut rest = k;
+        for a in (0..shape.len()).rev() {
+            idx[a] = rest % shape[a].max(1);
+            rest /= shape[a].max(1);
+        }
+        return Err(Error::NonFinite {
+            location: format!(
+                "element [{}] of {}",
+                idx.iter()
+                    .map(usize::to_string)
+                    .collect::<Vec<_>>()
+                    .join(", "),
+                origin.display()
+            ),
+            value: values[k].to_string(),
+        });
     }
     Ok((shape, values))
+}
+
+/// Reads a curve or, with `grid`, a grid from the `.npy` file at `path`:
+/// header first (see the module docs for its checks), then the data in
+/// blocks straight into one vector of f64 (no copy of the file's bytes;
+/// a Fortran-order file is reordered once). `budget` (bytes), when given,
+/// is checked against the input's f64 values from the header, before any
+/// data are read.
+pub fn read_path(path: &Path, grid: bool, budget: Option<u64>) -> Result<Data> {
+    let io_err = |e| Error::io("read", path, e);
+    let file = std::fs::File::open(path).map_err(io_err)?;
+    let meta = file.metadata().map_err(io_err)?;
+    let mut r = std::io::BufReader::new(file);
+    let mut head = Vec::new();
+    (&mut r).take(12).read_to_end(&mut head).map_err(io_err)?;
+    let (_, end) = preamble(&head).map_err(|m| parse_err(path, m))?;
+    let more = end.saturating_sub(head.len()) as u64;
+    (&mut r).take(more).read_to_end(&mut head).map_err(io_err)?;
+    let d = declared(&head, path)?;
+    let want = d.data_start as u64 + d.data_bytes();
+    if meta.is_file() && meta.len() != want {
+        return Err(size_mismatch(&d, meta.len(), true, path));
+    }
+    if let Some(budget) = budget {
+        let needed = d.count as u64 * 8;
+        if needed > budget {
+            return Err(Error::MemoryBudget {
+                budget,
+                needed,
+                what: format!("the input's {} values as f64", d.count),
+            });
+        }
+    }
+    let npy = npyz::NpyFile::new(&head[..d.data_start])
+        .map_err(|e| parse_err(path, excerpt(&e.to_string())))?;
+    let fortran = npy.order() == npyz::Order::Fortran;
+    let big = big_endian(&npy.dtype().descr());
+    // The header may have been read with some data after it.
+    let mut stored = reserve(d.count, path)?;
+    let mut carry: Vec<u8> = head[d.data_start.min(head.len())..].to_vec();
+    if carry.len() as u64 > d.data_bytes() {
+        return Err(size_mismatch(&d, want + 1, false, path));
+    }
+    let mut left = d.data_bytes() - carry.len() as u64;
+    let mut block = vec![0u8; 1 << 20];
+    loop {
+        let whole = carry.len() / d.item * d.item;
+        decode(&carry[..whole], d.item, big, &mut stored);
+        carry.drain(..whole);
+        if left == 0 {
+            break;
+        }
+        let n = (block.len() as u64).min(left) as usize;
+        let got = read_some(&mut r, &mut block[..n]).map_err(io_err)?;
+        if got == 0 {
+            let have = d.data_start as u64 + d.data_bytes() - left;
+            return Err(size_mismatch(&d, have, false, path));
+        }
+        left -= got as u64;
+        carry.extend_from_slice(&block[..got]);
+    }
+    // One byte past the declared end tells trailing data apart from none,
+    // also where the size is unknown (a pipe, /dev/zero).
+    if read_some(&mut r, &mut block[..1]).map_err(io_err)? > 0 {
+        return Err(size_mismatch(&d, want + 1, false, path));
+    }
+    let (shape, values) = finish_array(&d.shape, stored, fortran, path)?;
+    to_data(shape, values, path, grid)
+}
+
+/// The shape an `.npy` file's header declares, read and checked as
+/// [`read_path`] does, without reading its data.
+pub fn read_shape(path: &Path) -> Result<Vec<u64>> {
+    let io_err = |e| Error::io("read", path, e);
+    let mut r = std::io::BufReader::new(std::fs::File::open(path).map_err(io_err)?);
+    let mut head = Vec::new();
+    (&mut r).take(12).read_to_end(&mut head).map_err(io_err)?;
+    let (_, end) = preamble(&head).map_err(|m| parse_err(path, m))?;
+    let more = end.saturating_sub(head.len()) as u64;
+    (&mut r).take(more).read_to_end(&mut head).map_err(io_err)?;
+    Ok(declared(&head, path)?.shape)
+}
+
+/// Reads at most `buf.len()` bytes, retrying on interruption; 0 at the end.
+fn read_some(r: &mut impl Read, buf: &mut [u8]) -> std::io::Result<usize> {
+    loop {
+        match r.read(buf) {
+            Err(e) if e.kind() == std::io::ErrorKind::Interrupted => continue,
+            res => return res,
+        }
+    }
 }
 
 /// Parses `.npy` bytes as a curve or, with `grid`, as a grid.
 pub fn parse(bytes: &[u8], origin: &Path, grid: bool) -> Result<Data> {
     let (shape, values) = parse_array(bytes, origin)?;
+    to_data(shape, values, origin, grid)
+}
+
+/// The curve or grid of C-order `values` of `shape`.
+fn to_data(shape: Vec<usize>, values: Vec<f64>, origin: &Path, grid: bool) -> Result<Data> {
     if values.is_empty() {
         return Err(Error::Empty(format!(
             "{} holds an array of shape {}",
@@ -310,13 +464,17 @@ pub fn parse(bytes: &[u8], origin: &Path, grid: bool) -> Result<Data> {
     }
 }
 
-/// The shape `data` is written with.
+/// The shape `data` is written with (the one layout of
+/// [`super::npy_stream::npy_shape`], which streams use too).
 pub fn shape_of(data: &Data) -> Vec<u64> {
-    match data {
-        Data::Curve(c) => vec![c.len() as u64, c.dim as u64],
-        Data::Grid(g) if g.dim == 1 => vec![g.rows as u64, g.cols as u64],
-        Data::Grid(g) => vec![g.rows as u64, g.cols as u64, g.dim as u64],
-    }
+    let axes = match data {
+        Data::Curve(c) => vec![c.len()],
+        Data::Grid(g) => vec![g.rows, g.cols],
+    };
+    super::npy_stream::npy_shape(&axes, data.dim())
+        .into_iter()
+        .map(|d| d as u64)
+        .collect()
 }
 
 /// Writes `data` as a little-endian float64 C-order `.npy` array.

@@ -56,11 +56,14 @@ pub fn npy_header(descr: &str, shape: &[usize]) -> Vec<u8> {
 }
 
 /// The `.npy` shape of an array of points laid out along `axes`
-/// (`[points]` or `[rows, cols]`), with a trailing axis of `dim` components
-/// unless `dim` is 1 — the layout every `.npy` output of subdiv uses.
+/// (`[points]` or `[rows, cols]`) with `dim` components: `(points, D)` for a
+/// curve (D = 1 included), `(rows, cols)` for a scalar grid and
+/// `(rows, cols, D)` otherwise — the layout every `.npy` output of subdiv
+/// uses, streamed or written whole ([`super::npy::shape_of`]), whatever the
+/// output's size or the budget.
 pub fn npy_shape(axes: &[usize], dim: usize) -> Vec<usize> {
     let mut s = axes.to_vec();
-    if dim != 1 {
+    if axes.len() == 1 || dim != 1 {
         s.push(dim);
     }
     s

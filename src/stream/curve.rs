@@ -19,7 +19,9 @@ use crate::progress::{ProgressFn, Task};
 use crate::job::{Job, Precision};
 use crate::plan::{Passes, Plan, Target};
 use crate::scheme::Scheme;
-use crate::tiling::{curve_axis, probe, probe_points, split, tile_passes1, windows, AxisPass, Win};
+use crate::tiling::{
+    curve_axis, curve_tile_values, probe, probe_points, split, tile_passes1, windows, Win, PROBE,
+};
 
 /// The plan of a streamed CPU job without a budget of its own (the
 /// budget is the caller's argument, checked by the streamer's model).
@@ -41,19 +43,6 @@ pub(crate) fn stream_plan(
         .with_options(opts.job_options());
     let plan = Plan::new(&job, Target::Cpu)?;
     Ok((job, plan))
-}
-
-/// Tiles checked against the budget per tile count ([`probe`]).
-const PROBE: usize = 4096;
-
-/// Values one tile holds at its peak (see the module docs).
-fn tile_values(axis: &[AxisPass], tile: Win, dim: usize) -> u64 {
-    let lens: Vec<u64> = windows(axis, tile)
-        .iter()
-        .map(|w| (w.1 - w.0 + 1) as u64)
-        .collect();
-    let peak = lens.windows(2).map(|p| 2 * p[0] + p[1]).max().unwrap_or(0);
-    (lens[0] + peak) * dim as u64
 }
 
 /// Refines `curve` under `budget_bytes` (see the module docs), calling
@@ -101,7 +90,7 @@ pub(crate) fn run_tiles<T: Float>(
     let n_out = plan.shape_out[0] as i64;
     let size = std::mem::size_of::<T>() as u64;
     let base = (n * dim) as u64 * size;
-    let bytes = |tile: Win| base + tile_values(&axis, tile, dim) * size;
+    let bytes = |tile: Win| base + curve_tile_values(&axis, tile, dim) * size;
     let mut parts = 1i64;
     loop {
         let tiles = split(n_out, parts);

@@ -30,13 +30,14 @@ use crate::boundary::{AxisStep, Boundary, Extension, Land};
 use crate::cpu::{Cpu, CpuOptions, Float, GridProgram, Scratch};
 use crate::data::{Data, Grid};
 use crate::error::{Error, Result};
-use crate::fuse::{fused_grid_passes, grid_group, Pass2, Stencil2};
+use crate::fuse::Pass2;
 use crate::job::{Job, Output};
-use crate::plan::{GridPlan, Plan, Steps, Target};
+use crate::plan::{Plan, Steps, Target};
 use crate::progress::{ProgressFn, Task};
 use crate::refiner::{refine_on, BackendUsed, Refiner, Report};
 use crate::scheme::Scheme;
 use crate::sink::{Produced, Sink};
+use crate::tiling::{band_splits, band_values};
 use std::path::Path;
 
 pub mod curve;
@@ -97,40 +98,6 @@ fn vals(a: usize, b: usize, d: usize) -> u64 {
     a as u64 * b as u64 * d as u64
 }
 
-/// Peak values held while running `prefix` on a `rows × cols` input.
-fn prefix_peak(prefix: &[Pass2], rows: usize, cols: usize, d: usize) -> u64 {
-    let input = vals(rows, cols, d);
-    let mut worst = 0;
-    let mut prev_out = 0;
-    for p in prefix {
-        let [s0, s1] = &p.steps;
-        let out = vals(s0.n_out, s1.n_out, d);
-        let [w0, w1] = p.stencil.windows();
-        let mid = match &p.stencil {
-            Stencil2::Separable { .. } => vals(s0.n_in, s1.n_out, d),
-            Stencil2::LowRank { terms } => terms.len() as u64 * vals(s0.n_in, s1.n_out, d),
-            Stencil2::General(_) => 2 * vals(s0.n_ext() + w0.taps, s1.n_ext() + w1.taps, d),
-        };
-        worst = worst.max(prev_out + out + mid);
-        prev_out = out;
-    }
-    input + worst
-}
-
-/// Values one band of `h` output rows of `last` holds (window, scratch, output).
-fn band_values(last: &Pass2, h: usize, d: usize) -> u64 {
-    let s1 = &last.steps[1];
-    let [w0, w1] = last.stencil.windows();
-    let wr = h.div_ceil(w0.arity) + w0.taps + 1;
-    let window = vals(wr, s1.n_in, d);
-    let scratch = match &last.stencil {
-        Stencil2::Separable { .. } => vals(wr, s1.n_out, d),
-        Stencil2::LowRank { terms } => terms.len() as u64 * vals(wr, s1.n_out, d),
-        Stencil2::General(_) => 2 * vals(wr + w0.taps, s1.n_ext() + w1.taps, d),
-    };
-    window + scratch + vals(h, s1.n_out, d)
-}
-
 impl TiledJob {
     /// Plans `levels` levels of `grid` in elements of `elem_bytes` bytes
     /// (4 for f32, 8 for f64) so that no more than `budget_bytes` are held.
@@ -175,7 +142,6 @@ impl TiledJob {
         );
         let plan = plan_g;
         let d = plan.dim;
-        let boundary = plan.boundary;
         let sz = elem_bytes as u64;
         let mut job = TiledJob {
             dim: d,
@@ -202,59 +168,36 @@ impl TiledJob {
             job.peak_bytes = vals(rows, cols, d) * sz + row * job.band_rows as u64;
             return Ok(job);
         }
-        let mut least: Option<(u64, String)> = None;
-        for i in (levels.saturating_sub(most)..levels).rev() {
-            let Some(last) = grid_group(plan, factors, i..levels) else {
-                continue;
-            };
-            let sub = GridPlan {
-                dim: d,
-                boundary,
-                masks: plan.masks[..i].to_vec(),
-                steps: plan.steps[..i].to_vec(),
-            };
-            let prefix = fused_grid_passes(&sub, &factors[..i], most);
-            let peak = prefix_peak(&prefix, rows, cols, d) * sz;
-            let prev = vals(last.steps[0].n_in, last.steps[1].n_in, d) * sz;
-            let one = prev + band_values(&last, 1, d) * sz;
-            let need = peak.max(one);
-            if need <= budget_bytes {
+        let splits = band_splits(plan, factors, most, rows, cols, sz);
+        for split in &splits {
+            if split.need <= budget_bytes {
                 // Largest band that fits: band_values grows with h.
+                let (last, prev) = (&split.last, split.prev);
                 let n_out = last.steps[0].n_out;
                 let (mut lo, mut hi) = (1usize, n_out.max(1));
                 while lo < hi {
                     let mid = lo + (hi - lo).div_ceil(2);
-                    if prev + band_values(&last, mid, d) * sz <= budget_bytes {
+                    if prev + band_values(last, mid, d) * sz <= budget_bytes {
                         lo = mid;
                     } else {
                         hi = mid - 1;
                     }
                 }
                 job.band_rows = lo;
-                job.peak_bytes = peak.max(prev + band_values(&last, lo, d) * sz);
-                job.prefix = prefix;
-                job.last = Some(last);
+                job.peak_bytes = split.peak.max(prev + band_values(last, lo, d) * sz);
+                job.prefix = split.prefix.clone();
+                job.last = Some(last.clone());
                 return Ok(job);
             }
-            let what = if peak >= one {
-                format!("levels 1..={i} in memory")
-            } else {
-                format!(
-                    "level {i}'s {}×{} grid plus one output row of the last {} level(s)",
-                    last.steps[0].n_in,
-                    last.steps[1].n_in,
-                    levels - i
-                )
-            };
-            if least.as_ref().is_none_or(|(n, _)| need < *n) {
-                least = Some((need, what));
-            }
         }
-        let (needed, what) = least.expect("the last level alone is always a candidate");
+        let least = splits
+            .iter()
+            .min_by_key(|s| s.need)
+            .expect("the last level alone is always a candidate");
         Err(Error::MemoryBudget {
             budget: budget_bytes,
-            needed,
-            what,
+            needed: least.need,
+            what: least.what.clone(),
         })
     }
 
@@ -422,13 +365,27 @@ impl Refiner for Cpu {
             return Ok(Report { passes, tiles });
         }
         if job.output != Output::Every {
-            sink.last_values(&self.run_range::<f64>(plan, 0..passes, job.data.values())?)?;
+            // No level: the output is a copy of the input (the one copy).
+            let out = if passes == 0 {
+                job.data.values().to_vec()
+            } else {
+                self.run_range::<f64>(plan, 0..passes, job.data.values())?
+            };
+            sink.last_owned(out)?;
             return Ok(Report { passes, tiles: 1 });
         }
-        let mut cur = job.data.values().to_vec();
+        // Each level is kept once: level k goes to the sink once level k + 1
+        // is made from it.
+        let mut prev: Option<Data> = None;
         for k in 0..passes {
-            cur = self.run_range::<f64>(plan, k..k + 1, &cur)?;
-            sink.level(k + 1, plan.level_data(k + 1, cur.clone()))?;
+            let from = prev.as_ref().map_or(job.data.values(), Data::values);
+            let next = self.run_range::<f64>(plan, k..k + 1, from)?;
+            if let Some(p) = prev.replace(plan.level_data(k + 1, next)) {
+                sink.level(k, p)?;
+            }
+        }
+        if let Some(p) = prev {
+            sink.level(passes, p)?;
         }
         Ok(Report { passes, tiles: 1 })
     }
@@ -436,7 +393,7 @@ impl Refiner for Cpu {
 
 /// Refines `data` (a curve or a grid) under `budget_bytes` on the fast CPU
 /// backend and streams the result to the `.npy` file `path` (shape
-/// `(points[, D])` or `(rows, cols[, D])`) in `precision`, through the one
+/// `(points, D)`, `(rows, cols)` or `(rows, cols, D)`) in `precision`, through the one
 /// door ([`refine_on`]): atomically (on any error nothing is left at
 /// `path`), the budget checked before the file is started, every band or
 /// tile checked for non-finite values ([`crate::sink`]). Returns the

@@ -410,7 +410,22 @@ fn curves_stream_in_tiles_like_the_reference() {
             let p = dir
                 .path()
                 .join(format!("{name}-{b}.npy").replace([' ', '/'], "_"));
-            let budget = needed.max(quarter_of(&want));
+            // A file's floor is the plan's, one for every backend (the
+            // reference's f64 tiles included).
+            let floor = match to_npy(
+                Data::Curve(c.clone()),
+                &s,
+                levels,
+                b,
+                1,
+                &CpuOptions::default(),
+                &p,
+                Precision::F32,
+            ) {
+                Err(Error::MemoryBudget { needed: n, .. }) => n,
+                other => panic!("{what}: a budget of 1 byte must be refused, got {other:?}"),
+            };
+            let budget = floor.max(quarter_of(&want));
             to_npy(
                 Data::Curve(c.clone()),
                 &s,

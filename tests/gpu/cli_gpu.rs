@@ -124,8 +124,87 @@ fn demo_says_which_backend_ran(_ctx: &GpuContext) {
     assert!(data.iter().all(|l| l.contains("on gpu")), "{}", r.stdout);
 }
 
+/// One budget floor for every backend: a grid job at its floor runs on
+/// the reference, the fast CPU backend and the GPU; one byte below, all
+/// three refuse with the same line.
+fn every_backend_has_the_same_budget_floor(_ctx: &GpuContext) {
+    let d = tempdir();
+    let d = d.path();
+    put(d, "g42.csv", "1,2\n3,4\n5,6\n7,8\n");
+    for extra in [&[][..], &["--no-fuse", "--no-separable"][..]] {
+        let job = |budget: u64, backend: &str, out: &str| -> Vec<String> {
+            let mut v: Vec<String> = [
+                "refine",
+                "--grid",
+                "--m",
+                "3",
+                "--n",
+                "3",
+                "--mu",
+                "-3/32",
+                "--levels",
+                "4",
+                "--input",
+                "g42.csv",
+                "--output",
+                out,
+                "--backend",
+                backend,
+                "--memory-budget",
+            ]
+            .iter()
+            .map(|s| s.to_string())
+            .collect();
+            v.push(budget.to_string());
+            v.extend(extra.iter().map(|s| s.to_string()));
+            v
+        };
+        // The floor, from the refusal of a budget far below it (a CSV input
+        // is first refused while read: follow the messages up).
+        let mut floor = 1u64;
+        loop {
+            let a = job(floor, "gpu", "o.npy");
+            let a: Vec<&str> = a.iter().map(String::as_str).collect();
+            let r = run(d, &a);
+            if r.code == Some(0) {
+                break;
+            }
+            let at = r.stderr.find("needs at least ").expect("a floor") + 15;
+            let n: u64 = r.stderr[at..].split(' ').next().unwrap().parse().unwrap();
+            assert!(n > floor, "{}", r.stderr);
+            floor = n;
+        }
+        let mut lines = Vec::new();
+        for backend in ["reference", "cpu", "gpu"] {
+            let a = job(floor, backend, &format!("{backend}.npy"));
+            ok(d, &a.iter().map(String::as_str).collect::<Vec<_>>());
+            let a = job(floor - 1, backend, "x.npy");
+            lines.push(fails(
+                d,
+                &a.iter().map(String::as_str).collect::<Vec<_>>(),
+                &["needs at least"],
+            ));
+        }
+        assert!(lines.iter().all(|l| *l == lines[0]), "{lines:#?}");
+        let (r, g) = (
+            get_npy(&d.join("reference.npy")),
+            get_npy(&d.join("gpu.npy")),
+        );
+        assert_eq!(r.0, g.0);
+        assert_eq!(r.0, get_npy(&d.join("cpu.npy")).0);
+        let scale = r.1.iter().fold(1.0f64, |m, x| m.max(x.abs()));
+        for (a, b) in r.1.iter().zip(&g.1) {
+            assert!((a - b).abs() <= 1e-4 * scale, "{a} vs {b}");
+        }
+    }
+}
+
 pub fn tests() -> Vec<harness::Test> {
     let tests = vec![
+        harness::gpu(
+            "every_backend_has_the_same_budget_floor",
+            every_backend_has_the_same_budget_floor,
+        ),
         harness::gpu(
             "refine_on_gpu_matches_the_f64_reference",
             refine_on_gpu_matches_the_f64_reference,

@@ -203,3 +203,88 @@ pub fn args<'a>(extra: &[&'a str]) -> Vec<&'a str> {
     v.extend_from_slice(extra);
     v
 }
+
+/// The shape in the header of the `.npy` file at `path`, read from the
+/// header's text alone (the data are not read, so the file may be large).
+pub fn npy_header_shape(path: &Path) -> Vec<u64> {
+    use std::io::Read;
+    let mut head = vec![0u8; 4096];
+    let mut f = std::fs::File::open(path).unwrap();
+    let n = f.read(&mut head).unwrap();
+    head.truncate(n);
+    assert_eq!(
+        &head[..6],
+        b"\x93NUMPY",
+        "{} is not an .npy file",
+        path.display()
+    );
+    let len = u16::from_le_bytes([head[8], head[9]]) as usize;
+    let text = std::str::from_utf8(&head[10..10 + len]).unwrap();
+    let at = text.find("'shape': (").expect("a shape in the header") + "'shape': (".len();
+    let tuple = &text[at..at + text[at..].find(')').unwrap()];
+    tuple
+        .split(',')
+        .map(str::trim)
+        .filter(|s| !s.is_empty())
+        .map(|s| s.parse().unwrap())
+        .collect()
+}
+
+/// One run of the binary with its peak resident memory.
+pub struct Measured {
+    /// Exit status, stdout and stderr, as [`run`] gives them.
+    pub run: Run,
+    /// The binary's peak resident set size in bytes.
+    pub peak_rss: u64,
+}
+
+/// Runs `subdiv args…` in `dir` (on `SUBDIV_BACKEND=reference` unless
+/// `args` name a `--backend`), with `stdin` as its standard input when
+/// given, and measures its peak RSS with GNU time (`/usr/bin/time -f %M`),
+/// which forks the binary from its own small process. (A child forked
+/// from the test process itself would count the test process's resident
+/// pages at the fork in its `ru_maxrss`.)
+#[cfg(target_os = "linux")]
+pub fn run_measured(dir: &Path, args: &[&str], stdin: Option<std::process::Stdio>) -> Measured {
+    use std::process::Stdio;
+    let rss_path = dir.join(".measured.rss");
+    let time = Path::new("/usr/bin/time");
+    assert!(
+        time.exists(),
+        "the memory tests need GNU time at /usr/bin/time (apt-get install time)"
+    );
+    let mut cmd = Command::new(time);
+    if !args.contains(&"--backend") {
+        cmd.env("SUBDIV_BACKEND", "reference");
+    }
+    cmd.args(["-f", "%M", "-o"])
+        .arg(&rss_path)
+        .arg(env!("CARGO_BIN_EXE_subdiv"))
+        .args(args)
+        .current_dir(dir)
+        .stdin(stdin.unwrap_or_else(Stdio::null));
+    let out = cmd.output().expect("/usr/bin/time runs the subdiv binary");
+    let report = std::fs::read_to_string(&rss_path).expect("GNU time's report");
+    let _ = std::fs::remove_file(&rss_path);
+    // The last line is the KiB; a line before it may note a non-zero exit.
+    let kib: u64 = report
+        .lines()
+        .last()
+        .and_then(|l| l.trim().parse().ok())
+        .unwrap_or_else(|| panic!("GNU time's report: {report:?}"));
+    Measured {
+        run: Run {
+            code: out.status.code(),
+            stdout: String::from_utf8_lossy(&out.stdout).into_owned(),
+            stderr: String::from_utf8_lossy(&out.stderr).into_owned(),
+        },
+        peak_rss: kib * 1024,
+    }
+}
+
+/// The peak RSS of `subdiv --version`, the binary's own resident floor
+/// (code, allocator, thread stacks), to which the tests add a job's bound.
+#[cfg(target_os = "linux")]
+pub fn baseline_rss(dir: &Path) -> u64 {
+    run_measured(dir, &["--version"], None).peak_rss
+}
