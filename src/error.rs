@@ -23,7 +23,7 @@ pub enum Error {
     #[error("input is empty: {0}")]
     Empty(String),
     /// A text/binary file could not be parsed.
-    #[error("cannot parse {path}: {reason}")]
+    #[error("cannot parse {}: {reason}", echo_path(path))]
     Parse {
         /// The file.
         path: PathBuf,
@@ -31,7 +31,7 @@ pub enum Error {
         reason: String,
     },
     /// Rows of different lengths, or component counts that do not match.
-    #[error("ragged input in {path}: {reason}")]
+    #[error("ragged input in {}: {reason}", echo_path(path))]
     Ragged {
         /// The file.
         path: PathBuf,
@@ -108,6 +108,18 @@ pub enum Error {
         /// or a device limit).
         limit: u128,
     },
+    /// A job keeping every level in memory ([`crate::Output::Every`],
+    /// `--all-levels`) whose last level would exceed the in-memory limit:
+    /// such levels cannot be streamed.
+    #[error("output too large: {levels} level(s) would produce {} values at the last level, over the limit of {limit} for levels kept in memory (every level, --all-levels); ask for fewer levels or a smaller input, or write only the last level, which streams to a .npy file with --memory-budget", count(*values))]
+    EveryLevelTooLarge {
+        /// Levels asked for.
+        levels: usize,
+        /// Values (points × components) the last level would hold.
+        values: u128,
+        /// The limit ([`crate::MAX_OUTPUT_VALUES`]).
+        limit: u128,
+    },
     /// A memory budget too small for even the smallest tile of the job.
     #[error("memory budget of {budget} bytes is too small: this job needs at least {needed} bytes ({what}); raise --memory-budget to {needed} or more, or refine fewer levels")]
     MemoryBudget {
@@ -173,7 +185,7 @@ pub enum Error {
     #[error("GPU error: {0}")]
     Gpu(String),
     /// The file system has less free space than a streamed output needs.
-    #[error("not enough free space for {path}: the output needs {needed} bytes ({}), the file system has {available} bytes ({}) free; free some space, write it elsewhere, or refine fewer levels", human_bytes(*needed), human_bytes(*available))]
+    #[error("not enough free space for {}: the output needs {needed} bytes ({}), the file system has {available} bytes ({}) free; free some space, write it elsewhere, or refine fewer levels", echo_path(path), human_bytes(*needed), human_bytes(*available))]
     NoSpace {
         /// The output file.
         path: PathBuf,
@@ -183,7 +195,7 @@ pub enum Error {
         available: u64,
     },
     /// An I/O failure on a named file.
-    #[error("cannot {action} {path}: {source}")]
+    #[error("cannot {action} {}: {source}", echo_path(path))]
     Io {
         /// "read", "write", "create", …
         action: String,
@@ -257,11 +269,66 @@ impl Error {
 pub const MAX_ECHO_CHARS: usize = 40;
 
 /// Input text as a message may show it: at most [`MAX_ECHO_CHARS`]
-/// characters (then `…` and the full length in bytes), with control
-/// characters (NUL, ESC, newlines, …) escaped as `\u{1b}`, so that no input
-/// can flood or drive the terminal. Every place that echoes input uses this.
+/// characters (then `…` and the full length in bytes), with control and
+/// bidirectional formatting characters escaped as `\u{1b}` ([`is_unsafe`]),
+/// so that no input can flood, drive or reorder the terminal. Every place
+/// that echoes input text uses this; paths go through [`echo_path`] and
+/// numbers through [`echo_number`].
 pub fn excerpt(s: &str) -> String {
     escaped(s, s.len())
+}
+
+/// Whether `c` is escaped wherever input is echoed: control characters
+/// (NUL, ESC, newlines, …) and the bidirectional formatting characters
+/// (U+061C, U+200E, U+200F, U+202A..=U+202E, U+2066..=U+2069), which could
+/// reorder what a terminal shows.
+pub fn is_unsafe(c: char) -> bool {
+    c.is_control()
+        || matches!(c, '\u{61c}' | '\u{200e}' | '\u{200f}' | '\u{202a}'..='\u{202e}' | '\u{2066}'..='\u{2069}')
+}
+
+/// `s` with every [`is_unsafe`] character escaped as `\u{1b}` (`\n`, `\t`
+/// for those), nothing cut: for text that is already bounded.
+pub fn escape(s: &str) -> String {
+    let mut out = String::with_capacity(s.len());
+    for c in s.chars() {
+        if is_unsafe(c) {
+            out.extend(c.escape_default());
+        } else {
+            out.push(c);
+        }
+    }
+    out
+}
+
+/// The most characters of a path that a message shows ([`echo_path`]).
+pub const MAX_ECHO_PATH_CHARS: usize = 240;
+
+/// A path as every message and `wrote` line shows it: escaped as
+/// [`escape`] does, and when longer than [`MAX_ECHO_PATH_CHARS`], its
+/// first and last 110 characters around `…`, then its length in bytes.
+pub fn echo_path(p: &std::path::Path) -> String {
+    let text = p.to_string_lossy();
+    let shown = escape(&text);
+    let n = shown.chars().count();
+    if n <= MAX_ECHO_PATH_CHARS {
+        return shown;
+    }
+    let head: String = shown.chars().take(110).collect();
+    let tail: String = shown.chars().skip(n - 110).collect();
+    format!("{head}…{tail} ({} bytes)", text.len())
+}
+
+/// A number as a message shows it: its shortest round-trip decimal when
+/// that is short (`0.1`, `6`, `-3`), else in exponent form (`1e300`,
+/// `1.5e-200`), never hundreds of digits.
+pub fn echo_number(x: f64) -> String {
+    let plain = format!("{x}");
+    if plain.len() <= 24 {
+        plain
+    } else {
+        format!("{x:e}")
+    }
 }
 
 /// The first [`MAX_ECHO_CHARS`] characters of `s`, escaped; `len` is the
@@ -273,7 +340,7 @@ fn escaped(s: &str, len: usize) -> String {
     let mut shown = 0;
     let mut cut = false;
     for c in s.chars() {
-        let piece: String = if c.is_control() {
+        let piece: String = if is_unsafe(c) {
             c.escape_default().collect()
         } else {
             c.to_string()

@@ -137,7 +137,7 @@ impl Plan {
         } else {
             MAX_OUTPUT_VALUES
         };
-        let (k, o, b, s) = (job.levels, job.options, job.boundary, job.scheme);
+        let (k, o) = (job.levels, job.options);
         let group = if *job.output == Output::Every || !o.fuse || target == Target::Reference {
             1
         } else {
@@ -147,6 +147,34 @@ impl Plan {
             };
             o.max_group.unwrap_or(own).max(1)
         };
+        let plan = match Self::build(shape, dim, job, target, limit, group) {
+            Err(Error::TooLarge {
+                levels,
+                values,
+                limit,
+            }) if *job.output == Output::Every => {
+                return Err(Error::EveryLevelTooLarge {
+                    levels,
+                    values,
+                    limit,
+                })
+            }
+            r => r?,
+        };
+        plan.check_budget(job)?;
+        Ok(plan)
+    }
+
+    /// The plan of [`Plan::for_shape`] before the budget is checked.
+    fn build(
+        shape: &[usize],
+        dim: usize,
+        job: &What<'_>,
+        target: Target,
+        limit: u128,
+        group: usize,
+    ) -> Result<Plan> {
+        let (k, o, b, s) = (job.levels, job.options, job.boundary, job.scheme);
         let limits = target.fuse_limits();
         let per = Levels {
             scheme: s,
@@ -199,7 +227,6 @@ impl Plan {
                 )))
             }
         };
-        plan.check_budget(job)?;
         Ok(plan)
     }
 

@@ -122,14 +122,14 @@ pub fn check_beta0(beta0: f64) -> Result<()> {
     if beta0 < -2.0 {
         return Err(Error::param(
             "beta0",
-            beta0,
+            crate::error::echo_number(beta0),
             "β0 must be at least −2 (β1 = sqrt(2 + β0) must be real)",
         ));
     }
     if beta0 == -1.0 {
         return Err(Error::param(
             "beta0",
-            beta0,
+            crate::error::echo_number(beta0),
             "β0 = −1 is singular (β1 = 1 makes γ1 = −1/(3(1 − β1²)(1 + β1)) infinite)",
         ));
     }
@@ -297,8 +297,12 @@ impl Scheme {
     /// A one-line description for logs, captions and legends.
     pub fn describe(&self) -> String {
         match self {
-            Scheme::Binary { m, n, mu } => format!("binary P({m},{n},{mu})"),
-            Scheme::Ternary { beta0 } => format!("ternary 4-point, β0={beta0}"),
+            Scheme::Binary { m, n, mu } => {
+                format!("binary P({m},{n},{})", crate::error::echo_number(*mu))
+            }
+            Scheme::Ternary { beta0 } => {
+                format!("ternary 4-point, β0={}", crate::error::echo_number(*beta0))
+            }
             Scheme::Custom(CustomMasks::Curve(v)) => format!(
                 "custom 1D arity-{} ({} level mask{})",
                 v[0].arity,
@@ -321,10 +325,12 @@ impl Scheme {
     pub fn overflow_hint(&self) -> String {
         match self {
             Scheme::Binary { mu, .. } => format!(
-                "the values overflowed: the tension μ = {mu} makes the mask's taps about 8|μ|; use a smaller |μ|"
+                "the values overflowed: the tension μ = {} makes the mask's taps about 8|μ|; use a smaller |μ|",
+                crate::error::echo_number(*mu)
             ),
             Scheme::Ternary { beta0 } => format!(
-                "the tension is out of range: β0 = {beta0} drives β_k towards ±1, where γ = −1/(3(1 − β²)(1 + β)) blows up; choose β0 further from −1"
+                "the tension is out of range: β0 = {} drives β_k towards ±1, where γ = −1/(3(1 − β²)(1 + β)) blows up; choose β0 further from −1",
+                crate::error::echo_number(*beta0)
             ),
             Scheme::Custom(_) => "the values overflowed: the mask's taps or the data are too large".into(),
         }

@@ -26,6 +26,60 @@ use crate::scheme::Scheme;
 use num_rational::BigRational;
 use std::str::FromStr;
 
+/// How a front end spells the keywords [`check_custom_only`] names.
+#[derive(Debug, Clone, Copy)]
+pub struct Spelling {
+    /// The mask keyword (`--mask`, `mask=`).
+    pub mask: &'static str,
+    /// The keyword accepting masks that break the sum rules
+    /// (`--allow-nonconvergent`, `allow_nonconvergent=`).
+    pub allow_nonconvergent: &'static str,
+    /// The custom scheme (`--scheme custom`, `scheme="custom"`).
+    pub custom: &'static str,
+}
+
+impl Spelling {
+    /// The command line's flags.
+    pub const CLI: Spelling = Spelling {
+        mask: "--mask",
+        allow_nonconvergent: "--allow-nonconvergent",
+        custom: "--scheme custom",
+    };
+    /// The Python package's keywords.
+    pub const PYTHON: Spelling = Spelling {
+        mask: "mask=",
+        allow_nonconvergent: "allow_nonconvergent=",
+        custom: "scheme=\"custom\"",
+    };
+}
+
+/// Refuses a mask (or the acceptance of non-convergent masks) given with a
+/// scheme other than `custom`, which would silently ignore it: one rule for
+/// every front end, named as `names` spells it.
+pub fn check_custom_only(
+    custom: bool,
+    mask: bool,
+    allow_nonconvergent: bool,
+    names: Spelling,
+) -> Result<()> {
+    let stray = if custom {
+        None
+    } else if mask {
+        Some(names.mask)
+    } else if allow_nonconvergent {
+        Some(names.allow_nonconvergent)
+    } else {
+        None
+    };
+    match stray {
+        Some(flag) => Err(Error::Usage(format!(
+            "{flag} applies only to {}",
+            names.custom
+        ))),
+        None => Ok(()),
+    }
+}
+
 /// The longest scheme argument read, in bytes (a μ list of a few hundred
 /// values fits; nothing legitimate comes close).
 pub const MAX_ARG_LEN: usize = 4096;

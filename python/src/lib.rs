@@ -64,6 +64,14 @@ fn scheme_of(
     mask_is_path: bool,
     allow_nonconvergent: bool,
 ) -> PyResult<Scheme> {
+    // A mask with another scheme would be ignored: refused, as on the command line.
+    subdiv::scheme_args::check_custom_only(
+        scheme == "custom",
+        mask.is_some(),
+        allow_nonconvergent,
+        subdiv::scheme_args::Spelling::PYTHON,
+    )
+    .map_err(py_err)?;
     match scheme {
         "binary" => {
             // The command line's own parser: exact for p/q, the same messages.

@@ -54,6 +54,13 @@ def test_mask_file_that_does_not_parse(tmp_path):
         subdiv.refine(np.arange(8.0), scheme="custom", mask=str(tmp_path / "missing.json"))
 
 
+def test_mask_with_another_scheme_is_refused():
+    dd = {"arity": 2, "mask": {"lo": -3, "coeffs": ["-1/16", 0, "9/16", 1, "9/16", 0, "-1/16"]}}
+    # (scheme="binary" is the default: with a mask it means "custom".)
+    with pytest.raises(ValueError, match=r'mask= applies only to scheme="custom"'):
+        subdiv.refine(np.arange(8.0), scheme="ternary", mask=dd)
+
+
 def test_custom_without_mask():
     with pytest.raises(ValueError, match="mask"):
         subdiv.refine(np.arange(8.0), scheme="custom")

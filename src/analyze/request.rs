@@ -197,7 +197,7 @@ pub fn read_values(path: &Path) -> Result<Curve> {
     if curve.dim > 2 {
         return Err(Error::Shape(format!(
             "{} has {} components per point; the shape check takes one value (f) or two (x, y) per line",
-            path.display(),
+            crate::error::echo_path(path),
             curve.dim
         )));
     }
@@ -269,7 +269,10 @@ fn read_text_values(path: &Path) -> Result<Curve> {
         data.extend(vals);
     }
     if dim == 0 {
-        return Err(Error::Empty(format!("{} holds no values", path.display())));
+        return Err(Error::Empty(format!(
+            "{} holds no values",
+            crate::error::echo_path(path)
+        )));
     }
     Curve::new(dim, data)
 }
@@ -510,7 +513,7 @@ fn level_line(k: usize, b: f64, g: f64, a: &MaskAnalysis) -> String {
 fn run_custom(args: &AnalyzeRequest) -> Result<Rendered> {
     let path = args.mask.as_ref().expect("checked by run");
     let (sch, exact) = crate::custom::load_custom_exact(path, args.allow_nonconvergent)?;
-    let name = format!("{} from {}", sch.describe(), path.display());
+    let name = format!("{} from {}", sch.describe(), crate::error::echo_path(path));
     let Scheme::Custom(masks) = &sch else {
         unreachable!("load_custom returns Scheme::Custom")
     };

@@ -434,10 +434,68 @@ pub struct LevelCheck {
     pub shape: DataShape,
 }
 
+/// The most values the empirical check holds, every level together
+/// (2^25, 256 MiB as f64): it keeps every level of the refinement, and
+/// checks each level on copies of its last level's size.
+pub const MAX_EMPIRICAL_VALUES: u128 = 1 << 25;
+
+/// Refuses, before any refinement, an empirical check whose levels
+/// together would hold more than [`MAX_EMPIRICAL_VALUES`], naming the most
+/// levels this input allows.
+fn check_kept(curve: &Curve, scheme: &Scheme, levels: usize) -> Result<()> {
+    let (n, dim) = (curve.len(), curve.dim);
+    // Level counts by the arity alone first (no masks are built for absurd ones).
+    let r = scheme.arity() as u128;
+    let mut total = (n * dim) as u128;
+    let mut points = n as u128;
+    let mut fits = 0;
+    for k in 1..=levels {
+        points = points.saturating_mul(r);
+        total = total.saturating_add(points.saturating_mul(dim as u128));
+        if total > 4 * MAX_EMPIRICAL_VALUES {
+            break;
+        }
+        fits = k;
+    }
+    // The exact counts for trim (fewer points than r·n per level).
+    let per = crate::levels::Levels {
+        scheme,
+        levels: fits.min(levels),
+        boundary: Boundary::Trim,
+        limit: u128::MAX,
+    };
+    let kept: Vec<u128> = match crate::levels::curve_levels(n, dim, per) {
+        Ok(lv) => lv.steps.iter().map(|s| (s.n_out * dim) as u128).collect(),
+        // Too few points and the like: the refinement reports them.
+        Err(_) => return Ok(()),
+    };
+    let mut total = (n * dim) as u128;
+    let mut most = 0;
+    for (k, v) in kept.iter().enumerate() {
+        total += v;
+        if total > MAX_EMPIRICAL_VALUES {
+            break;
+        }
+        most = k + 1;
+    }
+    if most >= levels {
+        return Ok(());
+    }
+    Err(crate::error::Error::param(
+        "levels",
+        levels,
+        format!(
+            "the shape check keeps every level of this {n}-point input in memory, more than \
+             {MAX_EMPIRICAL_VALUES} values in all; ask for --levels {most} or fewer, or a shorter --input"
+        ),
+    ))
+}
+
 /// Refines `curve` (1 component: f; 2 components: x, y with properties of y)
 /// by `levels` levels of `scheme` with the trim boundary and checks, at each
 /// level, the strict properties the input has.
 pub fn empirical(curve: &Curve, scheme: &Scheme, levels: usize) -> Result<Vec<LevelCheck>> {
+    check_kept(curve, scheme, levels)?;
     let dim = curve.dim;
     let comp =
         |c: &Curve, k: usize| -> Vec<f64> { c.data.iter().skip(k).step_by(dim).copied().collect() };

@@ -111,9 +111,13 @@ pub const MAX_THREADS: usize = 1024;
 
 impl BenchOptions {
     /// Checks every argument before any work: `--runs` 1..=[`MAX_RUNS`],
-    /// `--samples` [`MIN_RANDOM_SAMPLES`]..=[`MAX_SAMPLES`], `--threads` 1..=[`MAX_THREADS`], and
-    /// every `--workload` name.
+    /// `--samples` [`MIN_RANDOM_SAMPLES`]..=[`MAX_SAMPLES`], `--threads` 1..=[`MAX_THREADS`],
+    /// every `--workload` name, and that a `--json` file could be written.
     pub fn validate(&self) -> Result<()> {
+        // A --json path that cannot be written fails before any workload runs.
+        if let Some(path) = &self.json {
+            crate::io::check_target(path, true)?;
+        }
         if !(1..=MAX_RUNS).contains(&self.runs) {
             return Err(Error::param(
                 "runs",
@@ -211,7 +215,10 @@ pub fn run_with(args: &BenchOptions, gpu: Vec<Box<dyn BenchBackend>>) -> Result<
     }
     if let Some(path) = &args.json {
         let text = serde_json::to_string_pretty(&all).expect("results serialise");
-        std::fs::write(path, text + "\n").map_err(|e| Error::io("write", path, e))?;
+        crate::io::write_atomic(path, |w| {
+            w.write_all((text + "\n").as_bytes())
+                .map_err(|e| Error::io("write", path, e))
+        })?;
     }
     let bad: Vec<String> = all
         .iter()

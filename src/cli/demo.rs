@@ -128,7 +128,7 @@ fn run_jobs(input: &Data, label: &str, jobs: Vec<Job>, out: &Path, with: Backend
         io::write(&path, &result)?;
         println!(
             "wrote {}: {label}, {}, on {used}",
-            path.display(),
+            subdiv::error::echo_path(&path),
             summary(&result, &job.scheme, job.boundary, job.levels)
         );
     }
@@ -161,7 +161,7 @@ fn figures(out: &Path, with: Backend) -> Result<()> {
         .map(|c| SurfaceRenderer::new(c.device(), c.queue()))
         .transpose()?;
     for f in render_figures(out, renderer.as_ref())? {
-        println!("wrote {}: {}", f.path.display(), f.caption);
+        println!("wrote {}: {}", subdiv::error::echo_path(&f.path), f.caption);
     }
     Ok(())
 }

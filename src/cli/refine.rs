@@ -183,11 +183,15 @@ fn only_for(flag: &str, given: bool, scheme: &str) -> Result<()> {
 
 pub fn build_scheme(a: &JobArgs) -> Result<Scheme> {
     let binary_flags = a.m.is_some() || a.n.is_some() || a.mu.is_some();
+    subdiv::scheme_args::check_custom_only(
+        a.scheme == SchemeKind::Custom,
+        a.mask.is_some(),
+        a.allow_nonconvergent,
+        subdiv::scheme_args::Spelling::CLI,
+    )?;
     match a.scheme {
         SchemeKind::Binary => {
             only_for("beta0", a.beta0.is_some(), "ternary")?;
-            only_for("mask", a.mask.is_some(), "custom")?;
-            only_for("allow-nonconvergent", a.allow_nonconvergent, "custom")?;
             Scheme::binary(
                 a.m.unwrap_or(DEFAULT_M),
                 a.n.unwrap_or(DEFAULT_N),
@@ -196,8 +200,6 @@ pub fn build_scheme(a: &JobArgs) -> Result<Scheme> {
         }
         SchemeKind::Ternary => {
             only_for("m, --n and --mu", binary_flags, "binary")?;
-            only_for("mask", a.mask.is_some(), "custom")?;
-            only_for("allow-nonconvergent", a.allow_nonconvergent, "custom")?;
             Scheme::ternary(a.beta0.unwrap_or(DEFAULT_BETA0))
         }
         SchemeKind::Custom => {
@@ -432,7 +434,7 @@ pub fn run(a: RefineArgs) -> Result<()> {
             let _ = writeln!(
                 std::io::stderr(),
                 "wrote {}: {}, {words}",
-                path.display(),
+                subdiv::error::echo_path(path),
                 summary_of(&shape, &scheme, boundary, a.job.levels)
             );
             return Ok(());
@@ -487,7 +489,7 @@ pub fn run(a: RefineArgs) -> Result<()> {
             let _ = writeln!(
                 err,
                 "wrote {}: {}, on {used}",
-                p.display(),
+                subdiv::error::echo_path(p),
                 summary(d, &scheme, boundary, *k)
             );
         }

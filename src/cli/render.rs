@@ -104,6 +104,9 @@ pub fn run(a: RenderCmd) -> Result<()> {
         PictureKind::Plot
     };
     check_picture(render.size, kind, MAX_PICTURE_BYTES)?;
+    if let Some(mesh) = &render.mesh {
+        subdiv::render::mesh::check_mesh_path(mesh, a.job.grid)?;
+    }
     let scheme = build_scheme(&a.job)?;
     let how = Refinement {
         scheme: &scheme,
@@ -114,7 +117,7 @@ pub fn run(a: RenderCmd) -> Result<()> {
     let (written, used) = render_data(&render, &data, how, a.job.backend)?;
     eprintln!("refined on {used}");
     for p in written {
-        println!("wrote {}", p.display());
+        println!("wrote {}", subdiv::error::echo_path(&p));
     }
     Ok(())
 }

@@ -87,7 +87,7 @@ impl Temp {
         if !dir.is_dir() {
             let why = io::Error::new(
                 io::ErrorKind::NotFound,
-                format!("directory {} does not exist", dir.display()),
+                format!("directory {} does not exist", crate::error::echo_path(dir)),
             );
             return Err(Error::io("write", shown, why));
         }
@@ -215,7 +215,7 @@ pub fn check_target(path: &Path, dir_must_exist: bool) -> Result<()> {
     if dir_must_exist && !dir.is_dir() {
         let why = io::Error::new(
             io::ErrorKind::NotFound,
-            format!("directory {} does not exist", dir.display()),
+            format!("directory {} does not exist", crate::error::echo_path(dir)),
         );
         return Err(Error::io("write", path, why));
     }
@@ -344,10 +344,10 @@ fn rollback(files: &[Entry], done: Vec<(usize, Option<NamedTempFile<()>>)>, err:
             lost.push(match kept {
                 Some(k) => format!(
                     "{} (its old contents are in {}: {why})",
-                    e.shown.display(),
-                    k.display()
+                    crate::error::echo_path(&e.shown),
+                    crate::error::echo_path(&k)
                 ),
-                None => format!("{} ({why})", e.shown.display()),
+                None => format!("{} ({why})", crate::error::echo_path(&e.shown)),
             });
         }
     }

@@ -228,7 +228,11 @@ pub fn read_table_within(r: impl Read, origin: &Path, budget: Option<u64>) -> Re
             })?;
             if !v.is_finite() {
                 return Err(Error::NonFinite {
-                    location: format!("line {line_no}, column {} of {}", c + 1, origin.display()),
+                    location: format!(
+                        "line {line_no}, column {} of {}",
+                        c + 1,
+                        crate::error::echo_path(origin)
+                    ),
                     value: excerpt_bytes(cell),
                 });
             }
@@ -251,7 +255,7 @@ pub fn read_table_within(r: impl Read, origin: &Path, budget: Option<u64>) -> Re
     if rows == 0 {
         return Err(Error::Empty(format!(
             "{} has no data lines",
-            origin.display()
+            crate::error::echo_path(origin)
         )));
     }
     Ok(Table { rows, cols, values })
@@ -285,7 +289,7 @@ fn table_data(t: Table, origin: &Path, grid: bool) -> Result<Data> {
     if t.cols > MAX_DIM {
         return Err(Error::Shape(format!(
             "{} has {} values per line, but a curve's points have 1 to {MAX_DIM} components; if it is a grid, pass --grid",
-            origin.display(),
+            crate::error::echo_path(origin),
             t.cols
         )));
     }

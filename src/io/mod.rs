@@ -53,7 +53,7 @@ impl Format {
             Some("npy") => Ok(Format::Npy),
             _ => Err(Error::Shape(format!(
                 "cannot tell the format of {}: use a .csv or .npy file name",
-                path.display()
+                crate::error::echo_path(path)
             ))),
         }
     }

@@ -331,7 +331,7 @@ fn finish_array(
                     .map(usize::to_string)
                     .collect::<Vec<_>>()
                     .join(", "),
-                origin.display()
+                crate::error::echo_path(origin)
             ),
             value: values[k].to_string(),
         });
@@ -441,7 +441,7 @@ fn to_data(shape: Vec<usize>, values: Vec<f64>, origin: &Path, grid: bool) -> Re
     if values.is_empty() {
         return Err(Error::Empty(format!(
             "{} holds an array of shape {}",
-            origin.display(),
+            crate::error::echo_path(origin),
             shape_text(&shape.iter().map(|&d| d as u64).collect::<Vec<_>>())
         )));
     }
@@ -451,14 +451,14 @@ fn to_data(shape: Vec<usize>, values: Vec<f64>, origin: &Path, grid: bool) -> Re
         (false, &[_, d]) if (1..=MAX_DIM).contains(&d) => Ok(Data::Curve(Curve::new(d, values)?)),
         (false, _) => Err(Error::Shape(format!(
             "{} holds shape {}; a curve is (points,) or (points, D) with D = 1..={MAX_DIM}; if it is a grid, pass --grid",
-            origin.display(),
+            crate::error::echo_path(origin),
             st()
         ))),
         (true, &[r, c]) => Ok(Data::Grid(Grid::new(r, c, 1, values)?)),
         (true, &[r, c, d]) => Ok(Data::Grid(Grid::new(r, c, d, values)?)),
         (true, _) => Err(Error::Shape(format!(
             "{} holds shape {}; a grid is (rows, cols) or (rows, cols, D)",
-            origin.display(),
+            crate::error::echo_path(origin),
             st()
         ))),
     }

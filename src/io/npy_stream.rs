@@ -129,7 +129,7 @@ impl<T: NpyFloat> NpyStream<T> {
         if self.written + n > self.expected {
             return Err(Error::Shape(format!(
                 "streamed .npy {}: {} values would exceed the {} its shape holds",
-                self.path.display(),
+                crate::error::echo_path(&self.path),
                 self.written + n,
                 self.expected
             )));
@@ -153,7 +153,7 @@ impl<T: NpyFloat> NpyStream<T> {
         if self.written != self.expected {
             return Err(Error::Shape(format!(
                 "streamed .npy {}: got {} values, its shape holds {}",
-                self.path.display(),
+                crate::error::echo_path(&self.path),
                 self.written,
                 self.expected
             )));

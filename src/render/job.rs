@@ -3,10 +3,11 @@
 //! [`RenderOptions`] ask for. The binary refines (any backend) and calls these.
 
 use super::annotate::Decorations;
-use super::mesh::{write_curves_obj, write_mesh, Mesh};
+use super::mesh::{check_mesh_path, write_curves_obj_into, write_mesh_into, Mesh};
 use super::options::RenderOptions;
+use super::output::Files;
 use super::placement::refined_curve_axis;
-use super::plot::{curve_xy, plot_png, PlotSpec, Series};
+use super::plot::{curve_xy, plot_png_into, PlotSpec, Series};
 use super::readback::read_buffer;
 use super::surface::{SurfaceOptions, SurfaceRenderer, SurfaceSource};
 use crate::boundary::Boundary;
@@ -91,17 +92,19 @@ pub fn render_surface(
         ..Default::default()
     };
     let out = r.render(refined, &opts)?;
-    super::output::save_png(&args.output, &out.image)?;
-    let mut written = vec![args.output.clone()];
+    // The picture and the mesh are one set: both are replaced, or neither.
+    let mut staged = crate::io::Staged::new();
+    let mut files = Files::Staged(&mut staged);
+    super::output::save_png_into(&mut files, &args.output, &out.image)?;
+    drop(out);
     if let Some(path) = &args.mesh {
         let grid = match refined {
-            SurfaceSource::Cpu(g) => g.clone(),
-            SurfaceSource::Gpu(b) => read_grid(r, b)?,
+            SurfaceSource::Cpu(g) => std::borrow::Cow::Borrowed(g),
+            SurfaceSource::Gpu(b) => std::borrow::Cow::Owned(read_grid(r, b)?),
         };
-        write_mesh(path, &Mesh::from_grid(&grid, &spacing)?)?;
-        written.push(path.clone());
+        write_mesh_into(&mut files, path, &Mesh::from_grid(&grid, &spacing)?)?;
     }
-    Ok(written)
+    staged.commit()
 }
 
 fn read_grid(r: &SurfaceRenderer<'_>, b: super::GridBuffer<'_>) -> Result<Grid> {
@@ -165,7 +168,11 @@ pub fn render_curve(
     } else {
         ("x", "y")
     };
-    plot_png(
+    // The picture and the mesh are one set: both are replaced, or neither.
+    let mut staged = crate::io::Staged::new();
+    let mut files = Files::Staged(&mut staged);
+    plot_png_into(
+        &mut files,
         &args.output,
         &PlotSpec {
             caption,
@@ -176,14 +183,13 @@ pub fn render_curve(
             ..Default::default()
         },
     )?;
-    let mut written = vec![args.output.clone()];
     if let Some(path) = &args.mesh {
         let refs: Vec<(String, &Curve, _)> =
             objs.iter().map(|(n, c, a)| (n.clone(), c, *a)).collect();
-        write_curves_obj(path, &refs, how.boundary == Boundary::Periodic)?;
-        written.push(path.clone());
+        let closed = how.boundary == Boundary::Periodic;
+        write_curves_obj_into(&mut files, path, &refs, closed)?;
     }
-    Ok(written)
+    staged.commit()
 }
 
 /// The context rendering needs, with the message users expect when there is none.
@@ -220,6 +226,9 @@ pub fn render_data(
         Data::Grid(_) => PictureKind::Surface,
     };
     check_picture(args.size, kind, MAX_PICTURE_BYTES)?;
+    if let Some(mesh) = &args.mesh {
+        check_mesh_path(mesh, kind == PictureKind::Surface)?;
+    }
     let mut job = Job::new(data.clone(), how.scheme.clone(), how.levels, how.boundary);
     job.options.progress = args.progress.clone();
     match data {

@@ -7,7 +7,7 @@
 //! (P_{r,c+1} − P_{r,c−1})` normalised (one-sided at the edges), the same rule
 //! as the renderer's GPU kernel, in f64. Files are written atomically.
 
-use super::output::{check_writable, write_atomic};
+use super::output::{check_writable, Files};
 use super::placement::{Axis, Spacing};
 use crate::data::{Curve, Grid};
 use crate::error::{Error, Result};
@@ -109,9 +109,13 @@ fn io(path: &Path) -> impl Fn(std::io::Error) -> Error + '_ {
 /// Writes `mesh` as binary little-endian PLY: float x y z nx ny nz per
 /// vertex, one quad per cell.
 pub fn write_ply(path: &Path, mesh: &Mesh) -> Result<()> {
+    write_ply_into(&mut Files::Now, path, mesh)
+}
+
+fn write_ply_into(files: &mut Files<'_>, path: &Path, mesh: &Mesh) -> Result<()> {
     check_writable(path)?;
     let faces = (mesh.rows - 1) * (mesh.cols - 1);
-    write_atomic(path, |w| {
+    files.put(path, |w| {
         let head = format!(
             "ply\nformat binary_little_endian 1.0\ncomment subdiv refined surface, {}x{} grid\n\
              element vertex {}\nproperty float x\nproperty float y\nproperty float z\n\
@@ -140,8 +144,12 @@ pub fn write_ply(path: &Path, mesh: &Mesh) -> Result<()> {
 /// Writes `mesh` as OBJ: `v` and `vn` per vertex (shortest round-trip
 /// decimals), one `f a//a b//b c//c d//d` quad per cell.
 pub fn write_obj(path: &Path, mesh: &Mesh) -> Result<()> {
+    write_obj_into(&mut Files::Now, path, mesh)
+}
+
+fn write_obj_into(files: &mut Files<'_>, path: &Path, mesh: &Mesh) -> Result<()> {
     check_writable(path)?;
-    write_atomic(path, |w| {
+    files.put(path, |w| {
         writeln!(
             w,
             "# subdiv refined surface, {}x{} grid",
@@ -164,13 +172,32 @@ pub fn write_obj(path: &Path, mesh: &Mesh) -> Result<()> {
 
 /// Writes `mesh` as PLY or OBJ by `path`'s extension.
 pub fn write_mesh(path: &Path, mesh: &Mesh) -> Result<()> {
+    write_mesh_into(&mut Files::Now, path, mesh)
+}
+
+/// [`write_mesh`] into `files`.
+pub fn write_mesh_into(files: &mut Files<'_>, path: &Path, mesh: &Mesh) -> Result<()> {
+    check_mesh_path(path, true)?;
     match extension(path).as_deref() {
-        Some("ply") => write_ply(path, mesh),
-        Some("obj") => write_obj(path, mesh),
-        _ => Err(Error::param(
+        Some("ply") => write_ply_into(files, path, mesh),
+        _ => write_obj_into(files, path, mesh),
+    }
+}
+
+/// Fails unless `path` names a mesh file subdiv writes: `.ply` or `.obj`
+/// for a surface, `.obj` for curves. Checked before any work.
+pub fn check_mesh_path(path: &Path, surface: bool) -> Result<()> {
+    match (extension(path).as_deref(), surface) {
+        (Some("ply") | Some("obj"), true) | (Some("obj"), false) => Ok(()),
+        (_, true) => Err(Error::param(
             "mesh",
-            path.display(),
+            crate::error::echo_path(path),
             "the mesh file must end in .ply or .obj",
+        )),
+        (_, false) => Err(Error::param(
+            "mesh",
+            crate::error::echo_path(path),
+            "curves are exported as .obj",
         )),
     }
 }
@@ -208,19 +235,23 @@ pub fn write_curves_obj(
     curves: &[(String, &Curve, Axis)],
     closed: bool,
 ) -> Result<()> {
-    if extension(path).as_deref() != Some("obj") {
-        return Err(Error::param(
-            "mesh",
-            path.display(),
-            "curves are exported as .obj",
-        ));
-    }
+    write_curves_obj_into(&mut Files::Now, path, curves, closed)
+}
+
+/// [`write_curves_obj`] into `files`.
+pub fn write_curves_obj_into(
+    files: &mut Files<'_>,
+    path: &Path,
+    curves: &[(String, &Curve, Axis)],
+    closed: bool,
+) -> Result<()> {
+    check_mesh_path(path, false)?;
     check_writable(path)?;
     let pts: Vec<Vec<[f64; 3]>> = curves
         .iter()
         .map(|(_, c, x)| curve_positions(c, *x))
         .collect::<Result<_>>()?;
-    write_atomic(path, |w| {
+    files.put(path, |w| {
         writeln!(w, "# subdiv curves").map_err(io(path))?;
         let mut base = 1usize;
         for ((name, ..), p) in curves.iter().zip(&pts) {

@@ -29,7 +29,7 @@ pub fn check_writable(path: &Path) -> Result<()> {
             path,
             std::io::Error::new(
                 std::io::ErrorKind::NotFound,
-                format!("directory {} does not exist", dir.display()),
+                format!("directory {} does not exist", crate::error::echo_path(&dir)),
             ),
         ));
     }
@@ -51,29 +51,62 @@ pub fn write_atomic(path: &Path, fill: impl FnOnce(&mut dyn Write) -> Result<()>
     crate::io::write_atomic(path, fill)
 }
 
+/// Where the files of one render go: each written atomically on its own
+/// ([`Files::Now`]), or staged into one set ([`Files::Staged`]) that the
+/// caller commits, so that a picture and its mesh are replaced together or
+/// not at all ([`crate::io::Staged`]).
+pub enum Files<'a> {
+    /// Each file renamed into place as soon as it is complete.
+    Now,
+    /// Each file staged; nothing is visible until the set is committed.
+    Staged(&'a mut crate::io::Staged),
+}
+
+impl Files<'_> {
+    /// Writes (or stages) `path` through `fill`.
+    pub fn put(
+        &mut self,
+        path: &Path,
+        fill: impl FnOnce(&mut dyn Write) -> Result<()>,
+    ) -> Result<()> {
+        match self {
+            Files::Now => write_atomic(path, fill),
+            Files::Staged(s) => s.add(path, fill),
+        }
+    }
+}
+
 /// Saves an RGBA image as PNG, atomically, encoding straight into the file
 /// (no copy of the image is made).
 pub fn save_png(path: &Path, img: &image::RgbaImage) -> Result<()> {
-    save_raw(
-        path,
-        img.as_raw(),
-        img.dimensions(),
-        ExtendedColorType::Rgba8,
-    )
+    save_png_into(&mut Files::Now, path, img)
+}
+
+/// [`save_png`] into `files`.
+pub fn save_png_into(files: &mut Files<'_>, path: &Path, img: &image::RgbaImage) -> Result<()> {
+    let color = ExtendedColorType::Rgba8;
+    save_raw(files, path, img.as_raw(), img.dimensions(), color)
 }
 
 /// Saves an RGB image as PNG, atomically (as [`save_png`]).
 pub fn save_png_rgb(path: &Path, img: &image::RgbImage) -> Result<()> {
-    save_raw(
-        path,
-        img.as_raw(),
-        img.dimensions(),
-        ExtendedColorType::Rgb8,
-    )
+    save_png_rgb_into(&mut Files::Now, path, img)
 }
 
-fn save_raw(path: &Path, raw: &[u8], (w, h): (u32, u32), color: ExtendedColorType) -> Result<()> {
-    write_atomic(path, |out| {
+/// [`save_png_rgb`] into `files`.
+pub fn save_png_rgb_into(files: &mut Files<'_>, path: &Path, img: &image::RgbImage) -> Result<()> {
+    let color = ExtendedColorType::Rgb8;
+    save_raw(files, path, img.as_raw(), img.dimensions(), color)
+}
+
+fn save_raw(
+    files: &mut Files<'_>,
+    path: &Path,
+    raw: &[u8],
+    (w, h): (u32, u32),
+    color: ExtendedColorType,
+) -> Result<()> {
+    files.put(path, |out| {
         PngEncoder::new(out)
             .write_image(raw, w, h, color)
             .map_err(|e| match e {

@@ -10,7 +10,7 @@
 
 use super::annotate::{font_px, plot_err, register_font, tick_label};
 use super::colormap::{BACKGROUND, SERIES};
-use super::output::{check_writable, save_png_rgb};
+use super::output::check_writable;
 pub use super::plot_layout::{clip_polyline, PlotMap};
 use super::plot_layout::{inside, place_inside, polyline_marks, range, Mark, PixelRect};
 use super::plot_legend::{draw_legend, legend_entries, LegendMetrics, Text};
@@ -416,9 +416,18 @@ pub fn plot_image_mapped(spec: &PlotSpec) -> Result<(image::RgbImage, PlotMap)> 
 /// Draws `spec` and saves it as PNG at `path` (checked for writability first,
 /// written atomically).
 pub fn plot_png(path: &Path, spec: &PlotSpec) -> Result<()> {
+    plot_png_into(&mut super::output::Files::Now, path, spec)
+}
+
+/// [`plot_png`] into `files`.
+pub fn plot_png_into(
+    files: &mut super::output::Files<'_>,
+    path: &Path,
+    spec: &PlotSpec,
+) -> Result<()> {
     check_writable(path)?;
     use super::limits::{check_picture, PictureKind, MAX_PICTURE_BYTES};
     check_picture(spec.size, PictureKind::Plot, MAX_PICTURE_BYTES)?;
     let img = plot_image(spec)?;
-    save_png_rgb(path, &img)
+    super::output::save_png_rgb_into(files, path, &img)
 }

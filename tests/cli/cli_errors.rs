@@ -419,3 +419,102 @@ fn levels_beyond_the_output_limit() {
         &["too large"],
     );
 }
+
+/// What an error or a `wrote` line echoes is cut and escaped in one way:
+/// numbers in exponent form, long paths cut around `…`, control and
+/// bidirectional formatting characters escaped.
+#[test]
+fn echoed_numbers_and_paths_are_cut_and_escaped() {
+    let t = tempdir();
+    let d = t.path();
+    put(d, "c4.csv", "0\n1\n3\n2\n");
+    let line = fails(
+        d,
+        &["refine", "--input", "c4.csv", "--mu", "1e300"],
+        &["μ = 1e300"],
+    );
+    assert!(line.len() < 300, "{} bytes: {line}", line.len());
+    let long = "a".repeat(250);
+    let path = format!("{long}/{long}/{long}/x.csv");
+    let line = fails(
+        d,
+        &["refine", "--input", "c4.csv", "--output", &path],
+        &["…", "bytes)"],
+    );
+    assert!(line.len() < 600, "{} bytes: {line}", line.len());
+    let bad = "o\u{1b}[31m\u{202e}x.csv";
+    let r = ok(d, &["refine", "--input", "c4.csv", "--output", bad]);
+    assert!(
+        r.stderr.starts_with("wrote o\\u{1b}[31m\\u{202e}x.csv: "),
+        "{}",
+        r.stderr
+    );
+    assert!(!r.stderr.contains('\u{1b}') && !r.stderr.contains('\u{202e}'));
+    let line = fails(
+        d,
+        &["refine", "--input", "n\u{2067}o.csv"],
+        &["n\\u{2067}o.csv"],
+    );
+    assert!(!line.contains('\u{2067}'), "{line}");
+}
+
+/// Arguments of `render` and `bench` are checked before any work: a mesh
+/// of a kind subdiv does not write, a `--json` path that is a directory.
+#[test]
+fn render_and_bench_arguments_fail_before_any_work() {
+    let t = tempdir();
+    let d = t.path();
+    let table5 = concat!(env!("CARGO_MANIFEST_DIR"), "/assets/table5.csv");
+    let start = std::time::Instant::now();
+    fails(
+        d,
+        &[
+            "render", "--grid", "--input", table5, "--levels", "9", "--mesh", "x.stl", "--output",
+            "s.png",
+        ],
+        &["invalid parameter mesh = x.stl", ".ply or .obj"],
+    );
+    fails(
+        d,
+        &[
+            "render", "--input", table5, "--mesh", "x.ply", "--output", "s.png",
+        ],
+        &["curves are exported as .obj"],
+    );
+    std::fs::create_dir(d.join("out")).unwrap();
+    fails(
+        d,
+        &[
+            "bench",
+            "--workload",
+            "W1",
+            "--quick",
+            "--runs",
+            "1",
+            "--json",
+            "out",
+        ],
+        &["out"],
+    );
+    assert!(start.elapsed().as_secs_f64() < 3.0, "{:?}", start.elapsed());
+}
+
+/// The ternary scheme ignores a mask, so a mask with it is refused.
+#[test]
+fn a_mask_with_another_scheme_is_refused() {
+    let t = tempdir();
+    let d = t.path();
+    put(d, "c.csv", &curve_csv(12));
+    let dd = concat!(env!("CARGO_MANIFEST_DIR"), "/assets/examples/dd.json");
+    fails(
+        d,
+        &[
+            "refine", "--input", "c.csv", "--scheme", "ternary", "--mask", dd,
+        ],
+        &["--mask applies only to --scheme custom"],
+    );
+    assert!(matches!(
+        subdiv::scheme_args::check_custom_only(false, true, false, subdiv::scheme_args::Spelling::PYTHON),
+        Err(subdiv::Error::Usage(m)) if m == "mask= applies only to scheme=\"custom\""
+    ));
+}

@@ -449,3 +449,66 @@ fn every_backend_has_the_same_budget_floor() {
         }
     }
 }
+
+/// `analyze --input` keeps every level of its shape check: one that would
+/// not fit is refused before any refinement, and the level count it
+/// advises runs.
+#[cfg(target_os = "linux")]
+#[test]
+fn analyze_refuses_a_shape_check_too_large_up_front() {
+    let t = tempdir();
+    let d = t.path();
+    let sq: String = (0..1000).map(|i| format!("{}\n", i * i)).collect();
+    put(d, "sq.txt", &sq);
+    let base = baseline_rss(d);
+    let job = [
+        "analyze", "--scheme", "ternary", "--input", "sq.txt", "--levels",
+    ];
+    let m = run_measured(d, &[&job[..], &["12"]].concat(), None);
+    assert_eq!(m.run.code, Some(2), "{}", m.run.stderr);
+    let lines: Vec<&str> = m.run.stderr.lines().collect();
+    assert_eq!(lines.len(), 1, "{}", m.run.stderr);
+    assert!(
+        lines[0].starts_with("error: invalid parameter levels = 12"),
+        "{}",
+        lines[0]
+    );
+    assert!(m.peak_rss <= base + SLACK, "peak RSS {}", m.peak_rss);
+    // 1000·3^k points at level k: 9 levels hold 29,524,000 values in all,
+    // within 2^25; 10 levels would hold 88,573,000.
+    assert!(lines[0].contains("--levels 9 or fewer"), "{}", lines[0]);
+    ok(d, &[&job[..], &["9"]].concat());
+    fails(d, &[&job[..], &["10"]].concat(), &["--levels 9 or fewer"]);
+}
+
+/// `--all-levels` past the in-memory limit says what works instead of
+/// suggesting `--memory-budget`, which cannot stream every level.
+#[test]
+fn all_levels_too_large_gives_advice_that_works() {
+    let t = tempdir();
+    let d = t.path();
+    put(d, "c4.csv", "0\n1\n3\n2\n");
+    let line = fails(
+        d,
+        &[
+            "refine",
+            "--input",
+            "c4.csv",
+            "--levels",
+            "28",
+            "--all-levels",
+            "lv",
+            "--output",
+            "o.npy",
+        ],
+        &[
+            "output too large",
+            "kept in memory",
+            "write only the last level",
+        ],
+    );
+    assert!(
+        !line.contains("stream it to a .npy file with --memory-budget"),
+        "{line}"
+    );
+}

@@ -272,3 +272,68 @@ fn curves_as_obj_polylines() {
     );
     assert!(write_curves_obj(&dir.path().join("c.ply"), &curves, false).is_err());
 }
+
+/// A curve plot and its mesh are one transaction: whichever write, sync or
+/// rename fails, both old files are left exactly as they were (and no
+/// temporary); with no failure both are replaced.
+#[test]
+fn a_picture_and_its_mesh_are_replaced_together_or_not_at_all() {
+    use subdiv::io::fault;
+    use subdiv::render::job::{render_curve, Refinement};
+    use subdiv::render::RenderOptions;
+    use subdiv::{Boundary, Scheme};
+    let d = tempdir();
+    let (png, obj) = (d.path().join("p.png"), d.path().join("p.obj"));
+    let input = Curve::new(2, vec![0.0, 0.0, 1.0, 2.0, 2.0, 1.0, 3.0, 3.0]).unwrap();
+    let scheme = Scheme::binary(1, 0, 0.1).unwrap();
+    let how = Refinement {
+        scheme: &scheme,
+        levels: 2,
+        boundary: Boundary::Trim,
+    };
+    let refined = subdiv::reference::refine_curve(&input, &scheme, 2, Boundary::Trim).unwrap();
+    let args = RenderOptions {
+        output: png.clone(),
+        mesh: Some(obj.clone()),
+        size: (200, 150),
+        ..RenderOptions::default()
+    };
+    let old = |p: &Path| std::fs::write(p, format!("OLD {}", p.display())).unwrap();
+    let names = || {
+        let mut v: Vec<String> = std::fs::read_dir(d.path())
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .collect();
+        v.sort();
+        v
+    };
+    old(&png);
+    old(&obj);
+    fault::arm(None);
+    render_curve(&args, &input, how, &refined).unwrap();
+    let steps = fault::steps();
+    assert!(steps >= 6, "{steps} steps");
+    assert!(std::fs::read(&png).unwrap().starts_with(b"\x89PNG"));
+    assert!(std::fs::read_to_string(&obj)
+        .unwrap()
+        .starts_with("# subdiv curves"));
+    for at in 1..=steps {
+        old(&png);
+        old(&obj);
+        fault::arm(Some(at));
+        let e = render_curve(&args, &input, how, &refined);
+        fault::arm(None);
+        assert!(e.is_err(), "step {at} of {steps}: no error");
+        assert_eq!(
+            std::fs::read_to_string(&png).unwrap(),
+            format!("OLD {}", png.display()),
+            "step {at}"
+        );
+        assert_eq!(
+            std::fs::read_to_string(&obj).unwrap(),
+            format!("OLD {}", obj.display()),
+            "step {at}"
+        );
+        assert_eq!(names(), ["p.obj", "p.png"], "step {at}: temporaries left");
+    }
+}

@@ -200,14 +200,25 @@ fn gpu_streams_npy_bands_and_fails_cleanly(ctx: &GpuContext) {
             let g = Grid::new(rows, cols, dim, random_values(&mut rng, rows * cols * dim)).unwrap();
             let plan = plan_grid(rows, cols, dim, &scheme, 2, b).unwrap();
             let (ro, co) = plan.output_shape(rows, cols);
+            let path = dir.path().join(format!("{b}-{dim}.npy"));
+            let what = format!("{b}, {rows}×{cols}, D={dim}");
+            // The job's floor, one for every backend (the CPU's and the
+            // reference's streamers included), from the refusal of 1 byte.
+            let o = RunOptions {
+                memory_budget: Some(1),
+                ..opts(true, true, None)
+            };
+            let floor =
+                match ctx.refine_grid_to_npy_counted(&g, &scheme, 2, b, &o, &path, precision) {
+                    Err(subdiv::Error::MemoryBudget { needed, .. }) => needed,
+                    other => panic!("{what}: 1 byte must be refused, got {other:?}"),
+                };
             // Under the output's own size: one band cannot hold it all.
-            let budget = (ro * co * dim * 4) as u64 * 3 / 4;
+            let budget = ((ro * co * dim * 4) as u64 * 3 / 4).max(floor);
             let o = RunOptions {
                 memory_budget: Some(budget),
                 ..opts(true, true, None)
             };
-            let path = dir.path().join(format!("{b}-{dim}.npy"));
-            let what = format!("{b}, {rows}×{cols}, D={dim}");
             let (shape, bands) = ctx
                 .refine_grid_to_npy_counted(&g, &scheme, 2, b, &o, &path, precision)
                 .unwrap_or_else(|e| panic!("{what}: {e}"));
