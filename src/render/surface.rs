@@ -137,6 +137,57 @@ pub struct SurfaceRenderer<'a> {
     pipes: Pipelines,
 }
 
+/// The indices `0, s, 2s, …` of `n` points, and the last one unless the
+/// samples must stay evenly spaced (`uniform`).
+fn kept(n: usize, s: usize, uniform: bool) -> Vec<usize> {
+    let mut v: Vec<usize> = (0..n).step_by(s.max(1)).collect();
+    if !uniform && v.last() != Some(&(n - 1)) {
+        v.push(n - 1);
+    }
+    v
+}
+
+/// The row and column strides `(sr, sc)` at which a `rows × cols` grid of
+/// `per_point` bytes a point fits in `limit` bytes: `(1, 1)` when it fits
+/// whole. The picture holds far fewer pixels than such a grid has points,
+/// so the surface is drawn from every `sr`-th row and `sc`-th column, the
+/// last ones included. A height field (`uniform`) keeps evenly spaced
+/// samples: a stride that divides the axis's `n − 1` intervals where one
+/// lies within twice the least stride that fits (the last row or column
+/// is then kept), else the least stride (the last `< s` rows or columns
+/// are then left out of the drawing).
+fn thinning(
+    rows: usize,
+    cols: usize,
+    per_point: u64,
+    limit: u64,
+    uniform: bool,
+) -> Result<(usize, usize)> {
+    let fits = |sr: usize, sc: usize| {
+        let (r, c) = (kept(rows, sr, uniform), kept(cols, sc, uniform));
+        r.len() >= 2 && c.len() >= 2 && r.len() as u64 * c.len() as u64 * per_point <= limit
+    };
+    // A stride of at least `s` for an axis of `n` points.
+    let stride = |n: usize, s: usize| -> usize {
+        if !uniform || n < 2 {
+            return s;
+        }
+        (s..=2 * s).find(|d| (n - 1) % d == 0).unwrap_or(s)
+    };
+    for s in 1..=rows.max(cols) {
+        let (sr, sc) = (stride(rows, s), stride(cols, s));
+        if fits(sr, sc) {
+            return Ok((sr, sc));
+        }
+        if !fits(s, s) && kept(rows, s, uniform).len() < 2 {
+            break;
+        }
+    }
+    Err(Error::Shape(format!(
+        "a {rows}×{cols} surface cannot be drawn: even thinned to 2×2 points its vertices exceed the device's {limit}-byte buffer limit"
+    )))
+}
+
 fn check_grid(rows: usize, cols: usize, dim: usize) -> Result<()> {
     if rows < 2 || cols < 2 {
         return Err(Error::Shape(format!(
@@ -179,10 +230,58 @@ impl<'a> SurfaceRenderer<'a> {
         let budget = opts.memory_budget.unwrap_or(limits::MAX_PICTURE_BYTES);
         limits::check_picture(opts.size, PictureKind::Surface, budget)?;
         let uploaded;
-        let gb = match src {
+        let read;
+        // A grid with more points than the device can bind as vertices is
+        // drawn from every s-th row and column (see `thinning`).
+        let per_point =
+            |dim: usize| (std::mem::size_of::<gpu::Vertex>() as u64).max(dim as u64 * 4);
+        let src = match src {
+            SurfaceSource::Gpu(b) => {
+                check_grid(b.rows, b.cols, b.dim)?;
+                let need = b.rows as u64 * b.cols as u64 * per_point(b.dim);
+                if need > self.binding_limit() {
+                    let n = (b.rows * b.cols * b.dim) as u64;
+                    let bytes = read_buffer(self.device, self.queue, b.buffer, n * 4)?;
+                    let f: &[f32] =
+                        bytemuck::try_cast_slice(&bytes).map_err(|e| Error::Gpu(e.to_string()))?;
+                    let data = f.iter().map(|&v| v as f64).collect();
+                    read = Grid::new(b.rows, b.cols, b.dim, data)?;
+                    SurfaceSource::Cpu(&read)
+                } else {
+                    src
+                }
+            }
+            src => src,
+        };
+        let thinned_opts;
+        let (opts, gb) = match src {
             SurfaceSource::Cpu(g) => {
                 check_grid(g.rows, g.cols, g.dim)?;
-                let f: Vec<f32> = g.data.iter().map(|&v| v as f32).collect();
+                let (sr, sc) = thinning(
+                    g.rows,
+                    g.cols,
+                    per_point(g.dim),
+                    self.binding_limit(),
+                    g.dim == 1,
+                )?;
+                let rows = kept(g.rows, sr, g.dim == 1);
+                let cols = kept(g.cols, sc, g.dim == 1);
+                let mut f: Vec<f32> = Vec::with_capacity(rows.len() * cols.len() * g.dim);
+                for &i in &rows {
+                    for &j in &cols {
+                        let at = (i * g.cols + j) * g.dim;
+                        f.extend(g.data[at..at + g.dim].iter().map(|&v| v as f32));
+                    }
+                }
+                let opts = if (sr, sc) == (1, 1) {
+                    opts
+                } else {
+                    let mut o = opts.clone();
+                    o.spacing.x.step *= sr as f64;
+                    o.spacing.y.step *= sc as f64;
+                    thinned_opts = o;
+                    &thinned_opts
+                };
                 self.check_binding(f.len() as u64 * 4)?;
                 uploaded = self
                     .device
@@ -191,21 +290,27 @@ impl<'a> SurfaceRenderer<'a> {
                         contents: bytemuck::cast_slice(&f),
                         usage: wgpu::BufferUsages::STORAGE,
                     });
-                GridBuffer {
+                let gb = GridBuffer {
                     buffer: &uploaded,
-                    rows: g.rows,
-                    cols: g.cols,
+                    rows: rows.len(),
+                    cols: cols.len(),
                     dim: g.dim,
-                }
+                };
+                (opts, gb)
             }
-            SurfaceSource::Gpu(b) => b,
+            SurfaceSource::Gpu(b) => (opts, b),
         };
         gpu::checked(self.device, || self.render_buffer(gb, opts))
     }
 
-    fn check_binding(&self, bytes: u64) -> Result<()> {
+    /// The most bytes one storage buffer of this device may bind.
+    fn binding_limit(&self) -> u64 {
         let l = self.device.limits();
-        let limit = l.max_storage_buffer_binding_size.min(l.max_buffer_size);
+        l.max_storage_buffer_binding_size.min(l.max_buffer_size)
+    }
+
+    fn check_binding(&self, bytes: u64) -> Result<()> {
+        let limit = self.binding_limit();
         if bytes > limit {
             return Err(Error::DeviceLimit {
                 limit_name: "max_storage_buffer_binding_size".into(),

@@ -133,8 +133,72 @@ fn a_surface_over_the_bound_is_refused_by_the_library_too(h: &Headless) {
     }
 }
 
+/// A surface with more points than the device can bind as vertices
+/// (Table 5 at 10 levels: 3073×3073 points, 32 bytes each, past
+/// lavapipe's 128 MiB) is drawn, thinned, on the CPU backend: one line on
+/// stderr, exit 0, and a picture that matches the same surface at 8 levels
+/// (1025×1025 points, drawn whole) pixel for pixel within a small mean
+/// difference; no advice to use `--backend cpu`.
+fn a_surface_past_the_binding_limit_is_drawn_thinned(_h: &Headless) {
+    let t = cli_support::tempdir();
+    let d = t.path();
+    let table5 = concat!(env!("CARGO_MANIFEST_DIR"), "/assets/table5.csv");
+    let render = |levels: &str, out: &str| {
+        cli_support::run(
+            d,
+            &[
+                "render",
+                "--grid",
+                "--input",
+                table5,
+                "--levels",
+                levels,
+                "--boundary",
+                "extrapolate",
+                "--backend",
+                "cpu",
+                "--size",
+                "320x240",
+                "--no-axes",
+                "--output",
+                out,
+            ],
+        )
+    };
+    let big = render("10", "big.png");
+    assert_eq!(big.code, Some(0), "{}", big.stderr);
+    assert_eq!(
+        big.stderr.lines().collect::<Vec<_>>(),
+        ["refined on cpu (fast f64)"]
+    );
+    let small = render("8", "small.png");
+    assert_eq!(small.code, Some(0), "{}", small.stderr);
+    let a = image::open(d.join("big.png")).unwrap().to_rgba8();
+    let b = image::open(d.join("small.png")).unwrap().to_rgba8();
+    assert_eq!(a.dimensions(), b.dimensions());
+    // The captions differ (levels, points): compare below them.
+    let top = 40;
+    let (mut diff, mut n) = (0u64, 0u64);
+    for (x, y, p) in a.enumerate_pixels() {
+        if y < top {
+            continue;
+        }
+        let q = b.get_pixel(x, y);
+        diff += (0..3)
+            .map(|c| (p[c] as i64 - q[c] as i64).unsigned_abs())
+            .sum::<u64>();
+        n += 3;
+    }
+    let mean = diff as f64 / n as f64;
+    assert!(mean < 2.0, "mean pixel difference {mean}");
+}
+
 pub fn tests() -> Vec<harness::Test> {
     let tests = vec![
+        harness::render(
+            "a_surface_past_the_binding_limit_is_drawn_thinned",
+            a_surface_past_the_binding_limit_is_drawn_thinned,
+        ),
         harness::cpu(
             "oversized_pictures_are_refused_before_any_work",
             oversized_pictures_are_refused_before_any_work,
