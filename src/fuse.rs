@@ -154,12 +154,27 @@ pub fn curve_group_within(
     if !fuses {
         return None;
     }
+    // The composite's extent first, from the exponent ranges alone: a
+    // product of masks costs their taps multiplied, so a group whose
+    // window the limits refuse is never composed (a mask of 100k taps
+    // would take seconds to square, and then be refused).
+    let (r, lo, hi) = plan.masks[i + 1..j].iter().fold(
+        (plan.masks[i].arity, plan.masks[i].lo, plan.masks[i].hi()),
+        |(r, lo, hi), m| {
+            (
+                r * m.arity,
+                m.lo + m.arity as i64 * lo,
+                m.hi() + m.arity as i64 * hi,
+            )
+        },
+    );
+    if !limits.window_ok(&Window::new(r, lo, hi)) {
+        return None;
+    }
     let mask = plan.masks[i + 1..j]
         .iter()
         .fold(plan.masks[i].clone(), |acc, m| acc.then(m));
-    if !limits.window_ok(&Window::of(&mask)) {
-        return None;
-    }
+    debug_assert_eq!(Window::of(&mask), Window::new(r, lo, hi));
     let (first, last) = (&plan.steps[i], &plan.steps[j - 1]);
     let step = if reflect {
         mirrored_step(first, last, mask.arity, (mask.lo, mask.hi()), mask.centre())?
@@ -235,6 +250,24 @@ fn group_with(
     let fuses = fusable(plan.boundary) || (reflect && reflect_fuses_2d(&plan.masks[i..j]));
     if j > i + 1 && !fuses {
         return None;
+    }
+    // As for curves: a group whose composite window along either axis the
+    // limits refuse, whatever its stencil, is never composed.
+    if j > i + 1 {
+        for a in 0..2 {
+            let m0 = &plan.masks[i];
+            let axis_hi = |m: &crate::mask::Mask2| m.lo[a] + [m.rows, m.cols][a] as i64 - 1;
+            let (r, lo, hi) = plan.masks[i + 1..j].iter().fold(
+                (m0.arity, m0.lo[a], axis_hi(m0)),
+                |(r, lo, hi), m| {
+                    let k = m.arity as i64;
+                    (r * m.arity, m.lo[a] + k * lo, axis_hi(m) + k * hi)
+                },
+            );
+            if !limits.window_ok(&Window::new(r, lo, hi)) {
+                return None;
+            }
+        }
     }
     let fac: Option<Vec<&(Mask1, Mask1)>> = (i..j)
         .map(|l| {

@@ -269,3 +269,44 @@ fn cpu_separable_vs_general() {
         }
     }
 }
+
+/// A custom mask of 100k taps is run level by level: the planner refuses
+/// groups by their windows before composing them (composing two such
+/// masks is 10^10 multiply-adds), so planning is fast and the fast CPU
+/// backend takes the direct path, with the reference's values.
+#[test]
+fn a_mask_of_100k_taps_is_planned_level_by_level_without_composing() {
+    use subdiv::custom::parse_custom;
+    use subdiv::plan::{Passes, Plan, Target};
+    use subdiv::{refine, Backend, Curve, Job};
+    let n = 100_000;
+    let coeffs: Vec<String> = (0..n)
+        .map(|k| format!("{}", 2.0 / n as f64 * (1.0 + (k % 3) as f64) / 2.0))
+        .collect();
+    let json = format!(
+        r#"{{"arity": 2, "mask": {{"lo": 0, "coeffs": [{}]}}}}"#,
+        coeffs.join(",")
+    );
+    let scheme = parse_custom(&json, std::path::Path::new("<100k>"), true).unwrap();
+    let values: Vec<f64> = (0..40).map(|i| ((i * 7) % 5) as f64).collect();
+    let curve = Curve::new(1, values).unwrap();
+    let job = Job::new(curve, scheme, 3, subdiv::Boundary::Periodic);
+    let start = std::time::Instant::now();
+    let plan = Plan::new(&job, Target::Cpu).unwrap();
+    let planned = start.elapsed();
+    assert!(
+        matches!(&plan.passes, Passes::Curve(p) if p.len() == 3),
+        "{:?}",
+        plan.passes.len()
+    );
+    assert!(planned.as_secs_f64() < 1.0, "planning took {planned:?}");
+    let cpu = refine(&job, Backend::Cpu).unwrap().into_last().unwrap();
+    let want = refine(&job, Backend::Reference)
+        .unwrap()
+        .into_last()
+        .unwrap();
+    let scale = want.values().iter().fold(1.0f64, |m, x| m.max(x.abs()));
+    for (a, b) in cpu.values().iter().zip(want.values()) {
+        assert!((a - b).abs() <= 1e-12 * scale, "{a} vs {b}");
+    }
+}
