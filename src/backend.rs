@@ -93,7 +93,7 @@ impl std::str::FromStr for Backend {
 /// The f64 reference as a backend: it reads only the plan's checks and
 /// computes from the job with its own, independent index arithmetic. A
 /// stream is computed tile by tile under the budget: the tiles' windows are
-/// the plan's (its levels one by one, [`crate::tiling`]), and each tile's
+/// the plan's (its levels one by one, as every backend tiles), and each tile's
 /// levels are run by the reference's own reading of a planned step
 /// ([`reference::step_curve`], [`reference::step_grid`]) with every level's
 /// full mask, so it holds the input plus one tile's windows (f64), never

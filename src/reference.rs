@@ -19,6 +19,11 @@
 //! and the size limit checks are its own code. So a bug in the shared index
 //! bookkeeping makes the backends disagree with it instead of with nothing.
 //!
+//! A *streamed* run on the reference (the door's `Reference` refiner, under
+//! a memory budget) takes its tiles' windows from the plan and runs each
+//! tile through [`step_curve`] / [`step_grid`] below; the tests check those
+//! runs against this module's untiled results.
+//!
 //! [`step_curve`] and [`step_grid`] run one *given* [`AxisStep`] (tests use
 //! them to check planned steps); they interpret the step with this module's
 //! own arithmetic, too.
