@@ -5,7 +5,7 @@
 //! parser of the `csv` crate); blank lines and lines starting with `#` are
 //! skipped; a first line whose every cell looks like a name (empty, or
 //! starting with neither a digit, a sign, a point nor a dash, see
-//! [`looks_like_name`]) is a header of column names and is skipped too, so a
+//! `looks_like_name`) is a header of column names and is skipped too, so a
 //! number in a notation this reader refuses (`−1` with a Unicode minus,
 //! `0x10`, `1_000`, `1d5`) is an error on the first line as on any other. Messages name the line and column (from
 //! 1) and the byte offset of the line (from 0).
