@@ -119,13 +119,21 @@ pub fn read_table(r: impl Read, origin: &Path) -> Result<Table> {
     read_table_within(r, origin, None)
 }
 
+/// The values a CSV read under a memory budget holds at least before it
+/// checks them against the budget ([`read_table_within`]): 2^20 (8 MiB as
+/// f64), so that a small input over a small budget is refused by the job's
+/// own floor, which names all it needs.
+pub const MIN_BUDGET_READ_VALUES: usize = 1 << 20;
+
 /// [`read_table`] under a memory budget: with `budget`, the input is refused
 /// ([`Error::MemoryBudget`]) as soon as its values as f64 would take more
-/// than `budget` bytes, checked line by line before they are stored, so
-/// the values held never exceed it (nor, without one, the input limit).
+/// than `budget` bytes and more than [`MIN_BUDGET_READ_VALUES`] values,
+/// checked line by line before they are stored, so an endless input holds
+/// no more than that (nor, without a budget, the input limit).
 pub fn read_table_within(r: impl Read, origin: &Path, budget: Option<u64>) -> Result<Table> {
     let max_values = budget.map_or(crate::limits::MAX_INPUT_VALUES, |b| {
-        ((b / 8).min(crate::limits::MAX_INPUT_VALUES as u64)) as usize
+        ((b / 8).max(MIN_BUDGET_READ_VALUES as u64)).min(crate::limits::MAX_INPUT_VALUES as u64)
+            as usize
     });
     let parse_err = |reason: String| Error::Parse {
         path: origin.to_path_buf(),

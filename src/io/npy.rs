@@ -241,17 +241,24 @@ pub fn parse_array(bytes: &[u8], origin: &Path) -> Result<(Vec<usize>, Vec<f64>)
     }
     let npy = npyz::NpyFile::new(bytes).map_err(|e| parse_err(origin, excerpt(&e.to_string())))?;
     let fortran = npy.order() == npyz::Order::Fortran;
-    let big = big_endian(&npy.dtype().descr());
+    let big = big_endian(&bytes[..d.data_start]);
     let mut stored = reserve(d.count, origin)?;
     decode(&bytes[d.data_start..], d.item, big, &mut stored);
     finish_array(&d.shape, stored, fortran, origin)
 }
 
-/// Whether a `descr` names big-endian data (`>`, or `=`/`|` on a big-endian host).
-fn big_endian(descr: &str) -> bool {
-    match descr.as_bytes().first() {
-        Some(b'>') => true,
-        Some(b'<') => false,
+/// Whether the header (the file's bytes up to its data) declares big-endian
+/// data: its `descr` starts with `>` (or `=`/`|` on a big-endian host).
+fn big_endian(header: &[u8]) -> bool {
+    let text = String::from_utf8_lossy(header);
+    let order = text.find("'descr'").and_then(|at| {
+        let rest = &text[at + "'descr'".len()..];
+        let q = rest.find(['\'', '"'])?;
+        rest[q + 1..].chars().next()
+    });
+    match order {
+        Some('>') => true,
+        Some('<') => false,
         _ => cfg!(target_endian = "big"),
     }
 }
@@ -373,7 +380,7 @@ pub fn read_path(path: &Path, grid: bool, budget: Option<u64>) -> Result<Data> {
     let npy = npyz::NpyFile::new(&head[..d.data_start])
         .map_err(|e| parse_err(path, excerpt(&e.to_string())))?;
     let fortran = npy.order() == npyz::Order::Fortran;
-    let big = big_endian(&npy.dtype().descr());
+    let big = big_endian(&head[..d.data_start]);
     // The header may have been read with some data after it.
     let mut stored = reserve(d.count, path)?;
     let mut carry: Vec<u8> = head[d.data_start.min(head.len())..].to_vec();

@@ -447,3 +447,44 @@ fn csv_reader_rules_and_positions() {
     let t = io::csv::read_table(&line[..], p).unwrap();
     assert_eq!(t.values.len(), 1);
 }
+
+/// Big-endian `.npy` files (read in blocks since the reader stopped copying
+/// the file) give the same values as little-endian ones: a Fortran-order
+/// `>f8` grid and a `>f4` curve, written byte by byte here.
+#[test]
+fn big_endian_npy_reads_the_same_values() {
+    fn npy(descr: &str, fortran: bool, shape: &str, data: &[u8]) -> Vec<u8> {
+        let mut dict = format!(
+            "{{'descr': '{descr}', 'fortran_order': {}, 'shape': {shape}, }}",
+            if fortran { "True" } else { "False" }
+        );
+        while (10 + dict.len() + 1) % 64 != 0 {
+            dict.push(' ');
+        }
+        dict.push('\n');
+        let mut v = b"\x93NUMPY\x01\x00".to_vec();
+        v.extend_from_slice(&(dict.len() as u16).to_le_bytes());
+        v.extend_from_slice(dict.as_bytes());
+        v.extend_from_slice(data);
+        v
+    }
+    let d = tempdir();
+    // The grid [[1, 2, 3], [4, 5, 6]] stored column by column.
+    let grid: Vec<u8> = [1.0f64, 4.0, 2.0, 5.0, 3.0, 6.0]
+        .iter()
+        .flat_map(|v| v.to_be_bytes())
+        .collect();
+    std::fs::write(d.path().join("g.npy"), npy(">f8", true, "(2, 3)", &grid)).unwrap();
+    let curve: Vec<u8> = [0.5f32, -1.25, 3.0]
+        .iter()
+        .flat_map(|v| v.to_be_bytes())
+        .collect();
+    std::fs::write(d.path().join("c.npy"), npy(">f4", false, "(3,)", &curve)).unwrap();
+    let r = ok(
+        d.path(),
+        &["refine", "--grid", "--input", "g.npy", "--levels", "0"],
+    );
+    assert_eq!(r.stdout, "1.0,2.0,3.0\n4.0,5.0,6.0\n");
+    let r = ok(d.path(), &["refine", "--input", "c.npy", "--levels", "0"]);
+    assert_eq!(r.stdout, "0.5\n-1.25\n3.0\n");
+}

@@ -290,42 +290,42 @@ fn endless_stdin_stops_at_the_budget() {
     let t = tempdir();
     let d = t.path();
     let base = baseline_rss(d);
-    let mut yes = Command::new("yes")
-        .arg("1")
-        .stdout(Stdio::piped())
-        .spawn()
-        .unwrap();
-    let pipe = Stdio::from(yes.stdout.take().unwrap());
-    let m = run_measured(
-        d,
-        &[
+    let endless = |budget: &str| {
+        let mut yes = Command::new("yes")
+            .arg("1")
+            .stdout(Stdio::piped())
+            .spawn()
+            .unwrap();
+        let pipe = Stdio::from(yes.stdout.take().unwrap());
+        let args = [
             "refine",
             "--input",
             "-",
             "--memory-budget",
-            "8000000",
+            budget,
             "--backend",
             "cpu",
-        ],
-        Some(pipe),
-    );
-    let _ = yes.kill();
-    let _ = yes.wait();
-    assert_eq!(m.run.code, Some(2), "{}", m.run.stderr);
-    let lines: Vec<&str> = m.run.stderr.lines().collect();
-    assert_eq!(lines.len(), 1, "{}", m.run.stderr);
-    assert!(
-        lines[0].starts_with("error: memory budget of 8000000 bytes is too small"),
-        "{}",
-        lines[0]
-    );
-    assert_eq!(needed(lines[0]), 8_000_008);
-    assert!(m.run.stdout.is_empty());
-    assert!(
-        m.peak_rss <= base + 8_000_000 + SLACK,
-        "peak RSS {}",
-        m.peak_rss
-    );
+        ];
+        let m = run_measured(d, &args, Some(pipe));
+        let _ = yes.kill();
+        let _ = yes.wait();
+        assert_eq!(m.run.code, Some(2), "{}", m.run.stderr);
+        assert!(m.run.stdout.is_empty());
+        let lines: Vec<&str> = m.run.stderr.lines().collect();
+        assert_eq!(lines.len(), 1, "{}", m.run.stderr);
+        let start = format!("error: memory budget of {budget} bytes is too small");
+        assert!(lines[0].starts_with(&start), "{}", lines[0]);
+        (needed(lines[0]), m.peak_rss)
+    };
+    // The read stops at the first line past 16 MB of values.
+    let (need, rss) = endless("16000000");
+    assert_eq!(need, 16_000_008);
+    assert!(rss <= base + 16_000_000 + SLACK, "peak RSS {rss}");
+    // Under a budget of fewer values than a budgeted read always takes
+    // (2^20, so that small inputs meet the job's own floor), it stops there.
+    let (need, rss) = endless("1000");
+    assert_eq!(need, ((1 << 20) + 1) * 8);
+    assert!(rss <= base + (8 << 20) + SLACK, "peak RSS {rss}");
 }
 
 /// One floor for every CPU backend (the GPU's half is in `gpu::cli_gpu`):
