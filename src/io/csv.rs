@@ -116,6 +116,25 @@ fn split<'a>(
 /// [`Error::NonFinite`] for `nan`/`inf`, [`Error::Empty`] when no data line
 /// remains, [`Error::Io`] when reading fails.
 pub fn read_table(r: impl Read, origin: &Path) -> Result<Table> {
+    read_table_within(r, origin, None)
+}
+
+/// The values a CSV read under a memory budget holds at least before it
+/// checks them against the budget ([`read_table_within`]): 2^20 (8 MiB as
+/// f64), so that a small input over a small budget is refused by the job's
+/// own floor, which names all it needs.
+pub const MIN_BUDGET_READ_VALUES: usize = 1 << 20;
+
+/// [`read_table`] under a memory budget: with `budget`, the input is refused
+/// ([`Error::MemoryBudget`]) as soon as its values as f64 would take more
+/// than `budget` bytes and more than [`MIN_BUDGET_READ_VALUES`] values,
+/// checked line by line before they are stored, so an endless input holds
+/// no more than that (nor, without a budget, the input limit).
+pub fn read_table_within(r: impl Read, origin: &Path, budget: Option<u64>) -> Result<Table> {
+    let max_values = budget.map_or(crate::limits::MAX_INPUT_VALUES, |b| {
+        ((b / 8).max(MIN_BUDGET_READ_VALUES as u64)).min(crate::limits::MAX_INPUT_VALUES as u64)
+            as usize
+    });
     let parse_err = |reason: String| Error::Parse {
         path: origin.to_path_buf(),
         reason,
@@ -186,10 +205,20 @@ pub fn read_table(r: impl Read, origin: &Path) -> Result<Table> {
                 crate::limits::MAX_INPUT_VALUES
             )));
         }
+        if let (Some(budget), true) = (budget, start + cells.len() > max_values) {
+            return Err(Error::MemoryBudget {
+                budget,
+                needed: (start + cells.len()) as u64 * 8,
+                what: format!(
+                    "the input's values as f64, {} by line {line_no}",
+                    start + cells.len()
+                ),
+            });
+        }
         if values.capacity() < start + cells.len() {
             let want = (values.capacity() * 2)
-                .clamp(start + cells.len(), crate::limits::MAX_INPUT_VALUES)
-                .max(1024.min(crate::limits::MAX_INPUT_VALUES));
+                .clamp(start + cells.len(), max_values.max(start + cells.len()))
+                .max(1024.min(max_values));
             values.try_reserve_exact(want - start).map_err(|_| {
                 parse_err(format!(
                     "line {line_no}: out of memory holding {want} values of the input"
@@ -207,7 +236,11 @@ pub fn read_table(r: impl Read, origin: &Path) -> Result<Table> {
             })?;
             if !v.is_finite() {
                 return Err(Error::NonFinite {
-                    location: format!("line {line_no}, column {} of {}", c + 1, origin.display()),
+                    location: format!(
+                        "line {line_no}, column {} of {}",
+                        c + 1,
+                        crate::error::echo_path(origin)
+                    ),
                     value: excerpt_bytes(cell),
                 });
             }
@@ -230,7 +263,7 @@ pub fn read_table(r: impl Read, origin: &Path) -> Result<Table> {
     if rows == 0 {
         return Err(Error::Empty(format!(
             "{} has no data lines",
-            origin.display()
+            crate::error::echo_path(origin)
         )));
     }
     Ok(Table { rows, cols, values })
@@ -243,7 +276,12 @@ pub fn parse_table(text: &str, origin: &Path) -> Result<Table> {
 
 /// Reads CSV from `r` as a curve or, with `grid`, a scalar grid (see [`parse`]).
 pub fn read(r: impl Read, origin: &Path, grid: bool) -> Result<Data> {
-    table_data(read_table(r, origin)?, origin, grid)
+    read_within(r, origin, grid, None)
+}
+
+/// [`read`] under a memory budget for the input's values ([`read_table_within`]).
+pub fn read_within(r: impl Read, origin: &Path, grid: bool, budget: Option<u64>) -> Result<Data> {
+    table_data(read_table_within(r, origin, budget)?, origin, grid)
 }
 
 /// Parses CSV text as a curve (one point of 1..=4 components per line) or,
@@ -259,7 +297,7 @@ fn table_data(t: Table, origin: &Path, grid: bool) -> Result<Data> {
     if t.cols > MAX_DIM {
         return Err(Error::Shape(format!(
             "{} has {} values per line, but a curve's points have 1 to {MAX_DIM} components; if it is a grid, pass --grid",
-            origin.display(),
+            crate::error::echo_path(origin),
             t.cols
         )));
     }
