@@ -20,6 +20,7 @@ mod cpu {
     mod fuzz_seeds;
     mod golden;
     mod gpu_shaders;
+    mod options;
     mod properties;
     mod render_camera;
     mod render_layout;

@@ -496,3 +496,79 @@ pub fn run(a: RefineArgs) -> Result<()> {
     }
     Ok(())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use clap::Parser;
+
+    #[derive(Parser)]
+    struct Cmd {
+        #[command(flatten)]
+        job: JobArgs,
+    }
+
+    fn options(flags: &[&str]) -> Options {
+        let args = ["refine", "--input", "x.csv"].iter().chain(flags);
+        Cmd::try_parse_from(args).unwrap().job.options()
+    }
+
+    /// No flag: the library's defaults (one place, no drift).
+    #[test]
+    fn no_flag_gives_the_librarys_defaults() {
+        let got = options(&[]);
+        let want = Options {
+            progress: got.progress.clone(),
+            ..Options::default()
+        };
+        assert_eq!(got, want);
+    }
+
+    /// Each pass flag sets its own field and no other, so a plumbing line
+    /// that drops one fails here.
+    #[test]
+    fn each_pass_flag_sets_its_field() {
+        let base = options(&[]);
+        let cases: [(&[&str], Options); 4] = [
+            (
+                &["--no-fuse"],
+                Options {
+                    fuse: false,
+                    ..base.clone()
+                },
+            ),
+            (
+                &["--no-separable"],
+                Options {
+                    separable: false,
+                    ..base.clone()
+                },
+            ),
+            (
+                &["--gpu-tiles"],
+                Options {
+                    gpu_tiles: true,
+                    ..base.clone()
+                },
+            ),
+            (
+                &["--memory-budget", "4096"],
+                Options {
+                    memory_budget: Some(4096),
+                    ..base.clone()
+                },
+            ),
+        ];
+        for (flags, want) in cases {
+            let got = options(flags);
+            assert_eq!(
+                got,
+                Options {
+                    progress: got.progress.clone(),
+                    ..want
+                },
+                "{flags:?}"
+            );
+        }
+    }
+}
