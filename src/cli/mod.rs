@@ -34,6 +34,16 @@ struct Cli {
     command: Command,
 }
 
+/// The refine arguments of a command line, as the binary parses it
+/// (`None` for another command or a parse error): for the flags' tests.
+#[cfg(test)]
+fn refine_args_of<'a>(args: impl IntoIterator<Item = &'a &'a str>) -> Option<refine::RefineArgs> {
+    match Cli::try_parse_from(args.into_iter().copied()).ok()?.command {
+        Command::Refine(a) => Some(a),
+        _ => None,
+    }
+}
+
 #[derive(Debug, Subcommand)]
 enum Command {
     /// Refine one curve or grid from a file.

@@ -500,35 +500,26 @@ pub fn run(a: RefineArgs) -> Result<()> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use clap::Parser;
 
-    #[derive(Parser)]
-    struct Cmd {
-        #[command(flatten)]
-        job: JobArgs,
-    }
-
+    /// The job options of `subdiv refine --input x.csv FLAGS`, as the
+    /// binary parses them, with the library's (inert) progress.
     fn options(flags: &[&str]) -> Options {
-        let args = ["refine", "--input", "x.csv"].iter().chain(flags);
-        Cmd::try_parse_from(args).unwrap().job.options()
-    }
-
-    /// No flag: the library's defaults (one place, no drift).
-    #[test]
-    fn no_flag_gives_the_librarys_defaults() {
-        let got = options(&[]);
-        let want = Options {
-            progress: got.progress.clone(),
-            ..Options::default()
+        let args = ["subdiv", "refine", "--input", "x.csv"].iter().chain(flags);
+        let Some(a) = super::super::refine_args_of(args) else {
+            panic!("not a refine command: {flags:?}")
         };
-        assert_eq!(got, want);
+        Options {
+            progress: Options::default().progress,
+            ..a.job.options()
+        }
     }
 
-    /// Each pass flag sets its own field and no other, so a plumbing line
-    /// that drops one fails here.
+    /// No flag gives the library's defaults, and each pass flag sets its
+    /// own field and no other, so a plumbing line that drops one fails here.
     #[test]
     fn each_pass_flag_sets_its_field() {
         let base = options(&[]);
+        assert_eq!(base, Options::default());
         let cases: [(&[&str], Options); 4] = [
             (
                 &["--no-fuse"],
@@ -560,15 +551,7 @@ mod tests {
             ),
         ];
         for (flags, want) in cases {
-            let got = options(flags);
-            assert_eq!(
-                got,
-                Options {
-                    progress: got.progress.clone(),
-                    ..want
-                },
-                "{flags:?}"
-            );
+            assert_eq!(options(flags), want, "{flags:?}");
         }
     }
 }

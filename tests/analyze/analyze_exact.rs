@@ -1,4 +1,4 @@
-//! Exactness, rigour and determinism of `subdiv analyze` (issue 13):
+//! Exactness, rigour and determinism of `subdiv analyze`:
 //! B-spline members of P(m, n, μ) give their closed-form exponents exactly,
 //! lower ≤ upper on a dense μ grid, sweeps pass through the exact points
 //! without overflow, the results do not change under CPU load, and a sweep

@@ -1,4 +1,4 @@
-//! Every bad input of issue 2 point 6, through the `subdiv` binary: exit
+//! Every bad input, through the `subdiv` binary: exit
 //! status 2, one line on stderr that says what is wrong, and no output file.
 //! Data and parameter errors here; file, flag and format errors in
 //! `cli_errors_files.rs`.

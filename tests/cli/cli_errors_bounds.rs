@@ -1,4 +1,4 @@
-//! Issue 12 points 2, 3 and 7 through the `subdiv` binary: every read is
+//! Bounds through the `subdiv` binary: every read is
 //! bounded (`/dev/zero`, sparse files, endless stdin, trailing bytes), every
 //! argument is checked before any work, and input echoed in a message is a
 //! short excerpt with control characters escaped. Each case must fail fast:

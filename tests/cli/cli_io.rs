@@ -401,7 +401,7 @@ fn outputs_have_the_usual_file_mode() {
     assert_eq!(mode(&d.path().join("o.csv")), mode(&plain));
 }
 
-/// The CSV reader (the `csv` crate since issue 12) keeps every rule of the
+/// The CSV reader (the `csv` crate) keeps every rule of the
 /// hand-written one: optional header, `#` comments (also indented), blank
 /// and space-only lines, CRLF, a BOM before numbers; it also reads quoted
 /// cells, and its messages give line, column and the line's byte offset.

@@ -1,4 +1,4 @@
-//! Issue 10 point 7: one parser for scheme arguments (`subdiv::scheme_args`)
+//! One parser for scheme arguments (`subdiv::scheme_args`)
 //! behind `refine --mu/--beta0`, `render --overlay/--overlay-mu`, `analyze`
 //! and the library; rationals such as `1/10` are read the same everywhere.
 

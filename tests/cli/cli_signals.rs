@@ -1,4 +1,4 @@
-//! SIGINT, SIGTERM and SIGHUP during a streamed write (issue 12, item 5):
+//! SIGINT, SIGTERM and SIGHUP during a streamed write:
 //! the real binary, a real signal mid-stream, then no temporary may remain,
 //! the old output must be intact and the exit status the shell's 128 + N.
 

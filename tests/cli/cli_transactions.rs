@@ -1,4 +1,4 @@
-//! Outputs as transactions (issue 12, items 1, 6 and 9): a multi-file output
+//! Outputs as transactions: a multi-file output
 //! is replaced whole or not at all, a replaced file keeps its mode, a
 //! symlinked output is written through, a failed rename is rolled back, and a
 //! streamed output larger than the free space is refused before writing.

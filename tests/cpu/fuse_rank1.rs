@@ -1,4 +1,4 @@
-//! Issue 12 point 8: recognising a separable (rank-1) mask must cost about
+//! Recognising a separable (rank-1) mask must cost about
 //! one pass over its taps. A 501×501 mask took ~50 s on the fast CPU
 //! backend when `fuse::factors_match` recomputed the largest tap per tap;
 //! these tests run it in well under a second (nothing is timed: a

@@ -1,4 +1,4 @@
-//! One door for every backend (issue 10, items 1 and 2): the same [`Job`]
+//! One door for every backend: the same [`Job`]
 //! through [`subdiv::backend::refine_on`] on the reference, the fast CPU
 //! backend and the GPU gives the same levels for every output kind (the
 //! last level, every level, a stream to `.npy`) — 1e-12 between the CPU

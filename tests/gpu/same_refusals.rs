@@ -1,5 +1,5 @@
 //! The same bad jobs are refused by the reference, the fast CPU backend and
-//! the GPU with the same typed error and the same message (issue 10.2): taps
+//! the GPU with the same typed error and the same message: taps
 //! beyond what every backend computes in (`--mu 1e300`, a ternary β0 next to
 //! −1), exponents beyond the 32-bit index range, inputs too short for the
 //! boundary, non-finite results. Values are never silently NaN.

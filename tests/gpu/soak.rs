@@ -1,4 +1,4 @@
-//! A bounded fault-injection soak (issue 12, item 15): a few hundred random
+//! A bounded fault-injection soak: a few hundred random
 //! small jobs across the backends (reference, cpu, and gpu when an adapter
 //! opens), each writing a set of files — every level plus the last, in CSV or
 //! `.npy`, or one streamed `.npy` — into a directory that already holds some

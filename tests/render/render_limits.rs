@@ -1,4 +1,4 @@
-//! Picture sizes and memory (issue 12, item 4): a picture over its memory
+//! Picture sizes and memory: a picture over its memory
 //! bound is refused before any input is read or refined, with the size that
 //! fits; surfaces are drawn on the GPU in strips of rows, and a picture drawn
 //! in several strips equals the one drawn in one.
