@@ -1,4 +1,5 @@
-//! Opening the GPU from the library prints no `error:` line: Mesa complains about a missing XDG_RUNTIME_DIR unless the process
+//! Opening the GPU from the library prints no `error:` line: Mesa
+//! complains about a missing XDG_RUNTIME_DIR unless the process
 //! has one before it makes its wgpu instances. The library sets no
 //! environment variable itself; an application calls
 //! `subdiv::gpu::ensure_runtime_dir` first (as the `subdiv` binary does).
