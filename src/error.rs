@@ -121,6 +121,10 @@ pub enum Error {
     /// Flags that do not fit together (e.g. `--beta0` with `--scheme binary`).
     #[error("invalid command line: {0}")]
     Usage(String),
+    /// The run was stopped by its progress callback
+    /// ([`crate::progress::ProgressFn::cancellable`]) at a step.
+    #[error("cancelled")]
+    Cancelled,
     /// The input does not match what the operation expects (curve vs grid, D).
     #[error("{0}")]
     Shape(String),

@@ -13,6 +13,46 @@ use crate::data::Data;
 use crate::progress::ProgressFn;
 use crate::scheme::Scheme;
 use std::path::PathBuf;
+use std::sync::Arc;
+
+/// Where [`Output::Bands`] hands the last level: a callback called with
+/// each band of whole points in order, as `(first, values)`: `first` is
+/// the index of the band's first value in the level (row-major,
+/// interleaved, `D` values per point) and `values` the band's values,
+/// computed in the output's precision and widened to f64. It returns an
+/// error to stop the run. Two `BandFn`s are equal when they share one
+/// callback.
+#[derive(Clone)]
+pub struct BandFn(Arc<BandCallback>);
+
+/// The callback type of a [`BandFn`].
+type BandCallback = dyn Fn(u64, &[f64]) -> crate::Result<()> + Send + Sync;
+
+impl BandFn {
+    /// Bands go to `f`.
+    pub fn new(f: impl Fn(u64, &[f64]) -> crate::Result<()> + Send + Sync + 'static) -> BandFn {
+        BandFn(Arc::new(f))
+    }
+
+    /// Hands one band to the callback.
+    pub fn send(&self, first: u64, values: &[f64]) -> crate::Result<()> {
+        (self.0)(first, values)
+    }
+}
+
+impl std::fmt::Debug for BandFn {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str("BandFn(callback)")
+    }
+}
+
+impl PartialEq for BandFn {
+    fn eq(&self, other: &Self) -> bool {
+        Arc::ptr_eq(&self.0, &other.0)
+    }
+}
+
+impl Eq for BandFn {}
 
 /// A floating-point precision: the element type of a streamed output, and
 /// what the fast CPU backend computes in ([`Options::precision`]).
@@ -52,6 +92,29 @@ pub enum Output {
         /// The file's element type.
         precision: Precision,
     },
+    /// The last level streamed, band by band, to the caller's [`BandFn`]
+    /// (e.g. into memory the caller owns): run as [`Output::Stream`] is,
+    /// under [`Options::memory_budget`], without a file. Without a budget,
+    /// the bands hold about [`crate::stream::UNBUDGETED_BAND_VALUES`]
+    /// values each (a stream's bands are also its cancellation points,
+    /// [`crate::progress`]).
+    Bands {
+        /// Where the bands go.
+        to: BandFn,
+        /// The precision they are computed in.
+        precision: Precision,
+    },
+}
+
+impl Output {
+    /// Whether the last level is streamed (to a file or to bands), and in
+    /// which precision.
+    pub fn streamed(&self) -> Option<Precision> {
+        match self {
+            Output::Stream { precision, .. } | Output::Bands { precision, .. } => Some(*precision),
+            _ => None,
+        }
+    }
 }
 
 /// Switches that shape the passes of a job; the defaults suit every backend.
@@ -162,6 +225,13 @@ impl Job {
             path: path.into(),
             precision,
         };
+        self
+    }
+
+    /// The same job streaming its last level to `to`, band by band, in
+    /// `precision` ([`Output::Bands`]).
+    pub fn bands_to(mut self, to: BandFn, precision: Precision) -> Job {
+        self.output = Output::Bands { to, precision };
         self
     }
 

@@ -137,7 +137,7 @@ pub use backend::{refine, Backend, BackendUsed, Refined, Refiner, Report};
 pub use boundary::Boundary;
 pub use data::{Curve, Data, Grid};
 pub use error::{Error, Result};
-pub use job::{Job, Options, Output, Precision};
+pub use job::{BandFn, Job, Options, Output, Precision};
 pub use limits::MAX_OUTPUT_VALUES;
 pub use mask::{Mask1, Mask2};
 pub use plan::{Axis, Plan, Target};

@@ -129,7 +129,7 @@ impl Plan {
     /// [`Plan::new`] for data of `shape` (`[n]` or `[rows, cols]`) and
     /// `dim` components that the caller does not hold (blocks of a larger array).
     pub fn for_shape(shape: &[usize], dim: usize, job: &What<'_>, target: Target) -> Result<Plan> {
-        let streamed = matches!(job.output, Output::Stream { .. });
+        let streamed = job.output.streamed().is_some();
         let limit = if streamed {
             MAX_STREAMED_VALUES
         } else {
@@ -243,10 +243,10 @@ impl Plan {
         let Some(budget) = job.options.memory_budget else {
             return Ok(());
         };
-        let elem = match &job.output {
-            Output::Stream { precision, .. } => precision.bytes(),
-            _ => 8,
-        };
+        let elem = job
+            .output
+            .streamed()
+            .map_or(8, crate::job::Precision::bytes);
         let d = self.dim as u64;
         let input = self.shape_in.iter().product::<usize>() as u64 * d;
         let (row, what) = match self.shape_out.as_slice() {

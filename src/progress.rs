@@ -5,7 +5,14 @@
 //! ([`crate::analyze::AnalyzeRequest::progress`]) call the application's
 //! [`ProgressFn`] with a [`Progress`] report as they go. The default,
 //! [`ProgressFn::none`], reports to nobody. The `subdiv` binary draws the
-//! reports as progress bars on stderr; the Python package ignores them.
+//! reports as progress bars on stderr; the Python package hands them to
+//! its `progress=` callable and checks for Ctrl-C at each one.
+//!
+//! A callback made with [`ProgressFn::cancellable`] may also stop the run:
+//! when it returns `false` the run ends at that step with
+//! [`crate::Error::Cancelled`] (a stream then leaves no file). Steps are the
+//! bands or tiles of a stream and the levels of an every-level CPU job,
+//! so these are the run's cancellation points.
 //!
 //! ```
 //! use std::sync::{Arc, Mutex};
@@ -24,8 +31,9 @@ use std::sync::Arc;
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 #[non_exhaustive]
 pub enum Task {
-    /// The bands or tiles of one refinement (a stream to `.npy`, or a GPU
-    /// job run tile by tile).
+    /// The bands or tiles of one refinement (a stream to `.npy` or to the
+    /// caller's bands, or a GPU job run tile by tile), or the levels of an
+    /// every-level job on the fast CPU backend.
     Refine,
     /// The grid points of a μ sweep (`subdiv analyze --sweep-mu`).
     Sweep,
@@ -61,12 +69,23 @@ pub enum Progress {
 /// one callback, so options that differ only in where progress goes
 /// compare unequal.
 #[derive(Clone, Default)]
-pub struct ProgressFn(Option<Arc<dyn Fn(Progress) + Send + Sync>>);
+pub struct ProgressFn(Option<Arc<dyn Fn(Progress) -> bool + Send + Sync>>);
 
 impl ProgressFn {
     /// Reports to `f`, which may be called from any thread (one report at
     /// a time; a run's reports come from one thread).
     pub fn new(f: impl Fn(Progress) + Send + Sync + 'static) -> ProgressFn {
+        ProgressFn(Some(Arc::new(move |p| {
+            f(p);
+            true
+        })))
+    }
+
+    /// Reports to `f`, which returns whether the run goes on: `false` after
+    /// a [`Progress::Step`] (or the [`Progress::Start`]) stops the run there
+    /// with [`crate::Error::Cancelled`]. What `f` returns for
+    /// [`Progress::End`] is ignored.
+    pub fn cancellable(f: impl Fn(Progress) -> bool + Send + Sync + 'static) -> ProgressFn {
         ProgressFn(Some(Arc::new(f)))
     }
 
@@ -80,22 +99,26 @@ impl ProgressFn {
         self.0.is_some()
     }
 
-    /// Sends `p` to the callback, if any.
-    pub fn report(&self, p: Progress) {
-        if let Some(f) = &self.0 {
-            f(p)
+    /// Sends `p` to the callback, if any; whether the run goes on (`true`
+    /// without a callback).
+    pub fn report(&self, p: Progress) -> bool {
+        match &self.0 {
+            Some(f) => f(p),
+            None => true,
         }
     }
 
     /// Starts a run of `total` steps of `task`: reports
     /// [`Progress::Start`] now, and [`Progress::End`] when the returned
-    /// counter is dropped.
+    /// counter is dropped. A callback that stops the run at the start makes
+    /// the counter's first [`Counter::step`] fail.
     pub(crate) fn start(&self, task: Task, total: usize) -> Counter {
         let total = total as u64;
-        self.report(Progress::Start { task, total });
+        let go = self.report(Progress::Start { task, total });
         Counter {
             to: self.clone(),
             done: 0,
+            stopped: !go,
         }
     }
 }
@@ -126,19 +149,29 @@ impl Eq for ProgressFn {}
 pub(crate) struct Counter {
     to: ProgressFn,
     done: u64,
+    stopped: bool,
 }
 
 impl Counter {
-    /// One more step done.
-    pub(crate) fn step(&mut self) {
+    /// One more step done; [`crate::Error::Cancelled`] when the callback
+    /// stops the run (the run's cancellation point).
+    pub(crate) fn step(&mut self) -> crate::Result<()> {
+        if self.stopped {
+            return Err(crate::Error::Cancelled);
+        }
         self.done += 1;
-        self.to.report(Progress::Step { done: self.done });
+        if self.to.report(Progress::Step { done: self.done }) {
+            Ok(())
+        } else {
+            self.stopped = true;
+            Err(crate::Error::Cancelled)
+        }
     }
 }
 
 impl Drop for Counter {
     fn drop(&mut self) {
-        self.to.report(Progress::End);
+        let _ = self.to.report(Progress::End);
     }
 }
 
@@ -154,8 +187,8 @@ mod tests {
         let p = ProgressFn::new(move |r| log.lock().unwrap().push(r));
         {
             let mut c = p.start(Task::Refine, 3);
-            c.step();
-            c.step();
+            c.step().unwrap();
+            c.step().unwrap();
         }
         assert_eq!(
             *seen.lock().unwrap(),
@@ -172,6 +205,17 @@ mod tests {
         assert_eq!(p, p.clone());
         assert_ne!(p, ProgressFn::none());
         assert_eq!(ProgressFn::none(), ProgressFn::default());
-        ProgressFn::none().start(Task::Sweep, 1).step();
+        ProgressFn::none().start(Task::Sweep, 1).step().unwrap();
+    }
+
+    #[test]
+    fn a_cancellable_callback_stops_the_run_at_the_step_it_refuses() {
+        let p = ProgressFn::cancellable(|r| r != Progress::Step { done: 2 });
+        let mut c = p.start(Task::Refine, 3);
+        assert!(c.step().is_ok());
+        assert!(matches!(c.step(), Err(crate::Error::Cancelled)));
+        assert!(matches!(c.step(), Err(crate::Error::Cancelled)));
+        let refuse_start = ProgressFn::cancellable(|r| !matches!(r, Progress::Start { .. }));
+        assert!(refuse_start.start(Task::Refine, 1).step().is_err());
     }
 }

@@ -79,11 +79,12 @@ pub struct Refined {
 }
 
 impl Refined {
-    /// The levels kept in memory (`[last]` or `1..=K`); empty for a stream.
+    /// The levels kept in memory (`[last]` or `1..=K`); empty for a stream
+    /// (to a file or to bands).
     pub fn levels(&self) -> &[Data] {
         match &self.output {
             Produced::Levels(v) => v,
-            Produced::File { .. } => &[],
+            Produced::File { .. } | Produced::Bands { .. } => &[],
         }
     }
 
@@ -91,7 +92,7 @@ impl Refined {
     pub fn into_levels(self) -> Vec<Data> {
         match self.output {
             Produced::Levels(v) => v,
-            Produced::File { .. } => Vec::new(),
+            Produced::File { .. } | Produced::Bands { .. } => Vec::new(),
         }
     }
 

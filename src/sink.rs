@@ -2,13 +2,14 @@
 //! kind: [`Sink`] checks each level, band or tile for non-finite values
 //! ([`crate::Error::NonFiniteOutput`], naming the level and the scheme's
 //! likely cause) before it is kept or written, and writes streamed outputs
-//! to their `.npy` file (atomically: a failed job leaves nothing).
+//! to their `.npy` file (atomically: a failed job leaves nothing) or hands
+//! them to the caller's [`crate::job::BandFn`].
 
 use crate::data::{Curve, Data, Grid};
 use crate::error::{Error, Result};
 use crate::float::Float;
 use crate::io::npy_stream::{npy_shape, NpyStream};
-use crate::job::{Job, Output, Precision};
+use crate::job::{BandFn, Job, Output, Precision};
 use crate::plan::{Plan, Target};
 use std::path::PathBuf;
 
@@ -25,6 +26,12 @@ pub enum Produced {
         /// Its shape (`(points[, D])` or `(rows, cols[, D])`).
         shape: Vec<usize>,
     },
+    /// The bands handed to the job's [`BandFn`] ([`Output::Bands`]), and
+    /// the shape of the level they make up (as for a file).
+    Bands {
+        /// `(points[, D])` or `(rows, cols[, D])`.
+        shape: Vec<usize>,
+    },
 }
 
 enum File {
@@ -37,6 +44,10 @@ enum Kind {
     File {
         file: File,
         path: PathBuf,
+        shape: Vec<usize>,
+    },
+    Bands {
+        to: BandFn,
         shape: Vec<usize>,
     },
 }
@@ -119,6 +130,10 @@ impl Sink {
                     shape,
                 }
             }
+            Output::Bands { to, .. } => Kind::Bands {
+                to: to.clone(),
+                shape: npy_shape(&plan.shape_out, plan.dim),
+            },
             _ => Kind::Levels(Vec::new()),
         };
         Ok(Sink {
@@ -134,7 +149,7 @@ impl Sink {
     /// Whether this sink takes bands of a stream ([`Sink::band`]) rather
     /// than whole levels ([`Sink::level`]).
     pub fn streams(&self) -> bool {
-        matches!(self.kind, Kind::File { .. })
+        !matches!(self.kind, Kind::Levels(_))
     }
 
     /// Keeps level `level` (checked first). On a stream, a whole level is
@@ -146,7 +161,7 @@ impl Sink {
                 v.push(data);
                 Ok(())
             }
-            Kind::File { .. } => self.band(data.values()),
+            _ => self.band(data.values()),
         }
     }
 
@@ -172,7 +187,7 @@ impl Sink {
         };
         match &mut self.kind {
             Kind::Levels(v) => v.push(d),
-            Kind::File { .. } => unreachable!("streams take bands"),
+            _ => unreachable!("streams take bands"),
         }
         Ok(())
     }
@@ -181,14 +196,20 @@ impl Sink {
     /// to a stream, checked first.
     pub fn band<T: Float>(&mut self, values: &[T]) -> Result<()> {
         check_finite(self.last, self.done, values, self.dim, &self.hint)?;
-        let Kind::File { file, .. } = &mut self.kind else {
-            return Err(Error::Shape(
-                "a band was sent to a job that keeps its levels in memory".into(),
-            ));
-        };
-        match file {
-            File::F32(f) => push(f, values)?,
-            File::F64(f) => push(f, values)?,
+        match &mut self.kind {
+            Kind::File { file, .. } => match file {
+                File::F32(f) => push(f, values)?,
+                File::F64(f) => push(f, values)?,
+            },
+            Kind::Bands { to, .. } => {
+                let v: Vec<f64> = values.iter().map(|x| x.to_f64()).collect();
+                to.send(self.done, &v)?;
+            }
+            Kind::Levels(_) => {
+                return Err(Error::Shape(
+                    "a band was sent to a job that keeps its levels in memory".into(),
+                ))
+            }
         }
         self.done += values.len() as u64;
         Ok(())
@@ -205,6 +226,7 @@ impl Sink {
                 };
                 Ok(Produced::File { path, shape })
             }
+            Kind::Bands { shape, .. } => Ok(Produced::Bands { shape }),
         }
     }
 }

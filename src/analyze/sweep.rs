@@ -136,7 +136,7 @@ pub fn sweep_mu(
             mu,
             analysis,
         });
-        bar.step();
+        bar.step()?;
     }
     drop(bar);
     let by_k = intervals(&points);

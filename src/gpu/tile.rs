@@ -191,7 +191,7 @@ impl GpuContext {
             gather(input, &n_in, &first, dim, &mut tile_in);
             let t = self.run_tile(&mut staged, &s, &tile_in, opts.poison, |v| sink(tile, v))?;
             device_s = device_s.zip(t).map(|(a, b)| a + b);
-            bar.step();
+            bar.step()?;
         }
         Ok(TiledRun {
             tiles: all.len(),

@@ -78,7 +78,14 @@ pub fn refine_curve_tiled<T: Float>(
         &cpu,
         std::mem::size_of::<T>(),
     )?;
-    run_tiles(curve, &plan, budget_bytes, &ProgressFn::none(), sink)?;
+    run_tiles(
+        curve,
+        &plan,
+        budget_bytes,
+        u64::MAX,
+        &ProgressFn::none(),
+        sink,
+    )?;
     Ok(plan.shape_out[0])
 }
 
@@ -88,6 +95,7 @@ pub(crate) fn run_tiles<T: Float>(
     curve: &Curve,
     plan: &Plan,
     budget_bytes: u64,
+    cap_values: u64,
     progress: &ProgressFn,
     sink: &mut dyn FnMut(usize, &[T]) -> Result<()>,
 ) -> Result<usize> {
@@ -102,7 +110,12 @@ pub(crate) fn run_tiles<T: Float>(
     let size = std::mem::size_of::<T>() as u64;
     let base = (n * dim) as u64 * size;
     let bytes = |tile: Win| base + tile_values(&axis, tile, dim) * size;
-    let mut parts = 1i64;
+    // At most about `cap_values` output values per tile, and fewer where
+    // the budget asks.
+    let cap_points = (cap_values / dim.max(1) as u64).max(1);
+    let mut parts = (n_out as u64)
+        .div_ceil(cap_points)
+        .clamp(1, n_out.max(1) as u64) as i64;
     loop {
         let tiles = split(n_out, parts);
         if probe(&tiles, PROBE)
@@ -136,7 +149,7 @@ pub(crate) fn run_tiles<T: Float>(
         }
         CurveProgram::<T>::from_passes(dim, &sub)?.run(&tile_in, &mut out, &mut scratch)?;
         sink(tile.0 as usize, &out)?;
-        bar.step();
+        bar.step()?;
     }
     Ok(count)
 }

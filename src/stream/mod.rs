@@ -48,24 +48,12 @@ use curve::stream_plan;
 /// `sink` under the job's budget; returns the number of bands or tiles.
 pub(crate) fn run_plan(cpu: &Cpu, job: &Job, plan: &Plan, sink: &mut Sink) -> Result<usize> {
     let budget = job.options.memory_budget.unwrap_or(u64::MAX);
+    let bands_capped = job.options.memory_budget.is_none();
     if computes_in_f32(job) {
-        run_in::<f32>(cpu, job, plan, budget, sink)
+        run_in::<f32>(cpu, job, plan, budget, bands_capped, sink)
     } else {
-        run_in::<f64>(cpu, job, plan, budget, sink)
+        run_in::<f64>(cpu, job, plan, budget, bands_capped, sink)
     }
-}
-
-/// Whether the fast CPU backend computes `job` in f32: when asked
-/// ([`crate::job::Options::precision`]) and for a stream to an f32 file.
-fn computes_in_f32(job: &Job) -> bool {
-    job.options.precision == Precision::F32
-        || matches!(
-            job.output,
-            Output::Stream {
-                precision: Precision::F32,
-                ..
-            }
-        )
 }
 
 fn run_in<T: Float>(
@@ -73,22 +61,42 @@ fn run_in<T: Float>(
     job: &Job,
     plan: &Plan,
     budget: u64,
+    capped: bool,
     sink: &mut Sink,
 ) -> Result<usize> {
+    let cap = if capped {
+        UNBUDGETED_BAND_VALUES
+    } else {
+        u64::MAX
+    };
     match &job.data {
         Data::Curve(c) => {
-            curve::run_tiles::<T>(c, plan, budget, &job.options.progress, &mut |_, v| {
+            curve::run_tiles::<T>(c, plan, budget, cap, &job.options.progress, &mut |_, v| {
                 sink.band(v)
             })
         }
         Data::Grid(g) => {
-            let t = TiledJob::from_plan(plan, budget, std::mem::size_of::<T>(), cpu.options())?
+            let mut t = TiledJob::from_plan(plan, budget, std::mem::size_of::<T>(), cpu.options())?
                 .with_progress(job.options.progress.clone());
+            let row = (t.shape_out.1 * t.dim).max(1) as u64;
+            t.band_rows = t.band_rows.min((cap / row).max(1) as usize);
             t.run::<T>(g, &mut |_, v| sink.band(v))?;
             Ok(t.bands())
         }
     }
 }
+
+/// Whether the fast CPU backend computes `job` in f32: when asked
+/// ([`crate::job::Options::precision`]) and for a stream in f32.
+fn computes_in_f32(job: &Job) -> bool {
+    job.options.precision == Precision::F32 || job.output.streamed() == Some(Precision::F32)
+}
+
+/// About how many values a band or tile of a stream holds when the job has
+/// no memory budget (1 Mi: 8 MiB of f64), so that an unbudgeted stream
+/// still runs in bands, each a cancellation point ([`crate::progress`]),
+/// and holds little besides its output.
+pub const UNBUDGETED_BAND_VALUES: u64 = 1 << 20;
 
 /// A grid refinement planned for a memory budget (see the module docs).
 #[derive(Debug, Clone)]
@@ -144,7 +152,9 @@ fn band_values(last: &Pass2, h: usize, d: usize) -> u64 {
 
 impl TiledJob {
     /// Plans `levels` levels of `grid` in elements of `elem_bytes` bytes
-    /// (4 for f32, 8 for f64) so that no more than `budget_bytes` are held.
+    /// (4 for f32, 8 for f64) so that no more than `budget_bytes` are held
+    /// (`u64::MAX`: no budget; the last pass then fuses as many levels as
+    /// the in-memory plan does, so the bands equal its rows bit for bit).
     pub fn new(
         grid: &Grid,
         scheme: &Scheme,
@@ -214,7 +224,16 @@ impl TiledJob {
             return Ok(job);
         }
         let mut least: Option<(u64, String)> = None;
-        for i in (levels.saturating_sub(most)..levels).rev() {
+        // Without a budget (`u64::MAX`) the last pass takes as many levels
+        // as it may, so that the bands equal the rows of the in-memory
+        // result bit for bit (the same fused groups) and only the input
+        // is held besides a band; under a budget, as few as fit.
+        let candidates: Vec<usize> = if budget_bytes == u64::MAX {
+            (levels.saturating_sub(most)..levels).collect()
+        } else {
+            (levels.saturating_sub(most)..levels).rev().collect()
+        };
+        for i in candidates {
             let Some(last) = grid_group(plan, factors, i..levels) else {
                 continue;
             };
@@ -331,7 +350,7 @@ impl TiledJob {
                 band.clear();
                 band.extend(chunk.iter().map(|&x| T::from_f64(x)));
                 sink(k * self.band_rows, &band)?;
-                bar.step();
+                bar.step()?;
             }
             return Ok(());
         };
@@ -375,7 +394,7 @@ impl TiledJob {
             let prog = GridProgram::<T>::from_passes(d, &[pass])?;
             cpu.install(|| prog.run(&window, &mut out, &mut scratch))?;
             sink(a, &out)?;
-            bar.step();
+            bar.step()?;
             a = b;
         }
         Ok(())
@@ -448,9 +467,11 @@ impl Refiner for Cpu {
             return Ok(Report { passes, tiles: 1 });
         }
         let mut cur = job.data.values().to_vec();
+        let mut bar = job.options.progress.start(Task::Refine, passes);
         for k in 0..passes {
             cur = self.run_range::<f64>(plan, k..k + 1, &cur)?;
             sink.level(k + 1, plan.level_data(k + 1, cur.clone()))?;
+            bar.step()?;
         }
         Ok(Report { passes, tiles: 1 })
     }
@@ -467,9 +488,11 @@ impl Cpu {
             return sink.last_values(&widen(&self.run_range::<f32>(plan, 0..passes, &input)?));
         }
         let mut cur = input;
+        let mut bar = job.options.progress.start(Task::Refine, passes);
         for k in 0..passes {
             cur = self.run_range::<f32>(plan, k..k + 1, &cur)?;
             sink.level(k + 1, plan.level_data(k + 1, widen(&cur)))?;
+            bar.step()?;
         }
         Ok(())
     }
@@ -507,6 +530,6 @@ pub fn to_npy(
             });
             Ok(shape)
         }
-        Produced::Levels(_) => unreachable!("a stream job writes a file"),
+        _ => unreachable!("a stream job writes a file"),
     }
 }

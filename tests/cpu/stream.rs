@@ -461,3 +461,106 @@ fn curves_stream_in_tiles_like_the_reference() {
 fn quarter_of(c: &subdiv::Curve) -> u64 {
     (c.data.len() * 8 / 4) as u64
 }
+
+/// A stream to the caller's bands ([`subdiv::Output::Bands`]): the bands
+/// cover the level in order; unbudgeted (in capped bands, so a large job
+/// still comes in several) they equal the in-memory result and a `.npy`
+/// stream bit for bit, under a budget to rounding; a cancellable progress callback that
+/// refuses a step stops the run there with `Error::Cancelled`.
+#[test]
+fn bands_to_the_caller_equal_the_file_stream_and_stop_when_cancelled() {
+    use std::sync::{Arc, Mutex};
+    use subdiv::progress::{Progress, ProgressFn};
+    use subdiv::{Backend, BandFn, Boundary, Data, Grid, Job, Precision, Scheme};
+    let (r, c) = (256usize, 300usize);
+    let data: Vec<f64> = (0..r * c).map(|i| ((i * 37) % 101) as f64 / 7.0).collect();
+    let grid = Grid::new(r, c, 1, data).unwrap();
+    let scheme = Scheme::binary(1, 1, 0.1).unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("x.npy");
+    let file_job = Job::new(
+        Data::Grid(grid.clone()),
+        scheme.clone(),
+        3,
+        Boundary::Reflect,
+    )
+    .stream_to(&path, Precision::F64);
+    subdiv::refine(&file_job, Backend::Cpu).unwrap();
+    let want: Vec<f64> = {
+        let bytes = std::fs::read(&path).unwrap();
+        let header = 10 + u16::from_le_bytes([bytes[8], bytes[9]]) as usize;
+        bytes[header..]
+            .chunks(8)
+            .map(|b| f64::from_le_bytes(b.try_into().unwrap()))
+            .collect()
+    };
+    let memory = subdiv::refine(
+        &Job::new(
+            Data::Grid(grid.clone()),
+            scheme.clone(),
+            3,
+            Boundary::Reflect,
+        ),
+        Backend::Cpu,
+    )
+    .unwrap()
+    .into_last()
+    .unwrap()
+    .values()
+    .to_vec();
+    assert_eq!(
+        want, memory,
+        "an unbudgeted file stream equals the in-memory result"
+    );
+    for budget in [None, Some(4 << 20)] {
+        let got = Arc::new(Mutex::new(Vec::<f64>::new()));
+        let g = got.clone();
+        let to = BandFn::new(move |first, v| {
+            let mut g = g.lock().unwrap();
+            assert_eq!(first as usize, g.len(), "bands come in order");
+            g.extend_from_slice(v);
+            Ok(())
+        });
+        let mut job = Job::new(
+            Data::Grid(grid.clone()),
+            scheme.clone(),
+            3,
+            Boundary::Reflect,
+        )
+        .bands_to(to, Precision::F64);
+        job.options.memory_budget = budget;
+        let done = subdiv::refine(&job, Backend::Cpu).unwrap();
+        assert!(done.report.tiles > 1, "{budget:?}: {:?}", done.report);
+        assert!(done.levels().is_empty());
+        let got = got.lock().unwrap();
+        if budget.is_none() {
+            // Unbudgeted: the in-memory plan's fused groups, bit for bit.
+            assert_eq!(
+                *got, memory,
+                "unbudgeted bands against the in-memory result"
+            );
+        } else {
+            let err = got
+                .iter()
+                .zip(&memory)
+                .map(|(a, b)| (a - b).abs())
+                .fold(0.0, f64::max);
+            assert!(err < 1e-12, "{err}");
+        }
+        assert_eq!(got.len(), want.len());
+    }
+    let steps = Arc::new(Mutex::new(0u64));
+    let s = steps.clone();
+    let mut job = Job::new(Data::Grid(grid), scheme, 3, Boundary::Reflect)
+        .bands_to(BandFn::new(|_, _| Ok(())), Precision::F64);
+    job.options.progress = ProgressFn::cancellable(move |p| {
+        if let Progress::Step { done } = p {
+            *s.lock().unwrap() = done;
+            return done < 2;
+        }
+        true
+    });
+    let e = subdiv::refine(&job, Backend::Cpu).unwrap_err();
+    assert!(matches!(e, subdiv::Error::Cancelled), "{e}");
+    assert_eq!(*steps.lock().unwrap(), 2, "stopped at the refused step");
+}

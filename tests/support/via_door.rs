@@ -298,7 +298,7 @@ fn stream(ctx: &GpuContext, job: Job, path: &Path, p: Precision) -> Result<(Vec<
     let r = ctx.refine(&job.stream_to(path, p))?;
     match r.output {
         Produced::File { shape, .. } => Ok((shape, r.report.tiles)),
-        Produced::Levels(_) => panic!("a stream kept its levels"),
+        Produced::Levels(_) | Produced::Bands { .. } => panic!("a file stream wrote no file"),
     }
 }
 
