@@ -291,14 +291,92 @@ fn used_of(u: &BackendUsed, precision: Precision) -> Used {
     (words, name.into(), precision.into())
 }
 
-/// Refines `data` (a float64 or float32 array); returns `(levels,
-/// used)` with the last level only unless `all_levels` (then levels 1..=K).
-/// float64 input is refined through the library's door on `backend` and
-/// comes back as float64. float32 input comes back as float32: computed in
-/// f32 on the fast CPU backend when `backend` is `cpu`, or `auto` without a
-/// hardware GPU; otherwise through the door (the GPU computes in f32, the
-/// reference in f64) and rounded to f32.
+/// Where a refinement's last level goes when it is not returned: the
+/// caller's array (written band by band, straight into its buffer) or a
+/// `.npy` file.
+enum Target<'py> {
+    Memory,
+    Array(numpy::PyReadwriteArrayDyn<'py, f64>),
+    Array32(numpy::PyReadwriteArrayDyn<'py, f32>),
+    File(String),
+}
+
+/// The bands of a stream written into a C-contiguous buffer of `len`
+/// values at `addr` (f32 or f64): the library hands each band with the
+/// index of its first value.
+fn bands_into(addr: usize, len: usize, single: bool) -> subdiv::BandFn {
+    subdiv::BandFn::new(move |first, v| {
+        let first = first as usize;
+        if first + v.len() > len {
+            return Err(Error::Shape(format!(
+                "a band of {} values at {first} does not fit the {len} values of out",
+                v.len()
+            )));
+        }
+        // SAFETY: `addr` is the data pointer of a C-contiguous, writable
+        // numpy array of `len` elements of this type, borrowed mutably
+        // (numpy's borrow checker) for the whole refinement, which ends
+        // before the borrow does; bands never overlap and lie within it.
+        unsafe {
+            if single {
+                let p = (addr as *mut f32).add(first);
+                for (k, &x) in v.iter().enumerate() {
+                    *p.add(k) = x as f32;
+                }
+            } else {
+                let p = (addr as *mut f64).add(first);
+                std::ptr::copy_nonoverlapping(v.as_ptr(), p, v.len());
+            }
+        }
+        Ok(())
+    })
+}
+
+/// The progress reports as `tick(done, total)` calls to a Python callable
+/// (with the GIL taken for each), which may raise — `KeyboardInterrupt`
+/// from a Ctrl-C it checks for, or the caller's own error — to stop the
+/// run at that band, tile or level. The first error is kept in `raised`.
+fn progress_to(
+    tick: Py<PyAny>,
+    raised: std::sync::Arc<std::sync::Mutex<Option<PyErr>>>,
+) -> subdiv::progress::ProgressFn {
+    use subdiv::progress::Progress;
+    let total = std::sync::atomic::AtomicU64::new(0);
+    subdiv::progress::ProgressFn::cancellable(move |p| {
+        let (done, all) = match p {
+            Progress::Start { total: t, .. } => {
+                total.store(t, std::sync::atomic::Ordering::Relaxed);
+                (0, t)
+            }
+            Progress::Step { done } => (done, total.load(std::sync::atomic::Ordering::Relaxed)),
+            Progress::End => return true,
+        };
+        Python::attach(
+            |py| match py.check_signals().and_then(|_| tick.call1(py, (done, all))) {
+                Ok(_) => true,
+                Err(e) => {
+                    raised.lock().unwrap().get_or_insert(e);
+                    false
+                }
+            },
+        )
+    })
+}
+
+/// Refines `data` (a float64 or float32 array) through the library's door
+/// on `backend`; returns `(levels, used)` with the last level only unless
+/// `all_levels` (then levels 1..=K). float32 input is computed in f32
+/// (the fast CPU backend as the Dask path's blocks; the GPU always is) and
+/// comes back as float32, float64 as float64.
+///
+/// With `out` (a C-contiguous writable array of the result's shape and
+/// dtype) or `npy` (a path) the last level is streamed there in bands
+/// (under `budget` bytes when given) and no level is returned. `tick`, when
+/// given, is called as `tick(done, total)` at each band, tile or level
+/// (the run's cancellation points); an error it raises stops the run and is
+/// raised here.
 #[pyfunction]
+#[pyo3(signature = (data, grid, spec, levels, boundary, backend, all_levels, out=None, npy=None, budget=None, tick=None))]
 #[allow(clippy::too_many_arguments)]
 fn refine<'py>(
     py: Python<'py>,
@@ -309,6 +387,10 @@ fn refine<'py>(
     boundary: &str,
     backend: &str,
     all_levels: bool,
+    out: Option<&Bound<'py, PyAny>>,
+    npy: Option<String>,
+    budget: Option<u64>,
+    tick: Option<Py<PyAny>>,
 ) -> PyResult<(Vec<Bound<'py, PyAny>>, Used)> {
     let scheme = scheme_from(&spec)?;
     let boundary = boundary_of(boundary)?;
@@ -316,21 +398,66 @@ fn refine<'py>(
     let single = data.extract::<PyReadonlyArrayDyn<'py, f32>>().is_ok();
     let (input, scalar) = any_input_of(data, grid)?;
     let dim = input.dim();
+    let mut target = match (out, npy) {
+        (Some(o), _) => {
+            if let Ok(a) = o.extract::<numpy::PyReadwriteArrayDyn<'py, f32>>() {
+                Target::Array32(a)
+            } else {
+                Target::Array(o.extract::<numpy::PyReadwriteArrayDyn<'py, f64>>()?)
+            }
+        }
+        (None, Some(p)) => Target::File(p),
+        (None, None) => Target::Memory,
+    };
+    let precision = if single {
+        Precision::F32
+    } else {
+        Precision::F64
+    };
+    let sink = match &mut target {
+        Target::Memory | Target::File(_) => None,
+        Target::Array(a) => {
+            let s = a
+                .as_slice_mut()
+                .map_err(|_| value_err("invalid parameter out: a C-contiguous array"))?;
+            Some(bands_into(s.as_mut_ptr() as usize, s.len(), false))
+        }
+        Target::Array32(a) => {
+            let s = a
+                .as_slice_mut()
+                .map_err(|_| value_err("invalid parameter out: a C-contiguous array"))?;
+            Some(bands_into(s.as_mut_ptr() as usize, s.len(), true))
+        }
+    };
+    let file = match &target {
+        Target::File(p) => Some(std::path::PathBuf::from(p)),
+        _ => None,
+    };
+    let raised = std::sync::Arc::new(std::sync::Mutex::new(None::<PyErr>));
+    let progress = tick.map(|t| progress_to(t, raised.clone()));
     let result = py.detach(move || -> subdiv::Result<(Vec<Data>, Used)> {
         // The library's one door: the same job, plan and checks as the CLI.
-        // float32 data is computed in f32 where the backend can (the fast
-        // CPU backend, as the Dask path's blocks; the GPU always is).
         let mut job = subdiv::Job::new(input, scheme, levels, boundary);
-        if single {
-            job.options.precision = Precision::F32;
+        job.options.precision = precision;
+        job.options.memory_budget = budget;
+        if let Some(p) = progress {
+            job.options.progress = p;
         }
         if all_levels {
             job = job.every_level();
+        } else if let Some(to) = sink {
+            job = job.bands_to(to, precision);
+        } else if let Some(path) = file {
+            job = job.stream_to(path, precision);
         }
         let r = subdiv::refine(&job, backend)?;
         let used = used_of(&r.used, r.precision);
         Ok((r.into_levels(), used))
     });
+    drop(target);
+    if let Some(e) = raised.lock().unwrap().take() {
+        return Err(e);
+    }
     let (levels_out, used) = result.map_err(py_err)?;
     let arrays = levels_out
         .into_iter()
@@ -552,6 +679,39 @@ fn render(
     ))
 }
 
+/// Whether `analyze` proves P(`m`, `n`, `mu`) divergent, cheaply: when a
+/// transition matrix of its difference scheme (the C^0 test's) has spectral
+/// radius above 1, no power of the difference scheme contracts, so the
+/// scheme does not converge and the differences grow level by level.
+/// Returns the reason in words, or `None` (not proved; the full analysis
+/// may still find more).
+#[pyfunction]
+fn diverges(py: Python<'_>, m: u32, n: u32, mu: &str) -> PyResult<Option<String>> {
+    use subdiv::analyze::{budget::Limits, smoothness, symbol};
+    let mu = subdiv::scheme_args::parse_real("mu", mu).map_err(py_err)?;
+    subdiv::scheme::check_binary(m, n, mu.value).map_err(py_err)?;
+    Ok(py.detach(|| {
+        let mask = subdiv::scheme::binary_mask(m, n, mu.value);
+        let exact = mu
+            .exact
+            .as_ref()
+            .map(|e| symbol::binary_mask_exact(m, n, e));
+        let f = symbol::Factored::new(&mask, exact.as_ref());
+        let facts = symbol::symbol_facts(&mask, exact.as_ref(), &f);
+        let c = smoothness::continuity(&f, facts.sum_rules, &Limits::max_l(2).clock(1.0));
+        c.tests
+            .first()
+            .filter(|t| t.k == 0 && !t.proved)
+            .and_then(|t| t.hopeless)
+            .filter(|rho| *rho > 1.0)
+            .map(|rho| {
+                format!(
+                    "its difference scheme has a transition matrix of spectral radius {rho:.4} > 1"
+                )
+            })
+    }))
+}
+
 /// Whether a GPU adapter opens, and its description.
 #[pyfunction]
 fn gpu_info(py: Python<'_>) -> Option<String> {
@@ -567,6 +727,8 @@ fn _subdiv(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(refine, m)?)?;
     m.add_function(wrap_pyfunction!(analyze_json, m)?)?;
     m.add_function(wrap_pyfunction!(gpu_info, m)?)?;
+    m.add_function(wrap_pyfunction!(diverges, m)?)?;
+    m.add("MAX_OUTPUT_VALUES", subdiv::MAX_OUTPUT_VALUES as u64)?;
     m.add_function(wrap_pyfunction!(render, m)?)?;
     m.add_class::<Plan>()?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;

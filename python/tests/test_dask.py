@@ -53,7 +53,9 @@ def test_curves_equal_whole_array(rng, boundary, job):
         levels = int(rng.integers(0, 4))
         whole = subdiv.refine(data, levels=levels, boundary=boundary, backend="reference", **kw)
         chunks = (_chunks(rng, n),) + (((dim,),) if dim > 1 else ())
-        lazy = sdask.refine(da.from_array(data, chunks=chunks), levels=levels, boundary=boundary, **kw)
+        lazy = sdask.refine(
+            da.from_array(data, chunks=chunks), levels=levels, boundary=boundary, out_chunks="input", **kw
+        )
         assert lazy.shape == whole.shape
         got = lazy.compute(scheduler="threads")
         assert rel_err(got, whole) <= 1e-12
@@ -71,7 +73,9 @@ def test_grids_equal_whole_array(rng, boundary, job):
         data = rng.uniform(-1, 1, size=shape)
         whole = subdiv.refine(data, grid=True, levels=2, boundary=boundary, backend="reference", **kw)
         chunks = (_chunks(rng, r), _chunks(rng, c)) + (((dim,),) if dim > 1 else ())
-        lazy = sdask.refine(da.from_array(data, chunks=chunks), grid=True, levels=2, boundary=boundary, **kw)
+        lazy = sdask.refine(
+            da.from_array(data, chunks=chunks), grid=True, levels=2, boundary=boundary, out_chunks="input", **kw
+        )
         got = lazy.compute(scheduler="threads")
         assert got.shape == whole.shape
         assert rel_err(got, whole) <= 1e-12
@@ -156,7 +160,9 @@ def test_bit_for_bit_equal_to_refine_on_the_cpu(rng, boundary, dtype):
             x = rng.standard_normal(shape).astype(dtype)
             chunks = tuple(_chunks(rng, n) for n in shape[: 2 if grid else 1]) + tuple(shape[2 if grid else 1:])
             want = subdiv.refine(x, grid=grid, levels=3, boundary=boundary, backend="cpu", **job)
-            got = sdask.refine(da.from_array(x, chunks=chunks), grid=grid, levels=3, boundary=boundary, **job)
+            got = sdask.refine(
+                da.from_array(x, chunks=chunks), grid=grid, levels=3, boundary=boundary, out_chunks="input", **job
+            )
             got = got.compute(scheduler="sync")
             assert got.dtype == want.dtype == dtype
             assert np.array_equal(got, want), (job, shape, np.max(np.abs(got - want)))
@@ -199,3 +205,35 @@ def test_graph_build_checks_shape_d_and_chunks():
         sdask.refine(da.zeros((10, 10, 10), chunks=5), grid=True)
     with pytest.raises(ValueError, match="grid=True"):
         sdask.refine(da.zeros((64, 64), chunks=16))
+
+
+def test_default_output_chunks_are_regular_blocks_that_to_zarr_writes_as_they_are(rng, tmp_path):
+    import warnings
+
+    import zarr
+
+    # 700² → 2800² f64 (60 MiB) with input chunks 300 and a trimming
+    # boundary: the input-aligned blocks would be irregular.
+    x = da.from_array(rng.standard_normal((700, 700)), chunks=300)
+    lazy = sdask.refine(x, grid=True, levels=2, boundary="trim")
+    for axis in lazy.chunks:
+        assert len(set(axis[:-1])) <= 1 and axis[-1] <= axis[0], lazy.chunks
+    assert sdask.refine(x, grid=True, levels=2, boundary="trim", out_chunks="input").chunks[0][0] != lazy.chunks[0][0]
+    # Large outputs: regular blocks of about 128 MiB, the components whole.
+    big = sdask.refine(da.zeros((20000, 20000, 2), chunks=(5000, 5000, 1)), grid=True, levels=1, boundary="extrapolate")
+    sizes = {c for axis in big.chunks[:2] for c in axis[:-1]}
+    assert len(big.chunks[0]) > 1 and big.chunks[2] == (2,)
+    block = big.chunks[0][0] * big.chunks[1][0] * 2 * 8
+    assert 64 * 2**20 <= block <= 128 * 2**20, (sizes, block)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        lazy.to_zarr(str(tmp_path / "out.zarr"))
+    back = zarr.open(str(tmp_path / "out.zarr"), mode="r")
+    assert np.array_equal(back[...], subdiv.refine(x.compute(), grid=True, levels=2, boundary="trim", backend="cpu"))
+
+
+def test_a_three_column_array_without_grid_is_a_curve_of_three_components(rng):
+    c = rng.standard_normal((1000, 3))
+    lazy = sdask.refine(da.from_array(c, chunks=(128, 3)), levels=2)
+    assert lazy.shape == (4000, 3)
+    assert np.array_equal(lazy.compute(scheduler="sync"), subdiv.refine(c, levels=2, backend="cpu"))

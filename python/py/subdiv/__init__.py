@@ -24,6 +24,7 @@ import os
 import shutil
 import sys
 import tempfile
+import time
 import warnings
 from fractions import Fraction
 from numbers import Integral, Real
@@ -41,6 +42,7 @@ __all__ = [
     "gpu_info",
     "BackendUsed",
     "PrecisionWarning",
+    "DivergenceWarning",
     "Picture",
     "__version__",
 ]
@@ -58,6 +60,12 @@ class PrecisionWarning(UserWarning):
     """A float64 result was computed in f32 (on the GPU): about 7 significant
     digits, not 16. Pass ``backend="cpu"`` for f64, or float32 data (or
     ``dtype=np.float32``) to ask for f32 results."""
+
+
+class DivergenceWarning(UserWarning):
+    """The scheme diverges (``analyze`` proves its limit is no continuous
+    function), so refining it many levels grows the values without bound.
+    Refining goes on; pass ``allow_nonconvergent=True`` to silence it."""
 
 
 class BackendUsed(str):
@@ -225,6 +233,107 @@ def _check_out(out, shape: tuple, dtype: np.dtype) -> np.ndarray:
     return out
 
 
+def _budget_arg(memory_budget) -> Optional[int]:
+    """``memory_budget`` in bytes: a positive integer, or text with a unit
+    (``"512MiB"``, ``"2GiB"``, ``"64MB"``, ``"1e9"``)."""
+    if memory_budget is None:
+        return None
+    if isinstance(memory_budget, str):
+        text = memory_budget.strip().replace(" ", "")
+        units = {"": 1, "b": 1, "k": 2**10, "kib": 2**10, "kb": 10**3, "m": 2**20, "mib": 2**20,
+                 "mb": 10**6, "g": 2**30, "gib": 2**30, "gb": 10**9, "t": 2**40, "tib": 2**40, "tb": 10**12}
+        num = text.rstrip("KMGTiBkmgtib")
+        unit = text[len(num):].lower()
+        try:
+            value = float(num) * units[unit]
+        except (ValueError, KeyError):
+            raise ValueError(
+                f"invalid parameter memory_budget = {memory_budget!r}: bytes, as a number or "
+                "with a unit such as '512MiB' or '2GiB'"
+            ) from None
+    elif isinstance(memory_budget, bool) or not isinstance(memory_budget, Real):
+        raise TypeError(f"invalid parameter memory_budget = {memory_budget!r}: a number of bytes")
+    else:
+        value = float(memory_budget)
+    if not math.isfinite(value) or value < 1 or value >= 2**64:
+        raise ValueError(f"invalid parameter memory_budget = {memory_budget!r}: at least 1 byte, below 2**64")
+    return int(value)
+
+
+class _Bar:
+    """``progress=True``: one line on stderr, redrawn as the bands go."""
+
+    def __init__(self) -> None:
+        self.last = -1.0
+
+    def __call__(self, done: int, total: int) -> None:
+        now = time.monotonic()
+        if done < total and now - self.last < 0.1:
+            return
+        self.last = now
+        width = 30
+        fill = width * done // max(total, 1)
+        sys.stderr.write(f"\rsubdiv: [{'=' * fill}{' ' * (width - fill)}] {done}/{total}")
+        if done >= total:
+            sys.stderr.write("\n")
+        sys.stderr.flush()
+
+
+def _progress_arg(progress):
+    if progress is None or progress is False:
+        return None
+    if progress is True:
+        return _Bar()
+    if not callable(progress):
+        raise TypeError(f"invalid parameter progress = {progress!r}: a callable (done, total), or True")
+    return progress
+
+
+# The process that opened the GPU (or asked `auto` to look for one): a
+# forked child inherits the GPU context but not the driver's threads, so
+# it must not touch it (it would hang).
+_gpu_pid: Optional[int] = None
+
+
+def _gpu_for_this_process(backend: str) -> str:
+    """``backend``, unless this process is a fork of one that opened the
+    GPU: then ``auto`` runs on the CPU and ``gpu`` raises ``RuntimeError``
+    at once (the inherited GPU context cannot work in a forked child)."""
+    global _gpu_pid
+    b = backend.lower()
+    if b not in ("auto", "gpu"):
+        return backend
+    if _gpu_pid is not None and _gpu_pid != os.getpid():
+        if b == "auto":
+            return "cpu"
+        raise RuntimeError(
+            f"backend='gpu' in a forked child: the GPU was opened in process {_gpu_pid} before "
+            "this process was forked, and a forked child cannot use it. Start workers with "
+            "multiprocessing's 'spawn' or 'forkserver' method, or pass backend='cpu'"
+        )
+    _gpu_pid = os.getpid()
+    return backend
+
+
+def _warn_if_divergent(args: tuple, levels: int, stacklevel: int) -> None:
+    """:class:`DivergenceWarning` when ``analyze`` proves the scheme
+    divergent and more than a few levels are asked for."""
+    scheme, m, n, mu, _beta0, _mask, _is_path, allow = args
+    if allow or levels < 4 or scheme != "binary":
+        return
+    try:
+        verdict = _subdiv.diverges(m, n, mu)
+    except Exception:  # the refinement names a bad scheme itself
+        return
+    if verdict:
+        warnings.warn(
+            f"P({m},{n},{mu}) does not converge ({verdict}): {levels} levels grow the data's "
+            "differences level by level; pass allow_nonconvergent=True to refine it without this warning",
+            DivergenceWarning,
+            stacklevel=stacklevel,
+        )
+
+
 def refine(
     data,
     *,
@@ -241,7 +350,9 @@ def refine(
     all_levels: bool = False,
     allow_nonconvergent: bool = False,
     dtype=None,
-    out: Optional[np.ndarray] = None,
+    out=None,
+    memory_budget=None,
+    progress=None,
 ):
     """Refines a curve or a grid; returns numpy arrays.
 
@@ -264,7 +375,9 @@ def refine(
     backend; a software adapter such as lavapipe is never chosen), ``"cpu"``
     (fast, f64 or f32), ``"gpu"`` (f32, any adapter) or ``"reference"`` (the
     f64 oracle); ``None`` reads ``SUBDIV_BACKEND`` from the environment, as
-    the command line does, else ``"auto"``.
+    the command line does, else ``"auto"``. In a process forked after the
+    GPU was opened, ``auto`` runs on the CPU and ``gpu`` raises
+    ``RuntimeError`` (use the ``spawn`` start method for GPU workers).
 
     Dtypes: float32 data give float32 results (computed in f32 on the CPU
     backend), everything else float64 (integers are promoted, as numpy
@@ -273,9 +386,24 @@ def refine(
     :func:`refine_and_report` also says which backend ran, in which
     precision.
 
-    ``out``: an array (or ``np.memmap``) of the result's shape and dtype to
-    write into; it is returned. With ``all_levels=True`` returns the list of
-    levels 1..K (``out`` is not taken).
+    Memory: the last level is written band by band straight into the
+    result's memory, so a refinement holds little more than its input and
+    output. ``out``: an array (or ``np.memmap``) of the result's shape and
+    dtype to write into (returned), or a path ending in ``.npy`` to stream
+    into (a read-only ``np.memmap`` of it is returned).
+    ``memory_budget``: at most this many bytes of working buffers besides
+    the output (an integer, or text like ``"256MiB"``); under a budget the
+    values can differ from the unbudgeted ones in the last bits (other
+    levels are fused). With ``all_levels=True`` returns the list of levels
+    1..K (``out`` is not taken).
+
+    ``progress``: a callable called as ``progress(done, total)`` at each
+    band (or level), or ``True`` for a bar on stderr. Ctrl-C stops the
+    refinement at the next band and raises ``KeyboardInterrupt``; so does
+    an exception raised by ``progress``.
+
+    A scheme that :func:`analyze` proves divergent warns with
+    :class:`DivergenceWarning` before refining 4 levels or more.
 
     Bad input raises ``ValueError`` (``TypeError`` for a wrong type), a
     missing mask file ``FileNotFoundError``, GPU failures ``RuntimeError``.
@@ -297,6 +425,8 @@ def refine(
         allow_nonconvergent=allow_nonconvergent,
         dtype=dtype,
         out=out,
+        memory_budget=memory_budget,
+        progress=progress,
         _stacklevel=3,
     )
     return res
@@ -319,6 +449,8 @@ def refine_and_report(
     allow_nonconvergent=False,
     dtype=None,
     out=None,
+    memory_budget=None,
+    progress=None,
     _stacklevel=2,
 ):
     """:func:`refine`, returning ``(result, used)``, where ``used`` is a
@@ -329,15 +461,36 @@ def refine_and_report(
     levels = _levels_arg(levels)
     backend = _backend_arg(backend)
     boundary = _str_arg("boundary", boundary)
+    budget = _budget_arg(memory_budget)
+    tick = _progress_arg(progress)
     arr = _as_input(data, dtype)
+    npy = None
+    if out is not None and all_levels:
+        raise ValueError("invalid parameter out: all_levels=True returns one array per level")
+    if isinstance(out, (str, os.PathLike)):
+        npy = os.fspath(out)
+        if not npy.lower().endswith(".npy"):
+            raise ValueError(f"invalid parameter out = {npy!r}: a path ending in .npy, or an array")
+        out = None
+    shape = None if all_levels else _result_shape(arr, bool(grid), args, levels, boundary)
+    if out is not None and shape is not None:  # else the refinement names the shape's fault
+        _check_out(out, shape, arr.dtype)
+    target = None
     if out is not None:
-        if all_levels:
-            raise ValueError("invalid parameter out: all_levels=True returns one array per level")
-        shape = _result_shape(arr, bool(grid), args, levels, boundary)
-        if shape is not None:  # else the refinement names the shape's fault
-            _check_out(out, shape, arr.dtype)
+        target = out if out.flags.c_contiguous else np.empty(out.shape, out.dtype)
+    elif npy is None and shape is not None and math.prod(shape) <= _subdiv.MAX_OUTPUT_VALUES:
+        # The result's own memory, written band by band: the output is held
+        # once, and every band is a point at which Ctrl-C stops the run.
+        target = np.empty(shape, arr.dtype)
+    _warn_if_divergent(args, levels, _stacklevel + 1)
+    backend = _gpu_for_this_process(backend)
+
+    def step(done: int, total: int) -> None:
+        if tick is not None:
+            tick(done, total)
+
     res, (words, name, precision) = _subdiv.refine(
-        arr, bool(grid), args, levels, boundary, backend, bool(all_levels)
+        arr, bool(grid), args, levels, boundary, backend, bool(all_levels), target, npy, budget, step
     )
     used = BackendUsed(words, name, precision)
     if arr.dtype == np.float64 and precision == "f32":
@@ -349,9 +502,13 @@ def refine_and_report(
         )
     if all_levels:
         return res, used
-    if out is not None:
-        out[...] = res[0]
-        return out, used
+    if npy is not None:
+        return np.load(npy, mmap_mode="r"), used
+    if target is not None:
+        if out is not None and target is not out:
+            out[...] = target
+            return out, used
+        return target, used
     return res[0], used
 
 
@@ -368,7 +525,10 @@ def _result_shape(arr: np.ndarray, grid: bool, args: tuple, levels: int, boundar
     dim = int(arr.shape[spatial]) if arr.ndim == spatial + 1 else 1
     if arr.ndim not in (spatial, spatial + 1) or not 1 <= dim <= 4:
         return None
-    plan = _subdiv.Plan([int(s) for s in arr.shape[:spatial]], dim, args, levels, boundary)
+    try:
+        plan = _subdiv.Plan([int(s) for s in arr.shape[:spatial]], dim, args, levels, boundary)
+    except ValueError:
+        return None  # the refinement itself says what is wrong, in its own words
     return tuple(plan.output_shape()) + tuple(arr.shape[spatial:])
 
 
@@ -475,6 +635,9 @@ def render(
     levels = _levels_arg(levels)
     backend = _backend_arg(backend)
     boundary = _str_arg("boundary", boundary)
+    if grid:  # a surface is drawn on the GPU whatever refines it
+        _gpu_for_this_process("gpu")
+    backend = _gpu_for_this_process(backend)
     if output is not None:
         if not isinstance(output, (str, os.PathLike)):
             raise TypeError(f"invalid parameter output = {output!r}: a path to a .png file, or None")
@@ -498,5 +661,8 @@ def render(
 
 
 def gpu_info() -> Optional[str]:
-    """The GPU adapter and its limits, or ``None`` when no adapter opens."""
+    """The GPU adapter and its limits, or ``None`` when no adapter opens.
+    In a process forked after the GPU was opened, raises ``RuntimeError``
+    (see :func:`refine`)."""
+    _gpu_for_this_process("gpu")
     return _subdiv.gpu_info()

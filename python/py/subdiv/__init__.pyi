@@ -1,7 +1,7 @@
 # Type stub of the subdiv package (the signatures of subdiv/__init__.py).
 import os
 from fractions import Fraction
-from typing import Any, Dict, List, Literal, Optional, Tuple, Union, overload
+from typing import Any, Callable, Dict, List, Literal, Optional, Tuple, Union, overload
 
 import numpy as np
 import numpy.typing as npt
@@ -19,6 +19,11 @@ DType = Union[type[np.float32], type[np.float64], np.dtype[Any], str, None]
 Array = npt.NDArray[Any]
 
 class PrecisionWarning(UserWarning): ...
+class DivergenceWarning(UserWarning): ...
+
+Budget = Union[int, float, str, None]
+Progress = Union[Callable[[int, int], object], bool, None]
+Out = Union[Array, str, os.PathLike[str], None]
 
 class BackendUsed(str):
     backend: str
@@ -45,7 +50,9 @@ def refine(
     all_levels: Literal[False] = ...,
     allow_nonconvergent: bool = ...,
     dtype: DType = ...,
-    out: Optional[Array] = ...,
+    out: Out = ...,
+    memory_budget: Budget = ...,
+    progress: Progress = ...,
 ) -> Array: ...
 @overload
 def refine(
@@ -65,6 +72,8 @@ def refine(
     allow_nonconvergent: bool = ...,
     dtype: DType = ...,
     out: None = ...,
+    memory_budget: Budget = ...,
+    progress: Progress = ...,
 ) -> List[Array]: ...
 @overload
 def refine_and_report(
@@ -83,7 +92,9 @@ def refine_and_report(
     all_levels: Literal[False] = ...,
     allow_nonconvergent: bool = ...,
     dtype: DType = ...,
-    out: Optional[Array] = ...,
+    out: Out = ...,
+    memory_budget: Budget = ...,
+    progress: Progress = ...,
 ) -> Tuple[Array, BackendUsed]: ...
 @overload
 def refine_and_report(
@@ -103,6 +114,8 @@ def refine_and_report(
     allow_nonconvergent: bool = ...,
     dtype: DType = ...,
     out: None = ...,
+    memory_budget: Budget = ...,
+    progress: Progress = ...,
 ) -> Tuple[List[Array], BackendUsed]: ...
 def analyze(**kw: Any) -> Dict[str, Any]: ...
 @overload

@@ -2,10 +2,7 @@
 
 The job is planned once for the whole array (its true shape), so boundary
 rules apply only at the array's real edges. The output is split into blocks
-that line up with the input's chunks: along each axis, input chunk
-``[a, b)`` owns the output indices ``[o(a), o(b))`` with
-``o(x) = round(x · N_out / N_in)`` (exactly ``r^K · x`` for ``periodic``).
-For each output block the plan gives the input window its level groups
+(see ``out_chunks`` below). For each output block the plan gives the input window its level groups
 reach (the halo, per axis); the task reads that window — from the chunk and
 as many neighbours as the halo spans, modulo the length for ``periodic`` —
 and refines the block on the fast CPU backend. Blocks are independent, so
@@ -19,10 +16,17 @@ and traffic) and stays float32; ``dtype=`` overrides. The values are those
 of :func:`subdiv.refine` with ``backend="cpu"`` and the same dtype, bit for
 bit.
 
-``out_chunks=`` chooses the output's chunks instead (anything
-``dask.array.core.normalize_chunks`` takes for the output's shape: a block
-size, a size per axis, explicit sizes per axis, ``"auto"``); each output
-block then reads the input window its own range needs.
+The output's chunks are regular blocks of about 128 MiB by default (equal
+sizes along each axis, the last one the remainder, the components axis
+whole), so ``to_zarr`` writes them without rechunking; ``out_chunks=``
+chooses them instead (anything ``dask.array.core.normalize_chunks`` takes
+for the output's shape: a block size, a size per axis, explicit sizes per
+axis, ``"auto"``), or ``"input"``: the blocks that line up with the
+input's chunks, input chunk ``[a, b)`` owning the output indices
+``[o(a), o(b))`` with ``o(x) = round(x · N_out / N_in)`` (exactly
+``r^K · x`` for ``periodic``; irregular for the other boundaries). Each
+output block reads the input window its own range needs, whatever the
+input's chunks.
 """
 
 from __future__ import annotations
@@ -66,9 +70,9 @@ def _out_cuts(chunks: Sequence[int], n_in: int, n_out: int) -> List[int]:
 
 
 def plan_blocks(shape, dim, chunks, *, levels=1, boundary="periodic", **scheme_kw) -> dict:
-    """The block layout :func:`refine` uses, for inspection: the output shape,
-    per axis the output cut points, and for every output range its inclusive
-    input window and halo (points read beyond the range's own input chunk)."""
+    """The block layout of :func:`refine` with ``out_chunks="input"``, for
+    inspection: the output shape, per axis the output cut points, and for
+    every output range its inclusive input window."""
     args = _scheme_args(**_scheme_defaults(scheme_kw))
     plan = _plan(tuple(shape), dim, args, _levels_arg(levels), boundary)
     out_shape = plan.output_shape()
@@ -130,8 +134,8 @@ def refine(
 
     Same keywords as :func:`subdiv.refine`. Blocks run on the fast CPU
     backend in every worker (``backend`` may be ``"auto"`` or ``"cpu"``).
-    ``out_chunks`` chooses the output chunks (default: each input chunk's
-    own outputs). With ``all_levels=True`` returns a list of lazy arrays,
+    ``out_chunks`` chooses the output chunks (default: regular blocks of
+    about 128 MiB, which ``to_zarr`` writes as they are). With ``all_levels=True`` returns a list of lazy arrays,
     levels 1..K. The shape, the components axis (D = 1..4) and the chunk
     sizes (they must be known) are checked here, when the graph is built.
     """
@@ -182,11 +186,29 @@ def refine(
     return _refine_levels(darr, shape, dim, args, levels, boundary, spatial, dtype, out_chunks, dask, da)
 
 
+# The default output block: about this many bytes (dask's own default chunk size).
+DEFAULT_BLOCK_BYTES = 128 * 2**20
+
+
+def _default_chunks(spatial: int, tail: tuple):
+    """Regular output chunks of about :data:`DEFAULT_BLOCK_BYTES` (dask's
+    ``"auto"`` with that limit: equal sizes along each axis, the last chunk
+    the remainder), with the components axis whole: ``to_zarr`` writes
+    such chunks as they are."""
+    from dask.array.core import normalize_chunks
+
+    auto = ("auto",) * spatial + ((-1,) if tail else ())
+    return functools.partial(normalize_chunks, auto, limit=DEFAULT_BLOCK_BYTES)
+
+
 def _chosen_cuts(out_chunks, out_shape, spatial: int, tail: tuple, dtype) -> List[List[int]]:
     """Output cut points per axis from ``out_chunks`` (checked here)."""
     from dask.array.core import normalize_chunks
 
     full = tuple(out_shape) + tail
+    if isinstance(out_chunks, functools.partial):  # the default
+        chunks = out_chunks(shape=full, dtype=dtype)
+        return [[0] + [int(x) for x in np.cumsum(chunks[a])] for a in range(spatial)]
     given = out_chunks
     if isinstance(given, (tuple, list)) and len(given) == spatial and tail:
         given = tuple(given) + (-1,)
@@ -213,9 +235,11 @@ def _refine_levels(darr, shape, dim, args, levels, boundary, spatial, dtype, out
     plan = _plan(shape, dim, args, levels, boundary)
     out_shape = plan.output_shape()
     tail = (dim,) if darr.ndim > spatial else ()
-    if out_chunks is None:
+    if isinstance(out_chunks, str) and out_chunks == "input":
         cuts = [_out_cuts(darr.chunks[a], shape[a], out_shape[a]) for a in range(spatial)]
     else:
+        if out_chunks is None:
+            out_chunks = _default_chunks(spatial, tail)
         cuts = _chosen_cuts(out_chunks, out_shape, spatial, tail, dtype)
     ranges = [[(c[k], c[k + 1] - 1) for k in range(len(c) - 1)] for c in cuts]
     wins = [[_window(plan, spatial, a, r) for r in ranges[a]] for a in range(spatial)]
