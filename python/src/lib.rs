@@ -374,7 +374,9 @@ fn progress_to(
 /// (under `budget` bytes when given) and no level is returned. `tick`, when
 /// given, is called as `tick(done, total)` at each band, tile or level
 /// (the run's cancellation points); an error it raises stops the run and is
-/// raised here.
+/// raised here. Also returns where the last level's points sit per axis,
+/// `(origin, step)` in input indices (the library's `Refined::axes`:
+/// output point `i` at input index `origin + i·step`).
 #[pyfunction]
 #[pyo3(signature = (data, grid, spec, levels, boundary, backend, all_levels, out=None, npy=None, budget=None, tick=None))]
 #[allow(clippy::too_many_arguments)]
@@ -391,7 +393,7 @@ fn refine<'py>(
     npy: Option<String>,
     budget: Option<u64>,
     tick: Option<Py<PyAny>>,
-) -> PyResult<(Vec<Bound<'py, PyAny>>, Used)> {
+) -> PyResult<(Vec<Bound<'py, PyAny>>, Used, Vec<(f64, f64)>)> {
     let scheme = scheme_from(&spec)?;
     let boundary = boundary_of(boundary)?;
     let backend = backend_of(backend)?;
@@ -435,7 +437,8 @@ fn refine<'py>(
     };
     let raised = std::sync::Arc::new(std::sync::Mutex::new(None::<PyErr>));
     let progress = tick.map(|t| progress_to(t, raised.clone()));
-    let result = py.detach(move || -> subdiv::Result<(Vec<Data>, Used)> {
+    type Out = (Vec<Data>, Used, Vec<(f64, f64)>);
+    let result = py.detach(move || -> subdiv::Result<Out> {
         // The library's one door: the same job, plan and checks as the CLI.
         let mut job = subdiv::Job::new(input, scheme, levels, boundary);
         job.options.precision = precision;
@@ -452,13 +455,14 @@ fn refine<'py>(
         }
         let r = subdiv::refine(&job, backend)?;
         let used = used_of(&r.used, r.precision);
-        Ok((r.into_levels(), used))
+        let axes = r.axes.iter().map(|a| (a.origin, a.step)).collect();
+        Ok((r.into_levels(), used, axes))
     });
     drop(target);
     if let Some(e) = raised.lock().unwrap().take() {
         return Err(e);
     }
-    let (levels_out, used) = result.map_err(py_err)?;
+    let (levels_out, used, axes) = result.map_err(py_err)?;
     let arrays = levels_out
         .into_iter()
         .map(|d| {
@@ -473,7 +477,7 @@ fn refine<'py>(
             f32_to_numpy(py, v, &shape, dim, scalar)
         })
         .collect::<PyResult<Vec<_>>>()?;
-    Ok((arrays, used))
+    Ok((arrays, used, axes))
 }
 
 /// A whole-array job planned once and refined block by block (the Dask

@@ -96,11 +96,12 @@ class Picture(bytes):
 
 
 def __getattr__(name: str):
-    # `subdiv.dask` without importing it first (it imports dask only when used).
-    if name == "dask":
+    # `subdiv.dask` and `subdiv.xarray` without importing them first (they
+    # import dask and xarray only when used).
+    if name in ("dask", "xarray"):
         import importlib
 
-        return importlib.import_module(".dask", __name__)
+        return importlib.import_module("." + name, __name__)
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
@@ -452,6 +453,7 @@ def refine_and_report(
     memory_budget=None,
     progress=None,
     _stacklevel=2,
+    _axes=None,
 ):
     """:func:`refine`, returning ``(result, used)``, where ``used`` is a
     :class:`BackendUsed`: the words the command line prints (e.g.
@@ -489,10 +491,12 @@ def refine_and_report(
         if tick is not None:
             tick(done, total)
 
-    res, (words, name, precision) = _subdiv.refine(
+    res, (words, name, precision), axes = _subdiv.refine(
         arr, bool(grid), args, levels, boundary, backend, bool(all_levels), target, npy, budget, step
     )
     used = BackendUsed(words, name, precision)
+    if _axes is not None:
+        _axes[:] = axes
     if arr.dtype == np.float64 and precision == "f32":
         warnings.warn(
             f"float64 data were refined in f32 on {used}: about 7 significant digits; "

@@ -7,6 +7,7 @@ import numpy as np
 import numpy.typing as npt
 
 from . import dask as dask
+from . import xarray as xarray
 
 __version__: str
 
