@@ -291,6 +291,10 @@ fn used_of(u: &BackendUsed, precision: Precision) -> Used {
     (words, name.into(), precision.into())
 }
 
+/// Where the last level's points sit per axis: `(origin, step)` in input
+/// indices.
+type AxesOut = Vec<(f64, f64)>;
+
 /// Where a refinement's last level goes when it is not returned: the
 /// caller's array (written band by band, straight into its buffer) or a
 /// `.npy` file.
@@ -393,7 +397,7 @@ fn refine<'py>(
     npy: Option<String>,
     budget: Option<u64>,
     tick: Option<Py<PyAny>>,
-) -> PyResult<(Vec<Bound<'py, PyAny>>, Used, Vec<(f64, f64)>)> {
+) -> PyResult<(Vec<Bound<'py, PyAny>>, Used, AxesOut)> {
     let scheme = scheme_from(&spec)?;
     let boundary = boundary_of(boundary)?;
     let backend = backend_of(backend)?;
@@ -437,7 +441,7 @@ fn refine<'py>(
     };
     let raised = std::sync::Arc::new(std::sync::Mutex::new(None::<PyErr>));
     let progress = tick.map(|t| progress_to(t, raised.clone()));
-    type Out = (Vec<Data>, Used, Vec<(f64, f64)>);
+    type Out = (Vec<Data>, Used, AxesOut);
     let result = py.detach(move || -> subdiv::Result<Out> {
         // The library's one door: the same job, plan and checks as the CLI.
         let mut job = subdiv::Job::new(input, scheme, levels, boundary);

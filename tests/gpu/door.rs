@@ -35,6 +35,7 @@ fn levels(r: subdiv::Refined, grid: bool) -> Vec<Vec<f64>> {
             let d = subdiv::io::read(&path, grid).unwrap();
             vec![d.values().to_vec()]
         }
+        Produced::Bands { .. } => panic!("no job here streams to bands"),
     }
 }
 
