@@ -186,3 +186,12 @@ def test_a_divergent_scheme_warns_before_refining():
         subdiv.refine(x, mu="1/10", levels=6, backend="cpu")
         subdiv.refine(x, mu=10, levels=6, backend="cpu", allow_nonconvergent=True)
         subdiv.refine(x, mu=10, levels=1, backend="cpu")
+
+
+def test_a_non_contiguous_out_is_written_too(rng):
+    x = rng.standard_normal(8)
+    backing = np.full(64, np.nan)
+    out = backing[::2]
+    assert subdiv.refine(x, levels=2, backend="cpu", out=out) is out
+    assert np.array_equal(out, subdiv.refine(x, levels=2, backend="cpu"))
+    assert np.isnan(backing[1::2]).all()
