@@ -255,6 +255,13 @@ def test_mypy_sees_precise_types(tmp_path):
         pic: subdiv.Picture = subdiv.render(x)
         nothing: None = subdiv.render(x, output="x.png")
         info: dict[str, object] = subdiv.analyze(m=1)
+        big: npt.NDArray[np.float64] = subdiv.refine(
+            x, out="x.npy", memory_budget="1MiB", progress=lambda done, total: None
+        )
+        bar: npt.NDArray[np.float64] = subdiv.refine(x, out=np.empty(16), progress=True, memory_budget=1 << 20)
+        w: type[Warning] = subdiv.DivergenceWarning
+        import subdiv.xarray
+        coords: object = subdiv.xarray.refine(x)
     """)
     assert ok.returncode == 0, ok.stdout + ok.stderr
     bad = _run_mypy(tmp_path, """

@@ -179,13 +179,17 @@ def test_unbudgeted_bands_equal_the_whole_result_bit_for_bit(rng):
 
 def test_a_divergent_scheme_warns_before_refining():
     x = np.linspace(-1, 1, 16)
-    with pytest.warns(subdiv.DivergenceWarning, match="does not converge"):
+    with pytest.warns(subdiv.DivergenceWarning, match="does not converge") as w:
         subdiv.refine(x, mu=10, levels=6, backend="cpu")
+    assert w[0].filename == __file__  # the caller's line
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         subdiv.refine(x, mu="1/10", levels=6, backend="cpu")
         subdiv.refine(x, mu=10, levels=6, backend="cpu", allow_nonconvergent=True)
         subdiv.refine(x, mu=10, levels=1, backend="cpu")
+    with pytest.warns(subdiv.DivergenceWarning) as w:
+        subdiv.dask.refine(da.from_array(x, chunks=4), mu=10, levels=6)
+    assert w[0].filename == __file__
 
 
 def test_a_non_contiguous_out_is_written_too(rng):

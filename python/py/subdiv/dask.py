@@ -37,7 +37,7 @@ from typing import Any, List, Sequence, Tuple
 
 import numpy as np
 
-from . import _levels_arg, _result_dtype, _scheme_args, _subdiv
+from . import _levels_arg, _result_dtype, _scheme_args, _subdiv, _warn_if_divergent
 
 __all__ = ["refine", "plan_blocks"]
 
@@ -137,7 +137,8 @@ def refine(
     ``out_chunks`` chooses the output chunks (default: regular blocks of
     about 128 MiB, which ``to_zarr`` writes as they are). With ``all_levels=True`` returns a list of lazy arrays,
     levels 1..K. The shape, the components axis (D = 1..4) and the chunk
-    sizes (they must be known) are checked here, when the graph is built.
+    sizes (they must be known) are checked here, when the graph is built,
+    and a divergent scheme warns here (:class:`subdiv.DivergenceWarning`).
     """
     import dask
     import dask.array as da
@@ -149,6 +150,7 @@ def refine(
         )
     args = _scheme_args(scheme, m, n, mu, beta0, mask, allow_nonconvergent)
     levels = _levels_arg(levels)
+    _warn_if_divergent(args, levels, 3)
     darr = da.asarray(darr)
     if darr.dtype.kind not in "fiub":
         raise ValueError(f"input data must be real numbers, got dtype {darr.dtype}")
