@@ -26,16 +26,18 @@ use std::sync::Arc;
 pub struct BandFn(Arc<BandCallback>);
 
 /// The callback type of a [`BandFn`].
-type BandCallback = dyn Fn(u64, &[f64]) -> crate::Result<()> + Send + Sync;
+type BandCallback = dyn Fn(u64, &[f64]) -> crate::error::Result<()> + Send + Sync;
 
 impl BandFn {
     /// Bands go to `f`.
-    pub fn new(f: impl Fn(u64, &[f64]) -> crate::Result<()> + Send + Sync + 'static) -> BandFn {
+    pub fn new(
+        f: impl Fn(u64, &[f64]) -> crate::error::Result<()> + Send + Sync + 'static,
+    ) -> BandFn {
         BandFn(Arc::new(f))
     }
 
     /// Hands one band to the callback.
-    pub fn send(&self, first: u64, values: &[f64]) -> crate::Result<()> {
+    pub fn send(&self, first: u64, values: &[f64]) -> crate::error::Result<()> {
         (self.0)(first, values)
     }
 }

@@ -155,16 +155,16 @@ pub(crate) struct Counter {
 impl Counter {
     /// One more step done; [`crate::Error::Cancelled`] when the callback
     /// stops the run (the run's cancellation point).
-    pub(crate) fn step(&mut self) -> crate::Result<()> {
+    pub(crate) fn step(&mut self) -> crate::error::Result<()> {
         if self.stopped {
-            return Err(crate::Error::Cancelled);
+            return Err(crate::error::Error::Cancelled);
         }
         self.done += 1;
         if self.to.report(Progress::Step { done: self.done }) {
             Ok(())
         } else {
             self.stopped = true;
-            Err(crate::Error::Cancelled)
+            Err(crate::error::Error::Cancelled)
         }
     }
 }
