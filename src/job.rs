@@ -97,9 +97,9 @@ pub enum Output {
     /// The last level streamed, band by band, to the caller's [`BandFn`]
     /// (e.g. into memory the caller owns): run as [`Output::Stream`] is,
     /// under [`Options::memory_budget`], without a file. Without a budget,
-    /// the bands hold about [`crate::stream::UNBUDGETED_BAND_VALUES`]
-    /// values each (a stream's bands are also its cancellation points,
-    /// [`crate::progress`]).
+    /// the fast CPU backend's bands hold about
+    /// [`crate::stream::UNBUDGETED_BAND_VALUES`] values each (a stream's
+    /// bands are also its cancellation points, [`crate::progress`]).
     Bands {
         /// Where the bands go.
         to: BandFn,
