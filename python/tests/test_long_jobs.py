@@ -31,8 +31,13 @@ _CTRL_C = """
     import numpy as np, subdiv
     g = np.random.default_rng(0).standard_normal((1024, 1024))
     seen = []
+    sent = []
     def fire():
-        time.sleep(0.3)
+        # SIGINT at 0.3 s, or sooner on a machine fast enough to be a
+        # quarter done by then.
+        while time.monotonic() - t0 < 0.3 and not (seen and seen[-1][0] * 4 >= seen[-1][1]):
+            time.sleep(0.002)
+        sent.append(time.monotonic())
         os.kill(os.getpid(), signal.SIGINT)
     out = {out}
     t0 = time.monotonic()
@@ -42,21 +47,21 @@ _CTRL_C = """
                       progress=lambda done, total: seen.append((done, total)))
         print("finished", time.monotonic() - t0, seen[-1])
     except KeyboardInterrupt:
-        print("interrupted", time.monotonic() - t0, seen[-1] if seen else None)
+        print("interrupted", time.monotonic() - sent[0], seen[-1] if seen else None)
 """
 
 
 @pytest.mark.parametrize("out", ["None", "np.empty((8192, 8192))"])
 def test_ctrl_c_stops_a_long_refine_within_half_a_second(out):
-    # 1024² → 8192² (512 MiB) with P(16,16): about 2 s on two cores,
-    # in bands of 1 Mi values; SIGINT at 0.3 s.
+    # 1024² → 8192² (512 MiB) with P(16,16): about 2 s on two cores, in
+    # bands of 1 Mi values; SIGINT at 0.3 s (or once a quarter is done).
     r = _python(_CTRL_C.format(out=out))
     assert r.returncode == 0, r.stderr
     word, t, last = r.stdout.split(maxsplit=2)
     assert word == "interrupted", r.stdout
     done, total = eval(last)
     assert total >= 32 and done <= total // 2, "stopped early in the run"
-    assert float(t) - 0.3 <= 0.5, f"KeyboardInterrupt {float(t) - 0.3:.2f} s after SIGINT"
+    assert float(t) <= 0.5, f"KeyboardInterrupt {float(t):.2f} s after SIGINT"
 
 
 # --- progress= -----------------------------------------------------------------
