@@ -204,3 +204,15 @@ def test_a_non_contiguous_out_is_written_too(rng):
     assert subdiv.refine(x, levels=2, backend="cpu", out=out) is out
     assert np.array_equal(out, subdiv.refine(x, levels=2, backend="cpu"))
     assert np.isnan(backing[1::2]).all()
+
+
+def test_the_gpu_streams_its_tiles_into_out_too(gpu, rng, tmp_path):
+    g = rng.standard_normal((300, 200)).astype(np.float32)
+    out = np.full((2400, 1600), np.nan, dtype=np.float32)
+    seen = []
+    got, used = subdiv.refine_and_report(g, grid=True, levels=3, backend="gpu", out=out,
+                                         progress=lambda d, t: seen.append((d, t)))
+    assert got is out and used.backend == "gpu" and seen[-1][0] == seen[-1][1] >= 1
+    assert np.array_equal(out, subdiv.refine(g, grid=True, levels=3, backend="gpu", out=tmp_path / "g.npy"))
+    want = subdiv.refine(g.astype(np.float64), grid=True, levels=3, backend="cpu")
+    assert np.max(np.abs(out - want)) <= 1e-5 * np.max(np.abs(want))
