@@ -198,7 +198,7 @@ fn reference_stream(job: &Job, plan: &Plan, sink: &mut Sink) -> Result<usize> {
                     cur = reference::step_curve(&cur, dim, &lv.masks[l], &step);
                 }
                 sink.band(&cur)?;
-                bar.step();
+                bar.step()?;
             }
             Ok(tiles.len())
         }
@@ -230,7 +230,7 @@ fn reference_stream(job: &Job, plan: &Plan, sink: &mut Sink) -> Result<usize> {
                     cur = reference::step_grid(&cur, steps[1].n_in, dim, mask, &steps);
                 }
                 sink.band(&cur)?;
-                bar.step();
+                bar.step()?;
             }
             Ok(tiles.len())
         }

@@ -342,7 +342,7 @@ fn stream(job: Job, path: &Path, budget: u64, backend: Backend) -> Result<(Strin
             grid_text(shape[0], shape[1], dim)
         }
         subdiv::Produced::File { shape, .. } => curve_text(shape[0], dim),
-        subdiv::Produced::Levels(_) => unreachable!("a stream job writes a file"),
+        _ => unreachable!("a stream job writes a file"),
     };
     let pieces = if matches!(j.data, Data::Grid(_)) {
         "bands"

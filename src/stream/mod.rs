@@ -48,24 +48,12 @@ use curve::stream_plan;
 /// `sink` under the job's budget; returns the number of bands or tiles.
 pub(crate) fn run_plan(cpu: &Cpu, job: &Job, plan: &Plan, sink: &mut Sink) -> Result<usize> {
     let budget = job.options.memory_budget.unwrap_or(u64::MAX);
+    let bands_capped = job.options.memory_budget.is_none();
     if computes_in_f32(job) {
-        run_in::<f32>(cpu, job, plan, budget, sink)
+        run_in::<f32>(cpu, job, plan, budget, bands_capped, sink)
     } else {
-        run_in::<f64>(cpu, job, plan, budget, sink)
+        run_in::<f64>(cpu, job, plan, budget, bands_capped, sink)
     }
-}
-
-/// Whether the fast CPU backend computes `job` in f32: when asked
-/// ([`crate::job::Options::precision`]) and for a stream to an f32 file.
-fn computes_in_f32(job: &Job) -> bool {
-    job.options.precision == Precision::F32
-        || matches!(
-            job.output,
-            Output::Stream {
-                precision: Precision::F32,
-                ..
-            }
-        )
 }
 
 fn run_in<T: Float>(
@@ -73,22 +61,42 @@ fn run_in<T: Float>(
     job: &Job,
     plan: &Plan,
     budget: u64,
+    capped: bool,
     sink: &mut Sink,
 ) -> Result<usize> {
+    let cap = if capped {
+        UNBUDGETED_BAND_VALUES
+    } else {
+        u64::MAX
+    };
     match &job.data {
         Data::Curve(c) => {
-            curve::run_tiles::<T>(c, plan, budget, &job.options.progress, &mut |_, v| {
+            curve::run_tiles::<T>(c, plan, budget, cap, &job.options.progress, &mut |_, v| {
                 sink.band(v)
             })
         }
         Data::Grid(g) => {
-            let t = TiledJob::from_plan(plan, budget, std::mem::size_of::<T>(), cpu.options())?
+            let mut t = TiledJob::from_plan(plan, budget, std::mem::size_of::<T>(), cpu.options())?
                 .with_progress(job.options.progress.clone());
+            let row = (t.shape_out.1 * t.dim).max(1) as u64;
+            t.band_rows = t.band_rows.min((cap / row).max(1) as usize);
             t.run::<T>(g, &mut |_, v| sink.band(v))?;
             Ok(t.bands())
         }
     }
 }
+
+/// Whether the fast CPU backend computes `job` in f32: when asked
+/// ([`crate::job::Options::precision`]) and for a stream in f32.
+fn computes_in_f32(job: &Job) -> bool {
+    job.options.precision == Precision::F32 || job.output.streamed() == Some(Precision::F32)
+}
+
+/// About how many values a band or tile of a stream holds when the job has
+/// no memory budget (1 Mi: 8 MiB of f64), so that an unbudgeted stream
+/// still runs in bands, each a cancellation point ([`crate::progress`]),
+/// and holds little besides its output.
+pub const UNBUDGETED_BAND_VALUES: u64 = 1 << 20;
 
 /// A grid refinement planned for a memory budget (see the module docs).
 #[derive(Debug, Clone)]
@@ -110,7 +118,9 @@ fn vals(a: usize, b: usize, d: usize) -> u64 {
 
 impl TiledJob {
     /// Plans `levels` levels of `grid` in elements of `elem_bytes` bytes
-    /// (4 for f32, 8 for f64) so that no more than `budget_bytes` are held.
+    /// (4 for f32, 8 for f64) so that no more than `budget_bytes` are held
+    /// (`u64::MAX`: no budget; the last pass then fuses as many levels as
+    /// the in-memory plan does, so the bands equal its rows bit for bit).
     pub fn new(
         grid: &Grid,
         scheme: &Scheme,
@@ -178,7 +188,14 @@ impl TiledJob {
             job.peak_bytes = vals(rows, cols, d) * sz + row * job.band_rows as u64;
             return Ok(job);
         }
-        let splits = band_splits(plan, factors, most, rows, cols, sz);
+        let mut splits = band_splits(plan, factors, most, rows, cols, sz);
+        // Without a budget (`u64::MAX`) the last pass takes as many levels
+        // as it may, so that the bands equal the rows of the in-memory
+        // result bit for bit (the same fused groups) and only the input
+        // is held besides a band; under a budget, as few as fit.
+        if budget_bytes == u64::MAX {
+            splits.reverse();
+        }
         for split in &splits {
             if split.need <= budget_bytes {
                 // Largest band that fits: band_values grows with h.
@@ -273,7 +290,7 @@ impl TiledJob {
                 band.clear();
                 band.extend(chunk.iter().map(|&x| T::from_f64(x)));
                 sink(k * self.band_rows, &band)?;
-                bar.step();
+                bar.step()?;
             }
             return Ok(());
         };
@@ -317,7 +334,7 @@ impl TiledJob {
             let prog = GridProgram::<T>::from_passes(d, &[pass])?;
             cpu.install(|| prog.run(&window, &mut out, &mut scratch))?;
             sink(a, &out)?;
-            bar.step();
+            bar.step()?;
             a = b;
         }
         Ok(())
@@ -398,12 +415,14 @@ impl Refiner for Cpu {
         // Each level is kept once: level k goes to the sink once level k + 1
         // is made from it.
         let mut prev: Option<Data> = None;
+        let mut bar = job.options.progress.start(Task::Refine, passes);
         for k in 0..passes {
             let from = prev.as_ref().map_or(job.data.values(), Data::values);
             let next = self.run_range::<f64>(plan, k..k + 1, from)?;
             if let Some(p) = prev.replace(plan.level_data(k + 1, next)) {
                 sink.level(k, p)?;
             }
+            bar.step()?;
         }
         if let Some(p) = prev {
             sink.level(passes, p)?;
@@ -423,9 +442,11 @@ impl Cpu {
             return sink.last_values(&widen(&self.run_range::<f32>(plan, 0..passes, &input)?));
         }
         let mut cur = input;
+        let mut bar = job.options.progress.start(Task::Refine, passes);
         for k in 0..passes {
             cur = self.run_range::<f32>(plan, k..k + 1, &cur)?;
             sink.level(k + 1, plan.level_data(k + 1, widen(&cur)))?;
+            bar.step()?;
         }
         Ok(())
     }

@@ -129,6 +129,6 @@ pub fn to_npy(
             shape.truncate(axes);
             Ok(shape)
         }
-        subdiv::Produced::Levels(_) => panic!("a stream job kept its levels in memory"),
+        o => panic!("a stream job gave {o:?}"),
     }
 }
