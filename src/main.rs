@@ -15,9 +15,8 @@ fn main() -> std::process::ExitCode {
     // XDG_RUNTIME_DIR is invalid or not set" from every wgpu instance;
     // see subdiv::gpu::ensure_runtime_dir and docs/gpu.md).
     subdiv::gpu::ensure_runtime_dir();
-    // A SIGINT/SIGTERM/SIGHUP mid-write removes the temporary outputs, leaves
-    // the old outputs as they were and exits 130/143/129. If the handler
-    // cannot be installed, the run goes on without it.
-    let _ = subdiv::io::remove_temporaries_on_signals();
+    // The signal handler that removes temporary outputs is installed by
+    // cli::main once the command is known (every command but `explore`,
+    // which stops cleanly on the same signals).
     cli::main()
 }

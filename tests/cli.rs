@@ -11,6 +11,7 @@ mod cli {
     mod cli_errors;
     mod cli_errors_bounds;
     mod cli_errors_files;
+    mod cli_explore;
     mod cli_golden;
     mod cli_io;
     mod cli_oom;

@@ -6,6 +6,7 @@
 mod analyze;
 mod bench;
 mod demo;
+mod explore;
 pub mod oom;
 mod progress;
 mod refine;
@@ -48,6 +49,8 @@ enum Command {
     Info,
     /// Analyse a scheme: sum rules, generation/reproduction, C^k, Hölder bounds, shape conditions.
     Analyze(analyze::AnalyzeArgs),
+    /// Serve a local page (127.0.0.1) where moving μ, m, n or β0 redraws the curve, the basis and the analysis.
+    Explore(explore::ExploreArgs),
 }
 
 /// The longest `error:` line printed, in characters: a backstop, since
@@ -125,6 +128,13 @@ pub fn main() -> ExitCode {
             return ExitCode::from(EXIT_ERROR);
         }
     };
+    // A SIGINT/SIGTERM/SIGHUP mid-write removes the temporary outputs, leaves
+    // the old outputs as they were and exits 130/143/129 (see main.rs); the
+    // explore server handles these signals itself and stops cleanly. If the
+    // handler cannot be installed, the run goes on without it.
+    if !matches!(cli.command, Command::Explore(_)) {
+        let _ = subdiv::io::remove_temporaries_on_signals();
+    }
     let result = match cli.command {
         Command::Refine(a) => refine::run(a),
         Command::Demo(a) => demo::run(a),
@@ -132,6 +142,7 @@ pub fn main() -> ExitCode {
         Command::Bench(a) => bench::run(a),
         Command::Info => subdiv::backend::gpu_info().map(|s| println!("{s}")),
         Command::Analyze(a) => analyze::run(&a),
+        Command::Explore(a) => explore::run(&a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
