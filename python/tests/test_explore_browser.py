@@ -16,6 +16,7 @@ import os
 import shlex
 import subprocess
 import time
+from fractions import Fraction
 from pathlib import Path
 
 import pytest
@@ -67,7 +68,7 @@ def page(server):
         _missing(f"no Chromium at {CHROMIUM} (apt-get install chromium)")
     with sync_playwright() as p:
         browser = p.chromium.launch(executable_path=CHROMIUM, args=ARGS)
-        pg = browser.new_page()
+        pg = browser.new_page(viewport={"width": 1280, "height": 1000})
         pg.goto(server)
         yield pg
         browser.close()
@@ -137,7 +138,22 @@ def test_explore_mu_slider_redraws_and_matches_the_cli(page):
     refine_line, analyze_line = page.evaluate("window.explore.copied").split("\n")
     assert csv_values(run_cli(refine_line)) == refine["values"]
     assert json.loads(run_cli(analyze_line)) == page.evaluate("window.explore.analysis")
-    page.screenshot(path=str(Path(os.environ.get("SUBDIV_EXPLORE_SHOTS", "/tmp")) / "explore-mu-0.05.png"))
+    # The sweep strip: per sample μ of the slider, the largest k with C^k
+    # proved by `subdiv analyze --sweep-mu` (the command it shows).
+    page.wait_for_function("document.getElementById('sweep').dataset.classes !== undefined", timeout=120_000)
+    shown = json.loads(page.get_attribute("#sweep", "data-classes"))
+    sweep_line = page.evaluate("window.explore.sweep.command")
+    sweep = json.loads(run_cli(sweep_line))["sweep"]
+    lo, hi, step = (float(Fraction(x)) for x in sweep["range"])
+    n = round((hi - lo) / step) + 1
+    want = []
+    for i in range(n):
+        mu = lo + i * step
+        ks = [iv["k"] for iv in sweep["intervals"] if any(a - 1e-12 <= mu <= b + 1e-12 for a, b in iv["proved"])]
+        want.append(max(ks, default=-1))
+    assert shown == want
+    shots = Path(os.environ.get("SUBDIV_EXPLORE_SHOTS", "/tmp"))
+    page.screenshot(path=str(shots / "explore-mu-0.05.png"), full_page=True)
 
 
 def test_explore_bad_mask_shows_the_error_and_the_server_keeps_serving(page):
