@@ -9,7 +9,7 @@ const client = Math.random().toString(36).slice(2) + Date.now().toString(36);
 let seq = 0;
 const inflight = {};
 // What the page shows now, for the browser tests and the console.
-const explore = (window.explore = { seq: 0, refine: null, basis: null, analysis: null, command: null, copied: null, errors: {} });
+const explore = (window.explore = { seq: 0, refine: null, basis: null, analysis: null, command: null, copied: null, errors: {}, latencies: [] });
 
 function isReal(s) {
   return /^\s*[-+]?(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?\s*(\/\s*[-+]?(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?\s*)?$/.test(s);
@@ -107,6 +107,7 @@ function update() {
     if (--pending === 0 && s === seq) $("status").dataset.state = Object.keys(explore.errors).length ? "error" : "idle";
   };
   const grid = isGridView(v);
+  const t0 = performance.now();
   post("refine", "/api/refine", v, s)
     .then((r) => r.json())
     .then((j) => {
@@ -115,6 +116,8 @@ function update() {
       $("cmd-refine").textContent = j.commands.refine;
       $("cmd-analyze").textContent = j.commands.analyze;
       drawRefined(j);
+      // From the change to the curve drawn, in ms (the latency the docs give).
+      explore.latencies.push(performance.now() - t0);
       if (grid) surface(v, s);
     })
     .catch((e) => {

@@ -173,16 +173,17 @@ def test_explore_bad_mask_shows_the_error_and_the_server_keeps_serving(page):
 
 
 def test_explore_mu_change_latency(page):
-    """Median and p95 of a μ change until the curve is redrawn (printed, not asserted)."""
+    """Median and p95 over 100 μ slider moves, from the change to the curve
+    drawn as the page measures it (printed, not asserted: a loaded machine
+    is slower, and the numbers are not a correctness check)."""
     page.select_option("#scheme", "binary")
     wait_ready(page, page.evaluate("window.explore.seq") - 1)
-    times = []
-    for k in range(30):
+    page.evaluate("window.explore.latencies = []")
+    page.focus("#mu-slider")
+    for k in range(100):
         draws = int(page.get_attribute("#curve", "data-draws"))
-        t = time.perf_counter()
-        page.focus("#mu-slider")
         page.keyboard.press("ArrowRight" if k % 2 else "ArrowLeft")
         page.wait_for_function(f"Number(document.getElementById('curve').dataset.draws) > {draws}")
-        times.append((time.perf_counter() - t) * 1000)
-    times.sort()
-    print(f"mu change to redraw: median {times[len(times) // 2]:.1f} ms, p95 {times[int(len(times) * 0.95)]:.1f} ms")
+    times = sorted(page.evaluate("window.explore.latencies"))
+    assert len(times) >= 100
+    print(f"mu change to curve drawn: median {times[len(times) // 2]:.1f} ms, p95 {times[int(len(times) * 0.95)]:.1f} ms over {len(times)} moves")
