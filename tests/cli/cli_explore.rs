@@ -44,12 +44,23 @@ impl Server {
 
     /// POSTs `body` (JSON text) to `path`: the status, the content type and the body.
     fn post_raw(&self, path: &str, body: &str, origin: Option<&str>) -> (u16, String, Vec<u8>) {
+        let headers: Vec<(&str, &str)> = origin.map(|o| ("Origin", o)).into_iter().collect();
+        self.post_with(path, body, &headers)
+    }
+
+    /// POSTs `body` to `path` with extra `headers`.
+    fn post_with(
+        &self,
+        path: &str,
+        body: &str,
+        headers: &[(&str, &str)],
+    ) -> (u16, String, Vec<u8>) {
         let mut req = self
             .agent
             .post(format!("{}{path}", self.url))
             .header("Content-Type", "application/json");
-        if let Some(o) = origin {
-            req = req.header("Origin", o);
+        for (k, v) in headers {
+            req = req.header(*k, *v);
         }
         let mut resp = req.send(body).expect("the server answers");
         let status = resp.status().as_u16();
@@ -384,6 +395,16 @@ fn explore_refuses_hostile_requests() {
     assert_eq!(st, 404);
     let (st, _) = s.post("/api/nothing", &ok);
     assert_eq!(st, 404);
+    // Another host name (a rebinding DNS name for 127.0.0.1).
+    let (st, _, _) = s.post_with("/api/refine", &ok.to_string(), &[("Host", "evil.example")]);
+    assert_eq!(st, 403);
+    // A client's older analysis, arriving after a newer one, is superseded
+    // before any work; the newer one runs.
+    let ticket = |seq: &'static str| [("X-Explore-Client", "t1"), ("X-Explore-Seq", seq)];
+    let (st, _, body) = s.post_with("/api/analyze", &ok.to_string(), &ticket("2"));
+    assert_eq!(st, 200, "{}", String::from_utf8_lossy(&body));
+    let (st, _, body) = s.post_with("/api/analyze", &ok.to_string(), &ticket("1"));
+    assert_eq!(st, 409, "{}", String::from_utf8_lossy(&body));
     // Still serving.
     let (st, body) = s.post("/api/refine", &ok);
     assert_eq!(st, 200, "{body}");
