@@ -368,7 +368,8 @@ function analysisRows(r) {
   const c = r.continuity || {};
   const k = c.k;
   if (k !== undefined && k !== null && k >= 0) {
-    rows.push([`C<sup>${k}</sup>`, `${esc(c.proved_by || "difference-scheme test")}, L = ${c.L}`, verdict("proved")]);
+    const how = c.proved_by ? `${esc(c.proved_by)}, L = ${c.L}` : `L = ${c.L} (see subdiv analyze)`;
+    rows.push([`C<sup>${k}</sup>`, how, verdict("proved")]);
   } else {
     rows.push(["C<sup>0</sup>", "not proved within the budget", verdict("open")]);
   }

@@ -144,6 +144,8 @@ pub fn run(a: &ExploreArgs) -> Result<()> {
         }
     }
     drop(server);
+    // Handlers or jobs still running hold the state: remove its directory now.
+    let _ = std::fs::remove_dir_all(state.tmp.path());
     eprintln!("subdiv explore: stopped");
     Ok(())
 }

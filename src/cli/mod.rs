@@ -7,6 +7,7 @@ mod analyze;
 mod bench;
 mod demo;
 mod explore;
+mod message;
 pub mod oom;
 mod progress;
 mod refine;
@@ -75,41 +76,6 @@ fn report(msg: &str) {
     let _ = writeln!(std::io::stderr(), "error: {line}");
 }
 
-/// Clap's errors span several lines (what is wrong, its details, a usage
-/// line, a tip); keep the first paragraph, which says what is wrong.
-fn clap_message(e: &clap::Error) -> String {
-    let mut text = e.render().to_string();
-    // Clap quotes a bad value whole ("invalid value '…' for '--mu <MU>'"),
-    // and its rendering drops some control characters: replace everything
-    // between the quotes with an excerpt of the value itself.
-    use clap::error::{ContextKind, ContextValue};
-    if let (Some(ContextValue::String(v)), Some(ContextValue::String(arg))) = (
-        e.get(ContextKind::InvalidValue),
-        e.get(ContextKind::InvalidArg),
-    ) {
-        let head = "invalid value '";
-        let tail = format!("' for '{arg}'");
-        if let (Some(a), Some(b)) = (text.find(head), text.rfind(&tail)) {
-            if a + head.len() <= b {
-                text.replace_range(a + head.len()..b, &subdiv::error::excerpt(v));
-            }
-        }
-    }
-    let para: Vec<&str> = text
-        .trim_start()
-        .lines()
-        .map(str::trim)
-        .take_while(|l| !l.is_empty())
-        .collect();
-    let msg = para.join(" ");
-    let msg = msg.strip_prefix("error:").unwrap_or(&msg).trim();
-    if msg.is_empty() {
-        "invalid command line".to_string()
-    } else {
-        msg.to_string()
-    }
-}
-
 pub fn main() -> ExitCode {
     // A panic is a bug, but it must still read as one line; temporary files
     // are removed as the stack unwinds.
@@ -124,7 +90,7 @@ pub fn main() -> ExitCode {
             return ExitCode::SUCCESS;
         }
         Err(e) => {
-            report(&clap_message(&e));
+            report(&message::clap_message(&e));
             return ExitCode::from(EXIT_ERROR);
         }
     };

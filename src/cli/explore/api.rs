@@ -257,7 +257,7 @@ fn lib_error(e: Error, dir: &Path) -> ApiError {
 }
 
 fn clap_error(e: clap::Error) -> ApiError {
-    let msg = super::super::clap_message(&e);
+    let msg = super::super::message::clap_message(&e);
     let field = [
         "mask", "mu", "beta0", "levels", "boundary", "scheme", "--m", "--n",
     ]
@@ -453,10 +453,12 @@ pub fn refine_csv(p: &Prepared) -> Result<Vec<u8>, ApiError> {
 /// The unit impulse the basis function is refined from: `n` zeros but a 1
 /// in the middle, long enough that the periodic refinement shows the whole
 /// (compactly supported) basis function once.
-pub fn impulse(scheme: &Scheme) -> Result<(Curve, usize), Error> {
-    let mask = scheme.curve_mask(0)?;
-    let r = mask.arity.max(2);
-    let support = (mask.coeffs.len().saturating_sub(1)).div_ceil(r - 1);
+pub fn impulse(scheme: &Scheme, levels: usize) -> Result<(Curve, usize), Error> {
+    // The longest mask of the levels refined (custom masks may differ per level).
+    let masks = scheme.curve_masks(levels.max(1))?;
+    let r = masks[0].arity.max(2);
+    let taps = masks.iter().map(|m| m.coeffs.len()).max().unwrap_or(1);
+    let support = taps.saturating_sub(1).div_ceil(r - 1);
     let n = 2 * support + 5;
     let mut v = vec![0.0; n];
     v[n / 2] = 1.0;
@@ -474,7 +476,7 @@ pub fn basis(p: &Prepared) -> Result<Value, ApiError> {
             "the basis panel shows curve schemes; this mask is 2D",
         ));
     }
-    let (curve, centre) = impulse(scheme).map_err(|e| lib_error(e, Path::new("")))?;
+    let (curve, centre) = impulse(scheme, p.job.levels).map_err(|e| lib_error(e, Path::new("")))?;
     let job = Job::new(
         Data::Curve(curve),
         scheme.clone(),
