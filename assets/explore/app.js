@@ -458,12 +458,14 @@ function init() {
   ["scheme", "m", "n", "levels", "boundary", "data", "grid"].forEach((id) => $(id).addEventListener("change", schedule));
   ["m", "n", "levels", "mask", "csv"].forEach((id) => $(id).addEventListener("input", schedule));
   $("copy").addEventListener("click", copyCommand);
-  $("download").addEventListener("click", () =>
-    post("download", "/api/refine.csv", view(), seq)
-      .then((r) => r.blob())
-      .then((b) => download(b, "refined.csv"))
-      .catch((e) => e.name !== "AbortError" && showError("curve", e)),
-  );
+  for (const ext of ["csv", "npy"]) {
+    $(ext === "csv" ? "download" : "download-npy").addEventListener("click", () =>
+      post("download", `/api/refine.${ext}`, view(), seq)
+        .then((r) => r.blob())
+        .then((b) => download(b, `refined.${ext}`))
+        .catch((e) => e.name !== "AbortError" && showError("curve", e)),
+    );
+  }
   $("download-png").addEventListener("click", () => surfaceUrl && fetch(surfaceUrl).then((r) => r.blob()).then((b) => download(b, "surface.png")));
   const drop = $("csv");
   drop.addEventListener("dragover", (e) => e.preventDefault());

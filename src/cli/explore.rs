@@ -315,8 +315,8 @@ fn api_call(
     ticket: Option<(String, u64)>,
 ) -> Response<std::io::Cursor<Vec<u8>>> {
     let endpoint = match path {
-        "/api/refine" | "/api/refine.csv" | "/api/basis" | "/api/analyze" | "/api/sweep"
-        | "/api/surface.png" => path.to_string(),
+        "/api/refine" | "/api/refine.csv" | "/api/refine.npy" | "/api/basis" | "/api/analyze"
+        | "/api/sweep" | "/api/surface.png" => path.to_string(),
         _ => {
             return error_response(&api::ApiError::status(
                 404,
@@ -360,7 +360,14 @@ fn dispatch(
     match endpoint {
         "/api/refine" => json_reply(api::refine(&p)),
         "/api/basis" => json_reply(api::basis(&p)),
-        "/api/refine.csv" => Ok(("text/csv; charset=utf-8".into(), api::refine_csv(&p)?)),
+        "/api/refine.csv" => Ok((
+            "text/csv; charset=utf-8".into(),
+            api::refine_file(&p, subdiv::io::Format::Csv)?,
+        )),
+        "/api/refine.npy" => Ok((
+            "application/octet-stream".into(),
+            api::refine_file(&p, subdiv::io::Format::Npy)?,
+        )),
         "/api/analyze" => heavy(st, ticket, move || json_reply(api::analyze(&p, &d))),
         "/api/sweep" => heavy(st, ticket, move || json_reply(api::sweep(&p))),
         _ => heavy(st, ticket, move || {

@@ -228,6 +228,13 @@ fn explore_refine_equals_the_library() {
         assert_eq!(status, 200);
         assert!(ctype.starts_with("text/csv"));
         assert_eq!(run_shown(command).as_bytes(), &csv[..], "{command}");
+        // The .npy download is the library's encoding of the same data.
+        let (status, _, npy) = s.post_raw("/api/refine.npy", &view.to_string(), None);
+        assert_eq!(status, 200);
+        let mut want_npy = Vec::new();
+        let fmt = subdiv::io::Format::Npy;
+        subdiv::io::encode(&mut want_npy, &want, fmt, Path::new("x.npy")).unwrap();
+        assert_eq!(npy, want_npy, "{view}");
     }
     let (code, err) = s.stop();
     assert_eq!(code, Some(0), "{err}");

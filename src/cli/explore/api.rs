@@ -435,18 +435,15 @@ pub fn refine(p: &Prepared) -> Result<Value, ApiError> {
     }))
 }
 
-/// `POST /api/refine.csv`: the refined data as `subdiv refine` writes CSV.
-pub fn refine_csv(p: &Prepared) -> Result<Vec<u8>, ApiError> {
+/// `POST /api/refine.csv` and `/api/refine.npy`: the refined data as
+/// `subdiv refine` writes them to a file of that format.
+pub fn refine_file(p: &Prepared, format: subdiv::io::Format) -> Result<Vec<u8>, ApiError> {
     let r = subdiv::refine(&p.job, Backend::Cpu).map_err(|e| lib_error(e, Path::new("")))?;
     let out = r.into_last().map_err(|e| lib_error(e, Path::new("")))?;
     let mut bytes = Vec::new();
-    subdiv::io::encode(
-        &mut bytes,
-        &out,
-        subdiv::io::Format::Csv,
-        Path::new("refined.csv"),
-    )
-    .map_err(|e| lib_error(e, Path::new("")))?;
+    let name = format!("refined.{}", format.extension());
+    subdiv::io::encode(&mut bytes, &out, format, Path::new(&name))
+        .map_err(|e| lib_error(e, Path::new("")))?;
     Ok(bytes)
 }
 
