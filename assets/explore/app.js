@@ -9,7 +9,7 @@ const client = Math.random().toString(36).slice(2) + Date.now().toString(36);
 let seq = 0;
 const inflight = {};
 // What the page shows now, for the browser tests and the console.
-const explore = (window.explore = { seq: 0, refine: null, basis: null, analysis: null, command: null, copied: null, errors: {}, latencies: [] });
+const explore = (window.explore = { seq: 0, refine: null, basis: null, analysis: null, command: null, copied: null, errors: {}, latencies: [], claims: null });
 
 function isReal(s) {
   return /^\s*[-+]?(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?\s*(\/\s*[-+]?(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?\s*)?$/.test(s);
@@ -142,6 +142,7 @@ function update() {
     })
     .finally(done);
   analyze(v, s);
+  claims(v, s);
   sweepStrip(v, s);
   if (!grid) {
     $("surface").hidden = true;
@@ -165,6 +166,34 @@ function analyze(v, s) {
       $("analysis").tBodies[0].innerHTML = "";
       showError("analysis", e);
       panel.dataset.state = "error";
+    });
+}
+
+// The bundled papers' claims that name these parameters, with the verdicts
+// of `subdiv analyze --paper` (checked once by the server: the first answer
+// may take a while, and a 503 is tried again).
+function claims(v, s) {
+  const box = $("claims-box");
+  if (v.scheme === "custom") {
+    box.hidden = true;
+    explore.claims = null;
+    return;
+  }
+  $("claims-state").textContent = "checking…";
+  post("claims", "/api/claims", v, s)
+    .then((r) => r.json())
+    .then((j) => {
+      explore.claims = j;
+      box.hidden = j.claims.length === 0;
+      $("claims-state").textContent = j.command ? `(${j.command})` : "";
+      $("claims").tBodies[0].innerHTML = j.claims
+        .map((c) => `<tr><td>${esc(c.id)}<br>${esc(c.where)}</td><td>${esc(c.claimed)}<br><i>${esc(c.computed)}</i></td><td>${verdict(esc(c.verdict))}</td></tr>`)
+        .join("");
+    })
+    .catch((e) => {
+      if (e.name === "AbortError" || e.status === 409) return;
+      if (e.status === 503) return setTimeout(() => s === seq && claims(v, s), 2000);
+      $("claims-state").textContent = e.error || String(e);
     });
 }
 

@@ -12,6 +12,8 @@
 //!   drive it, nor can a rebinding DNS name;
 //! - `POST /api/sweep` gives the C^k classes along the μ slider (a sweep
 //!   under a tenth of the CLI's work budget per point);
+//! - `POST /api/claims` gives the bundled papers' claims about the view's
+//!   parameters, with the verdicts of `subdiv analyze --paper`;
 //! - bodies over [`api::MAX_BODY_BYTES`] are refused (413) before they are read;
 //! - at most [`MAX_HANDLERS`] requests are handled at once (else 503), and at
 //!   most [`MAX_HEAVY`] analyses or pictures run at once; a client that
@@ -315,8 +317,8 @@ fn api_call(
     ticket: Option<(String, u64)>,
 ) -> Response<std::io::Cursor<Vec<u8>>> {
     let endpoint = match path {
-        "/api/refine" | "/api/refine.csv" | "/api/refine.npy" | "/api/basis" | "/api/analyze"
-        | "/api/sweep" | "/api/surface.png" => path.to_string(),
+        "/api/refine" | "/api/refine.csv" | "/api/refine.npy" | "/api/basis" | "/api/claims"
+        | "/api/analyze" | "/api/sweep" | "/api/surface.png" => path.to_string(),
         _ => {
             return error_response(&api::ApiError::status(
                 404,
@@ -370,6 +372,7 @@ fn dispatch(
         )),
         "/api/analyze" => heavy(st, ticket, move || json_reply(api::analyze(&p, &d))),
         "/api/sweep" => heavy(st, ticket, move || json_reply(api::sweep(&p))),
+        "/api/claims" => json_reply(api::claims(&p)),
         _ => heavy(st, ticket, move || {
             api::surface(&p, &d).map(|png| ("image/png".to_string(), png))
         }),

@@ -457,3 +457,54 @@ fn explore_serves_the_embedded_page_and_surfaces() {
     let (st, _) = s.post("/api/surface.png", &json!({"data": "table3"}));
     assert_eq!(st, 400);
 }
+
+/// /api/claims gives the bundled claims that name the view's parameters,
+/// each exactly as `subdiv analyze --paper` reports it.
+#[test]
+fn explore_claims_are_the_papers_verdicts() {
+    let s = Server::start();
+    let view = json!({"scheme": "binary", "m": 1, "n": 0, "mu": "0.1"});
+    let got = loop {
+        let (status, got) = s.post("/api/claims", &view);
+        if status != 503 {
+            assert_eq!(status, 200, "{got}");
+            break got;
+        }
+        std::thread::sleep(Duration::from_millis(200));
+    };
+    let want = subdiv::analyze::render(&AnalyzeRequest {
+        paper: Some("000".into()),
+        ..AnalyzeRequest::default()
+    })
+    .unwrap()
+    .json;
+    let ids: Vec<&str> = got["claims"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|c| c["id"].as_str().unwrap())
+        .collect();
+    // P(1,0,1/10): in Theorem 2.1's and Table 1's μ ranges for m = 1, n = 0,
+    // and in Theorem 2.5's [0.1, 0.9]; not Table 2's μ = 0.0625.
+    for id in ["thm-2.1", "table1-n0-C2", "thm-2.5", "thm-3.1-C2"] {
+        assert!(ids.contains(&id), "{id} not in {ids:?}");
+    }
+    assert!(!ids.contains(&"table2-n0"), "{ids:?}");
+    assert!(!ids.iter().any(|i| i.starts_with("table1-n1")), "{ids:?}");
+    for c in got["claims"].as_array().unwrap() {
+        let w = want["claims"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|x| x["id"] == c["id"])
+            .unwrap();
+        assert_eq!(c, w);
+    }
+    // A custom mask names no paper's parameters.
+    let (status, got) = s.post(
+        "/api/claims",
+        &json!({"scheme": "custom", "mask": std::fs::read_to_string(asset("examples/dd.json")).unwrap()}),
+    );
+    assert_eq!(status, 200);
+    assert_eq!(got["claims"], json!([]));
+}

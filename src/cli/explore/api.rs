@@ -587,3 +587,158 @@ pub fn sweep(p: &Prepared) -> Result<Value, ApiError> {
         "command": format!("subdiv analyze {} --json", command(&words)),
     }))
 }
+
+/// The bundled claims files, read here for the parameters each claim names
+/// (`check.m`, `check.n`, `check.mu`, `check.beta0`).
+const PAPER_000: &str = include_str!("../../../assets/claims/paper000.json");
+const PAPER_002: &str = include_str!("../../../assets/claims/paper002.json");
+
+/// The reports of `subdiv analyze --paper 000 --json` and `--paper 002
+/// --json` (or the error it ended in), each computed once, on a thread of
+/// its own when first asked for (it takes seconds), and kept.
+static CHECKED: [std::sync::OnceLock<Result<Value, String>>; 2] =
+    [std::sync::OnceLock::new(), std::sync::OnceLock::new()];
+static STARTED: [std::sync::atomic::AtomicBool; 2] = [
+    std::sync::atomic::AtomicBool::new(false),
+    std::sync::atomic::AtomicBool::new(false),
+];
+
+/// The report of paper `paper` (0: 000, 1: 002), or a 503 while it is
+/// being computed (the first request starts it; no request waits for it).
+fn checked(paper: usize) -> Result<&'static Value, ApiError> {
+    if let Some(c) = CHECKED[paper].get() {
+        return c.as_ref().map_err(|e| ApiError::status(500, e.clone()));
+    }
+    if !STARTED[paper].swap(true, std::sync::atomic::Ordering::SeqCst) {
+        let spawned = std::thread::Builder::new()
+            .name("explore-claims".into())
+            .spawn(move || {
+                let req = subdiv::analyze::AnalyzeRequest {
+                    paper: Some(["000", "002"][paper].into()),
+                    ..subdiv::analyze::AnalyzeRequest::default()
+                };
+                let r = subdiv::analyze::render(&req)
+                    .map(|r| r.json)
+                    .map_err(|e| e.to_string());
+                let _ = CHECKED[paper].set(r);
+            });
+        if spawned.is_err() {
+            STARTED[paper].store(false, std::sync::atomic::Ordering::SeqCst);
+        }
+    }
+    Err(ApiError::status(
+        503,
+        "checking the paper's claims (once, a few seconds); try again",
+    ))
+}
+
+/// Whether the number `x` is one of `spec` (a number or a list of numbers).
+fn in_list(spec: &Value, x: f64) -> bool {
+    match spec {
+        Value::Array(v) => v.iter().any(|y| in_list(y, x)),
+        Value::Number(y) => y.as_f64() == Some(x),
+        Value::String(s) => subdiv::scheme_args::Real::parse_value(s) == Some(x),
+        _ => false,
+    }
+}
+
+fn real(v: &Value) -> Option<f64> {
+    match v {
+        Value::Number(y) => y.as_f64(),
+        Value::String(s) => subdiv::scheme_args::Real::parse_value(s),
+        _ => None,
+    }
+}
+
+/// Whether μ lies in a claim's μ specification (`any`, `open`, `closed`,
+/// `values`, `formula`: const + m·coefficient).
+fn mu_in(spec: &Value, mu: f64, m: u32) -> bool {
+    let pair = |k: &str| -> Option<(f64, f64)> {
+        let a = spec.get(k)?.as_array()?;
+        Some((real(a.first()?)?, real(a.get(1)?)?))
+    };
+    if spec.get("any").and_then(Value::as_bool) == Some(true) {
+        return true;
+    }
+    if let Some((a, b)) = pair("open") {
+        return a < mu && mu < b;
+    }
+    if let Some((a, b)) = pair("closed") {
+        return a <= mu && mu <= b;
+    }
+    if let Some(v) = spec.get("values") {
+        return v.as_array().is_some_and(|v| {
+            v.iter()
+                .any(|y| real(y).is_some_and(|y| (y - mu).abs() <= 1e-12))
+        });
+    }
+    if let Some(f) = spec.get("formula") {
+        let c = f.get("const").and_then(real).unwrap_or(0.0);
+        let k = f.get("m").and_then(real).unwrap_or(0.0);
+        return (c + k * m as f64 - mu).abs() <= 1e-12;
+    }
+    false
+}
+
+/// The ids of the bundled claims that name the view's parameters: for
+/// P(m, n, μ), paper 000's claims whose m, n and μ ranges hold them; for
+/// the ternary scheme, paper 002's claims at its β0.
+pub fn claims_about(scheme: &Scheme) -> (usize, Vec<String>) {
+    let (paper, file) = match scheme {
+        Scheme::Binary { .. } => (0, PAPER_000),
+        Scheme::Ternary { .. } => (1, PAPER_002),
+        Scheme::Custom(_) => return (0, Vec::new()),
+    };
+    let Ok(doc) = serde_json::from_str::<Value>(file) else {
+        return (paper, Vec::new());
+    };
+    let claims = doc["claims"].as_array().cloned().unwrap_or_default();
+    let ids = claims
+        .iter()
+        .filter(|c| {
+            let ch = &c["check"];
+            match *scheme {
+                Scheme::Binary { m, n, mu } => {
+                    ch.get("m").is_some_and(|s| in_list(s, m as f64))
+                        && ch.get("n").is_some_and(|s| in_list(s, n as f64))
+                        && ch.get("mu").is_some_and(|s| mu_in(s, mu, m))
+                }
+                Scheme::Ternary { beta0 } => ch.get("beta0").is_some_and(|s| in_list(s, beta0)),
+                Scheme::Custom(_) => false,
+            }
+        })
+        .filter_map(|c| c["id"].as_str().map(str::to_string))
+        .collect();
+    (paper, ids)
+}
+
+/// `POST /api/claims`: the claims of `subdiv analyze --paper 000|002` that
+/// name the view's parameters, with their verdicts as that command gives
+/// them (its whole report is computed once, started by the first request,
+/// which gets a 503 until it is ready).
+pub fn claims(p: &Prepared) -> Result<Value, ApiError> {
+    let (paper, ids) = claims_about(&p.job.scheme);
+    if ids.is_empty() {
+        return Ok(json!({"paper": null, "claims": [], "command": null}));
+    }
+    let report = checked(paper)?;
+    let claims: Vec<Value> = report["claims"]
+        .as_array()
+        .map(|v| {
+            v.iter()
+                .filter(|c| {
+                    c["id"]
+                        .as_str()
+                        .is_some_and(|id| ids.iter().any(|x| x == id))
+                })
+                .cloned()
+                .collect()
+        })
+        .unwrap_or_default();
+    let name = ["000", "002"][paper];
+    Ok(json!({
+        "paper": report["paper"],
+        "claims": claims,
+        "command": format!("subdiv analyze --paper {name} --json"),
+    }))
+}
