@@ -152,6 +152,11 @@ def test_explore_mu_slider_redraws_and_matches_the_cli(page):
         ks = [iv["k"] for iv in sweep["intervals"] if any(a - 1e-12 <= mu <= b + 1e-12 for a, b in iv["proved"])]
         want.append(max(ks, default=-1))
     assert shown == want
+    # The papers' claims about P(1,0,0.05), with the server's verdicts, in the panel.
+    page.wait_for_function("window.explore.claims && window.explore.claims.claims.length > 0", timeout=120_000)
+    claims = page.evaluate("window.explore.claims.claims")
+    assert "thm-2.1" in [c["id"] for c in claims]
+    assert page.locator("#claims tr").count() == len(claims)
     shots = Path(os.environ.get("SUBDIV_EXPLORE_SHOTS", "/tmp"))
     page.screenshot(path=str(shots / "explore-mu-0.05.png"), full_page=True)
 
