@@ -6,6 +6,8 @@
 mod analyze;
 mod bench;
 mod demo;
+mod explore;
+mod message;
 pub mod oom;
 mod progress;
 mod refine;
@@ -58,6 +60,8 @@ enum Command {
     Info,
     /// Analyse a scheme: sum rules, generation/reproduction, C^k, Hölder bounds, shape conditions.
     Analyze(analyze::AnalyzeArgs),
+    /// Serve a local page (127.0.0.1) where moving μ, m, n or β0 redraws the curve, the basis and the analysis.
+    Explore(explore::ExploreArgs),
 }
 
 /// The longest `error:` line printed, in characters: a backstop, since
@@ -83,41 +87,6 @@ fn report(msg: &str) {
     let _ = writeln!(std::io::stderr(), "error: {line}");
 }
 
-/// Clap's errors span several lines (what is wrong, its details, a usage
-/// line, a tip); keep the first paragraph, which says what is wrong.
-fn clap_message(e: &clap::Error) -> String {
-    let mut text = e.render().to_string();
-    // Clap quotes a bad value whole ("invalid value '…' for '--mu <MU>'"),
-    // and its rendering drops some control characters: replace everything
-    // between the quotes with an excerpt of the value itself.
-    use clap::error::{ContextKind, ContextValue};
-    if let (Some(ContextValue::String(v)), Some(ContextValue::String(arg))) = (
-        e.get(ContextKind::InvalidValue),
-        e.get(ContextKind::InvalidArg),
-    ) {
-        let head = "invalid value '";
-        let tail = format!("' for '{arg}'");
-        if let (Some(a), Some(b)) = (text.find(head), text.rfind(&tail)) {
-            if a + head.len() <= b {
-                text.replace_range(a + head.len()..b, &subdiv::error::excerpt(v));
-            }
-        }
-    }
-    let para: Vec<&str> = text
-        .trim_start()
-        .lines()
-        .map(str::trim)
-        .take_while(|l| !l.is_empty())
-        .collect();
-    let msg = para.join(" ");
-    let msg = msg.strip_prefix("error:").unwrap_or(&msg).trim();
-    if msg.is_empty() {
-        "invalid command line".to_string()
-    } else {
-        msg.to_string()
-    }
-}
-
 pub fn main() -> ExitCode {
     // A panic is a bug, but it must still read as one line; temporary files
     // are removed as the stack unwinds.
@@ -132,10 +101,17 @@ pub fn main() -> ExitCode {
             return ExitCode::SUCCESS;
         }
         Err(e) => {
-            report(&clap_message(&e));
+            report(&message::clap_message(&e));
             return ExitCode::from(EXIT_ERROR);
         }
     };
+    // A SIGINT/SIGTERM/SIGHUP mid-write removes the temporary outputs, leaves
+    // the old outputs as they were and exits 130/143/129 (see main.rs); the
+    // explore server handles these signals itself and stops cleanly. If the
+    // handler cannot be installed, the run goes on without it.
+    if !matches!(cli.command, Command::Explore(_)) {
+        let _ = subdiv::io::remove_temporaries_on_signals();
+    }
     let result = match cli.command {
         Command::Refine(a) => refine::run(a),
         Command::Demo(a) => demo::run(a),
@@ -143,6 +119,7 @@ pub fn main() -> ExitCode {
         Command::Bench(a) => bench::run(a),
         Command::Info => subdiv::backend::gpu_info().map(|s| println!("{s}")),
         Command::Analyze(a) => analyze::run(&a),
+        Command::Explore(a) => explore::run(&a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
