@@ -258,28 +258,45 @@ pub const MAX_ECHO_CHARS: usize = 40;
 
 /// Input text as a message may show it: at most [`MAX_ECHO_CHARS`]
 /// characters (then `…` and the full length in bytes), with control
-/// characters (NUL, ESC, newlines, …) escaped as `\u{1b}`, so that no input
-/// can flood or drive the terminal. Every place that echoes input uses this.
+/// characters (NUL, ESC, newlines, …) and bidirectional formatting
+/// characters ([`hidden_char`]) escaped as `\u{1b}`, so that no input can
+/// flood, drive or reorder the terminal. Every place that echoes input uses
+/// this.
 pub fn excerpt(s: &str) -> String {
-    escaped(s, s.len())
+    escaped(s, s.len(), MAX_ECHO_CHARS)
 }
 
-/// The first [`MAX_ECHO_CHARS`] characters of `s`, escaped; `len` is the
+/// [`excerpt`] with room for `max_chars` characters as shown (for text a
+/// report repeats on purpose, such as a claim's wording).
+pub fn excerpt_within(s: &str, max_chars: usize) -> String {
+    escaped(s, s.len(), max_chars)
+}
+
+/// Whether `c` must not reach a terminal as it is: a control character
+/// (C0, DEL, C1: ESC and CSI start escape sequences, CR rewrites the line)
+/// or a bidirectional formatting character (U+061C, U+200E–U+200F,
+/// U+202A–U+202E, U+2066–U+2069), which reorders the text shown after it.
+pub fn hidden_char(c: char) -> bool {
+    c.is_control()
+        || matches!(c, '\u{61c}' | '\u{200e}' | '\u{200f}' | '\u{202a}'..='\u{202e}' | '\u{2066}'..='\u{2069}')
+}
+
+/// The first `max` characters of `s` as shown, escaped; `len` is the
 /// length in bytes of the whole input `s` was cut from.
-fn escaped(s: &str, len: usize) -> String {
+fn escaped(s: &str, len: usize, max: usize) -> String {
     let mut out = String::new();
     // Counted as shown: an escaped control character (`\u{14}`) takes up to
     // ten characters, so a run of them must not multiply the excerpt.
     let mut shown = 0;
     let mut cut = false;
     for c in s.chars() {
-        let piece: String = if c.is_control() {
+        let piece: String = if hidden_char(c) {
             c.escape_default().collect()
         } else {
             c.to_string()
         };
         shown += piece.chars().count();
-        if shown > MAX_ECHO_CHARS {
+        if shown > max {
             cut = true;
             break;
         }
@@ -300,7 +317,7 @@ pub fn quote(s: &str) -> String {
 /// U+FFFD); only the prefix that can show is decoded.
 pub fn excerpt_bytes(b: &[u8]) -> String {
     let cut = b.len().min(4 * MAX_ECHO_CHARS);
-    escaped(&String::from_utf8_lossy(&b[..cut]), b.len())
+    escaped(&String::from_utf8_lossy(&b[..cut]), b.len(), MAX_ECHO_CHARS)
 }
 
 #[cfg(test)]

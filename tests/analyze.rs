@@ -10,5 +10,6 @@ mod analyze {
     mod analyze;
     mod analyze_claims;
     mod analyze_exact;
+    mod analyze_hostile;
     mod analyze_shape;
 }

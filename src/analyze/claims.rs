@@ -12,7 +12,9 @@
 //! JSON: `{"paper", "claims": [{"id", "where", "claimed", "computed",
 //! "verdict", "evidence": {"method", "detail", "witness"}}]}`.
 
+use super::budget::Limits;
 use super::claims_binary as bin;
+use super::claims_bounds as bounds;
 use super::claims_monotone as mono;
 use super::claims_ternary as ter;
 use crate::error::{Error, Result};
@@ -35,9 +37,10 @@ pub struct Checked {
     pub outcome: Outcome,
 }
 
-/// Reads a claims file.
+/// Reads a claims file of at most [`bounds::MAX_CLAIMS_BYTES`] (a link to
+/// `/dev/zero` ends after a bounded read).
 pub fn load(path: &Path) -> Result<ClaimsFile> {
-    let text = std::fs::read_to_string(path).map_err(|e| Error::io("read", path, e))?;
+    let text = crate::io::read_text(path, bounds::MAX_CLAIMS_BYTES)?;
     parse(&text).map_err(|e| match e {
         Error::Shape(reason) => Error::Parse {
             path: path.into(),
@@ -47,13 +50,31 @@ pub fn load(path: &Path) -> Result<ClaimsFile> {
     })
 }
 
-/// Parses claims JSON.
+/// Parses claims JSON of at most [`bounds::MAX_CLAIMS_BYTES`]; the texts a
+/// report repeats are escaped and cut ([`bounds::tidy`]). Sizes and numbers
+/// are checked by [`check_all_within`] before anything is computed.
 pub fn parse(text: &str) -> Result<ClaimsFile> {
-    serde_json::from_str(text).map_err(|e| {
+    if text.len() as u64 > bounds::MAX_CLAIMS_BYTES {
+        return Err(Error::Shape(format!(
+            "a claims file of {} bytes; at most {}",
+            text.len(),
+            bounds::MAX_CLAIMS_BYTES
+        )));
+    }
+    let f: ClaimsFile = serde_json::from_str(text).map_err(|e| {
         Error::Shape(format!(
-            "not a claims file ({e}); see assets/claims/paper000.json for the format"
+            "not a claims file ({}); see assets/claims/paper000.json for the format",
+            crate::error::excerpt_within(&e.to_string(), 200)
         ))
-    })
+    })?;
+    if f.claims.len() > bounds::MAX_CLAIMS {
+        return Err(Error::Shape(format!(
+            "claims file: {} claims; at most {}",
+            f.claims.len(),
+            bounds::MAX_CLAIMS
+        )));
+    }
+    Ok(bounds::tidy(f))
 }
 
 /// The bundled claims of a paper.
@@ -69,24 +90,41 @@ pub fn bundled(paper: &str) -> Result<ClaimsFile> {
     }
 }
 
-/// Checks every claim.
+/// Checks every claim with the limits of a plain analysis
+/// ([`bin::claim_limits`]).
 pub fn check_all(f: &ClaimsFile) -> Result<Vec<Checked>> {
+    check_all_within(f, &bin::claim_limits())
+}
+
+/// Checks every claim, each mask analysis within `limits` (a missing work
+/// budget is [`super::DEFAULT_WORK`], so that the total stays bounded).
+/// The file's bounds and total work ([`bounds::validate`]) are checked
+/// first, before any claim is computed.
+pub fn check_all_within(f: &ClaimsFile, limits: &Limits) -> Result<Vec<Checked>> {
+    let limits = Limits {
+        max_l: limits.max_l,
+        work: Some(limits.work.unwrap_or(super::budget::DEFAULT_WORK)),
+    };
+    bounds::validate(f, limits.work.unwrap_or(0))?;
     f.claims
         .iter()
         .map(|c| {
             Ok(Checked {
                 claim: c.clone(),
-                outcome: check(&c.check)?,
+                outcome: check(&c.check, &limits)?,
             })
         })
         .collect()
 }
 
-/// Checks one claim.
-pub fn check(c: &Check) -> Result<Outcome> {
+/// Checks one claim, each mask analysis within `limits`.
+pub fn check(c: &Check, limits: &Limits) -> Result<Outcome> {
     match c {
         Check::All { checks } => {
-            let parts = checks.iter().map(check).collect::<Result<Vec<_>>>()?;
+            let parts = checks
+                .iter()
+                .map(|c| check(c, limits))
+                .collect::<Result<Vec<_>>>()?;
             let verdict = if parts.iter().any(|p| p.verdict == Verdict::Contradicted) {
                 Verdict::Contradicted
             } else if parts.iter().all(|p| p.verdict == Verdict::Confirmed) {
@@ -105,8 +143,10 @@ pub fn check(c: &Check) -> Result<Outcome> {
                 witness: Value::Array(parts.iter().map(|p| p.witness.clone()).collect()),
             })
         }
-        Check::HolderIncreases { m, n, mu } => bin::holder_increases(m, n, mu),
-        Check::Continuity { grid, m, n, mu, k } => bin::continuity(*grid, m, n, mu, k),
+        Check::HolderIncreases { m, n, mu } => bin::holder_increases(m, n, mu, limits),
+        Check::Continuity { grid, m, n, mu, k } => bin::continuity(*grid, m, n, mu, k, limits),
+        Check::ContinuityAtMost { m, n, mu, k } => bin::continuity_at_most(m, n, mu, k, limits),
+        Check::Interpolating { m, n } => bin::interpolating(m, n),
         Check::Holder {
             m,
             n,
@@ -114,7 +154,7 @@ pub fn check(c: &Check) -> Result<Outcome> {
             k,
             lower,
             upper,
-        } => bin::holder(m, n, mu, k.as_ref(), lower.as_ref(), upper.as_ref()),
+        } => bin::holder(m, n, mu, k.as_ref(), lower.as_ref(), upper.as_ref(), limits),
         Check::Generation {
             grid,
             m,
@@ -155,7 +195,7 @@ pub fn check(c: &Check) -> Result<Outcome> {
         } => ter::beta0_ranges(positivity, convexity),
         Check::WeightsSum {} => ter::weights_sum(),
         Check::Hids { mu, weights } => ter::hids(mu, weights),
-        Check::TernaryHolder { value, k } => ter::holder(value, *k),
+        Check::TernaryHolder { value, k } => ter::holder(value, *k, limits),
         Check::Inequalities { bound, items } => ter::inequalities(bound, items),
         Check::TernaryShape { shape, beta0, n } => ter::shape(shape, beta0, n),
     }

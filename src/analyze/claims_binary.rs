@@ -2,12 +2,15 @@
 //! bounds, generation, reproduction, the masks, and monotonicity.
 //!
 //! Every case is analysed by [`super::analyze_mask`] with the exact rational
-//! mask and the fixed limits [`claim_limits`], so the verdicts repeat exactly.
+//! mask and the limits of the run (those of a plain analysis, `--work-budget`
+//! included; [`claim_limits`] when none are given), counted in work units so
+//! that the verdicts repeat exactly. Generation and reproduction need only
+//! the exact symbol facts, and are computed without the regularity searches.
 
 use super::analysis::{analyze_mask, MaskAnalysis};
 use super::budget::Limits;
 use super::claims_format::{num, Lin, MuSet, Outcome, Verdict};
-use super::symbol::{binary_mask_exact, ExactMask};
+use super::symbol::{self, binary_mask_exact, ExactMask, Factored, SymbolFacts};
 use crate::error::{Error, Result};
 use crate::rational::{frac, int, to_f64};
 use crate::scheme;
@@ -15,24 +18,78 @@ use num_rational::BigRational;
 use num_traits::ToPrimitive;
 use serde_json::{json, Value};
 
-/// The limits of every analysis behind a claim (work-counted: deterministic).
+/// The limits of every analysis behind a claim when the run gives none: a
+/// plain analysis' ([`super::DEFAULT_WORK`] per mask, work-counted, so
+/// deterministic).
 pub fn claim_limits() -> Limits {
     Limits {
-        max_l: Some(14),
-        work: Some(30_000_000),
+        max_l: None,
+        work: Some(super::budget::DEFAULT_WORK),
     }
 }
 
 /// The analysis of q_{m,n,μ}.
-pub fn analyse(m: u32, n: u32, mu: &BigRational) -> Result<MaskAnalysis> {
+pub fn analyse(m: u32, n: u32, mu: &BigRational, limits: &Limits) -> Result<MaskAnalysis> {
     scheme::check_binary(m, n, to_f64(mu))?;
     let e = binary_mask_exact(m, n, mu);
-    Ok(analyze_mask(&e.to_mask(), Some(&e), &claim_limits()))
+    Ok(analyze_mask(&e.to_mask(), Some(&e), limits))
 }
 
-/// The analyses of the bivariate mask's factors q_{m,0,μ}(z1), q_{0,n,μ}(z2).
-fn analyse_grid(m: u32, n: u32, mu: &BigRational) -> Result<[MaskAnalysis; 2]> {
-    Ok([analyse(m, 0, mu)?, analyse(0, n, mu)?])
+/// The exact symbol facts of q_{m,n,μ} (sum rules, generation, reproduction,
+/// τ), without the regularity searches.
+pub fn facts(m: u32, n: u32, mu: &BigRational) -> Result<SymbolFacts> {
+    scheme::check_binary(m, n, to_f64(mu))?;
+    let e = binary_mask_exact(m, n, mu);
+    let mask = e.to_mask();
+    let f = Factored::new(&mask, Some(&e));
+    Ok(symbol::symbol_facts(&mask, Some(&e), &f))
+}
+
+/// Whether the difference-scheme test proves q_{m,n,μ} C^k within the
+/// budget a plain analysis gives it (the same tests, stopped at k: a proof
+/// here is the proof the full analysis reports).
+pub fn difference_proves(
+    m: u32,
+    n: u32,
+    mu: &BigRational,
+    k: usize,
+    limits: &Limits,
+) -> Result<bool> {
+    scheme::check_binary(m, n, to_f64(mu))?;
+    let e = binary_mask_exact(m, n, mu);
+    if !e.within_size_bound() {
+        return Ok(false);
+    }
+    let mask = e.to_mask();
+    let f = Factored::new(&mask, Some(&e));
+    let sum_rules = e.phase_sums().iter().all(num_traits::One::is_one);
+    let c = super::smoothness::continuity_to(&f, sum_rules, &limits.clock(0.4), k);
+    Ok(c.k.is_some_and(|c| c >= k))
+}
+
+/// Whether C^k is proved for the grid case's factors or the curve by the
+/// difference-scheme test alone (each factor with half the budget).
+fn difference_proves_case(
+    grid: bool,
+    m: u32,
+    n: u32,
+    mu: &BigRational,
+    k: usize,
+    limits: &Limits,
+) -> Result<bool> {
+    if grid {
+        let half = limits.share(0.5);
+        Ok(difference_proves(m, 0, mu, k, &half)? && difference_proves(0, n, mu, k, &half)?)
+    } else {
+        difference_proves(m, n, mu, k, limits)
+    }
+}
+
+/// The analyses of the bivariate mask's factors q_{m,0,μ}(z1), q_{0,n,μ}(z2),
+/// each with half the budget (as a plain `--grid` analysis).
+fn analyse_grid(m: u32, n: u32, mu: &BigRational, limits: &Limits) -> Result<[MaskAnalysis; 2]> {
+    let half = limits.share(0.5);
+    Ok([analyse(m, 0, mu, &half)?, analyse(0, n, mu, &half)?])
 }
 
 fn int_of(r: BigRational, what: &str) -> Result<usize> {
@@ -88,7 +145,14 @@ fn smooth(a: &[&MaskAnalysis], k: usize) -> (Option<bool>, &'static str, f64) {
 }
 
 /// `continuity`: C^k at every sampled μ.
-pub fn continuity(grid: bool, m: &[u32], n: &[u32], mu: &MuSet, k: &Lin) -> Result<Outcome> {
+pub fn continuity(
+    grid: bool,
+    m: &[u32],
+    n: &[u32],
+    mu: &MuSet,
+    k: &Lin,
+    limits: &Limits,
+) -> Result<Outcome> {
     let mut proved = 0;
     let mut by_holder = 0;
     let mut fail: Option<Value> = None;
@@ -96,10 +160,14 @@ pub fn continuity(grid: bool, m: &[u32], n: &[u32], mu: &MuSet, k: &Lin) -> Resu
     let all = cases(m, n, mu)?;
     for &(mm, nn, ref x) in &all {
         let kk = int_of(k.at(mm, nn)?, "k")?;
+        if difference_proves_case(grid, mm, nn, x, kk, limits)? {
+            proved += 1;
+            continue;
+        }
         let an = if grid {
-            analyse_grid(mm, nn, x)?.to_vec()
+            analyse_grid(mm, nn, x, limits)?.to_vec()
         } else {
-            vec![analyse(mm, nn, x)?]
+            vec![analyse(mm, nn, x, limits)?]
         };
         let refs: Vec<&MaskAnalysis> = an.iter().collect();
         match smooth(&refs, kk) {
@@ -124,10 +192,14 @@ pub fn continuity(grid: bool, m: &[u32], n: &[u32], mu: &MuSet, k: &Lin) -> Resu
         let eighth = (&hi - &lo) * frac(1, 8);
         let kk = int_of(k.at(mm, nn)?, "k")?;
         for x in [&lo - &eighth, &hi + &eighth].iter() {
+            if difference_proves_case(grid, mm, nn, x, kk, limits)? {
+                beyond.push(format!("μ = {x} (m = {mm})"));
+                continue;
+            }
             let an = if grid {
-                analyse_grid(mm, nn, x)?.to_vec()
+                analyse_grid(mm, nn, x, limits)?.to_vec()
             } else {
-                vec![analyse(mm, nn, x)?]
+                vec![analyse(mm, nn, x, limits)?]
             };
             let refs: Vec<&MaskAnalysis> = an.iter().collect();
             if smooth(&refs, kk).0 == Some(true) {
@@ -205,12 +277,13 @@ pub fn holder(
     k: Option<&Lin>,
     lower: Option<&Lin>,
     upper: Option<&Lin>,
+    limits: &Limits,
 ) -> Result<Outcome> {
     let mut bad = Vec::new();
     let mut open = Vec::new();
     let mut computed = Vec::new();
     for (mm, nn, x) in cases(m, n, mu)? {
-        let a = analyse(mm, nn, &x)?;
+        let a = analyse(mm, nn, &x, limits)?;
         let (lo, up) = (
             a.holder.lower.unwrap_or(f64::NEG_INFINITY),
             a.holder.upper.unwrap_or(f64::INFINITY),
@@ -282,10 +355,10 @@ pub fn generation(grid: bool, m: &[u32], n: &[u32], mu: &MuSet, degree: &Lin) ->
     for &(mm, nn, ref x) in &all {
         let d = to_f64(&degree.at(mm, nn)?) as i64;
         let got = if grid {
-            let [u, v] = analyse_grid(mm, nn, x)?;
-            u.facts.generation_degree.min(v.facts.generation_degree)
+            let (u, v) = (facts(mm, 0, x)?, facts(0, nn, x)?);
+            u.generation_degree.min(v.generation_degree)
         } else {
-            analyse(mm, nn, x)?.facts.generation_degree
+            facts(mm, nn, x)?.generation_degree
         };
         if got < d {
             bad.push(json!({"m": mm, "n": nn, "mu": x.to_string(), "claimed": d, "computed": got}));
@@ -323,24 +396,23 @@ pub fn reproduction(
     let all = cases(m, n, mu)?;
     for &(mm, nn, ref x) in &all {
         let an = if grid {
-            analyse_grid(mm, nn, x)?.to_vec()
+            vec![facts(mm, 0, x)?, facts(0, nn, x)?]
         } else {
-            vec![analyse(mm, nn, x)?]
+            vec![facts(mm, nn, x)?]
         };
         for (axis, a) in an.iter().enumerate() {
-            let d = a.facts.reproduction_degree;
+            let d = a.reproduction_degree;
             let t = a
-                .facts
                 .tau_exact
                 .as_ref()
-                .map_or(a.facts.tau.to_string(), |t| t.to_string());
+                .map_or(a.tau.to_string(), |t| t.to_string());
             if d < degree as i64 {
                 bad.push(json!({"m": mm, "n": nn, "mu": x.to_string(), "axis": axis, "reproduction_degree": d, "tau": t}));
                 continue;
             }
             if let Some(l) = tau.get(axis) {
                 let want = l.at(mm, nn)?;
-                if a.facts.tau_exact.as_ref().is_some_and(|t| *t != want) {
+                if a.tau_exact.as_ref().is_some_and(|t| *t != want) {
                     bad.push(json!({"m": mm, "n": nn, "mu": x.to_string(), "axis": axis, "claimed_tau": want.to_string(), "tau": t}));
                 }
             }
@@ -486,7 +558,7 @@ pub fn separable(m: &[u32], n: &[u32], mu: &MuSet, claimed: bool) -> Result<Outc
 }
 
 /// `holder-increases`: the exponent grows with n at each sampled μ.
-pub fn holder_increases(m: &[u32], n: &[u32], mu: &MuSet) -> Result<Outcome> {
+pub fn holder_increases(m: &[u32], n: &[u32], mu: &MuSet, limits: &Limits) -> Result<Outcome> {
     let mut bad = Vec::new();
     let mut open = Vec::new();
     let mut rows = Vec::new();
@@ -494,7 +566,7 @@ pub fn holder_increases(m: &[u32], n: &[u32], mu: &MuSet) -> Result<Outcome> {
         for x in mu.sample(mm, 0)? {
             let an = n
                 .iter()
-                .map(|&nn| analyse(mm, nn, &x))
+                .map(|&nn| analyse(mm, nn, &x, limits))
                 .collect::<Result<Vec<_>>>()?;
             rows.push(format!(
                 "m = {mm}, μ = {x}: {}",
@@ -536,5 +608,179 @@ pub fn holder_increases(m: &[u32], n: &[u32], mu: &MuSet) -> Result<Outcome> {
         method: "rigorous Hölder bounds at consecutive n: an increase is proved when lower(n+1) > upper(n), a decrease when upper(n+1) < lower(n)".into(),
         detail: bad.iter().chain(&open).cloned().collect::<Vec<_>>().join("; "),
         witness: if bad.is_empty() { Value::Null } else { json!(bad) },
+    })
+}
+
+/// `continuity-at-most`: P(m, n, μ) is never C^{k+1} at the sampled μ.
+///
+/// C^{k+1} needs `k + 2` factors (1+z) of the symbol, so an exact factor
+/// count of at most `k + 1` settles a case without a search; otherwise a
+/// proof of C^{k+1} contradicts the claim and a certified Hölder upper bound
+/// below `k + 1` confirms it.
+pub fn continuity_at_most(
+    m: &[u32],
+    n: &[u32],
+    mu: &MuSet,
+    k: &Lin,
+    limits: &Limits,
+) -> Result<Outcome> {
+    let mut fail: Option<Value> = None;
+    let mut open = Vec::new();
+    let (mut by_factors, mut by_bound) = (0, 0);
+    let all = cases(m, n, mu)?;
+    for &(mm, nn, ref x) in &all {
+        let kk = int_of(k.at(mm, nn)?, "k")?;
+        let factors = facts(mm, nn, x)?.generation_degree + 1;
+        if factors <= kk as i64 + 1 {
+            by_factors += 1;
+            continue;
+        }
+        let a = analyse(mm, nn, x, limits)?;
+        match smooth(&[&a], kk + 1) {
+            (Some(true), by, _) => {
+                if fail.is_none() {
+                    fail = Some(json!({"m": mm, "n": nn, "mu": x.to_string(), "k": kk + 1,
+                        "proved_by": by, "factors": factors, "holder": holder_text(&a)}));
+                }
+            }
+            (Some(false), ..) => by_bound += 1,
+            (None, ..) => open.push(format!("m = {mm}, n = {nn}, μ = {x}")),
+        }
+    }
+    let method = "C^{k+1} needs k+2 exact factors (1+z) of the symbol; past that count, the difference-scheme test or a Hölder lower bound s > k+1 proves C^{k+1} (contradiction), a certified Hölder upper bound s < k+1 disproves it".to_string();
+    let detail = format!(
+        "{} sampled cases ({}); {by_factors} settled by the factor count, {by_bound} by the Hölder upper bound",
+        all.len(),
+        fmt_cases(m, n)
+    );
+    Ok(match fail {
+        Some(w) => Outcome {
+            computed: format!(
+                "C^{} at m = {}, n = {}, μ = {} ({}, {} factors (1+z), {})",
+                w["k"],
+                w["m"],
+                w["n"],
+                w["mu"].as_str().unwrap_or(""),
+                w["proved_by"].as_str().unwrap_or(""),
+                w["factors"],
+                w["holder"].as_str().unwrap_or("")
+            ),
+            verdict: Verdict::Contradicted,
+            method,
+            detail,
+            witness: w,
+        },
+        None if open.is_empty() => Outcome {
+            computed: "never C^{k+1} at the sampled μ".into(),
+            verdict: Verdict::Confirmed,
+            method,
+            detail,
+            witness: Value::Null,
+        },
+        None => Outcome {
+            computed: format!(
+                "C^{{k+1}} neither proved nor disproved at {}",
+                open.join("; ")
+            ),
+            verdict: Verdict::Unsettled,
+            method,
+            detail,
+            witness: json!(open),
+        },
+    })
+}
+
+/// The μ (exact) at which phase `p` of q_{m,n,μ} is a unit vector, with the
+/// exponent of its one nonzero coefficient. The coefficients are affine in
+/// μ (q is linear in γ_μ), so they are recovered exactly from μ = 0 and 1.
+pub fn interpolating_mu(m: u32, n: u32) -> Result<Vec<(BigRational, i64)>> {
+    scheme::check_binary(m, n, 0.0)?;
+    let (a0, a1) = (
+        binary_mask_exact(m, n, &int(0)),
+        binary_mask_exact(m, n, &int(1)),
+    );
+    let zero = int(0);
+    // c_i(μ) = p_i + q_i μ.
+    let coef: Vec<(i64, BigRational, BigRational)> = a0
+        .coeffs
+        .iter()
+        .zip(&a1.coeffs)
+        .enumerate()
+        .map(|(i, (p, one))| (a0.lo + i as i64, p.clone(), one - p))
+        .collect();
+    let mut found = Vec::new();
+    for phase in 0..2i64 {
+        let ph: Vec<_> = coef
+            .iter()
+            .filter(|c| (c.0 - phase).rem_euclid(2) == 0)
+            .collect();
+        for (j, centre) in ph.iter().enumerate() {
+            // Every other coefficient of the phase must vanish at one μ.
+            let mut at: Option<BigRational> = None;
+            let mut ok = true;
+            for (i, c) in ph.iter().enumerate() {
+                if i == j || (c.1 == zero && c.2 == zero) {
+                    continue;
+                }
+                if c.2 == zero {
+                    ok = false; // a nonzero constant
+                    break;
+                }
+                let root = -&c.1 / &c.2;
+                match &at {
+                    Some(r) if *r != root => {
+                        ok = false;
+                        break;
+                    }
+                    _ => at = Some(root),
+                }
+            }
+            if !ok {
+                continue;
+            }
+            let Some(x) = at else { continue };
+            if &centre.1 + &centre.2 * &x == int(1) {
+                found.push((x, centre.0));
+            }
+        }
+    }
+    Ok(found)
+}
+
+/// `interpolating`: P(m, n, μ) is interpolating for some μ.
+pub fn interpolating(m: &[u32], n: &[u32]) -> Result<Outcome> {
+    let mut rows = Vec::new();
+    let mut none = Vec::new();
+    let mut witness = Vec::new();
+    for &mm in m {
+        for &nn in n {
+            let f = interpolating_mu(mm, nn)?;
+            if f.is_empty() {
+                none.push(format!("P({mm},{nn},μ)"));
+                rows.push(format!("P({mm},{nn},μ): no μ"));
+            } else {
+                rows.push(format!(
+                    "P({mm},{nn},μ): μ = {}",
+                    f.iter()
+                        .map(|(x, e)| format!("{x} (a_{e} = 1, the other a_{{{e}+2j}} = 0)"))
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                ));
+            }
+            witness.push(json!({"m": mm, "n": nn,
+                "mu": f.iter().map(|(x, _)| x.to_string()).collect::<Vec<_>>(),
+                "unit_exponent": f.iter().map(|(_, e)| *e).collect::<Vec<_>>()}));
+        }
+    }
+    Ok(Outcome {
+        computed: if none.is_empty() {
+            format!("interpolating at: {}", rows.join("; "))
+        } else {
+            format!("no μ makes {} interpolating: {}", none.join(", "), rows.join("; "))
+        },
+        verdict: if none.is_empty() { Verdict::Confirmed } else { Verdict::Contradicted },
+        method: "a scheme is interpolating iff one phase of its mask is a unit vector (a_{2j+p} = δ_{j,c}); the coefficients are affine in μ, recovered exactly from μ = 0 and 1, and every μ at which all but one coefficient of a phase vanish is found exactly".into(),
+        detail: format!("{} cases ({})", m.len() * n.len(), fmt_cases(m, n)),
+        witness: Value::Array(witness),
     })
 }

@@ -180,6 +180,26 @@ pub enum Check {
         /// k.
         k: Lin,
     },
+    /// P(m, n, μ) is at most C^k at every μ: never C^{k+1} (the family is
+    /// "continuous up to C^k").
+    ContinuityAtMost {
+        /// m values checked.
+        m: Vec<u32>,
+        /// n values checked.
+        n: Vec<u32>,
+        /// μ.
+        mu: MuSet,
+        /// k.
+        k: Lin,
+    },
+    /// P(m, n, μ) is interpolating for some μ: one phase of its mask is a
+    /// unit vector (`a_{2j+p} = δ_{j,c}`).
+    Interpolating {
+        /// m values checked.
+        m: Vec<u32>,
+        /// n values checked.
+        n: Vec<u32>,
+    },
     /// Bounds on the Hölder exponent of P(m, n, μ).
     Holder {
         /// m values.

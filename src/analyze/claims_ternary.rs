@@ -3,7 +3,7 @@
 //! Dodgson & Sabin 2002) and its smoothness, the lemmas' inequalities, and
 //! the shape conditions ([`super::invariance`] plus seeded adversarial data).
 
-use super::claims_binary::claim_limits;
+use super::budget::Limits;
 use super::claims_format::{num, Inequality, Outcome, Verdict};
 use super::invariance::{self, Rule};
 use super::shape;
@@ -163,10 +163,10 @@ pub fn hids(mu: &str, weights: &[(String, String)]) -> Result<Outcome> {
 }
 
 /// `ternary-holder`: the stationary limit's Hölder exponent and C^k.
-pub fn holder(value: &str, k: usize) -> Result<Outcome> {
+pub fn holder(value: &str, k: usize, limits: &Limits) -> Result<Outcome> {
     let g = super::analysis::ternary_limit_gamma();
     let e = ternary_mask_exact(&g);
-    let a = super::analysis::analyze_mask(&e.to_mask(), Some(&e), &claim_limits());
+    let a = super::analysis::analyze_mask(&e.to_mask(), Some(&e), limits);
     let v = to_f64(&num(value)?);
     let t = digits_tol(value);
     let (lo, up) = (

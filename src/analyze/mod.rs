@@ -31,6 +31,7 @@ pub mod analysis;
 pub mod budget;
 pub mod claims;
 pub mod claims_binary;
+pub mod claims_bounds;
 pub mod claims_format;
 pub mod claims_monotone;
 pub mod claims_ternary;

@@ -384,7 +384,7 @@ fn run_claims(args: &AnalyzeRequest) -> Result<Rendered> {
             ))
         }
     };
-    let checked = claims::check_all(&file)?;
+    let checked = claims::check_all_within(&file, &limits(args)?)?;
     let json = claims::report_json(&file.paper, &checked);
     let table = claims::report_table(&file, &checked);
     Ok(Rendered { json, table })

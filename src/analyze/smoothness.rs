@@ -135,6 +135,13 @@ fn scaled(
 
 /// Runs the difference-scheme tests on a factored symbol within `clock`.
 pub fn continuity(f: &Factored, sum_rules: bool, clock: &Clock) -> Continuity {
+    continuity_to(f, sum_rules, clock, usize::MAX)
+}
+
+/// [`continuity`] that stops once C^`k_max` is proved: the tests it runs
+/// are the first ones [`continuity`] runs, with the same results, so a
+/// question about one k ("is it C^k?") need not pay for the higher ones.
+pub fn continuity_to(f: &Factored, sum_rules: bool, clock: &Clock, k_max: usize) -> Continuity {
     let r = f.arity;
     let mut tests = Vec::new();
     let mut best: Option<(usize, usize)> = None;
@@ -157,7 +164,7 @@ pub fn continuity(f: &Factored, sum_rules: bool, clock: &Clock) -> Continuity {
             best = Some((k, t.l.expect("proved has L")));
         }
         tests.push(t);
-        if !proved {
+        if !proved || k >= k_max {
             break;
         }
     }

@@ -54,7 +54,8 @@ enum Command {
 /// every message quotes input through [`subdiv::error::excerpt`].
 const MAX_REPORT_CHARS: usize = 2000;
 
-/// Prints `error: <message>` as one line, with control characters escaped.
+/// Prints `error: <message>` as one line, with control and bidirectional
+/// formatting characters escaped ([`subdiv::error::hidden_char`]).
 fn report(msg: &str) {
     let one_line = msg.split_whitespace().collect::<Vec<_>>().join(" ");
     let mut line = String::new();
@@ -63,7 +64,7 @@ fn report(msg: &str) {
             line.push('…');
             break;
         }
-        if c.is_control() {
+        if subdiv::error::hidden_char(c) {
             line.extend(c.escape_default());
         } else {
             line.push(c);
