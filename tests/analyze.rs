@@ -11,5 +11,6 @@ mod analyze {
     mod analyze_claims;
     mod analyze_exact;
     mod analyze_hostile;
+    mod analyze_settled;
     mod analyze_shape;
 }

@@ -146,6 +146,10 @@ pub struct HolderBounds {
     pub exact: Option<Q>,
     /// Set when the exponent comes from a closed form rather than the searches.
     pub closed_form: Option<&'static str>,
+    /// Set when `lower` comes from an invariant polygon ([`super::polygon`]):
+    /// every `T_i / c` keeps a polygon with this many vertices, so the joint
+    /// spectral radius is at most `c` (given rounded up).
+    pub lower_polygon: Option<(usize, f64)>,
     /// The bounds after each L.
     pub history: Vec<HolderStep>,
 }
@@ -171,6 +175,7 @@ impl HolderBounds {
             matrix_order: order,
             exact: None,
             closed_form: None,
+            lower_polygon: None,
             history: vec![],
         }
     }
@@ -387,6 +392,9 @@ pub fn holder_bounds(f: &Factored, sum_rules: bool, limits: &Limits) -> HolderBo
         out.upper_word = w;
         out.upper_rational = bd.exact;
     }
+    if order == 2 && tq.len() == r && out.upper.is_some_and(f64::is_finite) && out.exact.is_none() {
+        polygon_lower(&mut out, &tq, &den, &mats, r);
+    }
     if let (Some(a), Some(b)) = (&out.lower_rational, &out.upper_rational) {
         if a == b {
             out.exact = Some(a.clone());
@@ -401,6 +409,84 @@ pub fn holder_bounds(f: &Factored, sum_rules: bool, limits: &Limits) -> HolderBo
         })
         .collect();
     out
+}
+
+/// Tries invariant polygons ([`super::polygon`]) of the 2×2 transition
+/// matrices `tq/den` scaled by `c` a little above the best product's
+/// spectral radius, and keeps `−log_r c` (rounded down) as the lower bound
+/// when one closes and beats the norm bound.
+fn polygon_lower(
+    out: &mut HolderBounds,
+    tq: &[Vec<Vec<BigInt>>],
+    den: &BigInt,
+    mats: &[Mat],
+    r: usize,
+) {
+    let Some(upper) = out.upper else { return };
+    let rho = (r as f64).powf(-upper);
+    // The best product in f64, for a start vector: its leading eigenvector
+    // when real, else e1.
+    let mut p = [1.0, 0.0, 0.0, 1.0];
+    for &e in &out.upper_word {
+        let t = &mats[e].a;
+        p = [
+            p[0] * t[0] + p[1] * t[2],
+            p[0] * t[1] + p[1] * t[3],
+            p[2] * t[0] + p[3] * t[2],
+            p[2] * t[1] + p[3] * t[3],
+        ];
+    }
+    let (a, b, c, d) = (p[0], p[1], p[2], p[3]);
+    let disc = (a - d) * (a - d) + 4.0 * b * c;
+    let start = if disc >= 0.0 {
+        let tr = a + d;
+        let l = if tr >= 0.0 {
+            (tr + disc.sqrt()) / 2.0
+        } else {
+            (tr - disc.sqrt()) / 2.0
+        };
+        if b.abs() >= c.abs() && b != 0.0 {
+            [b, l - a]
+        } else if c != 0.0 {
+            [l - d, c]
+        } else if (a - l).abs() <= (d - l).abs() {
+            [1.0, 0.0]
+        } else {
+            [0.0, 1.0]
+        }
+    } else {
+        [1.0, 0.0]
+    };
+    if !start.iter().all(|x| x.is_finite()) {
+        return;
+    }
+    let start = [rigor::q_of(start[0]), rigor::q_of(start[1])];
+    for margin in [2f64.powi(-30), 2f64.powi(-20), 2f64.powi(-12)] {
+        let cq = rigor::q_of(rho * (1.0 + margin));
+        if !num_traits::Signed::is_positive(&cq) {
+            return;
+        }
+        let scale = Q::from_integer(den.clone()) * &cq;
+        let a: Vec<[[Q; 2]; 2]> = tq
+            .iter()
+            .map(|t| {
+                let e = |i: usize, j: usize| Q::from_integer(t[i][j].clone()) / &scale;
+                [[e(0, 0), e(0, 1)], [e(1, 0), e(1, 1)]]
+            })
+            .collect();
+        if let Some(v) = super::polygon::invariant_polygon(&a, std::slice::from_ref(&start)) {
+            let c_up = rigor::to_f64_up(&cq);
+            let s = rigor::neg_log_r(c_up, r, 1, Dir::Down);
+            if out.lower.is_none_or(|lo| s > lo) {
+                out.lower = Some(s);
+                out.lower_rational = None;
+                out.lower_l = None;
+                out.lower_norm_exact = false;
+                out.lower_polygon = Some((2 * v.len(), c_up));
+            }
+            return;
+        }
+    }
 }
 
 /// The eigenvalue of largest modulus.

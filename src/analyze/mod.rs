@@ -39,6 +39,7 @@ pub mod holder;
 pub mod invariance;
 pub mod linalg;
 pub mod norms;
+pub mod polygon;
 #[cfg(test)]
 mod regressions;
 pub mod report;

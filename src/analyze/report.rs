@@ -17,7 +17,7 @@
 //! | `tau` | float | the parameter shift τ = a'(1)/a(1) |
 //! | `tau_exact` | string or null | τ as `"p/q"` |
 //! | `continuity` | object | `k` (largest k with C^k proved by any test, or null), `L` (the power that proved it, null when the Hölder bound did), `proved_by` (`"difference-scheme test"` or `"Hölder lower bound"`), `difference_k`, `holder_k` (what each test alone proves), `method`, `tests`: per k `{k, proved, L, norm, norm_L, exact, L_max, hopeless_rho}` |
-//! | `holder` | object | `lower`, `upper` (null: not computed or, for `upper`, +∞), `L` (largest product length searched), `lower_L` / `upper_L` (the lengths that gave the bounds), `lower_L_max` / `upper_L_max`, `lower_exact` / `upper_exact` (the bound is an exact rational, given as `lower_rational` / `upper_rational`), `lower_norm_exact` (the norm behind `lower` was exact), `exact` (the exponent itself as `"p/q"` when both bounds are that rational), `closed_form` (set for B-splines), `upper_word`, `matrix_order`, `factors`, `lower_method`, `upper_method`, `history`: `[{L, lower, upper}]` |
+//! | `holder` | object | `lower`, `upper` (null: not computed or, for `upper`, +∞), `L` (largest product length searched), `lower_L` / `upper_L` (the lengths that gave the bounds), `lower_L_max` / `upper_L_max`, `lower_exact` / `upper_exact` (the bound is an exact rational, given as `lower_rational` / `upper_rational`), `lower_norm_exact` (the norm behind `lower` was exact), `exact` (the exponent itself as `"p/q"` when both bounds are that rational), `closed_form` (set for B-splines), `lower_polygon` (`{vertices, c}` when `lower` comes from an invariant polygon of the 2×2 transition matrices: the joint spectral radius is ≤ c), `upper_word`, `matrix_order`, `factors`, `lower_method`, `upper_method`, `history`: `[{L, lower, upper}]` |
 //!
 //! A bivariate mask has `sum_rules`, `phase_sums`, `separable`, and for
 //! separable masks `factors: [axis0, axis1]` (each as above) and, at the top
@@ -101,6 +101,7 @@ fn holder_json(h: &HolderBounds) -> Value {
         "upper_rational": h.upper_rational.as_ref().map(|q| q.to_string()),
         "exact": h.exact.as_ref().map(|q| q.to_string()),
         "closed_form": h.closed_form,
+        "lower_polygon": h.lower_polygon.map(|(v, c)| json!({"vertices": v, "c": c})),
         "upper_L": h.upper_l,
         "upper_L_max": h.upper_l_max,
         "upper_word": h.upper_word,

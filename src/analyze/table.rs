@@ -196,6 +196,12 @@ fn holder_table(h: &HolderBounds, r: usize, approximate: bool) -> String {
             );
         }
     }
+    if let Some((v, c)) = h.lower_polygon {
+        let _ = writeln!(
+            s,
+            "                lower: −log_{r} c for c = {c:.9}: every T_i/c keeps a polygon of {v} vertices (exact rational arithmetic), so the joint spectral radius is ≤ c; rounded down"
+        );
+    }
     if let Some(l) = h.lower_l {
         let _ = writeln!(
             s,
