@@ -164,7 +164,7 @@ fn the_work_budget_applies_to_claims() {
     );
     let file = format!(
         r#"{{"paper": "x", "claims": [{}]}}"#,
-        vec![claim.as_str(); 8].join(",")
+        [claim.as_str(); 8].join(",")
     );
     let t = tempdir();
     put(t.path(), "c.json", &file);
