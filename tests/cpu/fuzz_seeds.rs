@@ -55,3 +55,8 @@ fn mask_json_inputs() {
 fn scheme_args_inputs() {
     replay("scheme_args", harness::scheme_args);
 }
+
+#[test]
+fn claims_inputs() {
+    replay("claims", harness::claims);
+}

@@ -61,6 +61,31 @@ pub fn mask_json(data: &[u8]) {
     }
 }
 
+/// A claims file (`subdiv analyze --claims`): parsed and checked against its
+/// bounds (sizes, numbers, intervals, total work), never computed; the
+/// texts a report repeats must come out escaped and cut.
+pub fn claims(data: &[u8]) {
+    use subdiv::analyze::{claims, claims_bounds as b};
+    let Ok(text) = std::str::from_utf8(data) else {
+        return;
+    };
+    match claims::parse(text) {
+        Ok(f) => {
+            for t in [&f.paper, &f.title]
+                .into_iter()
+                .chain(f.claims.iter().flat_map(|c| [&c.id, &c.at, &c.claimed]))
+            {
+                assert!(!t.chars().any(subdiv::error::hidden_char), "{t:?}");
+                assert!(t.chars().count() <= b::MAX_CLAIMED_CHARS + 40, "{t:?}");
+            }
+            if let Err(e) = b::validate(&f, subdiv::analyze::DEFAULT_WORK) {
+                check_message(&e, data.len());
+            }
+        }
+        Err(e) => check_message(&e, data.len()),
+    }
+}
+
 /// The scheme-argument parser: a scheme, a real and a list of reals.
 pub fn scheme_args(data: &[u8]) {
     use subdiv::scheme_args as sa;
