@@ -324,6 +324,20 @@ pub fn excerpt_bytes(b: &[u8]) -> String {
 mod tests {
     use super::*;
 
+    /// Bidirectional overrides and isolates are escaped like control
+    /// characters; ordinary non-ASCII text is not.
+    #[test]
+    fn bidi_characters_are_escaped() {
+        assert_eq!(excerpt("a\u{202e}b\u{2066}c"), "a\\u{202e}b\\u{2066}c");
+        assert_eq!(excerpt("μ ≤ 1/2"), "μ ≤ 1/2");
+        let long = "é".repeat(500);
+        let cut = excerpt_within(&long, 300);
+        assert!(
+            cut.starts_with(&"é".repeat(300)) && cut.ends_with("… (1000 bytes)"),
+            "{cut}"
+        );
+    }
+
     #[test]
     fn excerpts_are_short_and_escaped() {
         assert_eq!(excerpt("abc"), "abc");
