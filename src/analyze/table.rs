@@ -446,7 +446,11 @@ pub fn sweep_table(sw: &Sweep) -> String {
             a.facts.reproduction_degree,
             ck,
             opt(a.holder.lower, 5),
-            a.holder.lower_l.map_or("-".into(), |l| l.to_string()),
+            match (a.holder.lower_l, a.holder.lower_polygon) {
+                (Some(l), _) => l.to_string(),
+                (None, Some(_)) => "P".into(),
+                (None, None) => "-".into(),
+            },
             opt(a.holder.upper, 5),
             a.holder.upper_l.map_or("-".into(), |l| l.to_string())
         );
