@@ -260,7 +260,7 @@ pub fn inequalities(bound: &str, items: &[Inequality]) -> Result<Outcome> {
             checked += 1;
             if !ok {
                 bad.push(
-                    json!({"item": it.label, "gamma": g, "bound": b, "value": v, "rel": it.rel}),
+                    json!({"item": crate::error::excerpt_within(&it.label, super::claims_bounds::MAX_ID_CHARS), "gamma": g, "bound": b, "value": v, "rel": it.rel}),
                 );
                 break;
             }

@@ -256,4 +256,18 @@ fn text_from_a_claims_file_is_escaped_and_cut() {
         assert!(!o.stdout.contains(&"t".repeat(400)));
         assert!(o.stdout.len() < 4000, "{} bytes", o.stdout.len());
     }
+    // A failing inequality repeats its label in the verdict: escaped too.
+    put(
+        t.path(),
+        "l.json",
+        &one(&format!(
+            r#"{{"property": "inequalities", "bound": "2", "items": [{{"label": "{nasty}", "terms": [["-1", 0, 0]], "rel": ">", "gamma": "(1/90, 1/27)"}}]}}"#
+        )),
+    );
+    let o = analyze(t.path(), &["--claims", "l.json"]);
+    assert_eq!(o.code, Some(0), "{}", o.stderr);
+    assert!(o.stdout.contains("CONTRADICTED"), "{}", o.stdout);
+    for bad in ['\u{1b}', '\r', '\u{7}', '\u{202e}', '\u{2066}'] {
+        assert!(!o.stdout.contains(bad), "{bad:?} reached the output");
+    }
 }
