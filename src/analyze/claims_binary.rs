@@ -214,7 +214,7 @@ pub fn continuity(
     };
     let method = "difference-scheme test or rigorous Hölder lower bound s > k proves C^k; a certified Hölder upper bound s < k disproves it (stable schemes)".to_string();
     let mut detail = format!(
-        "{} sampled cases ({}); {} proved, {} of them by the Hölder lower bound",
+        "{} sampled cases ({}); {} proved, {} of them only by the Hölder lower bound (the difference-scheme test fell short)",
         all.len(),
         fmt_cases(m, n),
         proved,
