@@ -279,7 +279,13 @@ pub const MAX_ECHO_CHARS: usize = 40;
 /// that echoes input text uses this; paths go through [`echo_path`] and
 /// numbers through [`echo_number`].
 pub fn excerpt(s: &str) -> String {
-    escaped(s, s.len())
+    escaped(s, s.len(), MAX_ECHO_CHARS)
+}
+
+/// [`excerpt`] with room for `max_chars` characters as shown (for text a
+/// report repeats on purpose, such as a claim's wording).
+pub fn excerpt_within(s: &str, max_chars: usize) -> String {
+    escaped(s, s.len(), max_chars)
 }
 
 /// Whether `c` is escaped wherever input is echoed: control characters
@@ -335,9 +341,9 @@ pub fn echo_number(x: f64) -> String {
     }
 }
 
-/// The first [`MAX_ECHO_CHARS`] characters of `s`, escaped; `len` is the
+/// The first `max` characters of `s` as shown, escaped; `len` is the
 /// length in bytes of the whole input `s` was cut from.
-fn escaped(s: &str, len: usize) -> String {
+fn escaped(s: &str, len: usize, max: usize) -> String {
     let mut out = String::new();
     // Counted as shown: an escaped control character (`\u{14}`) takes up to
     // ten characters, so a run of them must not multiply the excerpt.
@@ -350,7 +356,7 @@ fn escaped(s: &str, len: usize) -> String {
             c.to_string()
         };
         shown += piece.chars().count();
-        if shown > MAX_ECHO_CHARS {
+        if shown > max {
             cut = true;
             break;
         }
@@ -371,12 +377,26 @@ pub fn quote(s: &str) -> String {
 /// U+FFFD); only the prefix that can show is decoded.
 pub fn excerpt_bytes(b: &[u8]) -> String {
     let cut = b.len().min(4 * MAX_ECHO_CHARS);
-    escaped(&String::from_utf8_lossy(&b[..cut]), b.len())
+    escaped(&String::from_utf8_lossy(&b[..cut]), b.len(), MAX_ECHO_CHARS)
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Bidirectional overrides and isolates are escaped like control
+    /// characters; ordinary non-ASCII text is not.
+    #[test]
+    fn bidi_characters_are_escaped() {
+        assert_eq!(excerpt("a\u{202e}b\u{2066}c"), "a\\u{202e}b\\u{2066}c");
+        assert_eq!(excerpt("μ ≤ 1/2"), "μ ≤ 1/2");
+        let long = "é".repeat(500);
+        let cut = excerpt_within(&long, 300);
+        assert!(
+            cut.starts_with(&"é".repeat(300)) && cut.ends_with("… (1000 bytes)"),
+            "{cut}"
+        );
+    }
 
     #[test]
     fn excerpts_are_short_and_escaped() {

@@ -196,6 +196,12 @@ fn holder_table(h: &HolderBounds, r: usize, approximate: bool) -> String {
             );
         }
     }
+    if let Some((v, c)) = h.lower_polygon {
+        let _ = writeln!(
+            s,
+            "                lower: −log_{r} c for c = {c:.9}: every T_i/c keeps a polygon of {v} vertices (exact rational arithmetic), so the joint spectral radius is ≤ c; rounded down"
+        );
+    }
     if let Some(l) = h.lower_l {
         let _ = writeln!(
             s,
@@ -440,7 +446,11 @@ pub fn sweep_table(sw: &Sweep) -> String {
             a.facts.reproduction_degree,
             ck,
             opt(a.holder.lower, 5),
-            a.holder.lower_l.map_or("-".into(), |l| l.to_string()),
+            match (a.holder.lower_l, a.holder.lower_polygon) {
+                (Some(l), _) => l.to_string(),
+                (None, Some(_)) => "P".into(),
+                (None, None) => "-".into(),
+            },
             opt(a.holder.upper, 5),
             a.holder.upper_l.map_or("-".into(), |l| l.to_string())
         );
