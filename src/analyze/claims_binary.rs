@@ -92,6 +92,22 @@ fn analyse_grid(m: u32, n: u32, mu: &BigRational, limits: &Limits) -> Result<[Ma
     Ok([analyse(m, 0, mu, &half)?, analyse(0, n, mu, &half)?])
 }
 
+/// The analyses a C^k case needs: P(m,n,μ), or for the bivariate scheme its
+/// two factors ([`analyse_grid`]).
+fn analyses(
+    grid: bool,
+    m: u32,
+    n: u32,
+    mu: &BigRational,
+    limits: &Limits,
+) -> Result<Vec<MaskAnalysis>> {
+    if grid {
+        Ok(analyse_grid(m, n, mu, limits)?.to_vec())
+    } else {
+        Ok(vec![analyse(m, n, mu, limits)?])
+    }
+}
+
 fn int_of(r: BigRational, what: &str) -> Result<usize> {
     match r.numer().to_usize() {
         Some(k) if r.is_integer() => Ok(k),
@@ -164,11 +180,7 @@ pub fn continuity(
             proved += 1;
             continue;
         }
-        let an = if grid {
-            analyse_grid(mm, nn, x, limits)?.to_vec()
-        } else {
-            vec![analyse(mm, nn, x, limits)?]
-        };
+        let an = analyses(grid, mm, nn, x, limits)?;
         let refs: Vec<&MaskAnalysis> = an.iter().collect();
         match smooth(&refs, kk) {
             (Some(true), by, _) => {
@@ -196,11 +208,7 @@ pub fn continuity(
                 beyond.push(format!("μ = {x} (m = {mm})"));
                 continue;
             }
-            let an = if grid {
-                analyse_grid(mm, nn, x, limits)?.to_vec()
-            } else {
-                vec![analyse(mm, nn, x, limits)?]
-            };
+            let an = analyses(grid, mm, nn, x, limits)?;
             let refs: Vec<&MaskAnalysis> = an.iter().collect();
             if smooth(&refs, kk).0 == Some(true) {
                 beyond.push(format!("μ = {x} (m = {mm})"));
