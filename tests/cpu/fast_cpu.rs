@@ -8,12 +8,14 @@
 
 use crate::support::cpu_door;
 use crate::support::fast_support;
+use crate::support::gpu_common::norm2;
 
 use fast_support::*;
 use rand::Rng;
 use subdiv::cpu::{self, CpuOptions};
+use subdiv::plan::plan_grid;
 use subdiv::reference;
-use subdiv::{Boundary, Scheme};
+use subdiv::{Boundary, Grid, Scheme};
 
 const F64_TOL: f64 = 1e-12;
 
@@ -437,13 +439,34 @@ fn chained_levels_match_reference() {
                         assert!(e <= F64_TOL, "f64 error {e:e}: {ctx}");
                         let got = cpu_door::refine_grid_f32(&g, s, levels, b, &opts).unwrap();
                         let v: Vec<f64> = got.data.iter().map(|&x| x as f64).collect();
-                        let e = rel_err(&v, &want.data);
+                        let e = f32_err(&g, s, levels, b, &v, &want.data);
                         assert!(e <= f32_tol(levels), "f32 error {e:e}: {ctx}");
                     }
                 }
             }
         }
     }
+}
+
+/// The f32 result's largest error relative to the largest magnitude the
+/// levels can reach: the input's largest times each level's operator norm
+/// (the most any phase's taps sum to in absolute value), or the output's
+/// largest if that is more. The rounding error of a level is bounded by
+/// the sums it computes, not by their result: on a small trimmed grid a
+/// mask with negative taps can cancel the output far below the values it
+/// was computed from.
+fn f32_err(g: &Grid, s: &Scheme, levels: usize, b: Boundary, got: &[f64], want: &[f64]) -> f64 {
+    assert_eq!(got.len(), want.len());
+    assert!(got.iter().all(|x| x.is_finite()), "a non-finite f32 value");
+    let max_abs = |v: &[f64]| v.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+    let plan = plan_grid(g.rows, g.cols, g.dim, s, levels, b).unwrap();
+    let growth: f64 = plan.masks.iter().map(norm2).product();
+    let peak = max_abs(want).max(max_abs(&g.data) * growth);
+    let diff = got
+        .iter()
+        .zip(want)
+        .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
+    diff / peak
 }
 
 /// `Options::precision = F32` through the door: the fast CPU backend
