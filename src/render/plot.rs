@@ -294,7 +294,9 @@ pub fn plot_image_mapped(spec: &PlotSpec) -> Result<(image::RgbImage, PlotMap)> 
     let tick = tick_px(h) * SS as f64;
     let colors = series_colors(spec);
     let entries = legend_entries(spec, &colors);
-    let lm = LegendMetrics::new(f1);
+    // At most 45% of the width, so that the legend fits beside the plot
+    // when no spot inside is free.
+    let lm = LegendMetrics::within(f1, &entries, 0.45 * w as f64);
     let legend_size = (!entries.is_empty()).then(|| lm.size(&entries));
     let gap = 0.4 * f1;
     let mut texts = Vec::new();
@@ -338,7 +340,10 @@ pub fn plot_image_mapped(spec: &PlotSpec) -> Result<(image::RgbImage, PlotMap)> 
             None => {
                 // No free spot: a column right of the plot for both.
                 let inset_w = spec.inset.as_ref().map_or(0.0, |_| 0.34 * w as f64);
-                let col = legend_size.map_or(0.0, |s| s.0).max(inset_w) + 2.0 * gap;
+                // The legend sits 0.8·f1 + gap right of the plot area
+                // (below): the column holds that offset too, so the legend
+                // ends inside the image however narrow it is.
+                let col = legend_size.map_or(0.0, |s| s.0 + 0.8 * f1).max(inset_w) + 2.0 * gap;
                 let (bw, _) = body.dim_in_pixel();
                 main = body
                     .split_horizontally(bw.saturating_sub((col * SS as f64) as u32))

@@ -63,6 +63,24 @@ impl LegendMetrics {
         }
     }
 
+    /// [`LegendMetrics::new`], scaled down (to half size at most) so that
+    /// the legend of `entries` is at most `max_w` pixels wide: a narrow
+    /// picture with long labels keeps its legend inside the image.
+    pub(crate) fn within(f1: f64, entries: &[Entry], max_w: f64) -> Self {
+        let m = Self::new(f1);
+        let w = m.size(entries).0;
+        if w <= max_w {
+            return m;
+        }
+        let k = (max_w / w).max(0.5);
+        LegendMetrics {
+            pad: m.pad * k,
+            sample: m.sample * k,
+            row: m.row * k,
+            text: m.text * k,
+        }
+    }
+
     pub(crate) fn size(&self, entries: &[Entry]) -> (f64, f64) {
         let text = entries
             .iter()
