@@ -51,17 +51,10 @@ pub struct BenchArgs {
     /// CPU worker threads (default: one per core).
     #[arg(long)]
     pub threads: Option<usize>,
-    /// Run every level as its own pass (no fused groups).
-    #[arg(long)]
-    pub no_fuse: bool,
-    /// Use the general 2D kernel even for rank-1 and low-rank masks.
-    #[arg(long)]
-    pub no_separable: bool,
-    /// GPU: run the interior of the general 2D kernel (--no-separable, or
-    /// masks of high rank) and of the column passes through workgroup tiles;
-    /// the rows' backend name gains `-tiles`.
-    #[arg(long)]
-    pub gpu_tiles: bool,
+    /// The pass flags, as for `refine` (with `--gpu-tiles` the rows'
+    /// backend name gains `-tiles`).
+    #[command(flatten)]
+    pub passes: super::refine::PassFlags,
 }
 
 impl From<BackendChoice> for bench::BackendChoice {
@@ -96,9 +89,9 @@ impl From<BenchArgs> for BenchOptions {
             runs: a.runs,
             samples: a.samples,
             threads: a.threads,
-            no_fuse: a.no_fuse,
-            no_separable: a.no_separable,
-            gpu_tiles: a.gpu_tiles,
+            no_fuse: a.passes.no_fuse,
+            no_separable: a.passes.no_separable,
+            gpu_tiles: a.passes.gpu_tiles,
             progress: super::progress::bars(),
         }
     }

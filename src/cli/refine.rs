@@ -123,6 +123,20 @@ pub struct JobArgs {
         env = "SUBDIV_BACKEND"
     )]
     pub backend: Backend,
+    #[command(flatten)]
+    pub passes: PassFlags,
+    /// At most this many bytes of buffers at once: GPU jobs run tile by tile; a curve
+    /// or grid written to .npy whose output exceeds it is streamed to the file in
+    /// tiles or bands, on the backend --backend picks; inputs are checked against it
+    /// before they are read (every backend refuses a budget below the job's floor)
+    #[arg(long, value_name = "BYTES", value_parser = clap::value_parser!(u64).range(1..))]
+    pub memory_budget: Option<u64>,
+}
+
+/// The pass flags, one group for every command that runs passes (`refine`,
+/// `render`, `bench`).
+#[derive(Debug, Clone, Copy, Args)]
+pub struct PassFlags {
     /// Run every level as its own pass (no fused groups), on the GPU and the fast CPU backend
     #[arg(long)]
     pub no_fuse: bool,
@@ -134,21 +148,15 @@ pub struct JobArgs {
     /// slower on lavapipe
     #[arg(long)]
     pub gpu_tiles: bool,
-    /// At most this many bytes of buffers at once: GPU jobs run tile by tile; a curve
-    /// or grid written to .npy whose output exceeds it is streamed to the file in
-    /// tiles or bands, on the backend --backend picks; inputs are checked against it
-    /// before they are read (every backend refuses a budget below the job's floor)
-    #[arg(long, value_name = "BYTES", value_parser = clap::value_parser!(u64).range(1..))]
-    pub memory_budget: Option<u64>,
 }
 
 impl JobArgs {
     /// The job options these flags ask for.
     pub fn options(&self) -> Options {
         Options {
-            fuse: !self.no_fuse,
-            separable: !self.no_separable,
-            gpu_tiles: self.gpu_tiles,
+            fuse: !self.passes.no_fuse,
+            separable: !self.passes.no_separable,
+            gpu_tiles: self.passes.gpu_tiles,
             memory_budget: self.memory_budget,
             progress: super::progress::bars(),
             ..Options::default()
